@@ -1,0 +1,223 @@
+/*
+ * fmi2FunctionTypes.h -- FMI 2.0 enums, callback types, structs and the
+ * function types of every FMI 2.0 interface function.
+ *
+ * Project-written declaration following the FMI 2.0 standard (sections 2.1,
+ * 3.2 and 4.2). Each interface function fmi2Xxx has a matching *function*
+ * type fmi2XxxTYPE (not a pointer type), so an importer writes
+ *
+ *     fmi2DoStepTYPE *doStep = (fmi2DoStepTYPE *)dlsym(lib, "fmi2DoStep");
+ */
+#ifndef fmi2FunctionTypes_h
+#define fmi2FunctionTypes_h
+
+#include <stddef.h> /* size_t */
+
+#include "fmi2TypesPlatform.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ------------------------------------------------------------------------
+ * Enumerations
+ * --------------------------------------------------------------------- */
+
+/* Result of (almost) every interface function, in order of severity. */
+typedef enum {
+    fmi2OK,
+    fmi2Warning,
+    fmi2Discard,
+    fmi2Error,
+    fmi2Fatal,
+    fmi2Pending /* only from asynchronous fmi2DoStep */
+} fmi2Status;
+
+/* Interface requested in fmi2Instantiate. */
+typedef enum {
+    fmi2ModelExchange,
+    fmi2CoSimulation
+} fmi2Type;
+
+/* Status item queried with fmi2Get*Status (Co-Simulation). */
+typedef enum {
+    fmi2DoStepStatus,       /* fmi2GetStatus */
+    fmi2PendingStatus,      /* fmi2GetStringStatus */
+    fmi2LastSuccessfulTime, /* fmi2GetRealStatus */
+    fmi2Terminated          /* fmi2GetBooleanStatus */
+} fmi2StatusKind;
+
+/* ------------------------------------------------------------------------
+ * Callbacks supplied by the importer
+ * --------------------------------------------------------------------- */
+
+/* printf-style logger: message is a format string followed by its arguments. */
+typedef void (*fmi2CallbackLogger)(fmi2ComponentEnvironment componentEnvironment,
+                                   fmi2String instanceName,
+                                   fmi2Status status,
+                                   fmi2String category,
+                                   fmi2String message,
+                                   ...);
+
+/* calloc-like allocator: nobj zero-initialised objects of the given size. */
+typedef void *(*fmi2CallbackAllocateMemory)(size_t nobj, size_t size);
+
+/* Releases memory obtained from the allocator. */
+typedef void (*fmi2CallbackFreeMemory)(void *obj);
+
+/* Completion notification of an asynchronous fmi2DoStep (may be NULL). */
+typedef void (*fmi2StepFinished)(fmi2ComponentEnvironment componentEnvironment,
+                                 fmi2Status status);
+
+/* Callback table handed to fmi2Instantiate. The members are const as in the
+ * standard, so the table has to be filled in by its initializer. */
+typedef struct {
+    const fmi2CallbackLogger logger;
+    const fmi2CallbackAllocateMemory allocateMemory;
+    const fmi2CallbackFreeMemory freeMemory;
+    const fmi2StepFinished stepFinished;
+    const fmi2ComponentEnvironment componentEnvironment;
+} fmi2CallbackFunctions;
+
+/* Event-iteration result of fmi2NewDiscreteStates (Model Exchange). */
+typedef struct {
+    fmi2Boolean newDiscreteStatesNeeded;
+    fmi2Boolean terminateSimulation;
+    fmi2Boolean nominalsOfContinuousStatesChanged;
+    fmi2Boolean valuesOfContinuousStatesChanged;
+    fmi2Boolean nextEventTimeDefined;
+    fmi2Real nextEventTime;
+} fmi2EventInfo;
+
+/* ------------------------------------------------------------------------
+ * Function types common to Model Exchange and Co-Simulation
+ * --------------------------------------------------------------------- */
+
+/* Inquiry */
+typedef const char *fmi2GetTypesPlatformTYPE(void);
+typedef const char *fmi2GetVersionTYPE(void);
+typedef fmi2Status fmi2SetDebugLoggingTYPE(fmi2Component c,
+                                           fmi2Boolean loggingOn,
+                                           size_t nCategories,
+                                           const fmi2String categories[]);
+
+/* Creation and destruction */
+typedef fmi2Component fmi2InstantiateTYPE(fmi2String instanceName,
+                                          fmi2Type fmuType,
+                                          fmi2String fmuGUID,
+                                          fmi2String fmuResourceLocation,
+                                          const fmi2CallbackFunctions *functions,
+                                          fmi2Boolean visible,
+                                          fmi2Boolean loggingOn);
+typedef void fmi2FreeInstanceTYPE(fmi2Component c);
+
+/* Initialization, termination, reset */
+typedef fmi2Status fmi2SetupExperimentTYPE(fmi2Component c,
+                                           fmi2Boolean toleranceDefined,
+                                           fmi2Real tolerance,
+                                           fmi2Real startTime,
+                                           fmi2Boolean stopTimeDefined,
+                                           fmi2Real stopTime);
+typedef fmi2Status fmi2EnterInitializationModeTYPE(fmi2Component c);
+typedef fmi2Status fmi2ExitInitializationModeTYPE(fmi2Component c);
+typedef fmi2Status fmi2TerminateTYPE(fmi2Component c);
+typedef fmi2Status fmi2ResetTYPE(fmi2Component c);
+
+/* Variable access */
+typedef fmi2Status fmi2GetRealTYPE(fmi2Component c, const fmi2ValueReference vr[],
+                                   size_t nvr, fmi2Real value[]);
+typedef fmi2Status fmi2GetIntegerTYPE(fmi2Component c, const fmi2ValueReference vr[],
+                                      size_t nvr, fmi2Integer value[]);
+typedef fmi2Status fmi2GetBooleanTYPE(fmi2Component c, const fmi2ValueReference vr[],
+                                      size_t nvr, fmi2Boolean value[]);
+typedef fmi2Status fmi2GetStringTYPE(fmi2Component c, const fmi2ValueReference vr[],
+                                     size_t nvr, fmi2String value[]);
+
+typedef fmi2Status fmi2SetRealTYPE(fmi2Component c, const fmi2ValueReference vr[],
+                                   size_t nvr, const fmi2Real value[]);
+typedef fmi2Status fmi2SetIntegerTYPE(fmi2Component c, const fmi2ValueReference vr[],
+                                      size_t nvr, const fmi2Integer value[]);
+typedef fmi2Status fmi2SetBooleanTYPE(fmi2Component c, const fmi2ValueReference vr[],
+                                      size_t nvr, const fmi2Boolean value[]);
+typedef fmi2Status fmi2SetStringTYPE(fmi2Component c, const fmi2ValueReference vr[],
+                                     size_t nvr, const fmi2String value[]);
+
+/* FMU state: save, restore, serialize */
+typedef fmi2Status fmi2GetFMUstateTYPE(fmi2Component c, fmi2FMUstate *FMUstate);
+typedef fmi2Status fmi2SetFMUstateTYPE(fmi2Component c, fmi2FMUstate FMUstate);
+typedef fmi2Status fmi2FreeFMUstateTYPE(fmi2Component c, fmi2FMUstate *FMUstate);
+typedef fmi2Status fmi2SerializedFMUstateSizeTYPE(fmi2Component c, fmi2FMUstate FMUstate,
+                                                  size_t *size);
+typedef fmi2Status fmi2SerializeFMUstateTYPE(fmi2Component c, fmi2FMUstate FMUstate,
+                                             fmi2Byte serializedState[], size_t size);
+typedef fmi2Status fmi2DeSerializeFMUstateTYPE(fmi2Component c,
+                                               const fmi2Byte serializedState[],
+                                               size_t size, fmi2FMUstate *FMUstate);
+
+/* Partial derivatives */
+typedef fmi2Status fmi2GetDirectionalDerivativeTYPE(fmi2Component c,
+                                                    const fmi2ValueReference vUnknown_ref[],
+                                                    size_t nUnknown,
+                                                    const fmi2ValueReference vKnown_ref[],
+                                                    size_t nKnown,
+                                                    const fmi2Real dvKnown[],
+                                                    fmi2Real dvUnknown[]);
+
+/* ------------------------------------------------------------------------
+ * Function types for Model Exchange only
+ * --------------------------------------------------------------------- */
+
+typedef fmi2Status fmi2EnterEventModeTYPE(fmi2Component c);
+typedef fmi2Status fmi2NewDiscreteStatesTYPE(fmi2Component c, fmi2EventInfo *fmi2eventInfo);
+typedef fmi2Status fmi2EnterContinuousTimeModeTYPE(fmi2Component c);
+typedef fmi2Status fmi2CompletedIntegratorStepTYPE(fmi2Component c,
+                                                   fmi2Boolean noSetFMUStatePriorToCurrentPoint,
+                                                   fmi2Boolean *enterEventMode,
+                                                   fmi2Boolean *terminateSimulation);
+typedef fmi2Status fmi2SetTimeTYPE(fmi2Component c, fmi2Real time);
+typedef fmi2Status fmi2SetContinuousStatesTYPE(fmi2Component c, const fmi2Real x[], size_t nx);
+typedef fmi2Status fmi2GetDerivativesTYPE(fmi2Component c, fmi2Real derivatives[], size_t nx);
+typedef fmi2Status fmi2GetEventIndicatorsTYPE(fmi2Component c, fmi2Real eventIndicators[],
+                                              size_t ni);
+typedef fmi2Status fmi2GetContinuousStatesTYPE(fmi2Component c, fmi2Real x[], size_t nx);
+typedef fmi2Status fmi2GetNominalsOfContinuousStatesTYPE(fmi2Component c, fmi2Real x_nominal[],
+                                                         size_t nx);
+
+/* ------------------------------------------------------------------------
+ * Function types for Co-Simulation only
+ * --------------------------------------------------------------------- */
+
+/* Input derivatives / output derivatives of order `order[i]` */
+typedef fmi2Status fmi2SetRealInputDerivativesTYPE(fmi2Component c,
+                                                   const fmi2ValueReference vr[], size_t nvr,
+                                                   const fmi2Integer order[],
+                                                   const fmi2Real value[]);
+typedef fmi2Status fmi2GetRealOutputDerivativesTYPE(fmi2Component c,
+                                                    const fmi2ValueReference vr[], size_t nvr,
+                                                    const fmi2Integer order[],
+                                                    fmi2Real value[]);
+
+/* Stepping */
+typedef fmi2Status fmi2DoStepTYPE(fmi2Component c,
+                                  fmi2Real currentCommunicationPoint,
+                                  fmi2Real communicationStepSize,
+                                  fmi2Boolean noSetFMUStatePriorToCurrentCommunicationPoint);
+typedef fmi2Status fmi2CancelStepTYPE(fmi2Component c);
+
+/* Status inquiry */
+typedef fmi2Status fmi2GetStatusTYPE(fmi2Component c, const fmi2StatusKind s,
+                                     fmi2Status *value);
+typedef fmi2Status fmi2GetRealStatusTYPE(fmi2Component c, const fmi2StatusKind s,
+                                         fmi2Real *value);
+typedef fmi2Status fmi2GetIntegerStatusTYPE(fmi2Component c, const fmi2StatusKind s,
+                                            fmi2Integer *value);
+typedef fmi2Status fmi2GetBooleanStatusTYPE(fmi2Component c, const fmi2StatusKind s,
+                                            fmi2Boolean *value);
+typedef fmi2Status fmi2GetStringStatusTYPE(fmi2Component c, const fmi2StatusKind s,
+                                           fmi2String *value);
+
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#endif /* fmi2FunctionTypes_h */

@@ -1,0 +1,18 @@
+//! FMI 2.0 co-simulation FMUs of a pneumatic-muscle robot wrist.
+//!
+//! The crate is layered like the FMI reference FMUs, and data flows one way:
+//!
+//! * [`fmi2`] — the C boundary: exported functions, the instance and its state machine,
+//!   logging, FMU-state serialisation. It knows variables only by value reference.
+//! * [`models`] — one thin description per FMU (variable declaration + the step that wires
+//!   physics to variables), and the generator of `modelDescription.xml`.
+//! * [`physics`] and [`numerics`] — kinematics, muscle, pneumatics, rigid-body dynamics,
+//!   sensors, and the integrator. Pure Rust, no FMI.
+//!
+//! Equation numbers "SPEC §x" refer to the project specification (summarised in the README and
+//! in each FMU's documentation); "eq. N" refers to the paper the model comes from.
+
+pub mod fmi2;
+pub mod models;
+pub mod numerics;
+pub mod physics;

@@ -1,0 +1,69 @@
+//! The FMUs as thin descriptions: each declares its variables and wires the physics (and, for
+//! the controller FMUs, the control modules) to them. Nothing here knows about the C ABI.
+
+pub mod model_description;
+pub mod parameters;
+pub mod plant;
+pub mod units;
+pub mod variables;
+
+use serde::{de::DeserializeOwned, Serialize};
+use variables::{ModelDeclaration, Values};
+
+/// Where a model reports what an importer should hear about (the FMI layer routes these to
+/// the logger callback under the declared categories).
+pub trait ModelLog {
+    /// Something the user should know: a saturation, a clamped reference, solver trouble.
+    fn warning(&mut self, message: &str);
+    /// A notable event: initialisation done, a floor becoming active, a parameter change.
+    fn event(&mut self, message: &str);
+}
+
+/// A log that drops everything (for tests and native drivers).
+pub struct NoLog;
+
+impl ModelLog for NoLog {
+    fn warning(&mut self, _: &str) {}
+    fn event(&mut self, _: &str) {}
+}
+
+/// What the FMI layer needs from a model. The model keeps its own state (serialisable, so FMU
+/// states can be saved); the variable values live in [`Values`], owned by the instance.
+pub trait CoSimModel: Clone + Serialize + DeserializeOwned + Send + 'static {
+    /// The variable declaration, built once.
+    fn declaration() -> &'static ModelDeclaration;
+
+    /// Builds the model from the parameter and input values at `start_time` and writes the
+    /// calculated parameters and initial outputs. Called on entering and on leaving
+    /// initialisation mode. An error names the offending parameter.
+    fn initialize(
+        values: &mut Values,
+        start_time: f64,
+        log: &mut dyn ModelLog,
+    ) -> Result<Self, String>;
+
+    /// Advances from `t` to `t + h` with the inputs held at their current values, and writes
+    /// the outputs at `t + h`.
+    fn do_step(
+        &mut self,
+        values: &mut Values,
+        t: f64,
+        h: f64,
+        log: &mut dyn ModelLog,
+    ) -> Result<(), String>;
+
+    /// Recomputes the outputs that depend directly on inputs after an input was set.
+    fn inputs_changed(&mut self, values: &mut Values);
+
+    /// Takes over tunable parameters set between steps.
+    fn tunable_parameters_changed(
+        &mut self,
+        values: &mut Values,
+        log: &mut dyn ModelLog,
+    ) -> Result<(), String>;
+}
+
+/// The declarations of every FMU this library exports.
+pub fn all_declarations() -> Vec<&'static ModelDeclaration> {
+    vec![plant::PlantModel::declaration()]
+}

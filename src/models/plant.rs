@@ -1,0 +1,467 @@
+//! `PneumaticRobotPlant`: inputs the three muscle mass flows, outputs the plate's motion, the
+//! muscles' forces and pressures, and the sensor signals (SPEC §2, §3).
+
+use super::parameters::{real, Access, DeclaredParameters, ParamSpec, PHYSICAL_PARAMETERS};
+use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
+use super::{CoSimModel, ModelLog};
+use crate::numerics::dopri5::{Dopri5, Tolerances};
+use crate::physics::kinematics::{sensor_lengths_with_jacobian, Rotation};
+use crate::physics::plant::{derivatives, equilibrium_pressures, outputs, StateVector, STATE_DIM};
+use crate::physics::sensors::{SensorChain, SensorParameters};
+use crate::physics::PlantParameters;
+use serde::{Deserialize, Serialize};
+use std::sync::OnceLock;
+
+/// Settings of the plant FMU that are not physics: initial state and integrator.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlantSetup {
+    pub phi_start: [f64; 2],
+    pub equilibrium_start: bool,
+    pub equilibrium_mean_force: f64,
+    pub p_start: [f64; 3],
+    pub rtol: f64,
+}
+
+impl Default for PlantSetup {
+    fn default() -> Self {
+        Self {
+            phi_start: [0.0; 2],
+            equilibrium_start: true,
+            equilibrium_mean_force: 50.0,
+            p_start: [1e5; 3],
+            rtol: 1e-6,
+        }
+    }
+}
+
+/// Nominal magnitudes of the states; the absolute tolerance of each is `rtol` times this, so
+/// one relative tolerance sets the accuracy of angles, rates and pressures alike.
+const STATE_NOMINAL: StateVector = [0.01, 0.01, 1.0, 1.0, 1e5, 1e5, 1e5];
+
+static SENSOR_PARAMETERS: &[ParamSpec<SensorParameters>] = &[
+    real!("noise.sigma_X", "m", "Standard deviation of the white Gaussian potentiometer noise", |s| s.sigma_x),
+    real!("noise.sigma_p", "Pa", "Standard deviation of the white Gaussian pressure-sensor noise", |s| s.sigma_p),
+    ParamSpec {
+        name: "noise.seed",
+        unit: "",
+        description: "Seed of the sensor-noise generator (same seed, same noise sequence)",
+        tunable: false,
+        access: Access::Integer { get: |s| s.seed as i32, set: |s, v| s.seed = v as u32 as u64 },
+    },
+    ParamSpec {
+        name: "noise.enabled",
+        unit: "",
+        description: "Add sensor noise (false: the *_meas outputs are the exact delayed samples)",
+        tunable: false,
+        access: Access::Boolean(|s| &mut s.noise_enabled),
+    },
+    real!("sensor.Ts", "s", "Sensor sampling period: samples at t_k = k Ts, independent of the communication step", |s| s.sample_period),
+    real!("sensor.delay", "s", "Transport delay of the measured outputs (0 allowed): *_meas at t is the sample of the latest t_k <= t - delay", |s| s.delay),
+];
+
+static SETUP_PARAMETERS: &[ParamSpec<PlantSetup>] = &[
+    real!("phi_start[1]", "rad", "Initial angle phi1 (rotation about the base x axis)", |s| s.phi_start[0]),
+    real!("phi_start[2]", "rad", "Initial angle phi2 (rotation about the rotated y axis)", |s| s.phi_start[1]),
+    ParamSpec {
+        name: "init.equilibrium",
+        unit: "",
+        description: "Start at the pressures that hold phi_start at rest with mean force init.F_mean (false: start at p_start)",
+        tunable: false,
+        access: Access::Boolean(|s| &mut s.equilibrium_start),
+    },
+    real!("init.F_mean", "N", "Mean muscle force of the equilibrium start", |s| s.equilibrium_mean_force),
+    real!("p_start[1]", "Pa", "Initial absolute pressure of muscle 1 when init.equilibrium = false", |s| s.p_start[0]),
+    real!("p_start[2]", "Pa", "Initial absolute pressure of muscle 2 when init.equilibrium = false", |s| s.p_start[1]),
+    real!("p_start[3]", "Pa", "Initial absolute pressure of muscle 3 when init.equilibrium = false", |s| s.p_start[2]),
+    real!("solver.rtol", "", "Relative error tolerance of the Dormand-Prince 5(4) integrator inside fmi2DoStep (absolute tolerances: rtol x 0.01 rad, 1 rad/s, 1e5 Pa)", |s| s.rtol),
+];
+
+/// Value references of the plant's variables.
+pub struct PlantVariables {
+    pub time: ValueReference,
+    pub mdot: [ValueReference; 3],
+    pub phi: [ValueReference; 2],
+    pub omega: [ValueReference; 2],
+    pub force: [ValueReference; 3],
+    pub pressure: [ValueReference; 3],
+    pub contraction: [ValueReference; 3],
+    pub dx10: ValueReference,
+    pub dx11: ValueReference,
+    pub dx10_meas: ValueReference,
+    pub dx11_meas: ValueReference,
+    pub p_meas: [ValueReference; 3],
+    pub tau: [ValueReference; 2],
+    pub tau_f: [ValueReference; 2],
+    pub mdot_eff: [ValueReference; 3],
+    pub joint_height: ValueReference,
+    pub physical: DeclaredParameters<PlantParameters>,
+    pub sensors: DeclaredParameters<SensorParameters>,
+    pub setup: DeclaredParameters<PlantSetup>,
+}
+
+/// Declares the plant's inputs, outputs and `plant.*` parameters into `b`. The closed-loop FMU
+/// reuses this with the controller's variables added.
+pub fn declare_plant(b: &mut DeclarationBuilder) -> PlantVariables {
+    let time = b.time();
+    let mdot = b.real_inputs::<3>("mdot", 0.0, "kg/s", "Commanded mass flow into muscle {i} (positive: filling); limited by the valve and supply, see mdot_eff");
+    let phi = b.real_outputs::<2>(
+        "phi",
+        "rad",
+        "Joint angle phi{i} of the top plate (true plant state)",
+    );
+    let omega = b.real_outputs::<2>(
+        "omega",
+        "rad/s",
+        "Joint angular velocity dphi{i}/dt (true plant state)",
+    );
+    let force = b.real_outputs::<3>("F", "N", "Force of muscle {i} by its characteristic f1(dl)(p - p_atm) - f2(dl); negative means slack (the plate then feels 0)");
+    let pressure = b.real_outputs::<3>("p", "Pa", "Absolute air pressure in muscle {i}");
+    let contraction = b.real_outputs::<3>(
+        "dl",
+        "m",
+        "Contraction of muscle {i}: nominal length L0 minus current muscle length",
+    );
+    let dx10 = b.real_output(
+        "dX10",
+        "m",
+        "True length change of potentiometer X10 from its length at phi = 0 (mostly phi1)",
+    );
+    let dx11 = b.real_output(
+        "dX11",
+        "m",
+        "True length change of potentiometer X11 from its length at phi = 0 (mostly phi2)",
+    );
+    let dx10_meas = b.real_output(
+        "dX10_meas",
+        "m",
+        "Measured dX10: sampled every sensor.Ts, with noise and transport delay",
+    );
+    let dx11_meas = b.real_output(
+        "dX11_meas",
+        "m",
+        "Measured dX11: sampled every sensor.Ts, with noise and transport delay",
+    );
+    let p_meas = b.real_outputs::<3>(
+        "p_meas",
+        "Pa",
+        "Measured absolute pressure of muscle {i}: sampled, with noise and delay",
+    );
+    let tau = b.real_outputs::<2>(
+        "tau",
+        "N.m",
+        "Generalised muscle torque on joint axis {i} (virtual work of the muscle tensions)",
+    );
+    let tau_f = b.real_outputs::<2>(
+        "tau_f",
+        "N.m",
+        "True friction torque on joint axis {i}, b omega + tau_R tanh(omega/eps)",
+    );
+    let mdot_eff = b.real_outputs::<3>(
+        "mdot_eff",
+        "kg/s",
+        "Mass flow actually entering muscle {i} after the valve and supply-pressure limits",
+    );
+    for i in 0..3 {
+        b.depends_on(mdot_eff[i], mdot[i]);
+    }
+    let physical = DeclaredParameters::declare(
+        b,
+        "plant.",
+        PHYSICAL_PARAMETERS,
+        &PlantParameters::default(),
+    );
+    let joint_height = b.calculated_parameter(
+        "plant.h",
+        "m",
+        "Height of the joint centre above the base, L0 (1 - kappa0) + l_c",
+    );
+    let sensors =
+        DeclaredParameters::declare(b, "plant.", SENSOR_PARAMETERS, &SensorParameters::default());
+    let setup = DeclaredParameters::declare(b, "plant.", SETUP_PARAMETERS, &PlantSetup::default());
+    PlantVariables {
+        time,
+        mdot,
+        phi,
+        omega,
+        force,
+        pressure,
+        contraction,
+        dx10,
+        dx11,
+        dx10_meas,
+        dx11_meas,
+        p_meas,
+        tau,
+        tau_f,
+        mdot_eff,
+        joint_height,
+        physical,
+        sensors,
+        setup,
+    }
+}
+
+fn plant_declaration() -> &'static (ModelDeclaration, PlantVariables) {
+    static DECLARATION: OnceLock<(ModelDeclaration, PlantVariables)> = OnceLock::new();
+    DECLARATION.get_or_init(|| {
+        let mut b = DeclarationBuilder::new();
+        let vars = declare_plant(&mut b);
+        let info = ModelInfo {
+            model_identifier: "PneumaticRobotPlant",
+            model_name: "PneumaticRobotPlant",
+            description: "Hand axis of a pneumatic robot: a top plate on a universal joint driven by three pneumatic muscles (inputs: muscle mass flows), with two potentiometers and three pressure sensors",
+            stop_time: 5.0,
+            step_size: 1e-3,
+            tolerance: 1e-6,
+        };
+        (b.finish(info), vars)
+    })
+}
+
+/// The plant's value references.
+pub fn plant_variables() -> &'static PlantVariables {
+    &plant_declaration().1
+}
+
+/// The simulated plant: parameters, continuous state, integrator and sensors.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct PlantSimulation {
+    pub params: PlantParameters,
+    pub setup: PlantSetup,
+    pub time: f64,
+    pub state: StateVector,
+    pub solver: Dopri5<STATE_DIM>,
+    pub sensors: SensorChain,
+    /// Potentiometer lengths at phi = 0, the zero of `dX`.
+    sensor_zero: [f64; 2],
+}
+
+impl PlantSimulation {
+    /// A plant at `start_time` in the initial state of SPEC §3.5.
+    pub fn new(
+        params: PlantParameters,
+        sensor_params: SensorParameters,
+        setup: PlantSetup,
+        start_time: f64,
+    ) -> Result<Self, String> {
+        params.validate()?;
+        sensor_params.validate()?;
+        if !(setup.rtol.is_finite() && setup.rtol > 0.0 && setup.rtol < 1.0) {
+            return Err(format!(
+                "plant.solver.rtol = {} must lie in (0, 1)",
+                setup.rtol
+            ));
+        }
+        if setup
+            .phi_start
+            .iter()
+            .any(|p| !p.is_finite() || p.abs() > params.stop.phi_stop)
+        {
+            return Err(format!(
+                "plant.phi_start = {:?} must lie within the end stops ±{}",
+                setup.phi_start, params.stop.phi_stop
+            ));
+        }
+        let pressures = if setup.equilibrium_start {
+            if !(setup.equilibrium_mean_force.is_finite() && setup.equilibrium_mean_force > 0.0) {
+                return Err(format!(
+                    "plant.init.F_mean = {} must be positive",
+                    setup.equilibrium_mean_force
+                ));
+            }
+            equilibrium_pressures(&params, setup.phi_start, setup.equilibrium_mean_force)?
+        } else {
+            if setup.p_start.iter().any(|p| !p.is_finite() || *p <= 0.0) {
+                return Err(format!(
+                    "plant.p_start = {:?} must be positive absolute pressures",
+                    setup.p_start
+                ));
+            }
+            setup.p_start
+        };
+        let state = [
+            setup.phi_start[0],
+            setup.phi_start[1],
+            0.0,
+            0.0,
+            pressures[0],
+            pressures[1],
+            pressures[2],
+        ];
+        let tolerances = Tolerances {
+            rtol: setup.rtol,
+            atol: STATE_NOMINAL.map(|n| n * setup.rtol),
+        };
+        let (sensor_zero, _) =
+            sensor_lengths_with_jacobian(&params.geometry, &Rotation::new([0.0, 0.0]));
+        let mut plant = Self {
+            sensors: SensorChain::new(sensor_params, start_time),
+            params,
+            setup,
+            time: start_time,
+            state,
+            solver: Dopri5::new(tolerances),
+            sensor_zero,
+        };
+        if (plant.sensors.next_sample_time() - start_time).abs() <= plant.sensors.time_tolerance() {
+            plant.sample(&state);
+        } else {
+            plant.sensors.seed_initial_reading(
+                start_time,
+                plant.true_sensor_values(&state),
+                [state[4], state[5], state[6]],
+            );
+        }
+        Ok(plant)
+    }
+
+    fn true_sensor_values(&self, x: &StateVector) -> [f64; 2] {
+        sensor_changes(&self.params, &self.sensor_zero, x)
+    }
+
+    fn sample(&mut self, x: &StateVector) {
+        let dx = self.true_sensor_values(x);
+        self.sensors.take_sample(dx, [x[4], x[5], x[6]]);
+    }
+
+    /// Integrates from the current time to `t_end` with the flows `mdot` held constant,
+    /// sampling the sensors at every `t_k` passed on the way.
+    pub fn advance(&mut self, t_end: f64, mdot: [f64; 3]) -> Result<(), String> {
+        let Self {
+            params,
+            solver,
+            sensors,
+            state,
+            sensor_zero,
+            ..
+        } = self;
+        let tol = sensors.time_tolerance();
+        solver
+            .integrate(
+                self.time,
+                t_end,
+                state,
+                |_, x| derivatives(params, x, &mdot),
+                |step| {
+                    while sensors.next_sample_time() <= step.t1 + tol {
+                        let t_k = sensors.next_sample_time();
+                        let x = if t_k >= step.t1 - tol {
+                            *step.x1
+                        } else {
+                            step.interpolate(t_k)
+                        };
+                        sensors.take_sample(
+                            sensor_changes(params, sensor_zero, &x),
+                            [x[4], x[5], x[6]],
+                        );
+                    }
+                },
+            )
+            .map_err(|e| format!("plant integration failed: {e}"))?;
+        self.time = t_end;
+        Ok(())
+    }
+}
+
+fn sensor_changes(params: &PlantParameters, zero: &[f64; 2], x: &StateVector) -> [f64; 2] {
+    let (lengths, _) = sensor_lengths_with_jacobian(&params.geometry, &Rotation::new([x[0], x[1]]));
+    [lengths[0] - zero[0], lengths[1] - zero[1]]
+}
+
+/// The plant FMU's model.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct PlantModel {
+    pub plant: PlantSimulation,
+}
+
+impl PlantModel {
+    fn write_outputs(&self, values: &mut Values) {
+        let v = plant_variables();
+        let plant = &self.plant;
+        let x = &plant.state;
+        let mdot = values.reals(&v.mdot);
+        let out = outputs(&plant.params, x, &mdot);
+        values.set_real(v.time, plant.time);
+        values.set_reals(&v.phi, &[x[0], x[1]]);
+        values.set_reals(&v.omega, &[x[2], x[3]]);
+        values.set_reals(&v.force, &out.force);
+        values.set_reals(&v.pressure, &[x[4], x[5], x[6]]);
+        values.set_reals(&v.contraction, &out.kinematics.contraction);
+        let dx = plant.true_sensor_values(x);
+        values.set_real(v.dx10, dx[0]);
+        values.set_real(v.dx11, dx[1]);
+        let measured = plant.sensors.measured(plant.time);
+        values.set_real(v.dx10_meas, measured.dx[0]);
+        values.set_real(v.dx11_meas, measured.dx[1]);
+        values.set_reals(&v.p_meas, &measured.p);
+        values.set_reals(&v.tau, &out.muscle_torque);
+        values.set_reals(&v.tau_f, &out.friction_torque);
+        values.set_reals(&v.mdot_eff, &out.mdot_effective);
+        values.set_real(v.joint_height, plant.params.geometry.joint_height());
+    }
+}
+
+/// Reads the plant's parameter values into their structs.
+pub fn read_plant_parameters(
+    values: &Values,
+    v: &PlantVariables,
+) -> (PlantParameters, SensorParameters, PlantSetup) {
+    let mut params = PlantParameters::default();
+    v.physical.read_into(values, &mut params);
+    let mut sensors = SensorParameters::default();
+    v.sensors.read_into(values, &mut sensors);
+    let mut setup = PlantSetup::default();
+    v.setup.read_into(values, &mut setup);
+    (params, sensors, setup)
+}
+
+impl CoSimModel for PlantModel {
+    fn declaration() -> &'static ModelDeclaration {
+        &plant_declaration().0
+    }
+
+    fn initialize(
+        values: &mut Values,
+        start_time: f64,
+        _log: &mut dyn ModelLog,
+    ) -> Result<Self, String> {
+        let (params, sensors, setup) = read_plant_parameters(values, plant_variables());
+        let model = Self {
+            plant: PlantSimulation::new(params, sensors, setup, start_time)?,
+        };
+        model.write_outputs(values);
+        Ok(model)
+    }
+
+    fn do_step(
+        &mut self,
+        values: &mut Values,
+        t: f64,
+        h: f64,
+        _log: &mut dyn ModelLog,
+    ) -> Result<(), String> {
+        // The FMI layer has checked that `t` agrees with the instance's time up to rounding;
+        // adopting the master's value keeps the two from drifting apart.
+        self.plant.time = t;
+        let mdot = values.reals(&plant_variables().mdot);
+        self.plant.advance(t + h, mdot)?;
+        self.write_outputs(values);
+        Ok(())
+    }
+
+    fn inputs_changed(&mut self, values: &mut Values) {
+        self.write_outputs(values);
+    }
+
+    fn tunable_parameters_changed(
+        &mut self,
+        values: &mut Values,
+        _log: &mut dyn ModelLog,
+    ) -> Result<(), String> {
+        let (params, _, _) = read_plant_parameters(values, plant_variables());
+        params.validate()?;
+        self.plant.params = params;
+        self.write_outputs(values);
+        Ok(())
+    }
+}

@@ -1,0 +1,465 @@
+//! The variable declaration: each FMU declares its variables once, here, in Rust. The model
+//! description, the value store, the README's tables and the checks of the FMI layer are all
+//! derived from it.
+
+/// FMI value reference. In this crate a variable's value reference is its index in the
+/// declaration, unique across types.
+pub type ValueReference = u32;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum VarType {
+    Real,
+    Integer,
+    Boolean,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+    Independent,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+impl Causality {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Parameter => "parameter",
+            Self::CalculatedParameter => "calculatedParameter",
+            Self::Input => "input",
+            Self::Output => "output",
+            Self::Local => "local",
+            Self::Independent => "independent",
+        }
+    }
+}
+
+impl Variability {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Constant => "constant",
+            Self::Fixed => "fixed",
+            Self::Tunable => "tunable",
+            Self::Discrete => "discrete",
+            Self::Continuous => "continuous",
+        }
+    }
+}
+
+impl Initial {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Exact => "exact",
+            Self::Approx => "approx",
+            Self::Calculated => "calculated",
+        }
+    }
+}
+
+impl VarType {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Real => "Real",
+            Self::Integer => "Integer",
+            Self::Boolean => "Boolean",
+        }
+    }
+}
+
+/// One scalar variable.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variable {
+    pub name: String,
+    pub value_reference: ValueReference,
+    pub var_type: VarType,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Option<Initial>,
+    /// Start value (Integer and Boolean values are stored as exact small reals).
+    pub start: Option<f64>,
+    pub unit: Option<&'static str>,
+    pub display_unit: Option<&'static str>,
+    pub description: String,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    /// For outputs: the inputs it depends on directly within a communication step
+    /// (`ModelStructure/Outputs/Unknown/@dependencies`).
+    pub direct_dependencies: Vec<ValueReference>,
+}
+
+/// Everything the model description says about an FMU besides its variables.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelInfo {
+    pub model_identifier: &'static str,
+    pub model_name: &'static str,
+    pub description: &'static str,
+    pub stop_time: f64,
+    pub step_size: f64,
+    pub tolerance: f64,
+}
+
+/// Log categories every FMU declares; the FMI layer filters messages by them.
+pub const LOG_CATEGORIES: [(&str, &str); 4] = [
+    ("logStatusError", "Errors: calls the FMU refused, and why"),
+    (
+        "logStatusWarning",
+        "Warnings: saturations, clamped references, solver trouble",
+    ),
+    (
+        "logEvents",
+        "Events: initialisation, floors becoming active, parameter changes",
+    ),
+    ("logCalls", "Every FMI function call (verbose)"),
+];
+
+/// A complete declaration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelDeclaration {
+    pub info: ModelInfo,
+    pub variables: Vec<Variable>,
+}
+
+impl ModelDeclaration {
+    pub fn variable(&self, vr: ValueReference) -> Option<&Variable> {
+        self.variables.get(vr as usize)
+    }
+
+    pub fn by_name(&self, name: &str) -> Option<&Variable> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+
+    /// Start values of every variable, indexed by value reference (0 where none).
+    pub fn start_values(&self) -> Vec<f64> {
+        self.variables
+            .iter()
+            .map(|v| v.start.unwrap_or(0.0))
+            .collect()
+    }
+}
+
+/// Builds a declaration, handing out value references in order.
+#[derive(Default)]
+pub struct DeclarationBuilder {
+    variables: Vec<Variable>,
+}
+
+/// Expands `{i}` in a description to the 1-based element index.
+fn element_description(description: &str, i: usize) -> String {
+    description.replace("{i}", &i.to_string())
+}
+
+impl DeclarationBuilder {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn push(
+        &mut self,
+        name: String,
+        var_type: VarType,
+        causality: Causality,
+        variability: Variability,
+        initial: Option<Initial>,
+        start: Option<f64>,
+        unit: &'static str,
+        description: String,
+    ) -> ValueReference {
+        assert!(
+            !self.variables.iter().any(|v| v.name == name),
+            "variable {name} declared twice"
+        );
+        let vr = self.variables.len() as ValueReference;
+        let (unit, display_unit) = if var_type == VarType::Real && !unit.is_empty() {
+            (Some(unit), super::units::display_unit_for(unit))
+        } else {
+            (None, None)
+        };
+        self.variables.push(Variable {
+            name,
+            value_reference: vr,
+            var_type,
+            causality,
+            variability,
+            initial,
+            start,
+            unit,
+            display_unit,
+            description,
+            min: None,
+            max: None,
+            direct_dependencies: Vec::new(),
+        });
+        vr
+    }
+
+    /// The independent variable `time`.
+    pub fn time(&mut self) -> ValueReference {
+        self.push(
+            "time".into(),
+            VarType::Real,
+            Causality::Independent,
+            Variability::Continuous,
+            None,
+            None,
+            "s",
+            "Simulation time".into(),
+        )
+    }
+
+    /// A Real parameter with start value; `tunable` ones may change between communication steps.
+    pub fn real_parameter(
+        &mut self,
+        name: &str,
+        start: f64,
+        unit: &'static str,
+        description: &str,
+        tunable: bool,
+    ) -> ValueReference {
+        let variability = if tunable {
+            Variability::Tunable
+        } else {
+            Variability::Fixed
+        };
+        self.push(
+            name.into(),
+            VarType::Real,
+            Causality::Parameter,
+            variability,
+            Some(Initial::Exact),
+            Some(start),
+            unit,
+            description.into(),
+        )
+    }
+
+    pub fn integer_parameter(
+        &mut self,
+        name: &str,
+        start: i32,
+        description: &str,
+        tunable: bool,
+    ) -> ValueReference {
+        let variability = if tunable {
+            Variability::Tunable
+        } else {
+            Variability::Fixed
+        };
+        self.push(
+            name.into(),
+            VarType::Integer,
+            Causality::Parameter,
+            variability,
+            Some(Initial::Exact),
+            Some(start as f64),
+            "",
+            description.into(),
+        )
+    }
+
+    pub fn boolean_parameter(
+        &mut self,
+        name: &str,
+        start: bool,
+        description: &str,
+        tunable: bool,
+    ) -> ValueReference {
+        let variability = if tunable {
+            Variability::Tunable
+        } else {
+            Variability::Fixed
+        };
+        let start = if start { 1.0 } else { 0.0 };
+        self.push(
+            name.into(),
+            VarType::Boolean,
+            Causality::Parameter,
+            variability,
+            Some(Initial::Exact),
+            Some(start),
+            "",
+            description.into(),
+        )
+    }
+
+    /// A parameter computed by the FMU from other parameters.
+    pub fn calculated_parameter(
+        &mut self,
+        name: &str,
+        unit: &'static str,
+        description: &str,
+    ) -> ValueReference {
+        self.push(
+            name.into(),
+            VarType::Real,
+            Causality::CalculatedParameter,
+            Variability::Fixed,
+            Some(Initial::Calculated),
+            None,
+            unit,
+            description.into(),
+        )
+    }
+
+    /// Continuous Real inputs `name[1..N]` (or `name` when `N == 1` and `scalar`).
+    pub fn real_inputs<const N: usize>(
+        &mut self,
+        name: &str,
+        start: f64,
+        unit: &'static str,
+        description: &str,
+    ) -> [ValueReference; N] {
+        std::array::from_fn(|k| {
+            self.push(
+                format!("{name}[{}]", k + 1),
+                VarType::Real,
+                Causality::Input,
+                Variability::Continuous,
+                None,
+                Some(start),
+                unit,
+                element_description(description, k + 1),
+            )
+        })
+    }
+
+    /// A continuous Real output.
+    pub fn real_output(
+        &mut self,
+        name: &str,
+        unit: &'static str,
+        description: &str,
+    ) -> ValueReference {
+        self.push(
+            name.into(),
+            VarType::Real,
+            Causality::Output,
+            Variability::Continuous,
+            Some(Initial::Calculated),
+            None,
+            unit,
+            description.into(),
+        )
+    }
+
+    /// Continuous Real outputs `name[1..N]`; `{i}` in the description becomes the index.
+    pub fn real_outputs<const N: usize>(
+        &mut self,
+        name: &str,
+        unit: &'static str,
+        description: &str,
+    ) -> [ValueReference; N] {
+        std::array::from_fn(|k| {
+            self.real_output(
+                &format!("{name}[{}]", k + 1),
+                unit,
+                &element_description(description, k + 1),
+            )
+        })
+    }
+
+    /// Declares that output `output` depends directly (within a step) on input `input`.
+    pub fn depends_on(&mut self, output: ValueReference, input: ValueReference) {
+        self.variables[output as usize]
+            .direct_dependencies
+            .push(input);
+    }
+
+    /// Sets the admissible range of a variable (written as `min`/`max`).
+    pub fn range(&mut self, vr: ValueReference, min: Option<f64>, max: Option<f64>) {
+        let v = &mut self.variables[vr as usize];
+        v.min = min;
+        v.max = max;
+    }
+
+    pub fn finish(self, info: ModelInfo) -> ModelDeclaration {
+        ModelDeclaration {
+            info,
+            variables: self.variables,
+        }
+    }
+}
+
+/// Values of all variables of an instance, indexed by value reference.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Values {
+    values: Vec<f64>,
+}
+
+impl Values {
+    pub fn from_declaration(decl: &ModelDeclaration) -> Self {
+        Self {
+            values: decl.start_values(),
+        }
+    }
+
+    #[inline]
+    pub fn real(&self, vr: ValueReference) -> f64 {
+        self.values[vr as usize]
+    }
+
+    #[inline]
+    pub fn set_real(&mut self, vr: ValueReference, v: f64) {
+        self.values[vr as usize] = v;
+    }
+
+    #[inline]
+    pub fn integer(&self, vr: ValueReference) -> i32 {
+        self.values[vr as usize] as i32
+    }
+
+    #[inline]
+    pub fn set_integer(&mut self, vr: ValueReference, v: i32) {
+        self.values[vr as usize] = v as f64;
+    }
+
+    #[inline]
+    pub fn boolean(&self, vr: ValueReference) -> bool {
+        self.values[vr as usize] != 0.0
+    }
+
+    #[inline]
+    pub fn set_boolean(&mut self, vr: ValueReference, v: bool) {
+        self.values[vr as usize] = if v { 1.0 } else { 0.0 };
+    }
+
+    /// Real values `vrs` as an array.
+    #[inline]
+    pub fn reals<const N: usize>(&self, vrs: &[ValueReference; N]) -> [f64; N] {
+        vrs.map(|vr| self.real(vr))
+    }
+
+    /// Writes an array of values to `vrs`.
+    #[inline]
+    pub fn set_reals<const N: usize>(&mut self, vrs: &[ValueReference; N], v: &[f64; N]) {
+        for (vr, x) in vrs.iter().zip(v) {
+            self.set_real(*vr, *x);
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+}

@@ -1,0 +1,3 @@
+//! Numerical integration, independent of the model and of FMI.
+
+pub mod dopri5;

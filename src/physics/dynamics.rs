@@ -1,0 +1,112 @@
+//! Rigid-body dynamics of the top plate on the universal joint (SPEC §3.4).
+
+use super::params::{Body, EndStop, Friction};
+
+/// Friction torque per axis, `tau_f = b omega + tau_R tanh(omega/eps)` (eq. 39).
+#[inline]
+pub fn friction_torque(f: &Friction, omega: f64) -> f64 {
+    f.viscous * omega + f.coulomb * (omega / f.eps).tanh()
+}
+
+/// Generalised gravity torques of the centre of mass above the joint: it tips the plate away
+/// from upright, `(m g d_c sin phi1 cos phi2, m g d_c cos phi1 sin phi2)`.
+#[inline]
+pub fn gravity_torque(body: &Body, phi: [f64; 2]) -> [f64; 2] {
+    let (s1, c1) = phi[0].sin_cos();
+    let (s2, c2) = phi[1].sin_cos();
+    let w = body.mass * body.g * body.com_height;
+    [w * s1 * c2, w * c1 * s2]
+}
+
+/// End-stop torque: a spring–damper acting on the excess beyond `±phi_stop`, zero inside.
+#[inline]
+pub fn end_stop_torque(stop: &EndStop, phi: f64, omega: f64) -> f64 {
+    let excess = if phi > stop.phi_stop {
+        phi - stop.phi_stop
+    } else if phi < -stop.phi_stop {
+        phi + stop.phi_stop
+    } else {
+        return 0.0;
+    };
+    -stop.stiffness * excess - stop.damping * omega
+}
+
+/// Angular accelerations from the generalised forces `q` (muscle torque minus friction plus
+/// gravity and end stops) by the Lagrange equations of SPEC §3.4:
+/// `(I1 cos²phi2 + I3 sin²phi2) phi1'' + 2 (I3 − I1) sin phi2 cos phi2 phi1' phi2' = Q1`,
+/// `I2 phi2'' − (I3 − I1) sin phi2 cos phi2 phi1'² = Q2`.
+#[inline]
+pub fn accelerations(body: &Body, phi: [f64; 2], omega: [f64; 2], q: [f64; 2]) -> [f64; 2] {
+    let [i1, i2, i3] = body.inertia;
+    let (s2, c2) = phi[1].sin_cos();
+    let m11 = i1 * c2 * c2 + i3 * s2 * s2;
+    let coupling = (i3 - i1) * s2 * c2;
+    [
+        (q[0] - 2.0 * coupling * omega[0] * omega[1]) / m11,
+        (q[1] + coupling * omega[0] * omega[0]) / i2,
+    ]
+}
+
+/// Kinetic energy `½(I1 phi1'² cos²phi2 + I2 phi2'² + I3 phi1'² sin²phi2)` from the body-frame
+/// angular velocity `(phi1' cos phi2, phi2', phi1' sin phi2)`; used to check the equations.
+pub fn kinetic_energy(body: &Body, phi: [f64; 2], omega: [f64; 2]) -> f64 {
+    let [i1, i2, i3] = body.inertia;
+    let (s2, c2) = phi[1].sin_cos();
+    0.5 * (i1 * (omega[0] * c2).powi(2) + i2 * omega[1].powi(2) + i3 * (omega[0] * s2).powi(2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::numerics::dopri5::{Dopri5, Tolerances};
+
+    #[test]
+    fn free_rotation_conserves_kinetic_energy() {
+        // No torques: the Lagrange equations must conserve ½ωᵀIω (an independent invariant).
+        let body = Body {
+            inertia: [5e-4, 6e-4, 9e-4],
+            ..Default::default()
+        };
+        let mut x = [0.1, -0.2, 3.0, -2.0];
+        let e0 = kinetic_energy(&body, [x[0], x[1]], [x[2], x[3]]);
+        let mut solver = Dopri5::new(Tolerances {
+            rtol: 1e-10,
+            atol: [1e-12; 4],
+        });
+        solver
+            .integrate(
+                0.0,
+                0.5,
+                &mut x,
+                |_, x| {
+                    let a = accelerations(&body, [x[0], x[1]], [x[2], x[3]], [0.0, 0.0]);
+                    [x[2], x[3], a[0], a[1]]
+                },
+                |_| {},
+            )
+            .unwrap();
+        let e1 = kinetic_energy(&body, [x[0], x[1]], [x[2], x[3]]);
+        assert!(((e1 - e0) / e0).abs() < 1e-8, "{e0} -> {e1}");
+    }
+
+    #[test]
+    fn small_angles_reduce_to_j_phi_ddot_equals_tau() {
+        let body = Body::default();
+        let q = [0.01, -0.02];
+        let a = accelerations(&body, [1e-9, -1e-9], [0.0, 0.0], q);
+        assert!((a[0] - q[0] / body.inertia[0]).abs() < 1e-9 * a[0].abs());
+        assert!((a[1] - q[1] / body.inertia[1]).abs() < 1e-9 * a[1].abs());
+    }
+
+    #[test]
+    fn friction_and_stops() {
+        let f = Friction::default();
+        assert_eq!(friction_torque(&f, 0.0), 0.0);
+        // Far above eps the Coulomb part saturates at tau_R.
+        assert!((friction_torque(&f, 1.0) - (0.1 + 0.0015)).abs() < 1e-12);
+        let stop = EndStop::default();
+        assert_eq!(end_stop_torque(&stop, 0.3, 1.0), 0.0);
+        assert!((end_stop_torque(&stop, 0.36, 0.5) - (-1000.0 * 0.01 - 0.5)).abs() < 1e-9);
+        assert!((end_stop_torque(&stop, -0.36, 0.0) - 10.0).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,272 @@
+//! Kinematics of the universal joint, the muscles and the potentiometers (SPEC §3.1, eqs. 1, 8–11,
+//! 21–26).
+
+use super::params::Geometry;
+use nalgebra::{Matrix3, Vector3};
+
+/// Rotation of system 3 relative to system 1 and its partial derivatives with respect to
+/// `phi1` and `phi2`: `R = Rx(phi1)·Ry(phi2)` (eq. 1).
+#[derive(Clone, Copy, Debug)]
+pub struct Rotation {
+    pub r: Matrix3<f64>,
+    pub dr_dphi1: Matrix3<f64>,
+    pub dr_dphi2: Matrix3<f64>,
+}
+
+impl Rotation {
+    pub fn new(phi: [f64; 2]) -> Self {
+        let (s1, c1) = phi[0].sin_cos();
+        let (s2, c2) = phi[1].sin_cos();
+        #[rustfmt::skip]
+        let r = Matrix3::new(
+            c2,       0.0, s2,
+            s1 * s2,  c1,  -s1 * c2,
+            -c1 * s2, s1,  c1 * c2,
+        );
+        #[rustfmt::skip]
+        let dr_dphi1 = Matrix3::new(
+            0.0,      0.0, 0.0,
+            c1 * s2,  -s1, -c1 * c2,
+            s1 * s2,  c1,  -s1 * c2,
+        );
+        #[rustfmt::skip]
+        let dr_dphi2 = Matrix3::new(
+            -s2,      0.0, c2,
+            s1 * c2,  0.0, s1 * s2,
+            -c1 * c2, 0.0, -c1 * s2,
+        );
+        Self {
+            r,
+            dr_dphi1,
+            dr_dphi2,
+        }
+    }
+}
+
+/// Muscle vectors, lengths and their derivatives at one pose.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MuscleKinematics {
+    /// Base-to-top distance `l_i = |s_i|` including the connector, m (eq. 11).
+    pub length: [f64; 3],
+    /// `∂l_i/∂phi_j`, m/rad: row i, column j.
+    pub dlength_dphi: [[f64; 2]; 3],
+    /// Contraction `dl_i = L0 − (l_i − l_c)`, m.
+    pub contraction: [f64; 3],
+}
+
+impl MuscleKinematics {
+    /// Contraction rate `d(dl_i)/dt = −(∂l_i/∂phi)·omega`.
+    pub fn contraction_rate(&self, omega: [f64; 2]) -> [f64; 3] {
+        std::array::from_fn(|i| {
+            -(self.dlength_dphi[i][0] * omega[0] + self.dlength_dphi[i][1] * omega[1])
+        })
+    }
+
+    /// Generalised muscle torques by virtual work, `tau_j = −Σ_i F_i ∂l_i/∂phi_j` (SPEC §3.4).
+    /// `forces` are the forces acting on the plate (already clipped at zero for slack muscles).
+    pub fn torques(&self, forces: [f64; 3]) -> [f64; 2] {
+        std::array::from_fn(|j| {
+            -(0..3)
+                .map(|i| forces[i] * self.dlength_dphi[i][j])
+                .sum::<f64>()
+        })
+    }
+}
+
+/// Attachment points of muscle i: base `a_i` in system 1 and top `d_i` in system 3.
+pub fn attachment_points(g: &Geometry, i: usize) -> (Vector3<f64>, Vector3<f64>) {
+    let (s, c) = g.gamma[i].sin_cos();
+    let base = Vector3::new(g.r_base * c, g.r_base * s, 0.0);
+    let top = Vector3::new(g.r_top * c, g.r_top * s, g.z_top);
+    (base, top)
+}
+
+/// Joint centre `o = (0, 0, h)` in system 1.
+pub fn joint_centre(g: &Geometry) -> Vector3<f64> {
+    Vector3::new(0.0, 0.0, g.joint_height())
+}
+
+/// Muscle lengths, contractions and the analytic `∂l/∂phi` at pose `phi` (eqs. 8–11).
+pub fn muscles(g: &Geometry, rot: &Rotation) -> MuscleKinematics {
+    let o = joint_centre(g);
+    let mut k = MuscleKinematics::default();
+    for i in 0..3 {
+        let (a, d) = attachment_points(g, i);
+        let s = o + rot.r * d - a;
+        let l = s.norm();
+        k.length[i] = l;
+        // ∂l/∂phi_j = s·(∂R/∂phi_j d) / l
+        k.dlength_dphi[i] = [
+            s.dot(&(rot.dr_dphi1 * d)) / l,
+            s.dot(&(rot.dr_dphi2 * d)) / l,
+        ];
+        k.contraction[i] = g.nominal_length - (l - g.connector_length);
+    }
+    k
+}
+
+/// Potentiometer lengths `X_j = |o + R t_j − b_j|` (eqs. 21–26) and their Jacobian
+/// `∂X_j/∂phi_k` (row j, column k).
+pub fn sensor_lengths_with_jacobian(g: &Geometry, rot: &Rotation) -> ([f64; 2], [[f64; 2]; 2]) {
+    let o = joint_centre(g);
+    let mut x = [0.0; 2];
+    let mut jac = [[0.0; 2]; 2];
+    for j in 0..2 {
+        let t = Vector3::from(g.sensor_top[j]);
+        let b = Vector3::from(g.sensor_base[j]);
+        let v = o + rot.r * t - b;
+        let len = v.norm();
+        x[j] = len;
+        jac[j] = [
+            v.dot(&(rot.dr_dphi1 * t)) / len,
+            v.dot(&(rot.dr_dphi2 * t)) / len,
+        ];
+    }
+    (x, jac)
+}
+
+/// Sensor length changes `dX_j = X_j(phi) − X_j(0)`, as the potentiometers report them.
+pub fn sensor_length_changes(g: &Geometry, phi: [f64; 2]) -> [f64; 2] {
+    let (x, _) = sensor_lengths_with_jacobian(g, &Rotation::new(phi));
+    let (x0, _) = sensor_lengths_with_jacobian(g, &Rotation::new([0.0, 0.0]));
+    [x[0] - x0[0], x[1] - x0[1]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::params::PlantParameters;
+
+    fn rx(a: f64) -> Matrix3<f64> {
+        let (s, c) = a.sin_cos();
+        Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+    }
+    fn ry(b: f64) -> Matrix3<f64> {
+        let (s, c) = b.sin_cos();
+        Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+    }
+
+    #[test]
+    fn rotation_is_rx_times_ry_and_derivatives_match_finite_differences() {
+        let phi = [0.23, -0.17];
+        let rot = Rotation::new(phi);
+        assert!((rot.r - rx(phi[0]) * ry(phi[1])).norm() < 1e-15);
+        let h = 1e-6;
+        let d1 = (rx(phi[0] + h) * ry(phi[1]) - rx(phi[0] - h) * ry(phi[1])) / (2.0 * h);
+        let d2 = (rx(phi[0]) * ry(phi[1] + h) - rx(phi[0]) * ry(phi[1] - h)) / (2.0 * h);
+        assert!((rot.dr_dphi1 - d1).norm() < 1e-9);
+        assert!((rot.dr_dphi2 - d2).norm() < 1e-9);
+    }
+
+    #[test]
+    fn zero_pose_has_pre_contraction() {
+        let g = PlantParameters::default().geometry;
+        let k = muscles(&g, &Rotation::new([0.0, 0.0]));
+        for i in 0..3 {
+            assert!((k.length[i] - 0.2725).abs() < 1e-12);
+            assert!((k.contraction[i] - 0.25 * 0.07).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn analytic_length_derivative_equals_finite_differences() {
+        let g = PlantParameters::default().geometry;
+        let h = 1e-6;
+        for &phi in &[[0.0, 0.0], [0.3, -0.2], [-0.25, 0.28], [0.1, 0.05]] {
+            let k = muscles(&g, &Rotation::new(phi));
+            for j in 0..2 {
+                let mut plus = phi;
+                let mut minus = phi;
+                plus[j] += h;
+                minus[j] -= h;
+                let kp = muscles(&g, &Rotation::new(plus));
+                let km = muscles(&g, &Rotation::new(minus));
+                for i in 0..3 {
+                    let fd = (kp.length[i] - km.length[i]) / (2.0 * h);
+                    assert!(
+                        (k.dlength_dphi[i][j] - fd).abs() < 1e-9,
+                        "muscle {i} axis {j} at {phi:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn virtual_work_torque_equals_moment_projected_on_joint_axes() {
+        // The force on the plate acts at R d_i along −s_i/|s_i|; its moment about the joint centre
+        // is r × F with r = R d_i. The phi1 axis is x1 and the phi2 axis is y2 = Rx(phi1) e_y.
+        let g = PlantParameters::default().geometry;
+        let forces = [120.0, 80.0, 45.0];
+        for &phi in &[[0.0, 0.0], [0.3, -0.2], [-0.12, 0.33]] {
+            let rot = Rotation::new(phi);
+            let k = muscles(&g, &rot);
+            let tau = k.torques(forces);
+            let o = joint_centre(&g);
+            let mut moment = Vector3::zeros();
+            for i in 0..3 {
+                let (a, d) = attachment_points(&g, i);
+                let r = rot.r * d;
+                let s = o + r - a;
+                let f = -forces[i] * s / s.norm();
+                moment += r.cross(&f);
+            }
+            let axis1 = Vector3::x();
+            let axis2 = rx(phi[0]) * Vector3::y();
+            assert!((tau[0] - moment.dot(&axis1)).abs() < 1e-11, "{phi:?}");
+            assert!((tau[1] - moment.dot(&axis2)).abs() < 1e-11, "{phi:?}");
+        }
+    }
+
+    #[test]
+    fn equal_forces_at_zero_pose_give_zero_torque() {
+        let g = PlantParameters::default().geometry;
+        let k = muscles(&g, &Rotation::new([0.0, 0.0]));
+        let tau = k.torques([100.0; 3]);
+        assert!(tau[0].abs() < 1e-12 && tau[1].abs() < 1e-12, "{tau:?}");
+    }
+
+    #[test]
+    fn sensor_change_at_quarter_radian_is_minus_8_66_mm() {
+        let g = PlantParameters::default().geometry;
+        let dx = sensor_length_changes(&g, [0.25, 0.0]);
+        // Independent: |(0, 0.035(1 − cos φ), h − 0.035 sin φ)| − h.
+        let h = 0.2725_f64;
+        let expected = (0.035f64 * (1.0 - 0.25f64.cos())).hypot(h - 0.035 * 0.25f64.sin()) - h;
+        assert!((dx[0] - expected).abs() < 1e-15);
+        assert!((dx[0] + 8.66e-3).abs() < 0.01e-3, "{}", dx[0]);
+        let dx2 = sensor_length_changes(&g, [0.0, 0.25]);
+        assert!((dx2[1] + 8.66e-3).abs() < 0.01e-3, "{}", dx2[1]);
+    }
+
+    #[test]
+    fn sensor_jacobian_matches_finite_differences_and_is_well_conditioned() {
+        let g = PlantParameters::default().geometry;
+        let h = 1e-6;
+        let mut worst_condition: f64 = 0.0;
+        for a in -6..=6 {
+            for b in -6..=6 {
+                let phi = [a as f64 * 0.05, b as f64 * 0.05];
+                let (_, jac) = sensor_lengths_with_jacobian(&g, &Rotation::new(phi));
+                for k in 0..2 {
+                    let mut p = phi;
+                    let mut m = phi;
+                    p[k] += h;
+                    m[k] -= h;
+                    let xp = sensor_length_changes(&g, p);
+                    let xm = sensor_length_changes(&g, m);
+                    for j in 0..2 {
+                        assert!((jac[j][k] - (xp[j] - xm[j]) / (2.0 * h)).abs() < 1e-9);
+                    }
+                }
+                let m = nalgebra::Matrix2::new(jac[0][0], jac[0][1], jac[1][0], jac[1][1]);
+                let sv = m.singular_values();
+                worst_condition = worst_condition.max(sv.max() / sv.min());
+            }
+        }
+        assert!(
+            worst_condition <= 1.12,
+            "condition number {worst_condition}"
+        );
+    }
+}

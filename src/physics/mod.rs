@@ -1,0 +1,13 @@
+//! Physics of the robot hand axis (SPEC §3). Nothing in here knows about FMI: every function
+//! is a pure function of parameters and state.
+
+pub mod dynamics;
+pub mod kinematics;
+pub mod muscle;
+pub mod params;
+pub mod plant;
+pub mod pneumatics;
+pub mod polynomial;
+pub mod sensors;
+
+pub use params::PlantParameters;

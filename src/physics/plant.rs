@@ -1,0 +1,188 @@
+//! The plant's state equations: kinematics, muscles, pneumatics and dynamics put together
+//! (SPEC §3.1–§3.4), and the equilibrium start (SPEC §3.5).
+
+use super::dynamics::{accelerations, end_stop_torque, friction_torque, gravity_torque};
+use super::kinematics::{muscles, MuscleKinematics, Rotation};
+use super::params::PlantParameters;
+use super::pneumatics::{effective_flow, pressure_rate};
+use nalgebra::{Matrix3, Vector3};
+
+/// Number of continuous states: `phi[2], omega[2], p[3]`.
+pub const STATE_DIM: usize = 7;
+
+/// The continuous state vector `[phi1, phi2, omega1, omega2, p1, p2, p3]` (absolute pressures).
+pub type StateVector = [f64; STATE_DIM];
+
+/// Everything the plant computes at one instant besides the derivatives: what the outputs show.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PlantOutputs {
+    pub kinematics: MuscleKinematics,
+    /// Force of the characteristic (negative when slack would be needed), N.
+    pub force: [f64; 3],
+    /// Tension acting on the plate, `max(F, 0)`, N.
+    pub tension: [f64; 3],
+    /// Generalised muscle torques, N m.
+    pub muscle_torque: [f64; 2],
+    /// Friction torques, N m.
+    pub friction_torque: [f64; 2],
+    /// Mass flow after valve and supply limits, kg/s.
+    pub mdot_effective: [f64; 3],
+}
+
+/// Splits a state vector into its parts.
+#[inline]
+pub fn unpack(x: &StateVector) -> ([f64; 2], [f64; 2], [f64; 3]) {
+    ([x[0], x[1]], [x[2], x[3]], [x[4], x[5], x[6]])
+}
+
+/// Algebraic part of the model at state `x` with commanded flows `mdot`.
+pub fn outputs(params: &PlantParameters, x: &StateVector, mdot: &[f64; 3]) -> PlantOutputs {
+    let (phi, omega, p) = unpack(x);
+    let kinematics = muscles(&params.geometry, &Rotation::new(phi));
+    let force: [f64; 3] =
+        std::array::from_fn(|i| params.force.force(kinematics.contraction[i], p[i]));
+    let tension = force.map(|f| f.max(0.0));
+    PlantOutputs {
+        kinematics,
+        force,
+        tension,
+        muscle_torque: kinematics.torques(tension),
+        friction_torque: omega.map(|w| friction_torque(&params.friction, w)),
+        mdot_effective: std::array::from_fn(|i| {
+            effective_flow(&params.valve, &params.gas, p[i], mdot[i])
+        }),
+    }
+}
+
+/// State derivative `dx/dt` (SPEC §3.3, §3.4).
+pub fn derivatives(params: &PlantParameters, x: &StateVector, mdot: &[f64; 3]) -> StateVector {
+    let (phi, omega, p) = unpack(x);
+    let out = outputs(params, x, mdot);
+    let gravity = gravity_torque(&params.body, phi);
+    let q: [f64; 2] = std::array::from_fn(|j| {
+        out.muscle_torque[j] - out.friction_torque[j]
+            + gravity[j]
+            + end_stop_torque(&params.stop, phi[j], omega[j])
+    });
+    let alpha = accelerations(&params.body, phi, omega, q);
+    let contraction_rate = out.kinematics.contraction_rate(omega);
+    let mut dx = [0.0; STATE_DIM];
+    dx[0] = omega[0];
+    dx[1] = omega[1];
+    dx[2] = alpha[0];
+    dx[3] = alpha[1];
+    for i in 0..3 {
+        let vol = params
+            .volume
+            .evaluate(out.kinematics.contraction[i], p[i], params.force.p_atm);
+        dx[4 + i] = pressure_rate(
+            &params.gas,
+            &vol,
+            p[i],
+            out.mdot_effective[i],
+            contraction_rate[i],
+        );
+    }
+    dx
+}
+
+/// The allocation matrix of eqs. 27–30: rows 1–2 map forces to torques (`−∂l_i/∂phi_j`),
+/// row 3 takes the mean force.
+pub fn allocation_matrix(k: &MuscleKinematics) -> Matrix3<f64> {
+    let mut a = Matrix3::zeros();
+    for i in 0..3 {
+        a[(0, i)] = -k.dlength_dphi[i][0];
+        a[(1, i)] = -k.dlength_dphi[i][1];
+        a[(2, i)] = 1.0 / 3.0;
+    }
+    a
+}
+
+/// Absolute pressures that hold the plate at rest at `phi` with mean muscle force `mean_force`
+/// (SPEC §3.5): the muscle torques cancel gravity, friction is zero at rest.
+pub fn equilibrium_pressures(
+    params: &PlantParameters,
+    phi: [f64; 2],
+    mean_force: f64,
+) -> Result<[f64; 3], String> {
+    let k = muscles(&params.geometry, &Rotation::new(phi));
+    let gravity = gravity_torque(&params.body, phi);
+    let rhs = Vector3::new(-gravity[0], -gravity[1], mean_force);
+    let forces = allocation_matrix(&k)
+        .lu()
+        .solve(&rhs)
+        .ok_or_else(|| format!("the allocation matrix is singular at phi = {phi:?}"))?;
+    let mut p = [0.0; 3];
+    for i in 0..3 {
+        if forces[i] <= 0.0 {
+            return Err(format!(
+                "muscle {} would need a pushing force ({:.3} N) to hold phi = {phi:?} at a mean force of {mean_force} N",
+                i + 1,
+                forces[i]
+            ));
+        }
+        p[i] = params.force.pressure_for_force(k.contraction[i], forces[i]);
+        if !p[i].is_finite() || p[i] <= 0.0 {
+            return Err(format!(
+                "muscle {} has no finite pressure for {:.3} N",
+                i + 1,
+                forces[i]
+            ));
+        }
+    }
+    Ok(p)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn equilibrium_state_has_zero_derivative() {
+        let params = PlantParameters::default();
+        for &phi in &[[0.0, 0.0], [0.2, -0.1], [-0.15, 0.25]] {
+            let p = equilibrium_pressures(&params, phi, 50.0).unwrap();
+            let x = [phi[0], phi[1], 0.0, 0.0, p[0], p[1], p[2]];
+            let dx = derivatives(&params, &x, &[0.0; 3]);
+            for (k, d) in dx.iter().enumerate() {
+                let scale = if k < 4 { 1e-9 } else { 1e-6 };
+                assert!(d.abs() < scale, "state {k}: {d} at {phi:?}");
+            }
+            let out = outputs(&params, &x, &[0.0; 3]);
+            let mean = out.force.iter().sum::<f64>() / 3.0;
+            assert!((mean - 50.0).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn locked_joint_without_flow_keeps_pressure() {
+        let params = PlantParameters::default();
+        let x = [0.1, 0.05, 0.0, 0.0, 3e5, 4e5, 5e5];
+        let dx = derivatives(&params, &x, &[0.0; 3]);
+        assert_eq!(&dx[4..], &[0.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn closed_joint_pressure_rate_follows_gas_law() {
+        // dp/dt = n R T mdot / (V + n p ∂V/∂p), computed here from the definitions directly.
+        let params = PlantParameters::default();
+        let p = 3e5;
+        let mdot = 0.002;
+        let x = [0.0, 0.0, 0.0, 0.0, p, p, p];
+        let dx = derivatives(&params, &x, &[mdot, 0.0, 0.0]);
+        let dl = 0.0175_f64;
+        let av = 2e-12;
+        let bv: f64 = [2.457e-5, 9.112e-4, -5.951e-3, 2.507e-3]
+            .iter()
+            .enumerate()
+            .map(|(k, c)| c * dl.powi(k as i32))
+            .sum();
+        let v = av * (p - 1e5) + bv;
+        let expected = 1.26 * 287.0 * 294.0 * mdot / (v + 1.26 * p * av);
+        assert!(
+            (dx[4] - expected).abs() < 1e-9 * expected,
+            "{} vs {expected}",
+            dx[4]
+        );
+    }
+}

@@ -1,0 +1,522 @@
+/*
+ * fmi_abi_check.c -- C-side ABI check of an FMI 2.0 Co-Simulation FMU binary.
+ *
+ * Loads the shared library with dlopen, resolves the 34 functions a
+ * Co-Simulation importer uses through the function types of
+ * "fmi2Functions.h", and calls every one of them, checking the results
+ * against the behaviour expected from our FMU.
+ *
+ * Build (against our headers or the official ones, both must work):
+ *     gcc -std=c99 -Wall -Wextra -Werror -I<headers> tests/c/fmi_abi_check.c -ldl
+ *
+ * Usage:
+ *     fmi_abi_check <lib.so> <GUID> <resourceURI>
+ *                   <realInputVR> <realOutputVR> <integerParamVR> <booleanParamVR>
+ *
+ * Prints one line per check and finally "N passed, M failed"; the exit
+ * status is 0 only if every check passed (2 for usage / loading problems).
+ */
+#define _POSIX_C_SOURCE 200809L
+
+#include <dlfcn.h>
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+
+/* ------------------------------------------------------------------------
+ * Check bookkeeping
+ * --------------------------------------------------------------------- */
+
+static int g_passed = 0;
+static int g_failed = 0;
+
+/* Records one check and prints "PASS: ..." or "FAIL: ...". Returns cond. */
+static int check(int cond, const char *fmt, ...)
+{
+    va_list args;
+
+    printf("%s: ", cond ? "PASS" : "FAIL");
+    va_start(args, fmt);
+    vprintf(fmt, args);
+    va_end(args);
+    printf("\n");
+    fflush(stdout);
+
+    if (cond) {
+        g_passed++;
+    } else {
+        g_failed++;
+    }
+    return cond;
+}
+
+static const char *status_name(fmi2Status s)
+{
+    switch (s) {
+    case fmi2OK:      return "fmi2OK";
+    case fmi2Warning: return "fmi2Warning";
+    case fmi2Discard: return "fmi2Discard";
+    case fmi2Error:   return "fmi2Error";
+    case fmi2Fatal:   return "fmi2Fatal";
+    case fmi2Pending: return "fmi2Pending";
+    default:          return "<invalid fmi2Status>";
+    }
+}
+
+/* Checks that a call returned the expected status; `what` names the call. */
+static int check_status(fmi2Status got, fmi2Status expected, const char *what)
+{
+    return check(got == expected, "%s -> %s (expected %s)", what,
+                 status_name(got), status_name(expected));
+}
+
+/* ------------------------------------------------------------------------
+ * Importer callbacks
+ * --------------------------------------------------------------------- */
+
+/* Object whose address is passed as componentEnvironment; the logger checks
+ * that the FMU hands exactly this pointer back. */
+static int g_environment_token = 42;
+
+static int g_log_calls = 0;       /* number of logger invocations */
+static int g_log_bad_env = 0;     /* invocations with a wrong componentEnvironment */
+
+/* printf-style logger: formats the message with its variadic arguments and
+ * prints it prefixed by instance name, status and category. */
+static void logger(fmi2ComponentEnvironment componentEnvironment,
+                   fmi2String instanceName, fmi2Status status,
+                   fmi2String category, fmi2String message, ...)
+{
+    char buffer[2048];
+    va_list args;
+
+    g_log_calls++;
+    if (componentEnvironment != (fmi2ComponentEnvironment)&g_environment_token) {
+        g_log_bad_env++;
+    }
+
+    buffer[0] = '\0';
+    if (message != NULL) {
+        va_start(args, message);
+        vsnprintf(buffer, sizeof buffer, message, args);
+        va_end(args);
+    }
+
+    printf("  [log] %s %s %s: %s\n",
+           instanceName != NULL ? instanceName : "<null>",
+           status_name(status),
+           category != NULL ? category : "<null>",
+           buffer);
+    fflush(stdout);
+}
+
+/* The FMU may keep a pointer to this table until fmi2FreeInstance, so it has
+ * static storage. The members are const, hence the initializer. */
+static const fmi2CallbackFunctions g_callbacks = {
+    logger,                                        /* logger               */
+    calloc,                                        /* allocateMemory       */
+    free,                                          /* freeMemory           */
+    NULL,                                          /* stepFinished (sync)  */
+    (fmi2ComponentEnvironment)&g_environment_token /* componentEnvironment */
+};
+
+/* ------------------------------------------------------------------------
+ * Function table, resolved with dlsym
+ * --------------------------------------------------------------------- */
+
+typedef struct {
+    fmi2GetTypesPlatformTYPE         *GetTypesPlatform;
+    fmi2GetVersionTYPE               *GetVersion;
+    fmi2SetDebugLoggingTYPE          *SetDebugLogging;
+    fmi2InstantiateTYPE              *Instantiate;
+    fmi2FreeInstanceTYPE             *FreeInstance;
+    fmi2SetupExperimentTYPE          *SetupExperiment;
+    fmi2EnterInitializationModeTYPE  *EnterInitializationMode;
+    fmi2ExitInitializationModeTYPE   *ExitInitializationMode;
+    fmi2TerminateTYPE                *Terminate;
+    fmi2ResetTYPE                    *Reset;
+    fmi2GetRealTYPE                  *GetReal;
+    fmi2GetIntegerTYPE               *GetInteger;
+    fmi2GetBooleanTYPE               *GetBoolean;
+    fmi2GetStringTYPE                *GetString;
+    fmi2SetRealTYPE                  *SetReal;
+    fmi2SetIntegerTYPE               *SetInteger;
+    fmi2SetBooleanTYPE               *SetBoolean;
+    fmi2SetStringTYPE                *SetString;
+    fmi2GetFMUstateTYPE              *GetFMUstate;
+    fmi2SetFMUstateTYPE              *SetFMUstate;
+    fmi2FreeFMUstateTYPE             *FreeFMUstate;
+    fmi2SerializedFMUstateSizeTYPE   *SerializedFMUstateSize;
+    fmi2SerializeFMUstateTYPE        *SerializeFMUstate;
+    fmi2DeSerializeFMUstateTYPE      *DeSerializeFMUstate;
+    fmi2GetDirectionalDerivativeTYPE *GetDirectionalDerivative;
+    fmi2SetRealInputDerivativesTYPE  *SetRealInputDerivatives;
+    fmi2GetRealOutputDerivativesTYPE *GetRealOutputDerivatives;
+    fmi2DoStepTYPE                   *DoStep;
+    fmi2CancelStepTYPE               *CancelStep;
+    fmi2GetStatusTYPE                *GetStatus;
+    fmi2GetRealStatusTYPE            *GetRealStatus;
+    fmi2GetIntegerStatusTYPE         *GetIntegerStatus;
+    fmi2GetBooleanStatusTYPE         *GetBooleanStatus;
+    fmi2GetStringStatusTYPE          *GetStringStatus;
+} Fmu;
+
+/* Resolves "fmi2<name>" into f-><name> with the header's function type and
+ * reports it if missing. The member names deliberately omit the "fmi2"
+ * prefix so they are never touched by the name macros of fmi2Functions.h. */
+#define FMU_LOAD(f, lib, missing, name)                                        \
+    do {                                                                       \
+        (f)->name = (fmi2##name##TYPE *)dlsym((lib), "fmi2" #name);            \
+        if ((f)->name == NULL) {                                               \
+            fprintf(stderr, "missing symbol: fmi2" #name "\n");                \
+            (missing)++;                                                       \
+        }                                                                      \
+    } while (0)
+
+/* Fills the table; returns the number of symbols that could not be found. */
+static int load_functions(void *lib, Fmu *f)
+{
+    int missing = 0;
+
+    FMU_LOAD(f, lib, missing, GetTypesPlatform);
+    FMU_LOAD(f, lib, missing, GetVersion);
+    FMU_LOAD(f, lib, missing, SetDebugLogging);
+    FMU_LOAD(f, lib, missing, Instantiate);
+    FMU_LOAD(f, lib, missing, FreeInstance);
+    FMU_LOAD(f, lib, missing, SetupExperiment);
+    FMU_LOAD(f, lib, missing, EnterInitializationMode);
+    FMU_LOAD(f, lib, missing, ExitInitializationMode);
+    FMU_LOAD(f, lib, missing, Terminate);
+    FMU_LOAD(f, lib, missing, Reset);
+    FMU_LOAD(f, lib, missing, GetReal);
+    FMU_LOAD(f, lib, missing, GetInteger);
+    FMU_LOAD(f, lib, missing, GetBoolean);
+    FMU_LOAD(f, lib, missing, GetString);
+    FMU_LOAD(f, lib, missing, SetReal);
+    FMU_LOAD(f, lib, missing, SetInteger);
+    FMU_LOAD(f, lib, missing, SetBoolean);
+    FMU_LOAD(f, lib, missing, SetString);
+    FMU_LOAD(f, lib, missing, GetFMUstate);
+    FMU_LOAD(f, lib, missing, SetFMUstate);
+    FMU_LOAD(f, lib, missing, FreeFMUstate);
+    FMU_LOAD(f, lib, missing, SerializedFMUstateSize);
+    FMU_LOAD(f, lib, missing, SerializeFMUstate);
+    FMU_LOAD(f, lib, missing, DeSerializeFMUstate);
+    FMU_LOAD(f, lib, missing, GetDirectionalDerivative);
+    FMU_LOAD(f, lib, missing, SetRealInputDerivatives);
+    FMU_LOAD(f, lib, missing, GetRealOutputDerivatives);
+    FMU_LOAD(f, lib, missing, DoStep);
+    FMU_LOAD(f, lib, missing, CancelStep);
+    FMU_LOAD(f, lib, missing, GetStatus);
+    FMU_LOAD(f, lib, missing, GetRealStatus);
+    FMU_LOAD(f, lib, missing, GetIntegerStatus);
+    FMU_LOAD(f, lib, missing, GetBooleanStatus);
+    FMU_LOAD(f, lib, missing, GetStringStatus);
+
+    return missing;
+}
+
+/* ------------------------------------------------------------------------
+ * Helpers
+ * --------------------------------------------------------------------- */
+
+/* Parses a non-negative decimal value reference; returns 0 on failure. */
+static int parse_vr(const char *text, fmi2ValueReference *vr)
+{
+    char *end = NULL;
+    unsigned long value;
+
+    errno = 0;
+    value = strtoul(text, &end, 10);
+    if (errno != 0 || end == text || *end != '\0' || text[0] == '-' ||
+        value > (unsigned long)(fmi2ValueReference)-1) {
+        return 0;
+    }
+    *vr = (fmi2ValueReference)value;
+    return 1;
+}
+
+/* Step-mode setup used at start and after every Reset: SetupExperiment
+ * (no tolerance, start 0, stop 1), Enter- and ExitInitializationMode. */
+static void initialize(const Fmu *f, fmi2Component c)
+{
+    check_status(f->SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2True, 1.0), fmi2OK,
+                 "fmi2SetupExperiment(tol=no, start=0, stop=1)");
+    check_status(f->EnterInitializationMode(c), fmi2OK, "fmi2EnterInitializationMode");
+    check_status(f->ExitInitializationMode(c), fmi2OK, "fmi2ExitInitializationMode");
+}
+
+/* After a call that is expected to fail with fmi2Error the instance is in
+ * the error state: fmi2Reset returns it to "instantiated", then it is set
+ * up again so that the following checks start from step mode. */
+static void reset_and_reinitialize(const Fmu *f, fmi2Component c, const char *after)
+{
+    char what[160];
+
+    snprintf(what, sizeof what, "fmi2Reset (after %s)", after);
+    check_status(f->Reset(c), fmi2OK, what);
+    initialize(f, c);
+}
+
+/* Compares two strings, treating NULL as a mismatch. */
+static int same_string(const char *got, const char *expected)
+{
+    return got != NULL && strcmp(got, expected) == 0;
+}
+
+/* ------------------------------------------------------------------------
+ * Main test sequence
+ * --------------------------------------------------------------------- */
+
+int main(int argc, char **argv)
+{
+    const char *lib_path, *guid, *resource_uri;
+    fmi2ValueReference vr_in, vr_out, vr_int, vr_bool;
+    const fmi2ValueReference vr_unknown = 999999;
+    const double h = 1e-3;       /* communication step size */
+    int steps = 0;               /* steps taken: current time = steps * h */
+    void *lib;
+    Fmu f;
+    fmi2Component c;
+    int log_calls_before, i;
+
+    if (argc != 8) {
+        fprintf(stderr,
+                "usage: %s <lib.so> <GUID> <resourceURI> <realInputVR> "
+                "<realOutputVR> <integerParamVR> <booleanParamVR>\n",
+                argc > 0 ? argv[0] : "fmi_abi_check");
+        return 2;
+    }
+    lib_path = argv[1];
+    guid = argv[2];
+    resource_uri = argv[3];
+    if (!parse_vr(argv[4], &vr_in) || !parse_vr(argv[5], &vr_out) ||
+        !parse_vr(argv[6], &vr_int) || !parse_vr(argv[7], &vr_bool)) {
+        fprintf(stderr, "value references must be non-negative integers\n");
+        return 2;
+    }
+
+    /* --- Load the library and resolve all 34 functions --------------- */
+    lib = dlopen(lib_path, RTLD_NOW | RTLD_LOCAL);
+    if (lib == NULL) {
+        fprintf(stderr, "dlopen(%s) failed: %s\n", lib_path, dlerror());
+        return 2;
+    }
+    memset(&f, 0, sizeof f);
+    {
+        int missing = load_functions(lib, &f);
+        if (missing > 0) {
+            fprintf(stderr, "%d of 34 FMI 2.0 symbols missing in %s\n", missing, lib_path);
+            dlclose(lib);
+            return 2;
+        }
+    }
+    check(1, "all 34 FMI 2.0 Co-Simulation symbols resolved");
+
+    /* --- Inquiry functions ------------------------------------------- */
+    {
+        const char *platform = f.GetTypesPlatform();
+        const char *version = f.GetVersion();
+        check(same_string(platform, "default") && same_string(platform, fmi2TypesPlatform),
+              "fmi2GetTypesPlatform() == \"default\" (got \"%s\")",
+              platform != NULL ? platform : "<null>");
+        check(same_string(version, "2.0") && same_string(version, fmi2Version),
+              "fmi2GetVersion() == \"2.0\" (got \"%s\")",
+              version != NULL ? version : "<null>");
+    }
+
+    /* --- Instantiation must be refused for a wrong GUID / ME --------- */
+    log_calls_before = g_log_calls;
+    c = f.Instantiate("abi_check_bad_guid", fmi2CoSimulation,
+                      "{00000000-0000-0000-0000-000000000000}", resource_uri,
+                      &g_callbacks, fmi2False, fmi2True);
+    check(c == NULL, "fmi2Instantiate with wrong GUID returns NULL");
+    check(g_log_calls > log_calls_before, "fmi2Instantiate with wrong GUID logs a message");
+    if (c != NULL) {
+        f.FreeInstance(c);
+    }
+
+    c = f.Instantiate("abi_check_me", fmi2ModelExchange, guid, resource_uri,
+                      &g_callbacks, fmi2False, fmi2True);
+    check(c == NULL, "fmi2Instantiate with fmi2ModelExchange returns NULL");
+    if (c != NULL) {
+        f.FreeInstance(c);
+    }
+
+    /* --- The real instance ------------------------------------------- */
+    c = f.Instantiate("abi_check", fmi2CoSimulation, guid, resource_uri,
+                      &g_callbacks, fmi2False, fmi2True);
+    if (!check(c != NULL, "fmi2Instantiate(fmi2CoSimulation, GUID %s) returns an instance",
+               guid)) {
+        /* Nothing else can be tested without an instance. */
+        printf("%d passed, %d failed\n", g_passed, g_failed);
+        dlclose(lib);
+        return 1;
+    }
+
+    check_status(f.SetDebugLogging(c, fmi2True, 0, NULL), fmi2OK,
+                 "fmi2SetDebugLogging(on, 0 categories)");
+
+    initialize(&f, c);
+
+    /* --- Real variables ---------------------------------------------- */
+    {
+        const fmi2Real u = 0.0;
+        fmi2Real y = NAN;
+        fmi2Real dummy = 0.0;
+
+        check_status(f.SetReal(c, &vr_in, 1, &u), fmi2OK, "fmi2SetReal(realInputVR, 0.0)");
+        check_status(f.GetReal(c, &vr_out, 1, &y), fmi2OK, "fmi2GetReal(realOutputVR)");
+        check(isfinite(y), "fmi2GetReal(realOutputVR) value is finite (got %g)", y);
+
+        check_status(f.GetReal(c, &vr_unknown, 1, &dummy), fmi2Error,
+                     "fmi2GetReal(vr 999999)");
+        reset_and_reinitialize(&f, c, "fmi2GetReal with unknown vr");
+    }
+
+    /* --- Integer, Boolean, String variables -------------------------- */
+    {
+        fmi2Integer iv = 0;
+        fmi2Boolean bv = fmi2False;
+        fmi2String sv = NULL;
+        const fmi2Integer iv_in = 0;
+        const fmi2Boolean bv_in = fmi2False;
+        const fmi2String sv_in = "";
+        const fmi2ValueReference no_vr = 0; /* valid array, never read (nvr = 0) */
+
+        check_status(f.GetInteger(c, &vr_int, 1, &iv), fmi2OK, "fmi2GetInteger(integerParamVR)");
+        check_status(f.GetBoolean(c, &vr_bool, 1, &bv), fmi2OK, "fmi2GetBoolean(booleanParamVR)");
+        check_status(f.GetString(c, &no_vr, 0, &sv), fmi2OK, "fmi2GetString(nvr = 0)");
+        check_status(f.SetInteger(c, &no_vr, 0, &iv_in), fmi2OK, "fmi2SetInteger(nvr = 0)");
+        check_status(f.SetBoolean(c, &no_vr, 0, &bv_in), fmi2OK, "fmi2SetBoolean(nvr = 0)");
+        check_status(f.SetString(c, &no_vr, 0, &sv_in), fmi2OK, "fmi2SetString(nvr = 0)");
+    }
+
+    /* --- Stepping and status inquiry --------------------------------- */
+    for (i = 0; i < 10; i++) {
+        char what[96];
+        snprintf(what, sizeof what, "fmi2DoStep(t = %.3f, h = %g) #%d", steps * h, h, i + 1);
+        if (check_status(f.DoStep(c, steps * h, h, fmi2True), fmi2OK, what)) {
+            steps++;
+        }
+    }
+    {
+        fmi2Real t = -1.0;
+        fmi2Status s = fmi2Fatal;
+        fmi2Boolean terminated = fmi2True;
+        fmi2Integer iv = 0;
+        fmi2String sv = NULL;
+        double diff;
+
+        check_status(f.GetRealStatus(c, fmi2LastSuccessfulTime, &t), fmi2OK,
+                     "fmi2GetRealStatus(fmi2LastSuccessfulTime)");
+        diff = t - 0.01;
+        check(diff < 1e-9 && diff > -1e-9, "fmi2LastSuccessfulTime == 0.01 (got %.17g)", t);
+
+        check_status(f.GetStatus(c, fmi2DoStepStatus, &s), fmi2OK,
+                     "fmi2GetStatus(fmi2DoStepStatus)");
+        check(s == fmi2OK, "fmi2DoStepStatus value == fmi2OK (got %s)", status_name(s));
+
+        check_status(f.GetBooleanStatus(c, fmi2Terminated, &terminated), fmi2OK,
+                     "fmi2GetBooleanStatus(fmi2Terminated)");
+        check(terminated == fmi2False, "fmi2Terminated value == fmi2False (got %d)", terminated);
+
+        check_status(f.GetIntegerStatus(c, fmi2DoStepStatus, &iv), fmi2Discard,
+                     "fmi2GetIntegerStatus (no integer status defined)");
+        check_status(f.GetStringStatus(c, fmi2PendingStatus, &sv), fmi2Discard,
+                     "fmi2GetStringStatus(fmi2PendingStatus) (no asynchronous step)");
+    }
+
+    /* --- FMU state: get, serialize, deserialize, restore ------------- */
+    {
+        fmi2FMUstate s1 = NULL, s2 = NULL, s3 = NULL;
+        size_t size = 0;
+        fmi2Byte *buffer = NULL;
+        fmi2Real y1 = NAN, y2 = NAN;
+        const double t_saved = steps * h;
+
+        check_status(f.GetFMUstate(c, &s1), fmi2OK, "fmi2GetFMUstate");
+        check(s1 != NULL, "fmi2GetFMUstate returns a non-NULL state");
+
+        check_status(f.SerializedFMUstateSize(c, s1, &size), fmi2OK, "fmi2SerializedFMUstateSize");
+        check(size > 0, "serialized FMU state size > 0 (got %lu)", (unsigned long)size);
+
+        if (size > 0) {
+            buffer = (fmi2Byte *)malloc(size);
+        }
+        if (check(buffer != NULL, "allocate %lu-byte serialization buffer", (unsigned long)size)) {
+            check_status(f.SerializeFMUstate(c, s1, buffer, size), fmi2OK, "fmi2SerializeFMUstate");
+
+            /* One step from the saved point, remember the output. */
+            check_status(f.DoStep(c, t_saved, h, fmi2False), fmi2OK,
+                         "fmi2DoStep from saved point (first time)");
+            check_status(f.GetReal(c, &vr_out, 1, &y1), fmi2OK, "fmi2GetReal y1");
+
+            /* Rebuild the state from bytes, restore it, redo the step. */
+            check_status(f.DeSerializeFMUstate(c, buffer, size, &s2), fmi2OK,
+                         "fmi2DeSerializeFMUstate(valid bytes)");
+            check_status(f.SetFMUstate(c, s2), fmi2OK, "fmi2SetFMUstate(deserialized state)");
+            check_status(f.DoStep(c, t_saved, h, fmi2False), fmi2OK,
+                         "fmi2DoStep from saved point (after restore)");
+            check_status(f.GetReal(c, &vr_out, 1, &y2), fmi2OK, "fmi2GetReal y2");
+            check(y1 == y2, "output after restore is identical (y1 = %.17g, y2 = %.17g)", y1, y2);
+
+            /* A corrupted byte must be detected. */
+            buffer[size / 2] = (fmi2Byte)(buffer[size / 2] ^ 0x5A);
+            check_status(f.DeSerializeFMUstate(c, buffer, size, &s3), fmi2Error,
+                         "fmi2DeSerializeFMUstate(corrupted bytes)");
+            reset_and_reinitialize(&f, c, "fmi2DeSerializeFMUstate with corrupted bytes");
+            if (s3 != NULL) {
+                printf("note: failed fmi2DeSerializeFMUstate still returned a state; freeing it\n");
+                f.FreeFMUstate(c, &s3);
+            }
+        }
+        free(buffer);
+
+        check_status(f.FreeFMUstate(c, &s1), fmi2OK, "fmi2FreeFMUstate(saved state)");
+        check_status(f.FreeFMUstate(c, &s2), fmi2OK, "fmi2FreeFMUstate(deserialized state)");
+    }
+
+    /* --- Capabilities this FMU does not provide: must be fmi2Error --- */
+    {
+        const fmi2Real dv_known = 1.0;
+        fmi2Real dv_unknown = 0.0;
+        const fmi2Integer order = 1;
+        const fmi2Real derivative_in = 0.0;
+        fmi2Real derivative_out = 0.0;
+
+        check_status(f.GetDirectionalDerivative(c, &vr_out, 1, &vr_in, 1, &dv_known, &dv_unknown),
+                     fmi2Error, "fmi2GetDirectionalDerivative (not provided)");
+        reset_and_reinitialize(&f, c, "fmi2GetDirectionalDerivative");
+
+        check_status(f.SetRealInputDerivatives(c, &vr_in, 1, &order, &derivative_in),
+                     fmi2Error, "fmi2SetRealInputDerivatives (not provided)");
+        reset_and_reinitialize(&f, c, "fmi2SetRealInputDerivatives");
+
+        check_status(f.GetRealOutputDerivatives(c, &vr_out, 1, &order, &derivative_out),
+                     fmi2Error, "fmi2GetRealOutputDerivatives (not provided)");
+        reset_and_reinitialize(&f, c, "fmi2GetRealOutputDerivatives");
+
+        check_status(f.CancelStep(c), fmi2Error, "fmi2CancelStep (not provided)");
+        reset_and_reinitialize(&f, c, "fmi2CancelStep");
+    }
+
+    /* --- Shutdown ----------------------------------------------------- */
+    check_status(f.Terminate(c), fmi2OK, "fmi2Terminate");
+    f.FreeInstance(c);
+    check(1, "fmi2FreeInstance returned");
+
+    check(g_log_calls > 0, "logger was called (%d calls)", g_log_calls);
+    check(g_log_bad_env == 0,
+          "logger always received our componentEnvironment (%d mismatches)", g_log_bad_env);
+
+    dlclose(lib);
+
+    printf("%d passed, %d failed\n", g_passed, g_failed);
+    return g_failed == 0 ? 0 : 1;
+}
