@@ -36,34 +36,39 @@ pub trait CoSimModel: Clone + Serialize + DeserializeOwned + Send + 'static {
     /// Builds the model from the parameter and input values at `start_time` and writes the
     /// calculated parameters and initial outputs. Called on entering and on leaving
     /// initialisation mode. An error names the offending parameter.
-    fn initialize(
-        values: &mut Values,
-        start_time: f64,
-        log: &mut dyn ModelLog,
-    ) -> Result<Self, String>;
+    fn initialize(values: &mut Values, start_time: f64, log: &mut dyn ModelLog) -> Result<Self, String>;
 
     /// Advances from `t` to `t + h` with the inputs held at their current values, and writes
     /// the outputs at `t + h`.
-    fn do_step(
-        &mut self,
-        values: &mut Values,
-        t: f64,
-        h: f64,
-        log: &mut dyn ModelLog,
-    ) -> Result<(), String>;
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &mut dyn ModelLog) -> Result<(), String>;
 
     /// Recomputes the outputs that depend directly on inputs after an input was set.
     fn inputs_changed(&mut self, values: &mut Values);
 
     /// Takes over tunable parameters set between steps.
-    fn tunable_parameters_changed(
-        &mut self,
-        values: &mut Values,
-        log: &mut dyn ModelLog,
-    ) -> Result<(), String>;
+    fn tunable_parameters_changed(&mut self, values: &mut Values, log: &mut dyn ModelLog) -> Result<(), String>;
+}
+
+/// Something done for each model type this library exports (the one list of models: the FMI
+/// layer's instantiation, `cargo xtask fmu` and the tests all go through it).
+pub trait ModelVisitor {
+    fn visit<M: CoSimModel>(&mut self);
+}
+
+/// Calls `visitor.visit::<M>()` for every exported model.
+pub fn for_each_model<V: ModelVisitor>(visitor: &mut V) {
+    visitor.visit::<plant::PlantModel>();
 }
 
 /// The declarations of every FMU this library exports.
 pub fn all_declarations() -> Vec<&'static ModelDeclaration> {
-    vec![plant::PlantModel::declaration()]
+    struct Collect(Vec<&'static ModelDeclaration>);
+    impl ModelVisitor for Collect {
+        fn visit<M: CoSimModel>(&mut self) {
+            self.0.push(M::declaration());
+        }
+    }
+    let mut c = Collect(Vec::new());
+    for_each_model(&mut c);
+    c.0
 }

@@ -63,9 +63,7 @@ fn unit_definitions(decl: &ModelDeclaration) -> Result<String, String> {
     }
     for name in &used {
         if lookup(name).is_none() {
-            return Err(format!(
-                "unit {name} is used but not defined in models::units::UNITS"
-            ));
+            return Err(format!("unit {name} is used but not defined in models::units::UNITS"));
         }
     }
     Ok(out.trim_end().to_string())
@@ -106,10 +104,7 @@ fn scalar_variable(v: &Variable) -> String {
         };
         let _ = write!(attrs, " start=\"{text}\"");
     }
-    format!(
-        "{head}\n      <{}{attrs}/>\n    </ScalarVariable>",
-        v.var_type.as_str()
-    )
+    format!("{head}\n      <{}{attrs}/>\n    </ScalarVariable>", v.var_type.as_str())
 }
 
 /// The filled-in template with the GUID placeholder still in place.
@@ -120,11 +115,7 @@ fn render_without_guid(decl: &ModelDeclaration) -> Result<String, String> {
     let mut initial_unknowns = String::new();
     for v in &decl.variables {
         if v.causality == Causality::Output {
-            let deps: Vec<String> = v
-                .direct_dependencies
-                .iter()
-                .map(|d| index_of(*d).to_string())
-                .collect();
+            let deps: Vec<String> = v.direct_dependencies.iter().map(|d| index_of(*d).to_string()).collect();
             let _ = writeln!(
                 outputs,
                 "      <Unknown index=\"{}\" dependencies=\"{}\"/>",
@@ -133,12 +124,7 @@ fn render_without_guid(decl: &ModelDeclaration) -> Result<String, String> {
             );
         }
         let calculated = matches!(v.initial, Some(Initial::Calculated) | Some(Initial::Approx));
-        if calculated
-            && matches!(
-                v.causality,
-                Causality::Output | Causality::CalculatedParameter
-            )
-        {
+        if calculated && matches!(v.causality, Causality::Output | Causality::CalculatedParameter) {
             let _ = writeln!(
                 initial_unknowns,
                 "      <Unknown index=\"{}\"/>",

@@ -8,10 +8,7 @@ use crate::physics::params::{PlantParameters, ValveModel};
 /// How a parameter reaches its field.
 pub enum Access<P> {
     Real(fn(&mut P) -> &mut f64),
-    Integer {
-        get: fn(&P) -> i32,
-        set: fn(&mut P, i32),
-    },
+    Integer { get: fn(&P) -> i32, set: fn(&mut P, i32) },
     Boolean(fn(&mut P) -> &mut bool),
 }
 
@@ -33,28 +30,17 @@ pub struct DeclaredParameters<P: 'static> {
 impl<P: Clone + 'static> DeclaredParameters<P> {
     /// Declares every parameter of `specs` as `prefix + name`, with the field's value in
     /// `defaults` as start value.
-    pub fn declare(
-        b: &mut DeclarationBuilder,
-        prefix: &str,
-        specs: &'static [ParamSpec<P>],
-        defaults: &P,
-    ) -> Self {
+    pub fn declare(b: &mut DeclarationBuilder, prefix: &str, specs: &'static [ParamSpec<P>], defaults: &P) -> Self {
         let mut scratch = defaults.clone();
         let refs = specs
             .iter()
             .map(|s| {
                 let name = format!("{prefix}{}", s.name);
                 match &s.access {
-                    Access::Real(field) => b.real_parameter(
-                        &name,
-                        *field(&mut scratch),
-                        s.unit,
-                        s.description,
-                        s.tunable,
-                    ),
-                    Access::Integer { get, .. } => {
-                        b.integer_parameter(&name, get(&scratch), s.description, s.tunable)
+                    Access::Real(field) => {
+                        b.real_parameter(&name, *field(&mut scratch), s.unit, s.description, s.tunable)
                     }
+                    Access::Integer { get, .. } => b.integer_parameter(&name, get(&scratch), s.description, s.tunable),
                     Access::Boolean(field) => {
                         b.boolean_parameter(&name, *field(&mut scratch), s.description, s.tunable)
                     }
@@ -77,10 +63,7 @@ impl<P: Clone + 'static> DeclaredParameters<P> {
 
     /// Value reference of the parameter named `name` (without prefix).
     pub fn vr(&self, name: &str) -> Option<ValueReference> {
-        self.specs
-            .iter()
-            .position(|s| s.name == name)
-            .map(|k| self.refs[k])
+        self.specs.iter().position(|s| s.name == name).map(|k| self.refs[k])
     }
 }
 

@@ -39,14 +39,27 @@ impl Default for PlantSetup {
 const STATE_NOMINAL: StateVector = [0.01, 0.01, 1.0, 1.0, 1e5, 1e5, 1e5];
 
 static SENSOR_PARAMETERS: &[ParamSpec<SensorParameters>] = &[
-    real!("noise.sigma_X", "m", "Standard deviation of the white Gaussian potentiometer noise", |s| s.sigma_x),
-    real!("noise.sigma_p", "Pa", "Standard deviation of the white Gaussian pressure-sensor noise", |s| s.sigma_p),
+    real!(
+        "noise.sigma_X",
+        "m",
+        "Standard deviation of the white Gaussian potentiometer noise",
+        |s| s.sigma_x
+    ),
+    real!(
+        "noise.sigma_p",
+        "Pa",
+        "Standard deviation of the white Gaussian pressure-sensor noise",
+        |s| s.sigma_p
+    ),
     ParamSpec {
         name: "noise.seed",
         unit: "",
         description: "Seed of the sensor-noise generator (same seed, same noise sequence)",
         tunable: false,
-        access: Access::Integer { get: |s| s.seed as i32, set: |s, v| s.seed = v as u32 as u64 },
+        access: Access::Integer {
+            get: |s| s.seed as i32,
+            set: |s, v| s.seed = v as u32 as u64,
+        },
     },
     ParamSpec {
         name: "noise.enabled",
@@ -55,8 +68,18 @@ static SENSOR_PARAMETERS: &[ParamSpec<SensorParameters>] = &[
         tunable: false,
         access: Access::Boolean(|s| &mut s.noise_enabled),
     },
-    real!("sensor.Ts", "s", "Sensor sampling period: samples at t_k = k Ts, independent of the communication step", |s| s.sample_period),
-    real!("sensor.delay", "s", "Transport delay of the measured outputs (0 allowed): *_meas at t is the sample of the latest t_k <= t - delay", |s| s.delay),
+    real!(
+        "sensor.Ts",
+        "s",
+        "Sensor sampling period: samples at t_k = k Ts, independent of the communication step",
+        |s| s.sample_period
+    ),
+    real!(
+        "sensor.delay",
+        "s",
+        "Transport delay of the measured outputs (0 allowed): *_meas at t is the sample of the latest t_k <= t - delay",
+        |s| s.delay
+    ),
 ];
 
 static SETUP_PARAMETERS: &[ParamSpec<PlantSetup>] = &[
@@ -103,17 +126,14 @@ pub struct PlantVariables {
 /// reuses this with the controller's variables added.
 pub fn declare_plant(b: &mut DeclarationBuilder) -> PlantVariables {
     let time = b.time();
-    let mdot = b.real_inputs::<3>("mdot", 0.0, "kg/s", "Commanded mass flow into muscle {i} (positive: filling); limited by the valve and supply, see mdot_eff");
-    let phi = b.real_outputs::<2>(
-        "phi",
-        "rad",
-        "Joint angle phi{i} of the top plate (true plant state)",
+    let mdot = b.real_inputs::<3>(
+        "mdot",
+        0.0,
+        "kg/s",
+        "Commanded mass flow into muscle {i} (positive: filling); limited by the valve and supply, see mdot_eff",
     );
-    let omega = b.real_outputs::<2>(
-        "omega",
-        "rad/s",
-        "Joint angular velocity dphi{i}/dt (true plant state)",
-    );
+    let phi = b.real_outputs::<2>("phi", "rad", "Joint angle phi{i} of the top plate (true plant state)");
+    let omega = b.real_outputs::<2>("omega", "rad/s", "Joint angular velocity dphi{i}/dt (true plant state)");
     let force = b.real_outputs::<3>("F", "N", "Force of muscle {i} by its characteristic f1(dl)(p - p_atm) - f2(dl); negative means slack (the plate then feels 0)");
     let pressure = b.real_outputs::<3>("p", "Pa", "Absolute air pressure in muscle {i}");
     let contraction = b.real_outputs::<3>(
@@ -164,19 +184,13 @@ pub fn declare_plant(b: &mut DeclarationBuilder) -> PlantVariables {
     for i in 0..3 {
         b.depends_on(mdot_eff[i], mdot[i]);
     }
-    let physical = DeclaredParameters::declare(
-        b,
-        "plant.",
-        PHYSICAL_PARAMETERS,
-        &PlantParameters::default(),
-    );
+    let physical = DeclaredParameters::declare(b, "plant.", PHYSICAL_PARAMETERS, &PlantParameters::default());
     let joint_height = b.calculated_parameter(
         "plant.h",
         "m",
         "Height of the joint centre above the base, L0 (1 - kappa0) + l_c",
     );
-    let sensors =
-        DeclaredParameters::declare(b, "plant.", SENSOR_PARAMETERS, &SensorParameters::default());
+    let sensors = DeclaredParameters::declare(b, "plant.", SENSOR_PARAMETERS, &SensorParameters::default());
     let setup = DeclaredParameters::declare(b, "plant.", SETUP_PARAMETERS, &PlantSetup::default());
     PlantVariables {
         time,
@@ -247,10 +261,7 @@ impl PlantSimulation {
         params.validate()?;
         sensor_params.validate()?;
         if !(setup.rtol.is_finite() && setup.rtol > 0.0 && setup.rtol < 1.0) {
-            return Err(format!(
-                "plant.solver.rtol = {} must lie in (0, 1)",
-                setup.rtol
-            ));
+            return Err(format!("plant.solver.rtol = {} must lie in (0, 1)", setup.rtol));
         }
         if setup
             .phi_start
@@ -292,8 +303,7 @@ impl PlantSimulation {
             rtol: setup.rtol,
             atol: STATE_NOMINAL.map(|n| n * setup.rtol),
         };
-        let (sensor_zero, _) =
-            sensor_lengths_with_jacobian(&params.geometry, &Rotation::new([0.0, 0.0]));
+        let (sensor_zero, _) = sensor_lengths_with_jacobian(&params.geometry, &Rotation::new([0.0, 0.0]));
         let mut plant = Self {
             sensors: SensorChain::new(sensor_params, start_time),
             params,
@@ -350,10 +360,7 @@ impl PlantSimulation {
                         } else {
                             step.interpolate(t_k)
                         };
-                        sensors.take_sample(
-                            sensor_changes(params, sensor_zero, &x),
-                            [x[4], x[5], x[6]],
-                        );
+                        sensors.take_sample(sensor_changes(params, sensor_zero, &x), [x[4], x[5], x[6]]);
                     }
                 },
             )
@@ -402,10 +409,7 @@ impl PlantModel {
 }
 
 /// Reads the plant's parameter values into their structs.
-pub fn read_plant_parameters(
-    values: &Values,
-    v: &PlantVariables,
-) -> (PlantParameters, SensorParameters, PlantSetup) {
+pub fn read_plant_parameters(values: &Values, v: &PlantVariables) -> (PlantParameters, SensorParameters, PlantSetup) {
     let mut params = PlantParameters::default();
     v.physical.read_into(values, &mut params);
     let mut sensors = SensorParameters::default();
@@ -420,11 +424,7 @@ impl CoSimModel for PlantModel {
         &plant_declaration().0
     }
 
-    fn initialize(
-        values: &mut Values,
-        start_time: f64,
-        _log: &mut dyn ModelLog,
-    ) -> Result<Self, String> {
+    fn initialize(values: &mut Values, start_time: f64, _log: &mut dyn ModelLog) -> Result<Self, String> {
         let (params, sensors, setup) = read_plant_parameters(values, plant_variables());
         let model = Self {
             plant: PlantSimulation::new(params, sensors, setup, start_time)?,
@@ -433,13 +433,7 @@ impl CoSimModel for PlantModel {
         Ok(model)
     }
 
-    fn do_step(
-        &mut self,
-        values: &mut Values,
-        t: f64,
-        h: f64,
-        _log: &mut dyn ModelLog,
-    ) -> Result<(), String> {
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, _log: &mut dyn ModelLog) -> Result<(), String> {
         // The FMI layer has checked that `t` agrees with the instance's time up to rounding;
         // adopting the master's value keeps the two from drifting apart.
         self.plant.time = t;
@@ -453,11 +447,7 @@ impl CoSimModel for PlantModel {
         self.write_outputs(values);
     }
 
-    fn tunable_parameters_changed(
-        &mut self,
-        values: &mut Values,
-        _log: &mut dyn ModelLog,
-    ) -> Result<(), String> {
+    fn tunable_parameters_changed(&mut self, values: &mut Values, _log: &mut dyn ModelLog) -> Result<(), String> {
         let (params, _, _) = read_plant_parameters(values, plant_variables());
         params.validate()?;
         self.plant.params = params;

@@ -194,9 +194,7 @@ pub fn lookup(name: &str) -> Option<&'static UnitDef> {
 /// g/s for kg/s, mm for m), if any.
 pub fn display_unit_for(unit: &str) -> Option<&'static str> {
     match unit {
-        "rad" | "rad/s" | "Pa" | "kg/s" | "m" => {
-            lookup(unit).and_then(|u| u.display.first()).map(|d| d.0)
-        }
+        "rad" | "rad/s" | "Pa" | "kg/s" | "m" => lookup(unit).and_then(|u| u.display.first()).map(|d| d.0),
         _ => None,
     }
 }

@@ -148,10 +148,7 @@ impl ModelDeclaration {
 
     /// Start values of every variable, indexed by value reference (0 where none).
     pub fn start_values(&self) -> Vec<f64> {
-        self.variables
-            .iter()
-            .map(|v| v.start.unwrap_or(0.0))
-            .collect()
+        self.variables.iter().map(|v| v.start.unwrap_or(0.0)).collect()
     }
 }
 
@@ -251,13 +248,7 @@ impl DeclarationBuilder {
         )
     }
 
-    pub fn integer_parameter(
-        &mut self,
-        name: &str,
-        start: i32,
-        description: &str,
-        tunable: bool,
-    ) -> ValueReference {
+    pub fn integer_parameter(&mut self, name: &str, start: i32, description: &str, tunable: bool) -> ValueReference {
         let variability = if tunable {
             Variability::Tunable
         } else {
@@ -275,13 +266,7 @@ impl DeclarationBuilder {
         )
     }
 
-    pub fn boolean_parameter(
-        &mut self,
-        name: &str,
-        start: bool,
-        description: &str,
-        tunable: bool,
-    ) -> ValueReference {
+    pub fn boolean_parameter(&mut self, name: &str, start: bool, description: &str, tunable: bool) -> ValueReference {
         let variability = if tunable {
             Variability::Tunable
         } else {
@@ -301,12 +286,7 @@ impl DeclarationBuilder {
     }
 
     /// A parameter computed by the FMU from other parameters.
-    pub fn calculated_parameter(
-        &mut self,
-        name: &str,
-        unit: &'static str,
-        description: &str,
-    ) -> ValueReference {
+    pub fn calculated_parameter(&mut self, name: &str, unit: &'static str, description: &str) -> ValueReference {
         self.push(
             name.into(),
             VarType::Real,
@@ -342,12 +322,7 @@ impl DeclarationBuilder {
     }
 
     /// A continuous Real output.
-    pub fn real_output(
-        &mut self,
-        name: &str,
-        unit: &'static str,
-        description: &str,
-    ) -> ValueReference {
+    pub fn real_output(&mut self, name: &str, unit: &'static str, description: &str) -> ValueReference {
         self.push(
             name.into(),
             VarType::Real,
@@ -378,9 +353,7 @@ impl DeclarationBuilder {
 
     /// Declares that output `output` depends directly (within a step) on input `input`.
     pub fn depends_on(&mut self, output: ValueReference, input: ValueReference) {
-        self.variables[output as usize]
-            .direct_dependencies
-            .push(input);
+        self.variables[output as usize].direct_dependencies.push(input);
     }
 
     /// Sets the admissible range of a variable (written as `min`/`max`).

@@ -69,9 +69,7 @@ impl<const N: usize> AcceptedStep<'_, N> {
         let h10 = s * (1.0 - s) * (1.0 - s);
         let h01 = s * s * (3.0 - 2.0 * s);
         let h11 = s * s * (s - 1.0);
-        std::array::from_fn(|i| {
-            h00 * self.x0[i] + h10 * h * self.f0[i] + h01 * self.x1[i] + h11 * h * self.f1[i]
-        })
+        std::array::from_fn(|i| h00 * self.x0[i] + h10 * h * self.f0[i] + h01 * self.x1[i] + h11 * h * self.f1[i])
     }
 }
 
@@ -168,32 +166,20 @@ impl<const N: usize> Dopri5<N> {
         let k1 = *f0;
         let k2 = f(t + C2 * h, &combine(x, h, &[(A21, &k1)]));
         let k3 = f(t + C3 * h, &combine(x, h, &[(A31, &k1), (A32, &k2)]));
-        let k4 = f(
-            t + C4 * h,
-            &combine(x, h, &[(A41, &k1), (A42, &k2), (A43, &k3)]),
-        );
+        let k4 = f(t + C4 * h, &combine(x, h, &[(A41, &k1), (A42, &k2), (A43, &k3)]));
         let k5 = f(
             t + C5 * h,
             &combine(x, h, &[(A51, &k1), (A52, &k2), (A53, &k3), (A54, &k4)]),
         );
         let k6 = f(
             t + h,
-            &combine(
-                x,
-                h,
-                &[(A61, &k1), (A62, &k2), (A63, &k3), (A64, &k4), (A65, &k5)],
-            ),
+            &combine(x, h, &[(A61, &k1), (A62, &k2), (A63, &k3), (A64, &k4), (A65, &k5)]),
         );
-        let x1 = combine(
-            x,
-            h,
-            &[(A71, &k1), (A73, &k3), (A74, &k4), (A75, &k5), (A76, &k6)],
-        );
+        let x1 = combine(x, h, &[(A71, &k1), (A73, &k3), (A74, &k4), (A75, &k5), (A76, &k6)]);
         let k7 = f(t + h, &x1);
         self.statistics.rhs_evaluations += 6;
-        let err = std::array::from_fn(|i| {
-            h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
-        });
+        let err =
+            std::array::from_fn(|i| h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]));
         (x1, k7, err)
     }
 
@@ -207,11 +193,7 @@ impl<const N: usize> Dopri5<N> {
     ) -> f64 {
         let d0 = self.norm(x, x, x);
         let d1 = self.norm(f0, x, x);
-        let h0 = if d0 < 1e-5 || d1 < 1e-5 {
-            1e-6
-        } else {
-            0.01 * d0 / d1
-        };
+        let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
         let x_euler = combine(x, h0, &[(1.0, f0)]);
         let f_euler = f(t + h0, &x_euler);
         self.statistics.rhs_evaluations += 1;
@@ -321,13 +303,10 @@ mod serde_arrays {
         s.collect_seq(v.iter())
     }
 
-    pub fn deserialize<'de, D: Deserializer<'de>, const N: usize>(
-        d: D,
-    ) -> Result<[f64; N], D::Error> {
+    pub fn deserialize<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N], D::Error> {
         let v = Vec::<f64>::deserialize(d)?;
-        v.try_into().map_err(|v: Vec<f64>| {
-            D::Error::invalid_length(v.len(), &"an array of the state dimension")
-        })
+        v.try_into()
+            .map_err(|v: Vec<f64>| D::Error::invalid_length(v.len(), &"an array of the state dimension"))
     }
 }
 
@@ -374,14 +353,9 @@ mod tests {
     fn adaptive_error_follows_tolerance() {
         let mut previous = f64::INFINITY;
         for &rtol in &[1e-4, 1e-6, 1e-8, 1e-10] {
-            let mut solver = Dopri5::new(Tolerances {
-                rtol,
-                atol: [rtol; 2],
-            });
+            let mut solver = Dopri5::new(Tolerances { rtol, atol: [rtol; 2] });
             let mut x = [1.0, 0.0];
-            solver
-                .integrate(0.0, 10.0, &mut x, oscillator, |_| {})
-                .unwrap();
+            solver.integrate(0.0, 10.0, &mut x, oscillator, |_| {}).unwrap();
             let err = ((x[0] - 10f64.cos()).powi(2) + (x[1] + 10f64.sin()).powi(2)).sqrt();
             assert!(err < 1000.0 * rtol, "rtol {rtol}: error {err}");
             assert!(err < previous);

@@ -35,11 +35,7 @@ impl Rotation {
             s1 * c2,  0.0, s1 * s2,
             -c1 * c2, 0.0, -c1 * s2,
         );
-        Self {
-            r,
-            dr_dphi1,
-            dr_dphi2,
-        }
+        Self { r, dr_dphi1, dr_dphi2 }
     }
 }
 
@@ -57,19 +53,13 @@ pub struct MuscleKinematics {
 impl MuscleKinematics {
     /// Contraction rate `d(dl_i)/dt = −(∂l_i/∂phi)·omega`.
     pub fn contraction_rate(&self, omega: [f64; 2]) -> [f64; 3] {
-        std::array::from_fn(|i| {
-            -(self.dlength_dphi[i][0] * omega[0] + self.dlength_dphi[i][1] * omega[1])
-        })
+        std::array::from_fn(|i| -(self.dlength_dphi[i][0] * omega[0] + self.dlength_dphi[i][1] * omega[1]))
     }
 
     /// Generalised muscle torques by virtual work, `tau_j = −Σ_i F_i ∂l_i/∂phi_j` (SPEC §3.4).
     /// `forces` are the forces acting on the plate (already clipped at zero for slack muscles).
     pub fn torques(&self, forces: [f64; 3]) -> [f64; 2] {
-        std::array::from_fn(|j| {
-            -(0..3)
-                .map(|i| forces[i] * self.dlength_dphi[i][j])
-                .sum::<f64>()
-        })
+        std::array::from_fn(|j| -(0..3).map(|i| forces[i] * self.dlength_dphi[i][j]).sum::<f64>())
     }
 }
 
@@ -96,10 +86,7 @@ pub fn muscles(g: &Geometry, rot: &Rotation) -> MuscleKinematics {
         let l = s.norm();
         k.length[i] = l;
         // ∂l/∂phi_j = s·(∂R/∂phi_j d) / l
-        k.dlength_dphi[i] = [
-            s.dot(&(rot.dr_dphi1 * d)) / l,
-            s.dot(&(rot.dr_dphi2 * d)) / l,
-        ];
+        k.dlength_dphi[i] = [s.dot(&(rot.dr_dphi1 * d)) / l, s.dot(&(rot.dr_dphi2 * d)) / l];
         k.contraction[i] = g.nominal_length - (l - g.connector_length);
     }
     k
@@ -117,10 +104,7 @@ pub fn sensor_lengths_with_jacobian(g: &Geometry, rot: &Rotation) -> ([f64; 2], 
         let v = o + rot.r * t - b;
         let len = v.norm();
         x[j] = len;
-        jac[j] = [
-            v.dot(&(rot.dr_dphi1 * t)) / len,
-            v.dot(&(rot.dr_dphi2 * t)) / len,
-        ];
+        jac[j] = [v.dot(&(rot.dr_dphi1 * t)) / len, v.dot(&(rot.dr_dphi2 * t)) / len];
     }
     (x, jac)
 }
@@ -264,9 +248,6 @@ mod tests {
                 worst_condition = worst_condition.max(sv.max() / sv.min());
             }
         }
-        assert!(
-            worst_condition <= 1.12,
-            "condition number {worst_condition}"
-        );
+        assert!(worst_condition <= 1.12, "condition number {worst_condition}");
     }
 }

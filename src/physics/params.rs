@@ -300,18 +300,12 @@ impl PlantParameters {
         positive("p_min", v.p_min)?;
         positive("p_max", v.p_max)?;
         if v.p_max <= v.p_min {
-            return Err(format!(
-                "p_max = {} must exceed p_min = {}",
-                v.p_max, v.p_min
-            ));
+            return Err(format!("p_max = {} must exceed p_min = {}", v.p_max, v.p_min));
         }
         non_negative("valve.C", v.conductance)?;
         finite("valve.b_cr", v.critical_ratio)?;
         if !(0.0..1.0).contains(&v.critical_ratio) {
-            return Err(format!(
-                "valve.b_cr = {} must lie in [0, 1)",
-                v.critical_ratio
-            ));
+            return Err(format!("valve.b_cr = {} must lie in [0, 1)", v.critical_ratio));
         }
         positive("valve.rho0", v.rho0)?;
         positive("valve.T0", v.t0)?;

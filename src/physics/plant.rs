@@ -39,8 +39,7 @@ pub fn unpack(x: &StateVector) -> ([f64; 2], [f64; 2], [f64; 3]) {
 pub fn outputs(params: &PlantParameters, x: &StateVector, mdot: &[f64; 3]) -> PlantOutputs {
     let (phi, omega, p) = unpack(x);
     let kinematics = muscles(&params.geometry, &Rotation::new(phi));
-    let force: [f64; 3] =
-        std::array::from_fn(|i| params.force.force(kinematics.contraction[i], p[i]));
+    let force: [f64; 3] = std::array::from_fn(|i| params.force.force(kinematics.contraction[i], p[i]));
     let tension = force.map(|f| f.max(0.0));
     PlantOutputs {
         kinematics,
@@ -48,9 +47,7 @@ pub fn outputs(params: &PlantParameters, x: &StateVector, mdot: &[f64; 3]) -> Pl
         tension,
         muscle_torque: kinematics.torques(tension),
         friction_torque: omega.map(|w| friction_torque(&params.friction, w)),
-        mdot_effective: std::array::from_fn(|i| {
-            effective_flow(&params.valve, &params.gas, p[i], mdot[i])
-        }),
+        mdot_effective: std::array::from_fn(|i| effective_flow(&params.valve, &params.gas, p[i], mdot[i])),
     }
 }
 
@@ -60,9 +57,7 @@ pub fn derivatives(params: &PlantParameters, x: &StateVector, mdot: &[f64; 3]) -
     let out = outputs(params, x, mdot);
     let gravity = gravity_torque(&params.body, phi);
     let q: [f64; 2] = std::array::from_fn(|j| {
-        out.muscle_torque[j] - out.friction_torque[j]
-            + gravity[j]
-            + end_stop_torque(&params.stop, phi[j], omega[j])
+        out.muscle_torque[j] - out.friction_torque[j] + gravity[j] + end_stop_torque(&params.stop, phi[j], omega[j])
     });
     let alpha = accelerations(&params.body, phi, omega, q);
     let contraction_rate = out.kinematics.contraction_rate(omega);
@@ -75,13 +70,7 @@ pub fn derivatives(params: &PlantParameters, x: &StateVector, mdot: &[f64; 3]) -
         let vol = params
             .volume
             .evaluate(out.kinematics.contraction[i], p[i], params.force.p_atm);
-        dx[4 + i] = pressure_rate(
-            &params.gas,
-            &vol,
-            p[i],
-            out.mdot_effective[i],
-            contraction_rate[i],
-        );
+        dx[4 + i] = pressure_rate(&params.gas, &vol, p[i], out.mdot_effective[i], contraction_rate[i]);
     }
     dx
 }
@@ -100,11 +89,7 @@ pub fn allocation_matrix(k: &MuscleKinematics) -> Matrix3<f64> {
 
 /// Absolute pressures that hold the plate at rest at `phi` with mean muscle force `mean_force`
 /// (SPEC §3.5): the muscle torques cancel gravity, friction is zero at rest.
-pub fn equilibrium_pressures(
-    params: &PlantParameters,
-    phi: [f64; 2],
-    mean_force: f64,
-) -> Result<[f64; 3], String> {
+pub fn equilibrium_pressures(params: &PlantParameters, phi: [f64; 2], mean_force: f64) -> Result<[f64; 3], String> {
     let k = muscles(&params.geometry, &Rotation::new(phi));
     let gravity = gravity_torque(&params.body, phi);
     let rhs = Vector3::new(-gravity[0], -gravity[1], mean_force);
@@ -179,10 +164,6 @@ mod tests {
             .sum();
         let v = av * (p - 1e5) + bv;
         let expected = 1.26 * 287.0 * 294.0 * mdot / (v + 1.26 * p * av);
-        assert!(
-            (dx[4] - expected).abs() < 1e-9 * expected,
-            "{} vs {expected}",
-            dx[4]
-        );
+        assert!((dx[4] - expected).abs() < 1e-9 * expected, "{} vs {expected}", dx[4]);
     }
 }

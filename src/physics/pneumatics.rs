@@ -32,15 +32,8 @@ impl VolumeCharacteristic {
 /// `dp/dt = n / (V + n p ∂V/∂p) · [R T mdot − ∂V/∂dl · d(dl)/dt · p]` (eq. 34 with the SPEC's
 /// corrected denominator), absolute `p`.
 #[inline]
-pub fn pressure_rate(
-    gas: &Gas,
-    vol: &VolumeState,
-    p: f64,
-    mdot: f64,
-    contraction_rate: f64,
-) -> f64 {
-    gas.n / (vol.volume + gas.n * p * vol.dv_dp)
-        * (gas.r * gas.temperature * mdot - vol.dv_ddl * contraction_rate * p)
+pub fn pressure_rate(gas: &Gas, vol: &VolumeState, p: f64, mdot: f64, contraction_rate: f64) -> f64 {
+    gas.n / (vol.volume + gas.n * p * vol.dv_dp) * (gas.r * gas.temperature * mdot - vol.dv_ddl * contraction_rate * p)
 }
 
 /// ISO 6358 mass-flow capacity from `p_up` to `p_down` (SPEC §3.3), kg/s.
@@ -97,9 +90,7 @@ mod tests {
         let v = VolumeCharacteristic::default();
         let at = |dl: f64| v.evaluate(dl, 1e5, 1e5).volume;
         assert!((at(0.0) - 24.57e-6).abs() < 1e-9);
-        let vmax = (0..=100)
-            .map(|k| at(0.0525 * k as f64 / 100.0))
-            .fold(0.0, f64::max);
+        let vmax = (0..=100).map(|k| at(0.0525 * k as f64 / 100.0)).fold(0.0, f64::max);
         assert!(vmax > 50e-6 && vmax < 60e-6, "{vmax}");
     }
 
@@ -112,10 +103,8 @@ mod tests {
         let (dl, p, p_atm) = (0.02, 4e5, 1e5);
         let s = v.evaluate(dl, p, p_atm);
         let h = 1e-7;
-        let fd_dl =
-            (v.evaluate(dl + h, p, p_atm).volume - v.evaluate(dl - h, p, p_atm).volume) / (2.0 * h);
-        let fd_p =
-            (v.evaluate(dl, p + 1.0, p_atm).volume - v.evaluate(dl, p - 1.0, p_atm).volume) / 2.0;
+        let fd_dl = (v.evaluate(dl + h, p, p_atm).volume - v.evaluate(dl - h, p, p_atm).volume) / (2.0 * h);
+        let fd_p = (v.evaluate(dl, p + 1.0, p_atm).volume - v.evaluate(dl, p - 1.0, p_atm).volume) / 2.0;
         assert!((s.dv_ddl - fd_dl).abs() < 1e-9 * fd_dl.abs().max(1e-6));
         assert!((s.dv_dp - fd_p).abs() < 1e-6 * fd_p.abs());
     }
@@ -140,10 +129,7 @@ mod tests {
         };
         let gas = Gas::default();
         let choked = iso6358_capacity(&valve, &gas, 8e5, 1e5);
-        assert!(
-            (choked - valve.mdot_max).abs() < 0.01 * valve.mdot_max,
-            "{choked}"
-        );
+        assert!((choked - valve.mdot_max).abs() < 0.01 * valve.mdot_max, "{choked}");
         // Subsonic: half-way between the critical ratio and 1 gives sqrt(1 − 0.25) of choked.
         let p_down = 8e5 * (0.3 + 0.5 * 0.7);
         let sub = iso6358_capacity(&valve, &gas, 8e5, p_down);

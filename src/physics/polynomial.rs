@@ -26,11 +26,7 @@ mod tests {
     fn horner_matches_power_sum_and_derivative() {
         let c = [1.5, -2.0, 0.25, 3.0];
         let x = 0.7_f64;
-        let expected: f64 = c
-            .iter()
-            .enumerate()
-            .map(|(k, ck)| ck * x.powi(k as i32))
-            .sum();
+        let expected: f64 = c.iter().enumerate().map(|(k, ck)| ck * x.powi(k as i32)).sum();
         let expected_d: f64 = c
             .iter()
             .enumerate()

@@ -44,16 +44,11 @@ impl SensorParameters {
             ("delay", self.delay),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(format!(
-                    "sensor {name} = {v} must be finite and not negative"
-                ));
+                return Err(format!("sensor {name} = {v} must be finite and not negative"));
             }
         }
         if !(self.sample_period.is_finite() && self.sample_period > 0.0) {
-            return Err(format!(
-                "sensor Ts = {} must be positive",
-                self.sample_period
-            ));
+            return Err(format!("sensor Ts = {} must be positive", self.sample_period));
         }
         if self.delay / self.sample_period > 1e5 {
             return Err(format!(

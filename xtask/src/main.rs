@@ -1,1 +1,209 @@
-fn main() {}
+//! Project tasks: `cargo xtask fmu` packs the FMUs, `cargo xtask test` runs every test.
+
+mod check;
+
+use clap::{Parser, Subcommand};
+use pneumatic_robot::models::all_declarations;
+use pneumatic_robot::models::model_description::generate;
+use pneumatic_robot::models::variables::ModelDeclaration;
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+#[derive(Parser)]
+#[command(about = "Build, pack and test the pneumatic robot FMUs")]
+struct Cli {
+    #[command(subcommand)]
+    command: Task,
+}
+
+#[derive(Subcommand)]
+enum Task {
+    /// Build the cdylib in release mode and pack target/fmu/<modelIdentifier>.fmu for every model.
+    Fmu,
+    /// Build, pack, and run the Rust, C and Python (fmpy) tests.
+    Test {
+        /// Skip the Python tests (no virtual environment is created).
+        #[arg(long)]
+        no_python: bool,
+    },
+    /// Build the FMUs and simulate the reference scenario, writing results and plots to results/.
+    Demo,
+}
+
+type Result<T> = std::result::Result<T, String>;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("."))
+}
+
+fn run(cmd: &mut Command) -> Result<()> {
+    eprintln!("$ {cmd:?}");
+    let status = cmd.status().map_err(|e| format!("cannot run {cmd:?}: {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("{cmd:?} failed with {status}"))
+    }
+}
+
+fn cargo() -> Command {
+    let mut c = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+    c.current_dir(root());
+    c
+}
+
+fn library_path() -> PathBuf {
+    root().join("target/release/libpneumatic_robot.so")
+}
+
+fn fmu_dir() -> PathBuf {
+    root().join("target/fmu")
+}
+
+/// Builds the shared library and packs one FMU per declaration.
+fn build_fmus() -> Result<Vec<PathBuf>> {
+    run(cargo().args(["build", "--release", "--lib", "-p", "pneumatic_robot"]))?;
+    let library = fs::read(library_path()).map_err(|e| format!("cannot read {}: {e}", library_path().display()))?;
+    fs::create_dir_all(fmu_dir()).map_err(|e| e.to_string())?;
+    let mut written = Vec::new();
+    for decl in all_declarations() {
+        written.push(pack(decl, &library)?);
+    }
+    Ok(written)
+}
+
+fn pack(decl: &ModelDeclaration, library: &[u8]) -> Result<PathBuf> {
+    let id = decl.info.model_identifier;
+    let (xml, guid) = generate(decl)?;
+    let problems = check::check(decl, &xml)?;
+    if !problems.is_empty() {
+        return Err(format!(
+            "{id}: the generated modelDescription.xml disagrees with the declaration:\n  {}",
+            problems.join("\n  ")
+        ));
+    }
+    let path = fmu_dir().join(format!("{id}.fmu"));
+    let file = fs::File::create(&path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let options = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+    let mut add = |name: &str, bytes: &[u8]| -> Result<()> {
+        zip.start_file(name, options).map_err(|e| e.to_string())?;
+        zip.write_all(bytes).map_err(|e| e.to_string())
+    };
+    add("modelDescription.xml", xml.as_bytes())?;
+    add(&format!("binaries/linux64/{id}.so"), library)?;
+    zip.add_directory("resources/", options).map_err(|e| e.to_string())?;
+    zip.finish().map_err(|e| e.to_string())?;
+    eprintln!(
+        "packed {} ({} variables, GUID {guid})",
+        path.display(),
+        decl.variables.len()
+    );
+    Ok(path)
+}
+
+/// Creates (or reuses) .venv with the pinned requirements; returns its python.
+fn python_venv() -> Result<PathBuf> {
+    let venv = root().join(".venv");
+    let python = venv.join("bin/python");
+    let requirements = root().join("tests/python/requirements.txt");
+    let wanted = fs::read_to_string(&requirements).map_err(|e| e.to_string())?;
+    let stamp = venv.join("requirements.installed");
+    if fs::read_to_string(&stamp).ok().as_deref() == Some(wanted.as_str()) && python.exists() {
+        return Ok(python);
+    }
+    if !python.exists() {
+        run(Command::new("python3").args(["-m", "venv"]).arg(&venv))?;
+    }
+    run(Command::new(&python)
+        .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check", "-r"])
+        .arg(&requirements))?;
+    fs::write(&stamp, wanted).map_err(|e| e.to_string())?;
+    Ok(python)
+}
+
+/// Compiles the C ABI check against a header directory and runs it on the library.
+fn c_abi_check(headers: &Path, label: &str) -> Result<()> {
+    let decl = all_declarations()[0];
+    let exe = root().join(format!("target/fmi_abi_check_{label}"));
+    run(Command::new("cc")
+        .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-I"])
+        .arg(headers)
+        .arg(root().join("tests/c/fmi_abi_check.c"))
+        .arg("-o")
+        .arg(&exe)
+        .arg("-ldl"))?;
+    let vr = |name: &str| -> Result<String> {
+        decl.by_name(name)
+            .map(|v| v.value_reference.to_string())
+            .ok_or_else(|| format!("no variable {name}"))
+    };
+    let (_, guid) = generate(decl)?;
+    let resources = format!("file://{}/", root().join("target/fmu").display());
+    run(Command::new(&exe)
+        .arg(library_path())
+        .arg(guid)
+        .arg(resources)
+        .arg(vr("mdot[1]")?)
+        .arg(vr("phi[1]")?)
+        .arg(vr("plant.noise.seed")?)
+        .arg(vr("plant.noise.enabled")?))
+}
+
+fn test(no_python: bool) -> Result<()> {
+    let fmus = build_fmus()?;
+    run(cargo().args(["test", "--workspace", "--release"]))?;
+    c_abi_check(&root().join("fmi-headers"), "own_headers")?;
+    if no_python {
+        eprintln!("skipping the Python tests (--no-python)");
+        return Ok(());
+    }
+    let python = python_venv()?;
+    let out = Command::new(&python)
+        .args([
+            "-c",
+            "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'c-code'))",
+        ])
+        .output()
+        .map_err(|e| e.to_string())?;
+    let official = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
+    c_abi_check(&official, "official_headers")?;
+    for fmu in &fmus {
+        run(Command::new(&python)
+            .args(["-m", "fmpy.command_line", "validate"])
+            .arg(fmu))?;
+    }
+    run(Command::new(&python)
+        .args(["-m", "pytest", "-q", "tests/python"])
+        .current_dir(root()))?;
+    eprintln!("all tests passed: Rust (cargo test), C ABI (own and official headers), fmpy validate and pytest");
+    Ok(())
+}
+
+fn demo() -> Result<()> {
+    build_fmus()?;
+    let python = python_venv()?;
+    run(Command::new(&python)
+        .arg("examples/reference_scenario.py")
+        .current_dir(root()))
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Task::Fmu => build_fmus().map(|fmus| {
+            eprintln!("wrote {} FMU(s) to {}", fmus.len(), fmu_dir().display());
+        }),
+        Task::Test { no_python } => test(no_python),
+        Task::Demo => demo(),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}

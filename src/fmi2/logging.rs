@@ -1,0 +1,141 @@
+//! Logging through the importer's callback, filtered by the declared categories.
+
+use super::types::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
+use crate::models::variables::LOG_CATEGORIES;
+use crate::models::ModelLog;
+use std::ffi::CString;
+
+/// Index into [`LOG_CATEGORIES`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Category {
+    Error = 0,
+    Warning = 1,
+    Events = 2,
+    Calls = 3,
+}
+
+/// The importer's logger and what is switched on.
+pub struct Logger {
+    callback: fmi2CallbackLogger,
+    environment: fmi2ComponentEnvironment,
+    instance_name: CString,
+    logging_on: bool,
+    enabled: [bool; LOG_CATEGORIES.len()],
+    category_names: [CString; LOG_CATEGORIES.len()],
+}
+
+// The environment pointer is the importer's; we only hand it back to its own callback.
+unsafe impl Send for Logger {}
+
+/// `%` is doubled because importers pass the message to printf as the format string.
+pub fn escape_percent(message: &str) -> CString {
+    let escaped = message.replace('%', "%%").replace('\0', " ");
+    CString::new(escaped).unwrap_or_default()
+}
+
+impl Logger {
+    pub fn new(
+        callback: fmi2CallbackLogger,
+        environment: fmi2ComponentEnvironment,
+        instance_name: &str,
+        logging_on: bool,
+    ) -> Self {
+        Self {
+            callback,
+            environment,
+            instance_name: CString::new(instance_name.replace('\0', " ")).unwrap_or_default(),
+            logging_on,
+            // The verbose call trace stays off until asked for by name or by "all" (n = 0).
+            enabled: [true, true, true, false],
+            category_names: LOG_CATEGORIES.map(|(name, _)| CString::new(name).unwrap_or_default()),
+        }
+    }
+
+    /// `fmi2SetDebugLogging`: with no categories, every category follows `on`; otherwise only
+    /// the named ones. An unknown name is an error and changes nothing.
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Result<(), String> {
+        let mut enabled = self.enabled;
+        if categories.is_empty() {
+            enabled = [on; LOG_CATEGORIES.len()];
+        } else {
+            for name in categories {
+                let k = LOG_CATEGORIES
+                    .iter()
+                    .position(|(n, _)| n == name)
+                    .ok_or_else(|| format!("unknown log category \"{name}\" (declared: {})", category_list()))?;
+                enabled[k] = on;
+            }
+        }
+        self.enabled = enabled;
+        self.logging_on = on || enabled.iter().any(|e| *e);
+        Ok(())
+    }
+
+    pub fn is_enabled(&self, category: Category) -> bool {
+        self.logging_on && self.enabled[category as usize]
+    }
+
+    pub fn log(&self, status: fmi2Status, category: Category, message: &str) {
+        if !self.is_enabled(category) {
+            return;
+        }
+        let Some(callback) = self.callback else { return };
+        let text = escape_percent(message);
+        // SAFETY: the callback and environment were given by the importer for this purpose;
+        // every string passed is a valid NUL-terminated C string that outlives the call.
+        unsafe {
+            callback(
+                self.environment,
+                self.instance_name.as_ptr(),
+                status,
+                self.category_names[category as usize].as_ptr(),
+                text.as_ptr(),
+            );
+        }
+    }
+
+    pub fn error(&self, message: &str) {
+        self.log(fmi2Status::fmi2Error, Category::Error, message);
+    }
+
+    pub fn warning(&self, message: &str) {
+        self.log(fmi2Status::fmi2Warning, Category::Warning, message);
+    }
+}
+
+fn category_list() -> String {
+    LOG_CATEGORIES.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+}
+
+/// Adapts the logger for the models, which only know [`ModelLog`].
+pub struct ModelLogAdapter<'a>(pub &'a Logger);
+
+impl ModelLog for ModelLogAdapter<'_> {
+    fn warning(&mut self, message: &str) {
+        self.0.warning(message);
+    }
+    fn event(&mut self, message: &str) {
+        self.0.log(fmi2Status::fmi2OK, Category::Events, message);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percent_is_escaped() {
+        assert_eq!(escape_percent("50 % of %s").to_str().unwrap(), "50 %% of %%s");
+    }
+
+    #[test]
+    fn set_debug_logging_rejects_unknown_categories_without_change() {
+        let mut l = Logger::new(None, std::ptr::null_mut(), "x", true);
+        assert!(l.set_debug_logging(true, &["nope".into()]).is_err());
+        assert!(!l.is_enabled(Category::Calls));
+        l.set_debug_logging(true, &["logCalls".into()]).unwrap();
+        assert!(l.is_enabled(Category::Calls));
+        l.set_debug_logging(false, &[]).unwrap();
+        assert!(!l.is_enabled(Category::Error));
+    }
+}

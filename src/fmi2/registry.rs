@@ -1,0 +1,48 @@
+//! Which model an instance runs: chosen by the GUID given to `fmi2Instantiate`.
+
+use super::instance::{ModelInstance, Slave};
+use crate::models::model_description::guid;
+use crate::models::{for_each_model, CoSimModel, ModelVisitor};
+use std::sync::OnceLock;
+
+struct Entry {
+    guid: String,
+    identifier: &'static str,
+    create: fn() -> Box<dyn Slave>,
+}
+
+fn create<M: CoSimModel>() -> Box<dyn Slave> {
+    Box::new(ModelInstance::<M>::new())
+}
+
+fn entries() -> &'static [Entry] {
+    static ENTRIES: OnceLock<Vec<Entry>> = OnceLock::new();
+    ENTRIES.get_or_init(|| {
+        struct Collect(Vec<Entry>);
+        impl ModelVisitor for Collect {
+            fn visit<M: CoSimModel>(&mut self) {
+                let decl = M::declaration();
+                self.0.push(Entry {
+                    guid: guid(decl),
+                    identifier: decl.info.model_identifier,
+                    create: create::<M>,
+                });
+            }
+        }
+        let mut c = Collect(Vec::new());
+        for_each_model(&mut c);
+        c.0
+    })
+}
+
+/// A new instance of the model whose GUID is `guid`, or a message listing the known ones.
+pub fn instantiate(guid: &str) -> Result<Box<dyn Slave>, String> {
+    let wanted = guid.trim();
+    entries().iter().find(|e| e.guid.eq_ignore_ascii_case(wanted)).map(|e| (e.create)()).ok_or_else(|| {
+        let known: Vec<String> = entries().iter().map(|e| format!("{} {}", e.identifier, e.guid)).collect();
+        format!(
+            "GUID {guid} matches no model of this binary (known: {}); the modelDescription.xml and the binary come from different builds",
+            known.join(", ")
+        )
+    })
+}

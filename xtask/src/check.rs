@@ -1,0 +1,337 @@
+//! Reads a generated modelDescription.xml back with quick-xml + serde and checks it against the
+//! Rust declaration it came from, so a generator bug can never ship.
+
+use pneumatic_robot::models::model_description::guid;
+use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType};
+use serde::Deserialize;
+use std::collections::{BTreeSet, HashMap};
+
+#[derive(Debug, Deserialize)]
+struct FmiModelDescription {
+    #[serde(rename = "@fmiVersion")]
+    fmi_version: String,
+    #[serde(rename = "@guid")]
+    guid: String,
+    #[serde(rename = "@modelName")]
+    model_name: String,
+    #[serde(rename = "CoSimulation")]
+    co_simulation: CoSimulation,
+    #[serde(rename = "UnitDefinitions")]
+    unit_definitions: Option<UnitDefinitions>,
+    #[serde(rename = "ModelVariables")]
+    model_variables: ModelVariables,
+    #[serde(rename = "ModelStructure")]
+    model_structure: ModelStructure,
+    #[serde(rename = "DefaultExperiment")]
+    default_experiment: DefaultExperiment,
+}
+
+#[derive(Debug, Deserialize)]
+struct CoSimulation {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: String,
+    #[serde(rename = "@canGetAndSetFMUstate")]
+    can_get_and_set_fmu_state: bool,
+    #[serde(rename = "@canSerializeFMUstate")]
+    can_serialize_fmu_state: bool,
+    #[serde(rename = "@canHandleVariableCommunicationStepSize")]
+    variable_step: bool,
+}
+
+#[derive(Debug, Deserialize)]
+struct UnitDefinitions {
+    #[serde(rename = "Unit", default)]
+    units: Vec<Unit>,
+}
+
+#[derive(Debug, Deserialize)]
+struct Unit {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "DisplayUnit", default)]
+    display_units: Vec<NamedElement>,
+}
+
+#[derive(Debug, Deserialize)]
+struct NamedElement {
+    #[serde(rename = "@name")]
+    name: String,
+}
+
+#[derive(Debug, Deserialize)]
+struct ModelVariables {
+    #[serde(rename = "ScalarVariable", default)]
+    variables: Vec<ScalarVariable>,
+}
+
+#[derive(Debug, Deserialize)]
+struct ScalarVariable {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "@valueReference")]
+    value_reference: u32,
+    #[serde(rename = "@causality")]
+    causality: String,
+    #[serde(rename = "@variability")]
+    variability: String,
+    #[serde(rename = "@initial")]
+    initial: Option<String>,
+    #[serde(rename = "@description")]
+    description: Option<String>,
+    #[serde(rename = "Real")]
+    real: Option<TypeElement>,
+    #[serde(rename = "Integer")]
+    integer: Option<TypeElement>,
+    #[serde(rename = "Boolean")]
+    boolean: Option<TypeElement>,
+}
+
+#[derive(Debug, Deserialize)]
+struct TypeElement {
+    #[serde(rename = "@start")]
+    start: Option<String>,
+    #[serde(rename = "@unit")]
+    unit: Option<String>,
+    #[serde(rename = "@displayUnit")]
+    display_unit: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+struct ModelStructure {
+    #[serde(rename = "Outputs")]
+    outputs: Option<UnknownList>,
+    #[serde(rename = "InitialUnknowns")]
+    initial_unknowns: Option<UnknownList>,
+}
+
+#[derive(Debug, Deserialize)]
+struct UnknownList {
+    #[serde(rename = "Unknown", default)]
+    unknowns: Vec<Unknown>,
+}
+
+#[derive(Debug, Deserialize)]
+struct Unknown {
+    #[serde(rename = "@index")]
+    index: usize,
+    #[serde(rename = "@dependencies")]
+    dependencies: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+struct DefaultExperiment {
+    #[serde(rename = "@stopTime")]
+    stop_time: f64,
+    #[serde(rename = "@stepSize")]
+    step_size: f64,
+}
+
+fn ensure(ok: bool, message: impl FnOnce() -> String, problems: &mut Vec<String>) {
+    if !ok {
+        problems.push(message());
+    }
+}
+
+/// Every difference between `xml` and `decl`, as readable messages (empty: they agree).
+pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> {
+    let md: FmiModelDescription =
+        quick_xml::de::from_str(xml).map_err(|e| format!("modelDescription.xml does not parse: {e}"))?;
+    let mut p = Vec::new();
+    let info = &decl.info;
+    ensure(
+        md.fmi_version == "2.0",
+        || format!("fmiVersion {}", md.fmi_version),
+        &mut p,
+    );
+    ensure(
+        md.guid == guid(decl),
+        || format!("guid {} differs from the declaration's {}", md.guid, guid(decl)),
+        &mut p,
+    );
+    ensure(
+        md.model_name == info.model_name,
+        || format!("modelName {}", md.model_name),
+        &mut p,
+    );
+    ensure(
+        md.co_simulation.model_identifier == info.model_identifier,
+        || "modelIdentifier".into(),
+        &mut p,
+    );
+    ensure(
+        md.co_simulation.can_get_and_set_fmu_state
+            && md.co_simulation.can_serialize_fmu_state
+            && md.co_simulation.variable_step,
+        || "capability flags".into(),
+        &mut p,
+    );
+    ensure(
+        md.default_experiment.stop_time == info.stop_time && md.default_experiment.step_size == info.step_size,
+        || "DefaultExperiment".into(),
+        &mut p,
+    );
+    let units: HashMap<&str, BTreeSet<&str>> = md
+        .unit_definitions
+        .iter()
+        .flat_map(|u| &u.units)
+        .map(|u| {
+            (
+                u.name.as_str(),
+                u.display_units.iter().map(|d| d.name.as_str()).collect(),
+            )
+        })
+        .collect();
+    ensure(
+        md.model_variables.variables.len() == decl.variables.len(),
+        || {
+            format!(
+                "{} ScalarVariables for {} declared",
+                md.model_variables.variables.len(),
+                decl.variables.len()
+            )
+        },
+        &mut p,
+    );
+    for (sv, v) in md.model_variables.variables.iter().zip(&decl.variables) {
+        let what = |field: &str| format!("{}: {field} differs", v.name);
+        ensure(sv.name == v.name, || what("name"), &mut p);
+        ensure(
+            sv.value_reference == v.value_reference,
+            || what("valueReference"),
+            &mut p,
+        );
+        ensure(sv.causality == v.causality.as_str(), || what("causality"), &mut p);
+        ensure(sv.variability == v.variability.as_str(), || what("variability"), &mut p);
+        ensure(
+            sv.initial.as_deref() == v.initial.map(|i| i.as_str()),
+            || what("initial"),
+            &mut p,
+        );
+        ensure(
+            sv.description
+                .as_deref()
+                .is_some_and(|d| d == v.description && !d.is_empty()),
+            || what("description"),
+            &mut p,
+        );
+        let element = match v.var_type {
+            VarType::Real => sv.real.as_ref(),
+            VarType::Integer => sv.integer.as_ref(),
+            VarType::Boolean => sv.boolean.as_ref(),
+        };
+        let Some(element) = element else {
+            p.push(what("type"));
+            continue;
+        };
+        let start = element.start.as_deref().map(|s| match v.var_type {
+            VarType::Boolean => Some(if s == "true" { 1.0 } else { 0.0 }),
+            _ => s.parse::<f64>().ok(),
+        });
+        ensure(
+            start.flatten() == v.start,
+            || format!("{}: start {:?} vs declared {:?}", v.name, element.start, v.start),
+            &mut p,
+        );
+        ensure(element.unit.as_deref() == v.unit, || what("unit"), &mut p);
+        ensure(
+            element.display_unit.as_deref() == v.display_unit,
+            || what("displayUnit"),
+            &mut p,
+        );
+        if let Some(unit) = v.unit {
+            match units.get(unit) {
+                None => p.push(format!("{}: unit {unit} missing from UnitDefinitions", v.name)),
+                Some(displays) => {
+                    if let Some(d) = v.display_unit {
+                        ensure(
+                            displays.contains(d),
+                            || format!("{}: display unit {d} not defined for {unit}", v.name),
+                            &mut p,
+                        );
+                    }
+                }
+            }
+        }
+        if v.causality == Causality::Parameter || v.causality == Causality::Input {
+            ensure(
+                element.start.is_some(),
+                || what("start (required for parameters and inputs)"),
+                &mut p,
+            );
+        }
+    }
+    let outputs: Vec<usize> = decl
+        .variables
+        .iter()
+        .filter(|v| v.causality == Causality::Output)
+        .map(|v| v.value_reference as usize + 1)
+        .collect();
+    let listed = md
+        .model_structure
+        .outputs
+        .as_ref()
+        .map(|o| &o.unknowns[..])
+        .unwrap_or(&[]);
+    ensure(
+        listed.iter().map(|u| u.index).collect::<Vec<_>>() == outputs,
+        || "ModelStructure/Outputs does not list exactly the outputs".into(),
+        &mut p,
+    );
+    for u in listed {
+        let v = &decl.variables[u.index - 1];
+        let deps: Vec<usize> = u
+            .dependencies
+            .as_deref()
+            .unwrap_or("")
+            .split_whitespace()
+            .filter_map(|d| d.parse().ok())
+            .collect();
+        let declared: Vec<usize> = v.direct_dependencies.iter().map(|d| *d as usize + 1).collect();
+        ensure(
+            deps == declared,
+            || format!("{}: output dependencies {deps:?} vs declared {declared:?}", v.name),
+            &mut p,
+        );
+    }
+    let initial: BTreeSet<usize> = md
+        .model_structure
+        .initial_unknowns
+        .iter()
+        .flat_map(|l| &l.unknowns)
+        .map(|u| u.index)
+        .collect();
+    for v in &decl.variables {
+        if matches!(v.causality, Causality::Output | Causality::CalculatedParameter) {
+            ensure(
+                initial.contains(&(v.value_reference as usize + 1)),
+                || format!("{} missing from InitialUnknowns", v.name),
+                &mut p,
+            );
+        }
+    }
+    Ok(p)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pneumatic_robot::models::{all_declarations, model_description::generate};
+
+    #[test]
+    fn generated_descriptions_agree_with_their_declarations() {
+        for decl in all_declarations() {
+            let (xml, _) = generate(decl).unwrap();
+            assert_eq!(check(decl, &xml).unwrap(), Vec::<String>::new());
+        }
+    }
+
+    #[test]
+    fn a_tampered_description_is_caught() {
+        let decl = all_declarations()[0];
+        let (xml, _) = generate(decl).unwrap();
+        let tampered = xml.replacen("causality=\"input\"", "causality=\"output\"", 1);
+        assert!(!check(decl, &tampered).unwrap().is_empty());
+        let tampered = xml.replacen("unit=\"rad\"", "unit=\"m\"", 1);
+        assert!(!check(decl, &tampered).unwrap().is_empty());
+    }
+}
