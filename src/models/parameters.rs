@@ -146,6 +146,7 @@ pub static PHYSICAL_PARAMETERS: &[ParamSpec<PlantParameters>] = &[
     real!("valve.mdot_max", "kg/s", "Largest mass flow the valve passes in either direction", |p| p.valve.mdot_max),
     real!("p_max", "Pa", "Supply pressure (absolute): no inflow at or above it", |p| p.valve.p_max),
     real!("p_min", "Pa", "Exhaust pressure (absolute): no outflow at or below it", |p| p.valve.p_min),
+    real!("valve.dp_taper", "Pa", "Band below p_max (above p_min) over which inflow (outflow) fades linearly to zero; a regularisation of the hard limit, 0 = hard switch", |p| p.valve.taper),
     real!("valve.C", "m3/(s.Pa)", "ISO 6358 sonic conductance", |p| p.valve.conductance),
     real!("valve.b_cr", "", "ISO 6358 critical pressure ratio", |p| p.valve.critical_ratio),
     real!("valve.rho0", "kg/m3", "ISO 6358 reference air density", |p| p.valve.rho0),

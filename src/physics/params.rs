@@ -129,6 +129,10 @@ pub struct Valve {
     pub p_max: f64,
     /// Exhaust pressure (absolute), Pa.
     pub p_min: f64,
+    /// Width of the pressure band below `p_max` (above `p_min`) over which the inflow (outflow)
+    /// fades linearly to zero, Pa. A regularisation: with a hard switch the pressure chatters
+    /// about the limit and the error control needs ever smaller steps; 0 gives the hard switch.
+    pub taper: f64,
     /// ISO 6358 sonic conductance `C`, m³/(s Pa).
     pub conductance: f64,
     /// ISO 6358 critical pressure ratio `b`.
@@ -146,6 +150,7 @@ impl Default for Valve {
             mdot_max: 0.0147,
             p_max: 8e5,
             p_min: 1e5,
+            taper: 5e3,
             conductance: 1.55e-8,
             critical_ratio: 0.3,
             rho0: 1.185,
@@ -301,6 +306,13 @@ impl PlantParameters {
         positive("p_max", v.p_max)?;
         if v.p_max <= v.p_min {
             return Err(format!("p_max = {} must exceed p_min = {}", v.p_max, v.p_min));
+        }
+        non_negative("valve.dp_taper", v.taper)?;
+        if v.taper > 0.5 * (v.p_max - v.p_min) {
+            return Err(format!(
+                "valve.dp_taper = {} must not exceed half the range p_max - p_min",
+                v.taper
+            ));
         }
         non_negative("valve.C", v.conductance)?;
         finite("valve.b_cr", v.critical_ratio)?;

@@ -51,30 +51,39 @@ pub fn iso6358_capacity(valve: &Valve, gas: &Gas, p_up: f64, p_down: f64) -> f64
     }
 }
 
+/// Fraction of the flow that passes at distance `margin` from a pressure limit: 1 beyond the
+/// taper band, fading linearly to 0 at the limit.
+#[inline]
+fn taper_factor(margin: f64, taper: f64) -> f64 {
+    if margin <= 0.0 {
+        0.0
+    } else if margin >= taper {
+        1.0
+    } else {
+        margin / taper
+    }
+}
+
 /// The mass flow actually entering a muscle at absolute pressure `p` when `commanded` is asked
 /// for: limited to `±mdot_max`, no inflow at or above the supply pressure, no outflow at or
-/// below the exhaust pressure, and, for the ISO 6358 model, no more than the valve passes in
-/// that direction (SPEC §3.3). A non-finite command gives no flow.
+/// below the exhaust pressure (both faded in over `taper`), and, for the ISO 6358 model, no
+/// more than the valve passes in that direction (SPEC §3.3). A non-finite command gives no flow.
 pub fn effective_flow(valve: &Valve, gas: &Gas, p: f64, commanded: f64) -> f64 {
     if !commanded.is_finite() {
         return 0.0;
     }
     let limited = commanded.clamp(-valve.mdot_max, valve.mdot_max);
     if limited > 0.0 {
-        if p >= valve.p_max {
-            return 0.0;
-        }
+        let fill = limited * taper_factor(valve.p_max - p, valve.taper);
         match valve.model {
-            ValveModel::Ideal => limited,
-            ValveModel::Iso6358 => limited.min(iso6358_capacity(valve, gas, valve.p_max, p)),
+            ValveModel::Ideal => fill,
+            ValveModel::Iso6358 => fill.min(iso6358_capacity(valve, gas, valve.p_max, p)),
         }
     } else if limited < 0.0 {
-        if p <= valve.p_min {
-            return 0.0;
-        }
+        let vent = limited * taper_factor(p - valve.p_min, valve.taper);
         match valve.model {
-            ValveModel::Ideal => limited,
-            ValveModel::Iso6358 => limited.max(-iso6358_capacity(valve, gas, p, valve.p_min)),
+            ValveModel::Ideal => vent,
+            ValveModel::Iso6358 => vent.max(-iso6358_capacity(valve, gas, p, valve.p_min)),
         }
     } else {
         0.0
@@ -119,6 +128,15 @@ mod tests {
         assert_eq!(effective_flow(&valve, &gas, 1e5, -0.001), 0.0);
         assert_eq!(effective_flow(&valve, &gas, 3e5, f64::NAN), 0.0);
         assert_eq!(effective_flow(&valve, &gas, 3e5, 0.001), 0.001);
+        // Inside the taper band the flow fades linearly to the limit.
+        let half = effective_flow(&valve, &gas, valve.p_max - 0.5 * valve.taper, 0.002);
+        assert!((half - 0.001).abs() < 1e-15);
+        let hard = Valve {
+            taper: 0.0,
+            ..Valve::default()
+        };
+        assert_eq!(effective_flow(&hard, &gas, 8e5 - 1e-6, 0.001), 0.001);
+        assert_eq!(effective_flow(&hard, &gas, 8e5, 0.001), 0.0);
     }
 
     #[test]
