@@ -1,6 +1,7 @@
 //! The FMUs as thin descriptions: each declares its variables and wires the physics (and, for
 //! the controller FMUs, the control modules) to them. Nothing here knows about the C ABI.
 
+pub mod documentation;
 pub mod model_description;
 pub mod parameters;
 pub mod plant;

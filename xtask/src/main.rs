@@ -2,6 +2,20 @@
 
 mod check;
 
+#[cfg(test)]
+mod readme_tests {
+    use pneumatic_robot::models::{all_declarations, documentation::replace_table};
+
+    #[test]
+    fn readme_tables_match_the_declarations() {
+        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
+        for decl in all_declarations() {
+            let updated = replace_table(&text, decl).expect("README.md lacks the table markers");
+            assert!(updated == text, "README.md's table of {} is stale: run `cargo xtask readme`", decl.info.model_identifier);
+        }
+    }
+}
+
 use clap::{Parser, Subcommand};
 use pneumatic_robot::models::all_declarations;
 use pneumatic_robot::models::model_description::generate;
@@ -30,6 +44,8 @@ enum Task {
     },
     /// Build the FMUs and simulate the reference scenario, writing results and plots to results/.
     Demo,
+    /// Regenerate the variable tables in README.md from the declarations.
+    Readme,
 }
 
 type Result<T> = std::result::Result<T, String>;
@@ -193,6 +209,18 @@ fn demo() -> Result<()> {
         .current_dir(root()))
 }
 
+fn readme() -> Result<()> {
+    let path = root().join("README.md");
+    let mut text = fs::read_to_string(&path).map_err(|e| e.to_string())?;
+    for decl in all_declarations() {
+        text = pneumatic_robot::models::documentation::replace_table(&text, decl)
+            .ok_or_else(|| format!("README.md has no markers for {}", decl.info.model_identifier))?;
+    }
+    fs::write(&path, text).map_err(|e| e.to_string())?;
+    eprintln!("updated the variable tables in {}", path.display());
+    Ok(())
+}
+
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -201,6 +229,7 @@ fn main() {
         }),
         Task::Test { no_python } => test(no_python),
         Task::Demo => demo(),
+        Task::Readme => readme(),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");
