@@ -12,6 +12,7 @@
 //! Equation numbers "SPEC §x" refer to the project specification (summarised in the README and
 //! in each FMU's documentation); "eq. N" refers to the paper the model comes from.
 
+pub mod control;
 pub mod fmi2;
 pub mod models;
 pub mod numerics;

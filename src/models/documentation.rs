@@ -15,10 +15,19 @@ fn start_text(v: &super::variables::Variable) -> String {
 /// A Markdown table of every input, output and parameter of `decl`.
 pub fn markdown_variable_table(decl: &ModelDeclaration) -> String {
     let mut out = String::from("| name | causality | type | unit | start | description |\n|---|---|---|---|---|---|\n");
-    let order = [Causality::Input, Causality::Output, Causality::Parameter, Causality::CalculatedParameter];
+    let order = [
+        Causality::Input,
+        Causality::Output,
+        Causality::Parameter,
+        Causality::CalculatedParameter,
+    ];
     for causality in order {
         for v in decl.variables.iter().filter(|v| v.causality == causality) {
-            let variability = if v.causality == Causality::Parameter { format!(" ({})", v.variability.as_str()) } else { String::new() };
+            let variability = if v.causality == Causality::Parameter {
+                format!(" ({})", v.variability.as_str())
+            } else {
+                String::new()
+            };
             out.push_str(&format!(
                 "| `{}` | {}{} | {} | {} | {} | {} |\n",
                 v.name,
@@ -48,5 +57,10 @@ pub fn replace_table(text: &str, decl: &ModelDeclaration) -> Option<String> {
     let (begin, end) = markers(decl.info.model_identifier);
     let start = text.find(&begin)? + begin.len();
     let stop = text[start..].find(&end)? + start;
-    Some(format!("{}\n{}{}", &text[..start], markdown_variable_table(decl), &text[stop..]))
+    Some(format!(
+        "{}\n{}{}",
+        &text[..start],
+        markdown_variable_table(decl),
+        &text[stop..]
+    ))
 }

@@ -1,6 +1,8 @@
 //! The FMUs as thin descriptions: each declares its variables and wires the physics (and, for
 //! the controller FMUs, the control modules) to them. Nothing here knows about the C ABI.
 
+pub mod closed_loop;
+pub mod controller;
 pub mod documentation;
 pub mod model_description;
 pub mod parameters;
@@ -59,6 +61,8 @@ pub trait ModelVisitor {
 /// Calls `visitor.visit::<M>()` for every exported model.
 pub fn for_each_model<V: ModelVisitor>(visitor: &mut V) {
     visitor.visit::<plant::PlantModel>();
+    visitor.visit::<controller::ControllerModel>();
+    visitor.visit::<closed_loop::ClosedLoopModel>();
 }
 
 /// The declarations of every FMU this library exports.

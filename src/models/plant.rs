@@ -122,16 +122,32 @@ pub struct PlantVariables {
     pub setup: DeclaredParameters<PlantSetup>,
 }
 
-/// Declares the plant's inputs, outputs and `plant.*` parameters into `b`. The closed-loop FMU
+/// Where the plant's mass flows come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FlowSource {
+    /// Inputs of the FMU (the plant FMU).
+    Inputs,
+    /// Computed inside the FMU by the controller and shown as outputs (the closed loop).
+    Controller,
+}
+
+/// Declares the plant's variables and `plant.*` parameters into `b`. The closed-loop FMU
 /// reuses this with the controller's variables added.
-pub fn declare_plant(b: &mut DeclarationBuilder) -> PlantVariables {
+pub fn declare_plant(b: &mut DeclarationBuilder, flows: FlowSource) -> PlantVariables {
     let time = b.time();
-    let mdot = b.real_inputs::<3>(
-        "mdot",
-        0.0,
-        "kg/s",
-        "Commanded mass flow into muscle {i} (positive: filling); limited by the valve and supply, see mdot_eff",
-    );
+    let mdot = match flows {
+        FlowSource::Inputs => b.real_inputs::<3>(
+            "mdot",
+            0.0,
+            "kg/s",
+            "Commanded mass flow into muscle {i} (positive: filling); limited by the valve and supply, see mdot_eff",
+        ),
+        FlowSource::Controller => b.real_outputs::<3>(
+            "mdot",
+            "kg/s",
+            "Mass flow into muscle {i} commanded by the controller (held between samples, saturated at the valve limit)",
+        ),
+    };
     let phi = b.real_outputs::<2>("phi", "rad", "Joint angle phi{i} of the top plate (true plant state)");
     let omega = b.real_outputs::<2>("omega", "rad/s", "Joint angular velocity dphi{i}/dt (true plant state)");
     let force = b.real_outputs::<3>("F", "N", "Force of muscle {i} by its characteristic f1(dl)(p - p_atm) - f2(dl); negative means slack (the plate then feels 0)");
@@ -181,8 +197,10 @@ pub fn declare_plant(b: &mut DeclarationBuilder) -> PlantVariables {
         "kg/s",
         "Mass flow actually entering muscle {i} after the valve and supply-pressure limits",
     );
-    for i in 0..3 {
-        b.depends_on(mdot_eff[i], mdot[i]);
+    if flows == FlowSource::Inputs {
+        for i in 0..3 {
+            b.depends_on(mdot_eff[i], mdot[i]);
+        }
     }
     let physical = DeclaredParameters::declare(b, "plant.", PHYSICAL_PARAMETERS, &PlantParameters::default());
     let joint_height = b.calculated_parameter(
@@ -219,7 +237,7 @@ fn plant_declaration() -> &'static (ModelDeclaration, PlantVariables) {
     static DECLARATION: OnceLock<(ModelDeclaration, PlantVariables)> = OnceLock::new();
     DECLARATION.get_or_init(|| {
         let mut b = DeclarationBuilder::new();
-        let vars = declare_plant(&mut b);
+        let vars = declare_plant(&mut b, FlowSource::Inputs);
         let info = ModelInfo {
             model_identifier: "PneumaticRobotPlant",
             model_name: "PneumaticRobotPlant",
@@ -325,7 +343,7 @@ impl PlantSimulation {
         Ok(plant)
     }
 
-    fn true_sensor_values(&self, x: &StateVector) -> [f64; 2] {
+    pub fn true_sensor_values(&self, x: &StateVector) -> [f64; 2] {
         sensor_changes(&self.params, &self.sensor_zero, x)
     }
 
@@ -383,29 +401,32 @@ pub struct PlantModel {
 
 impl PlantModel {
     fn write_outputs(&self, values: &mut Values) {
-        let v = plant_variables();
-        let plant = &self.plant;
-        let x = &plant.state;
-        let mdot = values.reals(&v.mdot);
-        let out = outputs(&plant.params, x, &mdot);
-        values.set_real(v.time, plant.time);
-        values.set_reals(&v.phi, &[x[0], x[1]]);
-        values.set_reals(&v.omega, &[x[2], x[3]]);
-        values.set_reals(&v.force, &out.force);
-        values.set_reals(&v.pressure, &[x[4], x[5], x[6]]);
-        values.set_reals(&v.contraction, &out.kinematics.contraction);
-        let dx = plant.true_sensor_values(x);
-        values.set_real(v.dx10, dx[0]);
-        values.set_real(v.dx11, dx[1]);
-        let measured = plant.sensors.measured(plant.time);
-        values.set_real(v.dx10_meas, measured.dx[0]);
-        values.set_real(v.dx11_meas, measured.dx[1]);
-        values.set_reals(&v.p_meas, &measured.p);
-        values.set_reals(&v.tau, &out.muscle_torque);
-        values.set_reals(&v.tau_f, &out.friction_torque);
-        values.set_reals(&v.mdot_eff, &out.mdot_effective);
-        values.set_real(v.joint_height, plant.params.geometry.joint_height());
+        write_plant_outputs(&self.plant, plant_variables(), values);
     }
+}
+
+/// Writes every plant output of `plant` into `values` (the flows `mdot` are read from there).
+pub fn write_plant_outputs(plant: &PlantSimulation, v: &PlantVariables, values: &mut Values) {
+    let x = &plant.state;
+    let mdot = values.reals(&v.mdot);
+    let out = outputs(&plant.params, x, &mdot);
+    values.set_real(v.time, plant.time);
+    values.set_reals(&v.phi, &[x[0], x[1]]);
+    values.set_reals(&v.omega, &[x[2], x[3]]);
+    values.set_reals(&v.force, &out.force);
+    values.set_reals(&v.pressure, &[x[4], x[5], x[6]]);
+    values.set_reals(&v.contraction, &out.kinematics.contraction);
+    let dx = plant.true_sensor_values(x);
+    values.set_real(v.dx10, dx[0]);
+    values.set_real(v.dx11, dx[1]);
+    let measured = plant.sensors.measured(plant.time);
+    values.set_real(v.dx10_meas, measured.dx[0]);
+    values.set_real(v.dx11_meas, measured.dx[1]);
+    values.set_reals(&v.p_meas, &measured.p);
+    values.set_reals(&v.tau, &out.muscle_torque);
+    values.set_reals(&v.tau_f, &out.friction_torque);
+    values.set_reals(&v.mdot_eff, &out.mdot_effective);
+    values.set_real(v.joint_height, plant.params.geometry.joint_height());
 }
 
 /// Reads the plant's parameter values into their structs.

@@ -15,6 +15,21 @@ const DEG: f64 = 180.0 / std::f64::consts::PI;
 /// model-description tests.
 pub const UNITS: &[UnitDef] = &[
     UnitDef {
+        name: "Hz",
+        exponents: [0, 0, -1, 0, 0],
+        display: &[],
+    },
+    UnitDef {
+        name: "rad2/s2",
+        exponents: [0, 0, -2, 0, 2],
+        display: &[],
+    },
+    UnitDef {
+        name: "N2.m2",
+        exponents: [2, 4, -4, 0, 0],
+        display: &[],
+    },
+    UnitDef {
         name: "s",
         exponents: [0, 0, 1, 0, 0],
         display: &[("ms", 1e3)],

@@ -299,6 +299,20 @@ impl DeclarationBuilder {
         )
     }
 
+    /// A continuous Real input with its start value.
+    pub fn real_input(&mut self, name: &str, start: f64, unit: &'static str, description: &str) -> ValueReference {
+        self.push(
+            name.into(),
+            VarType::Real,
+            Causality::Input,
+            Variability::Continuous,
+            None,
+            Some(start),
+            unit,
+            description.into(),
+        )
+    }
+
     /// Continuous Real inputs `name[1..N]` (or `name` when `N == 1` and `scalar`).
     pub fn real_inputs<const N: usize>(
         &mut self,

@@ -11,7 +11,11 @@ mod readme_tests {
         let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
         for decl in all_declarations() {
             let updated = replace_table(&text, decl).expect("README.md lacks the table markers");
-            assert!(updated == text, "README.md's table of {} is stale: run `cargo xtask readme`", decl.info.model_identifier);
+            assert!(
+                updated == text,
+                "README.md's table of {} is stale: run `cargo xtask readme`",
+                decl.info.model_identifier
+            );
         }
     }
 }

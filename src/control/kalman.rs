@@ -1,0 +1,135 @@
+//! Kalman filter per joint axis with the friction torque as augmented random-walk state
+//! (SPEC §4 step 2, paper eqs. 40–42), discretised exactly for a zero-order-hold input.
+
+use nalgebra::{Matrix3, RowVector3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Filter settings for one axis.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct KalmanSettings {
+    /// Inertia of the axis in the model `J omega' = tau_M + tau_g − tau_f`, kg m².
+    pub inertia: f64,
+    /// Sample period, s.
+    pub ts: f64,
+    /// Continuous process-noise intensities of (phi, omega, tau_f).
+    pub q: [f64; 3],
+    /// Measurement-noise variance of the angle, rad².
+    pub r: f64,
+    /// Initial covariance diagonal.
+    pub p0: [f64; 3],
+}
+
+/// State estimate `[phi, omega, tau_f]` and covariance of one axis.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AxisKalman {
+    phi: Matrix3<f64>,
+    gamma: Vector3<f64>,
+    q: Matrix3<f64>,
+    r: f64,
+    pub x: Vector3<f64>,
+    pub p: Matrix3<f64>,
+}
+
+impl AxisKalman {
+    pub fn new(s: &KalmanSettings, phi0: f64) -> Self {
+        let (ts, j) = (s.ts, s.inertia);
+        // Exact discretisation of x' = A x + B u with A = [[0,1,0],[0,0,−1/J],[0,0,0]],
+        // B = [0, 1/J, 0]: A is nilpotent, so e^{A Ts} = I + A Ts + A² Ts²/2.
+        #[rustfmt::skip]
+        let phi = Matrix3::new(
+            1.0, ts,  -ts * ts / (2.0 * j),
+            0.0, 1.0, -ts / j,
+            0.0, 0.0, 1.0,
+        );
+        let gamma = Vector3::new(ts * ts / (2.0 * j), ts / j, 0.0);
+        Self {
+            phi,
+            gamma,
+            q: Matrix3::from_diagonal(&Vector3::from(s.q)) * ts,
+            r: s.r,
+            x: Vector3::new(phi0, 0.0, 0.0),
+            p: Matrix3::from_diagonal(&Vector3::from(s.p0)),
+        }
+    }
+
+    /// One sample: predict with the input torque `u = tau_M + tau_g` of this sample, then
+    /// correct with the measured angle.
+    pub fn step(&mut self, u: f64, measured_phi: f64) {
+        self.x = self.phi * self.x + self.gamma * u;
+        self.p = self.phi * self.p * self.phi.transpose() + self.q;
+        let h = RowVector3::new(1.0, 0.0, 0.0);
+        let s = self.p[(0, 0)] + self.r;
+        let k = self.p.column(0) / s;
+        self.x += k * (measured_phi - self.x[0]);
+        // Joseph form: stays symmetric positive definite in floating point.
+        let i_kh = Matrix3::identity() - k * h;
+        self.p = i_kh * self.p * i_kh.transpose() + k * self.r * k.transpose();
+    }
+
+    pub fn angle(&self) -> f64 {
+        self.x[0]
+    }
+    pub fn rate(&self) -> f64 {
+        self.x[1]
+    }
+    pub fn friction(&self) -> f64 {
+        self.x[2]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn transition_matrix_is_the_exact_discretisation() {
+        // Compare with the matrix exponential of the continuous system.
+        let s = KalmanSettings {
+            inertia: 5.63e-4,
+            ts: 1e-4,
+            q: [0.0, 1e-4, 1e-1],
+            r: 8.16e-8,
+            p0: [1e-6, 1e-2, 1e-2],
+        };
+        let kf = AxisKalman::new(&s, 0.0);
+        let mut a = nalgebra::Matrix4::<f64>::zeros();
+        a[(0, 1)] = 1.0;
+        a[(1, 2)] = -1.0 / s.inertia;
+        a[(1, 3)] = 1.0 / s.inertia;
+        let e = (a * s.ts).exp();
+        for r in 0..3 {
+            for c in 0..3 {
+                assert!((e[(r, c)] - kf.phi[(r, c)]).abs() < 1e-15 * (1.0 + e[(r, c)].abs()));
+            }
+            assert!((e[(r, 3)] - kf.gamma[r]).abs() < 1e-12 * (1.0 + e[(r, 3)].abs()));
+        }
+    }
+
+    #[test]
+    fn constant_disturbance_is_estimated_exactly_in_steady_state() {
+        // A plate held by a known input against an unknown constant friction-like torque:
+        // simulate the exact discrete model and check the estimate converges to the truth.
+        let s = KalmanSettings {
+            inertia: 5.63e-4,
+            ts: 1e-4,
+            q: [0.0, 1e-4, 1e-1],
+            r: 8.16e-8,
+            p0: [1e-6, 1e-2, 1e-2],
+        };
+        let mut kf = AxisKalman::new(&s, 0.0);
+        let tau_d = 0.0123;
+        let mut truth = Vector3::new(0.0, 0.0, tau_d);
+        for k in 0..20000 {
+            // Input that keeps the true plate oscillating gently.
+            let u = tau_d + 0.01 * (k as f64 * 1e-4 * 2.0 * std::f64::consts::PI).sin();
+            truth = kf.phi * truth + kf.gamma * u;
+            kf.step(u, truth[0]);
+        }
+        assert!(
+            (kf.friction() - tau_d).abs() < 1e-9 * tau_d.max(1.0),
+            "{} vs {tau_d}",
+            kf.friction()
+        );
+        assert!((kf.angle() - truth[0]).abs() < 1e-12);
+    }
+}

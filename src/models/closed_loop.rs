@@ -1,0 +1,182 @@
+//! `PneumaticRobot`: the closed loop of plant and controller in one FMU (SPEC §2). The
+//! controller samples at `t_k = k·ctrl.Ts` with the plant's delayed, noisy measurements and
+//! holds its mass flows until the next sample; the plant is integrated between samples. The
+//! communication step is free: the loop runs every sample inside it.
+
+use super::controller::{declare_controller, declare_reference_input, ConditionLog, ControllerVariables};
+use super::plant::{
+    declare_plant, read_plant_parameters, write_plant_outputs, FlowSource, PlantSimulation, PlantVariables,
+};
+use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
+use super::{CoSimModel, ModelLog};
+use crate::control::controller::{Controller, ControllerOutputs, Measurements};
+use serde::{Deserialize, Serialize};
+use std::sync::OnceLock;
+
+/// Plant and controller coupled by sampling, with no FMI in sight (also used by native drivers
+/// and benchmarks).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ClosedLoopSimulation {
+    pub plant: PlantSimulation,
+    pub controller: Controller,
+    /// Index k of the next controller sample at `k·Ts`.
+    next_sample: u64,
+    /// Flows commanded by the last sample.
+    pub mdot: [f64; 3],
+}
+
+impl ClosedLoopSimulation {
+    pub fn new(plant: PlantSimulation, controller: Controller) -> Self {
+        let ts = controller.settings.ts;
+        let next_sample = (plant.time / ts - 1e-9).ceil().max(0.0) as u64;
+        Self {
+            plant,
+            controller,
+            next_sample,
+            mdot: [0.0; 3],
+        }
+    }
+
+    fn sample_time(&self) -> f64 {
+        self.next_sample as f64 * self.controller.settings.ts
+    }
+
+    fn measurements(&self, t: f64, phi_ref: [f64; 2]) -> Measurements {
+        let s = self.plant.sensors.measured(t);
+        Measurements {
+            dx: s.dx,
+            p: s.p,
+            phi_ref,
+        }
+    }
+
+    /// Runs the loop to `t_end`; `on_sample` sees every controller sample (for logging).
+    pub fn advance(
+        &mut self,
+        t_end: f64,
+        phi_ref: [f64; 2],
+        mut on_sample: impl FnMut(f64, &ControllerOutputs),
+    ) -> Result<(), String> {
+        let tol = 1e-9 * self.controller.settings.ts;
+        while self.plant.time < t_end - tol {
+            if self.sample_time() <= self.plant.time + tol {
+                let t = self.sample_time();
+                let m = self.measurements(t, phi_ref);
+                let out = self.controller.sample(t, &m);
+                self.mdot = out.mdot;
+                on_sample(t, &out);
+                self.next_sample += 1;
+            }
+            let target = self.sample_time().min(t_end);
+            self.plant.advance(target, self.mdot)?;
+        }
+        self.plant.time = t_end;
+        Ok(())
+    }
+}
+
+struct ClosedLoopVariables {
+    plant: PlantVariables,
+    phi_ref: [ValueReference; 2],
+    ctrl: ControllerVariables,
+}
+
+fn closed_loop_declaration() -> &'static (ModelDeclaration, ClosedLoopVariables) {
+    static DECLARATION: OnceLock<(ModelDeclaration, ClosedLoopVariables)> = OnceLock::new();
+    DECLARATION.get_or_init(|| {
+        let mut b = DeclarationBuilder::new();
+        let phi_ref = declare_reference_input(&mut b);
+        let plant = declare_plant(&mut b, FlowSource::Controller);
+        let ctrl = declare_controller(&mut b, Some(plant.mdot));
+        let info = ModelInfo {
+            model_identifier: "PneumaticRobot",
+            model_name: "PneumaticRobot",
+            description: "Closed loop of the pneumatic robot hand axis: the three-muscle plant with sensor noise and delay, controlled by the flatness-based cascade with Kalman friction observer (defaults: scenario S1, a 1 Hz sine on both axes)",
+            stop_time: 5.0,
+            step_size: 1e-3,
+            tolerance: 1e-6,
+        };
+        (b.finish(info), ClosedLoopVariables { plant, phi_ref, ctrl })
+    })
+}
+
+/// The closed-loop FMU's model.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ClosedLoopModel {
+    sim: ClosedLoopSimulation,
+    conditions: ConditionLog,
+}
+
+impl ClosedLoopModel {
+    fn write_outputs(&self, values: &mut Values) {
+        let v = &closed_loop_declaration().1;
+        v.ctrl.write(values, &self.sim.controller.last);
+        values.set_reals(&v.plant.mdot, &self.sim.mdot);
+        write_plant_outputs(&self.sim.plant, &v.plant, values);
+    }
+}
+
+impl CoSimModel for ClosedLoopModel {
+    fn declaration() -> &'static ModelDeclaration {
+        &closed_loop_declaration().0
+    }
+
+    fn initialize(values: &mut Values, start_time: f64, _log: &mut dyn ModelLog) -> Result<Self, String> {
+        let v = &closed_loop_declaration().1;
+        let (params, sensors, setup) = read_plant_parameters(values, &v.plant);
+        let plant = PlantSimulation::new(params, sensors, setup, start_time)?;
+        v.ctrl.validate_codes(values)?;
+        let (model, settings, trajectory) = v.ctrl.read(values);
+        let phi_ref = values.reals(&v.phi_ref);
+        let first = plant.sensors.measured(start_time);
+        let controller = Controller::new(
+            model,
+            settings,
+            trajectory,
+            &Measurements {
+                dx: first.dx,
+                p: first.p,
+                phi_ref,
+            },
+        )?;
+        let mut sim = ClosedLoopSimulation::new(plant, controller);
+        // Show at the start what the first sample commands (on a copy; it runs in the first step).
+        let mut preview = sim.controller.clone();
+        let out = preview.sample(start_time, &sim.measurements(start_time, phi_ref));
+        sim.mdot = out.mdot;
+        sim.controller.last = out;
+        let model = Self {
+            sim,
+            conditions: ConditionLog::default(),
+        };
+        model.write_outputs(values);
+        Ok(model)
+    }
+
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &mut dyn ModelLog) -> Result<(), String> {
+        let v = &closed_loop_declaration().1;
+        let phi_ref = values.reals(&v.phi_ref);
+        self.sim.plant.time = t;
+        let conditions = &mut self.conditions;
+        self.sim
+            .advance(t + h, phi_ref, |t_k, out| conditions.report(t_k, out, log))?;
+        self.write_outputs(values);
+        Ok(())
+    }
+
+    fn inputs_changed(&mut self, _values: &mut Values) {
+        // phi_ref acts at the next controller sample: no direct feedthrough.
+    }
+
+    fn tunable_parameters_changed(&mut self, values: &mut Values, _log: &mut dyn ModelLog) -> Result<(), String> {
+        let v = &closed_loop_declaration().1;
+        let (params, _, _) = read_plant_parameters(values, &v.plant);
+        params.validate()?;
+        self.sim.plant.params = params;
+        let (_, settings, trajectory) = v.ctrl.read(values);
+        settings.validate()?;
+        trajectory.validate()?;
+        self.sim.controller.retune(settings, trajectory);
+        Ok(())
+    }
+}

@@ -1,0 +1,439 @@
+//! `PneumaticRobotController`: the paper's controller and Kalman observer for someone else's
+//! plant (SPEC §2, §4). Inputs are the measured sensor signals and the external reference;
+//! `fmi2DoStep` runs the controller every `ctrl.Ts` on the inputs held at the communication
+//! point, so with a communication step of `ctrl.Ts` it is exactly the sampled controller.
+
+use super::parameters::{real, Access, DeclaredParameters, ParamSpec, PHYSICAL_PARAMETERS};
+use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
+use super::{CoSimModel, ModelLog};
+use crate::control::controller::{Controller, ControllerOutputs, ControllerSettings, Measurements};
+use crate::control::trajectory::{TrajectoryMode, TrajectorySettings};
+use crate::physics::PlantParameters;
+use serde::{Deserialize, Serialize};
+use std::sync::OnceLock;
+
+static CONTROLLER_PARAMETERS: &[ParamSpec<ControllerSettings>] = &[
+    real!(
+        "Ts",
+        "s",
+        "Controller sample period; the controller FMU's communication step must be a whole multiple of it",
+        |c| c.ts
+    ),
+    real!(
+        "lambda_phi",
+        "1/s",
+        "Double pole of the angle error dynamics (eq. 43: a0 = lambda^2, a1 = 2 lambda)",
+        tunable,
+        |c| c.lambda_phi
+    ),
+    real!(
+        "lambda_F",
+        "1/s",
+        "Pole of the muscle force error dynamics (eq. 37: a0F)",
+        tunable,
+        |c| c.lambda_f
+    ),
+    real!(
+        "F_mean",
+        "N",
+        "Mean muscle force of the force allocation (eqs. 27-30)",
+        tunable,
+        |c| c.f_mean
+    ),
+    real!(
+        "F_min",
+        "N",
+        "Lowest admissible mean force (paper 5.1): F_mean is raised to it",
+        tunable,
+        |c| c.f_min
+    ),
+    real!(
+        "F_floor",
+        "N",
+        "Lowest force any single muscle is asked for; the mean force is raised while needed",
+        tunable,
+        |c| c.f_floor
+    ),
+    ParamSpec {
+        name: "kf.enabled",
+        unit: "",
+        description: "Use the Kalman filter (false: phi_IK with a filtered derivative, no friction compensation)",
+        tunable: false,
+        access: Access::Boolean(|c| &mut c.kf_enabled),
+    },
+    real!(
+        "kf.q[1]",
+        "rad2/s",
+        "Kalman filter: continuous process-noise intensity of the angle",
+        |c| c.kf_q[0]
+    ),
+    real!(
+        "kf.q[2]",
+        "rad2/s3",
+        "Kalman filter: continuous process-noise intensity of the angular velocity",
+        |c| c.kf_q[1]
+    ),
+    real!(
+        "kf.q[3]",
+        "N2.m2/s",
+        "Kalman filter: intensity of the friction torque's random walk",
+        |c| c.kf_q[2]
+    ),
+    real!(
+        "kf.r",
+        "rad2",
+        "Kalman filter: variance of the angle measurement (sigma_X / 0.035 m)^2",
+        |c| c.kf_r
+    ),
+    real!(
+        "kf.P0[1]",
+        "rad2",
+        "Kalman filter: initial variance of the angle",
+        |c| c.kf_p0[0]
+    ),
+    real!(
+        "kf.P0[2]",
+        "rad2/s2",
+        "Kalman filter: initial variance of the angular velocity",
+        |c| c.kf_p0[1]
+    ),
+    real!(
+        "kf.P0[3]",
+        "N2.m2",
+        "Kalman filter: initial variance of the friction torque",
+        |c| c.kf_p0[2]
+    ),
+    real!(
+        "kf.off_tau",
+        "s",
+        "Time constant of the rate filter used when the Kalman filter is off",
+        |c| c.kf_off_tau
+    ),
+];
+
+macro_rules! waypoint {
+    ($k:literal, $axis:literal, $name:literal, $desc:literal) => {
+        real!($name, "rad", $desc, |t| t.waypoints[$k][$axis])
+    };
+}
+
+static TRAJECTORY_PARAMETERS: &[ParamSpec<TrajectorySettings>] = &[
+    ParamSpec {
+        name: "traj.mode",
+        unit: "",
+        description: "Trajectory: 0 = external phi_ref through the prefilter, 1 = sine, 2 = multi-sine, 3 = polynomial moves through the waypoints",
+        tunable: false,
+        access: Access::Integer {
+            get: |t| t.mode as i32,
+            set: |t, v| t.mode = TrajectoryMode::from_code(v).unwrap_or(TrajectoryMode::Sine),
+        },
+    },
+    real!("traj.prefilter_pole", "1/s", "Pole of the third-order critically damped prefilter of the external reference", |t| t.prefilter_pole),
+    real!("traj.amplitude[1]", "rad", "Sine: amplitude of phi1_d = A sin(2 pi f t + phase) + offset", tunable, |t| t.amplitude[0]),
+    real!("traj.amplitude[2]", "rad", "Sine: amplitude of phi2_d", tunable, |t| t.amplitude[1]),
+    real!("traj.frequency[1]", "Hz", "Sine: frequency of phi1_d", tunable, |t| t.frequency[0]),
+    real!("traj.frequency[2]", "Hz", "Sine: frequency of phi2_d", tunable, |t| t.frequency[1]),
+    real!("traj.phase[1]", "rad", "Sine: phase of phi1_d", tunable, |t| t.phase[0]),
+    real!("traj.phase[2]", "rad", "Sine: phase of phi2_d (pi/2: a cosine, scenario S1)", tunable, |t| t.phase[1]),
+    real!("traj.offset[1]", "rad", "Sine and multi-sine: offset of phi1_d", tunable, |t| t.offset[0]),
+    real!("traj.offset[2]", "rad", "Sine and multi-sine: offset of phi2_d", tunable, |t| t.offset[1]),
+    real!("traj.ms1.A[1]", "rad", "Multi-sine, axis 1: amplitude of component 1", tunable, |t| t.ms_amplitude[0][0]),
+    real!("traj.ms1.A[2]", "rad", "Multi-sine, axis 1: amplitude of component 2", tunable, |t| t.ms_amplitude[0][1]),
+    real!("traj.ms1.A[3]", "rad", "Multi-sine, axis 1: amplitude of component 3", tunable, |t| t.ms_amplitude[0][2]),
+    real!("traj.ms1.f[1]", "Hz", "Multi-sine, axis 1: frequency of component 1", tunable, |t| t.ms_frequency[0][0]),
+    real!("traj.ms1.f[2]", "Hz", "Multi-sine, axis 1: frequency of component 2", tunable, |t| t.ms_frequency[0][1]),
+    real!("traj.ms1.f[3]", "Hz", "Multi-sine, axis 1: frequency of component 3", tunable, |t| t.ms_frequency[0][2]),
+    real!("traj.ms2.A[1]", "rad", "Multi-sine, axis 2: amplitude of component 1", tunable, |t| t.ms_amplitude[1][0]),
+    real!("traj.ms2.A[2]", "rad", "Multi-sine, axis 2: amplitude of component 2", tunable, |t| t.ms_amplitude[1][1]),
+    real!("traj.ms2.A[3]", "rad", "Multi-sine, axis 2: amplitude of component 3", tunable, |t| t.ms_amplitude[1][2]),
+    real!("traj.ms2.f[1]", "Hz", "Multi-sine, axis 2: frequency of component 1", tunable, |t| t.ms_frequency[1][0]),
+    real!("traj.ms2.f[2]", "Hz", "Multi-sine, axis 2: frequency of component 2", tunable, |t| t.ms_frequency[1][1]),
+    real!("traj.ms2.f[3]", "Hz", "Multi-sine, axis 2: frequency of component 3", tunable, |t| t.ms_frequency[1][2]),
+    ParamSpec {
+        name: "traj.wp.count",
+        unit: "",
+        description: "Waypoints: how many of wp.phi1/phi2[1..8] are visited (0..8), in order, then held",
+        tunable: false,
+        access: Access::Integer { get: |t| t.waypoint_count as i32, set: |t, v| t.waypoint_count = v.clamp(0, 8) as usize },
+    },
+    real!("traj.wp.start", "s", "Waypoints: time of the first move (the plate holds its start angles before)", |t| t.waypoint_start),
+    real!("traj.wp.move_time", "s", "Waypoints: duration of each 7th-order polynomial move", |t| t.move_time),
+    real!("traj.wp.hold_time", "s", "Waypoints: hold after each move", |t| t.hold_time),
+    waypoint!(0, 0, "traj.wp.phi1[1]", "Waypoint 1: phi1"),
+    waypoint!(1, 0, "traj.wp.phi1[2]", "Waypoint 2: phi1"),
+    waypoint!(2, 0, "traj.wp.phi1[3]", "Waypoint 3: phi1"),
+    waypoint!(3, 0, "traj.wp.phi1[4]", "Waypoint 4: phi1"),
+    waypoint!(4, 0, "traj.wp.phi1[5]", "Waypoint 5: phi1"),
+    waypoint!(5, 0, "traj.wp.phi1[6]", "Waypoint 6: phi1"),
+    waypoint!(6, 0, "traj.wp.phi1[7]", "Waypoint 7: phi1"),
+    waypoint!(7, 0, "traj.wp.phi1[8]", "Waypoint 8: phi1"),
+    waypoint!(0, 1, "traj.wp.phi2[1]", "Waypoint 1: phi2"),
+    waypoint!(1, 1, "traj.wp.phi2[2]", "Waypoint 2: phi2"),
+    waypoint!(2, 1, "traj.wp.phi2[3]", "Waypoint 3: phi2"),
+    waypoint!(3, 1, "traj.wp.phi2[4]", "Waypoint 4: phi2"),
+    waypoint!(4, 1, "traj.wp.phi2[5]", "Waypoint 5: phi2"),
+    waypoint!(5, 1, "traj.wp.phi2[6]", "Waypoint 6: phi2"),
+    waypoint!(6, 1, "traj.wp.phi2[7]", "Waypoint 7: phi2"),
+    waypoint!(7, 1, "traj.wp.phi2[8]", "Waypoint 8: phi2"),
+    real!("traj.phi_limit", "rad", "References beyond +-phi_limit are clamped (with a warning)", |t| t.phi_limit),
+];
+
+/// Value references of the controller's outputs and parameters.
+pub struct ControllerVariables {
+    pub mdot: [ValueReference; 3],
+    pub phi_ik: [ValueReference; 2],
+    pub phi_est: [ValueReference; 2],
+    pub omega_est: [ValueReference; 2],
+    pub tau_f_est: [ValueReference; 2],
+    pub phi_des: [ValueReference; 2],
+    pub f_des: [ValueReference; 3],
+    pub f_est: [ValueReference; 3],
+    pub settings: DeclaredParameters<ControllerSettings>,
+    pub trajectory: DeclaredParameters<TrajectorySettings>,
+    pub model: DeclaredParameters<PlantParameters>,
+}
+
+/// Declares the controller's outputs and `ctrl.*`, `ctrl.model.*` parameters. `mdot` are the
+/// flow outputs if another part already declared them (the closed loop).
+pub fn declare_controller(b: &mut DeclarationBuilder, mdot: Option<[ValueReference; 3]>) -> ControllerVariables {
+    let mdot = mdot.unwrap_or_else(|| {
+        b.real_outputs::<3>("mdot", "kg/s", "Mass flow into muscle {i} commanded by the controller (eq. 36), held between samples, saturated at ctrl.model.valve.mdot_max")
+    });
+    let phi_ik = b.real_outputs::<2>(
+        "phi_IK",
+        "rad",
+        "Angle phi{i} from the measured sensor lengths by inverse kinematics",
+    );
+    let phi_est = b.real_outputs::<2>("phi_est", "rad", "Kalman filter estimate of the angle phi{i}");
+    let omega_est = b.real_outputs::<2>(
+        "omega_est",
+        "rad/s",
+        "Kalman filter estimate of the angular velocity of axis {i}",
+    );
+    let tau_f_est = b.real_outputs::<2>(
+        "tau_f_est",
+        "N.m",
+        "Kalman filter estimate of the friction torque on axis {i}",
+    );
+    let phi_des = b.real_outputs::<2>("phi_des", "rad", "Desired angle phi{i} (trajectory after clamping)");
+    let f_des = b.real_outputs::<3>("F_des", "N", "Desired force of muscle {i} from the force allocation");
+    let f_est = b.real_outputs::<3>(
+        "F_est",
+        "N",
+        "Force of muscle {i} estimated from its measured pressure and the contraction at phi_IK",
+    );
+    let settings = DeclaredParameters::declare(b, "ctrl.", CONTROLLER_PARAMETERS, &ControllerSettings::default());
+    let trajectory = DeclaredParameters::declare(b, "ctrl.", TRAJECTORY_PARAMETERS, &TrajectorySettings::default());
+    let model = DeclaredParameters::declare(b, "ctrl.model.", PHYSICAL_PARAMETERS, &PlantParameters::default());
+    ControllerVariables {
+        mdot,
+        phi_ik,
+        phi_est,
+        omega_est,
+        tau_f_est,
+        phi_des,
+        f_des,
+        f_est,
+        settings,
+        trajectory,
+        model,
+    }
+}
+
+impl ControllerVariables {
+    pub fn read(&self, values: &Values) -> (PlantParameters, ControllerSettings, TrajectorySettings) {
+        let mut model = PlantParameters::default();
+        self.model.read_into(values, &mut model);
+        let mut settings = ControllerSettings::default();
+        self.settings.read_into(values, &mut settings);
+        let mut trajectory = TrajectorySettings::default();
+        self.trajectory.read_into(values, &mut trajectory);
+        (model, settings, trajectory)
+    }
+
+    /// Checks the Integer parameters whose codes the settings structs cannot represent.
+    pub fn validate_codes(&self, values: &Values) -> Result<(), String> {
+        let mode_vr = self.trajectory.vr("traj.mode").ok_or("traj.mode undeclared")?;
+        let mode = values.integer(mode_vr);
+        if TrajectoryMode::from_code(mode).is_none() {
+            return Err(format!(
+                "ctrl.traj.mode = {mode} is not one of 0 (external), 1 (sine), 2 (multi-sine), 3 (waypoints)"
+            ));
+        }
+        let count_vr = self.trajectory.vr("traj.wp.count").ok_or("traj.wp.count undeclared")?;
+        let count = values.integer(count_vr);
+        if !(0..=8).contains(&count) {
+            return Err(format!("ctrl.traj.wp.count = {count} must lie in 0..8"));
+        }
+        Ok(())
+    }
+
+    pub fn write(&self, values: &mut Values, o: &ControllerOutputs) {
+        values.set_reals(&self.mdot, &o.mdot);
+        values.set_reals(&self.phi_ik, &o.phi_ik);
+        values.set_reals(&self.phi_est, &o.phi_est);
+        values.set_reals(&self.omega_est, &o.omega_est);
+        values.set_reals(&self.tau_f_est, &o.tau_f_est);
+        values.set_reals(&self.phi_des, &o.reference.map(|r| r.phi));
+        values.set_reals(&self.f_des, &o.f_des);
+        values.set_reals(&self.f_est, &o.f_est);
+    }
+}
+
+/// Remembers which conditions were reported, so the log gets one message when a condition
+/// starts and one when it ends, not one per sample.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct ConditionLog {
+    floor: bool,
+    ik: bool,
+    clamp: bool,
+}
+
+impl ConditionLog {
+    pub fn report(&mut self, t: f64, o: &ControllerOutputs, log: &mut dyn ModelLog) {
+        if o.floor_active != self.floor {
+            self.floor = o.floor_active;
+            let what = if o.floor_active {
+                "active: the mean force is raised so no muscle drops below ctrl.F_floor"
+            } else {
+                "inactive again"
+            };
+            log.event(&format!("t = {t:.4} s: force floor {what}"));
+        }
+        if o.ik_failed != self.ik {
+            self.ik = o.ik_failed;
+            if o.ik_failed {
+                log.warning(&format!("t = {t:.4} s: inverse kinematics failed (no convergence in 8 iterations or outside |phi| <= phi_stop); keeping the previous angle"));
+            }
+        }
+        if o.reference_clamped != self.clamp {
+            self.clamp = o.reference_clamped;
+            if o.reference_clamped {
+                log.warning(&format!(
+                    "t = {t:.4} s: the reference lies outside +-ctrl.traj.phi_limit and is clamped"
+                ));
+            }
+        }
+    }
+}
+
+/// The controller FMU's inputs.
+pub struct ControllerInputs {
+    pub dx_meas: [ValueReference; 2],
+    pub p_meas: [ValueReference; 3],
+    pub phi_ref: [ValueReference; 2],
+}
+
+/// Declares the external reference input `phi_ref[1..2]`.
+pub fn declare_reference_input(b: &mut DeclarationBuilder) -> [ValueReference; 2] {
+    b.real_inputs::<2>(
+        "phi_ref",
+        0.0,
+        "rad",
+        "External angle reference phi{i}, used when ctrl.traj.mode = 0 (smoothed by the prefilter)",
+    )
+}
+
+struct ControllerFmuVariables {
+    time: ValueReference,
+    inputs: ControllerInputs,
+    ctrl: ControllerVariables,
+}
+
+fn controller_declaration() -> &'static (ModelDeclaration, ControllerFmuVariables) {
+    static DECLARATION: OnceLock<(ModelDeclaration, ControllerFmuVariables)> = OnceLock::new();
+    DECLARATION.get_or_init(|| {
+        let mut b = DeclarationBuilder::new();
+        let time = b.time();
+        let dx_meas = [
+            b.real_input("dX10_meas", 0.0, "m", "Measured length change of potentiometer X10 from its length at phi = 0"),
+            b.real_input("dX11_meas", 0.0, "m", "Measured length change of potentiometer X11 from its length at phi = 0"),
+        ];
+        let p_meas = b.real_inputs::<3>("p_meas", 1e5, "Pa", "Measured absolute pressure of muscle {i}");
+        let phi_ref = declare_reference_input(&mut b);
+        let ctrl = declare_controller(&mut b, None);
+        let info = ModelInfo {
+            model_identifier: "PneumaticRobotController",
+            model_name: "PneumaticRobotController",
+            description: "Flatness-based cascade controller with Kalman friction observer for the pneumatic robot hand axis: inputs the measured sensor lengths and pressures, outputs the muscle mass flows",
+            stop_time: 5.0,
+            step_size: 1e-4,
+            tolerance: 1e-6,
+        };
+        (b.finish(info), ControllerFmuVariables { time, inputs: ControllerInputs { dx_meas, p_meas, phi_ref }, ctrl })
+    })
+}
+
+fn measurements(values: &Values, inputs: &ControllerInputs) -> Measurements {
+    Measurements {
+        dx: values.reals(&inputs.dx_meas),
+        p: values.reals(&inputs.p_meas),
+        phi_ref: values.reals(&inputs.phi_ref),
+    }
+}
+
+/// The controller FMU's model.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ControllerModel {
+    controller: Controller,
+    conditions: ConditionLog,
+    time: f64,
+}
+
+impl CoSimModel for ControllerModel {
+    fn declaration() -> &'static ModelDeclaration {
+        &controller_declaration().0
+    }
+
+    fn initialize(values: &mut Values, start_time: f64, _log: &mut dyn ModelLog) -> Result<Self, String> {
+        let v = &controller_declaration().1;
+        v.ctrl.validate_codes(values)?;
+        let (model, settings, trajectory) = v.ctrl.read(values);
+        let first = measurements(values, &v.inputs);
+        let controller = Controller::new(model, settings, trajectory, &first)?;
+        // The outputs at the start show what the first sample will command from the current
+        // inputs (computed on a copy: the sample itself runs in the first fmi2DoStep).
+        let preview = controller.clone().sample(start_time, &first);
+        v.ctrl.write(values, &preview);
+        values.set_real(v.time, start_time);
+        Ok(Self {
+            controller,
+            conditions: ConditionLog::default(),
+            time: start_time,
+        })
+    }
+
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &mut dyn ModelLog) -> Result<(), String> {
+        let v = &controller_declaration().1;
+        let ts = self.controller.settings.ts;
+        let samples = (h / ts).round();
+        if samples < 1.0 || (samples * ts - h).abs() > 1e-9 * h {
+            return Err(format!(
+                "fmi2DoStep: the communication step {h} s is not a whole multiple of ctrl.Ts = {ts} s (the controller runs one sample per ctrl.Ts on the held inputs)"
+            ));
+        }
+        let m = measurements(values, &v.inputs);
+        for k in 0..samples as u64 {
+            let t_k = t + k as f64 * ts;
+            let out = self.controller.sample(t_k, &m);
+            self.conditions.report(t_k, &out, log);
+        }
+        self.time = t + h;
+        v.ctrl.write(values, &self.controller.last);
+        values.set_real(v.time, self.time);
+        Ok(())
+    }
+
+    fn inputs_changed(&mut self, _values: &mut Values) {
+        // Outputs are those of the last sample, held until the next one: no direct feedthrough.
+    }
+
+    fn tunable_parameters_changed(&mut self, values: &mut Values, _log: &mut dyn ModelLog) -> Result<(), String> {
+        let v = &controller_declaration().1;
+        let (_, settings, trajectory) = v.ctrl.read(values);
+        settings.validate()?;
+        trajectory.validate()?;
+        self.controller.retune(settings, trajectory);
+        Ok(())
+    }
+}
