@@ -172,6 +172,11 @@ impl Controller {
         })
     }
 
+    /// The desired angles at time `t` (see [`Trajectory::desired_at`]).
+    pub fn desired_angles(&self, t: f64) -> [f64; 2] {
+        self.trajectory.desired_at(t)
+    }
+
     /// Takes over changed tunable settings (gains, forces, trajectory shape); the filter
     /// states and the sample period stay as they are.
     pub fn retune(&mut self, settings: ControllerSettings, trajectory: TrajectorySettings) {

@@ -164,6 +164,11 @@ impl Prefilter {
         }
     }
 
+    /// The filter's present output (after a sample: its value one period later).
+    pub fn current(&self) -> [AxisReference; 2] {
+        self.state.map(|x| AxisReference { phi: x[0], rate: x[1], acceleration: x[2] })
+    }
+
     /// The smoothed reference at this sample; then advances by one period with `input` held.
     pub fn sample(&mut self, input: [f64; 2]) -> [AxisReference; 2] {
         std::array::from_fn(|j| {
@@ -197,48 +202,63 @@ impl Trajectory {
         }
     }
 
-    /// The reference at time `t` (`external` is the `phi_ref` input, used in mode 0). Returns
-    /// the reference and whether it was clamped to the limit.
+    /// The reference at time `t` (`external` is the `phi_ref` input, used in mode 0, whose
+    /// prefilter advances by one sample per call). Returns the reference and whether it was
+    /// clamped to the limit.
     pub fn reference(&mut self, t: f64, external: [f64; 2]) -> ([AxisReference; 2], bool) {
-        let s = &self.settings;
-        let mut refs: [AxisReference; 2] = match s.mode {
-            TrajectoryMode::External => self.prefilter.sample(external),
-            TrajectoryMode::Sine => std::array::from_fn(|j| {
-                let w = 2.0 * PI * s.frequency[j];
-                let (sn, cs) = (w * t + s.phase[j]).sin_cos();
-                AxisReference {
-                    phi: s.amplitude[j] * sn + s.offset[j],
-                    rate: s.amplitude[j] * w * cs,
-                    acceleration: -s.amplitude[j] * w * w * sn,
-                }
-            }),
-            TrajectoryMode::MultiSine => std::array::from_fn(|j| {
-                let mut r = AxisReference {
-                    phi: s.offset[j],
-                    ..Default::default()
-                };
-                for k in 0..MULTISINE_COMPONENTS {
-                    let w = 2.0 * PI * s.ms_frequency[j][k];
-                    let a = s.ms_amplitude[j][k];
-                    let (sn, cs) = (w * t).sin_cos();
-                    r.phi += a * sn;
-                    r.rate += a * w * cs;
-                    r.acceleration -= a * w * w * sn;
-                }
-                r
-            }),
-            TrajectoryMode::Waypoints => waypoint_reference(s, t),
+        let refs = match analytic_reference(&self.settings, t) {
+            Some(r) => r,
+            None => self.prefilter.sample(external),
         };
-        let mut clamped = false;
-        for r in refs.iter_mut() {
-            if r.phi.abs() > s.phi_limit {
-                r.phi = r.phi.clamp(-s.phi_limit, s.phi_limit);
-                r.rate = 0.0;
-                r.acceleration = 0.0;
-                clamped = true;
-            }
+        clamp(refs, self.settings.phi_limit)
+    }
+
+    /// The desired angles at time `t` without advancing anything: the analytic trajectories at
+    /// `t`; for the external reference, the prefilter's state, which after a sample at `t_k`
+    /// is its value at `t_k + Ts` (exact at communication points on the sample grid).
+    pub fn desired_at(&self, t: f64) -> [f64; 2] {
+        let refs = analytic_reference(&self.settings, t).unwrap_or_else(|| self.prefilter.current());
+        clamp(refs, self.settings.phi_limit).0.map(|r| r.phi)
+    }
+}
+
+fn clamp(mut refs: [AxisReference; 2], limit: f64) -> ([AxisReference; 2], bool) {
+    let mut clamped = false;
+    for r in refs.iter_mut() {
+        if r.phi.abs() > limit {
+            *r = AxisReference { phi: r.phi.clamp(-limit, limit), rate: 0.0, acceleration: 0.0 };
+            clamped = true;
         }
-        (refs, clamped)
+    }
+    (refs, clamped)
+}
+
+/// The time-defined trajectories (modes 1–3); `None` for the external reference.
+fn analytic_reference(s: &TrajectorySettings, t: f64) -> Option<[AxisReference; 2]> {
+    match s.mode {
+        TrajectoryMode::External => None,
+        TrajectoryMode::Sine => Some(std::array::from_fn(|j| {
+            let w = 2.0 * PI * s.frequency[j];
+            let (sn, cs) = (w * t + s.phase[j]).sin_cos();
+            AxisReference {
+                phi: s.amplitude[j] * sn + s.offset[j],
+                rate: s.amplitude[j] * w * cs,
+                acceleration: -s.amplitude[j] * w * w * sn,
+            }
+        })),
+        TrajectoryMode::MultiSine => Some(std::array::from_fn(|j| {
+            let mut r = AxisReference { phi: s.offset[j], ..Default::default() };
+            for k in 0..MULTISINE_COMPONENTS {
+                let w = 2.0 * PI * s.ms_frequency[j][k];
+                let a = s.ms_amplitude[j][k];
+                let (sn, cs) = (w * t).sin_cos();
+                r.phi += a * sn;
+                r.rate += a * w * cs;
+                r.acceleration -= a * w * w * sn;
+            }
+            r
+        })),
+        TrajectoryMode::Waypoints => Some(waypoint_reference(s, t)),
     }
 }
 

@@ -110,7 +110,8 @@ pub struct ClosedLoopModel {
 impl ClosedLoopModel {
     fn write_outputs(&self, values: &mut Values) {
         let v = &closed_loop_declaration().1;
-        v.ctrl.write(values, &self.sim.controller.last);
+        let controller = &self.sim.controller;
+        v.ctrl.write(values, &controller.last, controller.desired_angles(self.sim.plant.time));
         values.set_reals(&v.plant.mdot, &self.sim.mdot);
         write_plant_outputs(&self.sim.plant, &v.plant, values);
     }

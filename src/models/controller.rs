@@ -215,7 +215,7 @@ pub fn declare_controller(b: &mut DeclarationBuilder, mdot: Option<[ValueReferen
         "N.m",
         "Kalman filter estimate of the friction torque on axis {i}",
     );
-    let phi_des = b.real_outputs::<2>("phi_des", "rad", "Desired angle phi{i} (trajectory after clamping)");
+    let phi_des = b.real_outputs::<2>("phi_des", "rad", "Desired angle phi{i} at the output time (trajectory after clamping)");
     let f_des = b.real_outputs::<3>("F_des", "N", "Desired force of muscle {i} from the force allocation");
     let f_est = b.real_outputs::<3>(
         "F_est",
@@ -268,13 +268,15 @@ impl ControllerVariables {
         Ok(())
     }
 
-    pub fn write(&self, values: &mut Values, o: &ControllerOutputs) {
+    /// Writes the outputs of the last sample `o`, and the desired angles at the output time
+    /// `phi_des` (the trajectory at that instant, not held from the last sample).
+    pub fn write(&self, values: &mut Values, o: &ControllerOutputs, phi_des: [f64; 2]) {
         values.set_reals(&self.mdot, &o.mdot);
         values.set_reals(&self.phi_ik, &o.phi_ik);
         values.set_reals(&self.phi_est, &o.phi_est);
         values.set_reals(&self.omega_est, &o.omega_est);
         values.set_reals(&self.tau_f_est, &o.tau_f_est);
-        values.set_reals(&self.phi_des, &o.reference.map(|r| r.phi));
+        values.set_reals(&self.phi_des, &phi_des);
         values.set_reals(&self.f_des, &o.f_des);
         values.set_reals(&self.f_est, &o.f_est);
     }
@@ -394,7 +396,7 @@ impl CoSimModel for ControllerModel {
         // The outputs at the start show what the first sample will command from the current
         // inputs (computed on a copy: the sample itself runs in the first fmi2DoStep).
         let preview = controller.clone().sample(start_time, &first);
-        v.ctrl.write(values, &preview);
+        v.ctrl.write(values, &preview, controller.desired_angles(start_time));
         values.set_real(v.time, start_time);
         Ok(Self {
             controller,
@@ -419,7 +421,7 @@ impl CoSimModel for ControllerModel {
             self.conditions.report(t_k, &out, log);
         }
         self.time = t + h;
-        v.ctrl.write(values, &self.controller.last);
+        v.ctrl.write(values, &self.controller.last, self.controller.desired_angles(self.time));
         values.set_real(v.time, self.time);
         Ok(())
     }
