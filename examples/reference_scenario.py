@@ -1,71 +1,213 @@
-"""Main job: simulate the reference scenario with the FMUs in target/fmu and write results/.
+"""Main job: closed-loop reference scenarios S1 and S2 with target/fmu/PneumaticRobot.fmu.
 
-Plant FMU: start at the equilibrium (50 N mean force), then a sequence of mass-flow pulses
-into the muscles tilts the plate about both axes; results are written as CSV and a PNG plot.
+Runs the closed-loop FMU (plant + flatness-based controller + Kalman friction observer)
+for two scenarios and writes the results into results/ below the repository root:
+
+* S1: the FMU defaults - sine reference phi1_d = 0.2 sin(2 pi t), phi2_d = 0.15 cos(2 pi t),
+  sensor noise and delay on, 5 s.
+* S2: waypoint moves (ctrl.traj.mode = 3) - hold (0, 0) until 0.5 s, then 0.5 s moves, each
+  followed by a 0.5 s hold, through (0.15, -0.1), (-0.1, 0.12), (0.05, 0.05), (0, 0); 4.5 s.
+
+For each scenario it writes results/<scenario>.csv (time and all outputs, header row) and
+three figures in the style of the paper's figures 11-16:
+results/<scenario>_angles.png, results/<scenario>_forces.png, results/<scenario>_friction.png.
+It prints a short error summary per scenario evaluated on t in [0.5 s, end].
+
+Run from the repository root (`cargo xtask demo` does this with the repo's venv):
+
+    python examples/reference_scenario.py
 """
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt
-from fmpy import simulate_fmu
+import matplotlib.pyplot as plt  # noqa: E402
+from fmpy import simulate_fmu  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-FMU = ROOT / "target" / "fmu" / "PneumaticRobotPlant.fmu"
+FMU = ROOT / "target" / "fmu" / "PneumaticRobot.fmu"
 OUT = ROOT / "results"
+OUTPUT_INTERVAL = 1e-3
+EVAL_START = 0.5  # s, start of the window used for the summary statistics
+
+AXES = (1, 2)
+MUSCLES = (1, 2, 3)
+OUTPUTS = (
+    [f"phi[{j}]" for j in AXES]
+    + [f"phi_des[{j}]" for j in AXES]
+    + [f"omega[{j}]" for j in AXES]
+    + [f"F[{i}]" for i in MUSCLES]
+    + [f"F_des[{i}]" for i in MUSCLES]
+    + [f"F_est[{i}]" for i in MUSCLES]
+    + [f"p[{i}]" for i in MUSCLES]
+    + [f"p_meas[{i}]" for i in MUSCLES]
+    + [f"mdot[{i}]" for i in MUSCLES]
+    + [f"tau_f[{j}]" for j in AXES]
+    + [f"tau_f_est[{j}]" for j in AXES]
+    + [f"phi_est[{j}]" for j in AXES]
+)
 
 
-def flow_pulses():
-    """Piecewise-constant mass flows (kg/s): fill muscle 1, then 3, then vent both."""
-    rows = [
-        (0.0, 0.0, 0.0, 0.0),
-        (0.2, 0.002, 0.0, 0.0),
-        (0.4, 0.0, 0.0, 0.0),
-        (0.8, 0.0, 0.0, 0.002),
-        (1.0, 0.0, 0.0, 0.0),
-        (1.4, -0.002, 0.0, -0.002),
-        (1.6, 0.0, 0.0, 0.0),
-        (2.0, 0.0, 0.0, 0.0),
-    ]
-    dtype = [("time", np.float64), ("mdot[1]", np.float64), ("mdot[2]", np.float64), ("mdot[3]", np.float64)]
-    # fmpy interpolates inputs linearly between rows; duplicate times make steps.
-    steps = []
-    for k, row in enumerate(rows):
-        if k > 0:
-            steps.append((row[0],) + rows[k - 1][1:])
-        steps.append(row)
-    return np.array(steps, dtype=dtype)
+class Scenario(NamedTuple):
+    name: str
+    title: str
+    stop_time: float
+    start_values: dict
+
+
+SCENARIOS = (
+    Scenario("s1", "S1: sine reference (defaults, noise and delay on)", 5.0, {}),
+    Scenario("s2", "S2: waypoint moves (ctrl.traj.mode = 3)", 4.5, {"ctrl.traj.mode": 3}),
+)
+
+
+def simulate(scenario):
+    """Run the closed-loop FMU for one scenario and return the structured result array."""
+    return simulate_fmu(
+        str(FMU),
+        stop_time=scenario.stop_time,
+        output_interval=OUTPUT_INTERVAL,
+        start_values=scenario.start_values,
+        output=OUTPUTS,
+    )
+
+
+def write_csv(result, path):
+    """Write all columns of the result (time first) as CSV with a header row."""
+    names = ["time"] + [n for n in OUTPUTS if n in result.dtype.names]
+    data = np.column_stack([result[n] for n in names])
+    np.savetxt(path, data, delimiter=",", header=",".join(names), comments="", fmt="%.10g")
+
+
+def rms(x):
+    return float(np.sqrt(np.mean(np.square(x))))
+
+
+def eval_window(result):
+    """The part of the result with t >= EVAL_START (1 ms samples)."""
+    return result[result["time"] >= EVAL_START - 1e-9]
+
+
+def pooled_error(result, actual, desired, indices):
+    """Error samples actual[k] - desired[k] concatenated over all indices k."""
+    return np.concatenate([result[f"{actual}[{k}]"] - result[f"{desired}[{k}]"] for k in indices])
+
+
+def summarize(result):
+    """Summary statistics on t in [EVAL_START, end]."""
+    win = eval_window(result)
+    tau_true = np.concatenate([win[f"tau_f[{j}]"] for j in AXES])
+    tau_err = pooled_error(win, "tau_f_est", "tau_f", AXES)
+    pressures = np.concatenate([win[f"p[{i}]"] for i in MUSCLES]) / 1e5
+    return {
+        "angle_rms": rms(pooled_error(win, "phi", "phi_des", AXES)),
+        "force_rms": rms(pooled_error(win, "F", "F_des", MUSCLES)),
+        "friction_rel": 100.0 * rms(tau_err) / rms(tau_true),
+        "p_min": float(pressures.min()),
+        "p_max": float(pressures.max()),
+    }
+
+
+def print_summary(scenario, stats):
+    print(f"{scenario.title}, t in [{EVAL_START} s, {scenario.stop_time} s]:")
+    print(f"  angle error RMS (both axes)       {stats['angle_rms']:.3e} rad"
+          f" ({1e3 * stats['angle_rms']:.3f} mrad)")
+    print(f"  force error RMS (3 muscles)       {stats['force_rms']:.3f} N")
+    print(f"  friction estimate error RMS       {stats['friction_rel']:.1f} % of RMS true friction")
+    print(f"  pressure range p[1..3]            {stats['p_min']:.3f} .. {stats['p_max']:.3f} bar (abs)")
+
+
+def shade_startup(ax):
+    """Grey out the start-up interval that the summary statistics leave out."""
+    ax.axvspan(0.0, EVAL_START, color="0.9", zorder=0, label=f"t < {EVAL_START} s (not in summary)")
+
+
+def zoom_to_window(ax, t, series, margin=0.15):
+    """Scale the y axis to the data on t >= EVAL_START so the start-up transient does not
+    squash the rest of the plot (the transient is then clipped at the axis limits)."""
+    mask = t >= EVAL_START - 1e-9
+    lo = min(float(np.min(s[mask])) for s in series)
+    hi = max(float(np.max(s[mask])) for s in series)
+    pad = margin * (hi - lo) or 1e-12
+    ax.set_ylim(lo - pad, hi + pad)
+
+
+def finish(fig, axes, title, path):
+    """Common styling: grid, legends, x label on the bottom axis, title; save and close."""
+    for ax in axes:
+        ax.grid(True, alpha=0.5)
+        ax.legend(loc="upper right", fontsize="small", ncol=2)
+    axes[-1].set_xlabel("time t / s")
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_angles(result, scenario, path):
+    """Angle tracking (deg) and tracking error (mrad), cf. the paper's angle figures."""
+    t = result["time"]
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 7), sharex=True,
+                                      gridspec_kw={"height_ratios": [3, 2]})
+    for j, color in zip(AXES, ("C0", "C1")):
+        top.plot(t, np.degrees(result[f"phi[{j}]"]), color=color, label=f"$\\varphi_{j}$")
+        top.plot(t, np.degrees(result[f"phi_des[{j}]"]), color=color, linestyle="--",
+                 label=f"$\\varphi_{{{j},d}}$")
+        err = result[f"phi[{j}]"] - result[f"phi_des[{j}]"]
+        bottom.plot(t, 1e3 * err, color=color, label=f"$\\varphi_{j} - \\varphi_{{{j},d}}$")
+    top.set_ylabel("angle / deg")
+    bottom.set_ylabel("tracking error / mrad")
+    finish(fig, (top, bottom), f"{scenario.title}: angle tracking", path)
+
+
+def plot_forces(result, scenario, path):
+    """Muscle force tracking (N) and force error (N)."""
+    t = result["time"]
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 7), sharex=True,
+                                      gridspec_kw={"height_ratios": [3, 2]})
+    for i, color in zip(MUSCLES, ("C0", "C1", "C2")):
+        top.plot(t, result[f"F[{i}]"], color=color, label=f"$F_{i}$")
+        top.plot(t, result[f"F_des[{i}]"], color=color, linestyle="--", label=f"$F_{{{i},d}}$")
+        bottom.plot(t, result[f"F[{i}]"] - result[f"F_des[{i}]"], color=color,
+                    label=f"$F_{i} - F_{{{i},d}}$")
+    top.set_ylabel("muscle force / N")
+    bottom.set_ylabel("force error / N")
+    finish(fig, (top, bottom), f"{scenario.title}: muscle force tracking", path)
+
+
+def plot_friction(result, scenario, path):
+    """True friction torque against the Kalman-filter estimate, one subplot per axis."""
+    t = result["time"]
+    fig, axes = plt.subplots(len(AXES), 1, figsize=(9, 7), sharex=True)
+    for ax, j in zip(axes, AXES):
+        ax.plot(t, result[f"tau_f[{j}]"], color="C0", label=f"$\\tau_{{f,{j}}}$ (true)")
+        ax.plot(t, result[f"tau_f_est[{j}]"], color="C3", linestyle="--",
+                label=f"$\\hat\\tau_{{f,{j}}}$ (estimated)")
+        ax.set_ylabel(f"friction torque axis {j} / N m")
+    finish(fig, axes, f"{scenario.title}: friction torque estimation", path)
+
+
+def run_scenario(scenario):
+    """Simulate, write CSV and PNGs, print the summary; return the written paths."""
+    result = simulate(scenario)
+    paths = [OUT / f"{scenario.name}.csv"]
+    write_csv(result, paths[0])
+    for kind, plot in (("angles", plot_angles), ("forces", plot_forces), ("friction", plot_friction)):
+        path = OUT / f"{scenario.name}_{kind}.png"
+        plot(result, scenario, path)
+        paths.append(path)
+    print_summary(scenario, summarize(result))
+    return paths
 
 
 def main():
     OUT.mkdir(exist_ok=True)
-    outputs = ["phi[1]", "phi[2]", "p[1]", "p[2]", "p[3]", "F[1]", "F[2]", "F[3]", "mdot_eff[1]", "mdot_eff[3]"]
-    result = simulate_fmu(FMU, stop_time=2.0, output_interval=1e-3, input=flow_pulses(), output=outputs,
-                          start_values={"plant.noise.enabled": False})
-    csv = OUT / "plant_flow_pulses.csv"
-    np.savetxt(csv, np.column_stack([result[n] for n in result.dtype.names]), delimiter=",",
-               header=",".join(result.dtype.names), comments="")
-    t = result["time"]
-    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
-    axes[0].plot(t, np.degrees(result["phi[1]"]), label="phi1")
-    axes[0].plot(t, np.degrees(result["phi[2]"]), label="phi2")
-    axes[0].set_ylabel("angle / deg")
-    for i in (1, 2, 3):
-        axes[1].plot(t, result[f"p[{i}]"] / 1e5, label=f"p{i}")
-        axes[2].plot(t, result[f"F[{i}]"], label=f"F{i}")
-    axes[1].set_ylabel("pressure / bar (abs)")
-    axes[2].set_ylabel("muscle force / N")
-    axes[2].set_xlabel("time / s")
-    for ax in axes:
-        ax.grid(True)
-        ax.legend(loc="upper right")
-    fig.suptitle("PneumaticRobotPlant: mass-flow pulses from the 50 N equilibrium")
-    fig.tight_layout()
-    png = OUT / "plant_flow_pulses.png"
-    fig.savefig(png, dpi=120)
-    print(f"wrote {csv} and {png}")
+    written = [path for scenario in SCENARIOS for path in run_scenario(scenario)]
+    names = ", ".join(p.name for p in written)
+    print(f"wrote {len(written)} files to {OUT.relative_to(ROOT)}/: {names}")
 
 
 if __name__ == "__main__":
