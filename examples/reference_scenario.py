@@ -11,7 +11,9 @@ for two scenarios and writes the results into results/ below the repository root
 For each scenario it writes results/<scenario>.csv (time and all outputs, header row) and
 three figures in the style of the paper's figures 11-16:
 results/<scenario>_angles.png, results/<scenario>_forces.png, results/<scenario>_friction.png.
-It prints a short error summary per scenario evaluated on t in [0.5 s, end].
+Error, force and friction panels are scaled to t >= 0.5 s (the start-up interval is
+shaded grey and its transient may be clipped). It prints a short error summary per scenario
+evaluated on t in [0.5 s, end].
 
 Run from the repository root (`cargo xtask demo` does this with the repo's venv):
 
@@ -117,12 +119,14 @@ def print_summary(scenario, stats):
           f" ({1e3 * stats['angle_rms']:.3f} mrad)")
     print(f"  force error RMS (3 muscles)       {stats['force_rms']:.3f} N")
     print(f"  friction estimate error RMS       {stats['friction_rel']:.1f} % of RMS true friction")
-    print(f"  pressure range p[1..3]            {stats['p_min']:.3f} .. {stats['p_max']:.3f} bar (abs)")
+    print(f"  pressure range p[1..3]            {stats['p_min']:.3f} .. {stats['p_max']:.3f}"
+          " bar (abs)")
 
 
 def shade_startup(ax):
     """Grey out the start-up interval that the summary statistics leave out."""
-    ax.axvspan(0.0, EVAL_START, color="0.9", zorder=0, label=f"t < {EVAL_START} s (not in summary)")
+    ax.axvspan(0.0, EVAL_START, color="0.9", zorder=0,
+               label=f"start-up t < {EVAL_START} s (not in summary, may be clipped)")
 
 
 def zoom_to_window(ax, t, series, margin=0.15):
@@ -147,17 +151,33 @@ def finish(fig, axes, title, path):
     plt.close(fig)
 
 
+# (actual, desired/reference) colour pairs: the reference is drawn dashed in a darker
+# shade on top of the wider actual curve so both stay visible when tracking is tight.
+COLORS = (("tab:blue", "navy"), ("tab:orange", "saddlebrown"), ("tab:green", "darkgreen"))
+
+
+def two_panel_figure():
+    """Figure with a tall upper panel (signals) and a lower panel (errors)."""
+    fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=True,
+                             gridspec_kw={"height_ratios": [3, 2]})
+    return fig, axes
+
+
 def plot_angles(result, scenario, path):
     """Angle tracking (deg) and tracking error (mrad), cf. the paper's angle figures."""
     t = result["time"]
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 7), sharex=True,
-                                      gridspec_kw={"height_ratios": [3, 2]})
-    for j, color in zip(AXES, ("C0", "C1")):
-        top.plot(t, np.degrees(result[f"phi[{j}]"]), color=color, label=f"$\\varphi_{j}$")
-        top.plot(t, np.degrees(result[f"phi_des[{j}]"]), color=color, linestyle="--",
+    fig, (top, bottom) = two_panel_figure()
+    errors = []
+    for j, (c_act, c_des) in zip(AXES, COLORS):
+        top.plot(t, np.degrees(result[f"phi[{j}]"]), color=c_act, lw=2.2, alpha=0.8,
+                 label=f"$\\varphi_{j}$")
+        top.plot(t, np.degrees(result[f"phi_des[{j}]"]), color=c_des, lw=1.0, ls="--",
                  label=f"$\\varphi_{{{j},d}}$")
-        err = result[f"phi[{j}]"] - result[f"phi_des[{j}]"]
-        bottom.plot(t, 1e3 * err, color=color, label=f"$\\varphi_{j} - \\varphi_{{{j},d}}$")
+        err = 1e3 * (result[f"phi[{j}]"] - result[f"phi_des[{j}]"])
+        bottom.plot(t, err, color=c_act, lw=0.8, label=f"$\\varphi_{j} - \\varphi_{{{j},d}}$")
+        errors.append(err)
+    shade_startup(bottom)
+    zoom_to_window(bottom, t, errors)
     top.set_ylabel("angle / deg")
     bottom.set_ylabel("tracking error / mrad")
     finish(fig, (top, bottom), f"{scenario.title}: angle tracking", path)
@@ -166,13 +186,18 @@ def plot_angles(result, scenario, path):
 def plot_forces(result, scenario, path):
     """Muscle force tracking (N) and force error (N)."""
     t = result["time"]
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 7), sharex=True,
-                                      gridspec_kw={"height_ratios": [3, 2]})
-    for i, color in zip(MUSCLES, ("C0", "C1", "C2")):
-        top.plot(t, result[f"F[{i}]"], color=color, label=f"$F_{i}$")
-        top.plot(t, result[f"F_des[{i}]"], color=color, linestyle="--", label=f"$F_{{{i},d}}$")
-        bottom.plot(t, result[f"F[{i}]"] - result[f"F_des[{i}]"], color=color,
-                    label=f"$F_{i} - F_{{{i},d}}$")
+    fig, (top, bottom) = two_panel_figure()
+    forces, errors = [], []
+    for i, (c_act, c_des) in zip(MUSCLES, COLORS):
+        top.plot(t, result[f"F[{i}]"], color=c_act, lw=1.2, alpha=0.7, label=f"$F_{i}$")
+        top.plot(t, result[f"F_des[{i}]"], color=c_des, lw=0.8, ls="--", label=f"$F_{{{i},d}}$")
+        err = result[f"F[{i}]"] - result[f"F_des[{i}]"]
+        bottom.plot(t, err, color=c_act, lw=0.6, alpha=0.8, label=f"$F_{i} - F_{{{i},d}}$")
+        forces += [result[f"F[{i}]"], result[f"F_des[{i}]"]]
+        errors.append(err)
+    for ax, series in ((top, forces), (bottom, errors)):
+        shade_startup(ax)
+        zoom_to_window(ax, t, series)
     top.set_ylabel("muscle force / N")
     bottom.set_ylabel("force error / N")
     finish(fig, (top, bottom), f"{scenario.title}: muscle force tracking", path)
@@ -183,9 +208,12 @@ def plot_friction(result, scenario, path):
     t = result["time"]
     fig, axes = plt.subplots(len(AXES), 1, figsize=(9, 7), sharex=True)
     for ax, j in zip(axes, AXES):
-        ax.plot(t, result[f"tau_f[{j}]"], color="C0", label=f"$\\tau_{{f,{j}}}$ (true)")
-        ax.plot(t, result[f"tau_f_est[{j}]"], color="C3", linestyle="--",
-                label=f"$\\hat\\tau_{{f,{j}}}$ (estimated)")
+        true, est = result[f"tau_f[{j}]"], result[f"tau_f_est[{j}]"]
+        ax.plot(t, est, color="tab:red", lw=0.8, alpha=0.7,
+                label=f"$\\hat\\tau_{{f,{j}}}$ (Kalman estimate)")
+        ax.plot(t, true, color="black", lw=1.0, label=f"$\\tau_{{f,{j}}}$ (true, plant)")
+        shade_startup(ax)
+        zoom_to_window(ax, t, (true, est))
         ax.set_ylabel(f"friction torque axis {j} / N m")
     finish(fig, axes, f"{scenario.title}: friction torque estimation", path)
 
@@ -195,7 +223,8 @@ def run_scenario(scenario):
     result = simulate(scenario)
     paths = [OUT / f"{scenario.name}.csv"]
     write_csv(result, paths[0])
-    for kind, plot in (("angles", plot_angles), ("forces", plot_forces), ("friction", plot_friction)):
+    plots = (("angles", plot_angles), ("forces", plot_forces), ("friction", plot_friction))
+    for kind, plot in plots:
         path = OUT / f"{scenario.name}_{kind}.png"
         plot(result, scenario, path)
         paths.append(path)

@@ -2,23 +2,43 @@
 
 mod check;
 
+/// Markdown files that carry generated variable tables.
+const DOCUMENTS_WITH_TABLES: [&str; 2] = ["README.md", "docs/variables.md"];
+
+/// The documents with every table they carry regenerated: (path, old text, new text).
+fn regenerated_documents() -> Result<Vec<(PathBuf, String, String)>> {
+    let mut out = Vec::new();
+    let mut covered = std::collections::BTreeSet::new();
+    for doc in DOCUMENTS_WITH_TABLES {
+        let path = root().join(doc);
+        let old = fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let mut text = old.clone();
+        for decl in all_declarations() {
+            if let Some(updated) = pneumatic_robot::models::documentation::replace_table(&text, decl) {
+                text = updated;
+                covered.insert(decl.info.model_identifier);
+            }
+        }
+        out.push((path, old, text));
+    }
+    for decl in all_declarations() {
+        if !covered.contains(decl.info.model_identifier) {
+            return Err(format!("no document has a variable table for {}", decl.info.model_identifier));
+        }
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod readme_tests {
-    use pneumatic_robot::models::{all_declarations, documentation::replace_table};
-
     #[test]
-    fn readme_tables_match_the_declarations() {
-        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
-        for decl in all_declarations() {
-            let updated = replace_table(&text, decl).expect("README.md lacks the table markers");
-            assert!(
-                updated == text,
-                "README.md's table of {} is stale: run `cargo xtask readme`",
-                decl.info.model_identifier
-            );
+    fn documented_variable_tables_match_the_declarations() {
+        for (path, old, new) in super::regenerated_documents().unwrap() {
+            assert!(old == new, "{} is stale: run `cargo xtask readme`", path.display());
         }
     }
 }
+
 
 use clap::{Parser, Subcommand};
 use pneumatic_robot::models::all_declarations;
@@ -214,14 +234,12 @@ fn demo() -> Result<()> {
 }
 
 fn readme() -> Result<()> {
-    let path = root().join("README.md");
-    let mut text = fs::read_to_string(&path).map_err(|e| e.to_string())?;
-    for decl in all_declarations() {
-        text = pneumatic_robot::models::documentation::replace_table(&text, decl)
-            .ok_or_else(|| format!("README.md has no markers for {}", decl.info.model_identifier))?;
+    for (path, old, new) in regenerated_documents()? {
+        if old != new {
+            fs::write(&path, new).map_err(|e| e.to_string())?;
+            eprintln!("updated the variable tables in {}", path.display());
+        }
     }
-    fs::write(&path, text).map_err(|e| e.to_string())?;
-    eprintln!("updated the variable tables in {}", path.display());
     Ok(())
 }
 
