@@ -34,6 +34,9 @@ FMU = ROOT / "target" / "fmu" / "PneumaticRobot.fmu"
 OUT = ROOT / "results"
 OUTPUT_INTERVAL = 1e-3
 EVAL_START = 0.5  # s, start of the window used for the summary statistics
+# (actual, desired/reference) colour pairs: the reference is drawn dashed in a darker
+# shade on top of the wider actual curve so both stay visible when tracking is tight.
+COLORS = (("tab:blue", "navy"), ("tab:orange", "saddlebrown"), ("tab:green", "darkgreen"))
 
 AXES = (1, 2)
 MUSCLES = (1, 2, 3)
@@ -149,11 +152,6 @@ def finish(fig, axes, title, path):
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
-
-
-# (actual, desired/reference) colour pairs: the reference is drawn dashed in a darker
-# shade on top of the wider actual curve so both stay visible when tracking is tight.
-COLORS = (("tab:blue", "navy"), ("tab:orange", "saddlebrown"), ("tab:green", "darkgreen"))
 
 
 def two_panel_figure():

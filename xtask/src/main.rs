@@ -214,9 +214,8 @@ fn test(no_python: bool) -> Result<()> {
     let official = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
     c_abi_check(&official, "official_headers")?;
     for fmu in &fmus {
-        run(Command::new(&python)
-            .args(["-m", "fmpy.command_line", "validate"])
-            .arg(fmu))?;
+        // fmpy's console script; it exits non-zero when the validation finds problems.
+        run(Command::new(python.with_file_name("fmpy")).arg("validate").arg(fmu))?;
     }
     run(Command::new(&python)
         .args(["-m", "pytest", "-q", "tests/python"])
