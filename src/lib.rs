@@ -14,6 +14,7 @@
 
 pub mod control;
 pub mod fmi2;
+pub mod identification;
 pub mod models;
 pub mod numerics;
 pub mod physics;
