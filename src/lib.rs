@@ -18,3 +18,4 @@ pub mod identification;
 pub mod models;
 pub mod numerics;
 pub mod physics;
+pub mod workspace;

@@ -76,14 +76,24 @@ fn error_against_truth(id: &pneumatic_robot::identification::fit::Identification
 #[test]
 fn a_noisy_synthetic_bench_run_recovers_the_true_characteristic() {
     let truth = ForceCharacteristic::default();
-    let bench = SyntheticBench { noise_sigma: 2.0, ..Default::default() };
+    let bench = SyntheticBench {
+        noise_sigma: 2.0,
+        ..Default::default()
+    };
     let points = bench.generate(|dl, p, _| true_force(&truth, dl, p));
     assert_eq!(points.len(), 20_000);
     let id = identify(&points, FitOptions::default()).unwrap();
     let error = error_against_truth(&id, &truth);
-    eprintln!("synthetic bench, sigma 2 N: residual RMS {:.3} N, prediction error against the truth RMS {error:.4} N", id.residual_rms);
+    eprintln!(
+        "synthetic bench, sigma 2 N: residual RMS {:.3} N, prediction error against the truth RMS {error:.4} N",
+        id.residual_rms
+    );
     assert!(error < 0.3, "{error}");
-    assert!((id.residual_rms - 2.0).abs() < 0.1, "residuals should be the noise: {}", id.residual_rms);
+    assert!(
+        (id.residual_rms - 2.0).abs() < 0.1,
+        "residuals should be the noise: {}",
+        id.residual_rms
+    );
 }
 
 #[test]
@@ -95,12 +105,25 @@ fn forgetting_follows_a_drifting_characteristic() {
         c.a[0] *= 1.0 + 0.1 * progress;
         c
     };
-    let bench = SyntheticBench { noise_sigma: 1.0, ..Default::default() };
+    let bench = SyntheticBench {
+        noise_sigma: 1.0,
+        ..Default::default()
+    };
     let points = bench.generate(|dl, p, progress| true_force(&at(progress), dl, p));
     let end = at(1.0);
     let remembering = identify(&points, FitOptions::default()).unwrap();
-    let forgetting = identify(&points, FitOptions { forgetting: 0.998, ..Default::default() }).unwrap();
-    let (e_all, e_recent) = (error_against_truth(&remembering, &end), error_against_truth(&forgetting, &end));
+    let forgetting = identify(
+        &points,
+        FitOptions {
+            forgetting: 0.998,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let (e_all, e_recent) = (
+        error_against_truth(&remembering, &end),
+        error_against_truth(&forgetting, &end),
+    );
     eprintln!("drift: error against the final truth {e_all:.2} N without forgetting, {e_recent:.2} N with 0.998");
     assert!(e_recent < 0.25 * e_all, "{e_recent} vs {e_all}");
     assert!(e_recent < 3.0, "{e_recent}");
@@ -108,10 +131,23 @@ fn forgetting_follows_a_drifting_characteristic() {
 
 #[test]
 fn the_volume_characteristic_is_identified_too() {
-    let truth = VolumeCharacteristic { a_v: [2e-12, 1e-11, 0.0, 0.0], ..Default::default() };
-    let bench = SyntheticBench { noise_sigma: 1e-8, ..Default::default() };
+    let truth = VolumeCharacteristic {
+        a_v: [2e-12, 1e-11, 0.0, 0.0],
+        ..Default::default()
+    };
+    let bench = SyntheticBench {
+        noise_sigma: 1e-8,
+        ..Default::default()
+    };
     let points = bench.generate(|dl, p, _| Some(truth.evaluate(dl, 1e5 + p, 1e5).volume));
-    let id = identify(&points, FitOptions { characteristic: Characteristic::Volume, ..Default::default() }).unwrap();
+    let id = identify(
+        &points,
+        FitOptions {
+            characteristic: Characteristic::Volume,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let mut worst: f64 = 0.0;
     for &p in &bench.pressures {
         for k in 0..=20 {
@@ -139,8 +175,13 @@ fn bad_files_get_a_clear_error() {
     let few = read_csv("length_m,pressure_gauge_pa,force_n\n0.25,1e5,10\n0.24,2e5,12\n", &opts).unwrap();
     let err = identify(&few.points, FitOptions::default()).unwrap_err().to_string();
     assert!(err.contains("too few points"), "{err}");
-    let one_pressure: Vec<BenchPoint> =
-        (0..50).map(|k| BenchPoint { contraction: 0.001 * k as f64, gauge_pressure: 3e5, value: 100.0 + k as f64 }).collect();
+    let one_pressure: Vec<BenchPoint> = (0..50)
+        .map(|k| BenchPoint {
+            contraction: 0.001 * k as f64,
+            gauge_pressure: 3e5,
+            value: 100.0 + k as f64,
+        })
+        .collect();
     let err = identify(&one_pressure, FitOptions::default()).unwrap_err().to_string();
     assert!(err.contains("cannot determine"), "{err}");
 }

@@ -37,7 +37,11 @@ pub struct ReadOptions {
 
 impl Default for ReadOptions {
     fn default() -> Self {
-        Self { value_column: "force_n".into(), nominal_length: None, p_atm: 1e5 }
+        Self {
+            value_column: "force_n".into(),
+            nominal_length: None,
+            p_atm: 1e5,
+        }
     }
 }
 
@@ -46,7 +50,9 @@ fn parse(row: usize, column: &str, text: &str) -> Result<Option<f64>, String> {
     if t.is_empty() {
         return Ok(None);
     }
-    let v: f64 = t.parse().map_err(|_| format!("line {row}: {column} = \"{t}\" is not a number"))?;
+    let v: f64 = t
+        .parse()
+        .map_err(|_| format!("line {row}: {column} = \"{t}\" is not a number"))?;
     if !v.is_finite() {
         return Err(format!("line {row}: {column} = {t} is not finite"));
     }
@@ -58,22 +64,37 @@ fn parse(row: usize, column: &str, text: &str) -> Result<Option<f64>, String> {
 /// `pressure_abs_pa`; and the measured value column. Rows whose value is 0 or empty are
 /// skipped: "no value measured", as in the paper's data.
 pub fn read_csv(text: &str, options: &ReadOptions) -> Result<BenchData, String> {
-    let mut reader = csv::ReaderBuilder::new().comment(Some(b'#')).trim(csv::Trim::All).flexible(false).from_reader(text.as_bytes());
-    let headers = reader.headers().map_err(|e| format!("cannot read the header row: {e}"))?.clone();
+    let mut reader = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .flexible(false)
+        .from_reader(text.as_bytes());
+    let headers = reader
+        .headers()
+        .map_err(|e| format!("cannot read the header row: {e}"))?
+        .clone();
     let find = |name: &str| headers.iter().position(|h| h == name);
     let columns = headers.iter().collect::<Vec<_>>().join(", ");
     let (geometry_column, is_length) = match (find("length_m"), find("contraction_m")) {
         (Some(k), _) => (k, true),
         (None, Some(k)) => (k, false),
-        _ => return Err(format!("missing column length_m or contraction_m (the file has: {columns})")),
+        _ => {
+            return Err(format!(
+                "missing column length_m or contraction_m (the file has: {columns})"
+            ))
+        }
     };
     let (pressure_column, absolute) = match (find("pressure_gauge_pa"), find("pressure_abs_pa")) {
         (Some(k), _) => (k, false),
         (None, Some(k)) => (k, true),
-        _ => return Err(format!("missing column pressure_gauge_pa or pressure_abs_pa (the file has: {columns})")),
+        _ => {
+            return Err(format!(
+                "missing column pressure_gauge_pa or pressure_abs_pa (the file has: {columns})"
+            ))
+        }
     };
-    let value_column =
-        find(&options.value_column).ok_or_else(|| format!("missing column {} (the file has: {columns})", options.value_column))?;
+    let value_column = find(&options.value_column)
+        .ok_or_else(|| format!("missing column {} (the file has: {columns})", options.value_column))?;
     let mut nominal = options.nominal_length;
     let mut points = Vec::new();
     let mut skipped = 0;
@@ -93,7 +114,11 @@ pub fn read_csv(text: &str, options: &ReadOptions) -> Result<BenchData, String> 
         };
         let gauge_pressure = if absolute { pressure - options.p_atm } else { pressure };
         match parse(line, &options.value_column, cell(value_column))? {
-            Some(v) if v != 0.0 => points.push(BenchPoint { contraction, gauge_pressure, value: v }),
+            Some(v) if v != 0.0 => points.push(BenchPoint {
+                contraction,
+                gauge_pressure,
+                value: v,
+            }),
             _ => skipped += 1,
         }
     }
@@ -102,7 +127,11 @@ pub fn read_csv(text: &str, options: &ReadOptions) -> Result<BenchData, String> 
             return Err(format!("the nominal length {l0} m must be positive"));
         }
     }
-    Ok(BenchData { points, skipped_unmeasured: skipped, nominal_length: if is_length { nominal } else { None } })
+    Ok(BenchData {
+        points,
+        skipped_unmeasured: skipped,
+        nominal_length: if is_length { nominal } else { None },
+    })
 }
 
 /// A synthetic bench run.
@@ -150,7 +179,11 @@ impl SyntheticBench {
             let progress = points.len() as f64 / self.states.max(1) as f64;
             if let Some(v) = truth(dl, p, progress) {
                 let z: f64 = StandardNormal.sample(&mut rng);
-                points.push(BenchPoint { contraction: dl, gauge_pressure: p, value: v + self.noise_sigma * z });
+                points.push(BenchPoint {
+                    contraction: dl,
+                    gauge_pressure: p,
+                    value: v + self.noise_sigma * z,
+                });
             }
         }
         points

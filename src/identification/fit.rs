@@ -38,7 +38,12 @@ pub struct FitOptions {
 
 impl Default for FitOptions {
     fn default() -> Self {
-        Self { characteristic: Characteristic::Force, pressure_degree: 3, offset_degree: 3, forgetting: 1.0 }
+        Self {
+            characteristic: Characteristic::Force,
+            pressure_degree: 3,
+            offset_degree: 3,
+            forgetting: 1.0,
+        }
     }
 }
 
@@ -58,7 +63,8 @@ pub struct Identification {
 impl Identification {
     /// The characteristic's value at contraction `dl` and gauge pressure `p_gauge`.
     pub fn predict(&self, dl: f64, p_gauge: f64) -> f64 {
-        eval(&self.pressure_coefficients, dl) * p_gauge + self.options.characteristic.offset_sign() * eval(&self.offset_coefficients, dl)
+        eval(&self.pressure_coefficients, dl) * p_gauge
+            + self.options.characteristic.offset_sign() * eval(&self.offset_coefficients, dl)
     }
 }
 
@@ -103,7 +109,11 @@ impl Basis {
         let (alpha, beta): (f64, f64) = (2.0 / self.dl_max, -1.0);
         let binomial = |n: usize, k: usize| (0..k).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64);
         (0..c.len())
-            .map(|k| (k..c.len()).map(|m| c[m] * binomial(m, k) * alpha.powi(k as i32) * beta.powi((m - k) as i32)).sum())
+            .map(|k| {
+                (k..c.len())
+                    .map(|m| c[m] * binomial(m, k) * alpha.powi(k as i32) * beta.powi((m - k) as i32))
+                    .sum()
+            })
             .collect()
     }
 
@@ -111,7 +121,11 @@ impl Basis {
     fn coefficients(&self, theta: &DVector<f64>) -> (Vec<f64>, Vec<f64>) {
         let split = self.options.pressure_degree + 1;
         let scaled: Vec<f64> = theta.iter().map(|t| t * self.y_scale).collect();
-        let pressure = self.to_dl_powers(&scaled[..split]).into_iter().map(|c| c / self.p_scale).collect();
+        let pressure = self
+            .to_dl_powers(&scaled[..split])
+            .into_iter()
+            .map(|c| c / self.p_scale)
+            .collect();
         let offset = self.to_dl_powers(&scaled[split..]);
         (pressure, offset)
     }
@@ -142,14 +156,22 @@ impl std::fmt::Display for FitError {
 /// weigh more).
 pub fn identify(points: &[BenchPoint], options: FitOptions) -> Result<Identification, FitError> {
     if !(options.forgetting > 0.0 && options.forgetting <= 1.0) {
-        return Err(FitError::BadOptions(format!("the forgetting factor {} must lie in (0, 1]", options.forgetting)));
+        return Err(FitError::BadOptions(format!(
+            "the forgetting factor {} must lie in (0, 1]",
+            options.forgetting
+        )));
     }
     if options.pressure_degree > 8 || options.offset_degree > 8 {
-        return Err(FitError::BadOptions("polynomial degrees above 8 are not supported".into()));
+        return Err(FitError::BadOptions(
+            "polynomial degrees above 8 are not supported".into(),
+        ));
     }
     let n = options.pressure_degree + options.offset_degree + 2;
     if points.len() < n {
-        return Err(FitError::TooFewPoints { have: points.len(), need: n });
+        return Err(FitError::TooFewPoints {
+            have: points.len(),
+            need: n,
+        });
     }
     let basis = Basis::new(options, points);
     let unit = DVector::from_element(basis.len(), 1.0);
@@ -172,7 +194,10 @@ pub fn identify(points: &[BenchPoint], options: FitOptions) -> Result<Identifica
         residual_max: 0.0,
         points_used: points.len(),
     };
-    let residuals: Vec<f64> = points.iter().map(|p| id.predict(p.contraction, p.gauge_pressure) - p.value).collect();
+    let residuals: Vec<f64> = points
+        .iter()
+        .map(|p| id.predict(p.contraction, p.gauge_pressure) - p.value)
+        .collect();
     id.residual_rms = (residuals.iter().map(|r| r * r).sum::<f64>() / residuals.len() as f64).sqrt();
     id.residual_max = residuals.iter().map(|r| r.abs()).fold(0.0, f64::max);
     Ok(id)

@@ -60,7 +60,12 @@ impl RecursiveLeastSquares {
 /// Batch least squares on the same scaling (SVD), for comparison and rank checks. Returns
 /// θ in raw units and the ratio of the smallest to the largest singular value of the scaled
 /// regressor matrix.
-pub fn batch_least_squares(rows: &[DVector<f64>], y: &[f64], regressor_scale: &DVector<f64>, output_scale: f64) -> (DVector<f64>, f64) {
+pub fn batch_least_squares(
+    rows: &[DVector<f64>],
+    y: &[f64],
+    regressor_scale: &DVector<f64>,
+    output_scale: f64,
+) -> (DVector<f64>, f64) {
     let n = regressor_scale.len();
     let a = DMatrix::from_fn(rows.len(), n, |r, c| rows[r][c] / regressor_scale[c]);
     let b = DVector::from_iterator(y.len(), y.iter().map(|v| v / output_scale));
@@ -68,5 +73,8 @@ pub fn batch_least_squares(rows: &[DVector<f64>], y: &[f64], regressor_scale: &D
     let max = svd.singular_values.max();
     let min = svd.singular_values.min();
     let theta = svd.solve(&b, 1e-14 * max).unwrap_or_else(|_| DVector::zeros(n));
-    (theta.component_div(regressor_scale) * output_scale, if max > 0.0 { min / max } else { 0.0 })
+    (
+        theta.component_div(regressor_scale) * output_scale,
+        if max > 0.0 { min / max } else { 0.0 },
+    )
 }

@@ -1,6 +1,7 @@
 //! Project tasks: `cargo xtask fmu` packs the FMUs, `cargo xtask test` runs every test.
 
 mod check;
+mod tools;
 
 /// Markdown files that carry generated variable tables.
 const DOCUMENTS_WITH_TABLES: [&str; 2] = ["README.md", "docs/variables.md"];
@@ -23,7 +24,10 @@ fn regenerated_documents() -> Result<Vec<(PathBuf, String, String)>> {
     }
     for decl in all_declarations() {
         if !covered.contains(decl.info.model_identifier) {
-            return Err(format!("no document has a variable table for {}", decl.info.model_identifier));
+            return Err(format!(
+                "no document has a variable table for {}",
+                decl.info.model_identifier
+            ));
         }
     }
     Ok(out)
@@ -38,7 +42,6 @@ mod readme_tests {
         }
     }
 }
-
 
 use clap::{Parser, Subcommand};
 use pneumatic_robot::models::all_declarations;
@@ -68,6 +71,10 @@ enum Task {
     },
     /// Build the FMUs and simulate the reference scenario, writing results and plots to results/.
     Demo,
+    /// Identify a muscle's force law from bench data (RLS), write FMU start values and plots.
+    Identify(tools::IdentifyArgs),
+    /// Map the angles the plate can be held at rest, write CSVs and maps.
+    Workspace(tools::WorkspaceArgs),
     /// Regenerate the variable tables in README.md from the declarations.
     Readme,
 }
@@ -232,6 +239,20 @@ fn demo() -> Result<()> {
         .current_dir(root()))
 }
 
+/// Draws the plots of a tool's CSV output with the project's Python environment.
+fn plot(script: &str, out: &Path, files: Vec<PathBuf>) -> Result<()> {
+    let python = python_venv()?;
+    run(Command::new(&python)
+        .arg(root().join("examples").join(script))
+        .arg(root().join(out)))?;
+    eprintln!(
+        "wrote {} data files and the plots to {}",
+        files.len(),
+        root().join(out).display()
+    );
+    Ok(())
+}
+
 fn readme() -> Result<()> {
     for (path, old, new) in regenerated_documents()? {
         if old != new {
@@ -251,6 +272,12 @@ fn main() {
         Task::Test { no_python } => test(no_python),
         Task::Demo => demo(),
         Task::Readme => readme(),
+        Task::Identify(args) => {
+            tools::identify_command(&root(), &args).and_then(|files| plot("plot_identification.py", &args.out, files))
+        }
+        Task::Workspace(args) => {
+            tools::workspace_command(&root(), &args).and_then(|files| plot("plot_workspace.py", &args.out, files))
+        }
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

@@ -1,0 +1,258 @@
+//! `cargo xtask identify` and `cargo xtask workspace`: the engineer's tools beside the FMUs.
+
+use pneumatic_robot::identification::bench::{read_csv, ReadOptions, SyntheticBench};
+use pneumatic_robot::identification::fit::{identify, FitOptions, Identification};
+use pneumatic_robot::physics::params::ForceCharacteristic;
+use pneumatic_robot::physics::PlantParameters;
+use pneumatic_robot::workspace::{axis_ranges, map, WorkspaceLimits};
+use std::fmt::Write as _;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args)]
+pub struct IdentifyArgs {
+    /// Bench data CSV (columns length_m or contraction_m, pressure_gauge_pa or pressure_abs_pa, force_n).
+    #[arg(long, default_value = "data/dmsp10-250_force_map.csv")]
+    pub data: PathBuf,
+    /// Identify from a synthetic bench run (20,000 states over 10 pressures) of the default muscle instead.
+    #[arg(long)]
+    pub synthetic: bool,
+    /// Noise of the synthetic bench, N.
+    #[arg(long, default_value_t = 2.0)]
+    pub noise: f64,
+    /// Seed of the synthetic bench.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Nominal muscle length in m (default: the first length in the file).
+    #[arg(long)]
+    pub nominal_length: Option<f64>,
+    /// Degree of f1 (the pressure polynomial).
+    #[arg(long, default_value_t = 3)]
+    pub degree_f1: usize,
+    /// Degree of f2 (the elastic polynomial).
+    #[arg(long, default_value_t = 3)]
+    pub degree_f2: usize,
+    /// RLS forgetting factor in (0, 1].
+    #[arg(long, default_value_t = 1.0)]
+    pub forgetting: f64,
+    /// Output directory.
+    #[arg(long, default_value = "results/identification")]
+    pub out: PathBuf,
+}
+
+#[derive(clap::Args)]
+pub struct WorkspaceArgs {
+    /// Mean muscle force(s) in N; give several to compare.
+    #[arg(long = "mean-force", default_values_t = vec![15.0, 50.0, 100.0])]
+    pub mean_forces: Vec<f64>,
+    /// Grid step in rad.
+    #[arg(long, default_value_t = 0.005)]
+    pub step: f64,
+    /// Lowest admissible single-muscle force in N.
+    #[arg(long, default_value_t = 0.0)]
+    pub floor: f64,
+    /// Output directory.
+    #[arg(long, default_value = "results/workspace")]
+    pub out: PathBuf,
+}
+
+type Result<T> = std::result::Result<T, String>;
+
+fn write(path: &Path, text: &str) -> Result<()> {
+    fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+/// FMU start values for an identified force law, keyed by parameter name, for both the plant
+/// and the controller's model (a new muscle changes both).
+pub fn start_values_json(id: &Identification) -> Result<String> {
+    if id.pressure_coefficients.len() > 4 || id.offset_coefficients.len() > 4 {
+        return Err(
+            "the FMUs take cubic force polynomials: identify with --degree-f1 and --degree-f2 of at most 3".into(),
+        );
+    }
+    let mut map = serde_json::Map::new();
+    for prefix in ["plant.", "ctrl.model."] {
+        for k in 0..4 {
+            let a = id.pressure_coefficients.get(k).copied().unwrap_or(0.0);
+            let b = id.offset_coefficients.get(k).copied().unwrap_or(0.0);
+            map.insert(format!("{prefix}muscle.a{k}"), serde_json::json!(a));
+            map.insert(format!("{prefix}muscle.b{k}"), serde_json::json!(b));
+        }
+    }
+    serde_json::to_string_pretty(&serde_json::Value::Object(map)).map_err(|e| e.to_string())
+}
+
+pub fn identify_command(root: &Path, args: &IdentifyArgs) -> Result<Vec<PathBuf>> {
+    let (points, source) = if args.synthetic {
+        let truth = ForceCharacteristic::default();
+        let bench = SyntheticBench {
+            noise_sigma: args.noise,
+            seed: args.seed,
+            ..Default::default()
+        };
+        let points = bench.generate(|dl, p, _| Some(truth.force(dl, truth.p_atm + p)).filter(|f| *f > 0.0));
+        (
+            points,
+            format!("synthetic bench run (noise {} N, seed {})", args.noise, args.seed),
+        )
+    } else {
+        let path = root.join(&args.data);
+        let text = fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let options = ReadOptions {
+            nominal_length: args.nominal_length,
+            ..Default::default()
+        };
+        let data = read_csv(&text, &options).map_err(|e| format!("{}: {e}", path.display()))?;
+        eprintln!(
+            "read {} rows with a force from {} ({} without a measured force skipped)",
+            data.points.len(),
+            path.display(),
+            data.skipped_unmeasured
+        );
+        (data.points, path.display().to_string())
+    };
+    let options = FitOptions {
+        pressure_degree: args.degree_f1,
+        offset_degree: args.degree_f2,
+        forgetting: args.forgetting,
+        ..Default::default()
+    };
+    let id = identify(&points, options).map_err(|e| e.to_string())?;
+    println!("force law F = f1(dl)(p - p_atm) - f2(dl) identified from {source}:");
+    for (k, a) in id.pressure_coefficients.iter().enumerate() {
+        println!("  a{k} = {a:+.6e}");
+    }
+    for (k, b) in id.offset_coefficients.iter().enumerate() {
+        println!("  b{k} = {b:+.6e}");
+    }
+    println!(
+        "  residual RMS {:.3} N, max {:.3} N, {} points used",
+        id.residual_rms, id.residual_max, id.points_used
+    );
+    let out = root.join(&args.out);
+    fs::create_dir_all(&out).map_err(|e| e.to_string())?;
+    let mut written = Vec::new();
+    match start_values_json(&id) {
+        Ok(json) => {
+            let path = out.join("start_values.json");
+            write(&path, &json)?;
+            written.push(path);
+        }
+        Err(e) => eprintln!("no start_values.json: {e}"),
+    }
+    let mut csv = String::from("contraction_m,pressure_gauge_pa,force_measured_n,force_fitted_n\n");
+    for p in &points {
+        let _ = writeln!(
+            csv,
+            "{},{},{},{}",
+            p.contraction,
+            p.gauge_pressure,
+            p.value,
+            id.predict(p.contraction, p.gauge_pressure)
+        );
+    }
+    let points_path = out.join("fit_points.csv");
+    write(&points_path, &csv)?;
+    written.push(points_path);
+    let dl_max = points.iter().map(|p| p.contraction).fold(0.0, f64::max);
+    let p_max = points.iter().map(|p| p.gauge_pressure).fold(0.0, f64::max);
+    let mut surface = String::from("contraction_m,pressure_gauge_pa,force_fitted_n\n");
+    for a in 0..=40 {
+        for b in 0..=40 {
+            let (dl, p) = (dl_max * a as f64 / 40.0, p_max * b as f64 / 40.0);
+            let _ = writeln!(surface, "{dl},{p},{}", id.predict(dl, p));
+        }
+    }
+    let surface_path = out.join("fit_surface.csv");
+    write(&surface_path, &surface)?;
+    written.push(surface_path);
+    Ok(written)
+}
+
+pub fn workspace_command(root: &Path, args: &WorkspaceArgs) -> Result<Vec<PathBuf>> {
+    if !(args.step > 0.0 && args.step <= 0.1) {
+        return Err(format!("--step {} must lie in (0, 0.1] rad", args.step));
+    }
+    let params = PlantParameters::default();
+    let out = root.join(&args.out);
+    fs::create_dir_all(&out).map_err(|e| e.to_string())?;
+    let half = params.stop.phi_stop;
+    let n = (2.0 * half / args.step).round() as usize + 1;
+    let mut written = Vec::new();
+    for &mean in &args.mean_forces {
+        let limits = WorkspaceLimits {
+            force_floor: args.floor,
+            ..WorkspaceLimits::new(&params, mean)
+        };
+        let poses = map(&params, &limits, half, n);
+        let mut csv =
+            String::from("phi1_rad,phi2_rad,reachable,reason,F1_n,F2_n,F3_n,p1_pa,p2_pa,p3_pa,dl1_m,dl2_m,dl3_m\n");
+        for p in &poses {
+            let _ = writeln!(
+                csv,
+                "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                p.phi[0],
+                p.phi[1],
+                p.verdict.is_reachable() as u8,
+                p.verdict.reason(),
+                p.forces[0],
+                p.forces[1],
+                p.forces[2],
+                p.pressures[0],
+                p.pressures[1],
+                p.pressures[2],
+                p.contractions[0],
+                p.contractions[1],
+                p.contractions[2]
+            );
+        }
+        let path = out.join(format!("workspace_{mean}N.csv"));
+        write(&path, &csv)?;
+        written.push(path);
+        let reachable = poses.iter().filter(|p| p.verdict.is_reachable()).count();
+        let r = axis_ranges(&params, &limits, 1e-3);
+        println!(
+            "mean force {mean} N: {reachable} of {} grid poses reachable; phi1 in [{:.3}, {:.3}] rad, phi2 in [{:.3}, {:.3}] rad (end stops at ±{})",
+            poses.len(),
+            r[0][0],
+            r[0][1],
+            r[1][0],
+            r[1][1],
+            params.stop.phi_stop
+        );
+    }
+    Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pneumatic_robot::models::all_declarations;
+    use pneumatic_robot::models::variables::Causality;
+
+    #[test]
+    fn start_values_name_real_parameters_of_the_fmus() {
+        let id = Identification {
+            options: FitOptions::default(),
+            pressure_coefficients: vec![1.0, 2.0, 3.0, 4.0],
+            offset_coefficients: vec![5.0, 6.0],
+            residual_rms: 0.0,
+            residual_max: 0.0,
+            points_used: 10,
+        };
+        let json: serde_json::Value = serde_json::from_str(&start_values_json(&id).unwrap()).unwrap();
+        let closed_loop = all_declarations()
+            .into_iter()
+            .find(|d| d.info.model_identifier == "PneumaticRobot")
+            .unwrap();
+        for (name, value) in json.as_object().unwrap() {
+            let v = closed_loop
+                .by_name(name)
+                .unwrap_or_else(|| panic!("{name} is not a variable of the closed loop"));
+            assert_eq!(v.causality, Causality::Parameter);
+            assert!(value.is_number());
+        }
+        assert_eq!(json["plant.muscle.b3"], 0.0, "missing degrees are zero");
+        assert_eq!(json["ctrl.model.muscle.a3"], 4.0);
+    }
+}
