@@ -166,7 +166,11 @@ impl Prefilter {
 
     /// The filter's present output (after a sample: its value one period later).
     pub fn current(&self) -> [AxisReference; 2] {
-        self.state.map(|x| AxisReference { phi: x[0], rate: x[1], acceleration: x[2] })
+        self.state.map(|x| AxisReference {
+            phi: x[0],
+            rate: x[1],
+            acceleration: x[2],
+        })
     }
 
     /// The smoothed reference at this sample; then advances by one period with `input` held.
@@ -226,7 +230,11 @@ fn clamp(mut refs: [AxisReference; 2], limit: f64) -> ([AxisReference; 2], bool)
     let mut clamped = false;
     for r in refs.iter_mut() {
         if r.phi.abs() > limit {
-            *r = AxisReference { phi: r.phi.clamp(-limit, limit), rate: 0.0, acceleration: 0.0 };
+            *r = AxisReference {
+                phi: r.phi.clamp(-limit, limit),
+                rate: 0.0,
+                acceleration: 0.0,
+            };
             clamped = true;
         }
     }
@@ -247,7 +255,10 @@ fn analytic_reference(s: &TrajectorySettings, t: f64) -> Option<[AxisReference; 
             }
         })),
         TrajectoryMode::MultiSine => Some(std::array::from_fn(|j| {
-            let mut r = AxisReference { phi: s.offset[j], ..Default::default() };
+            let mut r = AxisReference {
+                phi: s.offset[j],
+                ..Default::default()
+            };
             for k in 0..MULTISINE_COMPONENTS {
                 let w = 2.0 * PI * s.ms_frequency[j][k];
                 let a = s.ms_amplitude[j][k];

@@ -111,7 +111,8 @@ impl ClosedLoopModel {
     fn write_outputs(&self, values: &mut Values) {
         let v = &closed_loop_declaration().1;
         let controller = &self.sim.controller;
-        v.ctrl.write(values, &controller.last, controller.desired_angles(self.sim.plant.time));
+        v.ctrl
+            .write(values, &controller.last, controller.desired_angles(self.sim.plant.time));
         values.set_reals(&v.plant.mdot, &self.sim.mdot);
         write_plant_outputs(&self.sim.plant, &v.plant, values);
     }

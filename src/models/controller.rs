@@ -215,7 +215,11 @@ pub fn declare_controller(b: &mut DeclarationBuilder, mdot: Option<[ValueReferen
         "N.m",
         "Kalman filter estimate of the friction torque on axis {i}",
     );
-    let phi_des = b.real_outputs::<2>("phi_des", "rad", "Desired angle phi{i} at the output time (trajectory after clamping)");
+    let phi_des = b.real_outputs::<2>(
+        "phi_des",
+        "rad",
+        "Desired angle phi{i} at the output time (trajectory after clamping)",
+    );
     let f_des = b.real_outputs::<3>("F_des", "N", "Desired force of muscle {i} from the force allocation");
     let f_est = b.real_outputs::<3>(
         "F_est",
@@ -421,7 +425,8 @@ impl CoSimModel for ControllerModel {
             self.conditions.report(t_k, &out, log);
         }
         self.time = t + h;
-        v.ctrl.write(values, &self.controller.last, self.controller.desired_angles(self.time));
+        v.ctrl
+            .write(values, &self.controller.last, self.controller.desired_angles(self.time));
         values.set_real(v.time, self.time);
         Ok(())
     }
