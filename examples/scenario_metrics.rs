@@ -4,7 +4,6 @@ use pneumatic_robot::control::controller::{Controller, ControllerSettings, Measu
 use pneumatic_robot::control::trajectory::{TrajectoryMode, TrajectorySettings};
 use pneumatic_robot::models::closed_loop::ClosedLoopSimulation;
 use pneumatic_robot::models::plant::{PlantSetup, PlantSimulation};
-use pneumatic_robot::physics::plant::outputs;
 use pneumatic_robot::physics::sensors::SensorParameters;
 use pneumatic_robot::physics::PlantParameters;
 
@@ -39,7 +38,7 @@ fn run(name: &str, noise: bool, traj: TrajectorySettings, setup: PlantSetup, sto
         let t = k as f64 * 1e-3;
         sim.advance(t, [0.0; 2], |_, _| {}).unwrap();
         let x = sim.plant.state;
-        let o = outputs(&sim.plant.params, &x, &sim.mdot);
+        let o = sim.plant.model.outputs(&x, &sim.mdot);
         for i in 0..3 {
             pmin = pmin.min(x[4 + i]);
             pmax = pmax.max(x[4 + i]);

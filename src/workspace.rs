@@ -89,8 +89,9 @@ pub struct Pose {
 /// Forces that hold `phi` at rest (the muscle torques cancel gravity) with the mean force of
 /// `limits`, the pressures they need, and the verdict.
 pub fn analyse(params: &PlantParameters, limits: &WorkspaceLimits, phi: [f64; 2]) -> Pose {
-    let k = muscles(&params.geometry, &Rotation::new(phi));
-    let gravity = gravity_torque(&params.body, phi);
+    let rot = Rotation::new(phi);
+    let k = muscles(&params.geometry, &rot);
+    let gravity = gravity_torque(&params.body, &rot);
     let mut pose = Pose {
         phi,
         forces: [f64::NAN; 3],

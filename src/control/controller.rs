@@ -8,7 +8,8 @@ use super::kalman::{AxisKalman, KalmanSettings};
 use super::mass_flow::mass_flow;
 use super::trajectory::{Trajectory, TrajectorySettings};
 use crate::physics::dynamics::gravity_torque;
-use crate::physics::kinematics::{muscles, Rotation};
+use crate::physics::kinematics::Rotation;
+use crate::physics::plant::Plant;
 use crate::physics::PlantParameters;
 use serde::{Deserialize, Serialize};
 
@@ -119,7 +120,9 @@ pub struct ControllerOutputs {
 /// The controller and its memory between samples.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Controller {
-    pub model: PlantParameters,
+    /// The controller's own model of the robot (`ctrl.model.*`).
+    pub model: Plant,
+    ik: InverseKinematics,
     pub settings: ControllerSettings,
     trajectory: Trajectory,
     kalman: [AxisKalman; 2],
@@ -158,7 +161,8 @@ impl Controller {
         });
         Ok(Self {
             trajectory: Trajectory::new(trajectory, settings.ts, first.phi_ref),
-            model,
+            ik,
+            model: Plant::new(model),
             settings,
             kalman,
             phi_ik: phi0,
@@ -188,19 +192,21 @@ impl Controller {
     /// Runs one sample at time `t` and returns (and keeps) its outputs.
     pub fn sample(&mut self, t: f64, m: &Measurements) -> ControllerOutputs {
         let s = &self.settings;
-        let model = &self.model;
+        let plant = &self.model;
+        let model = &plant.params;
         // 1. Inverse kinematics, warm-started; on failure keep the previous angle.
-        let ik = InverseKinematics::new(&model.geometry, model.stop.phi_stop);
+        let ik = &self.ik;
         let previous_ik = self.phi_ik;
         let (phi_ik, ik_failed) = match ik.solve(&model.geometry, m.dx, self.phi_ik) {
             Ok(phi) => (phi, false),
             Err(_) => (self.phi_ik, true),
         };
         self.phi_ik = phi_ik;
-        let k = muscles(&model.geometry, &Rotation::new(phi_ik));
+        let rot = Rotation::new(phi_ik);
+        let k = plant.kinematics(phi_ik);
         let f_est: [f64; 3] = std::array::from_fn(|i| model.force.force(k.contraction[i], m.p[i]));
         let tau_m = k.torques(f_est.map(|f| f.max(0.0)));
-        let tau_g = gravity_torque(&model.body, phi_ik);
+        let tau_g = gravity_torque(&model.body, &rot);
         // 2. State and friction estimate.
         let (phi_est, omega_est, tau_f_est) = if s.kf_enabled {
             for j in 0..2 {

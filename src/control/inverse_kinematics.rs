@@ -31,6 +31,7 @@ impl std::fmt::Display for IkError {
 }
 
 /// Solves `dX(phi) = measured` for `phi`, starting at `guess`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct InverseKinematics {
     pub max_iterations: usize,
     /// Converged when the Newton update is below this, rad.

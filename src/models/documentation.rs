@@ -64,3 +64,73 @@ pub fn replace_table(text: &str, decl: &ModelDeclaration) -> Option<String> {
         &text[stop..]
     ))
 }
+
+const HTML_TEMPLATE: &str = include_str!("../../docs/fmu_documentation.html.in");
+
+fn html_escape(s: &str) -> String {
+    super::model_description::xml_escape(s)
+}
+
+/// An HTML table of every variable of `decl`.
+pub fn html_variable_table(decl: &ModelDeclaration) -> String {
+    let mut out = String::from(
+        "<table>\n<tr><th>name</th><th>causality</th><th>variability</th><th>type</th><th>unit</th><th>start</th><th>description</th></tr>\n",
+    );
+    let order = [
+        Causality::Input,
+        Causality::Output,
+        Causality::Parameter,
+        Causality::CalculatedParameter,
+        Causality::Independent,
+    ];
+    for causality in order {
+        for v in decl.variables.iter().filter(|v| v.causality == causality) {
+            out.push_str(&format!(
+                "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                html_escape(&v.name),
+                v.causality.as_str(),
+                v.variability.as_str(),
+                v.var_type.as_str(),
+                html_escape(v.unit.unwrap_or("")),
+                html_escape(&start_text(v)),
+                html_escape(&v.description)
+            ));
+        }
+    }
+    out.push_str("</table>\n");
+    out
+}
+
+/// `documentation/index.html` of the FMU of `decl`.
+pub fn html_page(decl: &ModelDeclaration, guid: &str) -> String {
+    let info = &decl.info;
+    HTML_TEMPLATE
+        .replace("{{modelName}}", &html_escape(info.model_name))
+        .replace("{{description}}", &html_escape(info.description))
+        .replace("{{version}}", env!("CARGO_PKG_VERSION"))
+        .replace("{{guid}}", guid)
+        .replace("{{stopTime}}", &format!("{:?}", info.stop_time))
+        .replace("{{stepSize}}", &format!("{:?}", info.step_size))
+        .replace("{{variables}}", &html_variable_table(decl))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::all_declarations;
+
+    #[test]
+    fn every_variable_appears_in_the_documentation_page() {
+        for decl in all_declarations() {
+            let page = html_page(decl, "{guid}");
+            assert!(!page.contains("{{"), "unfilled placeholder");
+            for v in &decl.variables {
+                assert!(
+                    page.contains(&format!("<code>{}</code>", html_escape(&v.name))),
+                    "{}",
+                    v.name
+                );
+            }
+        }
+    }
+}

@@ -5,8 +5,8 @@ use super::parameters::{real, Access, DeclaredParameters, ParamSpec, PHYSICAL_PA
 use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
 use super::{CoSimModel, ModelLog};
 use crate::numerics::dopri5::{Dopri5, Tolerances};
-use crate::physics::kinematics::{sensor_lengths_with_jacobian, Rotation};
-use crate::physics::plant::{derivatives, equilibrium_pressures, outputs, StateVector, STATE_DIM};
+use crate::physics::kinematics::{sensor_lengths, sensor_lengths_with_jacobian, Rotation};
+use crate::physics::plant::{equilibrium_pressures, Plant, StateVector, STATE_DIM};
 use crate::physics::sensors::{SensorChain, SensorParameters};
 use crate::physics::PlantParameters;
 use serde::{Deserialize, Serialize};
@@ -258,7 +258,8 @@ pub fn plant_variables() -> &'static PlantVariables {
 /// The simulated plant: parameters, continuous state, integrator and sensors.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct PlantSimulation {
-    pub params: PlantParameters,
+    /// The physics with its parameters.
+    pub model: Plant,
     pub setup: PlantSetup,
     pub time: f64,
     pub state: StateVector,
@@ -324,7 +325,7 @@ impl PlantSimulation {
         let (sensor_zero, _) = sensor_lengths_with_jacobian(&params.geometry, &Rotation::new([0.0, 0.0]));
         let mut plant = Self {
             sensors: SensorChain::new(sensor_params, start_time),
-            params,
+            model: Plant::new(params),
             setup,
             time: start_time,
             state,
@@ -343,8 +344,12 @@ impl PlantSimulation {
         Ok(plant)
     }
 
+    pub fn params(&self) -> &PlantParameters {
+        &self.model.params
+    }
+
     pub fn true_sensor_values(&self, x: &StateVector) -> [f64; 2] {
-        sensor_changes(&self.params, &self.sensor_zero, x)
+        sensor_changes(self.params(), &self.sensor_zero, x)
     }
 
     fn sample(&mut self, x: &StateVector) {
@@ -356,7 +361,7 @@ impl PlantSimulation {
     /// sampling the sensors at every `t_k` passed on the way.
     pub fn advance(&mut self, t_end: f64, mdot: [f64; 3]) -> Result<(), String> {
         let Self {
-            params,
+            model,
             solver,
             sensors,
             state,
@@ -364,12 +369,13 @@ impl PlantSimulation {
             ..
         } = self;
         let tol = sensors.time_tolerance();
+        sensors.skip_unobservable(t_end);
         solver
             .integrate(
                 self.time,
                 t_end,
                 state,
-                |_, x| derivatives(params, x, &mdot),
+                |_, x| model.derivatives(x, &mdot),
                 |step| {
                     while sensors.next_sample_time() <= step.t1 + tol {
                         let t_k = sensors.next_sample_time();
@@ -378,7 +384,7 @@ impl PlantSimulation {
                         } else {
                             step.interpolate(t_k)
                         };
-                        sensors.take_sample(sensor_changes(params, sensor_zero, &x), [x[4], x[5], x[6]]);
+                        sensors.take_sample(sensor_changes(&model.params, sensor_zero, &x), [x[4], x[5], x[6]]);
                     }
                 },
             )
@@ -389,7 +395,7 @@ impl PlantSimulation {
 }
 
 fn sensor_changes(params: &PlantParameters, zero: &[f64; 2], x: &StateVector) -> [f64; 2] {
-    let (lengths, _) = sensor_lengths_with_jacobian(&params.geometry, &Rotation::new([x[0], x[1]]));
+    let lengths = sensor_lengths(&params.geometry, &Rotation::new([x[0], x[1]]));
     [lengths[0] - zero[0], lengths[1] - zero[1]]
 }
 
@@ -409,7 +415,7 @@ impl PlantModel {
 pub fn write_plant_outputs(plant: &PlantSimulation, v: &PlantVariables, values: &mut Values) {
     let x = &plant.state;
     let mdot = values.reals(&v.mdot);
-    let out = outputs(&plant.params, x, &mdot);
+    let out = plant.model.outputs(x, &mdot);
     values.set_real(v.time, plant.time);
     values.set_reals(&v.phi, &[x[0], x[1]]);
     values.set_reals(&v.omega, &[x[2], x[3]]);
@@ -426,7 +432,7 @@ pub fn write_plant_outputs(plant: &PlantSimulation, v: &PlantVariables, values: 
     values.set_reals(&v.tau, &out.muscle_torque);
     values.set_reals(&v.tau_f, &out.friction_torque);
     values.set_reals(&v.mdot_eff, &out.mdot_effective);
-    values.set_real(v.joint_height, plant.params.geometry.joint_height());
+    values.set_real(v.joint_height, plant.params().geometry.joint_height());
 }
 
 /// Reads the plant's parameter values into their structs.
@@ -471,7 +477,7 @@ impl CoSimModel for PlantModel {
     fn tunable_parameters_changed(&mut self, values: &mut Values, _log: &mut dyn ModelLog) -> Result<(), String> {
         let (params, _, _) = read_plant_parameters(values, plant_variables());
         params.validate()?;
-        self.plant.params = params;
+        self.plant.model = Plant::new(params);
         self.write_outputs(values);
         Ok(())
     }

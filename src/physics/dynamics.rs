@@ -1,5 +1,6 @@
 //! Rigid-body dynamics of the top plate on the universal joint (SPEC §3.4).
 
+use super::kinematics::Rotation;
 use super::params::{Body, EndStop, Friction};
 
 /// Friction torque per axis, `tau_f = b omega + tau_R tanh(omega/eps)` (eq. 39).
@@ -11,9 +12,8 @@ pub fn friction_torque(f: &Friction, omega: f64) -> f64 {
 /// Generalised gravity torques of the centre of mass above the joint: it tips the plate away
 /// from upright, `(m g d_c sin phi1 cos phi2, m g d_c cos phi1 sin phi2)`.
 #[inline]
-pub fn gravity_torque(body: &Body, phi: [f64; 2]) -> [f64; 2] {
-    let (s1, c1) = phi[0].sin_cos();
-    let (s2, c2) = phi[1].sin_cos();
+pub fn gravity_torque(body: &Body, rot: &Rotation) -> [f64; 2] {
+    let ([s1, s2], [c1, c2]) = (rot.sin, rot.cos);
     let w = body.mass * body.g * body.com_height;
     [w * s1 * c2, w * c1 * s2]
 }
@@ -36,9 +36,9 @@ pub fn end_stop_torque(stop: &EndStop, phi: f64, omega: f64) -> f64 {
 /// `(I1 cos²phi2 + I3 sin²phi2) phi1'' + 2 (I3 − I1) sin phi2 cos phi2 phi1' phi2' = Q1`,
 /// `I2 phi2'' − (I3 − I1) sin phi2 cos phi2 phi1'² = Q2`.
 #[inline]
-pub fn accelerations(body: &Body, phi: [f64; 2], omega: [f64; 2], q: [f64; 2]) -> [f64; 2] {
+pub fn accelerations(body: &Body, rot: &Rotation, omega: [f64; 2], q: [f64; 2]) -> [f64; 2] {
     let [i1, i2, i3] = body.inertia;
-    let (s2, c2) = phi[1].sin_cos();
+    let (s2, c2) = (rot.sin[1], rot.cos[1]);
     let m11 = i1 * c2 * c2 + i3 * s2 * s2;
     let coupling = (i3 - i1) * s2 * c2;
     [
@@ -79,7 +79,7 @@ mod tests {
                 0.5,
                 &mut x,
                 |_, x| {
-                    let a = accelerations(&body, [x[0], x[1]], [x[2], x[3]], [0.0, 0.0]);
+                    let a = accelerations(&body, &Rotation::new([x[0], x[1]]), [x[2], x[3]], [0.0, 0.0]);
                     [x[2], x[3], a[0], a[1]]
                 },
                 |_| {},
@@ -93,7 +93,7 @@ mod tests {
     fn small_angles_reduce_to_j_phi_ddot_equals_tau() {
         let body = Body::default();
         let q = [0.01, -0.02];
-        let a = accelerations(&body, [1e-9, -1e-9], [0.0, 0.0], q);
+        let a = accelerations(&body, &Rotation::new([1e-9, -1e-9]), [0.0, 0.0], q);
         assert!((a[0] - q[0] / body.inertia[0]).abs() < 1e-9 * a[0].abs());
         assert!((a[1] - q[1] / body.inertia[1]).abs() < 1e-9 * a[1].abs());
     }

@@ -8,15 +8,57 @@ use nalgebra::{Matrix3, Vector3};
 /// `phi1` and `phi2`: `R = Rx(phi1)·Ry(phi2)` (eq. 1).
 #[derive(Clone, Copy, Debug)]
 pub struct Rotation {
+    /// `sin phi_j` and `cos phi_j`, kept for the dynamics.
+    pub sin: [f64; 2],
+    pub cos: [f64; 2],
     pub r: Matrix3<f64>,
     pub dr_dphi1: Matrix3<f64>,
     pub dr_dphi2: Matrix3<f64>,
 }
 
+/// `sin x` and `cos x`: Taylor polynomials for |x| ≤ 0.8 rad (truncation below 2e-19, so
+/// the result is within rounding of libm's) and libm beyond. The joint angles stay within
+/// the end stops (0.35 rad), and this is a quarter of the cost of libm's `sincos` in every
+/// derivative evaluation.
+#[inline]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() > 0.8 {
+        return x.sin_cos();
+    }
+    let x2 = x * x;
+    // 1/n! for the odd (sine) and even (cosine) powers up to x^17 and x^18.
+    const S: [f64; 9] = [
+        1.0,
+        -1.0 / 6.0,
+        1.0 / 120.0,
+        -1.0 / 5040.0,
+        1.0 / 362880.0,
+        -1.0 / 39916800.0,
+        1.0 / 6227020800.0,
+        -1.0 / 1307674368000.0,
+        1.0 / 355687428096000.0,
+    ];
+    const C: [f64; 10] = [
+        1.0,
+        -1.0 / 2.0,
+        1.0 / 24.0,
+        -1.0 / 720.0,
+        1.0 / 40320.0,
+        -1.0 / 3628800.0,
+        1.0 / 479001600.0,
+        -1.0 / 87178291200.0,
+        1.0 / 20922789888000.0,
+        -1.0 / 6402373705728000.0,
+    ];
+    let sin = x * S.iter().rev().fold(0.0, |acc, c| acc * x2 + c);
+    let cos = C.iter().rev().fold(0.0, |acc, c| acc * x2 + c);
+    (sin, cos)
+}
+
 impl Rotation {
     pub fn new(phi: [f64; 2]) -> Self {
-        let (s1, c1) = phi[0].sin_cos();
-        let (s2, c2) = phi[1].sin_cos();
+        let (s1, c1) = sin_cos(phi[0]);
+        let (s2, c2) = sin_cos(phi[1]);
         #[rustfmt::skip]
         let r = Matrix3::new(
             c2,       0.0, s2,
@@ -35,7 +77,13 @@ impl Rotation {
             s1 * c2,  0.0, s1 * s2,
             -c1 * c2, 0.0, -c1 * s2,
         );
-        Self { r, dr_dphi1, dr_dphi2 }
+        Self {
+            sin: [s1, s2],
+            cos: [c1, c2],
+            r,
+            dr_dphi1,
+            dr_dphi2,
+        }
     }
 }
 
@@ -76,20 +124,52 @@ pub fn joint_centre(g: &Geometry) -> Vector3<f64> {
     Vector3::new(0.0, 0.0, g.joint_height())
 }
 
-/// Muscle lengths, contractions and the analytic `∂l/∂phi` at pose `phi` (eqs. 8–11).
-pub fn muscles(g: &Geometry, rot: &Rotation) -> MuscleKinematics {
-    let o = joint_centre(g);
-    let mut k = MuscleKinematics::default();
-    for i in 0..3 {
-        let (a, d) = attachment_points(g, i);
-        let s = o + rot.r * d - a;
-        let l = s.norm();
-        k.length[i] = l;
-        // ∂l/∂phi_j = s·(∂R/∂phi_j d) / l
-        k.dlength_dphi[i] = [s.dot(&(rot.dr_dphi1 * d)) / l, s.dot(&(rot.dr_dphi2 * d)) / l];
-        k.contraction[i] = g.nominal_length - (l - g.connector_length);
+/// The muscle attachment points and lengths of a geometry, precomputed once (the angles
+/// `gamma_i` cost a sine and cosine each, and the muscle kinematics run in every derivative
+/// evaluation).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Attachments {
+    pub joint_centre: Vector3<f64>,
+    pub base: [Vector3<f64>; 3],
+    pub top: [Vector3<f64>; 3],
+    pub nominal_length: f64,
+    pub connector_length: f64,
+}
+
+impl Attachments {
+    pub fn new(g: &Geometry) -> Self {
+        let points: [(Vector3<f64>, Vector3<f64>); 3] = std::array::from_fn(|i| attachment_points(g, i));
+        Self {
+            joint_centre: joint_centre(g),
+            base: points.map(|p| p.0),
+            top: points.map(|p| p.1),
+            nominal_length: g.nominal_length,
+            connector_length: g.connector_length,
+        }
     }
-    k
+
+    /// Muscle lengths, contractions and the analytic `∂l/∂phi` at the pose of `rot`
+    /// (eqs. 8–11).
+    #[inline]
+    pub fn muscles(&self, rot: &Rotation) -> MuscleKinematics {
+        let mut k = MuscleKinematics::default();
+        for i in 0..3 {
+            let d = self.top[i];
+            let s = self.joint_centre + rot.r * d - self.base[i];
+            let l = s.norm();
+            k.length[i] = l;
+            // ∂l/∂phi_j = s·(∂R/∂phi_j d) / l
+            k.dlength_dphi[i] = [s.dot(&(rot.dr_dphi1 * d)) / l, s.dot(&(rot.dr_dphi2 * d)) / l];
+            k.contraction[i] = self.nominal_length - (l - self.connector_length);
+        }
+        k
+    }
+}
+
+/// Muscle lengths, contractions and the analytic `∂l/∂phi` at pose `phi` (eqs. 8–11); for
+/// repeated use, keep an [`Attachments`].
+pub fn muscles(g: &Geometry, rot: &Rotation) -> MuscleKinematics {
+    Attachments::new(g).muscles(rot)
 }
 
 /// Potentiometer lengths `X_j = |o + R t_j − b_j|` (eqs. 21–26) and their Jacobian
@@ -107,6 +187,12 @@ pub fn sensor_lengths_with_jacobian(g: &Geometry, rot: &Rotation) -> ([f64; 2], 
         jac[j] = [v.dot(&(rot.dr_dphi1 * t)) / len, v.dot(&(rot.dr_dphi2 * t)) / len];
     }
     (x, jac)
+}
+
+/// Potentiometer lengths `X_j` alone (no Jacobian), for sampling the sensors.
+pub fn sensor_lengths(g: &Geometry, rot: &Rotation) -> [f64; 2] {
+    let o = joint_centre(g);
+    std::array::from_fn(|j| (o + rot.r * Vector3::from(g.sensor_top[j]) - Vector3::from(g.sensor_base[j])).norm())
 }
 
 /// Sensor length changes `dX_j = X_j(phi) − X_j(0)`, as the potentiometers report them.
@@ -140,6 +226,18 @@ mod tests {
         let d2 = (rx(phi[0]) * ry(phi[1] + h) - rx(phi[0]) * ry(phi[1] - h)) / (2.0 * h);
         assert!((rot.dr_dphi1 - d1).norm() < 1e-9);
         assert!((rot.dr_dphi2 - d2).norm() < 1e-9);
+    }
+
+    #[test]
+    fn polynomial_sin_cos_agrees_with_libm() {
+        let mut worst: f64 = 0.0;
+        for k in -2000..=2000 {
+            let x = k as f64 * 0.8 / 2000.0 + 1e-7;
+            let (s, c) = sin_cos(x);
+            worst = worst.max((s - x.sin()).abs()).max((c - x.cos()).abs());
+        }
+        assert!(worst <= 3e-16, "{worst}");
+        assert_eq!(sin_cos(2.0), 2.0f64.sin_cos());
     }
 
     #[test]

@@ -2,10 +2,11 @@
 //! (SPEC §3.1–§3.4), and the equilibrium start (SPEC §3.5).
 
 use super::dynamics::{accelerations, end_stop_torque, friction_torque, gravity_torque};
-use super::kinematics::{muscles, MuscleKinematics, Rotation};
+use super::kinematics::{muscles, Attachments, MuscleKinematics, Rotation};
 use super::params::PlantParameters;
 use super::pneumatics::{effective_flow, pressure_rate};
 use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
 
 /// Number of continuous states: `phi[2], omega[2], p[3]`.
 pub const STATE_DIM: usize = 7;
@@ -35,44 +36,97 @@ pub fn unpack(x: &StateVector) -> ([f64; 2], [f64; 2], [f64; 3]) {
     ([x[0], x[1]], [x[2], x[3]], [x[4], x[5], x[6]])
 }
 
-/// Algebraic part of the model at state `x` with commanded flows `mdot`.
-pub fn outputs(params: &PlantParameters, x: &StateVector, mdot: &[f64; 3]) -> PlantOutputs {
-    let (phi, omega, p) = unpack(x);
-    let kinematics = muscles(&params.geometry, &Rotation::new(phi));
-    let force: [f64; 3] = std::array::from_fn(|i| params.force.force(kinematics.contraction[i], p[i]));
-    let tension = force.map(|f| f.max(0.0));
-    PlantOutputs {
-        kinematics,
-        force,
-        tension,
-        muscle_torque: kinematics.torques(tension),
-        friction_torque: omega.map(|w| friction_torque(&params.friction, w)),
-        mdot_effective: std::array::from_fn(|i| effective_flow(&params.valve, &params.gas, p[i], mdot[i])),
+/// The plant's parameters with what is derived from them once (the attachment points). It
+/// serialises as its parameters alone.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(from = "PlantParameters", into = "PlantParameters")]
+pub struct Plant {
+    pub params: PlantParameters,
+    attachments: Attachments,
+}
+
+impl From<PlantParameters> for Plant {
+    fn from(params: PlantParameters) -> Self {
+        Self {
+            attachments: Attachments::new(&params.geometry),
+            params,
+        }
     }
 }
 
-/// State derivative `dx/dt` (SPEC §3.3, §3.4).
-pub fn derivatives(params: &PlantParameters, x: &StateVector, mdot: &[f64; 3]) -> StateVector {
-    let (phi, omega, p) = unpack(x);
-    let out = outputs(params, x, mdot);
-    let gravity = gravity_torque(&params.body, phi);
-    let q: [f64; 2] = std::array::from_fn(|j| {
-        out.muscle_torque[j] - out.friction_torque[j] + gravity[j] + end_stop_torque(&params.stop, phi[j], omega[j])
-    });
-    let alpha = accelerations(&params.body, phi, omega, q);
-    let contraction_rate = out.kinematics.contraction_rate(omega);
-    let mut dx = [0.0; STATE_DIM];
-    dx[0] = omega[0];
-    dx[1] = omega[1];
-    dx[2] = alpha[0];
-    dx[3] = alpha[1];
-    for i in 0..3 {
-        let vol = params
-            .volume
-            .evaluate(out.kinematics.contraction[i], p[i], params.force.p_atm);
-        dx[4 + i] = pressure_rate(&params.gas, &vol, p[i], out.mdot_effective[i], contraction_rate[i]);
+impl From<Plant> for PlantParameters {
+    fn from(plant: Plant) -> Self {
+        plant.params
     }
-    dx
+}
+
+impl Plant {
+    pub fn new(params: PlantParameters) -> Self {
+        params.into()
+    }
+
+    /// Muscle kinematics at `phi`.
+    #[inline]
+    pub fn kinematics(&self, phi: [f64; 2]) -> MuscleKinematics {
+        self.attachments.muscles(&Rotation::new(phi))
+    }
+
+    /// Algebraic part of the model at state `x` with commanded flows `mdot`.
+    pub fn outputs(&self, x: &StateVector, mdot: &[f64; 3]) -> PlantOutputs {
+        self.outputs_at(&Rotation::new([x[0], x[1]]), x, mdot)
+    }
+
+    fn outputs_at(&self, rot: &Rotation, x: &StateVector, mdot: &[f64; 3]) -> PlantOutputs {
+        let params = &self.params;
+        let (_, omega, p) = unpack(x);
+        let kinematics = self.attachments.muscles(rot);
+        let force: [f64; 3] = std::array::from_fn(|i| params.force.force(kinematics.contraction[i], p[i]));
+        let tension = force.map(|f| f.max(0.0));
+        PlantOutputs {
+            kinematics,
+            force,
+            tension,
+            muscle_torque: kinematics.torques(tension),
+            friction_torque: omega.map(|w| friction_torque(&params.friction, w)),
+            mdot_effective: std::array::from_fn(|i| effective_flow(&params.valve, &params.gas, p[i], mdot[i])),
+        }
+    }
+
+    /// State derivative `dx/dt` (SPEC §3.3, §3.4).
+    pub fn derivatives(&self, x: &StateVector, mdot: &[f64; 3]) -> StateVector {
+        let params = &self.params;
+        let (phi, omega, p) = unpack(x);
+        let rot = Rotation::new(phi);
+        let out = self.outputs_at(&rot, x, mdot);
+        let gravity = gravity_torque(&params.body, &rot);
+        let q: [f64; 2] = std::array::from_fn(|j| {
+            out.muscle_torque[j] - out.friction_torque[j] + gravity[j] + end_stop_torque(&params.stop, phi[j], omega[j])
+        });
+        let alpha = accelerations(&params.body, &rot, omega, q);
+        let contraction_rate = out.kinematics.contraction_rate(omega);
+        let mut dx = [0.0; STATE_DIM];
+        dx[0] = omega[0];
+        dx[1] = omega[1];
+        dx[2] = alpha[0];
+        dx[3] = alpha[1];
+        for i in 0..3 {
+            let vol = params
+                .volume
+                .evaluate(out.kinematics.contraction[i], p[i], params.force.p_atm);
+            dx[4 + i] = pressure_rate(&params.gas, &vol, p[i], out.mdot_effective[i], contraction_rate[i]);
+        }
+        dx
+    }
+}
+
+/// Algebraic part of the model (convenience for one-off use; simulations keep a [`Plant`]).
+pub fn outputs(params: &PlantParameters, x: &StateVector, mdot: &[f64; 3]) -> PlantOutputs {
+    Plant::new(params.clone()).outputs(x, mdot)
+}
+
+/// State derivative (convenience for one-off use; simulations keep a [`Plant`]).
+pub fn derivatives(params: &PlantParameters, x: &StateVector, mdot: &[f64; 3]) -> StateVector {
+    Plant::new(params.clone()).derivatives(x, mdot)
 }
 
 /// The allocation matrix of eqs. 27–30: rows 1–2 map forces to torques (`−∂l_i/∂phi_j`),
@@ -90,8 +144,9 @@ pub fn allocation_matrix(k: &MuscleKinematics) -> Matrix3<f64> {
 /// Absolute pressures that hold the plate at rest at `phi` with mean muscle force `mean_force`
 /// (SPEC §3.5): the muscle torques cancel gravity, friction is zero at rest.
 pub fn equilibrium_pressures(params: &PlantParameters, phi: [f64; 2], mean_force: f64) -> Result<[f64; 3], String> {
-    let k = muscles(&params.geometry, &Rotation::new(phi));
-    let gravity = gravity_torque(&params.body, phi);
+    let rot = Rotation::new(phi);
+    let k = muscles(&params.geometry, &rot);
+    let gravity = gravity_torque(&params.body, &rot);
     let rhs = Vector3::new(-gravity[0], -gravity[1], mean_force);
     let forces = allocation_matrix(&k)
         .lu()

@@ -1,6 +1,5 @@
 //! Sampled sensors with seeded Gaussian noise and a transport delay (SPEC §3.5).
 
-use rand_core::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
@@ -68,14 +67,33 @@ pub struct Sample {
     pub p: [f64; 3],
 }
 
-/// The sampler, noise generator and delay line. Its whole state serialises, so an FMU state
-/// restores the noise sequence and the samples in flight exactly.
+/// A sample of the true values, before noise.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+struct TrueSample {
+    index: u64,
+    values: Sample,
+}
+
+/// SplitMix64 finaliser: a bijective mixer of 64-bit words.
+#[inline]
+fn mix(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// The sampler, noise generator and delay line.
+///
+/// The noise of sample `k` is drawn from a generator seeded by `(seed, k)` alone, five draws
+/// in the order X10, X11, p1, p2, p3. So the noise sequence does not depend on which samples
+/// were looked at, and the chain only has to keep the true values of the samples a later
+/// query can still ask for; samples no communication point can observe are skipped. The whole
+/// state serialises, so an FMU state restores the samples in flight exactly.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct SensorChain {
     params: SensorParameters,
-    rng: Pcg64,
     next_index: u64,
-    line: VecDeque<Sample>,
+    line: VecDeque<TrueSample>,
 }
 
 impl SensorChain {
@@ -84,7 +102,6 @@ impl SensorChain {
         let first = (t_start / params.sample_period - 1e-9).ceil().max(0.0) as u64;
         let capacity = (params.delay / params.sample_period).ceil() as usize + 3;
         Self {
-            rng: Pcg64::seed_from_u64(params.seed),
             next_index: first,
             line: VecDeque::with_capacity(capacity),
             params,
@@ -94,32 +111,38 @@ impl SensorChain {
     /// Time of the next sample to be taken.
     #[inline]
     pub fn next_sample_time(&self) -> f64 {
-        self.next_index as f64 * self.params.sample_period
+        self.sample_time(self.next_index)
     }
 
-    /// Takes the next sample from the true values at [`Self::next_sample_time`], drawing noise
-    /// in the order X10, X11, p1, p2, p3.
-    pub fn take_sample(&mut self, dx: [f64; 2], p: [f64; 3]) {
-        let mut sample = Sample {
-            time: self.next_sample_time(),
-            dx,
-            p,
-        };
-        if self.params.noise_enabled {
-            for v in sample.dx.iter_mut() {
-                let z: f64 = StandardNormal.sample(&mut self.rng);
-                *v += self.params.sigma_x * z;
-            }
-            for v in sample.p.iter_mut() {
-                let z: f64 = StandardNormal.sample(&mut self.rng);
-                *v += self.params.sigma_p * z;
-            }
+    #[inline]
+    fn sample_time(&self, k: u64) -> f64 {
+        k as f64 * self.params.sample_period
+    }
+
+    /// Skips the samples before the first one a query at or after `t` can observe (the latest
+    /// `t_k ≤ t − delay`), so an integration up to `t` need not evaluate them.
+    pub fn skip_unobservable(&mut self, t: f64) {
+        let observable = ((t - self.params.delay) / self.params.sample_period + 1e-6).floor();
+        if observable > self.next_index as f64 {
+            self.next_index = observable as u64;
         }
+    }
+
+    /// Records the true values at [`Self::next_sample_time`].
+    pub fn take_sample(&mut self, dx: [f64; 2], p: [f64; 3]) {
+        let sample = TrueSample {
+            index: self.next_index,
+            values: Sample {
+                time: self.next_sample_time(),
+                dx,
+                p,
+            },
+        };
         self.next_index += 1;
         // Keep only what a later query can still need: the newest sample at or before
         // `now − delay`, and everything after it.
-        let horizon = sample.time - self.params.delay + self.tolerance();
-        while self.line.len() >= 2 && self.line[1].time <= horizon {
+        let horizon = sample.values.time - self.params.delay + self.tolerance();
+        while self.line.len() >= 2 && self.line[1].values.time <= horizon {
             self.line.pop_front();
         }
         self.line.push_back(sample);
@@ -129,25 +152,50 @@ impl SensorChain {
         1e-6 * self.params.sample_period
     }
 
+    fn with_noise(&self, s: &TrueSample) -> Sample {
+        let mut out = s.values;
+        // The initial reading between two sample instants carries no noise.
+        if self.params.noise_enabled && s.index != u64::MAX {
+            let stream = (u128::from(mix(self.params.seed ^ 0x6a09_e667_f3bc_c909)) << 64) | u128::from(mix(s.index));
+            let mut rng = Pcg64::new(stream, 0xa02b_db6a_8f3e_4c5d_2fe9_77fe_1ad3_3b47);
+            for v in out.dx.iter_mut() {
+                let z: f64 = StandardNormal.sample(&mut rng);
+                *v += self.params.sigma_x * z;
+            }
+            for v in out.p.iter_mut() {
+                let z: f64 = StandardNormal.sample(&mut rng);
+                *v += self.params.sigma_p * z;
+            }
+        }
+        out
+    }
+
     /// The measured values at time `t`: the sample of the latest `t_k ≤ t − delay`; before the
     /// first such sample exists, the first sample taken (the sensor's initial reading).
     pub fn measured(&self, t: f64) -> Sample {
         let horizon = t - self.params.delay + self.tolerance();
-        let mut chosen = self.line.front().copied().unwrap_or_default();
+        let mut chosen = match self.line.front() {
+            Some(s) => s,
+            None => return Sample::default(),
+        };
         for s in &self.line {
-            if s.time <= horizon {
-                chosen = *s;
+            if s.values.time <= horizon {
+                chosen = s;
             } else {
                 break;
             }
         }
-        chosen
+        self.with_noise(chosen)
     }
 
     /// Puts a noise-free reading of the true values at `t` into the delay line, for a start
     /// time between two sample instants (the sensor's initial reading).
     pub fn seed_initial_reading(&mut self, t: f64, dx: [f64; 2], p: [f64; 3]) {
-        self.line.push_back(Sample { time: t, dx, p });
+        let reading = Sample { time: t, dx, p };
+        self.line.push_back(TrueSample {
+            index: u64::MAX,
+            values: reading,
+        });
     }
 
     /// Tolerance used when deciding whether a sample instant falls inside an interval.
@@ -188,6 +236,25 @@ mod tests {
     }
 
     #[test]
+    fn noise_of_a_sample_does_not_depend_on_which_samples_were_read() {
+        let mut all = chain(0.0, true, 3);
+        let mut sparse = chain(0.0, true, 3);
+        for k in 0..100 {
+            all.take_sample([0.0; 2], [0.0; 3]);
+            let _ = all.measured(k as f64 * 1e-4);
+        }
+        sparse.skip_unobservable(99e-4);
+        sparse.take_sample([0.0; 2], [0.0; 3]);
+        assert_eq!(all.measured(99e-4), sparse.measured(99e-4));
+        // Neighbouring samples differ, and so does the same sample under another seed.
+        assert_ne!(all.measured(99e-4).p, all.measured(98e-4).p);
+        let mut other = chain(0.0, true, 4);
+        other.skip_unobservable(99e-4);
+        other.take_sample([0.0; 2], [0.0; 3]);
+        assert_ne!(other.measured(99e-4).p, sparse.measured(99e-4).p);
+    }
+
+    #[test]
     fn noise_has_the_requested_spread_and_is_reproducible() {
         let mut a = chain(0.0, true, 7);
         let mut b = chain(0.0, true, 7);
@@ -196,8 +263,9 @@ mod tests {
         for _ in 0..n {
             a.take_sample([0.0; 2], [0.0; 3]);
             b.take_sample([0.0; 2], [0.0; 3]);
-            let sa = a.measured(a.next_sample_time());
-            assert_eq!(sa, b.measured(b.next_sample_time()));
+            let t = a.next_sample_time() - 1e-4;
+            let sa = a.measured(t);
+            assert_eq!(sa, b.measured(t));
             sum += sa.p[0];
             sum2 += sa.p[0] * sa.p[0];
         }

@@ -143,6 +143,10 @@ fn pack(decl: &ModelDeclaration, library: &[u8]) -> Result<PathBuf> {
         zip.write_all(bytes).map_err(|e| e.to_string())
     };
     add("modelDescription.xml", xml.as_bytes())?;
+    add(
+        "documentation/index.html",
+        pneumatic_robot::models::documentation::html_page(decl, &guid).as_bytes(),
+    )?;
     add(&format!("binaries/linux64/{id}.so"), library)?;
     zip.add_directory("resources/", options).map_err(|e| e.to_string())?;
     zip.finish().map_err(|e| e.to_string())?;
