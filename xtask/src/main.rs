@@ -2,6 +2,7 @@
 
 mod check;
 mod tools;
+mod windows;
 
 /// Markdown files that carry generated variable tables.
 const DOCUMENTS_WITH_TABLES: [&str; 2] = ["README.md", "docs/variables.md"];
@@ -116,15 +117,19 @@ fn fmu_dir() -> PathBuf {
 fn build_fmus() -> Result<Vec<PathBuf>> {
     run(cargo().args(["build", "--release", "--lib", "-p", "pneumatic_robot"]))?;
     let library = fs::read(library_path()).map_err(|e| format!("cannot read {}: {e}", library_path().display()))?;
+    let windows_dll = match windows::build_windows_dll(&root())? {
+        Some(path) => Some(fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?),
+        None => None,
+    };
     fs::create_dir_all(fmu_dir()).map_err(|e| e.to_string())?;
     let mut written = Vec::new();
     for decl in all_declarations() {
-        written.push(pack(decl, &library)?);
+        written.push(pack(decl, &library, windows_dll.as_deref())?);
     }
     Ok(written)
 }
 
-fn pack(decl: &ModelDeclaration, library: &[u8]) -> Result<PathBuf> {
+fn pack(decl: &ModelDeclaration, library: &[u8], windows_dll: Option<&[u8]>) -> Result<PathBuf> {
     let id = decl.info.model_identifier;
     let (xml, guid) = generate(decl)?;
     let problems = check::check(decl, &xml)?;
@@ -148,6 +153,9 @@ fn pack(decl: &ModelDeclaration, library: &[u8]) -> Result<PathBuf> {
         pneumatic_robot::models::documentation::html_page(decl, &guid).as_bytes(),
     )?;
     add(&format!("binaries/linux64/{id}.so"), library)?;
+    if let Some(dll) = windows_dll {
+        add(&format!("binaries/win64/{id}.dll"), dll)?;
+    }
     zip.add_directory("resources/", options).map_err(|e| e.to_string())?;
     zip.finish().map_err(|e| e.to_string())?;
     eprintln!(
@@ -210,6 +218,9 @@ fn test(no_python: bool) -> Result<()> {
     let fmus = build_fmus()?;
     run(cargo().args(["test", "--workspace", "--release"]))?;
     c_abi_check(&root().join("fmi-headers"), "own_headers")?;
+    // The Windows DLLs' exports (and a run under Wine where it is installed); skips with a
+    // message when the FMUs carry no win64 binary.
+    run(Command::new("bash").arg(root().join("tests/windows_exports.sh")).args(&fmus))?;
     if no_python {
         eprintln!("skipping the Python tests (--no-python)");
         return Ok(());
