@@ -203,7 +203,7 @@ impl Controller {
         };
         self.phi_ik = phi_ik;
         let rot = Rotation::new(phi_ik);
-        let k = plant.kinematics(phi_ik);
+        let k = plant.kinematics_at(&rot);
         let f_est: [f64; 3] = std::array::from_fn(|i| model.force.force(k.contraction[i], m.p[i]));
         let tau_m = k.torques(f_est.map(|f| f.max(0.0)));
         let tau_g = gravity_torque(&model.body, &rot);

@@ -174,7 +174,7 @@ impl CoSimModel for ClosedLoopModel {
         let v = &closed_loop_declaration().1;
         let (params, _, _) = read_plant_parameters(values, &v.plant);
         params.validate()?;
-        self.sim.plant.model = crate::physics::plant::Plant::new(params);
+        self.sim.plant.set_params(params);
         let (_, settings, trajectory) = v.ctrl.read(values);
         settings.validate()?;
         trajectory.validate()?;

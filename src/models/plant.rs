@@ -6,7 +6,7 @@ use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueRef
 use super::{CoSimModel, ModelLog};
 use crate::numerics::dopri5::{Dopri5, Tolerances};
 use crate::physics::kinematics::{sensor_lengths, sensor_lengths_with_jacobian, Rotation};
-use crate::physics::plant::{equilibrium_pressures, Plant, StateVector, STATE_DIM};
+use crate::physics::plant::{equilibrium_pressures, Evaluation, Plant, PlantOutputs, StateVector, STATE_DIM};
 use crate::physics::sensors::{SensorChain, SensorParameters};
 use crate::physics::PlantParameters;
 use serde::{Deserialize, Serialize};
@@ -267,6 +267,18 @@ pub struct PlantSimulation {
     pub sensors: SensorChain,
     /// Potentiometer lengths at phi = 0, the zero of `dX`.
     sensor_zero: [f64; 2],
+    /// The model evaluated at the current state (the integrator's last, first-same-as-last
+    /// evaluation), reused to restart the next step and for the outputs. Part of the FMU state
+    /// so a restored state continues bit-identically.
+    last_evaluation: Option<LastEvaluation>,
+}
+
+/// An evaluation and where it was made.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct LastEvaluation {
+    x: StateVector,
+    mdot: [f64; 3],
+    evaluation: Evaluation,
 }
 
 impl PlantSimulation {
@@ -331,6 +343,7 @@ impl PlantSimulation {
             state,
             solver: Dopri5::new(tolerances),
             sensor_zero,
+            last_evaluation: None,
         };
         if (plant.sensors.next_sample_time() - start_time).abs() <= plant.sensors.time_tolerance() {
             plant.sample(&state);
@@ -360,37 +373,62 @@ impl PlantSimulation {
     /// Integrates from the current time to `t_end` with the flows `mdot` held constant,
     /// sampling the sensors at every `t_k` passed on the way.
     pub fn advance(&mut self, t_end: f64, mdot: [f64; 3]) -> Result<(), String> {
-        let Self {
-            model,
-            solver,
-            sensors,
-            state,
-            sensor_zero,
-            ..
-        } = self;
+        if t_end <= self.time {
+            return Ok(());
+        }
+        let Self { model, solver, sensors, state, sensor_zero, last_evaluation, .. } = self;
         let tol = sensors.time_tolerance();
         sensors.skip_unobservable(t_end);
+        // The derivative at the start: the last evaluation, updated for the new flows.
+        let start = last_evaluation.as_ref().filter(|c| c.x == *state).map(|c| {
+            if c.mdot == mdot {
+                c.evaluation
+            } else {
+                model.with_flows(&c.evaluation, state, &mdot)
+            }
+        });
+        let mut latest: Option<(StateVector, Evaluation)> = None;
         solver
-            .integrate(
+            .integrate_from(
                 self.time,
                 t_end,
                 state,
-                |_, x| model.derivatives(x, &mdot),
+                start.map(|e| e.derivative),
+                |_, x| {
+                    let e = model.evaluate(x, &mdot);
+                    latest = Some((*x, e));
+                    e.derivative
+                },
                 |step| {
                     while sensors.next_sample_time() <= step.t1 + tol {
                         let t_k = sensors.next_sample_time();
-                        let x = if t_k >= step.t1 - tol {
-                            *step.x1
-                        } else {
-                            step.interpolate(t_k)
-                        };
+                        let x = if t_k >= step.t1 - tol { *step.x1 } else { step.interpolate(t_k) };
                         sensors.take_sample(sensor_changes(&model.params, sensor_zero, &x), [x[4], x[5], x[6]]);
                     }
                 },
             )
             .map_err(|e| format!("plant integration failed: {e}"))?;
+        // The integrator's last evaluation is the first-same-as-last one at the final state.
+        *last_evaluation = latest
+            .filter(|(x, _)| x == state)
+            .map(|(x, evaluation)| LastEvaluation { x, mdot, evaluation });
         self.time = t_end;
         Ok(())
+    }
+
+    /// The outputs at the current state for the flows `mdot` (from the last evaluation when it
+    /// was made there with these flows).
+    pub fn outputs(&self, mdot: &[f64; 3]) -> PlantOutputs {
+        match &self.last_evaluation {
+            Some(c) if c.x == self.state && c.mdot == *mdot => c.evaluation.outputs,
+            _ => self.model.outputs(&self.state, mdot),
+        }
+    }
+
+    /// Replaces the physical parameters (tunable ones changed between steps).
+    pub fn set_params(&mut self, params: PlantParameters) {
+        self.model = Plant::new(params);
+        self.last_evaluation = None;
     }
 }
 
@@ -415,7 +453,7 @@ impl PlantModel {
 pub fn write_plant_outputs(plant: &PlantSimulation, v: &PlantVariables, values: &mut Values) {
     let x = &plant.state;
     let mdot = values.reals(&v.mdot);
-    let out = plant.model.outputs(x, &mdot);
+    let out = plant.outputs(&mdot);
     values.set_real(v.time, plant.time);
     values.set_reals(&v.phi, &[x[0], x[1]]);
     values.set_reals(&v.omega, &[x[2], x[3]]);
@@ -477,7 +515,7 @@ impl CoSimModel for PlantModel {
     fn tunable_parameters_changed(&mut self, values: &mut Values, _log: &mut dyn ModelLog) -> Result<(), String> {
         let (params, _, _) = read_plant_parameters(values, plant_variables());
         params.validate()?;
-        self.plant.model = Plant::new(params);
+        self.plant.set_params(params);
         self.write_outputs(values);
         Ok(())
     }

@@ -214,6 +214,25 @@ impl<const N: usize> Dopri5<N> {
         t0: f64,
         t1: f64,
         x: &mut [f64; N],
+        f: F,
+        on_step: G,
+    ) -> Result<(), IntegrationError>
+    where
+        F: FnMut(f64, &[f64; N]) -> [f64; N],
+        G: FnMut(&AcceptedStep<'_, N>),
+    {
+        self.integrate_from(t0, t1, x, None, f, on_step)
+    }
+
+    /// As [`Self::integrate`], with the derivative at the start given by the caller when it
+    /// has it (`start_derivative = f(t0, x)`, e.g. updated cheaply for a new input), which
+    /// saves one evaluation per restart.
+    pub fn integrate_from<F, G>(
+        &mut self,
+        t0: f64,
+        t1: f64,
+        x: &mut [f64; N],
+        start_derivative: Option<[f64; N]>,
         mut f: F,
         mut on_step: G,
     ) -> Result<(), IntegrationError>
@@ -225,8 +244,13 @@ impl<const N: usize> Dopri5<N> {
             return Ok(());
         }
         let mut t = t0;
-        let mut f0 = f(t, x);
-        self.statistics.rhs_evaluations += 1;
+        let mut f0 = match start_derivative {
+            Some(f0) => f0,
+            None => {
+                self.statistics.rhs_evaluations += 1;
+                f(t, x)
+            }
+        };
         let mut h = match self.proposed_step {
             Some(h) if h.is_finite() && h > 0.0 => h,
             _ => self.initial_step(&mut f, t, x, &f0),

@@ -25,33 +25,25 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs() > 0.8 {
         return x.sin_cos();
     }
-    let x2 = x * x;
-    // 1/n! for the odd (sine) and even (cosine) powers up to x^17 and x^18.
-    const S: [f64; 9] = [
-        1.0,
-        -1.0 / 6.0,
-        1.0 / 120.0,
-        -1.0 / 5040.0,
-        1.0 / 362880.0,
-        -1.0 / 39916800.0,
-        1.0 / 6227020800.0,
-        -1.0 / 1307674368000.0,
-        1.0 / 355687428096000.0,
-    ];
-    const C: [f64; 10] = [
-        1.0,
-        -1.0 / 2.0,
-        1.0 / 24.0,
-        -1.0 / 720.0,
-        1.0 / 40320.0,
-        -1.0 / 3628800.0,
-        1.0 / 479001600.0,
-        -1.0 / 87178291200.0,
-        1.0 / 20922789888000.0,
-        -1.0 / 6402373705728000.0,
-    ];
-    let sin = x * S.iter().rev().fold(0.0, |acc, c| acc * x2 + c);
-    let cos = C.iter().rev().fold(0.0, |acc, c| acc * x2 + c);
+    let z = x * x;
+    // Horner in x² with the Taylor coefficients ±1/n!, written out so the compiler keeps
+    // everything in registers.
+    let sin = x
+        * (1.0
+            + z * (-1.0 / 6.0
+                + z * (1.0 / 120.0
+                    + z * (-1.0 / 5040.0
+                        + z * (1.0 / 362880.0
+                            + z * (-1.0 / 39916800.0
+                                + z * (1.0 / 6227020800.0 + z * (-1.0 / 1307674368000.0 + z * (1.0 / 355687428096000.0)))))))));
+    let cos = 1.0
+        + z * (-0.5
+            + z * (1.0 / 24.0
+                + z * (-1.0 / 720.0
+                    + z * (1.0 / 40320.0
+                        + z * (-1.0 / 3628800.0
+                            + z * (1.0 / 479001600.0
+                                + z * (-1.0 / 87178291200.0 + z * (1.0 / 20922789888000.0 + z * (-1.0 / 6402373705728000.0)))))))));
     (sin, cos)
 }
 
@@ -88,7 +80,7 @@ impl Rotation {
 }
 
 /// Muscle vectors, lengths and their derivatives at one pose.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct MuscleKinematics {
     /// Base-to-top distance `l_i = |s_i|` including the connector, m (eq. 11).
     pub length: [f64; 3],

@@ -4,7 +4,7 @@
 use super::dynamics::{accelerations, end_stop_torque, friction_torque, gravity_torque};
 use super::kinematics::{muscles, Attachments, MuscleKinematics, Rotation};
 use super::params::PlantParameters;
-use super::pneumatics::{effective_flow, pressure_rate};
+use super::pneumatics::{effective_flow, pressure_gain};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -15,7 +15,7 @@ pub const STATE_DIM: usize = 7;
 pub type StateVector = [f64; STATE_DIM];
 
 /// Everything the plant computes at one instant besides the derivatives: what the outputs show.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PlantOutputs {
     pub kinematics: MuscleKinematics,
     /// Force of the characteristic (negative when slack would be needed), N.
@@ -71,6 +71,12 @@ impl Plant {
         self.attachments.muscles(&Rotation::new(phi))
     }
 
+    /// Muscle kinematics at the pose of `rot`.
+    #[inline]
+    pub fn kinematics_at(&self, rot: &Rotation) -> MuscleKinematics {
+        self.attachments.muscles(rot)
+    }
+
     /// Algebraic part of the model at state `x` with commanded flows `mdot`.
     pub fn outputs(&self, x: &StateVector, mdot: &[f64; 3]) -> PlantOutputs {
         self.outputs_at(&Rotation::new([x[0], x[1]]), x, mdot)
@@ -94,6 +100,11 @@ impl Plant {
 
     /// State derivative `dx/dt` (SPEC §3.3, §3.4).
     pub fn derivatives(&self, x: &StateVector, mdot: &[f64; 3]) -> StateVector {
+        self.evaluate(x, mdot).derivative
+    }
+
+    /// State derivative with the outputs and pressure gains it was computed from.
+    pub fn evaluate(&self, x: &StateVector, mdot: &[f64; 3]) -> Evaluation {
         let params = &self.params;
         let (phi, omega, p) = unpack(x);
         let rot = Rotation::new(phi);
@@ -109,14 +120,39 @@ impl Plant {
         dx[1] = omega[1];
         dx[2] = alpha[0];
         dx[3] = alpha[1];
+        let mut gain = [0.0; 3];
+        let rt = params.gas.r * params.gas.temperature;
         for i in 0..3 {
-            let vol = params
-                .volume
-                .evaluate(out.kinematics.contraction[i], p[i], params.force.p_atm);
-            dx[4 + i] = pressure_rate(&params.gas, &vol, p[i], out.mdot_effective[i], contraction_rate[i]);
+            let vol = params.volume.evaluate(out.kinematics.contraction[i], p[i], params.force.p_atm);
+            gain[i] = pressure_gain(&params.gas, &vol, p[i]);
+            // eq. 34
+            dx[4 + i] = gain[i] * (rt * out.mdot_effective[i] - vol.dv_ddl * contraction_rate[i] * p[i]);
         }
-        dx
+        Evaluation { derivative: dx, outputs: out, pressure_gain: gain }
     }
+
+    /// The evaluation at the same state for other flows: only the valve flows and with them
+    /// the pressure rates change, by `gain · R T · Δmdot_eff` (eq. 34 is affine in the flow).
+    pub fn with_flows(&self, e: &Evaluation, x: &StateVector, mdot: &[f64; 3]) -> Evaluation {
+        let params = &self.params;
+        let rt = params.gas.r * params.gas.temperature;
+        let mut next = *e;
+        for i in 0..3 {
+            let flow = effective_flow(&params.valve, &params.gas, x[4 + i], mdot[i]);
+            next.derivative[4 + i] += e.pressure_gain[i] * rt * (flow - e.outputs.mdot_effective[i]);
+            next.outputs.mdot_effective[i] = flow;
+        }
+        next
+    }
+}
+
+/// One evaluation of the model: the derivative, the outputs, and the pressure gains
+/// `n/(V + n p ∂V/∂p)`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Evaluation {
+    pub derivative: StateVector,
+    pub outputs: PlantOutputs,
+    pub pressure_gain: [f64; 3],
 }
 
 /// Algebraic part of the model (convenience for one-off use; simulations keep a [`Plant`]).

@@ -33,7 +33,14 @@ impl VolumeCharacteristic {
 /// corrected denominator), absolute `p`.
 #[inline]
 pub fn pressure_rate(gas: &Gas, vol: &VolumeState, p: f64, mdot: f64, contraction_rate: f64) -> f64 {
-    gas.n / (vol.volume + gas.n * p * vol.dv_dp) * (gas.r * gas.temperature * mdot - vol.dv_ddl * contraction_rate * p)
+    pressure_gain(gas, vol, p) * (gas.r * gas.temperature * mdot - vol.dv_ddl * contraction_rate * p)
+}
+
+/// `n / (V + n p ∂V/∂p)`: the factor of eq. 34; `dp/dt` changes by `gain · R T · Δmdot` when
+/// only the flow changes.
+#[inline]
+pub fn pressure_gain(gas: &Gas, vol: &VolumeState, p: f64) -> f64 {
+    gas.n / (vol.volume + gas.n * p * vol.dv_dp)
 }
 
 /// ISO 6358 mass-flow capacity from `p_up` to `p_down` (SPEC §3.3), kg/s.
