@@ -75,6 +75,11 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "unknown panic".into())
 }
 
+/// The panic of the test hooks in [`super::testing`].
+pub(crate) fn injected_panic(name: &str) -> ! {
+    panic!("{name}: panic injected by pneumatic_robot::fmi2::testing")
+}
+
 /// The common frame of every function that takes an instance.
 fn call(
     c: fmi2Component,
@@ -92,6 +97,9 @@ fn call(
         if instance.common.logger.is_enabled(Category::Calls) {
             instance.common.logger.log(fmi2Status::fmi2OK, Category::Calls, name);
         }
+        if std::mem::take(&mut instance.common.panic_on_next_call) {
+            injected_panic(name);
+        }
         instance.common.check_state(function, name)?;
         body(instance)
     }));
@@ -101,7 +109,11 @@ fn call(
             if instance.common.state != FmiState::Fatal {
                 instance.common.state = FmiState::Error;
             }
-            instance.common.logger.error(&message);
+            if message.starts_with("fmi2") {
+                instance.common.logger.error(&message);
+            } else {
+                instance.common.logger.error(&format!("{name}: {message}"));
+            }
             fmi2Status::fmi2Error
         }
         Err(payload) => {
@@ -131,35 +143,57 @@ pub extern "C" fn fmi2Instantiate(
     _visible: fmi2Boolean,
     loggingOn: fmi2Boolean,
 ) -> fmi2Component {
-    catch_unwind(|| {
-        if functions.is_null() {
-            eprintln!("fmi2Instantiate: the callback functions are NULL; no instance created");
-            return std::ptr::null_mut();
-        }
-        // SAFETY: non-NULL and provided by the importer for the duration of the call; the
-        // struct is copied.
-        let callbacks = unsafe { *functions };
-        if callbacks.logger.is_none() {
-            eprintln!("fmi2Instantiate: the logger callback is NULL; no instance created");
-            return std::ptr::null_mut();
-        }
-        let name = unsafe { c_str(instanceName, "instanceName") }.map(str::to_string);
+    instantiate(
+        instanceName,
+        fmuType,
+        fmuGUID,
+        fmuResourceLocation,
+        functions,
+        loggingOn,
+        || {},
+    )
+}
+
+/// The body of `fmi2Instantiate`. `fault` runs inside the panic frame just before the instance
+/// is handed out; it does nothing except for [`super::testing::instantiate_with_panic`].
+pub(crate) fn instantiate(
+    instanceName: fmi2String,
+    fmuType: fmi2TypeRaw,
+    fmuGUID: fmi2String,
+    fmuResourceLocation: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    loggingOn: fmi2Boolean,
+    fault: impl FnOnce(),
+) -> fmi2Component {
+    if functions.is_null() {
+        eprintln!("fmi2Instantiate: the callback functions are NULL; no instance created");
+        return std::ptr::null_mut();
+    }
+    // SAFETY: non-NULL and provided by the importer for the duration of the call; the struct
+    // is copied.
+    let callbacks = unsafe { *functions };
+    // The name for messages; NULL or invalid is refused below.
+    let display_name = unsafe { c_str(instanceName, "instanceName") }
+        .map(str::to_string)
+        .unwrap_or_else(|_| "(unnamed)".into());
+    catch_unwind(AssertUnwindSafe(|| {
+        // A NULL logger is accepted (as by the FMI reference FMUs): the instance reports nothing.
         let logger = Logger::new(
             callbacks.logger,
             callbacks.componentEnvironment,
-            name.as_deref().unwrap_or("(unnamed)"),
+            &display_name,
             loggingOn != fmi2False,
         );
         let fail = |message: String| {
             logger.error(&format!("fmi2Instantiate: {message}; no instance created"));
             std::ptr::null_mut()
         };
-        let name = match name {
-            Ok(n) if !n.is_empty() => n,
+        match unsafe { c_str(instanceName, "instanceName") } {
+            // The standard requires at least one character that is not white space.
+            Ok(n) if !n.trim().is_empty() => {}
             Ok(_) => return fail("instanceName is empty".into()),
             Err(e) => return fail(e),
-        };
-        let _ = name;
+        }
         if fmuType != fmi2CoSimulation {
             return fail(format!(
                 "fmuType {fmuType} requested, but this FMU supports Co-Simulation (1) only"
@@ -183,16 +217,34 @@ pub extern "C" fn fmi2Instantiate(
                 logger,
                 state: FmiState::Instantiated,
                 resource_dir,
+                panic_on_next_call: false,
             },
             slave,
         });
+        fault();
         Box::into_raw(instance) as fmi2Component
-    })
+    }))
     .unwrap_or_else(|payload| {
-        eprintln!(
+        let message = format!(
             "fmi2Instantiate: internal error (panic: {}); no instance created",
             panic_message(&*payload)
         );
+        // Reported through the importer's logger if there is one (the logger itself must not
+        // take the process down either).
+        let logged = catch_unwind(AssertUnwindSafe(|| {
+            let logger = Logger::new(
+                callbacks.logger,
+                callbacks.componentEnvironment,
+                &display_name,
+                loggingOn != fmi2False,
+            );
+            logger.log(fmi2Status::fmi2Fatal, Category::Error, &message);
+            logger.is_enabled(Category::Error) && callbacks.logger.is_some()
+        }))
+        .unwrap_or(false);
+        if !logged {
+            eprintln!("{message}");
+        }
         std::ptr::null_mut()
     })
 }
@@ -204,7 +256,11 @@ pub extern "C" fn fmi2FreeInstance(c: fmi2Component) {
     }
     let _ = catch_unwind(|| {
         // SAFETY: c came from fmi2Instantiate and is freed once, as the standard requires.
-        drop(unsafe { Box::from_raw(c as *mut Instance) });
+        let instance = unsafe { Box::from_raw(c as *mut Instance) };
+        if instance.common.panic_on_next_call {
+            injected_panic("fmi2FreeInstance"); // unwinding drops (frees) the instance
+        }
+        drop(instance);
     });
 }
 
@@ -468,7 +524,10 @@ pub extern "C" fn fmi2DeSerializeFMUstate(
             return Err("fmi2DeSerializeFMUstate: FMUstate is NULL".into());
         }
         let bytes = unsafe { slice(serializedState as *const u8, size, "serializedState") }?;
-        let state = inst.slave.deserialize_fmu_state(bytes)?;
+        // *FMUstate is reused if it is one of this instance's states; otherwise (NULL, or an
+        // uninitialised variable) it is only overwritten.
+        let existing = unsafe { *FMUstate };
+        let state = inst.slave.deserialize_fmu_state(bytes, existing)?;
         unsafe { *FMUstate = state };
         OK
     })

@@ -5,8 +5,8 @@
 use super::logging::{Logger, ModelLogAdapter};
 use super::serialization;
 use super::state_machine::{FmiState, Function};
-use crate::models::variables::{Causality, ModelDeclaration, ValueReference, Values, VarType, Variability};
-use crate::models::CoSimModel;
+use crate::models::variables::{Causality, ModelDeclaration, ValueReference, Values, VarType, Variability, Variable};
+use crate::models::{CoSimModel, ModelLog, NoLog};
 use serde::{Deserialize, Serialize};
 use std::ffi::c_void;
 
@@ -16,6 +16,9 @@ pub struct Common {
     pub state: FmiState,
     /// Directory the resource location points to, if it was given as a `file:` URI.
     pub resource_dir: Option<std::path::PathBuf>,
+    /// Test hook ([`super::testing::panic_on_next_call`]): the next call panics inside its
+    /// `catch_unwind` frame. Never set by anything an importer can reach.
+    pub(crate) panic_on_next_call: bool,
 }
 
 impl Common {
@@ -55,7 +58,9 @@ pub trait Slave: Send {
     fn set_fmu_state(&mut self, common: &mut Common, state: *mut c_void) -> Result<(), String>;
     fn free_fmu_state(&mut self, state: *mut c_void) -> Result<(), String>;
     fn serialize_fmu_state(&self, state: *mut c_void) -> Result<Vec<u8>, String>;
-    fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<*mut c_void, String>;
+    /// Decodes `bytes` into `existing` if that is one of our states (reusing it), otherwise
+    /// into a new state.
+    fn deserialize_fmu_state(&mut self, bytes: &[u8], existing: *mut c_void) -> Result<*mut c_void, String>;
 }
 
 /// The simulation data of an instance: what an FMU state captures.
@@ -71,8 +76,6 @@ pub struct Simulation<M: CoSimModel> {
     needs_initialization: bool,
     /// An input was set since the outputs were computed.
     inputs_changed: bool,
-    /// A tunable parameter was set since the last step.
-    tunables_changed: bool,
 }
 
 /// A saved FMU state.
@@ -93,6 +96,43 @@ pub struct ModelInstance<M: CoSimModel> {
 /// rounding error, which is accepted; a real mismatch is refused.
 pub const TIME_TOLERANCE: f64 = 1e-9;
 
+/// Largest communication step accepted (s). The controller and the closed loop run every
+/// `ctrl.Ts` sample inside a step, so an absurd step (1e300 s) would never return; 1000 s are
+/// 1e7 samples, a few seconds of the controller and about 20 s of the closed loop, which is the
+/// most one call should cost.
+pub const MAX_COMMUNICATION_STEP: f64 = 1e3;
+
+/// At most this many single-parameter trials explain a failed initialisation.
+const MAX_BLAME_TRIALS: usize = 64;
+
+/// The first variable the FMU computes (output, calculated parameter, local, time) whose value
+/// is not finite.
+fn first_non_finite(decl: &'static ModelDeclaration, values: &Values) -> Option<&'static Variable> {
+    decl.variables.iter().find(|v| {
+        v.var_type == VarType::Real
+            && !matches!(v.causality, Causality::Parameter | Causality::Input)
+            && !values.real(v.value_reference).is_finite()
+    })
+}
+
+/// A real number for messages: `{}` writes 1e300 with 301 digits.
+pub fn fmt_real(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-4..1e7).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+/// A stored value in the variable's own type.
+fn format_value(v: &Variable, x: f64) -> String {
+    match v.var_type {
+        VarType::Real => fmt_real(x),
+        VarType::Integer => format!("{}", x as i32),
+        VarType::Boolean => format!("{}", x != 0.0),
+    }
+}
+
 impl<M: CoSimModel> ModelInstance<M> {
     pub fn new() -> Self {
         let decl = M::declaration();
@@ -105,21 +145,99 @@ impl<M: CoSimModel> ModelInstance<M> {
                 time: 0.0,
                 needs_initialization: true,
                 inputs_changed: false,
-                tunables_changed: false,
             },
             saved: Vec::new(),
         }
     }
 
+    /// Builds the model from `values` (written with the initial outputs) and checks that every
+    /// computed value is finite.
+    fn build(values: &mut Values, start_time: f64, log: &mut dyn ModelLog) -> Result<M, String> {
+        let model = M::initialize(values, start_time, log)?;
+        if let Some(v) = first_non_finite(M::declaration(), values) {
+            return Err(format!(
+                "{} is not finite at the start ({}); the parameters are outside the model's range",
+                v.name,
+                fmt_real(values.real(v.value_reference))
+            ));
+        }
+        Ok(model)
+    }
+
+    /// Initialises on a copy of the values, so a failure leaves the instance as it was; the
+    /// error names the parameters (or inputs) that cause it.
     fn initialize(&mut self, common: &mut Common) -> Result<(), String> {
         let sim = &mut self.simulation;
-        let mut log = ModelLogAdapter(&common.logger);
-        sim.model = Some(M::initialize(&mut sim.values, sim.start_time, &mut log)?);
-        sim.time = sim.start_time;
-        sim.needs_initialization = false;
-        sim.inputs_changed = false;
-        sim.tunables_changed = false;
-        Ok(())
+        let mut values = sim.values.clone();
+        match Self::build(&mut values, sim.start_time, &mut ModelLogAdapter(&common.logger)) {
+            Ok(model) => {
+                sim.values = values;
+                sim.model = Some(model);
+                sim.time = sim.start_time;
+                sim.needs_initialization = false;
+                sim.inputs_changed = false;
+                common.logger.event(&format!(
+                    "{} initialised at t = {}",
+                    M::declaration().info.model_identifier,
+                    sim.start_time
+                ));
+                Ok(())
+            }
+            Err(e) => Err(self.explain_initialization_failure(e)),
+        }
+    }
+
+    /// Finds which of the parameters and inputs set away from their start values make the
+    /// initialisation fail: each one alone is put back to its start value, and if the model
+    /// then initialises, it is named. (The model's own message may use a short name, such as
+    /// `I1`, which is ambiguous in the closed loop with `plant.I1` and `ctrl.model.I1`.)
+    fn explain_initialization_failure(&self, error: String) -> String {
+        let decl = M::declaration();
+        let sim = &self.simulation;
+        let changed: Vec<(&Variable, f64)> = decl
+            .variables
+            .iter()
+            .filter(|v| matches!(v.causality, Causality::Parameter | Causality::Input))
+            .filter_map(|v| {
+                let start = v.start?;
+                let x = sim.values.real(v.value_reference);
+                (x.to_bits() != start.to_bits()).then_some((v, start))
+            })
+            .collect();
+        if changed.is_empty() {
+            return error;
+        }
+        let culprits: Vec<String> = changed
+            .iter()
+            .take(MAX_BLAME_TRIALS)
+            .filter(|(v, start)| {
+                let mut trial = sim.values.clone();
+                trial.set_real(v.value_reference, *start);
+                Self::build(&mut trial, sim.start_time, &mut NoLog).is_ok()
+            })
+            .map(|(v, start)| {
+                format!(
+                    "{} = {} (start value {})",
+                    v.name,
+                    format_value(v, sim.values.real(v.value_reference)),
+                    format_value(v, *start)
+                )
+            })
+            .collect();
+        if culprits.is_empty() {
+            let list: Vec<String> = changed
+                .iter()
+                .take(16)
+                .map(|(v, _)| format!("{} = {}", v.name, format_value(v, sim.values.real(v.value_reference))))
+                .collect();
+            format!(
+                "{error} (set away from their start values: {}{})",
+                list.join(", "),
+                if changed.len() > list.len() { ", ..." } else { "" }
+            )
+        } else {
+            format!("{error}: caused by {}", culprits.join(", "))
+        }
     }
 
     /// Brings outputs up to date before they are read.
@@ -128,17 +246,14 @@ impl<M: CoSimModel> ModelInstance<M> {
             self.initialize(common)?;
         }
         let sim = &mut self.simulation;
-        if sim.tunables_changed {
-            if let Some(model) = sim.model.as_mut() {
-                model.tunable_parameters_changed(&mut sim.values, &mut ModelLogAdapter(&common.logger))?;
-            }
-            sim.tunables_changed = false;
-        }
         if sim.inputs_changed {
             if let Some(model) = sim.model.as_mut() {
                 model.inputs_changed(&mut sim.values);
             }
             sim.inputs_changed = false;
+            if let Some(v) = first_non_finite(M::declaration(), &sim.values) {
+                return Err(format!("{} became non-finite after an input was set", v.name));
+            }
         }
         Ok(())
     }
@@ -163,6 +278,8 @@ impl<M: CoSimModel> ModelInstance<M> {
         Ok(v)
     }
 
+    /// Reads values. In the error state nothing is recomputed: the values are those at the
+    /// time of the error (for diagnosis). A value that is not finite is never handed out.
     fn get<T>(
         &mut self,
         common: &mut Common,
@@ -174,9 +291,18 @@ impl<M: CoSimModel> ModelInstance<M> {
         for &vr in vrs {
             self.variable(vr, ty)?;
         }
-        self.refresh(common)?;
+        if common.state != FmiState::Error {
+            self.refresh(common)?;
+        }
+        let values = &self.simulation.values;
+        if let Some(&vr) = vrs.iter().find(|&&vr| !values.real(vr).is_finite()) {
+            return Err(format!(
+                "{} has no finite value (the last computation failed)",
+                M::declaration().variables[vr as usize].name
+            ));
+        }
         for (o, &vr) in out.iter_mut().zip(vrs) {
-            *o = read(&self.simulation.values, vr);
+            *o = read(values, vr);
         }
         Ok(())
     }
@@ -220,19 +346,75 @@ impl<M: CoSimModel> ModelInstance<M> {
             }
             if v.min.is_some_and(|m| x < m) || v.max.is_some_and(|m| x > m) {
                 return Err(format!(
-                    "{} = {x} lies outside [{:?}, {:?}]; nothing was set",
-                    v.name, v.min, v.max
+                    "{} = {} lies outside [{:?}, {:?}]; nothing was set",
+                    v.name,
+                    fmt_real(x),
+                    v.min,
+                    v.max
                 ));
             }
         }
         let sim = &mut self.simulation;
-        for (&vr, &value) in vrs.iter().zip(values) {
-            sim.values.set_real(vr, as_real(value));
-        }
         if matches!(state, FmiState::Instantiated | FmiState::InitializationMode) {
+            // Checked together at fmi2Enter/ExitInitializationMode (a consistent set of
+            // parameters may pass through inconsistent combinations while being set).
+            for (&vr, &value) in vrs.iter().zip(values) {
+                sim.values.set_real(vr, as_real(value));
+            }
             sim.needs_initialization = true;
+        } else if any_tunable {
+            // Tunable parameters between steps take effect now, on copies, so that a value the
+            // model refuses changes nothing and the error comes from this call.
+            let mut new_values = sim.values.clone();
+            for (&vr, &value) in vrs.iter().zip(values) {
+                new_values.set_real(vr, as_real(value));
+            }
+            let decl = M::declaration();
+            let setting = || {
+                vrs.iter()
+                    .zip(values)
+                    .map(|(&vr, &x)| {
+                        let v = &decl.variables[vr as usize];
+                        format!("{} = {}", v.name, format_value(v, as_real(x)))
+                    })
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            let mut model = sim.model.clone();
+            if let Some(m) = model.as_mut() {
+                if let Err(e) = m.tunable_parameters_changed(&mut new_values, &mut ModelLogAdapter(&common.logger)) {
+                    return Err(format!("{e}; nothing was set ({})", setting()));
+                }
+            }
+            if let Some(v) = first_non_finite(decl, &new_values) {
+                return Err(format!(
+                    "{} would become non-finite with these parameter values; nothing was set ({})",
+                    v.name,
+                    setting()
+                ));
+            }
+            for &vr in vrs
+                .iter()
+                .filter(|&&vr| decl.variables[vr as usize].causality == Causality::Parameter)
+            {
+                let (old, new) = (sim.values.real(vr), new_values.real(vr));
+                if old.to_bits() != new.to_bits() {
+                    common.logger.event(&format!(
+                        "t = {}: {} changed from {} to {}",
+                        sim.time,
+                        decl.variables[vr as usize].name,
+                        fmt_real(old),
+                        fmt_real(new)
+                    ));
+                }
+            }
+            sim.values = new_values;
+            sim.model = model;
+            sim.inputs_changed |= any_input;
         } else {
-            sim.tunables_changed |= any_tunable;
+            for (&vr, &value) in vrs.iter().zip(values) {
+                sim.values.set_real(vr, as_real(value));
+            }
             sim.inputs_changed |= any_input;
         }
         Ok(())
@@ -320,30 +502,46 @@ impl<M: CoSimModel> Slave for ModelInstance<M> {
     fn do_step(&mut self, common: &mut Common, t: f64, h: f64) -> Result<(), String> {
         if !(h.is_finite() && h > 0.0) {
             return Err(format!(
-                "fmi2DoStep: communication step size {h} must be positive and finite"
+                "fmi2DoStep: communication step size {} must be positive and finite",
+                fmt_real(h)
+            ));
+        }
+        if h > MAX_COMMUNICATION_STEP {
+            return Err(format!(
+                "fmi2DoStep: communication step size {} s exceeds the largest supported step of {MAX_COMMUNICATION_STEP} s",
+                fmt_real(h)
             ));
         }
         let now = self.simulation.time;
         if !t.is_finite() || (t - now).abs() > TIME_TOLERANCE * now.abs().max(1.0) {
             return Err(format!(
-                "fmi2DoStep: communication point {t} does not match the instance's time {now} (the FMU cannot go back or skip time without fmi2SetFMUstate)"
+                "fmi2DoStep: communication point {} does not match the instance's time {} (the FMU cannot go back or skip time without fmi2SetFMUstate)",
+                fmt_real(t),
+                fmt_real(now)
             ));
+        }
+        let end = t + h;
+        if end <= t {
+            return Err(format!(
+                "fmi2DoStep: communication step size {} is too small to advance the time {}",
+                fmt_real(h),
+                fmt_real(t)
+            ));
+        }
+        if let Some(stop) = self.simulation.stop_time {
+            if end > stop + TIME_TOLERANCE * stop.abs().max(end.abs()).max(1.0) {
+                return Err(format!(
+                    "fmi2DoStep: the step to t = {end} goes past the stop time {stop} given to fmi2SetupExperiment"
+                ));
+            }
         }
         self.refresh(common)?;
         let sim = &mut self.simulation;
         let model = sim.model.as_mut().ok_or("fmi2DoStep: the model is not initialised")?;
         model.do_step(&mut sim.values, t, h, &mut ModelLogAdapter(&common.logger))?;
-        sim.time = t + h;
-        let decl = M::declaration();
-        if let Some(v) = decl
-            .variables
-            .iter()
-            .find(|v| v.causality == Causality::Output && !sim.values.real(v.value_reference).is_finite())
-        {
-            return Err(format!(
-                "fmi2DoStep: output {} became non-finite at t = {}",
-                v.name, sim.time
-            ));
+        sim.time = end;
+        if let Some(v) = first_non_finite(M::declaration(), &sim.values) {
+            return Err(format!("fmi2DoStep: {} became non-finite at t = {}", v.name, sim.time));
         }
         Ok(())
     }
@@ -392,10 +590,30 @@ impl<M: CoSimModel> Slave for ModelInstance<M> {
         serialization::serialize(M::declaration(), &*self.saved[k])
     }
 
-    fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<*mut c_void, String> {
+    fn deserialize_fmu_state(&mut self, bytes: &[u8], existing: *mut c_void) -> Result<*mut c_void, String> {
         let snapshot: Snapshot<M> = serialization::deserialize(M::declaration(), bytes)?;
         if snapshot.simulation.values.len() != M::declaration().variables.len() {
             return Err("fmi2DeSerializeFMUstate: the state holds the wrong number of variables".into());
+        }
+        // Only the reachable states in which fmi2GetFMUstate can be called can have been saved.
+        if !matches!(
+            snapshot.fmi_state,
+            FmiState::Instantiated
+                | FmiState::InitializationMode
+                | FmiState::StepComplete
+                | FmiState::Terminated
+                | FmiState::Error
+        ) {
+            return Err(format!(
+                "fmi2DeSerializeFMUstate: the state claims the instance state {:?}, which no saved state can have",
+                snapshot.fmi_state
+            ));
+        }
+        // An existing state of ours is reused (no state accumulates when an importer
+        // deserializes into the same variable repeatedly); anything else is not read.
+        if let Some(k) = self.find_saved(existing) {
+            *self.saved[k] = snapshot;
+            return Ok(existing);
         }
         let boxed = Box::new(snapshot);
         let ptr = &*boxed as *const Snapshot<M> as *mut c_void;

@@ -14,12 +14,17 @@ pub enum Category {
     Calls = 3,
 }
 
-/// The importer's logger and what is switched on.
+/// Categories switched on by `loggingOn = fmi2True` at instantiation: all but the verbose call
+/// trace, which stays off until asked for by name or by "all" (`fmi2SetDebugLogging` with
+/// `nCategories = 0`).
+const DEFAULT_ENABLED: [bool; LOG_CATEGORIES.len()] = [true, true, true, false];
+
+/// The importer's logger and what is switched on. A NULL logger callback is accepted (as by the
+/// FMI reference FMUs): such an instance works but reports nothing.
 pub struct Logger {
     callback: fmi2CallbackLogger,
     environment: fmi2ComponentEnvironment,
     instance_name: CString,
-    logging_on: bool,
     enabled: [bool; LOG_CATEGORIES.len()],
     category_names: [CString; LOG_CATEGORIES.len()],
 }
@@ -44,15 +49,19 @@ impl Logger {
             callback,
             environment,
             instance_name: CString::new(instance_name.replace('\0', " ")).unwrap_or_default(),
-            logging_on,
-            // The verbose call trace stays off until asked for by name or by "all" (n = 0).
-            enabled: [true, true, true, false],
+            // loggingOn = fmi2False: silent, errors included, until fmi2SetDebugLogging.
+            enabled: if logging_on {
+                DEFAULT_ENABLED
+            } else {
+                [false; LOG_CATEGORIES.len()]
+            },
             category_names: LOG_CATEGORIES.map(|(name, _)| CString::new(name).unwrap_or_default()),
         }
     }
 
     /// `fmi2SetDebugLogging`: with no categories, every category follows `on`; otherwise only
-    /// the named ones. An unknown name is an error and changes nothing.
+    /// the named ones (the others keep their setting). An unknown name is an error and changes
+    /// nothing.
     pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Result<(), String> {
         let mut enabled = self.enabled;
         if categories.is_empty() {
@@ -67,12 +76,11 @@ impl Logger {
             }
         }
         self.enabled = enabled;
-        self.logging_on = on || enabled.iter().any(|e| *e);
         Ok(())
     }
 
     pub fn is_enabled(&self, category: Category) -> bool {
-        self.logging_on && self.enabled[category as usize]
+        self.enabled[category as usize]
     }
 
     pub fn log(&self, status: fmi2Status, category: Category, message: &str) {
@@ -101,6 +109,10 @@ impl Logger {
     pub fn warning(&self, message: &str) {
         self.log(fmi2Status::fmi2Warning, Category::Warning, message);
     }
+
+    pub fn event(&self, message: &str) {
+        self.log(fmi2Status::fmi2OK, Category::Events, message);
+    }
 }
 
 fn category_list() -> String {
@@ -115,7 +127,7 @@ impl ModelLog for ModelLogAdapter<'_> {
         self.0.warning(message);
     }
     fn event(&mut self, message: &str) {
-        self.0.log(fmi2Status::fmi2OK, Category::Events, message);
+        self.0.event(message);
     }
 }
 
@@ -137,5 +149,14 @@ mod tests {
         assert!(l.is_enabled(Category::Calls));
         l.set_debug_logging(false, &[]).unwrap();
         assert!(!l.is_enabled(Category::Error));
+    }
+
+    #[test]
+    fn logging_off_at_instantiation_enables_only_what_is_named_later() {
+        let mut l = Logger::new(None, std::ptr::null_mut(), "x", false);
+        assert!(!l.is_enabled(Category::Error));
+        l.set_debug_logging(true, &["logEvents".into()]).unwrap();
+        assert!(l.is_enabled(Category::Events));
+        assert!(!l.is_enabled(Category::Error) && !l.is_enabled(Category::Warning) && !l.is_enabled(Category::Calls));
     }
 }

@@ -9,4 +9,6 @@ pub mod registry;
 pub mod resources;
 pub mod serialization;
 pub mod state_machine;
+#[doc(hidden)]
+pub mod testing;
 pub mod types;

@@ -17,7 +17,8 @@ use bincode::Options;
 use serde::{de::DeserializeOwned, Serialize};
 
 const MAGIC: &[u8; 8] = b"PNEUROB\0";
-pub const FORMAT_VERSION: u32 = 1;
+/// Version 2: the instance no longer keeps a pending-tunables flag (tunables apply when set).
+pub const FORMAT_VERSION: u32 = 2;
 
 fn options() -> impl Options {
     bincode::DefaultOptions::new()

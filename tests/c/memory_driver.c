@@ -1,0 +1,316 @@
+/*
+ * memory_driver.c -- memory check of the FMU binary, meant to run under valgrind.
+ *
+ * Loads the shared library with dlopen and, across the three models, creates and frees 1000
+ * instances (by default) in a rotation of life cycles: freed right after fmi2Instantiate;
+ * simulated a few steps with FMU states got, serialized, deserialized (also into an existing
+ * state), restored and freed; left with unfreed states for fmi2FreeInstance to release;
+ * failing calls (wrong time, NaN value, corrupted and truncated state bytes) followed by
+ * fmi2Reset and a new run; instances freed in the error and terminated states; refused
+ * instantiations (wrong GUID, bad resource location) that must not leak either.
+ *
+ * Build (against our headers or the official ones):
+ *     cc -std=c99 -Wall -Wextra -Werror -Ifmi-headers tests/c/memory_driver.c -ldl
+ *
+ * Usage:
+ *     memory_driver <lib.so> <GUID plant> <GUID controller> <GUID closed loop> [instances]
+ *
+ * The GUIDs are those of the three modelDescription.xml files (unzip -p <fmu>
+ * modelDescription.xml). Any order of the three GUIDs works. Exit status 0 if every call
+ * answered as expected, 1 otherwise, 2 for usage or loading problems.
+ *
+ * Under valgrind:
+ *     valgrind --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect \
+ *         ./memory_driver target/release/libpneumatic_robot.so <GUID> <GUID> <GUID>
+ */
+#define _POSIX_C_SOURCE 200809L
+
+#include <dlfcn.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+
+static int g_failures = 0;
+static long g_messages = 0;
+static long g_steps = 0;
+static long g_serialized = 0;
+static int g_environment_token = 0;
+
+#define EXPECT(cond, ...)                                                      \
+    do {                                                                       \
+        if (!(cond)) {                                                         \
+            g_failures++;                                                      \
+            fprintf(stderr, "FAIL %s:%d: ", __FILE__, __LINE__);               \
+            fprintf(stderr, __VA_ARGS__);                                      \
+            fprintf(stderr, "\n");                                             \
+        }                                                                      \
+    } while (0)
+
+/* Formats every message like a real importer (the message is a printf format with no
+ * arguments here); prints nothing, counts. */
+static void logger(fmi2ComponentEnvironment env, fmi2String instanceName, fmi2Status status,
+                   fmi2String category, fmi2String message, ...)
+{
+    char buffer[4096];
+    va_list args;
+    (void)instanceName;
+    (void)status;
+    (void)category;
+    if (env != (fmi2ComponentEnvironment)&g_environment_token) {
+        g_failures++;
+        fprintf(stderr, "FAIL: logger got a foreign componentEnvironment\n");
+    }
+    va_start(args, message);
+    vsnprintf(buffer, sizeof buffer, message, args);
+    va_end(args);
+    g_messages++;
+}
+
+static const fmi2CallbackFunctions g_callbacks = {
+    logger, calloc, free, NULL, (fmi2ComponentEnvironment)&g_environment_token
+};
+
+typedef struct {
+    fmi2InstantiateTYPE *Instantiate;
+    fmi2FreeInstanceTYPE *FreeInstance;
+    fmi2SetDebugLoggingTYPE *SetDebugLogging;
+    fmi2SetupExperimentTYPE *SetupExperiment;
+    fmi2EnterInitializationModeTYPE *EnterInitializationMode;
+    fmi2ExitInitializationModeTYPE *ExitInitializationMode;
+    fmi2TerminateTYPE *Terminate;
+    fmi2ResetTYPE *Reset;
+    fmi2GetRealTYPE *GetReal;
+    fmi2SetRealTYPE *SetReal;
+    fmi2GetFMUstateTYPE *GetFMUstate;
+    fmi2SetFMUstateTYPE *SetFMUstate;
+    fmi2FreeFMUstateTYPE *FreeFMUstate;
+    fmi2SerializedFMUstateSizeTYPE *SerializedFMUstateSize;
+    fmi2SerializeFMUstateTYPE *SerializeFMUstate;
+    fmi2DeSerializeFMUstateTYPE *DeSerializeFMUstate;
+    fmi2DoStepTYPE *DoStep;
+    fmi2GetRealStatusTYPE *GetRealStatus;
+} Api;
+
+#define LOAD(api, lib, missing, name)                                          \
+    do {                                                                       \
+        (api)->name = (fmi2##name##TYPE *)dlsym((lib), "fmi2" #name);          \
+        if ((api)->name == NULL) {                                             \
+            fprintf(stderr, "missing symbol: fmi2" #name "\n");                \
+            (missing)++;                                                       \
+        }                                                                      \
+    } while (0)
+
+static int load(void *lib, Api *api)
+{
+    int missing = 0;
+    LOAD(api, lib, missing, Instantiate);
+    LOAD(api, lib, missing, FreeInstance);
+    LOAD(api, lib, missing, SetDebugLogging);
+    LOAD(api, lib, missing, SetupExperiment);
+    LOAD(api, lib, missing, EnterInitializationMode);
+    LOAD(api, lib, missing, ExitInitializationMode);
+    LOAD(api, lib, missing, Terminate);
+    LOAD(api, lib, missing, Reset);
+    LOAD(api, lib, missing, GetReal);
+    LOAD(api, lib, missing, SetReal);
+    LOAD(api, lib, missing, GetFMUstate);
+    LOAD(api, lib, missing, SetFMUstate);
+    LOAD(api, lib, missing, FreeFMUstate);
+    LOAD(api, lib, missing, SerializedFMUstateSize);
+    LOAD(api, lib, missing, SerializeFMUstate);
+    LOAD(api, lib, missing, DeSerializeFMUstate);
+    LOAD(api, lib, missing, DoStep);
+    LOAD(api, lib, missing, GetRealStatus);
+    return missing;
+}
+
+static const char *RESOURCES = "file:///tmp/pneumatic_robot/resources";
+#define H 1e-3 /* a whole multiple of the controller's ctrl.Ts */
+
+static fmi2Component instantiate(const Api *f, const char *guid, int k)
+{
+    char name[32];
+    snprintf(name, sizeof name, "mem%d", k);
+    return f->Instantiate(name, fmi2CoSimulation, guid, RESOURCES, &g_callbacks, fmi2False, fmi2True);
+}
+
+static void init(const Api *f, fmi2Component c)
+{
+    EXPECT(f->SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) == fmi2OK, "setup");
+    EXPECT(f->EnterInitializationMode(c) == fmi2OK, "enter initialization mode");
+    EXPECT(f->ExitInitializationMode(c) == fmi2OK, "exit initialization mode");
+}
+
+/* Steps n times from the instance's current time; reads the first 20 Reals after each. */
+static void run(const Api *f, fmi2Component c, int n)
+{
+    fmi2ValueReference vr[20];
+    fmi2Real value[20];
+    fmi2Real t = 0.0;
+    int i, k;
+    for (i = 0; i < 20; i++) {
+        vr[i] = (fmi2ValueReference)i;
+    }
+    EXPECT(f->GetRealStatus(c, fmi2LastSuccessfulTime, &t) == fmi2OK, "time");
+    for (k = 0; k < n; k++) {
+        EXPECT(f->DoStep(c, t, H, fmi2True) == fmi2OK, "step at %g", t);
+        t += H;
+        g_steps++;
+        EXPECT(f->GetReal(c, vr, 20, value) == fmi2OK, "get reals");
+        for (i = 0; i < 20; i++) {
+            EXPECT(isfinite(value[i]), "value %d finite", i);
+        }
+    }
+}
+
+/* Serializes s into a freshly allocated buffer (the caller frees it). */
+static fmi2Byte *serialize(const Api *f, fmi2Component c, fmi2FMUstate s, size_t *size)
+{
+    fmi2Byte *bytes;
+    *size = 0;
+    EXPECT(f->SerializedFMUstateSize(c, s, size) == fmi2OK && *size > 0, "state size");
+    bytes = (fmi2Byte *)malloc(*size);
+    if (bytes == NULL) {
+        fprintf(stderr, "out of memory\n");
+        exit(2);
+    }
+    EXPECT(f->SerializeFMUstate(c, s, bytes, *size) == fmi2OK, "serialize");
+    g_serialized++;
+    return bytes;
+}
+
+/* Simulates with FMU states: get, serialize, deserialize (new and into an existing state),
+ * restore; frees them all if free_states, else leaves them to fmi2FreeInstance. */
+static void with_states(const Api *f, fmi2Component c, int free_states)
+{
+    fmi2FMUstate s = NULL, d = NULL;
+    fmi2Byte *bytes;
+    size_t size;
+    init(f, c);
+    run(f, c, 3);
+    EXPECT(f->GetFMUstate(c, &s) == fmi2OK && s != NULL, "get state");
+    EXPECT(f->GetFMUstate(c, &s) == fmi2OK, "get state again into the same state");
+    bytes = serialize(f, c, s, &size);
+    EXPECT(f->DeSerializeFMUstate(c, bytes, size, &d) == fmi2OK && d != NULL, "deserialize");
+    EXPECT(f->DeSerializeFMUstate(c, bytes, size, &d) == fmi2OK, "deserialize into the same state");
+    run(f, c, 2);
+    EXPECT(f->SetFMUstate(c, d) == fmi2OK, "set deserialized state");
+    run(f, c, 2);
+    EXPECT(f->SetFMUstate(c, s) == fmi2OK, "set state");
+    free(bytes);
+    if (free_states) {
+        EXPECT(f->FreeFMUstate(c, &s) == fmi2OK && s == NULL, "free state");
+        EXPECT(f->FreeFMUstate(c, &d) == fmi2OK && d == NULL, "free deserialized state");
+    }
+}
+
+/* Failing calls, then recovery by fmi2Reset and a new run. */
+static void with_errors(const Api *f, fmi2Component c)
+{
+    fmi2FMUstate s = NULL, bad = NULL;
+    fmi2Byte *bytes;
+    size_t size;
+    fmi2ValueReference vr = 0;
+    fmi2Real nan = NAN;
+    init(f, c);
+    run(f, c, 2);
+    EXPECT(f->GetFMUstate(c, &s) == fmi2OK, "get state");
+    bytes = serialize(f, c, s, &size);
+    EXPECT(f->DoStep(c, 42.0, H, fmi2True) == fmi2Error, "wrong communication point");
+    EXPECT(f->SetReal(c, &vr, 1, &nan) == fmi2Error, "NaN refused");
+    bytes[size / 2] ^= 0x5A;
+    EXPECT(f->DeSerializeFMUstate(c, bytes, size, &bad) == fmi2Error && bad == NULL, "corrupted");
+    EXPECT(f->DeSerializeFMUstate(c, bytes, size / 3, &bad) == fmi2Error && bad == NULL, "truncated");
+    free(bytes);
+    EXPECT(f->Reset(c) == fmi2OK, "reset");
+    init(f, c);
+    run(f, c, 2);
+    EXPECT(f->SetFMUstate(c, s) == fmi2OK, "state survives reset");
+    EXPECT(f->DoStep(c, -1.0, H, fmi2True) == fmi2Error, "left in the error state");
+}
+
+int main(int argc, char **argv)
+{
+    void *lib;
+    Api f;
+    const char *guids[3];
+    int instances = 1000, k;
+    fmi2Component c;
+
+    if (argc < 5) {
+        fprintf(stderr, "usage: %s <lib.so> <GUID> <GUID> <GUID> [instances]\n", argv[0]);
+        return 2;
+    }
+    guids[0] = argv[2];
+    guids[1] = argv[3];
+    guids[2] = argv[4];
+    if (argc > 5) {
+        instances = atoi(argv[5]);
+    }
+    lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+    if (lib == NULL) {
+        fprintf(stderr, "dlopen %s: %s\n", argv[1], dlerror());
+        return 2;
+    }
+    if (load(lib, &f) != 0) {
+        return 2;
+    }
+
+    for (k = 0; k < instances; k++) {
+        const char *guid = guids[k % 3];
+        c = instantiate(&f, guid, k);
+        EXPECT(c != NULL, "instantiate %s", guid);
+        if (c == NULL) {
+            continue;
+        }
+        switch ((k / 3) % 6) {
+        case 0: /* freed right away */
+            break;
+        case 1: /* states freed by the importer, terminated */
+            with_states(&f, c, 1);
+            EXPECT(f.Terminate(c) == fmi2OK, "terminate");
+            break;
+        case 2: /* states left to fmi2FreeInstance */
+            with_states(&f, c, 0);
+            break;
+        case 3: /* errors, reset, rerun; freed in the error state */
+            with_errors(&f, c);
+            break;
+        case 4: /* logging off and on, plain run, freed in step-complete */
+            EXPECT(f.SetDebugLogging(c, fmi2True, 0, NULL) == fmi2OK, "debug logging");
+            init(&f, c);
+            run(&f, c, 5);
+            EXPECT(f.SetDebugLogging(c, fmi2False, 0, NULL) == fmi2OK, "logging off");
+            break;
+        default: /* freed in initialisation mode */
+            EXPECT(f.SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) == fmi2OK, "setup");
+            EXPECT(f.EnterInitializationMode(c) == fmi2OK, "enter");
+            break;
+        }
+        f.FreeInstance(c);
+        /* refused instantiations must not leak either */
+        if (k % 50 == 0) {
+            c = f.Instantiate("bad", fmi2CoSimulation, "{00000000-0000-0000-0000-000000000000}",
+                              RESOURCES, &g_callbacks, fmi2False, fmi2True);
+            EXPECT(c == NULL, "wrong GUID refused");
+            c = f.Instantiate("bad", fmi2CoSimulation, guid, "http://example.com/x", &g_callbacks,
+                              fmi2False, fmi2True);
+            EXPECT(c == NULL, "bad resource location refused");
+            c = f.Instantiate("bad", fmi2ModelExchange, guid, RESOURCES, &g_callbacks, fmi2False,
+                              fmi2True);
+            EXPECT(c == NULL, "model exchange refused");
+        }
+    }
+    f.FreeInstance(NULL);
+
+    printf("memory_driver: %d instances over 3 models, %ld steps, %ld states serialized, %ld log messages, %d failures\n",
+           instances, g_steps, g_serialized, g_messages, g_failures);
+    /* No dlclose: the library's lazily built tables (variable declarations, GUIDs) live for the
+     * life of the process, like any static data; after dlclose valgrind would report that
+     * once-per-load memory as lost. Per-instance memory is what this driver checks. */
+    return g_failures == 0 ? 0 : 1;
+}

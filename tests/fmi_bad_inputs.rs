@@ -1,0 +1,675 @@
+//! Bad inputs from an importer, and what each gets (all three FMUs unless noted). "Error" means
+//! fmi2Error plus a message through the logger (category logStatusError) naming the function
+//! and the offending argument or variable; the instance is then in the error state (only
+//! getters, FMU-state functions, fmi2SetDebugLogging, fmi2Reset and fmi2FreeInstance accepted).
+//! A refused call changes nothing.
+//!
+//! | bad input | answer |
+//! |---|---|
+//! | NaN, +inf, -inf for any input or parameter (fmi2SetReal) | Error "... is not a finite number; nothing was set" |
+//! | ±1e300 for an input | accepted; the physics responds (next rows) |
+//! | `mdot[i]` = ±1e300 (plant) | valve saturation: `mdot_eff` stays within ±`plant.valve.mdot_max` (0.0147 kg/s), pressures stay positive (no inflow above p_max = 8 bar, no outflow below p_min = 1 bar; the ideal valve has no backflow, so a closed muscle compressed or expanded by the plate's motion reaches about 10 bar or 0.8 bar), \|phi\| within the end stops (+ their spring deflection), no output NaN |
+//! | controller inputs `dX*_meas`, `p_meas`, `phi_ref` = ±1e300 | accepted; inverse kinematics fails (warning, previous angle kept), references are clamped to ±`ctrl.traj.phi_limit` (warning), flows saturate at the valve limit; outputs finite |
+//! | ±1e300 for a parameter | either Error at fmi2Enter/ExitInitializationMode naming the parameter, or accepted; a step that then cannot be computed is an Error of fmi2DoStep ("plant integration failed: step size ... too small", "... became non-finite"); never a NaN with fmi2OK |
+//! | negative physical constants, zero inertia, zero sample times, ... (`plant.I1 = 0`, `plant.gas.T = -1`, `ctrl.Ts = 0`, `ctrl.model.I1 = 0`, ...) | Error at fmi2EnterInitializationMode (set while instantiated) or fmi2ExitInitializationMode (set in initialisation mode), the message names the parameter with its full name: "fmi2EnterInitializationMode: I1 = 0 must be positive: caused by plant.I1 = 0 (start value 0.0005632583333333332)" |
+//! | a tunable parameter the model refuses, set between steps (`plant.friction.b = -1`) | Error of that fmi2SetReal, nothing set |
+//! | invalid Integer codes (`ctrl.traj.mode = 9`, `ctrl.traj.wp.count = 9`) | Error at initialisation, named |
+//! | communication step size 0, negative, NaN, ±inf | Error "communication step size ... must be positive and finite" |
+//! | step size above 1000 s | Error "exceeds the largest supported step" (each ctrl.Ts sample runs inside a step: 1000 s are 1e7 samples) |
+//! | step size too small to change the time (1e-300 at t = 1) | Error "too small to advance the time" |
+//! | controller: step not a whole multiple of ctrl.Ts | Error (README: controller FMU timing) |
+//! | communication point ≠ instance time by more than 1e-9 · max(\|t\|, 1) | Error "does not match the instance's time"; within that (a master's rounding) accepted, and the master's value is adopted |
+//! | a step past the stop time given to fmi2SetupExperiment (beyond the same tolerance) | Error "goes past the stop time" (the standard requires it) |
+//! | value-reference array NULL (with nvr > 0), value array NULL | Error "vr is NULL but n elements were announced"; nvr = 0 with NULL arrays is fmi2OK |
+//! | unknown value reference (≥ number of variables, u32::MAX), or one of the wrong type | Error "unknown value reference ..." / "is of type ..."; in a set of several nothing is set |
+//! | fmi2Get/SetString with any value reference | Error "no String variables" |
+//! | fmi2SetDebugLogging with unknown, NULL, or a NULL array of categories | Error, settings unchanged |
+//! | NULL FMUstate pointers, a state of another instance, a freed state | Error |
+//! | fmi2SerializeFMUstate into a buffer that is too small | Error naming both sizes |
+//! | fmi2GetStatus & co. with NULL value or a status kind that does not apply | fmi2Discard (nothing written) |
+//! | any function with a NULL instance | fmi2Error, nothing logged (no logger known); fmi2FreeInstance(NULL) does nothing |
+//! | fmi2Instantiate: NULL callback struct | NULL, message on stderr (no logger) |
+//! | fmi2Instantiate: NULL logger function | an instance that works and reports nothing (as the FMI reference FMUs); allocateMemory/freeMemory may be NULL (canNotUseMemoryManagementFunctions = true) |
+//! | fmi2Instantiate: NULL, empty or all-blank instanceName | NULL + message |
+//! | fmi2Instantiate: NULL GUID, unknown GUID | NULL + message listing the GUIDs of this binary; the GUID is matched ignoring case and surrounding blanks |
+//! | fmi2Instantiate: fmuType ModelExchange or anything but CoSimulation | NULL + message |
+//! | resource location `file:///p`, `file:/p`, `file://localhost/p`, percent-encoded (`%20`), `file:///C:/p` | accepted |
+//! | resource location NULL, empty, `http://…`, `file://otherhost/…`, `file:relative`, a plain path | NULL + message "(expected a file: URI ...)" |
+//! | internal panic (a bug) | fmi2Fatal and a message; NULL from fmi2Instantiate (see fmi_state_table.rs) |
+
+mod common;
+
+use common::{callbacks, Fmu, LogSink};
+use pneumatic_robot::fmi2::exports::*;
+use pneumatic_robot::fmi2::state_machine::FmiState;
+use pneumatic_robot::fmi2::testing;
+use pneumatic_robot::fmi2::types::fmi2Status::*;
+use pneumatic_robot::fmi2::types::*;
+use pneumatic_robot::models::all_declarations;
+use pneumatic_robot::models::model_description::guid;
+use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, Variable};
+use std::ffi::CString;
+
+const H: f64 = 1e-3;
+
+fn settable_reals(decl: &'static ModelDeclaration) -> Vec<&'static Variable> {
+    decl.variables
+        .iter()
+        .filter(|v| v.var_type == VarType::Real && matches!(v.causality, Causality::Input | Causality::Parameter))
+        .collect()
+}
+
+fn in_error_state(fmu: &Fmu) -> bool {
+    (unsafe { testing::state(fmu.c) }) == Some(FmiState::Error)
+}
+
+#[test]
+fn non_finite_values_are_refused_for_every_input_and_parameter() {
+    let mut n = 0;
+    for decl in all_declarations() {
+        let fmu = Fmu::new(decl);
+        let saved = fmu.get_state();
+        for v in settable_reals(decl) {
+            for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                assert_eq!(
+                    fmi2SetReal(fmu.c, &v.value_reference, 1, &x),
+                    fmi2Error,
+                    "{} = {x}",
+                    v.name
+                );
+                let m = fmu.last_error();
+                assert!(m.contains(&v.name) && m.contains("not a finite number"), "{m}");
+                assert_eq!(fmi2SetFMUstate(fmu.c, saved), fmi2OK);
+                n += 1;
+            }
+        }
+        // nothing was set: the instance initialises with the start values
+        fmu.init_default();
+        for v in settable_reals(decl) {
+            assert_eq!(
+                fmu.get(&v.name).to_bits(),
+                v.start.unwrap_or(0.0).to_bits(),
+                "{}",
+                v.name
+            );
+        }
+    }
+    println!("non-finite values: {n} refusals");
+}
+
+#[test]
+fn absurd_mass_flows_saturate_at_the_valve_and_keep_the_plant_physical() {
+    let decl = all_declarations()[0];
+    let fmu = Fmu::new(decl);
+    fmu.init(&[("plant.noise.enabled", 0.0)]);
+    let stop = fmu.get("plant.stop.phi");
+    let mdot_max = fmu.get("plant.valve.mdot_max");
+    let p_max = fmu.get("plant.p_max");
+    assert_eq!(mdot_max, 0.0147);
+    let patterns = [
+        [1e300, -1e300, 1e300],
+        [-1e300, 1e300, -1e300],
+        [1e300, 1e300, 1e300],
+        [-1e300; 3],
+    ];
+    let mut t = 0.0;
+    let mut max_phi: f64 = 0.0;
+    let (mut min_p, mut max_p) = (f64::INFINITY, 0.0f64);
+    for pattern in patterns {
+        for (i, x) in pattern.iter().enumerate() {
+            assert_eq!(fmu.set(&format!("mdot[{}]", i + 1), *x), fmi2OK);
+        }
+        for _ in 0..100 {
+            assert_eq!(fmu.step(t, H), fmi2OK, "t = {t}: {:?}", fmu.errors());
+            t += H;
+            let values = fmu.get_all_reals();
+            assert!(values.iter().all(|x| x.is_finite()));
+            for i in 1..=3 {
+                let eff = fmu.get(&format!("mdot_eff[{i}]"));
+                assert!(eff.abs() <= mdot_max, "mdot_eff[{i}] = {eff}");
+                // No inflow above p_max and no outflow below p_min, but the ideal valve has no
+                // backflow either: a closed muscle compressed (expanded) by the motion goes
+                // above p_max (below p_min). Observed: about 10 bar and 0.8 bar.
+                let p = fmu.get(&format!("p[{i}]"));
+                max_p = max_p.max(p);
+                min_p = min_p.min(p);
+                assert!(p > 0.0 && p <= 1.5 * p_max, "p[{i}] = {p}");
+            }
+            for i in 1..=2 {
+                let phi = fmu.get(&format!("phi[{i}]"));
+                max_phi = max_phi.max(phi.abs());
+                assert!(phi.abs() < stop + 0.05, "phi[{i}] = {phi} beyond the end stop {stop}");
+            }
+        }
+    }
+    println!(
+        "mdot = ±1e300: 0.4 s, |mdot_eff| <= {mdot_max}, max |phi| = {max_phi:.4} rad (end stop {stop}), p in [{min_p:.0}, {max_p:.0}] Pa"
+    );
+}
+
+#[test]
+fn absurd_controller_inputs_give_saturated_finite_outputs() {
+    for decl in all_declarations().into_iter().skip(1) {
+        let inputs: Vec<&Variable> = decl
+            .variables
+            .iter()
+            .filter(|v| v.causality == Causality::Input)
+            .collect();
+        for v in inputs {
+            for x in [1e300, -1e300] {
+                let fmu = Fmu::new(decl);
+                if decl.by_name("ctrl.traj.mode").is_some() && v.name.starts_with("phi_ref") {
+                    fmu.set_any("ctrl.traj.mode", 0.0); // the external reference is used
+                }
+                fmu.init_default();
+                assert_eq!(fmu.set(&v.name, x), fmi2OK);
+                fmu.run(0.0, H, 50);
+                let values = fmu.get_all_reals();
+                assert!(values.iter().all(|x| x.is_finite()), "{} = {x}", v.name);
+                for i in 1..=3 {
+                    assert!(fmu.get(&format!("mdot[{i}]")).abs() <= 0.0147 + 1e-12);
+                }
+            }
+        }
+    }
+}
+
+/// Every Real parameter at ±1e300: refused at initialisation with its name, or accepted; then
+/// steps either succeed with finite values or fail with a message.
+#[test]
+fn huge_parameters_are_refused_by_name_or_simulated_without_nan() {
+    for decl in all_declarations() {
+        let (mut init_refused, mut ran, mut step_refused) = (0, 0, 0);
+        for v in settable_reals(decl)
+            .into_iter()
+            .filter(|v| v.causality == Causality::Parameter)
+        {
+            for x in [1e300, -1e300] {
+                let fmu = Fmu::new(decl);
+                assert_eq!(fmu.set(&v.name, x), fmi2OK);
+                assert_eq!(fmi2SetupExperiment(fmu.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+                let mut status = fmi2EnterInitializationMode(fmu.c);
+                if status == fmi2OK {
+                    status = fmi2ExitInitializationMode(fmu.c);
+                }
+                if status != fmi2OK {
+                    assert_eq!(status, fmi2Error);
+                    let m = fmu.last_error();
+                    assert!(m.contains(&format!("caused by {}", v.name)), "{} = {x}: {m}", v.name);
+                    init_refused += 1;
+                    continue;
+                }
+                let mut t = 0.0;
+                let mut failed = false;
+                for _ in 0..5 {
+                    match fmu.step(t, H) {
+                        fmi2OK => {
+                            t += H;
+                            assert!(fmu.try_all_values().is_some(), "{} = {x}: {:?}", v.name, fmu.errors());
+                        }
+                        status => {
+                            assert_eq!(status, fmi2Error);
+                            assert!(!fmu.last_error().is_empty());
+                            // what can still be read is finite
+                            let mut y = f64::NAN;
+                            for w in &decl.variables {
+                                if w.var_type == VarType::Real
+                                    && fmi2GetReal(fmu.c, &w.value_reference, 1, &mut y) == fmi2OK
+                                {
+                                    assert!(y.is_finite(), "{} read as {y} with fmi2OK", w.name);
+                                }
+                            }
+                            failed = true;
+                            break;
+                        }
+                    }
+                }
+                if failed {
+                    step_refused += 1
+                } else {
+                    ran += 1
+                }
+            }
+        }
+        println!(
+            "{} parameters at ±1e300: {init_refused} refused at initialisation (named), {ran} simulated, {step_refused} refused by fmi2DoStep",
+            decl.info.model_identifier
+        );
+    }
+}
+
+#[test]
+fn invalid_physical_constants_are_refused_at_initialization_by_name() {
+    let cases: &[(&str, f64)] = &[
+        ("plant.I1", 0.0),
+        ("plant.I2", -1e-4),
+        ("plant.I3", 0.0),
+        ("plant.m", -0.5),
+        ("plant.gas.T", -1.0),
+        ("plant.gas.R", 0.0),
+        ("plant.gas.n", -1.26),
+        ("plant.L0", -0.25),
+        ("plant.r_b", 0.0),
+        ("plant.p_atm", -1e5),
+        ("plant.p_max", 5e4), // below p_min
+        ("plant.kappa0", 1.5),
+        ("plant.valve.mdot_max", -0.0147),
+        ("plant.stop.k", -1000.0),
+        ("plant.friction.b", -0.1),
+        ("plant.friction.eps", 0.0),
+        ("plant.noise.sigma_X", -1e-5),
+        ("plant.sensor.Ts", 0.0),
+        ("plant.sensor.delay", -1e-4),
+        ("plant.solver.rtol", 0.0),
+        ("plant.init.F_mean", -50.0),
+        ("plant.phi_start[1]", 1.0), // beyond the end stop
+        ("ctrl.Ts", 0.0),
+        ("ctrl.Ts", -1e-4),
+        ("ctrl.lambda_phi", 0.0),
+        ("ctrl.lambda_F", -1100.0),
+        ("ctrl.kf.r", 0.0),
+        ("ctrl.kf.q[1]", -1.0),
+        ("ctrl.F_floor", -1.0),
+        ("ctrl.traj.prefilter_pole", 0.0),
+        ("ctrl.traj.phi_limit", 0.0),
+        ("ctrl.model.I1", 0.0),
+        ("ctrl.model.gas.T", -1.0),
+        ("ctrl.model.m", 0.0),
+        ("ctrl.traj.mode", 9.0),
+        ("ctrl.traj.wp.count", 9.0),
+    ];
+    let mut n = 0;
+    for decl in all_declarations() {
+        for &(name, x) in cases {
+            if decl.by_name(name).is_none() {
+                continue;
+            }
+            // set while instantiated: refused by fmi2EnterInitializationMode
+            let fmu = Fmu::new(decl);
+            fmu.set_any(name, x);
+            assert_eq!(fmi2SetupExperiment(fmu.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+            assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2Error, "{name} = {x}");
+            let m = fmu.last_error();
+            assert!(
+                m.starts_with("fmi2EnterInitializationMode: ") && m.contains(&format!("caused by {name} = ")),
+                "{} {name} = {x}: {m}",
+                decl.info.model_identifier
+            );
+            assert!(in_error_state(&fmu));
+            if n < 2 || name == "ctrl.model.I1" {
+                println!("example: {m}");
+            }
+            // set in initialisation mode: refused by fmi2ExitInitializationMode
+            let fmu = Fmu::new(decl);
+            assert_eq!(fmi2SetupExperiment(fmu.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+            assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2OK);
+            fmu.set_any(name, x);
+            assert_eq!(fmi2ExitInitializationMode(fmu.c), fmi2Error, "{name} = {x}");
+            let m = fmu.last_error();
+            assert!(
+                m.starts_with("fmi2ExitInitializationMode: ") && m.contains(&format!("caused by {name} = ")),
+                "{m}"
+            );
+            n += 2;
+        }
+    }
+    println!("invalid physical constants: {n} refusals, each naming the parameter");
+}
+
+#[test]
+fn bad_step_sizes_are_refused() {
+    for decl in all_declarations() {
+        let fmu = Fmu::new(decl);
+        fmu.init_default();
+        let saved = fmu.get_state();
+        for (h, text) in [
+            (0.0, "must be positive"),
+            (-H, "must be positive"),
+            (f64::NAN, "must be positive"),
+            (f64::INFINITY, "must be positive"),
+            (f64::NEG_INFINITY, "must be positive"),
+            (-1e300, "must be positive"),
+            (1e300, "exceeds the largest supported step"),
+            (1e3 * 1.5, "exceeds the largest supported step"),
+        ] {
+            assert_eq!(fmu.step(0.0, h), fmi2Error, "h = {h}");
+            assert!(fmu.last_error().contains(text), "h = {h}: {}", fmu.last_error());
+            assert_eq!(fmi2SetFMUstate(fmu.c, saved), fmi2OK);
+        }
+        // a step too small to change the time
+        let t = fmu.run(0.0, 0.1, 10);
+        assert!((t - 1.0).abs() < 1e-12);
+        assert_eq!(fmu.step(t, 1e-300), fmi2Error);
+        assert!(
+            fmu.last_error().contains("too small to advance"),
+            "{}",
+            fmu.last_error()
+        );
+    }
+}
+
+#[test]
+fn communication_points_must_match_the_time_up_to_rounding() {
+    for decl in all_declarations() {
+        let fmu = Fmu::new(decl);
+        fmu.init_default();
+        let t = fmu.run(0.0, H, 10);
+        let saved = fmu.get_state();
+        for wrong in [t + 1e-6, t - 1e-6, 0.0, t + H, f64::NAN, f64::INFINITY] {
+            assert_eq!(fmu.step(wrong, H), fmi2Error, "t = {wrong}");
+            assert!(fmu.last_error().contains("does not match the instance's time"));
+            assert_eq!(fmi2SetFMUstate(fmu.c, saved), fmi2OK);
+        }
+        // within rounding: accepted, and the master's value is adopted
+        for near in [t + 5e-13, t - 5e-13, t * (1.0 + 1e-15)] {
+            assert_eq!(fmu.step(near, H), fmi2OK, "t = {near}: {:?}", fmu.errors());
+            let mut now = 0.0;
+            assert_eq!(fmi2GetRealStatus(fmu.c, fmi2LastSuccessfulTime, &mut now), fmi2OK);
+            assert_eq!(now, near + H);
+            assert_eq!(fmi2SetFMUstate(fmu.c, saved), fmi2OK);
+        }
+    }
+}
+
+#[test]
+fn steps_past_the_stop_time_are_refused() {
+    for decl in all_declarations() {
+        let fmu = Fmu::new(decl);
+        assert_eq!(fmi2SetupExperiment(fmu.c, 1, 1e-6, 0.0, 1, 0.01), fmi2OK);
+        assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(fmu.c), fmi2OK);
+        let t = fmu.run(0.0, H, 9);
+        let saved = fmu.get_state();
+        assert_eq!(fmu.step(t, 2.0 * H), fmi2Error);
+        assert!(
+            fmu.last_error().contains("goes past the stop time"),
+            "{}",
+            fmu.last_error()
+        );
+        assert_eq!(fmi2SetFMUstate(fmu.c, saved), fmi2OK);
+        // the last step lands on the stop time up to rounding (t is 9 * 1e-3 summed up)
+        assert_eq!(fmu.step(t, 0.01 - t + 1e-12), fmi2OK, "{:?}", fmu.errors());
+        // a stop time before the start time is refused by fmi2SetupExperiment
+        let other = Fmu::new(decl);
+        assert_eq!(fmi2SetupExperiment(other.c, 0, 0.0, 1.0, 1, 0.5), fmi2Error);
+        assert_eq!(fmi2Reset(other.c), fmi2OK);
+        assert_eq!(fmi2SetupExperiment(other.c, 0, 0.0, f64::NAN, 0, 0.0), fmi2Error);
+    }
+}
+
+#[test]
+fn value_reference_arrays_with_null_or_unknown_entries_are_refused() {
+    for decl in all_declarations() {
+        let fmu = Fmu::new(decl);
+        fmu.init_default();
+        let saved = fmu.get_state();
+        let n = decl.variables.len() as u32;
+        let input = decl.variables.iter().find(|v| v.causality == Causality::Input).unwrap();
+        let mut out = [0.0f64; 4];
+        let mut iout = [0i32; 4];
+        let restore = |what: &str, text: &str| {
+            assert!(fmu.last_error().contains(text), "{what}: {}", fmu.last_error());
+            assert_eq!(fmi2SetFMUstate(fmu.c, saved), fmi2OK);
+        };
+        assert_eq!(fmi2GetReal(fmu.c, std::ptr::null(), 2, out.as_mut_ptr()), fmi2Error);
+        restore("NULL vr", "vr is NULL but 2 elements");
+        assert_eq!(fmi2GetReal(fmu.c, [0u32].as_ptr(), 1, std::ptr::null_mut()), fmi2Error);
+        restore("NULL value", "value is NULL");
+        assert_eq!(fmi2SetReal(fmu.c, std::ptr::null(), 1, &0.0), fmi2Error);
+        restore("NULL vr (set)", "vr is NULL");
+        assert_eq!(fmi2SetInteger(fmu.c, [0u32].as_ptr(), 1, std::ptr::null()), fmi2Error);
+        restore("NULL value (set)", "value is NULL");
+        assert_eq!(
+            fmi2GetInteger(fmu.c, std::ptr::null(), usize::MAX, iout.as_mut_ptr()),
+            fmi2Error
+        );
+        restore("NULL vr, huge n", "NULL");
+        // nvr = 0 with NULL arrays: nothing to do
+        assert_eq!(fmi2GetReal(fmu.c, std::ptr::null(), 0, std::ptr::null_mut()), fmi2OK);
+        assert_eq!(fmi2SetReal(fmu.c, std::ptr::null(), 0, std::ptr::null()), fmi2OK);
+        for bad in [n, n + 1, 100_000, u32::MAX] {
+            assert_eq!(fmi2GetReal(fmu.c, &bad, 1, out.as_mut_ptr()), fmi2Error);
+            restore("unknown vr", &format!("unknown value reference {bad}"));
+            assert_eq!(fmi2GetBoolean(fmu.c, &bad, 1, iout.as_mut_ptr()), fmi2Error);
+            restore("unknown vr (Boolean)", "unknown value reference");
+            // a valid input together with an unknown one: nothing is set
+            let before = fmu.get(&input.name);
+            let vrs = [input.value_reference, bad];
+            assert_eq!(
+                fmi2SetReal(fmu.c, vrs.as_ptr(), 2, [before + 1e-3, 1.0].as_ptr()),
+                fmi2Error
+            );
+            assert!(in_error_state(&fmu));
+            let mut now = 0.0;
+            assert_eq!(fmi2GetReal(fmu.c, &input.value_reference, 1, &mut now), fmi2OK);
+            assert_eq!(now, before, "nothing was set");
+            restore("valid + unknown vr", "unknown value reference");
+        }
+        // String variables do not exist
+        let mut sv: fmi2String = std::ptr::null();
+        assert_eq!(fmi2GetString(fmu.c, [0u32].as_ptr(), 1, &mut sv), fmi2Error);
+        restore("GetString", "no String variables");
+        let text = CString::new("x").unwrap();
+        assert_eq!(fmi2SetString(fmu.c, [0u32].as_ptr(), 1, &text.as_ptr()), fmi2Error);
+        restore("SetString", "no String variables");
+    }
+}
+
+#[test]
+fn null_pointers_in_the_other_functions() {
+    for decl in all_declarations() {
+        let fmu = Fmu::new(decl);
+        fmu.init_default();
+        let saved = fmu.get_state();
+        let back = |text: &str| {
+            assert!(fmu.last_error().contains(text), "{text}: {}", fmu.last_error());
+            assert_eq!(fmi2SetFMUstate(fmu.c, saved), fmi2OK);
+        };
+        assert_eq!(fmi2GetFMUstate(fmu.c, std::ptr::null_mut()), fmi2Error);
+        back("FMUstate is NULL");
+        assert_eq!(fmi2SetFMUstate(fmu.c, std::ptr::null_mut()), fmi2Error);
+        back("not a state of this instance");
+        assert_eq!(fmi2FreeFMUstate(fmu.c, std::ptr::null_mut()), fmi2Error);
+        back("FMUstate is NULL");
+        assert_eq!(
+            fmi2SerializedFMUstateSize(fmu.c, saved, std::ptr::null_mut()),
+            fmi2Error
+        );
+        back("size is NULL");
+        let mut size = 0usize;
+        assert_eq!(fmi2SerializedFMUstateSize(fmu.c, saved, &mut size), fmi2OK);
+        assert_eq!(
+            fmi2SerializeFMUstate(fmu.c, saved, std::ptr::null_mut(), size),
+            fmi2Error
+        );
+        back("serializedState is NULL");
+        let mut small = vec![0 as fmi2Byte; size - 1];
+        assert_eq!(
+            fmi2SerializeFMUstate(fmu.c, saved, small.as_mut_ptr(), size - 1),
+            fmi2Error
+        );
+        back(&format!("holds {} bytes but the state needs {size}", size - 1));
+        // a pointer that is not one of our states, as *FMUstate of fmi2GetFMUstate
+        let mut bogus = 0x1234usize as fmi2FMUstate;
+        assert_eq!(fmi2GetFMUstate(fmu.c, &mut bogus), fmi2Error);
+        back("not a state of this instance");
+        // logging categories
+        assert_eq!(fmi2SetDebugLogging(fmu.c, 1, 2, std::ptr::null()), fmi2Error);
+        back("categories is NULL");
+        let names = [std::ptr::null()];
+        assert_eq!(fmi2SetDebugLogging(fmu.c, 1, 1, names.as_ptr()), fmi2Error);
+        back("category name is NULL");
+        // status queries: NULL value or a kind that does not apply: fmi2Discard, state unchanged
+        assert_eq!(
+            fmi2GetStatus(fmu.c, fmi2DoStepStatus, std::ptr::null_mut()),
+            fmi2Discard
+        );
+        assert_eq!(
+            fmi2GetRealStatus(fmu.c, fmi2LastSuccessfulTime, std::ptr::null_mut()),
+            fmi2Discard
+        );
+        let mut r = 0.0;
+        assert_eq!(fmi2GetRealStatus(fmu.c, 99, &mut r), fmi2Discard);
+        assert_eq!(unsafe { testing::state(fmu.c) }, Some(FmiState::StepComplete));
+    }
+    // a NULL instance: fmi2Error from everything, nothing else happens
+    let null = std::ptr::null_mut();
+    let mut v = 0.0;
+    let mut s: fmi2FMUstate = std::ptr::null_mut();
+    assert_eq!(fmi2SetupExperiment(null, 0, 0.0, 0.0, 0, 0.0), fmi2Error);
+    assert_eq!(fmi2EnterInitializationMode(null), fmi2Error);
+    assert_eq!(fmi2DoStep(null, 0.0, H, 0), fmi2Error);
+    assert_eq!(fmi2GetReal(null, [0u32].as_ptr(), 1, &mut v), fmi2Error);
+    assert_eq!(fmi2GetFMUstate(null, &mut s), fmi2Error);
+    assert_eq!(fmi2Reset(null), fmi2Error);
+    assert_eq!(fmi2SetDebugLogging(null, 1, 0, std::ptr::null()), fmi2Error);
+    fmi2FreeInstance(null);
+}
+
+/// fmi2Instantiate with its arguments given as `Option<&str>` (None = NULL).
+fn instantiate(
+    decl: &'static ModelDeclaration,
+    name: Option<&str>,
+    guid_text: Option<&str>,
+    resource: Option<&str>,
+    fmu_type: fmi2TypeRaw,
+) -> (fmi2Component, Vec<String>) {
+    let sink = LogSink::default();
+    let cb = callbacks(&sink);
+    let cstr = |s: Option<&str>| s.map(|s| CString::new(s).unwrap());
+    let (n, g, r) = (cstr(name), cstr(guid_text), cstr(resource));
+    let ptr = |s: &Option<CString>| s.as_ref().map_or(std::ptr::null(), |s| s.as_ptr());
+    let c = fmi2Instantiate(ptr(&n), fmu_type, ptr(&g), ptr(&r), &cb, 0, 1);
+    let _ = decl;
+    let messages = sink.messages.lock().unwrap().iter().map(|m| m.2.clone()).collect();
+    if !c.is_null() {
+        // the sink dies here: never log into it again
+        assert_eq!(fmi2SetDebugLogging(c, 0, 0, std::ptr::null()), fmi2OK);
+    }
+    (c, messages)
+}
+
+#[test]
+fn instantiate_refuses_bad_names_guids_and_types_with_a_message() {
+    for decl in all_declarations() {
+        let g = guid(decl);
+        let ok_uri = Some("file:///tmp/resources");
+        for (name, guid_text, fmu_type, text) in [
+            (None, Some(g.as_str()), fmi2CoSimulation, "instanceName is NULL"),
+            (Some(""), Some(g.as_str()), fmi2CoSimulation, "instanceName is empty"),
+            (
+                Some(" \t "),
+                Some(g.as_str()),
+                fmi2CoSimulation,
+                "instanceName is empty",
+            ),
+            (Some("x"), None, fmi2CoSimulation, "fmuGUID is NULL"),
+            (Some("x"), Some("{not-a-guid}"), fmi2CoSimulation, "matches no model"),
+            (Some("x"), Some(g.as_str()), fmi2ModelExchange, "Co-Simulation (1) only"),
+            (Some("x"), Some(g.as_str()), 7, "Co-Simulation (1) only"),
+        ] {
+            let (c, messages) = instantiate(decl, name, guid_text, ok_uri, fmu_type);
+            assert!(c.is_null(), "{name:?} {guid_text:?} {fmu_type}");
+            assert!(messages.iter().any(|m| m.contains(text)), "{text}: {messages:?}");
+        }
+        // the GUID ignores case and surrounding blanks
+        for variant in [g.to_uppercase(), g.to_lowercase(), format!("  {g} ")] {
+            let (c, _) = instantiate(decl, Some("x"), Some(&variant), ok_uri, fmi2CoSimulation);
+            assert!(!c.is_null(), "{variant}");
+            fmi2FreeInstance(c);
+        }
+    }
+}
+
+#[test]
+fn instantiate_without_callbacks_or_logger() {
+    let decl = all_declarations()[0];
+    let name = CString::new("x").unwrap();
+    let g = CString::new(guid(decl)).unwrap();
+    let uri = CString::new("file:///tmp").unwrap();
+    // NULL callback struct: NULL (the message can only go to stderr)
+    let c = fmi2Instantiate(
+        name.as_ptr(),
+        fmi2CoSimulation,
+        g.as_ptr(),
+        uri.as_ptr(),
+        std::ptr::null(),
+        0,
+        1,
+    );
+    assert!(c.is_null());
+    // NULL logger (and NULL memory functions): a working, silent instance
+    for decl in all_declarations() {
+        let g = CString::new(guid(decl)).unwrap();
+        let cb = fmi2CallbackFunctions {
+            logger: None,
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        };
+        let c = fmi2Instantiate(name.as_ptr(), fmi2CoSimulation, g.as_ptr(), uri.as_ptr(), &cb, 0, 1);
+        assert!(!c.is_null());
+        assert_eq!(fmi2SetDebugLogging(c, 1, 0, std::ptr::null()), fmi2OK);
+        assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
+        assert_eq!(fmi2DoStep(c, 0.0, H, 0), fmi2OK);
+        assert_eq!(fmi2DoStep(c, 5.0, H, 0), fmi2Error); // an error with nowhere to report it
+        fmi2FreeInstance(c);
+    }
+}
+
+#[test]
+fn resource_locations_in_the_forms_importers_use() {
+    let decl = all_declarations()[0];
+    let g = guid(decl);
+    for uri in [
+        "file:///tmp/fmu/resources",
+        "file:///tmp/fmu/resources/",
+        "file:/tmp/fmu/resources",
+        "file://localhost/tmp/fmu/resources",
+        "file://LOCALHOST/tmp/fmu/resources",
+        "file:///tmp/my%20fmu/resources",
+        "file:///C:/Users/x/fmu/resources",
+        "FILE:///tmp/fmu/resources",
+    ] {
+        let (c, messages) = instantiate(decl, Some("x"), Some(&g), Some(uri), fmi2CoSimulation);
+        assert!(!c.is_null(), "{uri}: {messages:?}");
+        fmi2FreeInstance(c);
+    }
+    for uri in [
+        None,
+        Some(""),
+        Some("http://example.com/fmu/resources"),
+        Some("file://otherhost/share/resources"),
+        Some("file:relative/resources"),
+        Some("/tmp/plain/path"),
+        Some("file:///bad%zzescape"),
+    ] {
+        let (c, messages) = instantiate(decl, Some("x"), Some(&g), uri, fmi2CoSimulation);
+        assert!(c.is_null(), "{uri:?}");
+        assert!(
+            messages
+                .iter()
+                .any(|m| m.contains("fmuResourceLocation") || m.contains("resource location")),
+            "{uri:?}: {messages:?}"
+        );
+    }
+}
+
+#[test]
+fn refused_calls_leave_getters_working_and_reset_recovers() {
+    // after any of the errors above the instance can be inspected and reset
+    for decl in all_declarations() {
+        let fmu = Fmu::new(decl);
+        fmu.init_default();
+        let t = fmu.run(0.0, H, 3);
+        assert_eq!(fmu.step(t, -1.0), fmi2Error);
+        assert!(in_error_state(&fmu));
+        let values = fmu.try_all_values().expect("getters in the error state");
+        assert!(values.iter().all(|x| x.is_finite()));
+        assert_eq!(fmi2Reset(fmu.c), fmi2OK);
+        fmu.init_default();
+        fmu.run(0.0, H, 3);
+    }
+}

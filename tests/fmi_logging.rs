@@ -1,0 +1,291 @@
+//! Logging through the importer's callback. The declared categories (modelDescription.xml
+//! `LogCategories`, from `LOG_CATEGORIES`) are the filter:
+//!
+//! | category | status | what | default with loggingOn = fmi2True |
+//! |---|---|---|---|
+//! | logStatusError | fmi2Error (fmi2Fatal for an internal panic) | every refused call, and why | on |
+//! | logStatusWarning | fmi2Warning | clamped references, inverse-kinematics failures | on |
+//! | logEvents | fmi2OK | initialisation done, tunable parameters changed, force floor (in)active | on |
+//! | logCalls | fmi2OK | the name of every FMI function called | off |
+//!
+//! `loggingOn = fmi2False` at instantiation switches every category off (errors included);
+//! fmi2SetDebugLogging(on, 0, NULL) switches all four, with names only those named (the others
+//! keep their setting); an unknown name is an error that changes nothing. `%` in messages is
+//! doubled (importers pass the message to printf as the format); the importer's
+//! componentEnvironment and the instance name come back with every message.
+
+mod common;
+
+use common::{callbacks, Fmu, LogSink};
+use pneumatic_robot::fmi2::exports::*;
+use pneumatic_robot::fmi2::types::fmi2Status::*;
+use pneumatic_robot::fmi2::types::*;
+use pneumatic_robot::models::model_description::{generate, guid};
+use pneumatic_robot::models::variables::LOG_CATEGORIES;
+use pneumatic_robot::models::{all_declarations, variables::ModelDeclaration};
+use std::ffi::CString;
+
+const H: f64 = 1e-3;
+
+fn categories(fmu: &Fmu) -> Vec<String> {
+    fmu.messages().into_iter().map(|m| m.1).collect()
+}
+
+fn count(fmu: &Fmu, category: &str) -> usize {
+    categories(fmu).iter().filter(|c| *c == category).count()
+}
+
+fn set_logging(fmu: &Fmu, on: bool, names: &[&str]) -> fmi2Status {
+    let c: Vec<CString> = names.iter().map(|n| CString::new(*n).unwrap()).collect();
+    let p: Vec<fmi2String> = c.iter().map(|s| s.as_ptr()).collect();
+    fmi2SetDebugLogging(
+        fmu.c,
+        on as i32,
+        p.len(),
+        if p.is_empty() { std::ptr::null() } else { p.as_ptr() },
+    )
+}
+
+/// Produces one message of each category where the model has one: an error (illegal call, on
+/// a throw-away copy of the instance state), events (initialisation, a tunable change), a
+/// warning (a clamped external reference, controller FMUs only).
+fn provoke(fmu: &Fmu) {
+    let decl = fmu.decl;
+    if decl.by_name("ctrl.traj.mode").is_some() {
+        fmu.set_any("ctrl.traj.mode", 0.0);
+        fmu.set_any("phi_ref[1]", 1.0); // beyond ctrl.traj.phi_limit = 0.3 rad
+    }
+    fmu.init_default();
+    let t = fmu.run(0.0, H, 2);
+    let tunable = decl
+        .variables
+        .iter()
+        .find(|v| v.variability == pneumatic_robot::models::variables::Variability::Tunable)
+        .unwrap();
+    assert_eq!(fmu.set(&tunable.name, tunable.start.unwrap() * 1.01), fmi2OK);
+    fmu.run(t, H, 1);
+    let saved = fmu.get_state();
+    assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2Error);
+    assert_eq!(fmi2SetFMUstate(fmu.c, saved), fmi2OK);
+}
+
+fn has_warnings(decl: &ModelDeclaration) -> bool {
+    decl.by_name("ctrl.traj.mode").is_some()
+}
+
+#[test]
+fn the_declared_categories_are_the_ones_logged() {
+    for decl in all_declarations() {
+        let (xml, _) = generate(decl).expect("model description");
+        for (name, _) in LOG_CATEGORIES {
+            assert!(xml.contains(&format!("<Category name=\"{name}\"")), "{name} declared");
+        }
+        let fmu = Fmu::with_logging(decl, true);
+        assert_eq!(set_logging(&fmu, true, &[]), fmi2OK);
+        provoke(&fmu);
+        for (category, status) in fmu.messages().iter().map(|m| (m.1.clone(), m.0)) {
+            assert!(
+                LOG_CATEGORIES.iter().any(|(n, _)| *n == category),
+                "undeclared category {category}"
+            );
+            let expected: &[i32] = match category.as_str() {
+                "logStatusError" => &[fmi2Error as i32, fmi2Fatal as i32],
+                "logStatusWarning" => &[fmi2Warning as i32],
+                _ => &[fmi2OK as i32],
+            };
+            assert!(expected.contains(&status), "{category} with status {status}");
+        }
+        for (name, _) in LOG_CATEGORIES {
+            if name != "logStatusWarning" || has_warnings(decl) {
+                assert!(
+                    count(&fmu, name) > 0,
+                    "{} logged nothing under {name}",
+                    decl.info.model_identifier
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn defaults_are_all_but_log_calls() {
+    for decl in all_declarations() {
+        let fmu = Fmu::with_logging(decl, true);
+        provoke(&fmu);
+        let id = decl.info.model_identifier;
+        assert!(count(&fmu, "logStatusError") > 0, "{id}");
+        assert!(count(&fmu, "logEvents") > 0, "{id}");
+        assert!(
+            fmu.messages()
+                .iter()
+                .any(|m| m.1 == "logEvents" && m.2.contains("initialised")),
+            "{id}"
+        );
+        assert!(
+            fmu.messages()
+                .iter()
+                .any(|m| m.1 == "logEvents" && m.2.contains("changed from")),
+            "{id}"
+        );
+        if has_warnings(decl) {
+            assert!(
+                fmu.messages()
+                    .iter()
+                    .any(|m| m.1 == "logStatusWarning" && m.2.contains("clamped")),
+                "{id}: {:?}",
+                fmu.messages()
+            );
+        }
+        assert_eq!(count(&fmu, "logCalls"), 0, "{id}: logCalls is off by default");
+    }
+}
+
+#[test]
+fn log_calls_traces_every_call_when_asked_for() {
+    for decl in all_declarations() {
+        let fmu = Fmu::with_logging(decl, true);
+        assert_eq!(set_logging(&fmu, true, &["logCalls"]), fmi2OK);
+        fmu.clear_log();
+        fmu.init_default();
+        fmu.run(0.0, H, 3);
+        let calls: Vec<String> = fmu
+            .messages()
+            .into_iter()
+            .filter(|m| m.1 == "logCalls")
+            .map(|m| m.2)
+            .collect();
+        assert_eq!(
+            calls,
+            [
+                "fmi2SetupExperiment",
+                "fmi2EnterInitializationMode",
+                "fmi2ExitInitializationMode",
+                "fmi2DoStep",
+                "fmi2DoStep",
+                "fmi2DoStep"
+            ]
+        );
+        // and off again by name; the other categories keep their setting
+        assert_eq!(set_logging(&fmu, false, &["logCalls"]), fmi2OK);
+        fmu.clear_log();
+        assert_eq!(fmu.step(99.0, H), fmi2Error);
+        assert_eq!(categories(&fmu), ["logStatusError"]);
+    }
+}
+
+#[test]
+fn each_category_can_be_switched_off_alone() {
+    for decl in all_declarations() {
+        for (off, _) in LOG_CATEGORIES {
+            let fmu = Fmu::with_logging(decl, true);
+            assert_eq!(set_logging(&fmu, true, &[]), fmi2OK); // all four on
+            assert_eq!(set_logging(&fmu, false, &[off]), fmi2OK);
+            fmu.clear_log(); // that call itself was traced while logCalls was on
+            provoke(&fmu);
+            assert_eq!(count(&fmu, off), 0, "{} with {off} off", decl.info.model_identifier);
+            for (other, _) in LOG_CATEGORIES.iter().filter(|(n, _)| *n != off) {
+                if *other != "logStatusWarning" || has_warnings(decl) {
+                    assert!(count(&fmu, other) > 0, "{other} still on");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn logging_off_is_silent() {
+    for decl in all_declarations() {
+        // at instantiation
+        let fmu = Fmu::with_logging(decl, false);
+        provoke(&fmu);
+        assert_eq!(fmu.step(99.0, H), fmi2Error);
+        assert!(fmu.messages().is_empty(), "{:?}", fmu.messages());
+        // then only what is switched on by name
+        assert_eq!(set_logging(&fmu, true, &["logStatusError"]), fmi2OK);
+        assert_eq!(fmi2DoStep(fmu.c, 99.0, H, 0), fmi2Error);
+        assert_eq!(categories(&fmu), ["logStatusError"]);
+        // by fmi2SetDebugLogging(fmi2False, 0, NULL)
+        let fmu = Fmu::with_logging(decl, true);
+        assert_eq!(set_logging(&fmu, false, &[]), fmi2OK);
+        provoke(&fmu);
+        assert!(fmu.messages().is_empty(), "{:?}", fmu.messages());
+    }
+}
+
+#[test]
+fn unknown_categories_are_refused_and_change_nothing() {
+    for decl in all_declarations() {
+        let fmu = Fmu::with_logging(decl, true);
+        assert_eq!(set_logging(&fmu, false, &["logEvents", "logNothing"]), fmi2Error);
+        let m = fmu.last_error();
+        assert!(
+            m.contains("unknown log category \"logNothing\"") && m.contains("logCalls"),
+            "{m}"
+        );
+        // logEvents is still on (nothing changed), logCalls still off
+        assert_eq!(fmi2Reset(fmu.c), fmi2OK);
+        fmu.clear_log();
+        fmu.init_default();
+        assert!(count(&fmu, "logEvents") > 0);
+        assert_eq!(count(&fmu, "logCalls"), 0);
+    }
+}
+
+#[test]
+fn percent_signs_are_doubled_in_every_message() {
+    for decl in all_declarations() {
+        let fmu = Fmu::with_logging(decl, true);
+        assert_eq!(set_logging(&fmu, true, &["100%", "%s%n%d"]), fmi2Error);
+        let m = fmu.last_error();
+        assert!(m.contains("\"100%%\""), "{m}");
+        assert_ne!(m.replace("%%", ""), m);
+        assert!(
+            !m.replace("%%", "").contains('%'),
+            "a single % would be a printf directive: {m}"
+        );
+        // and in everything else logged in a full run
+        assert_eq!(fmi2Reset(fmu.c), fmi2OK);
+        assert_eq!(set_logging(&fmu, true, &[]), fmi2OK);
+        provoke(&fmu);
+        for (_, _, m) in fmu.messages() {
+            assert!(!m.replace("%%", "").contains('%'), "{m}");
+        }
+    }
+}
+
+#[test]
+fn the_component_environment_and_instance_name_come_back() {
+    for decl in all_declarations() {
+        // two instances, two environments (each a different sink): each message arrives at the
+        // environment of its own instance, with that instance's name
+        let sinks = [LogSink::default(), LogSink::default()];
+        let names = [CString::new("first").unwrap(), CString::new("second 100%").unwrap()];
+        let g = CString::new(guid(decl)).unwrap();
+        let uri = CString::new("file:///tmp").unwrap();
+        let cbs = [callbacks(&sinks[0]), callbacks(&sinks[1])];
+        let cs: Vec<fmi2Component> = (0..2)
+            .map(|k| {
+                fmi2Instantiate(
+                    names[k].as_ptr(),
+                    fmi2CoSimulation,
+                    g.as_ptr(),
+                    uri.as_ptr(),
+                    &cbs[k],
+                    0,
+                    1,
+                )
+            })
+            .collect();
+        assert_eq!(fmi2DoStep(cs[0], 0.0, H, 0), fmi2Error);
+        assert_eq!(fmi2DoStep(cs[1], 0.0, H, 0), fmi2Error);
+        assert_eq!(fmi2DoStep(cs[1], 0.0, H, 0), fmi2Error);
+        assert_eq!(sinks[0].messages.lock().unwrap().len(), 1);
+        assert_eq!(sinks[1].messages.lock().unwrap().len(), 2);
+        assert!(sinks[0].names.lock().unwrap().iter().all(|n| n == "first"));
+        // the instance name is an argument, not a format: passed unchanged
+        assert!(sinks[1].names.lock().unwrap().iter().all(|n| n == "second 100%"));
+        for c in cs {
+            fmi2FreeInstance(c);
+        }
+    }
+}

@@ -1,0 +1,588 @@
+//! The FMI 2.0 co-simulation state machine (standard §4.2.4), table-driven: every function that
+//! takes an instance (31 of the 34; fmi2GetTypesPlatform, fmi2GetVersion and fmi2Instantiate do
+//! not) is called in every reachable state of all three FMUs, on a fresh instance per pair.
+//!
+//! Reachable states: instantiated, initializationMode, stepComplete, terminated, error, fatal.
+//! Unreachable, by design: stepInProgress (fmi2DoStep is synchronous and never returns
+//! fmi2Pending), stepFailed (fmi2DoStep never returns fmi2Discard) and stepCanceled (needs
+//! stepInProgress). A failing step answers fmi2Error and enters the error state; so
+//! fmi2CancelStep is refused everywhere.
+//!
+//! Expected: the call is either allowed by the standard and gives its documented status, or it
+//! is answered with fmi2Error and a logged message containing "illegal call sequence", after
+//! which the instance is in the error state (a fatal instance stays fatal). After fmi2Fatal only
+//! fmi2FreeInstance is accepted, and it frees the instance.
+//!
+//! The allowed-state table is written out here from the standard (and the masks of the FMI
+//! reference FMUs), independently of `src/fmi2/state_machine.rs`.
+
+mod common;
+
+use common::Fmu;
+use pneumatic_robot::fmi2::exports::*;
+use pneumatic_robot::fmi2::state_machine::FmiState;
+use pneumatic_robot::fmi2::testing;
+use pneumatic_robot::fmi2::types::fmi2Status::*;
+use pneumatic_robot::fmi2::types::*;
+use pneumatic_robot::models::all_declarations;
+use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType};
+use std::ffi::CString;
+
+/// The communication step used everywhere (a whole multiple of the controller's ctrl.Ts).
+const H: f64 = 1e-3;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum S {
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    Terminated,
+    Error,
+    Fatal,
+}
+
+const STATES: [S; 6] = [
+    S::Instantiated,
+    S::InitializationMode,
+    S::StepComplete,
+    S::Terminated,
+    S::Error,
+    S::Fatal,
+];
+
+impl S {
+    fn fmi(self) -> FmiState {
+        match self {
+            S::Instantiated => FmiState::Instantiated,
+            S::InitializationMode => FmiState::InitializationMode,
+            S::StepComplete => FmiState::StepComplete,
+            S::Terminated => FmiState::Terminated,
+            S::Error => FmiState::Error,
+            S::Fatal => FmiState::Fatal,
+        }
+    }
+}
+
+use S::*;
+
+/// An instance in a given state, with what the calls need: a state saved while instantiated
+/// and its serialization, the instance's time and the value references to use.
+struct Setup {
+    fmu: Fmu,
+    saved: fmi2FMUstate,
+    bytes: Vec<u8>,
+    time: f64,
+    real_vr: u32,
+    input_vr: u32,
+    input_start: f64,
+    int_vr: u32,
+    bool_vr: u32,
+}
+
+fn first(decl: &ModelDeclaration, f: impl Fn(&pneumatic_robot::models::variables::Variable) -> bool) -> u32 {
+    decl.variables.iter().find(|v| f(v)).expect("variable").value_reference
+}
+
+fn reach(decl: &'static ModelDeclaration, state: S) -> Setup {
+    common::quiet_injected_panics();
+    let fmu = Fmu::new(decl);
+    let saved = fmu.get_state();
+    let bytes = fmu.serialize(saved);
+    let input = decl
+        .variables
+        .iter()
+        .find(|v| v.causality == Causality::Input)
+        .expect("every FMU has an input");
+    let mut time = 0.0;
+    match state {
+        Instantiated => {}
+        InitializationMode => {
+            assert_eq!(fmi2SetupExperiment(fmu.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+            assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2OK);
+        }
+        StepComplete | Terminated | Error | Fatal => {
+            fmu.init_default();
+            time = fmu.run(0.0, H, 1);
+            match state {
+                Terminated => assert_eq!(fmi2Terminate(fmu.c), fmi2OK),
+                // A real failure (the communication point does not match), not an illegal call.
+                Error => assert_eq!(fmu.step(time + 0.5, H), fmi2Error),
+                Fatal => {
+                    assert!(unsafe { testing::panic_on_next_call(fmu.c) });
+                    let mut v = 0.0;
+                    assert_eq!(fmi2GetReal(fmu.c, [0u32].as_ptr(), 1, &mut v), fmi2Fatal);
+                }
+                _ => {}
+            }
+        }
+    }
+    assert_eq!(
+        unsafe { testing::state(fmu.c) },
+        Some(state.fmi()),
+        "reaching {state:?}"
+    );
+    fmu.clear_log();
+    Setup {
+        saved,
+        bytes,
+        time,
+        real_vr: first(decl, |v| v.var_type == VarType::Real),
+        input_vr: input.value_reference,
+        input_start: input.start.unwrap_or(0.0),
+        int_vr: first(decl, |v| v.var_type == VarType::Integer),
+        bool_vr: first(decl, |v| v.var_type == VarType::Boolean),
+        fmu,
+    }
+}
+
+/// What an allowed call gives.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Outcome {
+    /// This status, and then this state (None: unchanged).
+    Status(fmi2Status, Option<S>),
+    /// fmi2Error with a message containing the text (an unsupported optional function), then
+    /// the error state.
+    Unsupported(&'static str),
+    /// The instance is gone.
+    Freed,
+}
+
+struct Func {
+    name: &'static str,
+    allowed: &'static [S],
+    outcome: Outcome,
+    call: fn(&mut Setup) -> Option<fmi2Status>,
+}
+
+const ALIVE: &[S] = &[Instantiated, InitializationMode, StepComplete, Terminated, Error];
+const ALL: &[S] = &[Instantiated, InitializationMode, StepComplete, Terminated, Error, Fatal];
+const AFTER_INIT: &[S] = &[InitializationMode, StepComplete, Terminated, Error];
+const SETTABLE: &[S] = &[Instantiated, InitializationMode, StepComplete];
+const STATUS: &[S] = &[StepComplete, Terminated];
+
+fn functions() -> Vec<Func> {
+    use Outcome::*;
+    let ok = Status(fmi2OK, None);
+    vec![
+        Func {
+            name: "fmi2SetDebugLogging",
+            allowed: ALIVE,
+            outcome: ok,
+            call: |s| Some(fmi2SetDebugLogging(s.fmu.c, 1, 0, std::ptr::null())),
+        },
+        Func {
+            name: "fmi2FreeInstance",
+            allowed: ALL,
+            outcome: Freed,
+            call: |s| {
+                s.fmu.free();
+                None
+            },
+        },
+        Func {
+            name: "fmi2SetupExperiment",
+            allowed: &[Instantiated],
+            outcome: ok,
+            call: |s| Some(fmi2SetupExperiment(s.fmu.c, 1, 1e-6, 0.0, 1, 1.0)),
+        },
+        Func {
+            name: "fmi2EnterInitializationMode",
+            allowed: &[Instantiated],
+            outcome: Status(fmi2OK, Some(InitializationMode)),
+            call: |s| Some(fmi2EnterInitializationMode(s.fmu.c)),
+        },
+        Func {
+            name: "fmi2ExitInitializationMode",
+            allowed: &[InitializationMode],
+            outcome: Status(fmi2OK, Some(StepComplete)),
+            call: |s| Some(fmi2ExitInitializationMode(s.fmu.c)),
+        },
+        Func {
+            name: "fmi2Terminate",
+            allowed: &[StepComplete],
+            outcome: Status(fmi2OK, Some(Terminated)),
+            call: |s| Some(fmi2Terminate(s.fmu.c)),
+        },
+        Func {
+            name: "fmi2Reset",
+            allowed: ALIVE,
+            outcome: Status(fmi2OK, Some(Instantiated)),
+            call: |s| Some(fmi2Reset(s.fmu.c)),
+        },
+        Func {
+            name: "fmi2GetReal",
+            allowed: AFTER_INIT,
+            outcome: ok,
+            call: |s| {
+                let mut v = f64::NAN;
+                Some(fmi2GetReal(s.fmu.c, &s.real_vr, 1, &mut v))
+            },
+        },
+        Func {
+            name: "fmi2GetInteger",
+            allowed: AFTER_INIT,
+            outcome: ok,
+            call: |s| {
+                let mut v = 0;
+                Some(fmi2GetInteger(s.fmu.c, &s.int_vr, 1, &mut v))
+            },
+        },
+        Func {
+            name: "fmi2GetBoolean",
+            allowed: AFTER_INIT,
+            outcome: ok,
+            call: |s| {
+                let mut v = 0;
+                Some(fmi2GetBoolean(s.fmu.c, &s.bool_vr, 1, &mut v))
+            },
+        },
+        Func {
+            name: "fmi2GetString",
+            allowed: AFTER_INIT,
+            outcome: ok,
+            call: |s| {
+                let mut v: fmi2String = std::ptr::null();
+                Some(fmi2GetString(s.fmu.c, &s.real_vr, 0, &mut v))
+            },
+        },
+        Func {
+            name: "fmi2SetReal",
+            allowed: SETTABLE,
+            outcome: ok,
+            call: |s| Some(fmi2SetReal(s.fmu.c, &s.input_vr, 1, &s.input_start)),
+        },
+        Func {
+            name: "fmi2SetInteger",
+            allowed: SETTABLE,
+            outcome: ok,
+            call: |s| Some(fmi2SetInteger(s.fmu.c, &s.int_vr, 0, &0)),
+        },
+        Func {
+            name: "fmi2SetBoolean",
+            allowed: SETTABLE,
+            outcome: ok,
+            call: |s| Some(fmi2SetBoolean(s.fmu.c, &s.bool_vr, 0, &0)),
+        },
+        Func {
+            name: "fmi2SetString",
+            allowed: SETTABLE,
+            outcome: ok,
+            call: |s| {
+                let v: fmi2String = std::ptr::null();
+                Some(fmi2SetString(s.fmu.c, &s.real_vr, 0, &v))
+            },
+        },
+        Func {
+            name: "fmi2GetFMUstate",
+            allowed: ALIVE,
+            outcome: ok,
+            call: |s| {
+                let mut st: fmi2FMUstate = std::ptr::null_mut();
+                Some(fmi2GetFMUstate(s.fmu.c, &mut st))
+            },
+        },
+        Func {
+            name: "fmi2SetFMUstate",
+            allowed: ALIVE,
+            // the saved state was taken while instantiated
+            outcome: Status(fmi2OK, Some(Instantiated)),
+            call: |s| Some(fmi2SetFMUstate(s.fmu.c, s.saved)),
+        },
+        Func {
+            name: "fmi2FreeFMUstate",
+            allowed: ALIVE,
+            outcome: ok,
+            call: |s| Some(fmi2FreeFMUstate(s.fmu.c, &mut s.saved)),
+        },
+        Func {
+            name: "fmi2SerializedFMUstateSize",
+            allowed: ALIVE,
+            outcome: ok,
+            call: |s| {
+                let mut size = 0usize;
+                Some(fmi2SerializedFMUstateSize(s.fmu.c, s.saved, &mut size))
+            },
+        },
+        Func {
+            name: "fmi2SerializeFMUstate",
+            allowed: ALIVE,
+            outcome: ok,
+            call: |s| {
+                let mut buffer = vec![0u8; s.bytes.len()];
+                Some(fmi2SerializeFMUstate(
+                    s.fmu.c,
+                    s.saved,
+                    buffer.as_mut_ptr() as *mut fmi2Byte,
+                    buffer.len(),
+                ))
+            },
+        },
+        Func {
+            name: "fmi2DeSerializeFMUstate",
+            allowed: ALIVE,
+            outcome: ok,
+            call: |s| Some(s.fmu.deserialize(&s.bytes).0),
+        },
+        Func {
+            name: "fmi2GetDirectionalDerivative",
+            allowed: AFTER_INIT,
+            outcome: Unsupported("providesDirectionalDerivative = false"),
+            call: |s| {
+                let mut dv = 0.0;
+                Some(fmi2GetDirectionalDerivative(
+                    s.fmu.c,
+                    &s.real_vr,
+                    1,
+                    &s.input_vr,
+                    1,
+                    &1.0,
+                    &mut dv,
+                ))
+            },
+        },
+        Func {
+            name: "fmi2SetRealInputDerivatives",
+            allowed: SETTABLE,
+            outcome: Unsupported("canInterpolateInputs = false"),
+            call: |s| Some(fmi2SetRealInputDerivatives(s.fmu.c, &s.input_vr, 1, &1, &0.0)),
+        },
+        Func {
+            name: "fmi2GetRealOutputDerivatives",
+            allowed: &[StepComplete, Terminated, Error],
+            outcome: Unsupported("maxOutputDerivativeOrder = 0"),
+            call: |s| {
+                let mut v = 0.0;
+                Some(fmi2GetRealOutputDerivatives(s.fmu.c, &s.real_vr, 1, &1, &mut v))
+            },
+        },
+        Func {
+            name: "fmi2DoStep",
+            allowed: &[StepComplete],
+            outcome: ok,
+            call: |s| Some(fmi2DoStep(s.fmu.c, s.time, H, 0)),
+        },
+        Func {
+            name: "fmi2CancelStep",
+            allowed: &[], // stepInProgress only, which is unreachable
+            outcome: ok,
+            call: |s| Some(fmi2CancelStep(s.fmu.c)),
+        },
+        Func {
+            name: "fmi2GetStatus",
+            allowed: STATUS,
+            outcome: ok,
+            call: |s| {
+                let mut v = fmi2Fatal;
+                let status = fmi2GetStatus(s.fmu.c, fmi2DoStepStatus, &mut v);
+                if status == fmi2OK {
+                    assert_eq!(v, fmi2OK);
+                }
+                Some(status)
+            },
+        },
+        Func {
+            name: "fmi2GetRealStatus",
+            allowed: STATUS,
+            outcome: ok,
+            call: |s| {
+                let mut v = f64::NAN;
+                let status = fmi2GetRealStatus(s.fmu.c, fmi2LastSuccessfulTime, &mut v);
+                if status == fmi2OK {
+                    assert_eq!(v, s.time);
+                }
+                Some(status)
+            },
+        },
+        Func {
+            name: "fmi2GetIntegerStatus",
+            allowed: STATUS,
+            // no Integer status kind exists for co-simulation: "not available"
+            outcome: Status(fmi2Discard, None),
+            call: |s| {
+                let mut v = 0;
+                Some(fmi2GetIntegerStatus(s.fmu.c, fmi2DoStepStatus, &mut v))
+            },
+        },
+        Func {
+            name: "fmi2GetBooleanStatus",
+            allowed: STATUS,
+            outcome: ok,
+            call: |s| {
+                let mut v = fmi2True;
+                let status = fmi2GetBooleanStatus(s.fmu.c, fmi2Terminated, &mut v);
+                if status == fmi2OK {
+                    assert_eq!(v, fmi2False, "the FMU never asks to terminate");
+                }
+                Some(status)
+            },
+        },
+        Func {
+            name: "fmi2GetStringStatus",
+            allowed: STATUS,
+            outcome: Status(fmi2Discard, None),
+            call: |s| {
+                let mut v: fmi2String = std::ptr::null();
+                Some(fmi2GetStringStatus(s.fmu.c, fmi2PendingStatus, &mut v))
+            },
+        },
+    ]
+}
+
+#[test]
+fn every_function_in_every_reachable_state() {
+    let funcs = functions();
+    assert_eq!(funcs.len() + 3, 34, "31 functions take an instance");
+    let mut pairs = 0;
+    let mut allowed_pairs = 0;
+    for decl in all_declarations() {
+        for f in &funcs {
+            for state in STATES {
+                let mut s = reach(decl, state);
+                let status = (f.call)(&mut s);
+                let ctx = format!("{} {} in {state:?}", decl.info.model_identifier, f.name);
+                pairs += 1;
+                if f.allowed.contains(&state) {
+                    allowed_pairs += 1;
+                    match f.outcome {
+                        Outcome::Freed => assert!(status.is_none() && s.fmu.c.is_null(), "{ctx}"),
+                        Outcome::Status(expected, next) => {
+                            assert_eq!(status, Some(expected), "{ctx}: {:?}", s.fmu.messages());
+                            let next = next.unwrap_or(state);
+                            assert_eq!(unsafe { testing::state(s.fmu.c) }, Some(next.fmi()), "{ctx}");
+                            assert!(s.fmu.errors().is_empty(), "{ctx}: {:?}", s.fmu.errors());
+                        }
+                        Outcome::Unsupported(text) => {
+                            assert_eq!(status, Some(fmi2Error), "{ctx}");
+                            assert!(s.fmu.last_error().contains(text), "{ctx}: {}", s.fmu.last_error());
+                            assert_eq!(unsafe { testing::state(s.fmu.c) }, Some(FmiState::Error), "{ctx}");
+                        }
+                    }
+                } else {
+                    assert_eq!(status, Some(fmi2Error), "{ctx} must be refused");
+                    let last = s.fmu.last_error();
+                    assert!(
+                        last.contains("illegal call sequence") && last.contains(f.name),
+                        "{ctx}: {last}"
+                    );
+                    let after = if state == Fatal {
+                        FmiState::Fatal
+                    } else {
+                        FmiState::Error
+                    };
+                    assert_eq!(unsafe { testing::state(s.fmu.c) }, Some(after), "{ctx}");
+                }
+            }
+        }
+    }
+    println!(
+        "state table: {pairs} function x state pairs tested ({} functions x {} states x {} FMUs), {allowed_pairs} allowed, {} refused",
+        funcs.len(),
+        STATES.len(),
+        all_declarations().len(),
+        pairs - allowed_pairs
+    );
+    assert_eq!(pairs, 31 * 6 * 3);
+}
+
+/// An illegal call is not only refused: the instance is then in the error state, where only
+/// the error row of the table is accepted, and fmi2Reset recovers it completely.
+#[test]
+fn an_illegal_call_leads_to_the_error_state_and_reset_recovers() {
+    for decl in all_declarations() {
+        let s = reach(decl, StepComplete);
+        assert_eq!(fmi2EnterInitializationMode(s.fmu.c), fmi2Error);
+        assert_eq!(fmi2DoStep(s.fmu.c, s.time, H, 0), fmi2Error, "no step after an error");
+        assert!(s.fmu.last_error().contains("illegal call sequence"));
+        let mut v = 0.0;
+        assert_eq!(
+            fmi2GetReal(s.fmu.c, &s.real_vr, 1, &mut v),
+            fmi2OK,
+            "getters for diagnosis"
+        );
+        assert_eq!(fmi2Reset(s.fmu.c), fmi2OK);
+        s.fmu.init_default();
+        assert_eq!(s.fmu.run(0.0, H, 2), 2.0 * H);
+    }
+}
+
+/// Every function that takes an instance answers fmi2Fatal when a panic happens inside it (the
+/// test hook makes the next call panic in its `catch_unwind` frame); nothing unwinds into the
+/// caller, the panic is logged, every later call is refused, and fmi2FreeInstance still frees.
+#[test]
+fn a_panic_inside_any_function_is_answered_with_fatal() {
+    let funcs = functions();
+    let mut n = 0;
+    for decl in all_declarations() {
+        for f in &funcs {
+            // a state where the call would be allowed (stepComplete for fmi2CancelStep)
+            let state = f.allowed.iter().copied().find(|s| *s != Fatal).unwrap_or(StepComplete);
+            let mut s = reach(decl, state);
+            assert!(unsafe { testing::panic_on_next_call(s.fmu.c) });
+            let status = (f.call)(&mut s);
+            let ctx = format!("{} {} in {state:?}", decl.info.model_identifier, f.name);
+            n += 1;
+            if f.name == "fmi2FreeInstance" {
+                // returns nothing; the unwinding dropped (freed) the instance
+                assert!(status.is_none() && s.fmu.c.is_null(), "{ctx}");
+                continue;
+            }
+            assert_eq!(status, Some(fmi2Fatal), "{ctx}");
+            assert_eq!(unsafe { testing::state(s.fmu.c) }, Some(FmiState::Fatal), "{ctx}");
+            let fatal = s.fmu.messages();
+            assert!(
+                fatal
+                    .iter()
+                    .any(|m| m.0 == fmi2Fatal as i32 && m.2.contains("internal error (panic")),
+                "{ctx}: {fatal:?}"
+            );
+            // Nothing else is accepted afterwards, not even fmi2Reset.
+            assert_eq!(fmi2Reset(s.fmu.c), fmi2Error, "{ctx}");
+            assert_eq!(fmi2SetDebugLogging(s.fmu.c, 1, 0, std::ptr::null()), fmi2Error, "{ctx}");
+            assert!(s.fmu.last_error().contains("illegal call sequence"));
+            s.fmu.free();
+        }
+    }
+    println!("panic hook: {n} functions x FMUs answered fmi2Fatal (fmi2FreeInstance: freed)");
+}
+
+/// fmi2Instantiate with a panic after the instance was built: NULL, and the panic is reported
+/// through the logger.
+#[test]
+fn a_panic_inside_instantiate_gives_null() {
+    common::quiet_injected_panics();
+    for decl in all_declarations() {
+        let sink = common::LogSink::default();
+        let cb = common::callbacks(&sink);
+        let name = CString::new("panicking").unwrap();
+        let guid = CString::new(pneumatic_robot::models::model_description::guid(decl)).unwrap();
+        let uri = CString::new("file:///tmp").unwrap();
+        let c = testing::instantiate_with_panic(name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), uri.as_ptr(), &cb, 1);
+        assert!(c.is_null());
+        let messages = sink.messages.lock().unwrap();
+        assert!(
+            messages
+                .iter()
+                .any(|m| m.0 == fmi2Fatal as i32 && m.2.contains("fmi2Instantiate: internal error (panic")),
+            "{messages:?}"
+        );
+    }
+    // The same arguments without the hook give an instance: the NULL came from the panic.
+    let decl = all_declarations()[0];
+    let fmu = Fmu::new(decl);
+    assert!(!fmu.c.is_null());
+}
+
+/// The unreachable states stay unreachable: no call in this file ever got fmi2Pending, and a
+/// step that fails gives fmi2Error (the error state), never fmi2Discard (stepFailed).
+#[test]
+fn steps_never_pend_and_failures_are_errors_not_discards() {
+    for decl in all_declarations() {
+        let s = reach(decl, StepComplete);
+        let status = fmi2DoStep(s.fmu.c, s.time, -1.0, 0);
+        assert_eq!(status, fmi2Error);
+        assert_eq!(unsafe { testing::state(s.fmu.c) }, Some(FmiState::Error));
+        let mut v = fmi2OK;
+        // fmi2GetStatus is not allowed in the error state (stepFailed is where it would be).
+        assert_eq!(fmi2GetStatus(s.fmu.c, fmi2DoStepStatus, &mut v), fmi2Error);
+    }
+}

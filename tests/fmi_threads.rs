@@ -1,0 +1,79 @@
+//! Instances are independent: eight closed-loop instances stepped at the same time in eight
+//! threads (different noise seeds, noise on, 0.5 s at 1 ms communication steps) give
+//! bit-identical results to the same eight runs made one after another. Nothing in the library
+//! is shared between instances but immutable declarations.
+
+mod common;
+
+use common::Fmu;
+use pneumatic_robot::models::all_declarations;
+use std::sync::Barrier;
+
+const H: f64 = 1e-3;
+const STEPS: usize = 500;
+const RUNS: u64 = 8;
+
+fn closed_loop() -> &'static pneumatic_robot::models::variables::ModelDeclaration {
+    all_declarations()
+        .into_iter()
+        .find(|d| d.info.model_identifier == "PneumaticRobot")
+        .expect("closed-loop FMU")
+}
+
+/// One run: every Real after every step, as bits.
+fn run(seed: u64, start: Option<&Barrier>) -> Vec<u64> {
+    let fmu = Fmu::new(closed_loop());
+    fmu.init(&[("plant.noise.seed", seed as f64), ("plant.noise.enabled", 1.0)]);
+    if let Some(b) = start {
+        b.wait(); // all threads step at the same time
+    }
+    let mut out = Vec::with_capacity(STEPS * 250);
+    let mut t = 0.0;
+    for _ in 0..STEPS {
+        assert_eq!(
+            fmu.step(t, H),
+            pneumatic_robot::fmi2::types::fmi2Status::fmi2OK,
+            "{:?}",
+            fmu.errors()
+        );
+        t += H;
+        out.extend(fmu.get_all_reals().iter().map(|x| x.to_bits()));
+    }
+    out
+}
+
+#[test]
+fn eight_instances_in_eight_threads_match_the_sequential_runs() {
+    let started = std::time::Instant::now();
+    let sequential: Vec<Vec<u64>> = (1..=RUNS).map(|seed| run(seed, None)).collect();
+    let t_seq = started.elapsed();
+    let barrier = Barrier::new(RUNS as usize);
+    let started = std::time::Instant::now();
+    let parallel: Vec<Vec<u64>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (1..=RUNS)
+            .map(|seed| {
+                s.spawn({
+                    let barrier = &barrier;
+                    move || run(seed, Some(barrier))
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().expect("thread")).collect()
+    });
+    let t_par = started.elapsed();
+    for (k, (a, b)) in sequential.iter().zip(&parallel).enumerate() {
+        assert!(
+            a == b,
+            "seed {}: the threaded run differs from the sequential one",
+            k + 1
+        );
+    }
+    // the seeds matter, so the comparison is not trivially equal
+    assert!(sequential[0] != sequential[1]);
+    println!(
+        "threads: {RUNS} closed-loop runs of {STEPS} steps bit-identical ({} values each); sequential {:.2} s, parallel {:.2} s",
+        sequential[0].len(),
+        t_seq.as_secs_f64(),
+        t_par.as_secs_f64()
+    );
+}
