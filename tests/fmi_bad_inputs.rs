@@ -13,7 +13,7 @@
 //! | ±1e300 for a parameter | either Error at fmi2Enter/ExitInitializationMode naming the parameter, or accepted; a step that then cannot be computed is an Error of fmi2DoStep ("plant integration failed: step size ... too small", "... became non-finite"); never a NaN with fmi2OK |
 //! | negative physical constants, zero inertia, zero sample times, ... (`plant.I1 = 0`, `plant.gas.T = -1`, `ctrl.Ts = 0`, `ctrl.model.I1 = 0`, ...) | Error at fmi2EnterInitializationMode (set while instantiated) or fmi2ExitInitializationMode (set in initialisation mode), the message names the parameter with its full name: "fmi2EnterInitializationMode: I1 = 0 must be positive: caused by plant.I1 = 0 (start value 0.0005632583333333332)" |
 //! | a tunable parameter the model refuses, set between steps (`plant.friction.b = -1`) | Error of that fmi2SetReal, nothing set |
-//! | invalid Integer codes (`ctrl.traj.mode = 9`, `ctrl.traj.wp.count = 9`) | Error at initialisation, named |
+//! | invalid Integer codes (`ctrl.traj.mode = 9`, `ctrl.traj.wp.count = 9`, `plant.valve.model = 2`) | Error from the fmi2SetInteger, naming the declared range |
 //! | communication step size 0, negative, NaN, ±inf | Error "communication step size ... must be positive and finite" |
 //! | step size above 1000 s | Error "exceeds the largest supported step" (each ctrl.Ts sample runs inside a step: 1000 s are 1e7 samples) |
 //! | step size too small to change the time (1e-300 at t = 1) | Error "too small to advance the time" |
@@ -275,8 +275,8 @@ fn invalid_physical_constants_are_refused_at_initialization_by_name() {
         ("ctrl.model.I1", 0.0),
         ("ctrl.model.gas.T", -1.0),
         ("ctrl.model.m", 0.0),
-        ("ctrl.traj.mode", 9.0),
-        ("ctrl.traj.wp.count", 9.0),
+        ("ctrl.Ts", 1e-300), // would take forever: below the 1 µs lower bound
+        ("plant.sensor.Ts", 1e-300),
     ];
     let mut n = 0;
     for decl in all_declarations() {
@@ -314,6 +314,29 @@ fn invalid_physical_constants_are_refused_at_initialization_by_name() {
         }
     }
     println!("invalid physical constants: {n} refusals, each naming the parameter");
+}
+
+#[test]
+fn integer_codes_outside_their_declared_range_are_refused_when_set() {
+    let cases: &[(&str, i32)] = &[
+        ("ctrl.traj.mode", 9),
+        ("ctrl.traj.mode", -1),
+        ("ctrl.traj.wp.count", 9),
+        ("plant.valve.model", 2),
+        ("ctrl.model.valve.model", -1),
+    ];
+    let mut n = 0;
+    for decl in all_declarations() {
+        for &(name, code) in cases {
+            let Some(v) = decl.by_name(name) else { continue };
+            let fmu = Fmu::new(decl);
+            let vr = [v.value_reference];
+            assert_eq!(fmi2SetInteger(fmu.c, vr.as_ptr(), 1, &code), fmi2Error, "{name} = {code}");
+            assert!(fmu.last_error().contains(name) && fmu.last_error().contains("outside"), "{}", fmu.last_error());
+            n += 1;
+        }
+    }
+    assert!(n >= 7, "{n}");
 }
 
 #[test]

@@ -85,8 +85,9 @@ impl ControllerSettings {
                 ));
             }
         }
-        if self.ts > 0.1 {
-            return Err(format!("ctrl.Ts = {} s is longer than 0.1 s", self.ts));
+        // Below 1 µs a sample is faster than any valve; above 0.1 s nothing is controlled.
+        if !(1e-6..=0.1).contains(&self.ts) {
+            return Err(format!("ctrl.Ts = {} s must lie in [1e-6, 0.1] s", self.ts));
         }
         Ok(())
     }

@@ -127,7 +127,6 @@ impl CoSimModel for ClosedLoopModel {
         let v = &closed_loop_declaration().1;
         let (params, sensors, setup) = read_plant_parameters(values, &v.plant);
         let plant = PlantSimulation::new(params, sensors, setup, start_time)?;
-        v.ctrl.validate_codes(values)?;
         let (model, settings, trajectory) = v.ctrl.read(values);
         let phi_ref = values.reals(&v.phi_ref);
         let first = plant.sensors.measured(start_time);

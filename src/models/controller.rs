@@ -126,6 +126,7 @@ static TRAJECTORY_PARAMETERS: &[ParamSpec<TrajectorySettings>] = &[
         access: Access::Integer {
             get: |t| t.mode as i32,
             set: |t, v| t.mode = TrajectoryMode::from_code(v).unwrap_or(TrajectoryMode::Sine),
+            range: (0, 3),
         },
     },
     real!("traj.prefilter_pole", "1/s", "Pole of the third-order critically damped prefilter of the external reference", |t| t.prefilter_pole),
@@ -154,7 +155,11 @@ static TRAJECTORY_PARAMETERS: &[ParamSpec<TrajectorySettings>] = &[
         unit: "",
         description: "Waypoints: how many of wp.phi1/phi2[1..8] are visited (0..8), in order, then held",
         tunable: false,
-        access: Access::Integer { get: |t| t.waypoint_count as i32, set: |t, v| t.waypoint_count = v.clamp(0, 8) as usize },
+        access: Access::Integer {
+            get: |t| t.waypoint_count as i32,
+            set: |t, v| t.waypoint_count = v.clamp(0, 8) as usize,
+            range: (0, 8),
+        },
     },
     real!("traj.wp.start", "s", "Waypoints: time of the first move (the plate holds its start angles before)", |t| t.waypoint_start),
     real!("traj.wp.move_time", "s", "Waypoints: duration of each 7th-order polynomial move", |t| t.move_time),
@@ -229,6 +234,8 @@ pub fn declare_controller(b: &mut DeclarationBuilder, mdot: Option<[ValueReferen
     let settings = DeclaredParameters::declare(b, "ctrl.", CONTROLLER_PARAMETERS, &ControllerSettings::default());
     let trajectory = DeclaredParameters::declare(b, "ctrl.", TRAJECTORY_PARAMETERS, &TrajectorySettings::default());
     let model = DeclaredParameters::declare(b, "ctrl.model.", PHYSICAL_PARAMETERS, &PlantParameters::default());
+    model.declare_ranges(b);
+    trajectory.declare_ranges(b);
     ControllerVariables {
         mdot,
         phi_ik,
@@ -253,23 +260,6 @@ impl ControllerVariables {
         let mut trajectory = TrajectorySettings::default();
         self.trajectory.read_into(values, &mut trajectory);
         (model, settings, trajectory)
-    }
-
-    /// Checks the Integer parameters whose codes the settings structs cannot represent.
-    pub fn validate_codes(&self, values: &Values) -> Result<(), String> {
-        let mode_vr = self.trajectory.vr("traj.mode").ok_or("traj.mode undeclared")?;
-        let mode = values.integer(mode_vr);
-        if TrajectoryMode::from_code(mode).is_none() {
-            return Err(format!(
-                "ctrl.traj.mode = {mode} is not one of 0 (external), 1 (sine), 2 (multi-sine), 3 (waypoints)"
-            ));
-        }
-        let count_vr = self.trajectory.vr("traj.wp.count").ok_or("traj.wp.count undeclared")?;
-        let count = values.integer(count_vr);
-        if !(0..=8).contains(&count) {
-            return Err(format!("ctrl.traj.wp.count = {count} must lie in 0..8"));
-        }
-        Ok(())
     }
 
     /// Writes the outputs of the last sample `o`, and the desired angles at the output time
@@ -393,7 +383,6 @@ impl CoSimModel for ControllerModel {
 
     fn initialize(values: &mut Values, start_time: f64, _log: &mut dyn ModelLog) -> Result<Self, String> {
         let v = &controller_declaration().1;
-        v.ctrl.validate_codes(values)?;
         let (model, settings, trajectory) = v.ctrl.read(values);
         let first = measurements(values, &v.inputs);
         let controller = Controller::new(model, settings, trajectory, &first)?;

@@ -8,7 +8,9 @@ use crate::physics::params::{PlantParameters, ValveModel};
 /// How a parameter reaches its field.
 pub enum Access<P> {
     Real(fn(&mut P) -> &mut f64),
-    Integer { get: fn(&P) -> i32, set: fn(&mut P, i32) },
+    /// An Integer code; `range` is its admissible interval (declared as min/max, so the FMI
+    /// layer refuses other values when they are set).
+    Integer { get: fn(&P) -> i32, set: fn(&mut P, i32), range: (i32, i32) },
     Boolean(fn(&mut P) -> &mut bool),
 }
 
@@ -57,6 +59,17 @@ impl<P: Clone + 'static> DeclaredParameters<P> {
                 Access::Real(field) => *field(target) = values.real(vr),
                 Access::Integer { set, .. } => set(target, values.integer(vr)),
                 Access::Boolean(field) => *field(target) = values.boolean(vr),
+            }
+        }
+    }
+
+    /// Declares the admissible range of the Integer codes as min/max.
+    pub fn declare_ranges(&self, b: &mut DeclarationBuilder) {
+        for (s, &vr) in self.specs.iter().zip(&self.refs) {
+            if let Access::Integer { range: (lo, hi), .. } = s.access {
+                if (lo, hi) != (i32::MIN, i32::MAX) {
+                    b.range(vr, Some(lo as f64), Some(hi as f64));
+                }
             }
         }
     }
@@ -141,6 +154,7 @@ pub static PHYSICAL_PARAMETERS: &[ParamSpec<PlantParameters>] = &[
         access: Access::Integer {
             get: |p| p.valve.model as i32,
             set: |p, v| p.valve.model = if v == 1 { ValveModel::Iso6358 } else { ValveModel::Ideal },
+            range: (0, 1),
         },
     },
     real!("valve.mdot_max", "kg/s", "Largest mass flow the valve passes in either direction", |p| p.valve.mdot_max),

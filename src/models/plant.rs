@@ -59,6 +59,7 @@ static SENSOR_PARAMETERS: &[ParamSpec<SensorParameters>] = &[
         access: Access::Integer {
             get: |s| s.seed as i32,
             set: |s, v| s.seed = v as u32 as u64,
+            range: (i32::MIN, i32::MAX),
         },
     },
     ParamSpec {
@@ -203,6 +204,7 @@ pub fn declare_plant(b: &mut DeclarationBuilder, flows: FlowSource) -> PlantVari
         }
     }
     let physical = DeclaredParameters::declare(b, "plant.", PHYSICAL_PARAMETERS, &PlantParameters::default());
+    physical.declare_ranges(b);
     let joint_height = b.calculated_parameter(
         "plant.h",
         "m",

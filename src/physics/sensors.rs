@@ -46,8 +46,8 @@ impl SensorParameters {
                 return Err(format!("sensor {name} = {v} must be finite and not negative"));
             }
         }
-        if !(self.sample_period.is_finite() && self.sample_period > 0.0) {
-            return Err(format!("sensor Ts = {} must be positive", self.sample_period));
+        if !(self.sample_period.is_finite() && (1e-6..=1.0).contains(&self.sample_period)) {
+            return Err(format!("sensor Ts = {} s must lie in [1e-6, 1] s", self.sample_period));
         }
         if self.delay / self.sample_period > 1e5 {
             return Err(format!(

@@ -214,6 +214,28 @@ fn c_abi_check(headers: &Path, label: &str) -> Result<()> {
         .arg(vr("plant.noise.enabled")?))
 }
 
+/// 1,000 instances created, simulated, serialised and freed by a C driver under valgrind: no
+/// memory errors, nothing definitely or indirectly lost.
+fn memory_check() -> Result<()> {
+    if Command::new("valgrind").arg("--version").output().is_err() {
+        return Err("valgrind is not installed (apt-get install valgrind); .ci/run installs it".into());
+    }
+    let exe = root().join("target/memory_driver");
+    run(Command::new("cc")
+        .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-I"])
+        .arg(root().join("fmi-headers"))
+        .arg(root().join("tests/c/memory_driver.c"))
+        .arg("-o")
+        .arg(&exe)
+        .arg("-ldl"))?;
+    let mut cmd = Command::new("valgrind");
+    cmd.args(["--error-exitcode=1", "--leak-check=full", "--errors-for-leak-kinds=definite,indirect"]).arg(&exe).arg(library_path());
+    for decl in all_declarations() {
+        cmd.arg(generate(decl)?.1);
+    }
+    run(&mut cmd)
+}
+
 fn test(no_python: bool) -> Result<()> {
     let fmus = build_fmus()?;
     run(cargo().args(["test", "--workspace", "--release"]))?;
@@ -221,6 +243,7 @@ fn test(no_python: bool) -> Result<()> {
     // The Windows DLLs' exports (and a run under Wine where it is installed); skips with a
     // message when the FMUs carry no win64 binary.
     run(Command::new("bash").arg(root().join("tests/windows_exports.sh")).args(&fmus))?;
+    memory_check()?;
     if no_python {
         eprintln!("skipping the Python tests (--no-python)");
         return Ok(());
