@@ -331,8 +331,16 @@ fn integer_codes_outside_their_declared_range_are_refused_when_set() {
             let Some(v) = decl.by_name(name) else { continue };
             let fmu = Fmu::new(decl);
             let vr = [v.value_reference];
-            assert_eq!(fmi2SetInteger(fmu.c, vr.as_ptr(), 1, &code), fmi2Error, "{name} = {code}");
-            assert!(fmu.last_error().contains(name) && fmu.last_error().contains("outside"), "{}", fmu.last_error());
+            assert_eq!(
+                fmi2SetInteger(fmu.c, vr.as_ptr(), 1, &code),
+                fmi2Error,
+                "{name} = {code}"
+            );
+            assert!(
+                fmu.last_error().contains(name) && fmu.last_error().contains("outside"),
+                "{}",
+                fmu.last_error()
+            );
             n += 1;
         }
     }

@@ -380,8 +380,10 @@ getter!(fmi2GetBoolean, fmi2Boolean, get_boolean, bool, |x: bool| if x {
     fmi2False
 });
 
+// The values go to the instance as the importer passed them (fmi2Boolean stays an int), so a
+// set allocates nothing.
 macro_rules! setter {
-    ($fn_name:ident, $c_type:ty, $method:ident, $convert:expr) => {
+    ($fn_name:ident, $c_type:ty, $method:ident) => {
         #[no_mangle]
         pub extern "C" fn $fn_name(
             c: fmi2Component,
@@ -392,17 +394,16 @@ macro_rules! setter {
             call(c, Function::SetValues, stringify!($fn_name), |inst| {
                 let vrs = unsafe { slice(vr, nvr, "vr") }?;
                 let values = unsafe { slice(value, nvr, "value") }?;
-                let converted: Vec<_> = values.iter().map(|v| $convert(*v)).collect();
-                inst.slave.$method(&mut inst.common, vrs, &converted)?;
+                inst.slave.$method(&mut inst.common, vrs, values)?;
                 OK
             })
         }
     };
 }
 
-setter!(fmi2SetReal, fmi2Real, set_real, |x: f64| x);
-setter!(fmi2SetInteger, fmi2Integer, set_integer, |x: i32| x);
-setter!(fmi2SetBoolean, fmi2Boolean, set_boolean, |x: i32| x != fmi2False);
+setter!(fmi2SetReal, fmi2Real, set_real);
+setter!(fmi2SetInteger, fmi2Integer, set_integer);
+setter!(fmi2SetBoolean, fmi2Boolean, set_boolean);
 
 #[no_mangle]
 pub extern "C" fn fmi2GetString(

@@ -50,7 +50,8 @@ pub trait Slave: Send {
     fn get_boolean(&mut self, common: &mut Common, vrs: &[u32], out: &mut [bool]) -> Result<(), String>;
     fn set_real(&mut self, common: &mut Common, vrs: &[u32], values: &[f64]) -> Result<(), String>;
     fn set_integer(&mut self, common: &mut Common, vrs: &[u32], values: &[i32]) -> Result<(), String>;
-    fn set_boolean(&mut self, common: &mut Common, vrs: &[u32], values: &[bool]) -> Result<(), String>;
+    /// `values` are fmi2Boolean (`int`: 0 false, anything else true).
+    fn set_boolean(&mut self, common: &mut Common, vrs: &[u32], values: &[i32]) -> Result<(), String>;
     fn do_step(&mut self, common: &mut Common, t: f64, h: f64) -> Result<(), String>;
     fn time(&self) -> f64;
     /// Saves the current state into `existing` (one of ours) or a new state.
@@ -108,11 +109,13 @@ const MAX_BLAME_TRIALS: usize = 64;
 /// The first variable the FMU computes (output, calculated parameter, local, time) whose value
 /// is not finite.
 fn first_non_finite(decl: &'static ModelDeclaration, values: &Values) -> Option<&'static Variable> {
-    decl.variables.iter().find(|v| {
-        v.var_type == VarType::Real
-            && !matches!(v.causality, Causality::Parameter | Causality::Input)
-            && !values.real(v.value_reference).is_finite()
-    })
+    // The common case, everything finite, is one pass over the values without branches on
+    // the declaration; only then is the culprit looked up.
+    if values.all_finite() {
+        return None;
+    }
+    decl.computed_reals()
+        .find(|v| !values.real(v.value_reference).is_finite())
 }
 
 /// A real number for messages: `{}` writes 1e300 with 301 digits.
@@ -495,8 +498,14 @@ impl<M: CoSimModel> Slave for ModelInstance<M> {
         self.set(common, vrs, values, VarType::Integer, |x| x as f64)
     }
 
-    fn set_boolean(&mut self, common: &mut Common, vrs: &[u32], values: &[bool]) -> Result<(), String> {
-        self.set(common, vrs, values, VarType::Boolean, |x| if x { 1.0 } else { 0.0 })
+    fn set_boolean(&mut self, common: &mut Common, vrs: &[u32], values: &[i32]) -> Result<(), String> {
+        self.set(
+            common,
+            vrs,
+            values,
+            VarType::Boolean,
+            |x| if x != 0 { 1.0 } else { 0.0 },
+        )
     }
 
     fn do_step(&mut self, common: &mut Common, t: f64, h: f64) -> Result<(), String> {

@@ -10,7 +10,11 @@ pub enum Access<P> {
     Real(fn(&mut P) -> &mut f64),
     /// An Integer code; `range` is its admissible interval (declared as min/max, so the FMI
     /// layer refuses other values when they are set).
-    Integer { get: fn(&P) -> i32, set: fn(&mut P, i32), range: (i32, i32) },
+    Integer {
+        get: fn(&P) -> i32,
+        set: fn(&mut P, i32),
+        range: (i32, i32),
+    },
     Boolean(fn(&mut P) -> &mut bool),
 }
 

@@ -378,7 +378,15 @@ impl PlantSimulation {
         if t_end <= self.time {
             return Ok(());
         }
-        let Self { model, solver, sensors, state, sensor_zero, last_evaluation, .. } = self;
+        let Self {
+            model,
+            solver,
+            sensors,
+            state,
+            sensor_zero,
+            last_evaluation,
+            ..
+        } = self;
         let tol = sensors.time_tolerance();
         sensors.skip_unobservable(t_end);
         // The derivative at the start: the last evaluation, updated for the new flows.
@@ -404,7 +412,11 @@ impl PlantSimulation {
                 |step| {
                     while sensors.next_sample_time() <= step.t1 + tol {
                         let t_k = sensors.next_sample_time();
-                        let x = if t_k >= step.t1 - tol { *step.x1 } else { step.interpolate(t_k) };
+                        let x = if t_k >= step.t1 - tol {
+                            *step.x1
+                        } else {
+                            step.interpolate(t_k)
+                        };
                         sensors.take_sample(sensor_changes(&model.params, sensor_zero, &x), [x[4], x[5], x[6]]);
                     }
                 },

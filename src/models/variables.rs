@@ -138,6 +138,14 @@ pub struct ModelDeclaration {
 }
 
 impl ModelDeclaration {
+    /// Value references of the Real variables the model computes (everything but parameters
+    /// and inputs): what must stay finite.
+    pub fn computed_reals(&self) -> impl Iterator<Item = &Variable> {
+        self.variables
+            .iter()
+            .filter(|v| v.var_type == VarType::Real && !matches!(v.causality, Causality::Parameter | Causality::Input))
+    }
+
     pub fn variable(&self, vr: ValueReference) -> Option<&Variable> {
         self.variables.get(vr as usize)
     }
@@ -444,6 +452,12 @@ impl Values {
 
     pub fn len(&self) -> usize {
         self.values.len()
+    }
+
+    /// Whether every stored value is finite (parameters and inputs are refused otherwise, so
+    /// a non-finite value is a computed one).
+    pub fn all_finite(&self) -> bool {
+        self.values.iter().all(|v| v.is_finite())
     }
 
     pub fn is_empty(&self) -> bool {

@@ -123,12 +123,18 @@ impl Plant {
         let mut gain = [0.0; 3];
         let rt = params.gas.r * params.gas.temperature;
         for i in 0..3 {
-            let vol = params.volume.evaluate(out.kinematics.contraction[i], p[i], params.force.p_atm);
+            let vol = params
+                .volume
+                .evaluate(out.kinematics.contraction[i], p[i], params.force.p_atm);
             gain[i] = pressure_gain(&params.gas, &vol, p[i]);
             // eq. 34
             dx[4 + i] = gain[i] * (rt * out.mdot_effective[i] - vol.dv_ddl * contraction_rate[i] * p[i]);
         }
-        Evaluation { derivative: dx, outputs: out, pressure_gain: gain }
+        Evaluation {
+            derivative: dx,
+            outputs: out,
+            pressure_gain: gain,
+        }
     }
 
     /// The evaluation at the same state for other flows: only the valve flows and with them

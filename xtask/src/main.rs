@@ -229,7 +229,13 @@ fn memory_check() -> Result<()> {
         .arg(&exe)
         .arg("-ldl"))?;
     let mut cmd = Command::new("valgrind");
-    cmd.args(["--error-exitcode=1", "--leak-check=full", "--errors-for-leak-kinds=definite,indirect"]).arg(&exe).arg(library_path());
+    cmd.args([
+        "--error-exitcode=1",
+        "--leak-check=full",
+        "--errors-for-leak-kinds=definite,indirect",
+    ])
+    .arg(&exe)
+    .arg(library_path());
     for decl in all_declarations() {
         cmd.arg(generate(decl)?.1);
     }
@@ -242,7 +248,9 @@ fn test(no_python: bool) -> Result<()> {
     c_abi_check(&root().join("fmi-headers"), "own_headers")?;
     // The Windows DLLs' exports (and a run under Wine where it is installed); skips with a
     // message when the FMUs carry no win64 binary.
-    run(Command::new("bash").arg(root().join("tests/windows_exports.sh")).args(&fmus))?;
+    run(Command::new("bash")
+        .arg(root().join("tests/windows_exports.sh"))
+        .args(&fmus))?;
     memory_check()?;
     if no_python {
         eprintln!("skipping the Python tests (--no-python)");
