@@ -76,6 +76,8 @@ enum Task {
     Identify(tools::IdentifyArgs),
     /// Map the angles the plate can be held at rest, write CSVs and maps.
     Workspace(tools::WorkspaceArgs),
+    /// Run the benchmarks B1-B4 (native driver, then B3 through fmpy) and print their table.
+    Bench,
     /// Regenerate the variable tables in README.md from the declarations.
     Readme,
 }
@@ -299,6 +301,31 @@ fn plot(script: &str, out: &Path, files: Vec<PathBuf>) -> Result<()> {
     Ok(())
 }
 
+fn bench() -> Result<()> {
+    build_fmus()?;
+    let out = cargo()
+        .args(["bench", "--bench", "fmu_benchmarks"])
+        .output()
+        .map_err(|e| format!("cannot run cargo bench: {e}"))?;
+    if !out.status.success() {
+        return Err(format!("cargo bench failed:\n{}", String::from_utf8_lossy(&out.stderr)));
+    }
+    let table = String::from_utf8_lossy(&out.stdout).to_string();
+    print!("{table}");
+    // B3's FMU share needs B1's native time for the same calls.
+    let b1 = table
+        .lines()
+        .find(|l| l.starts_with("| B1"))
+        .and_then(|l| l.split('|').nth(2))
+        .and_then(|cell| cell.trim().split('x').next())
+        .and_then(|x| x.trim().parse::<f64>().ok())
+        .ok_or("no B1 result in the benchmark table")?;
+    let python = python_venv()?;
+    run(Command::new(&python).arg(root().join("benches/b3_fmpy.py")).arg(b1.to_string()))?;
+    eprintln!("benchmarks done (machine: `nproc` = {}, see README for the reference table)", std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    Ok(())
+}
+
 fn readme() -> Result<()> {
     for (path, old, new) in regenerated_documents()? {
         if old != new {
@@ -318,6 +345,7 @@ fn main() {
         Task::Test { no_python } => test(no_python),
         Task::Demo => demo(),
         Task::Readme => readme(),
+        Task::Bench => bench(),
         Task::Identify(args) => {
             tools::identify_command(&root(), &args).and_then(|files| plot("plot_identification.py", &args.out, files))
         }
