@@ -321,7 +321,7 @@ impl DeclarationBuilder {
         )
     }
 
-    /// Continuous Real inputs `name[1..N]` (or `name` when `N == 1` and `scalar`).
+    /// Continuous Real inputs `name[1..N]`; `{i}` in the description becomes the index.
     pub fn real_inputs<const N: usize>(
         &mut self,
         name: &str,
@@ -330,16 +330,7 @@ impl DeclarationBuilder {
         description: &str,
     ) -> [ValueReference; N] {
         std::array::from_fn(|k| {
-            self.push(
-                format!("{name}[{}]", k + 1),
-                VarType::Real,
-                Causality::Input,
-                Variability::Continuous,
-                None,
-                Some(start),
-                unit,
-                element_description(description, k + 1),
-            )
+            self.real_input(&format!("{name}[{}]", k + 1), start, unit, &element_description(description, k + 1))
         })
     }
 
