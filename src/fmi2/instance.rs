@@ -109,13 +109,10 @@ const MAX_BLAME_TRIALS: usize = 64;
 /// The first variable the FMU computes (output, calculated parameter, local, time) whose value
 /// is not finite.
 fn first_non_finite(decl: &'static ModelDeclaration, values: &Values) -> Option<&'static Variable> {
-    // The common case, everything finite, is one pass over the values without branches on
-    // the declaration; only then is the culprit looked up.
-    if values.all_finite() {
-        return None;
-    }
-    decl.computed_reals()
-        .find(|v| !values.real(v.value_reference).is_finite())
+    decl.computed_reals
+        .iter()
+        .find(|&&vr| !values.real(vr).is_finite())
+        .map(|&vr| &decl.variables[vr as usize])
 }
 
 /// A real number for messages: `{}` writes 1e300 with 301 digits.
@@ -544,8 +541,13 @@ impl<M: CoSimModel> Slave for ModelInstance<M> {
                 ));
             }
         }
-        self.refresh(common)?;
+        if self.simulation.needs_initialization {
+            self.initialize(common)?;
+        }
         let sim = &mut self.simulation;
+        // Outputs that depend on inputs set since the last step are rewritten by the step
+        // itself: nothing to bring up to date first.
+        sim.inputs_changed = false;
         let model = sim.model.as_mut().ok_or("fmi2DoStep: the model is not initialised")?;
         model.do_step(&mut sim.values, t, h, &mut ModelLogAdapter(&common.logger))?;
         sim.time = end;

@@ -135,17 +135,12 @@ pub const LOG_CATEGORIES: [(&str, &str); 4] = [
 pub struct ModelDeclaration {
     pub info: ModelInfo,
     pub variables: Vec<Variable>,
+    /// Value references of the Real variables the model computes (everything but parameters
+    /// and inputs): what must stay finite. Derived from `variables` by the builder.
+    pub computed_reals: Vec<ValueReference>,
 }
 
 impl ModelDeclaration {
-    /// Value references of the Real variables the model computes (everything but parameters
-    /// and inputs): what must stay finite.
-    pub fn computed_reals(&self) -> impl Iterator<Item = &Variable> {
-        self.variables
-            .iter()
-            .filter(|v| v.var_type == VarType::Real && !matches!(v.causality, Causality::Parameter | Causality::Input))
-    }
-
     pub fn variable(&self, vr: ValueReference) -> Option<&Variable> {
         self.variables.get(vr as usize)
     }
@@ -330,7 +325,12 @@ impl DeclarationBuilder {
         description: &str,
     ) -> [ValueReference; N] {
         std::array::from_fn(|k| {
-            self.real_input(&format!("{name}[{}]", k + 1), start, unit, &element_description(description, k + 1))
+            self.real_input(
+                &format!("{name}[{}]", k + 1),
+                start,
+                unit,
+                &element_description(description, k + 1),
+            )
         })
     }
 
@@ -377,8 +377,15 @@ impl DeclarationBuilder {
     }
 
     pub fn finish(self, info: ModelInfo) -> ModelDeclaration {
+        let computed_reals = self
+            .variables
+            .iter()
+            .filter(|v| v.var_type == VarType::Real && !matches!(v.causality, Causality::Parameter | Causality::Input))
+            .map(|v| v.value_reference)
+            .collect();
         ModelDeclaration {
             info,
+            computed_reals,
             variables: self.variables,
         }
     }
@@ -443,12 +450,6 @@ impl Values {
 
     pub fn len(&self) -> usize {
         self.values.len()
-    }
-
-    /// Whether every stored value is finite (parameters and inputs are refused otherwise, so
-    /// a non-finite value is a computed one).
-    pub fn all_finite(&self) -> bool {
-        self.values.iter().all(|v| v.is_finite())
     }
 
     pub fn is_empty(&self) -> bool {

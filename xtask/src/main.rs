@@ -321,8 +321,13 @@ fn bench() -> Result<()> {
         .and_then(|x| x.trim().parse::<f64>().ok())
         .ok_or("no B1 result in the benchmark table")?;
     let python = python_venv()?;
-    run(Command::new(&python).arg(root().join("benches/b3_fmpy.py")).arg(b1.to_string()))?;
-    eprintln!("benchmarks done (machine: `nproc` = {}, see README for the reference table)", std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    run(Command::new(&python)
+        .arg(root().join("benches/b3_fmpy.py"))
+        .arg(b1.to_string()))?;
+    eprintln!(
+        "benchmarks done (machine: `nproc` = {}, see README for the reference table)",
+        std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+    );
     Ok(())
 }
 
