@@ -90,11 +90,16 @@ fn scalar_variable(v: &Variable) -> String {
     if let Some(display) = v.display_unit {
         let _ = write!(attrs, " displayUnit=\"{}\"", xml_escape(display));
     }
+    // min and max in the variable's own type (xs:int for Integer).
+    let bound = |x: f64| match v.var_type {
+        VarType::Integer => format!("{}", x as i32),
+        _ => format_real(x),
+    };
     if let Some(min) = v.min {
-        let _ = write!(attrs, " min=\"{}\"", format_real(min));
+        let _ = write!(attrs, " min=\"{}\"", bound(min));
     }
     if let Some(max) = v.max {
-        let _ = write!(attrs, " max=\"{}\"", format_real(max));
+        let _ = write!(attrs, " max=\"{}\"", bound(max));
     }
     if let Some(start) = v.start {
         let text = match v.var_type {
