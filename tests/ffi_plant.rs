@@ -85,12 +85,18 @@ fn bad_value_references_null_arrays_and_non_finite_values_are_refused() {
     assert!(fmu.last_error().contains("NULL"));
     fmi2Reset(fmu.c);
     fmu.init(&[]);
+    // A multi-value set with one bad entry sets nothing: the valid value for mdot[1] must not
+    // arrive (getters still answer in the error state).
     let before = fmu.get("mdot[1]");
-    assert_eq!(fmu.set("mdot[1]", f64::NAN), fmi2Error);
+    let vrs = [fmu.vr("mdot[1]"), fmu.vr("mdot[2]")];
+    assert_eq!(
+        fmi2SetReal(fmu.c, vrs.as_ptr(), 2, [0.004, f64::NAN].as_ptr()),
+        fmi2Error
+    );
     assert!(fmu.last_error().contains("not a finite number"));
+    assert_eq!(fmu.get("mdot[1]"), before);
     fmi2Reset(fmu.c);
     fmu.init(&[]);
-    assert_eq!(fmu.get("mdot[1]"), before);
     // Outputs and fixed parameters after initialisation cannot be set.
     assert_eq!(fmu.set("phi[1]", 0.1), fmi2Error);
     fmi2Reset(fmu.c);

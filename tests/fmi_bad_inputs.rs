@@ -26,7 +26,8 @@
 //! | fmi2SetDebugLogging with unknown, NULL, or a NULL array of categories | Error, settings unchanged |
 //! | NULL FMUstate pointers, a state of another instance, a freed state | Error |
 //! | fmi2SerializeFMUstate into a buffer that is too small | Error naming both sizes |
-//! | fmi2GetStatus & co. with NULL value or a status kind that does not apply | fmi2Discard (nothing written) |
+//! | fmi2GetStatus & co. with a NULL value | Error |
+//! | fmi2GetStatus & co. with a status kind that does not apply | fmi2Discard (nothing written) |
 //! | any function with a NULL instance | fmi2Error, nothing logged (no logger known); fmi2FreeInstance(NULL) does nothing |
 //! | fmi2Instantiate: NULL callback struct | NULL, message on stderr (no logger) |
 //! | fmi2Instantiate: NULL logger function | an instance that works and reports nothing (as the FMI reference FMUs); allocateMemory/freeMemory may be NULL (canNotUseMemoryManagementFunctions = true) |
@@ -530,15 +531,15 @@ fn null_pointers_in_the_other_functions() {
         let names = [std::ptr::null()];
         assert_eq!(fmi2SetDebugLogging(fmu.c, 1, 1, names.as_ptr()), fmi2Error);
         back("category name is NULL");
-        // status queries: NULL value or a kind that does not apply: fmi2Discard, state unchanged
-        assert_eq!(
-            fmi2GetStatus(fmu.c, fmi2DoStepStatus, std::ptr::null_mut()),
-            fmi2Discard
-        );
+        // status queries: a NULL value is an error; a kind that does not apply is fmi2Discard
+        // with the state unchanged
+        assert_eq!(fmi2GetStatus(fmu.c, fmi2DoStepStatus, std::ptr::null_mut()), fmi2Error);
+        back("value is NULL");
         assert_eq!(
             fmi2GetRealStatus(fmu.c, fmi2LastSuccessfulTime, std::ptr::null_mut()),
-            fmi2Discard
+            fmi2Error
         );
+        back("value is NULL");
         let mut r = 0.0;
         assert_eq!(fmi2GetRealStatus(fmu.c, 99, &mut r), fmi2Discard);
         assert_eq!(unsafe { testing::state(fmu.c) }, Some(FmiState::StepComplete));

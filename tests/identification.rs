@@ -28,7 +28,8 @@ fn the_published_map_reproduces_the_default_force_law() {
         "DMSP-10-250: a = {:?}, b = {:?}, residual RMS {:.3} N, max {:.3} N, {} points; worst difference to the defaults {worst:.2e} N",
         id.pressure_coefficients, id.offset_coefficients, id.residual_rms, id.residual_max, id.points_used
     );
-    assert!(worst < 0.1, "{worst}");
+    // SPEC: within 0.1 N; the fit reaches 0.02 N (the defaults are rounded to five digits).
+    assert!(worst < 0.03, "{worst}");
     // The SPEC quotes RMS 1.1 N and max 4.2 N for this fit.
     assert!((id.residual_rms - 1.1).abs() < 0.05 && (id.residual_max - 4.2).abs() < 0.05);
 }

@@ -182,12 +182,22 @@ impl Controller {
         self.trajectory.desired_at(t)
     }
 
-    /// Takes over changed tunable settings (gains, forces, trajectory shape); the filter
-    /// states and the sample period stay as they are.
-    pub fn retune(&mut self, settings: ControllerSettings, trajectory: TrajectorySettings) {
+    /// Takes over changed tunable settings (gains, forces, trajectory shape, the model's
+    /// tunable parameters); the filter states and the sample period stay as they are.
+    pub fn retune(
+        &mut self,
+        model: PlantParameters,
+        settings: ControllerSettings,
+        trajectory: TrajectorySettings,
+    ) -> Result<(), String> {
+        model.validate().map_err(|e| format!("ctrl.model.{e}"))?;
+        settings.validate()?;
+        trajectory.validate()?;
         let ts = self.settings.ts;
         self.settings = ControllerSettings { ts, ..settings };
         self.trajectory.settings = trajectory;
+        self.model = Plant::new(model);
+        Ok(())
     }
 
     /// Runs one sample at time `t` and returns (and keeps) its outputs.

@@ -608,15 +608,26 @@ pub extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
 }
 
 /// Status queries: only the kinds that mean something for a synchronous FMU answer fmi2OK;
-/// the others answer fmi2Discard ("not available"), which does not change the state.
-fn status_query(c: fmi2Component, name: &str, body: impl FnOnce(&mut Instance) -> fmi2Status) -> fmi2Status {
-    call(c, Function::GetStatus, name, |inst| Ok(body(inst)))
+/// the others answer fmi2Discard ("not available"), which does not change the state. A NULL
+/// value pointer is an error like every other NULL argument (SPEC §7).
+fn status_query<T>(
+    c: fmi2Component,
+    name: &str,
+    value: *mut T,
+    body: impl FnOnce(&mut Instance) -> fmi2Status,
+) -> fmi2Status {
+    call(c, Function::GetStatus, name, |inst| {
+        if value.is_null() {
+            return Err(format!("{name}: value is NULL"));
+        }
+        Ok(body(inst))
+    })
 }
 
 #[no_mangle]
 pub extern "C" fn fmi2GetStatus(c: fmi2Component, s: fmi2StatusKindRaw, value: *mut fmi2Status) -> fmi2Status {
-    status_query(c, "fmi2GetStatus", |_| {
-        if s == fmi2DoStepStatus && !value.is_null() {
+    status_query(c, "fmi2GetStatus", value, |_| {
+        if s == fmi2DoStepStatus {
             unsafe { *value = fmi2Status::fmi2OK };
             fmi2Status::fmi2OK
         } else {
@@ -627,8 +638,8 @@ pub extern "C" fn fmi2GetStatus(c: fmi2Component, s: fmi2StatusKindRaw, value: *
 
 #[no_mangle]
 pub extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: fmi2StatusKindRaw, value: *mut fmi2Real) -> fmi2Status {
-    status_query(c, "fmi2GetRealStatus", |inst| {
-        if s == fmi2LastSuccessfulTime && !value.is_null() {
+    status_query(c, "fmi2GetRealStatus", value, |inst| {
+        if s == fmi2LastSuccessfulTime {
             unsafe { *value = inst.slave.time() };
             fmi2Status::fmi2OK
         } else {
@@ -638,18 +649,14 @@ pub extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: fmi2StatusKindRaw, valu
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetIntegerStatus(
-    c: fmi2Component,
-    _s: fmi2StatusKindRaw,
-    _value: *mut fmi2Integer,
-) -> fmi2Status {
-    status_query(c, "fmi2GetIntegerStatus", |_| fmi2Status::fmi2Discard)
+pub extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, _s: fmi2StatusKindRaw, value: *mut fmi2Integer) -> fmi2Status {
+    status_query(c, "fmi2GetIntegerStatus", value, |_| fmi2Status::fmi2Discard)
 }
 
 #[no_mangle]
 pub extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, s: fmi2StatusKindRaw, value: *mut fmi2Boolean) -> fmi2Status {
-    status_query(c, "fmi2GetBooleanStatus", |_| {
-        if s == fmi2Terminated && !value.is_null() {
+    status_query(c, "fmi2GetBooleanStatus", value, |_| {
+        if s == fmi2Terminated {
             // The FMU never asks the master to stop.
             unsafe { *value = fmi2False };
             fmi2Status::fmi2OK
@@ -660,6 +667,6 @@ pub extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, s: fmi2StatusKindRaw, v
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetStringStatus(c: fmi2Component, _s: fmi2StatusKindRaw, _value: *mut fmi2String) -> fmi2Status {
-    status_query(c, "fmi2GetStringStatus", |_| fmi2Status::fmi2Discard)
+pub extern "C" fn fmi2GetStringStatus(c: fmi2Component, _s: fmi2StatusKindRaw, value: *mut fmi2String) -> fmi2Status {
+    status_query(c, "fmi2GetStringStatus", value, |_| fmi2Status::fmi2Discard)
 }

@@ -57,7 +57,12 @@ impl ClosedLoopSimulation {
         phi_ref: [f64; 2],
         mut on_sample: impl FnMut(f64, &ControllerOutputs),
     ) -> Result<(), String> {
-        let tol = 1e-9 * self.controller.settings.ts;
+        let ts = self.controller.settings.ts;
+        if !(ts >= 1e-6) {
+            return Err(format!("ctrl.Ts = {ts} s is below 1e-6 s"));
+        }
+        // Sample instants k·Ts and the master's times differ by rounding that grows with t.
+        let tol = 1e-9 * ts + 8.0 * f64::EPSILON * t_end.abs();
         while self.plant.time < t_end - tol {
             if self.sample_time() <= self.plant.time + tol {
                 let t = self.sample_time();
@@ -174,10 +179,9 @@ impl CoSimModel for ClosedLoopModel {
         let (params, _, _) = read_plant_parameters(values, &v.plant);
         params.validate()?;
         self.sim.plant.set_params(params);
-        let (_, settings, trajectory) = v.ctrl.read(values);
-        settings.validate()?;
-        trajectory.validate()?;
-        self.sim.controller.retune(settings, trajectory);
+        let (model, settings, trajectory) = v.ctrl.read(values);
+        self.sim.controller.retune(model, settings, trajectory)?;
+        self.write_outputs(values);
         Ok(())
     }
 }

@@ -353,7 +353,7 @@ fn controller_declaration() -> &'static (ModelDeclaration, ControllerFmuVariable
             model_name: "PneumaticRobotController",
             description: "Flatness-based cascade controller with Kalman friction observer for the pneumatic robot hand axis: inputs the measured sensor lengths and pressures, outputs the muscle mass flows",
             stop_time: 5.0,
-            step_size: 1e-4,
+            step_size: 1e-3,
             tolerance: 1e-6,
         };
         (b.finish(info), ControllerFmuVariables { time, inputs: ControllerInputs { dx_meas, p_meas, phi_ref }, ctrl })
@@ -402,7 +402,7 @@ impl CoSimModel for ControllerModel {
         let v = &controller_declaration().1;
         let ts = self.controller.settings.ts;
         let samples = (h / ts).round();
-        if samples < 1.0 || (samples * ts - h).abs() > 1e-9 * h {
+        if !(samples >= 1.0 && (samples * ts - h).abs() <= 1e-9 * h) {
             return Err(format!(
                 "fmi2DoStep: the communication step {h} s is not a whole multiple of ctrl.Ts = {ts} s (the controller runs one sample per ctrl.Ts on the held inputs)"
             ));
@@ -426,10 +426,7 @@ impl CoSimModel for ControllerModel {
 
     fn tunable_parameters_changed(&mut self, values: &mut Values, _log: &mut dyn ModelLog) -> Result<(), String> {
         let v = &controller_declaration().1;
-        let (_, settings, trajectory) = v.ctrl.read(values);
-        settings.validate()?;
-        trajectory.validate()?;
-        self.controller.retune(settings, trajectory);
-        Ok(())
+        let (model, settings, trajectory) = v.ctrl.read(values);
+        self.controller.retune(model, settings, trajectory)
     }
 }

@@ -375,7 +375,10 @@ impl PlantSimulation {
     /// Integrates from the current time to `t_end` with the flows `mdot` held constant,
     /// sampling the sensors at every `t_k` passed on the way.
     pub fn advance(&mut self, t_end: f64, mdot: [f64; 3]) -> Result<(), String> {
-        if t_end <= self.time {
+        // An interval below rounding of the time itself (sample instants k·Ts against the
+        // master's sums of steps) is already reached.
+        if t_end - self.time <= 1e-12 * self.time.abs().max(1.0) {
+            self.time = self.time.max(t_end);
             return Ok(());
         }
         let Self {

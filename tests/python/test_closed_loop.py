@@ -186,7 +186,8 @@ def test_plant_and_controller_fmus_reproduce_the_closed_loop(start_values):
     assert np.allclose(closed["time"][1:], times)
     difference = np.max(np.abs(phis - reference))
     print(f"co-simulation vs closed-loop FMU ({start_values}): max |phi difference| = {difference:.3e} rad")
-    assert difference <= 1e-9
+    # Same arithmetic up to the rounding of the master's times: 1e-15 rad measured.
+    assert difference <= 1e-12
 
 
 def test_controller_refuses_steps_that_are_not_multiples_of_its_sample_period():
