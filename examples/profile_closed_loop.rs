@@ -1,10 +1,10 @@
 //! A closed-loop run for profilers: scenario S1 with noise and Kalman filter, native (no FMI).
 use pneumatic_robot::control::controller::{Controller, ControllerSettings, Measurements};
 use pneumatic_robot::control::trajectory::TrajectorySettings;
-use pneumatic_robot::models::closed_loop::ClosedLoopSimulation;
-use pneumatic_robot::models::plant::{PlantSetup, PlantSimulation};
 use pneumatic_robot::physics::sensors::SensorParameters;
 use pneumatic_robot::physics::PlantParameters;
+use pneumatic_robot::simulation::closed_loop::ClosedLoopSimulation;
+use pneumatic_robot::simulation::plant::{PlantSetup, PlantSimulation};
 fn main() {
     let seconds: f64 = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(10.0);
     let plant = PlantSimulation::new(

@@ -1,7 +1,7 @@
 //! A plant run for profilers: 10 s of sinusoidal flows at 1 ms steps, native (no FMI).
-use pneumatic_robot::models::plant::{PlantSetup, PlantSimulation};
 use pneumatic_robot::physics::sensors::SensorParameters;
 use pneumatic_robot::physics::PlantParameters;
+use pneumatic_robot::simulation::plant::{PlantSetup, PlantSimulation};
 fn main() {
     let rtol: f64 = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(1e-6);
     let mut p = PlantSimulation::new(

@@ -2,10 +2,10 @@
 //! while tuning. The authoritative numbers come from the fmpy tests on the closed-loop FMU.
 use pneumatic_robot::control::controller::{Controller, ControllerSettings, Measurements};
 use pneumatic_robot::control::trajectory::{TrajectoryMode, TrajectorySettings};
-use pneumatic_robot::models::closed_loop::ClosedLoopSimulation;
-use pneumatic_robot::models::plant::{PlantSetup, PlantSimulation};
 use pneumatic_robot::physics::sensors::SensorParameters;
 use pneumatic_robot::physics::PlantParameters;
+use pneumatic_robot::simulation::closed_loop::ClosedLoopSimulation;
+use pneumatic_robot::simulation::plant::{PlantSetup, PlantSimulation};
 
 fn run(name: &str, noise: bool, traj: TrajectorySettings, setup: PlantSetup, stop: f64) {
     let sensors = if noise {

@@ -6,8 +6,10 @@
 //!   logging, FMU-state serialisation. It knows variables only by value reference.
 //! * [`models`] — one thin description per FMU (variable declaration + the step that wires
 //!   physics to variables), and the generator of `modelDescription.xml`.
-//! * [`physics`] and [`numerics`] — kinematics, muscle, pneumatics, rigid-body dynamics,
-//!   sensors, and the integrator. Pure Rust, no FMI.
+//! * [`simulation`] — the plant integrated between communication points or samples, and the
+//!   sampled closed loop. No FMI.
+//! * [`physics`], [`control`] and [`numerics`] — kinematics, muscle, pneumatics, rigid-body
+//!   dynamics, sensors; the controller and observer; the integrator. Pure Rust, no FMI.
 //!
 //! Equation numbers "SPEC §x" refer to the project specification (summarised in the README and
 //! in each FMU's documentation); "eq. N" refers to the paper the model comes from.
@@ -18,4 +20,5 @@ pub mod identification;
 pub mod models;
 pub mod numerics;
 pub mod physics;
+pub mod simulation;
 pub mod workspace;

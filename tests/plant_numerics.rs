@@ -1,11 +1,11 @@
 //! The plant's integration inside fmi2DoStep: convergence order, error against tolerance,
 //! independence of the communication step, and the equilibrium start.
 
-use pneumatic_robot::models::plant::{PlantSetup, PlantSimulation};
 use pneumatic_robot::numerics::dopri5::{Dopri5, Tolerances};
 use pneumatic_robot::physics::plant::{derivatives, STATE_DIM};
 use pneumatic_robot::physics::sensors::SensorParameters;
 use pneumatic_robot::physics::PlantParameters;
+use pneumatic_robot::simulation::plant::{PlantSetup, PlantSimulation};
 
 fn quiet_sensors() -> SensorParameters {
     SensorParameters {

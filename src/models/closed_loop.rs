@@ -4,81 +4,14 @@
 //! communication step is free: the loop runs every sample inside it.
 
 use super::controller::{declare_controller, declare_reference_input, ConditionLog, ControllerVariables};
-use super::plant::{
-    declare_plant, read_plant_parameters, write_plant_outputs, FlowSource, PlantSimulation, PlantVariables,
-};
+use super::plant::{declare_plant, read_plant_parameters, write_plant_outputs, FlowSource, PlantVariables};
 use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
 use super::{CoSimModel, ModelLog};
-use crate::control::controller::{Controller, ControllerOutputs, Measurements};
+use crate::control::controller::{Controller, Measurements};
+use crate::simulation::closed_loop::ClosedLoopSimulation;
+use crate::simulation::plant::PlantSimulation;
 use serde::{Deserialize, Serialize};
 use std::sync::OnceLock;
-
-/// Plant and controller coupled by sampling, with no FMI in sight (also used by native drivers
-/// and benchmarks).
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct ClosedLoopSimulation {
-    pub plant: PlantSimulation,
-    pub controller: Controller,
-    /// Index k of the next controller sample at `k·Ts`.
-    next_sample: u64,
-    /// Flows commanded by the last sample.
-    pub mdot: [f64; 3],
-}
-
-impl ClosedLoopSimulation {
-    pub fn new(plant: PlantSimulation, controller: Controller) -> Self {
-        let ts = controller.settings.ts;
-        let next_sample = (plant.time / ts - 1e-9).ceil().max(0.0) as u64;
-        Self {
-            plant,
-            controller,
-            next_sample,
-            mdot: [0.0; 3],
-        }
-    }
-
-    fn sample_time(&self) -> f64 {
-        self.next_sample as f64 * self.controller.settings.ts
-    }
-
-    fn measurements(&self, t: f64, phi_ref: [f64; 2]) -> Measurements {
-        let s = self.plant.sensors.measured(t);
-        Measurements {
-            dx: s.dx,
-            p: s.p,
-            phi_ref,
-        }
-    }
-
-    /// Runs the loop to `t_end`; `on_sample` sees every controller sample (for logging).
-    pub fn advance(
-        &mut self,
-        t_end: f64,
-        phi_ref: [f64; 2],
-        mut on_sample: impl FnMut(f64, &ControllerOutputs),
-    ) -> Result<(), String> {
-        let ts = self.controller.settings.ts;
-        if !(ts >= 1e-6) {
-            return Err(format!("ctrl.Ts = {ts} s is below 1e-6 s"));
-        }
-        // Sample instants k·Ts and the master's times differ by rounding that grows with t.
-        let tol = 1e-9 * ts + 8.0 * f64::EPSILON * t_end.abs();
-        while self.plant.time < t_end - tol {
-            if self.sample_time() <= self.plant.time + tol {
-                let t = self.sample_time();
-                let m = self.measurements(t, phi_ref);
-                let out = self.controller.sample(t, &m);
-                self.mdot = out.mdot;
-                on_sample(t, &out);
-                self.next_sample += 1;
-            }
-            let target = self.sample_time().min(t_end);
-            self.plant.advance(target, self.mdot)?;
-        }
-        self.plant.time = t_end;
-        Ok(())
-    }
-}
 
 struct ClosedLoopVariables {
     plant: PlantVariables,

@@ -1,0 +1,5 @@
+//! The simulations behind the FMUs, independent of FMI: the plant integrated between
+//! communication points or controller samples, and the sampled closed loop.
+
+pub mod closed_loop;
+pub mod plant;

@@ -1,0 +1,233 @@
+//! The simulated plant: parameters, continuous state, integrator and sensors, advanced
+//! between communication points or controller samples (SPEC §3.3–§3.5). No FMI here: the FMUs
+//! in `crate::models` wire this to their variables.
+
+use crate::numerics::dopri5::{Dopri5, Tolerances};
+use crate::physics::kinematics::{sensor_lengths, sensor_lengths_with_jacobian, Rotation};
+use crate::physics::plant::{equilibrium_pressures, Evaluation, Plant, PlantOutputs, StateVector, STATE_DIM};
+use crate::physics::sensors::{SensorChain, SensorParameters};
+use crate::physics::PlantParameters;
+use serde::{Deserialize, Serialize};
+
+/// Settings of the plant FMU that are not physics: initial state and integrator.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlantSetup {
+    pub phi_start: [f64; 2],
+    pub equilibrium_start: bool,
+    pub equilibrium_mean_force: f64,
+    pub p_start: [f64; 3],
+    pub rtol: f64,
+}
+
+impl Default for PlantSetup {
+    fn default() -> Self {
+        Self {
+            phi_start: [0.0; 2],
+            equilibrium_start: true,
+            equilibrium_mean_force: 50.0,
+            p_start: [1e5; 3],
+            rtol: 1e-6,
+        }
+    }
+}
+
+/// Nominal magnitudes of the states; the absolute tolerance of each is `rtol` times this, so
+/// one relative tolerance sets the accuracy of angles, rates and pressures alike.
+const STATE_NOMINAL: StateVector = [0.01, 0.01, 1.0, 1.0, 1e5, 1e5, 1e5];
+
+/// The simulated plant: parameters, continuous state, integrator and sensors.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct PlantSimulation {
+    /// The physics with its parameters.
+    pub model: Plant,
+    pub setup: PlantSetup,
+    pub time: f64,
+    pub state: StateVector,
+    pub solver: Dopri5<STATE_DIM>,
+    pub sensors: SensorChain,
+    /// Potentiometer lengths at phi = 0, the zero of `dX`.
+    sensor_zero: [f64; 2],
+    /// The model evaluated at the current state (the integrator's last, first-same-as-last
+    /// evaluation), reused to restart the next step and for the outputs. Part of the FMU state
+    /// so a restored state continues bit-identically.
+    last_evaluation: Option<LastEvaluation>,
+}
+
+/// An evaluation and where it was made.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct LastEvaluation {
+    x: StateVector,
+    mdot: [f64; 3],
+    evaluation: Evaluation,
+}
+
+impl PlantSimulation {
+    /// A plant at `start_time` in the initial state of SPEC §3.5.
+    pub fn new(
+        params: PlantParameters,
+        sensor_params: SensorParameters,
+        setup: PlantSetup,
+        start_time: f64,
+    ) -> Result<Self, String> {
+        params.validate()?;
+        sensor_params.validate()?;
+        if !(setup.rtol.is_finite() && setup.rtol > 0.0 && setup.rtol < 1.0) {
+            return Err(format!("plant.solver.rtol = {} must lie in (0, 1)", setup.rtol));
+        }
+        if setup
+            .phi_start
+            .iter()
+            .any(|p| !p.is_finite() || p.abs() > params.stop.phi_stop)
+        {
+            return Err(format!(
+                "plant.phi_start = {:?} must lie within the end stops ±{}",
+                setup.phi_start, params.stop.phi_stop
+            ));
+        }
+        let pressures = if setup.equilibrium_start {
+            if !(setup.equilibrium_mean_force.is_finite() && setup.equilibrium_mean_force > 0.0) {
+                return Err(format!(
+                    "plant.init.F_mean = {} must be positive",
+                    setup.equilibrium_mean_force
+                ));
+            }
+            equilibrium_pressures(&params, setup.phi_start, setup.equilibrium_mean_force)?
+        } else {
+            if setup.p_start.iter().any(|p| !p.is_finite() || *p <= 0.0) {
+                return Err(format!(
+                    "plant.p_start = {:?} must be positive absolute pressures",
+                    setup.p_start
+                ));
+            }
+            setup.p_start
+        };
+        let state = [
+            setup.phi_start[0],
+            setup.phi_start[1],
+            0.0,
+            0.0,
+            pressures[0],
+            pressures[1],
+            pressures[2],
+        ];
+        let tolerances = Tolerances {
+            rtol: setup.rtol,
+            atol: STATE_NOMINAL.map(|n| n * setup.rtol),
+        };
+        let (sensor_zero, _) = sensor_lengths_with_jacobian(&params.geometry, &Rotation::new([0.0, 0.0]));
+        let mut plant = Self {
+            sensors: SensorChain::new(sensor_params, start_time),
+            model: Plant::new(params),
+            setup,
+            time: start_time,
+            state,
+            solver: Dopri5::new(tolerances),
+            sensor_zero,
+            last_evaluation: None,
+        };
+        if (plant.sensors.next_sample_time() - start_time).abs() <= plant.sensors.time_tolerance() {
+            plant.sample(&state);
+        } else {
+            plant.sensors.seed_initial_reading(
+                start_time,
+                plant.true_sensor_values(&state),
+                [state[4], state[5], state[6]],
+            );
+        }
+        Ok(plant)
+    }
+
+    pub fn params(&self) -> &PlantParameters {
+        &self.model.params
+    }
+
+    pub fn true_sensor_values(&self, x: &StateVector) -> [f64; 2] {
+        sensor_changes(self.params(), &self.sensor_zero, x)
+    }
+
+    fn sample(&mut self, x: &StateVector) {
+        let dx = self.true_sensor_values(x);
+        self.sensors.take_sample(dx, [x[4], x[5], x[6]]);
+    }
+
+    /// Integrates from the current time to `t_end` with the flows `mdot` held constant,
+    /// sampling the sensors at every `t_k` passed on the way.
+    pub fn advance(&mut self, t_end: f64, mdot: [f64; 3]) -> Result<(), String> {
+        // An interval below rounding of the time itself (sample instants k·Ts against the
+        // master's sums of steps) is already reached.
+        if t_end - self.time <= 1e-12 * self.time.abs().max(1.0) {
+            self.time = self.time.max(t_end);
+            return Ok(());
+        }
+        let Self {
+            model,
+            solver,
+            sensors,
+            state,
+            sensor_zero,
+            last_evaluation,
+            ..
+        } = self;
+        let tol = sensors.time_tolerance();
+        sensors.skip_unobservable(t_end);
+        // The derivative at the start: the last evaluation, updated for the new flows.
+        let start = last_evaluation.as_ref().filter(|c| c.x == *state).map(|c| {
+            if c.mdot == mdot {
+                c.evaluation
+            } else {
+                model.with_flows(&c.evaluation, state, &mdot)
+            }
+        });
+        let mut latest: Option<(StateVector, Evaluation)> = None;
+        solver
+            .integrate_from(
+                self.time,
+                t_end,
+                state,
+                start.map(|e| e.derivative),
+                |_, x| {
+                    let e = model.evaluate(x, &mdot);
+                    latest = Some((*x, e));
+                    e.derivative
+                },
+                |step| {
+                    while sensors.next_sample_time() <= step.t1 + tol {
+                        let t_k = sensors.next_sample_time();
+                        let x = if t_k >= step.t1 - tol {
+                            *step.x1
+                        } else {
+                            step.interpolate(t_k)
+                        };
+                        sensors.take_sample(sensor_changes(&model.params, sensor_zero, &x), [x[4], x[5], x[6]]);
+                    }
+                },
+            )
+            .map_err(|e| format!("plant integration failed: {e}"))?;
+        // The integrator's last evaluation is the first-same-as-last one at the final state.
+        *last_evaluation = latest
+            .filter(|(x, _)| x == state)
+            .map(|(x, evaluation)| LastEvaluation { x, mdot, evaluation });
+        self.time = t_end;
+        Ok(())
+    }
+
+    /// The outputs at the current state for the flows `mdot` (from the last evaluation when it
+    /// was made there with these flows).
+    pub fn outputs(&self, mdot: &[f64; 3]) -> PlantOutputs {
+        match &self.last_evaluation {
+            Some(c) if c.x == self.state && c.mdot == *mdot => c.evaluation.outputs,
+            _ => self.model.outputs(&self.state, mdot),
+        }
+    }
+
+    /// Replaces the physical parameters (tunable ones changed between steps).
+    pub fn set_params(&mut self, params: PlantParameters) {
+        self.model = Plant::new(params);
+        self.last_evaluation = None;
+    }
+}
+
+fn sensor_changes(params: &PlantParameters, zero: &[f64; 2], x: &StateVector) -> [f64; 2] {
+    let lengths = sensor_lengths(&params.geometry, &Rotation::new([x[0], x[1]]));
+    [lengths[0] - zero[0], lengths[1] - zero[1]]
+}
