@@ -1,7 +1,7 @@
 //! Angles from the potentiometer lengths by Newton's method (SPEC §4 step 1; the paper used a
 //! lookup table, Newton with the analytic Jacobian is exact).
 
-use crate::physics::kinematics::{sensor_lengths_with_jacobian, Rotation};
+use crate::physics::kinematics::{sensor_lengths_with_jacobian, sensor_zero_lengths, Rotation};
 use crate::physics::params::Geometry;
 
 /// Why Newton's method gave no angle.
@@ -42,7 +42,7 @@ pub struct InverseKinematics {
 
 impl InverseKinematics {
     pub fn new(geometry: &Geometry, phi_limit: f64) -> Self {
-        let (zero, _) = sensor_lengths_with_jacobian(geometry, &Rotation::new([0.0, 0.0]));
+        let zero = sensor_zero_lengths(geometry);
         Self {
             max_iterations: 8,
             tolerance: 1e-13,

@@ -3,7 +3,9 @@
 //! holds its mass flows until the next sample; the plant is integrated between samples. The
 //! communication step is free: the loop runs every sample inside it.
 
-use super::controller::{declare_controller, declare_reference_input, ConditionLog, ControllerVariables};
+use super::controller::{
+    declare_controller, declare_reference_input, ConditionLog, ControllerVariables, MAX_SAMPLES_PER_STEP,
+};
 use super::plant::{declare_plant, read_plant_parameters, write_plant_outputs, FlowSource, PlantVariables};
 use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
 use super::{CoSimModel, ModelLog};
@@ -94,6 +96,13 @@ impl CoSimModel for ClosedLoopModel {
 
     fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &mut dyn ModelLog) -> Result<(), String> {
         let v = &closed_loop_declaration().1;
+        let ts = self.sim.controller.settings.ts;
+        if h / ts > MAX_SAMPLES_PER_STEP {
+            return Err(format!(
+                "fmi2DoStep: the communication step {h} s holds {:e} samples of ctrl.Ts = {ts} s, more than {MAX_SAMPLES_PER_STEP:e} per call",
+                h / ts
+            ));
+        }
         let phi_ref = values.reals(&v.phi_ref);
         self.sim.plant.time = t;
         let conditions = &mut self.conditions;

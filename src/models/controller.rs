@@ -313,6 +313,10 @@ impl ConditionLog {
     }
 }
 
+/// Most controller samples one `fmi2DoStep` runs (1e7: 1000 s at the default 0.1 ms), so that
+/// no single call can run for hours.
+pub const MAX_SAMPLES_PER_STEP: f64 = 1e7;
+
 /// The controller FMU's inputs.
 pub struct ControllerInputs {
     pub dx_meas: [ValueReference; 2],
@@ -405,6 +409,11 @@ impl CoSimModel for ControllerModel {
         if !(samples >= 1.0 && (samples * ts - h).abs() <= 1e-9 * h) {
             return Err(format!(
                 "fmi2DoStep: the communication step {h} s is not a whole multiple of ctrl.Ts = {ts} s (the controller runs one sample per ctrl.Ts on the held inputs)"
+            ));
+        }
+        if samples > MAX_SAMPLES_PER_STEP {
+            return Err(format!(
+                "fmi2DoStep: the communication step {h} s holds {samples:e} samples of ctrl.Ts = {ts} s, more than {MAX_SAMPLES_PER_STEP:e} per call"
             ));
         }
         let m = measurements(values, &v.inputs);

@@ -189,10 +189,15 @@ pub fn sensor_lengths(g: &Geometry, rot: &Rotation) -> [f64; 2] {
     std::array::from_fn(|j| (o + rot.r * Vector3::from(g.sensor_top[j]) - Vector3::from(g.sensor_base[j])).norm())
 }
 
+/// Potentiometer lengths at `phi = 0`: the zero of the reported length changes `dX`.
+pub fn sensor_zero_lengths(g: &Geometry) -> [f64; 2] {
+    sensor_lengths(g, &Rotation::new([0.0, 0.0]))
+}
+
 /// Sensor length changes `dX_j = X_j(phi) − X_j(0)`, as the potentiometers report them.
 pub fn sensor_length_changes(g: &Geometry, phi: [f64; 2]) -> [f64; 2] {
-    let (x, _) = sensor_lengths_with_jacobian(g, &Rotation::new(phi));
-    let (x0, _) = sensor_lengths_with_jacobian(g, &Rotation::new([0.0, 0.0]));
+    let x = sensor_lengths(g, &Rotation::new(phi));
+    let x0 = sensor_zero_lengths(g);
     [x[0] - x0[0], x[1] - x0[1]]
 }
 

@@ -3,7 +3,7 @@
 //! in `crate::models` wire this to their variables.
 
 use crate::numerics::dopri5::{Dopri5, Tolerances};
-use crate::physics::kinematics::{sensor_lengths, sensor_lengths_with_jacobian, Rotation};
+use crate::physics::kinematics::{sensor_lengths, sensor_zero_lengths, Rotation};
 use crate::physics::plant::{equilibrium_pressures, Evaluation, Plant, PlantOutputs, StateVector, STATE_DIM};
 use crate::physics::sensors::{SensorChain, SensorParameters};
 use crate::physics::PlantParameters;
@@ -114,7 +114,7 @@ impl PlantSimulation {
             rtol: setup.rtol,
             atol: STATE_NOMINAL.map(|n| n * setup.rtol),
         };
-        let (sensor_zero, _) = sensor_lengths_with_jacobian(&params.geometry, &Rotation::new([0.0, 0.0]));
+        let sensor_zero = sensor_zero_lengths(&params.geometry);
         let mut plant = Self {
             sensors: SensorChain::new(sensor_params, start_time),
             model: Plant::new(params),
