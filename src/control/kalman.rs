@@ -81,16 +81,21 @@ impl AxisKalman {
 mod tests {
     use super::*;
 
-    #[test]
-    fn transition_matrix_is_the_exact_discretisation() {
-        // Compare with the matrix exponential of the continuous system.
-        let s = KalmanSettings {
+    /// The defaults of SPEC §4 step 2.
+    fn spec_settings() -> KalmanSettings {
+        KalmanSettings {
             inertia: 5.63e-4,
             ts: 1e-4,
             q: [0.0, 1e-4, 1e-1],
             r: 8.16e-8,
             p0: [1e-6, 1e-2, 1e-2],
-        };
+        }
+    }
+
+    #[test]
+    fn transition_matrix_is_the_exact_discretisation() {
+        // Compare with the matrix exponential of the continuous system.
+        let s = spec_settings();
         let kf = AxisKalman::new(&s, 0.0);
         let mut a = nalgebra::Matrix4::<f64>::zeros();
         a[(0, 1)] = 1.0;
@@ -109,13 +114,7 @@ mod tests {
     fn constant_disturbance_is_estimated_exactly_in_steady_state() {
         // A plate held by a known input against an unknown constant friction-like torque:
         // simulate the exact discrete model and check the estimate converges to the truth.
-        let s = KalmanSettings {
-            inertia: 5.63e-4,
-            ts: 1e-4,
-            q: [0.0, 1e-4, 1e-1],
-            r: 8.16e-8,
-            p0: [1e-6, 1e-2, 1e-2],
-        };
+        let s = spec_settings();
         let mut kf = AxisKalman::new(&s, 0.0);
         let tau_d = 0.0123;
         let mut truth = Vector3::new(0.0, 0.0, tau_d);

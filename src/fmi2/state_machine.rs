@@ -68,15 +68,8 @@ const AFTER_INIT: u16 = mask(&[
     Error,
 ]);
 const SETTABLE: u16 = mask(&[Instantiated, InitializationMode, StepComplete]);
-const STATE_OPS: u16 = mask(&[
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    StepFailed,
-    StepCanceled,
-    Terminated,
-    Error,
-]);
+/// The FMU-state functions and reset: everywhere a getter may be called, and before initialisation.
+const STATE_OPS: u16 = AFTER_INIT | Instantiated as u16;
 
 /// The functions that take an instance, for the allowed-state table.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

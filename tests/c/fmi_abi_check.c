@@ -27,6 +27,7 @@
 #include <string.h>
 
 #include "fmi2Functions.h"
+#include "fmi_load.h"
 
 /* ------------------------------------------------------------------------
  * Check bookkeeping
@@ -166,57 +167,46 @@ typedef struct {
     fmi2GetStringStatusTYPE          *GetStringStatus;
 } Fmu;
 
-/* Resolves "fmi2<name>" into f-><name> with the header's function type and
- * reports it if missing. The member names deliberately omit the "fmi2"
- * prefix so they are never touched by the name macros of fmi2Functions.h. */
-#define FMU_LOAD(f, lib, missing, name)                                        \
-    do {                                                                       \
-        (f)->name = (fmi2##name##TYPE *)dlsym((lib), "fmi2" #name);            \
-        if ((f)->name == NULL) {                                               \
-            fprintf(stderr, "missing symbol: fmi2" #name "\n");                \
-            (missing)++;                                                       \
-        }                                                                      \
-    } while (0)
 
 /* Fills the table; returns the number of symbols that could not be found. */
 static int load_functions(void *lib, Fmu *f)
 {
     int missing = 0;
 
-    FMU_LOAD(f, lib, missing, GetTypesPlatform);
-    FMU_LOAD(f, lib, missing, GetVersion);
-    FMU_LOAD(f, lib, missing, SetDebugLogging);
-    FMU_LOAD(f, lib, missing, Instantiate);
-    FMU_LOAD(f, lib, missing, FreeInstance);
-    FMU_LOAD(f, lib, missing, SetupExperiment);
-    FMU_LOAD(f, lib, missing, EnterInitializationMode);
-    FMU_LOAD(f, lib, missing, ExitInitializationMode);
-    FMU_LOAD(f, lib, missing, Terminate);
-    FMU_LOAD(f, lib, missing, Reset);
-    FMU_LOAD(f, lib, missing, GetReal);
-    FMU_LOAD(f, lib, missing, GetInteger);
-    FMU_LOAD(f, lib, missing, GetBoolean);
-    FMU_LOAD(f, lib, missing, GetString);
-    FMU_LOAD(f, lib, missing, SetReal);
-    FMU_LOAD(f, lib, missing, SetInteger);
-    FMU_LOAD(f, lib, missing, SetBoolean);
-    FMU_LOAD(f, lib, missing, SetString);
-    FMU_LOAD(f, lib, missing, GetFMUstate);
-    FMU_LOAD(f, lib, missing, SetFMUstate);
-    FMU_LOAD(f, lib, missing, FreeFMUstate);
-    FMU_LOAD(f, lib, missing, SerializedFMUstateSize);
-    FMU_LOAD(f, lib, missing, SerializeFMUstate);
-    FMU_LOAD(f, lib, missing, DeSerializeFMUstate);
-    FMU_LOAD(f, lib, missing, GetDirectionalDerivative);
-    FMU_LOAD(f, lib, missing, SetRealInputDerivatives);
-    FMU_LOAD(f, lib, missing, GetRealOutputDerivatives);
-    FMU_LOAD(f, lib, missing, DoStep);
-    FMU_LOAD(f, lib, missing, CancelStep);
-    FMU_LOAD(f, lib, missing, GetStatus);
-    FMU_LOAD(f, lib, missing, GetRealStatus);
-    FMU_LOAD(f, lib, missing, GetIntegerStatus);
-    FMU_LOAD(f, lib, missing, GetBooleanStatus);
-    FMU_LOAD(f, lib, missing, GetStringStatus);
+    FMI_LOAD(f, lib, missing, GetTypesPlatform);
+    FMI_LOAD(f, lib, missing, GetVersion);
+    FMI_LOAD(f, lib, missing, SetDebugLogging);
+    FMI_LOAD(f, lib, missing, Instantiate);
+    FMI_LOAD(f, lib, missing, FreeInstance);
+    FMI_LOAD(f, lib, missing, SetupExperiment);
+    FMI_LOAD(f, lib, missing, EnterInitializationMode);
+    FMI_LOAD(f, lib, missing, ExitInitializationMode);
+    FMI_LOAD(f, lib, missing, Terminate);
+    FMI_LOAD(f, lib, missing, Reset);
+    FMI_LOAD(f, lib, missing, GetReal);
+    FMI_LOAD(f, lib, missing, GetInteger);
+    FMI_LOAD(f, lib, missing, GetBoolean);
+    FMI_LOAD(f, lib, missing, GetString);
+    FMI_LOAD(f, lib, missing, SetReal);
+    FMI_LOAD(f, lib, missing, SetInteger);
+    FMI_LOAD(f, lib, missing, SetBoolean);
+    FMI_LOAD(f, lib, missing, SetString);
+    FMI_LOAD(f, lib, missing, GetFMUstate);
+    FMI_LOAD(f, lib, missing, SetFMUstate);
+    FMI_LOAD(f, lib, missing, FreeFMUstate);
+    FMI_LOAD(f, lib, missing, SerializedFMUstateSize);
+    FMI_LOAD(f, lib, missing, SerializeFMUstate);
+    FMI_LOAD(f, lib, missing, DeSerializeFMUstate);
+    FMI_LOAD(f, lib, missing, GetDirectionalDerivative);
+    FMI_LOAD(f, lib, missing, SetRealInputDerivatives);
+    FMI_LOAD(f, lib, missing, GetRealOutputDerivatives);
+    FMI_LOAD(f, lib, missing, DoStep);
+    FMI_LOAD(f, lib, missing, CancelStep);
+    FMI_LOAD(f, lib, missing, GetStatus);
+    FMI_LOAD(f, lib, missing, GetRealStatus);
+    FMI_LOAD(f, lib, missing, GetIntegerStatus);
+    FMI_LOAD(f, lib, missing, GetBooleanStatus);
+    FMI_LOAD(f, lib, missing, GetStringStatus);
 
     return missing;
 }

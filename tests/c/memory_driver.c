@@ -33,6 +33,7 @@
 #include <string.h>
 
 #include "fmi2Functions.h"
+#include "fmi_load.h"
 
 static int g_failures = 0;
 static long g_messages = 0;
@@ -95,36 +96,28 @@ typedef struct {
     fmi2GetRealStatusTYPE *GetRealStatus;
 } Api;
 
-#define LOAD(api, lib, missing, name)                                          \
-    do {                                                                       \
-        (api)->name = (fmi2##name##TYPE *)dlsym((lib), "fmi2" #name);          \
-        if ((api)->name == NULL) {                                             \
-            fprintf(stderr, "missing symbol: fmi2" #name "\n");                \
-            (missing)++;                                                       \
-        }                                                                      \
-    } while (0)
 
 static int load(void *lib, Api *api)
 {
     int missing = 0;
-    LOAD(api, lib, missing, Instantiate);
-    LOAD(api, lib, missing, FreeInstance);
-    LOAD(api, lib, missing, SetDebugLogging);
-    LOAD(api, lib, missing, SetupExperiment);
-    LOAD(api, lib, missing, EnterInitializationMode);
-    LOAD(api, lib, missing, ExitInitializationMode);
-    LOAD(api, lib, missing, Terminate);
-    LOAD(api, lib, missing, Reset);
-    LOAD(api, lib, missing, GetReal);
-    LOAD(api, lib, missing, SetReal);
-    LOAD(api, lib, missing, GetFMUstate);
-    LOAD(api, lib, missing, SetFMUstate);
-    LOAD(api, lib, missing, FreeFMUstate);
-    LOAD(api, lib, missing, SerializedFMUstateSize);
-    LOAD(api, lib, missing, SerializeFMUstate);
-    LOAD(api, lib, missing, DeSerializeFMUstate);
-    LOAD(api, lib, missing, DoStep);
-    LOAD(api, lib, missing, GetRealStatus);
+    FMI_LOAD(api, lib, missing, Instantiate);
+    FMI_LOAD(api, lib, missing, FreeInstance);
+    FMI_LOAD(api, lib, missing, SetDebugLogging);
+    FMI_LOAD(api, lib, missing, SetupExperiment);
+    FMI_LOAD(api, lib, missing, EnterInitializationMode);
+    FMI_LOAD(api, lib, missing, ExitInitializationMode);
+    FMI_LOAD(api, lib, missing, Terminate);
+    FMI_LOAD(api, lib, missing, Reset);
+    FMI_LOAD(api, lib, missing, GetReal);
+    FMI_LOAD(api, lib, missing, SetReal);
+    FMI_LOAD(api, lib, missing, GetFMUstate);
+    FMI_LOAD(api, lib, missing, SetFMUstate);
+    FMI_LOAD(api, lib, missing, FreeFMUstate);
+    FMI_LOAD(api, lib, missing, SerializedFMUstateSize);
+    FMI_LOAD(api, lib, missing, SerializeFMUstate);
+    FMI_LOAD(api, lib, missing, DeSerializeFMUstate);
+    FMI_LOAD(api, lib, missing, DoStep);
+    FMI_LOAD(api, lib, missing, GetRealStatus);
     return missing;
 }
 

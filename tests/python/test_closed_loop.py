@@ -60,23 +60,19 @@ def test_every_fmu_validates(path):
     assert validate_fmu(str(path)) == []
 
 
-def test_s1_without_noise_and_delay_meets_the_targets():
-    result = run_closed_loop(5.0, NOISE_AND_DELAY_OFF)
-    angle, force, friction = metrics(result)
-    print(f"S1 noise off: angle {angle:.3e} rad, force {force:.3e} N, friction {100 * friction:.2f} %")
-    assert angle <= 1.5e-4
-    assert force <= 0.01
-    assert friction <= 0.03
-    assert_physical(result, slack_free_after=0.0)
+# SPEC §5 targets of S1: (angle RMS rad, force RMS N, friction ratio).
+S1_TARGETS = {"noise off": (NOISE_AND_DELAY_OFF, 1.5e-4, 0.01, 0.03), "noise on": ({}, 2e-4, 0.25, 0.10)}
 
 
-def test_s1_with_noise_and_delay_meets_the_targets():
-    result = run_closed_loop(5.0)
+@pytest.mark.parametrize("case", S1_TARGETS, ids=str)
+def test_s1_meets_the_targets(case):
+    start_values, angle_target, force_target, friction_target = S1_TARGETS[case]
+    result = run_closed_loop(5.0, start_values)
     angle, force, friction = metrics(result)
-    print(f"S1 noise on: angle {angle:.3e} rad, force {force:.3e} N, friction {100 * friction:.2f} %")
-    assert angle <= 2e-4
-    assert force <= 0.25
-    assert friction <= 0.10
+    print(f"S1 {case}: angle {angle:.3e} rad, force {force:.3e} N, friction {100 * friction:.2f} %")
+    assert angle <= angle_target
+    assert force <= force_target
+    assert friction <= friction_target
     assert_physical(result, slack_free_after=0.0)
 
 
