@@ -3,8 +3,19 @@
 //! floor (SPEC §4 step 5).
 
 use crate::physics::kinematics::MuscleKinematics;
-use crate::physics::plant::allocation_matrix;
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
+
+/// The allocation matrix of eqs. 27–30: rows 1–2 map forces to torques (`−∂l_i/∂phi_j`),
+/// row 3 takes the mean force.
+pub fn allocation_matrix(k: &MuscleKinematics) -> Matrix3<f64> {
+    let mut a = Matrix3::zeros();
+    for i in 0..3 {
+        a[(0, i)] = -k.dlength_dphi[i][0];
+        a[(1, i)] = -k.dlength_dphi[i][1];
+        a[(2, i)] = 1.0 / 3.0;
+    }
+    a
+}
 
 /// Result of the allocation.
 #[derive(Clone, Copy, Debug, PartialEq)]

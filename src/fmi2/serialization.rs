@@ -7,29 +7,21 @@
 //! | 2 + n | length and bytes of the model's GUID |
 //! | 8 | payload length |
 //! | 4 | CRC-32 of the payload |
-//! | … | payload: the snapshot, bincode with fixed-width integers |
+//! | … | payload: the snapshot in postcard 1.x (its wire format is documented and stable) |
 //!
 //! Truncated, corrupted or foreign data fails one of the checks and is refused with a message.
 
 use crate::models::model_description::guid;
 use crate::models::variables::ModelDeclaration;
-use bincode::Options;
 use serde::{de::DeserializeOwned, Serialize};
 
 const MAGIC: &[u8; 8] = b"PNEUROB\0";
-/// Version 2: the instance no longer keeps a pending-tunables flag (tunables apply when set).
-pub const FORMAT_VERSION: u32 = 2;
-
-fn options() -> impl Options {
-    bincode::DefaultOptions::new()
-        .with_fixint_encoding()
-        .with_little_endian()
-}
+/// Version 3: the payload is postcard (versions 1 and 2 were bincode 1.x, which is no longer
+/// maintained); states of older versions are refused with a message naming both versions.
+pub const FORMAT_VERSION: u32 = 3;
 
 pub fn serialize<T: Serialize>(decl: &ModelDeclaration, value: &T) -> Result<Vec<u8>, String> {
-    let payload = options()
-        .serialize(value)
-        .map_err(|e| format!("cannot serialise the FMU state: {e}"))?;
+    let payload = postcard::to_allocvec(value).map_err(|e| format!("cannot serialise the FMU state: {e}"))?;
     let g = guid(decl);
     let mut out = Vec::with_capacity(payload.len() + 64);
     out.extend_from_slice(MAGIC);
@@ -91,8 +83,63 @@ pub fn deserialize<T: DeserializeOwned>(decl: &ModelDeclaration, bytes: &[u8]) -
     if crc32fast::hash(payload) != crc {
         return Err("serialised FMU state is corrupted (checksum mismatch)".into());
     }
-    options()
-        .with_limit(len)
-        .deserialize(payload)
-        .map_err(|e| format!("serialised FMU state cannot be decoded: {e}"))
+    let (value, rest) =
+        postcard::take_from_bytes(payload).map_err(|e| format!("serialised FMU state cannot be decoded: {e}"))?;
+    if !rest.is_empty() {
+        return Err(format!("serialised FMU state has {} bytes after its end", rest.len()));
+    }
+    Ok(value)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::all_declarations;
+
+    #[derive(Debug, PartialEq, Serialize, serde::Deserialize)]
+    struct Payload {
+        time: f64,
+        flags: Vec<bool>,
+    }
+
+    fn sample() -> Payload {
+        Payload {
+            time: 0.125,
+            flags: vec![true, false],
+        }
+    }
+
+    #[test]
+    fn round_trips_and_refuses_states_of_the_bincode_formats() {
+        let decl = all_declarations()[0];
+        let bytes = serialize(decl, &sample()).unwrap();
+        assert_eq!(deserialize::<Payload>(decl, &bytes).unwrap(), sample());
+        // A state written by an FMU of format version 2 (bincode payload): same header, older
+        // version number. It must be refused by its version, before its payload is looked at.
+        for old in [1u32, 2] {
+            let mut legacy = bytes.clone();
+            legacy[8..12].copy_from_slice(&old.to_le_bytes());
+            let e = deserialize::<Payload>(decl, &legacy).unwrap_err();
+            assert_eq!(
+                e,
+                format!("serialised FMU state has format version {old}, this FMU reads 3")
+            );
+        }
+    }
+
+    #[test]
+    fn trailing_bytes_inside_a_checksummed_payload_are_refused() {
+        let decl = all_declarations()[0];
+        let mut bytes = serialize(decl, &sample()).unwrap();
+        // Append a byte to the payload and fix up its length and checksum: only the decoder
+        // can notice.
+        bytes.push(0);
+        let header = 8 + 4 + 2 + guid(decl).len();
+        let payload_len = (bytes.len() - header - 12) as u64;
+        bytes[header..header + 8].copy_from_slice(&payload_len.to_le_bytes());
+        let crc = crc32fast::hash(&bytes[header + 12..]);
+        bytes[header + 8..header + 12].copy_from_slice(&crc.to_le_bytes());
+        let e = deserialize::<Payload>(decl, &bytes).unwrap_err();
+        assert_eq!(e, "serialised FMU state has 1 bytes after its end");
+    }
 }

@@ -8,6 +8,7 @@ use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueRef
 use super::{CoSimModel, ModelLog};
 use crate::control::controller::{Controller, ControllerOutputs, ControllerSettings, Measurements};
 use crate::control::trajectory::{TrajectoryMode, TrajectorySettings};
+use crate::numerics::sample_grid::SampleGrid;
 use crate::physics::PlantParameters;
 use serde::{Deserialize, Serialize};
 use std::sync::OnceLock;
@@ -357,7 +358,9 @@ fn controller_declaration() -> &'static (ModelDeclaration, ControllerFmuVariable
             model_name: "PneumaticRobotController",
             description: "Flatness-based cascade controller with Kalman friction observer for the pneumatic robot hand axis: inputs the measured sensor lengths and pressures, outputs the muscle mass flows",
             stop_time: 5.0,
-            step_size: 1e-3,
+            // A master that takes the default step then runs one sample per step, as designed
+            // (SPEC §7): the step is the default of ctrl.Ts itself, not a copy of its value.
+            step_size: ControllerSettings::default().ts,
             tolerance: 1e-6,
         };
         (b.finish(info), ControllerFmuVariables { time, inputs: ControllerInputs { dx_meas, p_meas, phi_ref }, ctrl })
@@ -405,19 +408,18 @@ impl CoSimModel for ControllerModel {
     fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &mut dyn ModelLog) -> Result<(), String> {
         let v = &controller_declaration().1;
         let ts = self.controller.settings.ts;
-        let samples = (h / ts).round();
-        if !(samples >= 1.0 && (samples * ts - h).abs() <= 1e-9 * h) {
+        let Some(samples) = SampleGrid::new(ts).whole_periods(h) else {
             return Err(format!(
                 "fmi2DoStep: the communication step {h} s is not a whole multiple of ctrl.Ts = {ts} s (the controller runs one sample per ctrl.Ts on the held inputs)"
             ));
-        }
-        if samples > MAX_SAMPLES_PER_STEP {
+        };
+        if samples as f64 > MAX_SAMPLES_PER_STEP {
             return Err(format!(
                 "fmi2DoStep: the communication step {h} s holds {samples:e} samples of ctrl.Ts = {ts} s, more than {MAX_SAMPLES_PER_STEP:e} per call"
             ));
         }
         let m = measurements(values, &v.inputs);
-        for k in 0..samples as u64 {
+        for k in 0..samples {
             let t_k = t + k as f64 * ts;
             let out = self.controller.sample(t_k, &m);
             self.conditions.report(t_k, &out, log);

@@ -1,3 +1,4 @@
 //! Numerical integration, independent of the model and of FMI.
 
 pub mod dopri5;
+pub mod sample_grid;

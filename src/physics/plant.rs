@@ -1,11 +1,10 @@
 //! The plant's state equations: kinematics, muscles, pneumatics and dynamics put together
-//! (SPEC §3.1–§3.4), and the equilibrium start (SPEC §3.5).
+//! (SPEC §3.1–§3.4).
 
 use super::dynamics::{accelerations, end_stop_torque, friction_torque, gravity_torque};
-use super::kinematics::{muscles, Attachments, MuscleKinematics, Rotation};
+use super::kinematics::{Attachments, MuscleKinematics, Rotation};
 use super::params::PlantParameters;
 use super::pneumatics::{effective_flow, pressure_gain};
-use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Number of continuous states: `phi[2], omega[2], p[3]`.
@@ -171,70 +170,9 @@ pub fn derivatives(params: &PlantParameters, x: &StateVector, mdot: &[f64; 3]) -
     Plant::new(params.clone()).derivatives(x, mdot)
 }
 
-/// The allocation matrix of eqs. 27–30: rows 1–2 map forces to torques (`−∂l_i/∂phi_j`),
-/// row 3 takes the mean force.
-pub fn allocation_matrix(k: &MuscleKinematics) -> Matrix3<f64> {
-    let mut a = Matrix3::zeros();
-    for i in 0..3 {
-        a[(0, i)] = -k.dlength_dphi[i][0];
-        a[(1, i)] = -k.dlength_dphi[i][1];
-        a[(2, i)] = 1.0 / 3.0;
-    }
-    a
-}
-
-/// Absolute pressures that hold the plate at rest at `phi` with mean muscle force `mean_force`
-/// (SPEC §3.5): the muscle torques cancel gravity, friction is zero at rest.
-pub fn equilibrium_pressures(params: &PlantParameters, phi: [f64; 2], mean_force: f64) -> Result<[f64; 3], String> {
-    let rot = Rotation::new(phi);
-    let k = muscles(&params.geometry, &rot);
-    let gravity = gravity_torque(&params.body, &rot);
-    let rhs = Vector3::new(-gravity[0], -gravity[1], mean_force);
-    let forces = allocation_matrix(&k)
-        .lu()
-        .solve(&rhs)
-        .ok_or_else(|| format!("the allocation matrix is singular at phi = {phi:?}"))?;
-    let mut p = [0.0; 3];
-    for i in 0..3 {
-        if forces[i] <= 0.0 {
-            return Err(format!(
-                "muscle {} would need a pushing force ({:.3} N) to hold phi = {phi:?} at a mean force of {mean_force} N",
-                i + 1,
-                forces[i]
-            ));
-        }
-        p[i] = params.force.pressure_for_force(k.contraction[i], forces[i]);
-        if !p[i].is_finite() || p[i] <= 0.0 {
-            return Err(format!(
-                "muscle {} has no finite pressure for {:.3} N",
-                i + 1,
-                forces[i]
-            ));
-        }
-    }
-    Ok(p)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn equilibrium_state_has_zero_derivative() {
-        let params = PlantParameters::default();
-        for &phi in &[[0.0, 0.0], [0.2, -0.1], [-0.15, 0.25]] {
-            let p = equilibrium_pressures(&params, phi, 50.0).unwrap();
-            let x = [phi[0], phi[1], 0.0, 0.0, p[0], p[1], p[2]];
-            let dx = derivatives(&params, &x, &[0.0; 3]);
-            for (k, d) in dx.iter().enumerate() {
-                let scale = if k < 4 { 1e-9 } else { 1e-6 };
-                assert!(d.abs() < scale, "state {k}: {d} at {phi:?}");
-            }
-            let out = outputs(&params, &x, &[0.0; 3]);
-            let mean = out.force.iter().sum::<f64>() / 3.0;
-            assert!((mean - 50.0).abs() < 1e-9);
-        }
-    }
 
     #[test]
     fn locked_joint_without_flow_keeps_pressure() {

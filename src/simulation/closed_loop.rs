@@ -4,6 +4,7 @@
 
 use super::plant::PlantSimulation;
 use crate::control::controller::{Controller, ControllerOutputs, Measurements};
+use crate::numerics::sample_grid::SampleGrid;
 use serde::{Deserialize, Serialize};
 
 /// Plant and controller coupled by sampling, with no FMI in sight (also used by native drivers
@@ -20,8 +21,7 @@ pub struct ClosedLoopSimulation {
 
 impl ClosedLoopSimulation {
     pub fn new(plant: PlantSimulation, controller: Controller) -> Self {
-        let ts = controller.settings.ts;
-        let next_sample = (plant.time / ts - 1e-9).ceil().max(0.0) as u64;
+        let next_sample = SampleGrid::new(controller.settings.ts).first_at_or_after(plant.time);
         Self {
             plant,
             controller,
@@ -30,8 +30,13 @@ impl ClosedLoopSimulation {
         }
     }
 
+    /// The controller's sampling instants (ctrl.Ts is tunable only before initialisation).
+    fn grid(&self) -> SampleGrid {
+        SampleGrid::new(self.controller.settings.ts)
+    }
+
     fn sample_time(&self) -> f64 {
-        self.next_sample as f64 * self.controller.settings.ts
+        self.grid().time(self.next_sample)
     }
 
     /// What the controller sees at `t`: the plant's measured signals and the reference input.
@@ -56,9 +61,9 @@ impl ClosedLoopSimulation {
             return Err(format!("ctrl.Ts = {ts} s is below 1e-6 s"));
         }
         // Sample instants k·Ts and the master's times differ by rounding that grows with t.
-        let tol = 1e-9 * ts + 8.0 * f64::EPSILON * t_end.abs();
-        while self.plant.time < t_end - tol {
-            if self.sample_time() <= self.plant.time + tol {
+        let grid = self.grid();
+        while grid.before(self.plant.time, t_end) {
+            if !grid.before(self.plant.time, self.sample_time()) {
                 let t = self.sample_time();
                 let m = self.measurements(t, phi_ref);
                 let out = self.controller.sample(t, &m);

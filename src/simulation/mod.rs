@@ -2,4 +2,6 @@
 //! communication points or controller samples, and the sampled closed loop.
 
 pub mod closed_loop;
+pub mod equilibrium;
 pub mod plant;
+pub mod sensors;

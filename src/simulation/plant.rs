@@ -2,10 +2,12 @@
 //! between communication points or controller samples (SPEC §3.3–§3.5). No FMI here: the FMUs
 //! in `crate::models` wire this to their variables.
 
+use super::equilibrium::equilibrium_pressures;
+use super::sensors::SensorChain;
 use crate::numerics::dopri5::{Dopri5, Tolerances};
 use crate::physics::kinematics::{sensor_lengths, sensor_zero_lengths, Rotation};
-use crate::physics::plant::{equilibrium_pressures, Evaluation, Plant, PlantOutputs, StateVector, STATE_DIM};
-use crate::physics::sensors::{SensorChain, SensorParameters};
+use crate::physics::plant::{Evaluation, Plant, PlantOutputs, StateVector, STATE_DIM};
+use crate::physics::sensors::SensorParameters;
 use crate::physics::PlantParameters;
 use serde::{Deserialize, Serialize};
 
@@ -125,7 +127,11 @@ impl PlantSimulation {
             sensor_zero,
             last_evaluation: None,
         };
-        if (plant.sensors.next_sample_time() - start_time).abs() <= plant.sensors.time_tolerance() {
+        if plant
+            .sensors
+            .grid()
+            .same_instant(plant.sensors.next_sample_time(), start_time)
+        {
             plant.sample(&state);
         } else {
             plant.sensors.seed_initial_reading(
@@ -155,7 +161,7 @@ impl PlantSimulation {
     pub fn advance(&mut self, t_end: f64, mdot: [f64; 3]) -> Result<(), String> {
         // An interval below rounding of the time itself (sample instants k·Ts against the
         // master's sums of steps) is already reached.
-        if t_end - self.time <= 1e-12 * self.time.abs().max(1.0) {
+        if !self.sensors.grid().before(self.time, t_end) {
             self.time = self.time.max(t_end);
             return Ok(());
         }
@@ -168,7 +174,6 @@ impl PlantSimulation {
             last_evaluation,
             ..
         } = self;
-        let tol = sensors.time_tolerance();
         sensors.skip_unobservable(t_end);
         // The derivative at the start: the last evaluation, updated for the new flows.
         let start = last_evaluation.as_ref().filter(|c| c.x == *state).map(|c| {
@@ -191,9 +196,10 @@ impl PlantSimulation {
                     e.derivative
                 },
                 |step| {
-                    while sensors.next_sample_time() <= step.t1 + tol {
+                    // Every sample instant up to the step's end (the same instant included).
+                    while !sensors.grid().before(step.t1, sensors.next_sample_time()) {
                         let t_k = sensors.next_sample_time();
-                        let x = if t_k >= step.t1 - tol {
+                        let x = if sensors.grid().same_instant(t_k, step.t1) {
                             *step.x1
                         } else {
                             step.interpolate(t_k)
