@@ -1,34 +1,44 @@
 //! The 34 functions a co-simulation importer loads. Each one converts its C arguments (checking
 //! every pointer), checks the state machine, calls into the instance, and turns an error into a
-//! logged message and `fmi2Error`. Panics are caught here and answered with `fmi2Fatal`, so none
-//! crosses the C boundary.
-#![allow(non_snake_case, clippy::missing_safety_doc, clippy::not_unsafe_ptr_arg_deref)]
+//! logged message ("<function>: <why>") and `fmi2Error`. Panics are caught here and answered
+//! with `fmi2Fatal`, so none crosses the C boundary.
+//!
+//! # Safety
+//! Every function is `unsafe`: it dereferences the importer's pointers, which must be what the
+//! FMI 2.0 standard says they are (an `fmi2Component` returned by `fmi2Instantiate` and not yet
+//! freed, used by one thread at a time; arrays of the announced length; NUL-terminated
+//! strings). NULL pointers are checked and refused with a message.
+//!
+//! The importer's arrays are never borrowed as `&mut [T]`: C lets an output array overlap an
+//! input array (the value references, say), which Rust references must not. Input arrays are
+//! read as shared slices (shared references may alias each other, and every bit pattern is a
+//! valid `u32`, `i32` or `f64`); results are copied out element by element with raw writes.
+#![allow(non_snake_case, clippy::missing_safety_doc)]
 
-use super::instance::{Common, Slave};
+use super::instance::Component;
 use super::logging::{Category, Logger};
 use super::registry;
-use super::resources::resource_directory;
 use super::state_machine::{FmiState, Function};
 use super::types::*;
-use std::ffi::{c_char, CStr};
+use libc::c_char;
+use std::ffi::CStr;
+use std::io::Write;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-/// What `fmi2Component` points to.
-pub struct Instance {
-    pub common: Common,
-    pub slave: Box<dyn Slave>,
-}
+/// What an `fmi2Component` points to: the instance behind its object-safe interface. (A
+/// `Box<dyn Component>` is a fat pointer; boxing it again gives the thin pointer C needs.)
+pub type ComponentBox = Box<dyn Component>;
 
 static TYPES_PLATFORM: &CStr = c"default";
 static VERSION: &CStr = c"2.0";
 
 #[no_mangle]
-pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+pub unsafe extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
     TYPES_PLATFORM.as_ptr()
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetVersion() -> *const c_char {
+pub unsafe extern "C" fn fmi2GetVersion() -> *const c_char {
     VERSION.as_ptr()
 }
 
@@ -55,15 +65,15 @@ unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], Str
     }
 }
 
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], String> {
-    if n == 0 {
-        Ok(&mut [])
-    } else if p.is_null() {
+/// Checks an importer's output array of `n` elements (NULL is allowed only for zero length);
+/// it is written element by element, never borrowed (see the module documentation).
+fn check_output<T>(p: *mut T, n: usize, what: &str) -> Result<(), String> {
+    if n > 0 && p.is_null() {
         Err(format!("{what} is NULL but {n} elements were announced"))
     } else if n > (isize::MAX as usize) / std::mem::size_of::<T>().max(1) {
         Err(format!("{what}: {n} elements is not a possible array length"))
     } else {
-        Ok(std::slice::from_raw_parts_mut(p, n))
+        Ok(())
     }
 }
 
@@ -80,52 +90,58 @@ pub(crate) fn injected_panic(name: &str) -> ! {
     panic!("{name}: panic injected by pneumatic_robot::fmi2::testing")
 }
 
-/// The common frame of every function that takes an instance.
-fn call(
+/// The instance behind a non-NULL component.
+///
+/// # Safety
+/// `c` is what `fmi2Instantiate` returned and has not been freed; the importer does not use it
+/// from another thread during the call (FMI 2.0 §2.1.5).
+unsafe fn component<'a>(c: fmi2Component) -> &'a mut dyn Component {
+    &mut **(c as *mut ComponentBox)
+}
+
+/// The common frame of every function that takes an instance: the call trace, the state
+/// machine, and the rendering of errors and panics.
+unsafe fn call(
     c: fmi2Component,
     function: Function,
     name: &str,
-    body: impl FnOnce(&mut Instance) -> Result<fmi2Status, String>,
+    body: impl FnOnce(&mut dyn Component) -> Result<fmi2Status, String>,
 ) -> fmi2Status {
     if c.is_null() {
         return fmi2Status::fmi2Error;
     }
-    // SAFETY: a non-NULL component is what fmi2Instantiate returned (the standard forbids
-    // passing anything else) and is not used concurrently by the importer.
-    let instance = unsafe { &mut *(c as *mut Instance) };
+    let instance = component(c);
     let result = catch_unwind(AssertUnwindSafe(|| {
-        if instance.common.logger.is_enabled(Category::Calls) {
-            instance.common.logger.log(fmi2Status::fmi2OK, Category::Calls, name);
+        if instance.logger().is_enabled(Category::Calls) {
+            instance.logger().log(fmi2Status::fmi2OK, Category::Calls, name);
         }
-        if std::mem::take(&mut instance.common.panic_on_next_call) {
+        if instance.take_injected_panic() {
             injected_panic(name);
         }
-        instance.common.check_state(function, name)?;
-        body(instance)
+        instance.check_state(function)?;
+        body(&mut *instance)
     }));
     match result {
         Ok(Ok(status)) => status,
         Ok(Err(message)) => {
-            if instance.common.state != FmiState::Fatal {
-                instance.common.state = FmiState::Error;
+            if instance.fmi_state() != FmiState::Fatal {
+                instance.set_fmi_state(FmiState::Error);
             }
-            if message.starts_with("fmi2") {
-                instance.common.logger.error(&message);
-            } else {
-                instance.common.logger.error(&format!("{name}: {message}"));
-            }
+            // The logger calls back into the importer; a panic there must not unwind into C.
+            let _ = catch_unwind(AssertUnwindSafe(|| {
+                instance.logger().error(&format!("{name}: {message}"))
+            }));
             fmi2Status::fmi2Error
         }
         Err(payload) => {
-            instance.common.state = FmiState::Fatal;
+            instance.set_fmi_state(FmiState::Fatal);
             let message = format!(
                 "{name}: internal error (panic: {}); the instance is unusable",
                 panic_message(&*payload)
             );
-            instance
-                .common
-                .logger
-                .log(fmi2Status::fmi2Fatal, Category::Error, &message);
+            let _ = catch_unwind(AssertUnwindSafe(|| {
+                instance.logger().log(fmi2Status::fmi2Fatal, Category::Error, &message)
+            }));
             fmi2Status::fmi2Fatal
         }
     }
@@ -134,7 +150,7 @@ fn call(
 const OK: Result<fmi2Status, String> = Ok(fmi2Status::fmi2OK);
 
 #[no_mangle]
-pub extern "C" fn fmi2Instantiate(
+pub unsafe extern "C" fn fmi2Instantiate(
     instanceName: fmi2String,
     fmuType: fmi2TypeRaw,
     fmuGUID: fmi2String,
@@ -156,71 +172,59 @@ pub extern "C" fn fmi2Instantiate(
 
 /// The body of `fmi2Instantiate`. `fault` runs inside the panic frame just before the instance
 /// is handed out; it does nothing except for [`super::testing::instantiate_with_panic`].
-pub(crate) fn instantiate(
+///
+/// The resource location is not looked at: the FMUs need no resources, and importers pass
+/// every form (NULL, empty, plain paths, URIs of any scheme), so none is a reason to refuse.
+pub(crate) unsafe fn instantiate(
     instanceName: fmi2String,
     fmuType: fmi2TypeRaw,
     fmuGUID: fmi2String,
-    fmuResourceLocation: fmi2String,
+    _fmuResourceLocation: fmi2String,
     functions: *const fmi2CallbackFunctions,
     loggingOn: fmi2Boolean,
     fault: impl FnOnce(),
 ) -> fmi2Component {
-    if functions.is_null() {
-        eprintln!("fmi2Instantiate: the callback functions are NULL; no instance created");
-        return std::ptr::null_mut();
-    }
-    // SAFETY: non-NULL and provided by the importer for the duration of the call; the struct
-    // is copied.
-    let callbacks = unsafe { *functions };
-    // The name for messages; NULL or invalid is refused below.
-    let display_name = unsafe { c_str(instanceName, "instanceName") }
-        .map(str::to_string)
-        .unwrap_or_else(|_| "(unnamed)".into());
     catch_unwind(AssertUnwindSafe(|| {
+        if functions.is_null() {
+            // No logger to tell: stderr is the only channel left (a closed stderr is ignored).
+            let _ = writeln!(
+                std::io::stderr(),
+                "fmi2Instantiate: the callback functions are NULL; no instance created"
+            );
+            return std::ptr::null_mut();
+        }
+        // SAFETY: non-NULL and provided by the importer for the duration of the call; the
+        // struct is copied.
+        let callbacks = *functions;
+        let name = c_str(instanceName, "instanceName");
         // A NULL logger is accepted (as by the FMI reference FMUs): the instance reports nothing.
         let logger = Logger::new(
             callbacks.logger,
             callbacks.componentEnvironment,
-            &display_name,
+            name.as_deref().unwrap_or("(unnamed)"),
             loggingOn != fmi2False,
         );
-        let fail = |message: String| {
+        let refuse = |logger: &Logger, message: String| {
             logger.error(&format!("fmi2Instantiate: {message}; no instance created"));
             std::ptr::null_mut()
         };
-        match unsafe { c_str(instanceName, "instanceName") } {
+        match name {
             // The standard requires at least one character that is not white space.
             Ok(n) if !n.trim().is_empty() => {}
-            Ok(_) => return fail("instanceName is empty".into()),
-            Err(e) => return fail(e),
+            Ok(_) => return refuse(&logger, "instanceName is empty".into()),
+            Err(e) => return refuse(&logger, e),
         }
         if fmuType != fmi2CoSimulation {
-            return fail(format!(
-                "fmuType {fmuType} requested, but this FMU supports Co-Simulation (1) only"
-            ));
+            return refuse(
+                &logger,
+                format!("fmuType {fmuType} requested, but this FMU supports Co-Simulation (1) only"),
+            );
         }
-        let guid = match unsafe { c_str(fmuGUID, "fmuGUID") } {
-            Ok(g) => g,
-            Err(e) => return fail(e),
+        let create = match c_str(fmuGUID, "fmuGUID").and_then(registry::constructor) {
+            Ok(create) => create,
+            Err(e) => return refuse(&logger, e),
         };
-        let slave = match registry::instantiate(guid) {
-            Ok(s) => s,
-            Err(e) => return fail(e),
-        };
-        let resource_dir =
-            match unsafe { c_str(fmuResourceLocation, "fmuResourceLocation") }.and_then(resource_directory) {
-                Ok(dir) => Some(dir),
-                Err(e) => return fail(format!("{e} (expected a file: URI of the FMU's resources directory)")),
-            };
-        let instance = Box::new(Instance {
-            common: Common {
-                logger,
-                state: FmiState::Instantiated,
-                resource_dir,
-                panic_on_next_call: false,
-            },
-            slave,
-        });
+        let instance: Box<ComponentBox> = Box::new(create(logger));
         fault();
         Box::into_raw(instance) as fmi2Component
     }))
@@ -229,35 +233,39 @@ pub(crate) fn instantiate(
             "fmi2Instantiate: internal error (panic: {}); no instance created",
             panic_message(&*payload)
         );
-        // Reported through the importer's logger if there is one (the logger itself must not
-        // take the process down either).
-        let logged = catch_unwind(AssertUnwindSafe(|| {
-            let logger = Logger::new(
-                callbacks.logger,
-                callbacks.componentEnvironment,
-                &display_name,
-                loggingOn != fmi2False,
-            );
-            logger.log(fmi2Status::fmi2Fatal, Category::Error, &message);
-            logger.is_enabled(Category::Error) && callbacks.logger.is_some()
-        }))
-        .unwrap_or(false);
-        if !logged {
-            eprintln!("{message}");
-        }
+        // Reported through the importer's logger if there is one; neither that nor stderr may
+        // take the process down.
+        let _ = catch_unwind(AssertUnwindSafe(|| {
+            let logged = match functions.as_ref() {
+                Some(callbacks) if callbacks.logger.is_some() => {
+                    let logger = Logger::new(
+                        callbacks.logger,
+                        callbacks.componentEnvironment,
+                        c_str(instanceName, "instanceName").unwrap_or("(unnamed)"),
+                        loggingOn != fmi2False,
+                    );
+                    logger.log(fmi2Status::fmi2Fatal, Category::Error, &message);
+                    true
+                }
+                _ => false,
+            };
+            if !logged {
+                let _ = writeln!(std::io::stderr(), "{message}");
+            }
+        }));
         std::ptr::null_mut()
     })
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2FreeInstance(c: fmi2Component) {
+pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
     if c.is_null() {
         return;
     }
     let _ = catch_unwind(|| {
         // SAFETY: c came from fmi2Instantiate and is freed once, as the standard requires.
-        let instance = unsafe { Box::from_raw(c as *mut Instance) };
-        if instance.common.panic_on_next_call {
+        let mut instance = Box::from_raw(c as *mut ComponentBox);
+        if instance.take_injected_panic() {
             injected_panic("fmi2FreeInstance"); // unwinding drops (frees) the instance
         }
         drop(instance);
@@ -265,25 +273,25 @@ pub extern "C" fn fmi2FreeInstance(c: fmi2Component) {
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2SetDebugLogging(
+pub unsafe extern "C" fn fmi2SetDebugLogging(
     c: fmi2Component,
     loggingOn: fmi2Boolean,
-    nCategories: usize,
+    nCategories: size_t,
     categories: *const fmi2String,
 ) -> fmi2Status {
     call(c, Function::SetDebugLogging, "fmi2SetDebugLogging", |inst| {
-        let raw = unsafe { slice(categories, nCategories, "categories") }?;
+        let raw = slice(categories, nCategories, "categories")?;
         let names = raw
             .iter()
-            .map(|&p| unsafe { c_str(p, "category name") }.map(str::to_string))
+            .map(|&p| c_str(p, "category name").map(str::to_string))
             .collect::<Result<Vec<_>, _>>()?;
-        inst.common.logger.set_debug_logging(loggingOn != fmi2False, &names)?;
+        inst.logger_mut().set_debug_logging(loggingOn != fmi2False, &names)?;
         OK
     })
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2SetupExperiment(
+pub unsafe extern "C" fn fmi2SetupExperiment(
     c: fmi2Component,
     _toleranceDefined: fmi2Boolean,
     _tolerance: fmi2Real,
@@ -295,75 +303,82 @@ pub extern "C" fn fmi2SetupExperiment(
         // The integrator tolerance is the parameter plant.solver.rtol; the master's tolerance,
         // meant for its own error control, is not applied to the FMU's internal solver.
         let stop = (stopTimeDefined != fmi2False).then_some(stopTime);
-        inst.slave.setup_experiment(startTime, stop)?;
+        inst.setup_experiment(startTime, stop)?;
         OK
     })
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
+pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
     call(
         c,
         Function::EnterInitializationMode,
         "fmi2EnterInitializationMode",
         |inst| {
-            inst.slave.enter_initialization_mode(&mut inst.common)?;
-            inst.common.state = FmiState::InitializationMode;
+            inst.enter_initialization_mode()?;
             OK
         },
     )
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
+pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
     call(
         c,
         Function::ExitInitializationMode,
         "fmi2ExitInitializationMode",
         |inst| {
-            inst.slave.exit_initialization_mode(&mut inst.common)?;
-            inst.common.state = FmiState::StepComplete;
+            inst.exit_initialization_mode()?;
             OK
         },
     )
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
+pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
     call(c, Function::Terminate, "fmi2Terminate", |inst| {
-        inst.common.state = FmiState::Terminated;
+        inst.set_fmi_state(FmiState::Terminated);
         OK
     })
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
+pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
     call(c, Function::Reset, "fmi2Reset", |inst| {
-        inst.slave.reset();
-        inst.common.state = FmiState::Instantiated;
+        inst.reset();
         OK
     })
 }
 
+/// Values per chunk of a get: the value references are copied in and the results copied out
+/// through fixed buffers, so a get allocates nothing for any `nvr` and never borrows the
+/// importer's output array.
+const CHUNK: usize = 64;
+
 macro_rules! getter {
     ($fn_name:ident, $c_type:ty, $method:ident, $rust:ty, $convert:expr) => {
         #[no_mangle]
-        pub extern "C" fn $fn_name(
+        pub unsafe extern "C" fn $fn_name(
             c: fmi2Component,
             vr: *const fmi2ValueReference,
-            nvr: usize,
+            nvr: size_t,
             value: *mut $c_type,
         ) -> fmi2Status {
             call(c, Function::GetValues, stringify!($fn_name), |inst| {
-                let vrs = unsafe { slice(vr, nvr, "vr") }?;
-                let out = unsafe { slice_mut(value, nvr, "value") }?;
-                let mut buffer: [$rust; 64] = [Default::default(); 64];
-                // Chunks keep this allocation-free for any nvr.
-                for (vrs, out) in vrs.chunks(64).zip(out.chunks_mut(64)) {
-                    inst.slave
-                        .$method(&mut inst.common, vrs, &mut buffer[..vrs.len()])?;
-                    for (o, b) in out.iter_mut().zip(&buffer) {
-                        *o = $convert(*b);
+                check_output(vr as *mut fmi2ValueReference, nvr, "vr")?;
+                check_output(value, nvr, "value")?;
+                let mut refs = [0 as fmi2ValueReference; CHUNK];
+                let mut results: [$rust; CHUNK] = [Default::default(); CHUNK];
+                for start in (0..nvr).step_by(CHUNK) {
+                    let n = CHUNK.min(nvr - start);
+                    for (k, r) in refs[..n].iter_mut().enumerate() {
+                        // SAFETY: start + k < nvr elements, checked non-NULL above.
+                        *r = vr.add(start + k).read();
+                    }
+                    inst.$method(&refs[..n], &mut results[..n])?;
+                    for (k, x) in results[..n].iter().enumerate() {
+                        // SAFETY: as above; a raw write, since `value` may overlap `vr`.
+                        value.add(start + k).write($convert(*x));
                     }
                 }
                 OK
@@ -381,20 +396,20 @@ getter!(fmi2GetBoolean, fmi2Boolean, get_boolean, bool, |x: bool| if x {
 });
 
 // The values go to the instance as the importer passed them (fmi2Boolean stays an int), so a
-// set allocates nothing.
+// set allocates nothing. Both arrays are only read (shared slices may overlap).
 macro_rules! setter {
     ($fn_name:ident, $c_type:ty, $method:ident) => {
         #[no_mangle]
-        pub extern "C" fn $fn_name(
+        pub unsafe extern "C" fn $fn_name(
             c: fmi2Component,
             vr: *const fmi2ValueReference,
-            nvr: usize,
+            nvr: size_t,
             value: *const $c_type,
         ) -> fmi2Status {
             call(c, Function::SetValues, stringify!($fn_name), |inst| {
-                let vrs = unsafe { slice(vr, nvr, "vr") }?;
-                let values = unsafe { slice(value, nvr, "value") }?;
-                inst.slave.$method(&mut inst.common, vrs, values)?;
+                let vrs = slice(vr, nvr, "vr")?;
+                let values = slice(value, nvr, "value")?;
+                inst.$method(vrs, values)?;
                 OK
             })
         }
@@ -406,18 +421,18 @@ setter!(fmi2SetInteger, fmi2Integer, set_integer);
 setter!(fmi2SetBoolean, fmi2Boolean, set_boolean);
 
 #[no_mangle]
-pub extern "C" fn fmi2GetString(
+pub unsafe extern "C" fn fmi2GetString(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
-    nvr: usize,
+    nvr: size_t,
     value: *mut fmi2String,
 ) -> fmi2Status {
     call(c, Function::GetValues, "fmi2GetString", |_| {
-        let vrs = unsafe { slice(vr, nvr, "vr") }?;
-        unsafe { slice_mut(value, nvr, "value") }?;
+        let vrs = slice(vr, nvr, "vr")?;
+        check_output(value, nvr, "value")?;
         match vrs.first() {
             Some(v) => Err(format!(
-                "fmi2GetString: unknown value reference {v} (this model has no String variables)"
+                "unknown value reference {v} (this model has no String variables)"
             )),
             None => OK,
         }
@@ -425,18 +440,18 @@ pub extern "C" fn fmi2GetString(
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2SetString(
+pub unsafe extern "C" fn fmi2SetString(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
-    nvr: usize,
+    nvr: size_t,
     value: *const fmi2String,
 ) -> fmi2Status {
     call(c, Function::SetValues, "fmi2SetString", |_| {
-        let vrs = unsafe { slice(vr, nvr, "vr") }?;
-        unsafe { slice(value, nvr, "value") }?;
+        let vrs = slice(vr, nvr, "vr")?;
+        slice(value, nvr, "value")?;
         match vrs.first() {
             Some(v) => Err(format!(
-                "fmi2SetString: unknown value reference {v} (this model has no String variables)"
+                "unknown value reference {v} (this model has no String variables)"
             )),
             None => OK,
         }
@@ -444,103 +459,108 @@ pub extern "C" fn fmi2SetString(
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
     call(c, Function::FmuState, "fmi2GetFMUstate", |inst| {
         if FMUstate.is_null() {
-            return Err("fmi2GetFMUstate: FMUstate is NULL".into());
+            return Err("FMUstate is NULL".into());
         }
-        let existing = unsafe { *FMUstate };
-        let state = inst.slave.get_fmu_state(&inst.common, existing)?;
-        unsafe { *FMUstate = state };
+        // The standard defines *FMUstate on entry: NULL for a new state, or a state this
+        // instance handed out, to be overwritten.
+        let state = inst.get_fmu_state(*FMUstate)?;
+        *FMUstate = state;
         OK
     })
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
+pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
     call(c, Function::FmuState, "fmi2SetFMUstate", |inst| {
-        inst.slave.set_fmu_state(&mut inst.common, FMUstate)?;
+        inst.set_fmu_state(FMUstate)?;
         OK
     })
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
     call(c, Function::FmuState, "fmi2FreeFMUstate", |inst| {
         if FMUstate.is_null() {
-            return Err("fmi2FreeFMUstate: FMUstate is NULL".into());
+            return Err("FMUstate is NULL".into());
         }
-        let state = unsafe { *FMUstate };
+        let state = *FMUstate;
         if state.is_null() {
             return OK; // freeing nothing is allowed and does nothing
         }
-        inst.slave.free_fmu_state(state)?;
-        unsafe { *FMUstate = std::ptr::null_mut() };
+        inst.free_fmu_state(state)?;
+        *FMUstate = std::ptr::null_mut();
         OK
     })
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, FMUstate: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+    c: fmi2Component,
+    FMUstate: fmi2FMUstate,
+    size: *mut size_t,
+) -> fmi2Status {
     call(c, Function::FmuState, "fmi2SerializedFMUstateSize", |inst| {
         if size.is_null() {
-            return Err("fmi2SerializedFMUstateSize: size is NULL".into());
+            return Err("size is NULL".into());
         }
-        let bytes = inst.slave.serialize_fmu_state(FMUstate)?;
-        unsafe { *size = bytes.len() };
+        let bytes = inst.serialize_fmu_state(FMUstate)?;
+        *size = bytes.len();
         OK
     })
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2SerializeFMUstate(
+pub unsafe extern "C" fn fmi2SerializeFMUstate(
     c: fmi2Component,
     FMUstate: fmi2FMUstate,
     serializedState: *mut fmi2Byte,
-    size: usize,
+    size: size_t,
 ) -> fmi2Status {
     call(c, Function::FmuState, "fmi2SerializeFMUstate", |inst| {
-        let bytes = inst.slave.serialize_fmu_state(FMUstate)?;
+        let bytes = inst.serialize_fmu_state(FMUstate)?;
         if size < bytes.len() {
             return Err(format!(
-                "fmi2SerializeFMUstate: the buffer holds {size} bytes but the state needs {}",
+                "the buffer holds {size} bytes but the state needs {}",
                 bytes.len()
             ));
         }
-        let out = unsafe { slice_mut(serializedState as *mut u8, bytes.len(), "serializedState") }?;
-        out.copy_from_slice(&bytes);
+        check_output(serializedState, bytes.len(), "serializedState")?;
+        // SAFETY: the importer's buffer holds `size >= bytes.len()` bytes; our Vec cannot
+        // overlap it.
+        std::ptr::copy_nonoverlapping(bytes.as_ptr(), serializedState as *mut u8, bytes.len());
         OK
     })
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2DeSerializeFMUstate(
+pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     c: fmi2Component,
     serializedState: *const fmi2Byte,
-    size: usize,
+    size: size_t,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
     call(c, Function::FmuState, "fmi2DeSerializeFMUstate", |inst| {
         if FMUstate.is_null() {
-            return Err("fmi2DeSerializeFMUstate: FMUstate is NULL".into());
+            return Err("FMUstate is NULL".into());
         }
-        let bytes = unsafe { slice(serializedState as *const u8, size, "serializedState") }?;
-        // *FMUstate is reused if it is one of this instance's states; otherwise (NULL, or an
-        // uninitialised variable) it is only overwritten.
-        let existing = unsafe { *FMUstate };
-        let state = inst.slave.deserialize_fmu_state(bytes, existing)?;
-        unsafe { *FMUstate = state };
+        let bytes = slice(serializedState as *const u8, size, "serializedState")?;
+        // *FMUstate is an output here and may be uninitialised: it is only written.
+        let state = inst.deserialize_fmu_state(bytes)?;
+        FMUstate.write(state);
         OK
     })
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetDirectionalDerivative(
+pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     c: fmi2Component,
     _vUnknown_ref: *const fmi2ValueReference,
-    _nUnknown: usize,
+    _nUnknown: size_t,
     _vKnown_ref: *const fmi2ValueReference,
-    _nKnown: usize,
+    _nKnown: size_t,
     _dvKnown: *const fmi2Real,
     _dvUnknown: *mut fmi2Real,
 ) -> fmi2Status {
@@ -548,15 +568,15 @@ pub extern "C" fn fmi2GetDirectionalDerivative(
         c,
         Function::GetDirectionalDerivative,
         "fmi2GetDirectionalDerivative",
-        |_| Err("fmi2GetDirectionalDerivative is not provided (providesDirectionalDerivative = false)".into()),
+        |_| Err("not provided (providesDirectionalDerivative = false)".into()),
     )
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2SetRealInputDerivatives(
+pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     c: fmi2Component,
     _vr: *const fmi2ValueReference,
-    _nvr: usize,
+    _nvr: size_t,
     _order: *const fmi2Integer,
     _value: *const fmi2Real,
 ) -> fmi2Status {
@@ -564,17 +584,15 @@ pub extern "C" fn fmi2SetRealInputDerivatives(
         c,
         Function::SetRealInputDerivatives,
         "fmi2SetRealInputDerivatives",
-        |_| {
-            Err("fmi2SetRealInputDerivatives is not provided (canInterpolateInputs = false): inputs are held constant over a step".into())
-        },
+        |_| Err("not provided (canInterpolateInputs = false): inputs are held constant over a step".into()),
     )
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetRealOutputDerivatives(
+pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     c: fmi2Component,
     _vr: *const fmi2ValueReference,
-    _nvr: usize,
+    _nvr: size_t,
     _order: *const fmi2Integer,
     _value: *mut fmi2Real,
 ) -> fmi2Status {
@@ -582,26 +600,25 @@ pub extern "C" fn fmi2GetRealOutputDerivatives(
         c,
         Function::GetRealOutputDerivatives,
         "fmi2GetRealOutputDerivatives",
-        |_| Err("fmi2GetRealOutputDerivatives is not provided (maxOutputDerivativeOrder = 0)".into()),
+        |_| Err("not provided (maxOutputDerivativeOrder = 0)".into()),
     )
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2DoStep(
+pub unsafe extern "C" fn fmi2DoStep(
     c: fmi2Component,
     currentCommunicationPoint: fmi2Real,
     communicationStepSize: fmi2Real,
     _noSetFMUStatePriorToCurrentCommunicationPoint: fmi2Boolean,
 ) -> fmi2Status {
     call(c, Function::DoStep, "fmi2DoStep", |inst| {
-        inst.slave
-            .do_step(&mut inst.common, currentCommunicationPoint, communicationStepSize)?;
+        inst.do_step(currentCommunicationPoint, communicationStepSize)?;
         OK
     })
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
+pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
     // fmi2DoStep never returns fmi2Pending, so there is never a step to cancel: the state
     // machine refuses this call in every reachable state.
     call(c, Function::CancelStep, "fmi2CancelStep", |_| OK)
@@ -610,25 +627,25 @@ pub extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
 /// Status queries: only the kinds that mean something for a synchronous FMU answer fmi2OK;
 /// the others answer fmi2Discard ("not available"), which does not change the state. A NULL
 /// value pointer is an error like every other NULL argument (SPEC §7).
-fn status_query<T>(
+unsafe fn status_query<T>(
     c: fmi2Component,
     name: &str,
     value: *mut T,
-    body: impl FnOnce(&mut Instance) -> fmi2Status,
+    body: impl FnOnce(&mut dyn Component) -> fmi2Status,
 ) -> fmi2Status {
     call(c, Function::GetStatus, name, |inst| {
         if value.is_null() {
-            return Err(format!("{name}: value is NULL"));
+            return Err("value is NULL".into());
         }
         Ok(body(inst))
     })
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetStatus(c: fmi2Component, s: fmi2StatusKindRaw, value: *mut fmi2Status) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, s: fmi2StatusKindRaw, value: *mut fmi2Status) -> fmi2Status {
     status_query(c, "fmi2GetStatus", value, |_| {
         if s == fmi2DoStepStatus {
-            unsafe { *value = fmi2Status::fmi2OK };
+            value.write(fmi2Status::fmi2OK);
             fmi2Status::fmi2OK
         } else {
             fmi2Status::fmi2Discard
@@ -637,10 +654,10 @@ pub extern "C" fn fmi2GetStatus(c: fmi2Component, s: fmi2StatusKindRaw, value: *
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: fmi2StatusKindRaw, value: *mut fmi2Real) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: fmi2StatusKindRaw, value: *mut fmi2Real) -> fmi2Status {
     status_query(c, "fmi2GetRealStatus", value, |inst| {
         if s == fmi2LastSuccessfulTime {
-            unsafe { *value = inst.slave.time() };
+            value.write(inst.time());
             fmi2Status::fmi2OK
         } else {
             fmi2Status::fmi2Discard
@@ -649,16 +666,24 @@ pub extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: fmi2StatusKindRaw, valu
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, _s: fmi2StatusKindRaw, value: *mut fmi2Integer) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetIntegerStatus(
+    c: fmi2Component,
+    _s: fmi2StatusKindRaw,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
     status_query(c, "fmi2GetIntegerStatus", value, |_| fmi2Status::fmi2Discard)
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, s: fmi2StatusKindRaw, value: *mut fmi2Boolean) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetBooleanStatus(
+    c: fmi2Component,
+    s: fmi2StatusKindRaw,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
     status_query(c, "fmi2GetBooleanStatus", value, |_| {
         if s == fmi2Terminated {
             // The FMU never asks the master to stop.
-            unsafe { *value = fmi2False };
+            value.write(fmi2False);
             fmi2Status::fmi2OK
         } else {
             fmi2Status::fmi2Discard
@@ -667,6 +692,10 @@ pub extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, s: fmi2StatusKindRaw, v
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetStringStatus(c: fmi2Component, _s: fmi2StatusKindRaw, value: *mut fmi2String) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetStringStatus(
+    c: fmi2Component,
+    _s: fmi2StatusKindRaw,
+    value: *mut fmi2String,
+) -> fmi2Status {
     status_query(c, "fmi2GetStringStatus", value, |_| fmi2Status::fmi2Discard)
 }

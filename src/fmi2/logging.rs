@@ -1,9 +1,26 @@
 //! Logging through the importer's callback, filtered by the declared categories.
 
 use super::types::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
-use crate::models::variables::LOG_CATEGORIES;
 use crate::models::ModelLog;
 use std::ffi::CString;
+
+/// The log categories every FMU declares (`LogCategories` in the model description); messages
+/// are filtered by them.
+pub const LOG_CATEGORIES: [(&str, &str); 4] = [
+    (
+        "logStatusError",
+        "Errors: calls the FMU refused, and why (logged whatever loggingOn says)",
+    ),
+    (
+        "logStatusWarning",
+        "Warnings: saturations, clamped references, solver trouble",
+    ),
+    (
+        "logEvents",
+        "Events: initialisation, floors becoming active, parameter changes",
+    ),
+    ("logCalls", "Every FMI function call (verbose)"),
+];
 
 /// Index into [`LOG_CATEGORIES`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -17,7 +34,12 @@ pub enum Category {
 /// Categories switched on by `loggingOn = fmi2True` at instantiation: all but the verbose call
 /// trace, which stays off until asked for by name or by "all" (`fmi2SetDebugLogging` with
 /// `nCategories = 0`).
-const DEFAULT_ENABLED: [bool; LOG_CATEGORIES.len()] = [true, true, true, false];
+const ENABLED_WITH_LOGGING_ON: [bool; LOG_CATEGORIES.len()] = [true, true, true, false];
+
+/// With `loggingOn = fmi2False` errors still reach the logger (SPEC §7, as the FMI reference
+/// FMUs and the FMU SDK do): a user whose call failed must be able to read why without knowing
+/// about debug logging. Only `fmi2SetDebugLogging` switching `logStatusError` off silences them.
+const ENABLED_WITH_LOGGING_OFF: [bool; LOG_CATEGORIES.len()] = [true, false, false, false];
 
 /// The importer's logger and what is switched on. A NULL logger callback is accepted (as by the
 /// FMI reference FMUs): such an instance works but reports nothing.
@@ -49,19 +71,19 @@ impl Logger {
             callback,
             environment,
             instance_name: CString::new(instance_name.replace('\0', " ")).unwrap_or_default(),
-            // loggingOn = fmi2False: silent, errors included, until fmi2SetDebugLogging.
             enabled: if logging_on {
-                DEFAULT_ENABLED
+                ENABLED_WITH_LOGGING_ON
             } else {
-                [false; LOG_CATEGORIES.len()]
+                ENABLED_WITH_LOGGING_OFF
             },
             category_names: LOG_CATEGORIES.map(|(name, _)| CString::new(name).unwrap_or_default()),
         }
     }
 
-    /// `fmi2SetDebugLogging`: with no categories, every category follows `on`; otherwise only
-    /// the named ones (the others keep their setting). An unknown name is an error and changes
-    /// nothing.
+    /// `fmi2SetDebugLogging`: with no categories, every category follows `on` (so
+    /// `fmi2SetDebugLogging(c, fmi2False, 0, NULL)` is the explicit way to silence errors too);
+    /// otherwise only the named ones (the others keep their setting). An unknown name is an
+    /// error and changes nothing.
     pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Result<(), String> {
         let mut enabled = self.enabled;
         if categories.is_empty() {
@@ -152,11 +174,15 @@ mod tests {
     }
 
     #[test]
-    fn logging_off_at_instantiation_enables_only_what_is_named_later() {
+    fn logging_off_at_instantiation_keeps_errors_and_enables_what_is_named_later() {
         let mut l = Logger::new(None, std::ptr::null_mut(), "x", false);
-        assert!(!l.is_enabled(Category::Error));
+        assert!(l.is_enabled(Category::Error));
+        assert!(!l.is_enabled(Category::Warning) && !l.is_enabled(Category::Events) && !l.is_enabled(Category::Calls));
         l.set_debug_logging(true, &["logEvents".into()]).unwrap();
         assert!(l.is_enabled(Category::Events));
-        assert!(!l.is_enabled(Category::Error) && !l.is_enabled(Category::Warning) && !l.is_enabled(Category::Calls));
+        assert!(!l.is_enabled(Category::Warning) && !l.is_enabled(Category::Calls));
+        // Only switching logStatusError off silences errors.
+        l.set_debug_logging(false, &["logStatusError".into()]).unwrap();
+        assert!(!l.is_enabled(Category::Error) && l.is_enabled(Category::Events));
     }
 }

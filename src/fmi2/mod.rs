@@ -3,12 +3,15 @@
 //! [`crate::models::CoSimModel`] and value references.
 
 pub mod exports;
+mod initialization;
 pub mod instance;
 pub mod logging;
 pub mod registry;
-pub mod resources;
 pub mod serialization;
+mod setting;
 pub mod state_machine;
+pub mod state_pool;
+pub mod stepping;
 #[doc(hidden)]
 pub mod testing;
 pub mod types;

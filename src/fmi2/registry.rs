@@ -1,18 +1,22 @@
 //! Which model an instance runs: chosen by the GUID given to `fmi2Instantiate`.
 
-use super::instance::{ModelInstance, Slave};
+use super::instance::{Component, Instance};
+use super::logging::Logger;
 use crate::models::model_description::guid;
 use crate::models::{for_each_model, CoSimModel, ModelVisitor};
 use std::sync::OnceLock;
 
+/// Builds a new instance of one model around the importer's logger.
+pub type Constructor = fn(Logger) -> Box<dyn Component>;
+
 struct Entry {
     guid: String,
     identifier: &'static str,
-    create: fn() -> Box<dyn Slave>,
+    create: Constructor,
 }
 
-fn create<M: CoSimModel>() -> Box<dyn Slave> {
-    Box::new(ModelInstance::<M>::new())
+fn create<M: CoSimModel>(logger: Logger) -> Box<dyn Component> {
+    Box::new(Instance::<M>::new(logger))
 }
 
 fn entries() -> &'static [Entry] {
@@ -35,14 +39,18 @@ fn entries() -> &'static [Entry] {
     })
 }
 
-/// A new instance of the model whose GUID is `guid`, or a message listing the known ones.
-pub fn instantiate(guid: &str) -> Result<Box<dyn Slave>, String> {
+/// The constructor of the model whose GUID is `guid`, or a message listing the known ones.
+pub fn constructor(guid: &str) -> Result<Constructor, String> {
     let wanted = guid.trim();
-    entries().iter().find(|e| e.guid.eq_ignore_ascii_case(wanted)).map(|e| (e.create)()).ok_or_else(|| {
-        let known: Vec<String> = entries().iter().map(|e| format!("{} {}", e.identifier, e.guid)).collect();
-        format!(
-            "GUID {guid} matches no model of this binary (known: {}); the modelDescription.xml and the binary come from different builds",
-            known.join(", ")
-        )
-    })
+    entries()
+        .iter()
+        .find(|e| e.guid.eq_ignore_ascii_case(wanted))
+        .map(|e| e.create)
+        .ok_or_else(|| {
+            let known: Vec<String> = entries().iter().map(|e| format!("{} {}", e.identifier, e.guid)).collect();
+            format!(
+                "GUID {guid} matches no model of this binary (known: {}); the modelDescription.xml and the binary come from different builds",
+                known.join(", ")
+            )
+        })
 }

@@ -6,7 +6,7 @@
 //! `fmi2Instantiate`, instead of unwinding into the importer or aborting the process.
 #![doc(hidden)]
 
-use super::exports::{self, injected_panic, Instance};
+use super::exports::{self, injected_panic, ComponentBox};
 use super::state_machine::FmiState;
 use super::types::*;
 
@@ -16,9 +16,9 @@ use super::types::*;
 /// # Safety
 /// `c` must be NULL or a live instance returned by `fmi2Instantiate`, not in use elsewhere.
 pub unsafe fn panic_on_next_call(c: fmi2Component) -> bool {
-    match (c as *mut Instance).as_mut() {
+    match (c as *mut ComponentBox).as_mut() {
         Some(instance) => {
-            instance.common.panic_on_next_call = true;
+            instance.inject_panic_on_next_call();
             true
         }
         None => false,
@@ -30,12 +30,15 @@ pub unsafe fn panic_on_next_call(c: fmi2Component) -> bool {
 /// # Safety
 /// As for [`panic_on_next_call`].
 pub unsafe fn state(c: fmi2Component) -> Option<FmiState> {
-    (c as *const Instance).as_ref().map(|i| i.common.state)
+    (c as *const ComponentBox).as_ref().map(|i| i.fmi_state())
 }
 
 /// `fmi2Instantiate` with a panic inside its panic frame, after the instance was built (so the
 /// unwinding also has to free it). Must return NULL.
-pub fn instantiate_with_panic(
+///
+/// # Safety
+/// As for `fmi2Instantiate`: the pointers are NULL or what the standard says they are.
+pub unsafe fn instantiate_with_panic(
     instance_name: fmi2String,
     fmu_type: fmi2TypeRaw,
     guid: fmi2String,

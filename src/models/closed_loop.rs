@@ -8,7 +8,7 @@ use super::controller::{
 };
 use super::plant::{declare_plant, read_plant_parameters, write_plant_outputs, FlowSource, PlantVariables};
 use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
-use super::{CoSimModel, ModelLog};
+use super::{CoSimModel, ModelError, ModelLog};
 use crate::control::controller::{Controller, Measurements};
 use crate::simulation::closed_loop::ClosedLoopSimulation;
 use crate::simulation::plant::PlantSimulation;
@@ -63,10 +63,10 @@ impl CoSimModel for ClosedLoopModel {
         &closed_loop_declaration().0
     }
 
-    fn initialize(values: &mut Values, start_time: f64, _log: &mut dyn ModelLog) -> Result<Self, String> {
+    fn initialize(values: &mut Values, start_time: f64, _log: &mut dyn ModelLog) -> Result<Self, ModelError> {
         let v = &closed_loop_declaration().1;
         let (params, sensors, setup) = read_plant_parameters(values, &v.plant);
-        let plant = PlantSimulation::new(params, sensors, setup, start_time)?;
+        let plant = PlantSimulation::new(params, sensors, setup, start_time).map_err(ModelError::InvalidParameters)?;
         let (model, settings, trajectory) = v.ctrl.read(values);
         let phi_ref = values.reals(&v.phi_ref);
         let first = plant.sensors.measured(start_time);
@@ -79,7 +79,8 @@ impl CoSimModel for ClosedLoopModel {
                 p: first.p,
                 phi_ref,
             },
-        )?;
+        )
+        .map_err(ModelError::InvalidParameters)?;
         let mut sim = ClosedLoopSimulation::new(plant, controller);
         // Show at the start what the first sample commands (on a copy; it runs in the first step).
         let mut preview = sim.controller.clone();
@@ -94,20 +95,21 @@ impl CoSimModel for ClosedLoopModel {
         Ok(model)
     }
 
-    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &mut dyn ModelLog) -> Result<(), String> {
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &mut dyn ModelLog) -> Result<(), ModelError> {
         let v = &closed_loop_declaration().1;
         let ts = self.sim.controller.settings.ts;
         if h / ts > MAX_SAMPLES_PER_STEP {
-            return Err(format!(
-                "fmi2DoStep: the communication step {h} s holds {:e} samples of ctrl.Ts = {ts} s, more than {MAX_SAMPLES_PER_STEP:e} per call",
+            return Err(ModelError::UnsupportedStep(format!(
+                "the communication step {h} s holds {:e} samples of ctrl.Ts = {ts} s, more than {MAX_SAMPLES_PER_STEP:e} per call",
                 h / ts
-            ));
+            )));
         }
         let phi_ref = values.reals(&v.phi_ref);
         self.sim.plant.time = t;
         let conditions = &mut self.conditions;
         self.sim
-            .advance(t + h, phi_ref, |t_k, out| conditions.report(t_k, out, log))?;
+            .advance(t + h, phi_ref, |t_k, out| conditions.report(t_k, out, log))
+            .map_err(ModelError::SimulationFailed)?;
         self.write_outputs(values);
         Ok(())
     }
@@ -116,13 +118,16 @@ impl CoSimModel for ClosedLoopModel {
         // phi_ref acts at the next controller sample: no direct feedthrough.
     }
 
-    fn tunable_parameters_changed(&mut self, values: &mut Values, _log: &mut dyn ModelLog) -> Result<(), String> {
+    fn tunable_parameters_changed(&mut self, values: &mut Values, _log: &mut dyn ModelLog) -> Result<(), ModelError> {
         let v = &closed_loop_declaration().1;
         let (params, _, _) = read_plant_parameters(values, &v.plant);
-        params.validate()?;
+        params.validate().map_err(ModelError::InvalidParameters)?;
         self.sim.plant.set_params(params);
         let (model, settings, trajectory) = v.ctrl.read(values);
-        self.sim.controller.retune(model, settings, trajectory)?;
+        self.sim
+            .controller
+            .retune(model, settings, trajectory)
+            .map_err(ModelError::InvalidParameters)?;
         self.write_outputs(values);
         Ok(())
     }

@@ -5,7 +5,7 @@
 
 use super::parameters::{real, Access, DeclaredParameters, ParamSpec, PHYSICAL_PARAMETERS};
 use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
-use super::{CoSimModel, ModelLog};
+use super::{CoSimModel, ModelError, ModelLog};
 use crate::control::controller::{Controller, ControllerOutputs, ControllerSettings, Measurements};
 use crate::control::trajectory::{TrajectoryMode, TrajectorySettings};
 use crate::numerics::sample_grid::SampleGrid;
@@ -388,11 +388,11 @@ impl CoSimModel for ControllerModel {
         &controller_declaration().0
     }
 
-    fn initialize(values: &mut Values, start_time: f64, _log: &mut dyn ModelLog) -> Result<Self, String> {
+    fn initialize(values: &mut Values, start_time: f64, _log: &mut dyn ModelLog) -> Result<Self, ModelError> {
         let v = &controller_declaration().1;
         let (model, settings, trajectory) = v.ctrl.read(values);
         let first = measurements(values, &v.inputs);
-        let controller = Controller::new(model, settings, trajectory, &first)?;
+        let controller = Controller::new(model, settings, trajectory, &first).map_err(ModelError::InvalidParameters)?;
         // The outputs at the start show what the first sample will command from the current
         // inputs (computed on a copy: the sample itself runs in the first fmi2DoStep).
         let preview = controller.clone().sample(start_time, &first);
@@ -405,18 +405,18 @@ impl CoSimModel for ControllerModel {
         })
     }
 
-    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &mut dyn ModelLog) -> Result<(), String> {
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &mut dyn ModelLog) -> Result<(), ModelError> {
         let v = &controller_declaration().1;
         let ts = self.controller.settings.ts;
         let Some(samples) = SampleGrid::new(ts).whole_periods(h) else {
-            return Err(format!(
-                "fmi2DoStep: the communication step {h} s is not a whole multiple of ctrl.Ts = {ts} s (the controller runs one sample per ctrl.Ts on the held inputs)"
-            ));
+            return Err(ModelError::UnsupportedStep(format!(
+                "the communication step {h} s is not a whole multiple of ctrl.Ts = {ts} s (the controller runs one sample per ctrl.Ts on the held inputs)"
+            )));
         };
         if samples as f64 > MAX_SAMPLES_PER_STEP {
-            return Err(format!(
-                "fmi2DoStep: the communication step {h} s holds {samples:e} samples of ctrl.Ts = {ts} s, more than {MAX_SAMPLES_PER_STEP:e} per call"
-            ));
+            return Err(ModelError::UnsupportedStep(format!(
+                "the communication step {h} s holds {samples:e} samples of ctrl.Ts = {ts} s, more than {MAX_SAMPLES_PER_STEP:e} per call"
+            )));
         }
         let m = measurements(values, &v.inputs);
         for k in 0..samples {
@@ -435,9 +435,11 @@ impl CoSimModel for ControllerModel {
         // Outputs are those of the last sample, held until the next one: no direct feedthrough.
     }
 
-    fn tunable_parameters_changed(&mut self, values: &mut Values, _log: &mut dyn ModelLog) -> Result<(), String> {
+    fn tunable_parameters_changed(&mut self, values: &mut Values, _log: &mut dyn ModelLog) -> Result<(), ModelError> {
         let v = &controller_declaration().1;
         let (model, settings, trajectory) = v.ctrl.read(values);
-        self.controller.retune(model, settings, trajectory)
+        self.controller
+            .retune(model, settings, trajectory)
+            .map_err(ModelError::InvalidParameters)
     }
 }

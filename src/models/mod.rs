@@ -30,6 +30,27 @@ impl ModelLog for NoLog {
     fn event(&mut self, _: &str) {}
 }
 
+/// Why a model refused a request. Models say what is wrong in their own terms; the FMI layer
+/// renders it for the importer ("<function>: <message>") and, for parameters refused at
+/// initialisation, finds the variables that cause it.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ModelError {
+    /// Parameter, start or input values the model cannot run with (the message names them).
+    InvalidParameters(String),
+    /// A communication step the model cannot take as asked (not on its sample grid, too long).
+    UnsupportedStep(String),
+    /// The simulation failed on its way (the integrator gave up).
+    SimulationFailed(String),
+}
+
+impl std::fmt::Display for ModelError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::InvalidParameters(m) | Self::UnsupportedStep(m) | Self::SimulationFailed(m) => f.write_str(m),
+        }
+    }
+}
+
 /// What the FMI layer needs from a model. The model keeps its own state (serialisable, so FMU
 /// states can be saved); the variable values live in [`Values`], owned by the instance.
 pub trait CoSimModel: Clone + Serialize + DeserializeOwned + Send + 'static {
@@ -39,17 +60,17 @@ pub trait CoSimModel: Clone + Serialize + DeserializeOwned + Send + 'static {
     /// Builds the model from the parameter and input values at `start_time` and writes the
     /// calculated parameters and initial outputs. Called on entering and on leaving
     /// initialisation mode. An error names the offending parameter.
-    fn initialize(values: &mut Values, start_time: f64, log: &mut dyn ModelLog) -> Result<Self, String>;
+    fn initialize(values: &mut Values, start_time: f64, log: &mut dyn ModelLog) -> Result<Self, ModelError>;
 
     /// Advances from `t` to `t + h` with the inputs held at their current values, and writes
     /// the outputs at `t + h`.
-    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &mut dyn ModelLog) -> Result<(), String>;
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &mut dyn ModelLog) -> Result<(), ModelError>;
 
     /// Recomputes the outputs that depend directly on inputs after an input was set.
     fn inputs_changed(&mut self, values: &mut Values);
 
     /// Takes over tunable parameters set between steps.
-    fn tunable_parameters_changed(&mut self, values: &mut Values, log: &mut dyn ModelLog) -> Result<(), String>;
+    fn tunable_parameters_changed(&mut self, values: &mut Values, log: &mut dyn ModelLog) -> Result<(), ModelError>;
 }
 
 /// Something done for each model type this library exports (the one list of models: the FMI

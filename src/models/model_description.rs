@@ -2,7 +2,8 @@
 //! `modelDescription.xml.in`, and derives the GUID from the generated text.
 
 use super::units::{display_offset, lookup, UNITS};
-use super::variables::{Causality, Initial, ModelDeclaration, VarType, Variable, LOG_CATEGORIES};
+use super::variables::{Causality, Initial, ModelDeclaration, VarType, Variable};
+use crate::fmi2::logging::LOG_CATEGORIES;
 use sha2::{Digest, Sha256};
 use std::collections::BTreeSet;
 use std::fmt::Write;

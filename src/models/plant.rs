@@ -3,7 +3,7 @@
 
 use super::parameters::{real, Access, DeclaredParameters, ParamSpec, PHYSICAL_PARAMETERS};
 use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
-use super::{CoSimModel, ModelLog};
+use super::{CoSimModel, ModelError, ModelLog};
 use crate::physics::sensors::SensorParameters;
 use crate::physics::PlantParameters;
 use crate::simulation::plant::{PlantSetup, PlantSimulation};
@@ -281,21 +281,21 @@ impl CoSimModel for PlantModel {
         &plant_declaration().0
     }
 
-    fn initialize(values: &mut Values, start_time: f64, _log: &mut dyn ModelLog) -> Result<Self, String> {
+    fn initialize(values: &mut Values, start_time: f64, _log: &mut dyn ModelLog) -> Result<Self, ModelError> {
         let (params, sensors, setup) = read_plant_parameters(values, plant_variables());
         let model = Self {
-            plant: PlantSimulation::new(params, sensors, setup, start_time)?,
+            plant: PlantSimulation::new(params, sensors, setup, start_time).map_err(ModelError::InvalidParameters)?,
         };
         model.write_outputs(values);
         Ok(model)
     }
 
-    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, _log: &mut dyn ModelLog) -> Result<(), String> {
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, _log: &mut dyn ModelLog) -> Result<(), ModelError> {
         // The FMI layer has checked that `t` agrees with the instance's time up to rounding;
         // adopting the master's value keeps the two from drifting apart.
         self.plant.time = t;
         let mdot = values.reals(&plant_variables().mdot);
-        self.plant.advance(t + h, mdot)?;
+        self.plant.advance(t + h, mdot).map_err(ModelError::SimulationFailed)?;
         self.write_outputs(values);
         Ok(())
     }
@@ -304,9 +304,9 @@ impl CoSimModel for PlantModel {
         self.write_outputs(values);
     }
 
-    fn tunable_parameters_changed(&mut self, values: &mut Values, _log: &mut dyn ModelLog) -> Result<(), String> {
+    fn tunable_parameters_changed(&mut self, values: &mut Values, _log: &mut dyn ModelLog) -> Result<(), ModelError> {
         let (params, _, _) = read_plant_parameters(values, plant_variables());
-        params.validate()?;
+        params.validate().map_err(ModelError::InvalidParameters)?;
         self.plant.set_params(params);
         self.write_outputs(values);
         Ok(())

@@ -116,20 +116,6 @@ pub struct ModelInfo {
     pub tolerance: f64,
 }
 
-/// Log categories every FMU declares; the FMI layer filters messages by them.
-pub const LOG_CATEGORIES: [(&str, &str); 4] = [
-    ("logStatusError", "Errors: calls the FMU refused, and why"),
-    (
-        "logStatusWarning",
-        "Warnings: saturations, clamped references, solver trouble",
-    ),
-    (
-        "logEvents",
-        "Events: initialisation, floors becoming active, parameter changes",
-    ),
-    ("logCalls", "Every FMI function call (verbose)"),
-];
-
 /// A complete declaration.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModelDeclaration {

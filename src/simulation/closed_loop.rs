@@ -57,7 +57,7 @@ impl ClosedLoopSimulation {
         mut on_sample: impl FnMut(f64, &ControllerOutputs),
     ) -> Result<(), String> {
         let ts = self.controller.settings.ts;
-        if !(ts >= 1e-6) {
+        if ts.is_nan() || ts < 1e-6 {
             return Err(format!("ctrl.Ts = {ts} s is below 1e-6 s"));
         }
         // Sample instants k·Ts and the master's times differ by rounding that grows with t.

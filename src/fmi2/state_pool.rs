@@ -1,0 +1,115 @@
+//! FMU states (FMI 2.0 §2.1.8): the snapshots an instance handed out, identified by the
+//! address of their box, which is what the importer holds as `fmi2FMUstate`. They belong to
+//! the instance and are freed with it at the latest.
+
+use super::instance::{Instance, Simulation};
+use super::serialization;
+use super::state_machine::FmiState;
+use crate::models::CoSimModel;
+use serde::{Deserialize, Serialize};
+use std::ffi::c_void;
+
+/// A saved FMU state: the state-machine state and the simulation data.
+#[derive(Clone, Serialize, Deserialize)]
+#[serde(bound = "M: CoSimModel")]
+pub struct Snapshot<M: CoSimModel> {
+    fmi_state: FmiState,
+    simulation: Simulation<M>,
+}
+
+/// The states an instance handed out.
+pub struct StatePool<M: CoSimModel> {
+    saved: Vec<Box<Snapshot<M>>>,
+}
+
+impl<M: CoSimModel> Default for StatePool<M> {
+    fn default() -> Self {
+        Self { saved: Vec::new() }
+    }
+}
+
+/// The states in which `fmi2GetFMUstate` may be called: the only ones a saved state can hold.
+fn savable(state: FmiState) -> bool {
+    matches!(
+        state,
+        FmiState::Instantiated
+            | FmiState::InitializationMode
+            | FmiState::StepComplete
+            | FmiState::Terminated
+            | FmiState::Error
+    )
+}
+
+impl<M: CoSimModel> StatePool<M> {
+    fn position(&self, state: *mut c_void) -> Option<usize> {
+        self.saved
+            .iter()
+            .position(|s| std::ptr::eq(&**s as *const Snapshot<M> as *const c_void, state))
+    }
+
+    fn add(&mut self, snapshot: Snapshot<M>) -> *mut c_void {
+        let boxed = Box::new(snapshot);
+        let handle = &*boxed as *const Snapshot<M> as *mut c_void;
+        self.saved.push(boxed);
+        handle
+    }
+
+    /// Stores `snapshot` in `existing` if that is one of ours (the standard's reuse of a state
+    /// handed out before), or in a new state for NULL.
+    pub fn save(&mut self, snapshot: Snapshot<M>, existing: *mut c_void) -> Result<*mut c_void, String> {
+        if existing.is_null() {
+            return Ok(self.add(snapshot));
+        }
+        let k = self
+            .position(existing)
+            .ok_or("*FMUstate is not NULL and is not a state of this instance")?;
+        *self.saved[k] = snapshot;
+        Ok(existing)
+    }
+
+    pub fn get(&self, state: *mut c_void) -> Result<&Snapshot<M>, String> {
+        self.position(state)
+            .map(|k| &*self.saved[k])
+            .ok_or_else(|| "not a state of this instance".to_string())
+    }
+
+    pub fn free(&mut self, state: *mut c_void) -> Result<(), String> {
+        let k = self.position(state).ok_or("not a state of this instance")?;
+        self.saved.swap_remove(k);
+        Ok(())
+    }
+
+    pub fn serialize(&self, state: *mut c_void) -> Result<Vec<u8>, String> {
+        serialization::serialize(M::declaration(), self.get(state)?)
+    }
+
+    /// Decodes `bytes` into a new state. (`*FMUstate` on entry to `fmi2DeSerializeFMUstate` may
+    /// be uninitialised, so it is never looked at: the result is always a new state.)
+    pub fn deserialize(&mut self, bytes: &[u8]) -> Result<*mut c_void, String> {
+        let snapshot: Snapshot<M> = serialization::deserialize(M::declaration(), bytes)?;
+        if snapshot.simulation.values.len() != M::declaration().variables.len() {
+            return Err("the state holds the wrong number of variables".into());
+        }
+        if !savable(snapshot.fmi_state) {
+            return Err(format!(
+                "the state claims the instance state {:?}, which no saved state can have",
+                snapshot.fmi_state
+            ));
+        }
+        Ok(self.add(snapshot))
+    }
+}
+
+impl<M: CoSimModel> Instance<M> {
+    pub(super) fn snapshot(&self) -> Snapshot<M> {
+        Snapshot {
+            fmi_state: self.state,
+            simulation: self.simulation.clone(),
+        }
+    }
+
+    pub(super) fn restore(&mut self, snapshot: Snapshot<M>) {
+        self.simulation = snapshot.simulation;
+        self.state = snapshot.fmi_state;
+    }
+}
