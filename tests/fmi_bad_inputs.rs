@@ -324,7 +324,6 @@ fn integer_codes_outside_their_declared_range_are_refused_when_set() {
         ("ctrl.traj.mode", -1),
         ("ctrl.traj.wp.count", 9),
         ("plant.valve.model", 2),
-        ("ctrl.model.valve.model", -1),
     ];
     let mut n = 0;
     for decl in all_declarations() {

@@ -3,7 +3,7 @@
 //! `fmi2DoStep` runs the controller every `ctrl.Ts` on the inputs held at the communication
 //! point, so with a communication step of `ctrl.Ts` it is exactly the sampled controller.
 
-use super::parameters::{real, Access, DeclaredParameters, ParamSpec, PHYSICAL_PARAMETERS};
+use super::parameters::{controller_model_parameters, real, Access, DeclaredParameters, ParamSpec};
 use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
 use super::{CoSimModel, ModelLog};
 use crate::control::controller::{Controller, ControllerOutputs, ControllerSettings, Measurements};
@@ -233,7 +233,7 @@ pub fn declare_controller(b: &mut DeclarationBuilder, mdot: Option<[ValueReferen
     );
     let settings = DeclaredParameters::declare(b, "ctrl.", CONTROLLER_PARAMETERS, &ControllerSettings::default());
     let trajectory = DeclaredParameters::declare(b, "ctrl.", TRAJECTORY_PARAMETERS, &TrajectorySettings::default());
-    let model = DeclaredParameters::declare(b, "ctrl.model.", PHYSICAL_PARAMETERS, &PlantParameters::default());
+    let model = DeclaredParameters::declare(b, "ctrl.model.", controller_model_parameters(), &PlantParameters::default());
     model.declare_ranges(b);
     trajectory.declare_ranges(b);
     ControllerVariables {

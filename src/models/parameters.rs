@@ -29,14 +29,21 @@ pub struct ParamSpec<P> {
 
 /// The declared parameters of one table, with their value references.
 pub struct DeclaredParameters<P: 'static> {
-    specs: &'static [ParamSpec<P>],
+    specs: Vec<&'static ParamSpec<P>>,
     refs: Vec<ValueReference>,
 }
 
 impl<P: Clone + 'static> DeclaredParameters<P> {
-    /// Declares every parameter of `specs` as `prefix + name`, with the field's value in
-    /// `defaults` as start value.
-    pub fn declare(b: &mut DeclarationBuilder, prefix: &str, specs: &'static [ParamSpec<P>], defaults: &P) -> Self {
+    /// Declares every parameter of `specs` (a table, or a selection from one) as
+    /// `prefix + name`, with the field's value in `defaults` as start value. Fields of `P`
+    /// without a declared parameter keep their value in the struct the values are read into.
+    pub fn declare(
+        b: &mut DeclarationBuilder,
+        prefix: &str,
+        specs: impl IntoIterator<Item = &'static ParamSpec<P>>,
+        defaults: &P,
+    ) -> Self {
+        let specs: Vec<&'static ParamSpec<P>> = specs.into_iter().collect();
         let mut scratch = defaults.clone();
         let refs = specs
             .iter()
@@ -106,8 +113,9 @@ macro_rules! real {
 }
 pub(crate) use real;
 
-/// The physical parameters of SPEC §3.1–§3.4. The plant declares them as `plant.*`; the
-/// controller's own model (next FMUs) declares the same table as `ctrl.model.*`.
+/// The physical parameters of SPEC §3.1–§3.4. The plant declares them all as `plant.*`; the
+/// controller's own model declares those it uses as `ctrl.model.*` (see
+/// [`controller_model_parameters`]).
 pub static PHYSICAL_PARAMETERS: &[ParamSpec<PlantParameters>] = &[
     real!("r_b", "m", "Radius of the muscle attachment circle on the base plate", |p| p.geometry.r_base),
     real!("r_t", "m", "Radius of the muscle attachment circle on the top plate", |p| p.geometry.r_top),
@@ -182,3 +190,58 @@ pub static PHYSICAL_PARAMETERS: &[ParamSpec<PlantParameters>] = &[
     real!("stop.k", "N.m/rad", "End-stop stiffness on the excess angle", |p| p.stop.stiffness),
     real!("stop.d", "N.m.s/rad", "End-stop damping while in contact", |p| p.stop.damping),
 ];
+
+/// Physical parameters only the plant uses. The controller's model (SPEC §2: `ctrl.model.*`)
+/// leaves them out, so that no declared parameter is without effect; the controller runs with
+/// the defaults of these fields, which it never reads.
+pub const PLANT_ONLY_PARAMETERS: &[&str] = &[
+    // The controller saturates its command at valve.mdot_max (SPEC §4 step 7); what the valve
+    // then passes — the supply and exhaust limits, their taper and the ISO 6358 capacity
+    // (SPEC §3.3) — is the plant's, and shows in the plant's output mdot_eff.
+    "valve.model",
+    "p_max",
+    "p_min",
+    "valve.dp_taper",
+    "valve.C",
+    "valve.b_cr",
+    "valve.rho0",
+    "valve.T0",
+    // The Kalman filter estimates the friction torque as a random walk (SPEC §4 step 2, paper
+    // eqs. 40–42) instead of using a friction law.
+    "friction.b",
+    "friction.tau_R",
+    "friction.eps",
+    // The controller's inverse kinematics stops at stop.phi (SPEC §4 step 1); the contact
+    // spring and damper beyond it are plant physics the controller never models.
+    "stop.k",
+    "stop.d",
+    // The angle laws and the Kalman filter use J = diag(I1, I2) (SPEC §4 steps 2 and 4); I3
+    // would enter only the pose-dependent mass matrix of ctrl.model.full_dynamics (SPEC §4.1),
+    // which this controller does not have.
+    "I3",
+];
+
+/// The physical parameters the controller's model uses: geometry (inverse kinematics,
+/// allocation, contractions), force and volume laws, gas, p_atm and valve.mdot_max (mass-flow
+/// law and saturation), I1, I2 (J), m, d_c, g (gravity torque) and stop.phi (IK range check).
+pub fn controller_model_parameters() -> impl Iterator<Item = &'static ParamSpec<PlantParameters>> {
+    PHYSICAL_PARAMETERS
+        .iter()
+        .filter(|s| !PLANT_ONLY_PARAMETERS.contains(&s.name))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_plant_only_name_is_a_physical_parameter() {
+        for name in PLANT_ONLY_PARAMETERS {
+            assert!(PHYSICAL_PARAMETERS.iter().any(|s| s.name == *name), "{name}");
+        }
+        assert_eq!(
+            controller_model_parameters().count(),
+            PHYSICAL_PARAMETERS.len() - PLANT_ONLY_PARAMETERS.len()
+        );
+    }
+}
