@@ -81,14 +81,25 @@ const fn only_in(fmu: &'static str, name: &'static str, value: Option<f64>, cont
     Case { name, fmu: Some(fmu), value, context }
 }
 
-/// The physical parameters of both `plant.*` and `ctrl.model.*` whose default is 0 (the generic
-/// rule scales the default) or whose scaled default would be illegal or inert.
-macro_rules! model_and_plant {
-    ($suffix:literal, $value:expr) => {
-        [case(concat!("plant.", $suffix), $value), case(concat!("ctrl.model.", $suffix), $value)]
-    };
-}
+/// Physical parameters with default 0 (the generic rule scales the default), declared by both
+/// the plant (`plant.*`) and the controller's model (`ctrl.model.*`): sensor and joint offsets
+/// of 2 mm, and volume compliances of the order of aV0 over powers of dl ≈ 0.02 m.
+const SHARED_ZERO_DEFAULTS: &[(&str, f64)] = &[
+    ("z_t", 2e-3),
+    ("X10.base[1]", 2e-3),
+    ("X10.base[3]", 2e-3),
+    ("X10.top[1]", 2e-3),
+    ("X10.top[3]", 2e-3),
+    ("X11.base[2]", 2e-3),
+    ("X11.base[3]", 2e-3),
+    ("X11.top[2]", 2e-3),
+    ("X11.top[3]", 2e-3),
+    ("volume.aV1", 1e-10),
+    ("volume.aV2", 5e-9),
+    ("volume.aV3", 2e-7),
+];
 
+/// All eight waypoints visited within the run: 10 ms moves, no holds, from t = 0.
 const WAYPOINT_RUN: &[(&str, f64)] = &[
     ("ctrl.traj.mode", 3.0),
     ("ctrl.traj.wp.count", 8.0),
@@ -97,11 +108,13 @@ const WAYPOINT_RUN: &[(&str, f64)] = &[
     ("ctrl.traj.wp.hold_time", 0.0),
 ];
 const MULTI_SINE: &[(&str, f64)] = &[("ctrl.traj.mode", 2.0)];
-/// The ISO 6358 valve with commands beyond what it passes: filling from 8 bar into 4.45 bar
-/// passes 13.6 g/s, venting from 4.45 bar is choked at 8.3 g/s (SPEC §3.3).
-const ISO_VALVE: &[(&str, f64)] = &[("plant.valve.model", 1.0)];
-/// Commands close to the valve limit of 14.7 g/s: the plate is driven to an end stop.
+/// Plant FMU: commands close to the valve limit of 14.7 g/s; the plate is driven to an end stop.
 const LARGE_FLOWS: &[(&str, f64)] = &[("mdot[1]", 0.0145), ("mdot[2]", -0.0145)];
+/// The ISO 6358 valve (SPEC §3.3) with commands beyond what it passes: filling from 8 bar into
+/// 4.45 bar passes 13.6 g/s, venting from 4.45 bar is choked at 8.3 g/s. In the closed loop
+/// S1's initial step commands the saturated 14.7 g/s.
+const ISO_VALVE: &[(&str, f64)] = &[("plant.valve.model", 1.0)];
+/// The same for the plant FMU, with the large flows as commands.
 const ISO_VALVE_PLANT: &[(&str, f64)] = &[("plant.valve.model", 1.0), ("mdot[1]", 0.0145), ("mdot[2]", -0.0145)];
 /// End stops moved to 0.1 rad (plant FMU, driven there by large flows) and 0.05 rad (closed
 /// loop, where S1 asks for 0.12 rad within the run).
@@ -110,7 +123,7 @@ const IN_END_STOP_LOOP: &[(&str, f64)] = &[("plant.stop.phi", 0.05)];
 
 fn cases() -> Vec<Case> {
     let mut cases = vec![
-        // Integer and Boolean codes whose neighbour would be inert.
+        // 5 would add waypoint 5 = (0, 0) where waypoint 4 already is; 3 stops at (0.05, 0.05).
         in_context("ctrl.traj.wp.count", Some(3.0), WAYPOINT_RUN),
         // Plant set-up.
         case("plant.phi_start[1]", 0.05),
@@ -188,26 +201,11 @@ fn cases() -> Vec<Case> {
             cases.push(in_context(name, Some(0.1), WAYPOINT_RUN));
         }
     }
-    // Zero-default geometry and volume coefficients, shared by the plant and the controller's
-    // model: a 2 mm offset, and compliances of the order of aV0 over powers of dl ≈ 0.02 m.
-    for suffix in [
-        "z_t",
-        "X10.base[1]",
-        "X10.base[3]",
-        "X10.top[1]",
-        "X10.top[3]",
-        "X11.base[2]",
-        "X11.base[3]",
-        "X11.top[2]",
-        "X11.top[3]",
-    ] {
+    for &(suffix, value) in SHARED_ZERO_DEFAULTS {
         for prefix in ["plant.", "ctrl.model."] {
-            cases.push(case(format!("{prefix}{suffix}").leak(), 2e-3));
+            cases.push(case(format!("{prefix}{suffix}").leak(), value));
         }
     }
-    cases.extend(model_and_plant!("volume.aV1", 1e-10));
-    cases.extend(model_and_plant!("volume.aV2", 5e-9));
-    cases.extend(model_and_plant!("volume.aV3", 2e-7));
     cases
 }
 
