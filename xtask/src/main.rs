@@ -1,6 +1,7 @@
 //! Project tasks: `cargo xtask fmu` packs the FMUs, `cargo xtask test` runs every test.
 
 mod check;
+mod ssp;
 mod tools;
 mod windows;
 
@@ -115,7 +116,7 @@ fn fmu_dir() -> PathBuf {
     root().join("target/fmu")
 }
 
-/// Builds the shared library and packs one FMU per declaration.
+/// Builds the shared library, packs one FMU per declaration and the SSP of the plant and controller.
 fn build_fmus() -> Result<Vec<PathBuf>> {
     run(cargo().args(["build", "--release", "--lib", "-p", "pneumatic_robot"]))?;
     let library = fs::read(library_path()).map_err(|e| format!("cannot read {}: {e}", library_path().display()))?;
@@ -128,6 +129,7 @@ fn build_fmus() -> Result<Vec<PathBuf>> {
     for decl in all_declarations() {
         written.push(pack(decl, &library, windows_dll.as_deref())?);
     }
+    ssp::pack(&fmu_dir())?;
     Ok(written)
 }
 

@@ -1,0 +1,764 @@
+//! Packs `target/fmu/PneumaticRobotSystem.ssp` (SSP 1.0): the plant and controller FMUs as the
+//! components of one system, their closed-loop connections, one parameter set per component with
+//! the declared defaults, and a default experiment stepping at the controller's sample period.
+//!
+//! Everything is derived from the same declarations as the model descriptions
+//! (`pneumatic_robot::models::all_declarations()`), and the written archive is read back and
+//! checked against them (as `check.rs` does for the model descriptions) before it is kept.
+
+use pneumatic_robot::models::all_declarations;
+use pneumatic_robot::models::model_description::{format_real, guid, xml_escape};
+use pneumatic_robot::models::units::lookup;
+use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, Variable};
+use serde::Deserialize;
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt::Write as _;
+use std::fs;
+use std::io::{Read, Write as _};
+use std::path::{Path, PathBuf};
+
+pub const SSP_FILE: &str = "PneumaticRobotSystem.ssp";
+const SYSTEM_NAME: &str = "PneumaticRobotSystem";
+const PLANT_ID: &str = "PneumaticRobotPlant";
+const CONTROLLER_ID: &str = "PneumaticRobotController";
+/// The controller parameter whose default is the system's communication step: the controller
+/// FMU refuses steps that are not whole multiples of it.
+const SAMPLE_PERIOD: &str = "ctrl.Ts";
+const PARAMETER_SET_NAME: &str = "defaults";
+
+/// The closed loop as the issue and the specification (§11) state it, written out by hand on
+/// purpose: the generator derives the connections from the declarations, and the check compares
+/// them with this independent list. (start element, start connector, end element, end connector)
+const EXPECTED_CONNECTIONS: [(&str, &str, &str, &str); 8] = [
+    ("plant", "dX10_meas", "controller", "dX10_meas"),
+    ("plant", "dX11_meas", "controller", "dX11_meas"),
+    ("plant", "p_meas[1]", "controller", "p_meas[1]"),
+    ("plant", "p_meas[2]", "controller", "p_meas[2]"),
+    ("plant", "p_meas[3]", "controller", "p_meas[3]"),
+    ("controller", "mdot[1]", "plant", "mdot[1]"),
+    ("controller", "mdot[2]", "plant", "mdot[2]"),
+    ("controller", "mdot[3]", "plant", "mdot[3]"),
+];
+
+type Result<T> = std::result::Result<T, String>;
+
+/// One FMU of the system: its instance name in the SSD and its declaration.
+pub struct Component {
+    pub name: &'static str,
+    pub decl: &'static ModelDeclaration,
+}
+
+impl Component {
+    fn id(&self) -> &'static str {
+        self.decl.info.model_identifier
+    }
+    /// Where the FMU lies inside the archive (SSP 1.0 §2: resources/ holds the components).
+    fn source(&self) -> String {
+        format!("resources/{}.fmu", self.id())
+    }
+    fn parameter_set_source(&self) -> String {
+        format!("resources/{}.ssv", self.name)
+    }
+}
+
+/// The plant and the controller, in the order they are listed in the SSD.
+pub fn components() -> Result<[Component; 2]> {
+    let find = |id: &str| {
+        all_declarations()
+            .into_iter()
+            .find(|d| d.info.model_identifier == id)
+            .ok_or_else(|| format!("no declaration with modelIdentifier {id}"))
+    };
+    Ok([
+        Component { name: "plant", decl: find(PLANT_ID)? },
+        Component { name: "controller", decl: find(CONTROLLER_ID)? },
+    ])
+}
+
+/// An FMU variable becomes a connector when a tool can connect or set it; `time` and locals
+/// cannot be.
+fn connector_kind(v: &Variable) -> Option<&'static str> {
+    match v.causality {
+        Causality::Input => Some("input"),
+        Causality::Output => Some("output"),
+        Causality::Parameter => Some("parameter"),
+        Causality::CalculatedParameter => Some("calculatedParameter"),
+        Causality::Local | Causality::Independent => None,
+    }
+}
+
+/// A connection of the loop: (start element, start connector, end element, end connector).
+pub type Connection = (String, String, String, String);
+
+/// Every output of one component that feeds the input of the same name of the other: the
+/// plant's noisy sensor signals into the controller, the controller's mass flows into the plant.
+/// The controller's `phi_ref` inputs have no source and stay at their start values (its built-in
+/// trajectory is the default).
+pub fn connections(components: &[Component; 2]) -> Vec<Connection> {
+    let mut out = Vec::new();
+    for from in components {
+        for to in components.iter().filter(|c| c.name != from.name) {
+            for output in from.decl.variables.iter().filter(|v| v.causality == Causality::Output) {
+                let feeds_an_input = to
+                    .decl
+                    .by_name(&output.name)
+                    .is_some_and(|input| input.causality == Causality::Input);
+                if feeds_an_input {
+                    out.push((from.name.into(), output.name.clone(), to.name.into(), output.name.clone()));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The default communication step: the controller's sample period.
+pub fn step_size(components: &[Component; 2]) -> Result<f64> {
+    components
+        .iter()
+        .find_map(|c| c.decl.by_name(SAMPLE_PERIOD))
+        .and_then(|v| v.start)
+        .ok_or_else(|| format!("no component declares {SAMPLE_PERIOD} with a start value"))
+}
+
+fn stop_time(components: &[Component; 2]) -> f64 {
+    components.iter().map(|c| c.decl.info.stop_time).fold(0.0, f64::max)
+}
+
+fn type_element(v: &Variable) -> String {
+    match (v.var_type, v.unit) {
+        (VarType::Real, Some(unit)) => format!("<ssc:Real unit=\"{}\"/>", xml_escape(unit)),
+        (VarType::Real, None) => "<ssc:Real/>".into(),
+        (VarType::Integer, _) => "<ssc:Integer/>".into(),
+        (VarType::Boolean, _) => "<ssc:Boolean/>".into(),
+    }
+}
+
+/// `<ssc:Unit>` elements for `units`, with the base-unit exponents of `models::units`.
+fn unit_elements(units: &BTreeSet<&str>, indent: &str) -> Result<String> {
+    let mut out = String::new();
+    for name in units {
+        let unit = lookup(name).ok_or_else(|| format!("unit {name} is not defined in models::units::UNITS"))?;
+        let mut base = String::new();
+        for (symbol, exponent) in ["kg", "m", "s", "K", "rad"].iter().zip(unit.exponents) {
+            if exponent != 0 {
+                let _ = write!(base, " {symbol}=\"{exponent}\"");
+            }
+        }
+        let _ = writeln!(
+            out,
+            "{indent}<ssc:Unit name=\"{}\"><ssc:BaseUnit{base}/></ssc:Unit>",
+            xml_escape(name)
+        );
+    }
+    Ok(out)
+}
+
+fn used_units<'a>(variables: impl Iterator<Item = &'a Variable>) -> BTreeSet<&'static str> {
+    variables.filter(|v| connector_kind(v).is_some()).filter_map(|v| v.unit).collect()
+}
+
+/// `SystemStructure.ssd`.
+pub fn system_structure(components: &[Component; 2]) -> Result<String> {
+    let mut x = String::new();
+    let _ = writeln!(x, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
+    let _ = writeln!(
+        x,
+        "<!-- Generated by `cargo xtask fmu` from the FMU declarations in src/models/: edit those, not this file. -->"
+    );
+    // The prefixes ssd, ssc, ssv and osp are the ones libcosim's parser looks for by name.
+    let _ = writeln!(
+        x,
+        "<ssd:SystemStructureDescription xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" \
+         xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" \
+         xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" \
+         xmlns:osp=\"https://opensimulationplatform.com/xsd/OspModelDescription\" \
+         version=\"1.0\" name=\"{SYSTEM_NAME}\" generationTool=\"pneumatic_robot xtask {}\">",
+        env!("CARGO_PKG_VERSION")
+    );
+    let _ = writeln!(
+        x,
+        "  <ssd:System name=\"{SYSTEM_NAME}\" description=\"Pneumatic robot hand axis: the plant FMU closed by the controller FMU (sensor signals to the controller, mass flows to the plant)\">"
+    );
+    let _ = writeln!(x, "    <ssd:Elements>");
+    for c in components {
+        let _ = writeln!(
+            x,
+            "      <ssd:Component name=\"{}\" type=\"application/x-fmu-sharedlibrary\" source=\"{}\" implementation=\"CoSimulation\">",
+            c.name,
+            c.source()
+        );
+        let _ = writeln!(x, "        <ssd:Connectors>");
+        for v in &c.decl.variables {
+            if let Some(kind) = connector_kind(v) {
+                let _ = writeln!(
+                    x,
+                    "          <ssd:Connector name=\"{}\" kind=\"{kind}\" description=\"{}\">{}</ssd:Connector>",
+                    xml_escape(&v.name),
+                    xml_escape(&v.description),
+                    type_element(v)
+                );
+            }
+        }
+        let _ = writeln!(x, "        </ssd:Connectors>");
+        let _ = writeln!(x, "        <ssd:ParameterBindings>");
+        let _ = writeln!(
+            x,
+            "          <ssd:ParameterBinding type=\"application/x-ssp-parameter-set\" source=\"{}\"/>",
+            c.parameter_set_source()
+        );
+        let _ = writeln!(x, "        </ssd:ParameterBindings>");
+        let _ = writeln!(x, "      </ssd:Component>");
+    }
+    let _ = writeln!(x, "    </ssd:Elements>");
+    let _ = writeln!(x, "    <ssd:Connections>");
+    for (start_element, start_connector, end_element, end_connector) in connections(components) {
+        let _ = writeln!(
+            x,
+            "      <ssd:Connection startElement=\"{start_element}\" startConnector=\"{}\" endElement=\"{end_element}\" endConnector=\"{}\"/>",
+            xml_escape(&start_connector),
+            xml_escape(&end_connector)
+        );
+    }
+    let _ = writeln!(x, "    </ssd:Connections>");
+    let _ = writeln!(x, "  </ssd:System>");
+    let units = used_units(components.iter().flat_map(|c| &c.decl.variables));
+    let _ = writeln!(x, "  <ssd:Units>");
+    x.push_str(&unit_elements(&units, "    ")?);
+    let _ = writeln!(x, "  </ssd:Units>");
+    // SSP 1.0 has no step size attribute; libcosim reads its fixed step from this OSP annotation
+    // (and fmpy and other tools ignore it).
+    let _ = writeln!(
+        x,
+        "  <ssd:DefaultExperiment startTime=\"0.0\" stopTime=\"{}\">",
+        format_real(stop_time(components))
+    );
+    let _ = writeln!(x, "    <ssd:Annotations>");
+    let _ = writeln!(x, "      <ssc:Annotation type=\"com.opensimulationplatform\">");
+    let _ = writeln!(
+        x,
+        "        <osp:Algorithm><osp:FixedStepAlgorithm baseStepSize=\"{}\"/></osp:Algorithm>",
+        format_real(step_size(components)?)
+    );
+    let _ = writeln!(x, "      </ssc:Annotation>");
+    let _ = writeln!(x, "    </ssd:Annotations>");
+    let _ = writeln!(x, "  </ssd:DefaultExperiment>");
+    let _ = writeln!(x, "</ssd:SystemStructureDescription>");
+    Ok(x)
+}
+
+fn parameter_value(v: &Variable) -> Result<String> {
+    let start = v.start.ok_or_else(|| format!("parameter {} has no start value", v.name))?;
+    Ok(match v.var_type {
+        VarType::Real => match v.unit {
+            Some(unit) => format!("<ssv:Real value=\"{}\" unit=\"{}\"/>", format_real(start), xml_escape(unit)),
+            None => format!("<ssv:Real value=\"{}\"/>", format_real(start)),
+        },
+        VarType::Integer => format!("<ssv:Integer value=\"{}\"/>", start as i32),
+        VarType::Boolean => format!("<ssv:Boolean value=\"{}\"/>", start != 0.0),
+    })
+}
+
+/// The parameter set of one component: every parameter with its declared default, so that a
+/// user changes the scenario here instead of in the FMUs.
+pub fn parameter_set(component: &Component) -> Result<String> {
+    let parameters: Vec<&Variable> =
+        component.decl.variables.iter().filter(|v| v.causality == Causality::Parameter).collect();
+    let mut x = String::new();
+    let _ = writeln!(x, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
+    let _ = writeln!(
+        x,
+        "<!-- Defaults of the {} FMU ({}), generated by `cargo xtask fmu`. Edit a value to change the scenario. -->",
+        component.name,
+        component.id()
+    );
+    let _ = writeln!(
+        x,
+        "<ssv:ParameterSet xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" \
+         xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" version=\"1.0\" name=\"{PARAMETER_SET_NAME}\">"
+    );
+    let _ = writeln!(x, "  <ssv:Parameters>");
+    for v in &parameters {
+        let _ = writeln!(
+            x,
+            "    <ssv:Parameter name=\"{}\" description=\"{}\">{}</ssv:Parameter>",
+            xml_escape(&v.name),
+            xml_escape(&v.description),
+            parameter_value(v)?
+        );
+    }
+    let _ = writeln!(x, "  </ssv:Parameters>");
+    let units: BTreeSet<&str> = parameters.iter().filter_map(|v| v.unit).collect();
+    if !units.is_empty() {
+        let _ = writeln!(x, "  <ssv:Units>");
+        x.push_str(&unit_elements(&units, "    ")?);
+        let _ = writeln!(x, "  </ssv:Units>");
+    }
+    let _ = writeln!(x, "</ssv:ParameterSet>");
+    Ok(x)
+}
+
+/// Writes the SSP from the FMUs already packed in `fmu_dir`, reads it back and checks it.
+pub fn pack(fmu_dir: &Path) -> Result<PathBuf> {
+    let components = components()?;
+    let path = fmu_dir.join(SSP_FILE);
+    let file = fs::File::create(&path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
+    let mut zip = zip::ZipWriter::new(file);
+    // The FMUs are zip archives already: storing them avoids compressing them twice.
+    let stored = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
+    let deflated = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+    let mut add = |name: &str, bytes: &[u8], options| -> Result<()> {
+        zip.start_file(name, options).map_err(|e| e.to_string())?;
+        zip.write_all(bytes).map_err(|e| e.to_string())
+    };
+    add("SystemStructure.ssd", system_structure(&components)?.as_bytes(), deflated)?;
+    for c in &components {
+        let fmu = fmu_dir.join(format!("{}.fmu", c.id()));
+        let bytes = fs::read(&fmu).map_err(|e| format!("cannot read {} (pack the FMUs first): {e}", fmu.display()))?;
+        add(&c.source(), &bytes, stored)?;
+        add(&c.parameter_set_source(), parameter_set(c)?.as_bytes(), deflated)?;
+    }
+    zip.finish().map_err(|e| e.to_string())?;
+    let problems = check_archive(&path, &components)?;
+    if !problems.is_empty() {
+        return Err(format!(
+            "{}: the SSP disagrees with the declarations:\n  {}",
+            path.display(),
+            problems.join("\n  ")
+        ));
+    }
+    eprintln!(
+        "packed {} ({} components, {} connections, step {} s)",
+        path.display(),
+        components.len(),
+        EXPECTED_CONNECTIONS.len(),
+        format_real(step_size(&components)?)
+    );
+    Ok(path)
+}
+
+// ---- reading back -------------------------------------------------------------------------
+
+#[derive(Debug, Deserialize)]
+struct Ssd {
+    #[serde(rename = "@version")]
+    version: String,
+    #[serde(rename = "System")]
+    system: System,
+    #[serde(rename = "Units")]
+    units: UnitList,
+    #[serde(rename = "DefaultExperiment")]
+    default_experiment: DefaultExperiment,
+}
+
+#[derive(Debug, Deserialize)]
+struct System {
+    #[serde(rename = "Elements")]
+    elements: Elements,
+    #[serde(rename = "Connections")]
+    connections: Connections,
+}
+
+#[derive(Debug, Deserialize)]
+struct Elements {
+    #[serde(rename = "Component", default)]
+    components: Vec<SsdComponent>,
+}
+
+#[derive(Debug, Deserialize)]
+struct SsdComponent {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "@source")]
+    source: String,
+    #[serde(rename = "Connectors")]
+    connectors: Connectors,
+    #[serde(rename = "ParameterBindings")]
+    parameter_bindings: ParameterBindings,
+}
+
+#[derive(Debug, Deserialize)]
+struct Connectors {
+    #[serde(rename = "Connector", default)]
+    connectors: Vec<Connector>,
+}
+
+#[derive(Debug, Deserialize)]
+struct Connector {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "@kind")]
+    kind: String,
+    #[serde(rename = "Real")]
+    real: Option<Typed>,
+    #[serde(rename = "Integer")]
+    integer: Option<Typed>,
+    #[serde(rename = "Boolean")]
+    boolean: Option<Typed>,
+}
+
+#[derive(Debug, Deserialize)]
+struct Typed {
+    #[serde(rename = "@unit")]
+    unit: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+struct ParameterBindings {
+    #[serde(rename = "ParameterBinding", default)]
+    bindings: Vec<ParameterBinding>,
+}
+
+#[derive(Debug, Deserialize)]
+struct ParameterBinding {
+    #[serde(rename = "@source")]
+    source: String,
+}
+
+#[derive(Debug, Deserialize)]
+struct Connections {
+    #[serde(rename = "Connection", default)]
+    connections: Vec<SsdConnection>,
+}
+
+#[derive(Debug, Deserialize)]
+struct SsdConnection {
+    #[serde(rename = "@startElement")]
+    start_element: String,
+    #[serde(rename = "@startConnector")]
+    start_connector: String,
+    #[serde(rename = "@endElement")]
+    end_element: String,
+    #[serde(rename = "@endConnector")]
+    end_connector: String,
+}
+
+#[derive(Debug, Deserialize)]
+struct UnitList {
+    #[serde(rename = "Unit", default)]
+    units: Vec<SsdUnit>,
+}
+
+#[derive(Debug, Deserialize)]
+struct SsdUnit {
+    #[serde(rename = "@name")]
+    name: String,
+}
+
+#[derive(Debug, Deserialize)]
+struct DefaultExperiment {
+    #[serde(rename = "@startTime")]
+    start_time: f64,
+    #[serde(rename = "@stopTime")]
+    stop_time: f64,
+    #[serde(rename = "Annotations")]
+    annotations: Annotations,
+}
+
+#[derive(Debug, Deserialize)]
+struct Annotations {
+    #[serde(rename = "Annotation")]
+    annotation: OspAnnotation,
+}
+
+#[derive(Debug, Deserialize)]
+struct OspAnnotation {
+    #[serde(rename = "@type")]
+    annotation_type: String,
+    #[serde(rename = "Algorithm")]
+    algorithm: Algorithm,
+}
+
+#[derive(Debug, Deserialize)]
+struct Algorithm {
+    #[serde(rename = "FixedStepAlgorithm")]
+    fixed_step: FixedStep,
+}
+
+#[derive(Debug, Deserialize)]
+struct FixedStep {
+    #[serde(rename = "@baseStepSize")]
+    base_step_size: f64,
+}
+
+#[derive(Debug, Deserialize)]
+struct Ssv {
+    #[serde(rename = "Parameters")]
+    parameters: SsvParameters,
+}
+
+#[derive(Debug, Deserialize)]
+struct SsvParameters {
+    #[serde(rename = "Parameter", default)]
+    parameters: Vec<SsvParameter>,
+}
+
+#[derive(Debug, Deserialize)]
+struct SsvParameter {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "Real")]
+    real: Option<SsvValue>,
+    #[serde(rename = "Integer")]
+    integer: Option<SsvValue>,
+    #[serde(rename = "Boolean")]
+    boolean: Option<SsvValue>,
+}
+
+#[derive(Debug, Deserialize)]
+struct SsvValue {
+    #[serde(rename = "@value")]
+    value: String,
+    #[serde(rename = "@unit")]
+    unit: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+struct ModelDescriptionGuid {
+    #[serde(rename = "@guid")]
+    guid: String,
+}
+
+fn read_entry(archive: &mut zip::ZipArchive<fs::File>, name: &str) -> Result<Vec<u8>> {
+    let mut entry = archive.by_name(name).map_err(|e| format!("{name} is missing from the archive: {e}"))?;
+    let mut bytes = Vec::new();
+    entry.read_to_end(&mut bytes).map_err(|e| e.to_string())?;
+    Ok(bytes)
+}
+
+fn text(bytes: Vec<u8>, name: &str) -> Result<String> {
+    String::from_utf8(bytes).map_err(|e| format!("{name} is not UTF-8: {e}"))
+}
+
+/// The GUID of the modelDescription.xml inside an FMU archive given as bytes.
+fn fmu_guid(fmu: Vec<u8>) -> Result<String> {
+    let mut archive = zip::ZipArchive::new(std::io::Cursor::new(fmu)).map_err(|e| e.to_string())?;
+    let mut xml = String::new();
+    archive
+        .by_name("modelDescription.xml")
+        .map_err(|e| e.to_string())?
+        .read_to_string(&mut xml)
+        .map_err(|e| e.to_string())?;
+    let md: ModelDescriptionGuid = quick_xml::de::from_str(&xml).map_err(|e| e.to_string())?;
+    Ok(md.guid)
+}
+
+fn ensure(ok: bool, message: impl FnOnce() -> String, problems: &mut Vec<String>) {
+    if !ok {
+        problems.push(message());
+    }
+}
+
+/// Every difference between the SSP at `path` and the declarations (empty: they agree).
+pub fn check_archive(path: &Path, components: &[Component; 2]) -> Result<Vec<String>> {
+    let file = fs::File::open(path).map_err(|e| format!("cannot open {}: {e}", path.display()))?;
+    let mut archive = zip::ZipArchive::new(file).map_err(|e| format!("{} is no zip archive: {e}", path.display()))?;
+    let ssd = text(read_entry(&mut archive, "SystemStructure.ssd")?, "SystemStructure.ssd")?;
+    let mut parameter_sets = BTreeMap::new();
+    let mut guids = BTreeMap::new();
+    for c in components {
+        let source = c.parameter_set_source();
+        parameter_sets.insert(c.name, text(read_entry(&mut archive, &source)?, &source)?);
+        guids.insert(c.name, fmu_guid(read_entry(&mut archive, &c.source())?)?);
+    }
+    let mut p = check(&ssd, &parameter_sets, components)?;
+    for c in components {
+        ensure(
+            guids[c.name] == guid(c.decl),
+            || format!("{}: the FMU in the archive is not the one of the declaration (GUID)", c.source()),
+            &mut p,
+        );
+    }
+    Ok(p)
+}
+
+/// Checks the SSD text and the parameter sets (by component name) against the declarations.
+pub fn check(ssd: &str, parameter_sets: &BTreeMap<&str, String>, components: &[Component; 2]) -> Result<Vec<String>> {
+    let parsed: Ssd = quick_xml::de::from_str(ssd).map_err(|e| format!("SystemStructure.ssd does not parse: {e}"))?;
+    let mut p = Vec::new();
+    ensure(parsed.version == "1.0", || format!("SSD version {}", parsed.version), &mut p);
+    let defined_units: BTreeSet<&str> = parsed.units.units.iter().map(|u| u.name.as_str()).collect();
+    let listed: Vec<&str> = parsed.system.elements.components.iter().map(|c| c.name.as_str()).collect();
+    ensure(
+        listed == components.iter().map(|c| c.name).collect::<Vec<_>>(),
+        || format!("components {listed:?}"),
+        &mut p,
+    );
+    for (ssd_component, c) in parsed.system.elements.components.iter().zip(components) {
+        ensure(ssd_component.source == c.source(), || format!("{}: source {}", c.name, ssd_component.source), &mut p);
+        let expected: Vec<&Variable> = c.decl.variables.iter().filter(|v| connector_kind(v).is_some()).collect();
+        ensure(
+            ssd_component.connectors.connectors.len() == expected.len(),
+            || format!("{}: {} connectors for {} declared variables", c.name, ssd_component.connectors.connectors.len(), expected.len()),
+            &mut p,
+        );
+        for connector in &ssd_component.connectors.connectors {
+            let Some(v) = c.decl.by_name(&connector.name) else {
+                p.push(format!("{}: connector {} is no variable of {}", c.name, connector.name, c.id()));
+                continue;
+            };
+            let what = |field: &str| format!("{}.{}: {field} differs from the declaration", c.name, v.name);
+            ensure(Some(connector.kind.as_str()) == connector_kind(v), || what("kind"), &mut p);
+            let typed = match v.var_type {
+                VarType::Real => connector.real.as_ref(),
+                VarType::Integer => connector.integer.as_ref(),
+                VarType::Boolean => connector.boolean.as_ref(),
+            };
+            match typed {
+                None => p.push(what("type")),
+                Some(t) => {
+                    ensure(t.unit.as_deref() == v.unit, || what("unit"), &mut p);
+                    if let Some(unit) = &t.unit {
+                        ensure(
+                            defined_units.contains(unit.as_str()),
+                            || format!("{}.{}: unit {unit} missing from ssd:Units", c.name, v.name),
+                            &mut p,
+                        );
+                    }
+                }
+            }
+        }
+        let bindings: Vec<&str> = ssd_component.parameter_bindings.bindings.iter().map(|b| b.source.as_str()).collect();
+        ensure(
+            bindings == [c.parameter_set_source().as_str()],
+            || format!("{}: parameter bindings {bindings:?}", c.name),
+            &mut p,
+        );
+        match parameter_sets.get(c.name) {
+            None => p.push(format!("{}: no parameter set", c.name)),
+            Some(ssv) => p.extend(check_parameter_set(ssv, c)?),
+        }
+    }
+    let connections: Vec<(&str, &str, &str, &str)> = parsed
+        .system
+        .connections
+        .connections
+        .iter()
+        .map(|c| (c.start_element.as_str(), c.start_connector.as_str(), c.end_element.as_str(), c.end_connector.as_str()))
+        .collect();
+    let expected: BTreeSet<_> = EXPECTED_CONNECTIONS.iter().copied().collect();
+    ensure(
+        connections.iter().copied().collect::<BTreeSet<_>>() == expected && connections.len() == expected.len(),
+        || format!("connections {connections:?} are not the closed loop {EXPECTED_CONNECTIONS:?}"),
+        &mut p,
+    );
+    for (start_element, start_connector, end_element, end_connector) in &connections {
+        let variable = |element: &str, connector: &str| {
+            components.iter().find(|c| c.name == element).and_then(|c| c.decl.by_name(connector))
+        };
+        match (variable(start_element, start_connector), variable(end_element, end_connector)) {
+            (Some(from), Some(to)) => {
+                ensure(
+                    from.causality == Causality::Output && to.causality == Causality::Input,
+                    || format!("{start_element}.{start_connector} -> {end_element}.{end_connector} is not output -> input"),
+                    &mut p,
+                );
+                ensure(
+                    from.unit == to.unit && from.var_type == to.var_type,
+                    || format!("{start_element}.{start_connector} -> {end_element}.{end_connector} joins different types or units"),
+                    &mut p,
+                );
+            }
+            _ => p.push(format!("{start_element}.{start_connector} -> {end_element}.{end_connector}: unknown end")),
+        }
+    }
+    let experiment = &parsed.default_experiment;
+    ensure(
+        experiment.start_time == 0.0 && experiment.stop_time == stop_time(components),
+        || format!("DefaultExperiment {} to {} s", experiment.start_time, experiment.stop_time),
+        &mut p,
+    );
+    ensure(
+        experiment.annotations.annotation.annotation_type == "com.opensimulationplatform"
+            && experiment.annotations.annotation.algorithm.fixed_step.base_step_size == step_size(components)?,
+        || {
+            format!(
+                "DefaultExperiment step {} s is not {SAMPLE_PERIOD}",
+                experiment.annotations.annotation.algorithm.fixed_step.base_step_size
+            )
+        },
+        &mut p,
+    );
+    Ok(p)
+}
+
+fn check_parameter_set(ssv: &str, c: &Component) -> Result<Vec<String>> {
+    let parsed: Ssv = quick_xml::de::from_str(ssv).map_err(|e| format!("{} does not parse: {e}", c.parameter_set_source()))?;
+    let mut p = Vec::new();
+    let declared: Vec<&Variable> = c.decl.variables.iter().filter(|v| v.causality == Causality::Parameter).collect();
+    let names: Vec<&str> = parsed.parameters.parameters.iter().map(|q| q.name.as_str()).collect();
+    ensure(
+        names == declared.iter().map(|v| v.name.as_str()).collect::<Vec<_>>(),
+        || format!("{}: the parameter set does not list exactly the declared parameters", c.name),
+        &mut p,
+    );
+    for (q, v) in parsed.parameters.parameters.iter().zip(&declared) {
+        let what = |field: &str| format!("{} parameter {}: {field} differs from the declaration", c.name, v.name);
+        let (value, unit) = match v.var_type {
+            VarType::Real => (q.real.as_ref().and_then(|r| r.value.parse::<f64>().ok()), q.real.as_ref().and_then(|r| r.unit.as_deref())),
+            VarType::Integer => (q.integer.as_ref().and_then(|r| r.value.parse::<i32>().ok()).map(f64::from), None),
+            VarType::Boolean => (
+                q.boolean.as_ref().and_then(|r| r.value.parse::<bool>().ok()).map(|b| if b { 1.0 } else { 0.0 }),
+                None,
+            ),
+        };
+        ensure(value.is_some() && value == v.start, || what("value or type"), &mut p);
+        ensure(unit == v.unit, || what("unit"), &mut p);
+    }
+    Ok(p)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn generated() -> (String, BTreeMap<&'static str, String>, [Component; 2]) {
+        let components = components().unwrap();
+        let ssd = system_structure(&components).unwrap();
+        let sets = components.iter().map(|c| (c.name, parameter_set(c).unwrap())).collect();
+        (ssd, sets, components)
+    }
+
+    #[test]
+    fn the_generated_system_agrees_with_the_declarations() {
+        let (ssd, sets, components) = generated();
+        assert_eq!(check(&ssd, &sets, &components).unwrap(), Vec::<String>::new());
+    }
+
+    #[test]
+    fn the_loop_is_the_five_sensor_signals_and_the_three_flows() {
+        let components = components().unwrap();
+        let derived: BTreeSet<Connection> = connections(&components).into_iter().collect();
+        let expected: BTreeSet<Connection> = EXPECTED_CONNECTIONS
+            .iter()
+            .map(|(a, b, c, d)| (a.to_string(), b.to_string(), c.to_string(), d.to_string()))
+            .collect();
+        assert_eq!(derived, expected);
+    }
+
+    #[test]
+    fn the_default_step_is_the_controller_sample_period() {
+        let components = components().unwrap();
+        assert_eq!(step_size(&components).unwrap(), 1e-4);
+    }
+
+    #[test]
+    fn a_tampered_system_is_caught() {
+        let (ssd, sets, components) = generated();
+        let tampered = [
+            ssd.replacen("kind=\"input\"", "kind=\"output\"", 1),
+            ssd.replacen("unit=\"Pa\"", "unit=\"bar\"", 1),
+            ssd.replacen("endConnector=\"mdot[1]\"", "endConnector=\"mdot[2]\"", 1),
+            ssd.replacen("baseStepSize=\"0.0001\"", "baseStepSize=\"0.001\"", 1),
+        ];
+        for text in tampered {
+            assert_ne!(text, ssd, "the tampering must change the text");
+            assert!(!check(&text, &sets, &components).unwrap().is_empty());
+        }
+        let mut wrong_default = sets.clone();
+        let plant = wrong_default.get_mut("plant").unwrap();
+        *plant = plant.replacen("<ssv:Boolean value=\"true\"/>", "<ssv:Boolean value=\"false\"/>", 1);
+        assert_ne!(plant, &sets["plant"]);
+        assert!(!check(&ssd, &wrong_default, &components).unwrap().is_empty());
+    }
+}
