@@ -11,10 +11,14 @@ import fmpy
 import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
+from fmpy.fmi2 import FMU2Slave
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 FMU_DIR = REPO_ROOT / "target" / "fmu"
 PLANT_FMU = FMU_DIR / "PneumaticRobotPlant.fmu"
+CLOSED_LOOP = FMU_DIR / "PneumaticRobot.fmu"
+CONTROLLER = FMU_DIR / "PneumaticRobotController.fmu"
+PLANT = PLANT_FMU
 
 
 @pytest.fixture(scope="session")
@@ -68,3 +72,72 @@ def simulate_plant(plant_unzipdir, plant_model_description):
         )
 
     return run
+
+
+# ---- Shared by the closed-loop tests (test_closed_loop.py) and the SSP tests (test_ssp.py) ----
+
+NOISE_AND_DELAY_OFF = {"plant.noise.enabled": False, "plant.sensor.delay": 0.0}
+
+# SPEC §5 targets of S1: (start values, angle RMS rad, force RMS N, friction ratio).
+S1_TARGETS = {"noise off": (NOISE_AND_DELAY_OFF, 1.5e-4, 0.01, 0.03), "noise on": ({}, 2e-4, 0.25, 0.10)}
+
+# Every signal the S1 metrics and the physical checks need.
+SIGNALS = (
+    ["phi[1]", "phi[2]", "phi_des[1]", "phi_des[2]", "tau_f[1]", "tau_f[2]", "tau_f_est[1]", "tau_f_est[2]"]
+    + [f"{name}[{i}]" for name in ("F", "F_des", "p") for i in (1, 2, 3)]
+)
+
+# The closed loop between the plant and controller FMUs: sensor signals one way, flows the other.
+MEASURED = ["dX10_meas", "dX11_meas", "p_meas[1]", "p_meas[2]", "p_meas[3]"]
+FLOWS = ["mdot[1]", "mdot[2]", "mdot[3]"]
+
+
+def run_closed_loop(stop_time, start_values=None):
+    return simulate_fmu(str(CLOSED_LOOP), stop_time=stop_time, output_interval=1e-3,
+                        start_values=start_values or {}, output=SIGNALS)
+
+
+def rms(parts):
+    return float(np.sqrt(np.mean(np.concatenate(parts) ** 2)))
+
+
+def metrics(result, t_from=0.5):
+    """S1 metrics of SPEC §5 (angle error RMS rad, force error RMS N, friction ratio) on [t_from, end] of
+    `result`: anything indexable by "time" and the names in SIGNALS (fmpy's array or a dict of arrays)."""
+    m = result["time"] >= t_from - 1e-9
+    angle = rms([(result[f"phi[{j}]"] - result[f"phi_des[{j}]"])[m] for j in (1, 2)])
+    force = rms([(result[f"F[{i}]"] - result[f"F_des[{i}]"])[m] for i in (1, 2, 3)])
+    friction = rms([(result[f"tau_f_est[{j}]"] - result[f"tau_f[{j}]"])[m] for j in (1, 2)]) / rms(
+        [result[f"tau_f[{j}]"][m] for j in (1, 2)])
+    return angle, force, friction
+
+
+def assert_physical(result, slack_free_after):
+    pressures = np.concatenate([result[f"p[{i}]"] for i in (1, 2, 3)])
+    assert pressures.min() >= 1e5 - 1.0 and pressures.max() <= 8e5 + 1.0, (pressures.min(), pressures.max())
+    late = result["time"] >= slack_free_after - 1e-9
+    forces = np.concatenate([result[f"F[{i}]"][late] for i in (1, 2, 3)])
+    assert forces.min() > 0.0, f"a muscle went slack after {slack_free_after} s: min F = {forces.min()} N"
+
+
+class Slave:
+    """An FMU instance driven step by step by the test's own master loop."""
+
+    def __init__(self, path, name, start_values):
+        self.md = read_model_description(str(path))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.types = {v.name: v.type for v in self.md.modelVariables}
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=fmpy.extract(str(path)),
+                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        self.fmu.instantiate()
+        self.fmu.setupExperiment(startTime=0.0)
+        for key, value in start_values.items():
+            setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger, "Boolean": self.fmu.setBoolean}
+            setter[self.types[key]]([self.vr[key]], [value])
+        self.fmu.enterInitializationMode()
+
+    def get(self, names):
+        return self.fmu.getReal([self.vr[n] for n in names])
+
+    def set(self, names, values):
+        self.fmu.setReal([self.vr[n] for n in names], list(values))

@@ -5,63 +5,20 @@ plant and controller FMUs against the closed-loop FMU.
 Every metric is computed from the FMUs' outputs sampled every 1 ms on [0.5 s, end].
 """
 
-from pathlib import Path
-
-import fmpy
 import numpy as np
 import pytest
-from fmpy import read_model_description, simulate_fmu
-from fmpy.fmi2 import FMU2Slave
+from conftest import (CLOSED_LOOP, CONTROLLER, FLOWS, MEASURED, NOISE_AND_DELAY_OFF, PLANT, S1_TARGETS, Slave,
+                      assert_physical, metrics, run_closed_loop)
+from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 
-FMU_DIR = Path(__file__).resolve().parents[2] / "target" / "fmu"
-CLOSED_LOOP = FMU_DIR / "PneumaticRobot.fmu"
-CONTROLLER = FMU_DIR / "PneumaticRobotController.fmu"
-PLANT = FMU_DIR / "PneumaticRobotPlant.fmu"
-
-NOISE_AND_DELAY_OFF = {"plant.noise.enabled": False, "plant.sensor.delay": 0.0}
 S2 = {"ctrl.traj.mode": 3}
 S3 = {"plant.init.equilibrium": False, "ctrl.traj.amplitude[1]": 0.0, "ctrl.traj.amplitude[2]": 0.0}
-
-SIGNALS = (
-    ["phi[1]", "phi[2]", "phi_des[1]", "phi_des[2]", "tau_f[1]", "tau_f[2]", "tau_f_est[1]", "tau_f_est[2]"]
-    + [f"{name}[{i}]" for name in ("F", "F_des", "p") for i in (1, 2, 3)]
-)
-
-
-def run_closed_loop(stop_time, start_values=None):
-    return simulate_fmu(str(CLOSED_LOOP), stop_time=stop_time, output_interval=1e-3,
-                        start_values=start_values or {}, output=SIGNALS)
-
-
-def rms(parts):
-    return float(np.sqrt(np.mean(np.concatenate(parts) ** 2)))
-
-
-def metrics(result, t_from=0.5):
-    m = result["time"] >= t_from - 1e-9
-    angle = rms([(result[f"phi[{j}]"] - result[f"phi_des[{j}]"])[m] for j in (1, 2)])
-    force = rms([(result[f"F[{i}]"] - result[f"F_des[{i}]"])[m] for i in (1, 2, 3)])
-    friction = rms([(result[f"tau_f_est[{j}]"] - result[f"tau_f[{j}]"])[m] for j in (1, 2)]) / rms(
-        [result[f"tau_f[{j}]"][m] for j in (1, 2)])
-    return angle, force, friction
-
-
-def assert_physical(result, slack_free_after):
-    pressures = np.concatenate([result[f"p[{i}]"] for i in (1, 2, 3)])
-    assert pressures.min() >= 1e5 - 1.0 and pressures.max() <= 8e5 + 1.0, (pressures.min(), pressures.max())
-    late = result["time"] >= slack_free_after - 1e-9
-    forces = np.concatenate([result[f"F[{i}]"][late] for i in (1, 2, 3)])
-    assert forces.min() > 0.0, f"a muscle went slack after {slack_free_after} s: min F = {forces.min()} N"
 
 
 @pytest.mark.parametrize("path", [CLOSED_LOOP, CONTROLLER, PLANT], ids=lambda p: p.stem)
 def test_every_fmu_validates(path):
     assert validate_fmu(str(path)) == []
-
-
-# SPEC §5 targets of S1: (angle RMS rad, force RMS N, friction ratio).
-S1_TARGETS = {"noise off": (NOISE_AND_DELAY_OFF, 1.5e-4, 0.01, 0.03), "noise on": ({}, 2e-4, 0.25, 0.10)}
 
 
 @pytest.mark.parametrize("case", S1_TARGETS, ids=str)
@@ -117,33 +74,6 @@ def test_s1_is_robust_to_ten_percent_model_errors():
           f"friction {100 * friction:.1f} %")
     assert angle <= 1e-3
     assert_physical(result, slack_free_after=0.0)
-
-
-class Slave:
-    """An FMU instance driven step by step by the test's own master loop."""
-
-    def __init__(self, path, name, start_values):
-        self.md = read_model_description(str(path))
-        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.types = {v.name: v.type for v in self.md.modelVariables}
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=fmpy.extract(str(path)),
-                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
-        self.fmu.instantiate()
-        self.fmu.setupExperiment(startTime=0.0)
-        for key, value in start_values.items():
-            setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger, "Boolean": self.fmu.setBoolean}
-            setter[self.types[key]]([self.vr[key]], [value])
-        self.fmu.enterInitializationMode()
-
-    def get(self, names):
-        return self.fmu.getReal([self.vr[n] for n in names])
-
-    def set(self, names, values):
-        self.fmu.setReal([self.vr[n] for n in names], list(values))
-
-
-MEASURED = ["dX10_meas", "dX11_meas", "p_meas[1]", "p_meas[2]", "p_meas[3]"]
-FLOWS = ["mdot[1]", "mdot[2]", "mdot[3]"]
 
 
 def co_simulate(stop_time, plant_start_values):
