@@ -70,8 +70,14 @@ pub fn components() -> Result<[Component; 2]> {
             .ok_or_else(|| format!("no declaration with modelIdentifier {id}"))
     };
     Ok([
-        Component { name: "plant", decl: find(PLANT_ID)? },
-        Component { name: "controller", decl: find(CONTROLLER_ID)? },
+        Component {
+            name: "plant",
+            decl: find(PLANT_ID)?,
+        },
+        Component {
+            name: "controller",
+            decl: find(CONTROLLER_ID)?,
+        },
     ])
 }
 
@@ -104,7 +110,12 @@ pub fn connections(components: &[Component; 2]) -> Vec<Connection> {
                     .by_name(&output.name)
                     .is_some_and(|input| input.causality == Causality::Input);
                 if feeds_an_input {
-                    out.push((from.name.into(), output.name.clone(), to.name.into(), output.name.clone()));
+                    out.push((
+                        from.name.into(),
+                        output.name.clone(),
+                        to.name.into(),
+                        output.name.clone(),
+                    ));
                 }
             }
         }
@@ -155,7 +166,10 @@ fn unit_elements(units: &BTreeSet<&str>, indent: &str) -> Result<String> {
 }
 
 fn used_units<'a>(variables: impl Iterator<Item = &'a Variable>) -> BTreeSet<&'static str> {
-    variables.filter(|v| connector_kind(v).is_some()).filter_map(|v| v.unit).collect()
+    variables
+        .filter(|v| connector_kind(v).is_some())
+        .filter_map(|v| v.unit)
+        .collect()
 }
 
 /// `SystemStructure.ssd`.
@@ -248,10 +262,16 @@ pub fn system_structure(components: &[Component; 2]) -> Result<String> {
 }
 
 fn parameter_value(v: &Variable) -> Result<String> {
-    let start = v.start.ok_or_else(|| format!("parameter {} has no start value", v.name))?;
+    let start = v
+        .start
+        .ok_or_else(|| format!("parameter {} has no start value", v.name))?;
     Ok(match v.var_type {
         VarType::Real => match v.unit {
-            Some(unit) => format!("<ssv:Real value=\"{}\" unit=\"{}\"/>", format_real(start), xml_escape(unit)),
+            Some(unit) => format!(
+                "<ssv:Real value=\"{}\" unit=\"{}\"/>",
+                format_real(start),
+                xml_escape(unit)
+            ),
             None => format!("<ssv:Real value=\"{}\"/>", format_real(start)),
         },
         VarType::Integer => format!("<ssv:Integer value=\"{}\"/>", start as i32),
@@ -262,8 +282,12 @@ fn parameter_value(v: &Variable) -> Result<String> {
 /// The parameter set of one component: every parameter with its declared default, so that a
 /// user changes the scenario here instead of in the FMUs.
 pub fn parameter_set(component: &Component) -> Result<String> {
-    let parameters: Vec<&Variable> =
-        component.decl.variables.iter().filter(|v| v.causality == Causality::Parameter).collect();
+    let parameters: Vec<&Variable> = component
+        .decl
+        .variables
+        .iter()
+        .filter(|v| v.causality == Causality::Parameter)
+        .collect();
     let mut x = String::new();
     let _ = writeln!(x, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
     let _ = writeln!(
@@ -311,7 +335,11 @@ pub fn pack(fmu_dir: &Path) -> Result<PathBuf> {
         zip.start_file(name, options).map_err(|e| e.to_string())?;
         zip.write_all(bytes).map_err(|e| e.to_string())
     };
-    add("SystemStructure.ssd", system_structure(&components)?.as_bytes(), deflated)?;
+    add(
+        "SystemStructure.ssd",
+        system_structure(&components)?.as_bytes(),
+        deflated,
+    )?;
     for c in &components {
         let fmu = fmu_dir.join(format!("{}.fmu", c.id()));
         let bytes = fs::read(&fmu).map_err(|e| format!("cannot read {} (pack the FMUs first): {e}", fmu.display()))?;
@@ -520,7 +548,9 @@ struct ModelDescriptionGuid {
 }
 
 fn read_entry(archive: &mut zip::ZipArchive<fs::File>, name: &str) -> Result<Vec<u8>> {
-    let mut entry = archive.by_name(name).map_err(|e| format!("{name} is missing from the archive: {e}"))?;
+    let mut entry = archive
+        .by_name(name)
+        .map_err(|e| format!("{name} is missing from the archive: {e}"))?;
     let mut bytes = Vec::new();
     entry.read_to_end(&mut bytes).map_err(|e| e.to_string())?;
     Ok(bytes)
@@ -565,7 +595,12 @@ pub fn check_archive(path: &Path, components: &[Component; 2]) -> Result<Vec<Str
     for c in components {
         ensure(
             guids[c.name] == guid(c.decl),
-            || format!("{}: the FMU in the archive is not the one of the declaration (GUID)", c.source()),
+            || {
+                format!(
+                    "{}: the FMU in the archive is not the one of the declaration (GUID)",
+                    c.source()
+                )
+            },
             &mut p,
         );
     }
@@ -576,29 +611,64 @@ pub fn check_archive(path: &Path, components: &[Component; 2]) -> Result<Vec<Str
 pub fn check(ssd: &str, parameter_sets: &BTreeMap<&str, String>, components: &[Component; 2]) -> Result<Vec<String>> {
     let parsed: Ssd = quick_xml::de::from_str(ssd).map_err(|e| format!("SystemStructure.ssd does not parse: {e}"))?;
     let mut p = Vec::new();
-    ensure(parsed.version == "1.0", || format!("SSD version {}", parsed.version), &mut p);
+    ensure(
+        parsed.version == "1.0",
+        || format!("SSD version {}", parsed.version),
+        &mut p,
+    );
     let defined_units: BTreeSet<&str> = parsed.units.units.iter().map(|u| u.name.as_str()).collect();
-    let listed: Vec<&str> = parsed.system.elements.components.iter().map(|c| c.name.as_str()).collect();
+    let listed: Vec<&str> = parsed
+        .system
+        .elements
+        .components
+        .iter()
+        .map(|c| c.name.as_str())
+        .collect();
     ensure(
         listed == components.iter().map(|c| c.name).collect::<Vec<_>>(),
         || format!("components {listed:?}"),
         &mut p,
     );
     for (ssd_component, c) in parsed.system.elements.components.iter().zip(components) {
-        ensure(ssd_component.source == c.source(), || format!("{}: source {}", c.name, ssd_component.source), &mut p);
-        let expected: Vec<&Variable> = c.decl.variables.iter().filter(|v| connector_kind(v).is_some()).collect();
+        ensure(
+            ssd_component.source == c.source(),
+            || format!("{}: source {}", c.name, ssd_component.source),
+            &mut p,
+        );
+        let expected: Vec<&Variable> = c
+            .decl
+            .variables
+            .iter()
+            .filter(|v| connector_kind(v).is_some())
+            .collect();
         ensure(
             ssd_component.connectors.connectors.len() == expected.len(),
-            || format!("{}: {} connectors for {} declared variables", c.name, ssd_component.connectors.connectors.len(), expected.len()),
+            || {
+                format!(
+                    "{}: {} connectors for {} declared variables",
+                    c.name,
+                    ssd_component.connectors.connectors.len(),
+                    expected.len()
+                )
+            },
             &mut p,
         );
         for connector in &ssd_component.connectors.connectors {
             let Some(v) = c.decl.by_name(&connector.name) else {
-                p.push(format!("{}: connector {} is no variable of {}", c.name, connector.name, c.id()));
+                p.push(format!(
+                    "{}: connector {} is no variable of {}",
+                    c.name,
+                    connector.name,
+                    c.id()
+                ));
                 continue;
             };
             let what = |field: &str| format!("{}.{}: {field} differs from the declaration", c.name, v.name);
-            ensure(Some(connector.kind.as_str()) == connector_kind(v), || what("kind"), &mut p);
+            ensure(
+                Some(connector.kind.as_str()) == connector_kind(v),
+                || what("kind"),
+                &mut p,
+            );
             let typed = match v.var_type {
                 VarType::Real => connector.real.as_ref(),
                 VarType::Integer => connector.integer.as_ref(),
@@ -618,7 +688,12 @@ pub fn check(ssd: &str, parameter_sets: &BTreeMap<&str, String>, components: &[C
                 }
             }
         }
-        let bindings: Vec<&str> = ssd_component.parameter_bindings.bindings.iter().map(|b| b.source.as_str()).collect();
+        let bindings: Vec<&str> = ssd_component
+            .parameter_bindings
+            .bindings
+            .iter()
+            .map(|b| b.source.as_str())
+            .collect();
         ensure(
             bindings == [c.parameter_set_source().as_str()],
             || format!("{}: parameter bindings {bindings:?}", c.name),
@@ -634,7 +709,14 @@ pub fn check(ssd: &str, parameter_sets: &BTreeMap<&str, String>, components: &[C
         .connections
         .connections
         .iter()
-        .map(|c| (c.start_element.as_str(), c.start_connector.as_str(), c.end_element.as_str(), c.end_connector.as_str()))
+        .map(|c| {
+            (
+                c.start_element.as_str(),
+                c.start_connector.as_str(),
+                c.end_element.as_str(),
+                c.end_connector.as_str(),
+            )
+        })
         .collect();
     let expected: BTreeSet<_> = EXPECTED_CONNECTIONS.iter().copied().collect();
     ensure(
@@ -644,28 +726,47 @@ pub fn check(ssd: &str, parameter_sets: &BTreeMap<&str, String>, components: &[C
     );
     for (start_element, start_connector, end_element, end_connector) in &connections {
         let variable = |element: &str, connector: &str| {
-            components.iter().find(|c| c.name == element).and_then(|c| c.decl.by_name(connector))
+            components
+                .iter()
+                .find(|c| c.name == element)
+                .and_then(|c| c.decl.by_name(connector))
         };
-        match (variable(start_element, start_connector), variable(end_element, end_connector)) {
+        match (
+            variable(start_element, start_connector),
+            variable(end_element, end_connector),
+        ) {
             (Some(from), Some(to)) => {
                 ensure(
                     from.causality == Causality::Output && to.causality == Causality::Input,
-                    || format!("{start_element}.{start_connector} -> {end_element}.{end_connector} is not output -> input"),
+                    || {
+                        format!(
+                            "{start_element}.{start_connector} -> {end_element}.{end_connector} is not output -> input"
+                        )
+                    },
                     &mut p,
                 );
                 ensure(
                     from.unit == to.unit && from.var_type == to.var_type,
-                    || format!("{start_element}.{start_connector} -> {end_element}.{end_connector} joins different types or units"),
+                    || {
+                        format!("{start_element}.{start_connector} -> {end_element}.{end_connector} joins different types or units")
+                    },
                     &mut p,
                 );
             }
-            _ => p.push(format!("{start_element}.{start_connector} -> {end_element}.{end_connector}: unknown end")),
+            _ => p.push(format!(
+                "{start_element}.{start_connector} -> {end_element}.{end_connector}: unknown end"
+            )),
         }
     }
     let experiment = &parsed.default_experiment;
     ensure(
         experiment.start_time == 0.0 && experiment.stop_time == stop_time(components),
-        || format!("DefaultExperiment {} to {} s", experiment.start_time, experiment.stop_time),
+        || {
+            format!(
+                "DefaultExperiment {} to {} s",
+                experiment.start_time, experiment.stop_time
+            )
+        },
         &mut p,
     );
     ensure(
@@ -683,22 +784,45 @@ pub fn check(ssd: &str, parameter_sets: &BTreeMap<&str, String>, components: &[C
 }
 
 fn check_parameter_set(ssv: &str, c: &Component) -> Result<Vec<String>> {
-    let parsed: Ssv = quick_xml::de::from_str(ssv).map_err(|e| format!("{} does not parse: {e}", c.parameter_set_source()))?;
+    let parsed: Ssv =
+        quick_xml::de::from_str(ssv).map_err(|e| format!("{} does not parse: {e}", c.parameter_set_source()))?;
     let mut p = Vec::new();
-    let declared: Vec<&Variable> = c.decl.variables.iter().filter(|v| v.causality == Causality::Parameter).collect();
+    let declared: Vec<&Variable> = c
+        .decl
+        .variables
+        .iter()
+        .filter(|v| v.causality == Causality::Parameter)
+        .collect();
     let names: Vec<&str> = parsed.parameters.parameters.iter().map(|q| q.name.as_str()).collect();
     ensure(
         names == declared.iter().map(|v| v.name.as_str()).collect::<Vec<_>>(),
-        || format!("{}: the parameter set does not list exactly the declared parameters", c.name),
+        || {
+            format!(
+                "{}: the parameter set does not list exactly the declared parameters",
+                c.name
+            )
+        },
         &mut p,
     );
     for (q, v) in parsed.parameters.parameters.iter().zip(&declared) {
         let what = |field: &str| format!("{} parameter {}: {field} differs from the declaration", c.name, v.name);
         let (value, unit) = match v.var_type {
-            VarType::Real => (q.real.as_ref().and_then(|r| r.value.parse::<f64>().ok()), q.real.as_ref().and_then(|r| r.unit.as_deref())),
-            VarType::Integer => (q.integer.as_ref().and_then(|r| r.value.parse::<i32>().ok()).map(f64::from), None),
+            VarType::Real => (
+                q.real.as_ref().and_then(|r| r.value.parse::<f64>().ok()),
+                q.real.as_ref().and_then(|r| r.unit.as_deref()),
+            ),
+            VarType::Integer => (
+                q.integer
+                    .as_ref()
+                    .and_then(|r| r.value.parse::<i32>().ok())
+                    .map(f64::from),
+                None,
+            ),
             VarType::Boolean => (
-                q.boolean.as_ref().and_then(|r| r.value.parse::<bool>().ok()).map(|b| if b { 1.0 } else { 0.0 }),
+                q.boolean
+                    .as_ref()
+                    .and_then(|r| r.value.parse::<bool>().ok())
+                    .map(|b| if b { 1.0 } else { 0.0 }),
                 None,
             ),
         };
