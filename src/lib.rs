@@ -11,14 +11,17 @@
 //! * [`physics`], [`control`] and [`numerics`] — kinematics, muscle, pneumatics, rigid-body
 //!   dynamics, sensors; the controller and observer; the integrator. Pure Rust, no FMI.
 //!
+//! This crate is the FMU binary and holds only what the FMUs run. The engineer's tools —
+//! muscle identification, the workspace analysis and the generator of the README tables and
+//! of each FMU's `documentation/index.html` — are the workspace crate `pneumatic_robot_tools`
+//! (`tools/`), which `cargo xtask` uses and which computes with this crate's physics.
+//!
 //! Equation numbers "SPEC §x" refer to the project specification (summarised in the README and
 //! in each FMU's documentation); "eq. N" refers to the paper the model comes from.
 
 pub mod control;
 pub mod fmi2;
-pub mod identification;
 pub mod models;
 pub mod numerics;
 pub mod physics;
 pub mod simulation;
-pub mod workspace;

@@ -10,6 +10,10 @@ use std::fmt::Write;
 const TEMPLATE: &str = include_str!("../../modelDescription.xml.in");
 const GUID_PLACEHOLDER: &str = "{{guid}}";
 
+/// The version every FMU carries (`modelDescription.xml` and `documentation/index.html`): the
+/// version of this library, which is what the FMU binary is built from.
+pub const FMU_VERSION: &str = env!("CARGO_PKG_VERSION");
+
 /// Escapes text for an XML attribute value.
 pub fn xml_escape(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
@@ -151,7 +155,7 @@ fn render_without_guid(decl: &ModelDeclaration) -> Result<String, String> {
         .replace("{{modelName}}", &xml_escape(info.model_name))
         .replace("{{modelIdentifier}}", &xml_escape(info.model_identifier))
         .replace("{{description}}", &xml_escape(info.description))
-        .replace("{{version}}", env!("CARGO_PKG_VERSION"))
+        .replace("{{version}}", FMU_VERSION)
         .replace("{{stopTime}}", &format_real(info.stop_time))
         .replace("{{tolerance}}", &format_real(info.tolerance))
         .replace("{{stepSize}}", &format_real(info.step_size))

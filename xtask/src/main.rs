@@ -16,7 +16,7 @@ fn regenerated_documents() -> Result<Vec<(PathBuf, String, String)>> {
         let old = fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
         let mut text = old.clone();
         for decl in all_declarations() {
-            if let Some(updated) = pneumatic_robot::models::documentation::replace_table(&text, decl) {
+            if let Some(updated) = pneumatic_robot_tools::documentation::replace_table(&text, decl) {
                 text = updated;
                 covered.insert(decl.info.model_identifier);
             }
@@ -152,7 +152,7 @@ fn pack(decl: &ModelDeclaration, library: &[u8], windows_dll: Option<&[u8]>) -> 
     add("modelDescription.xml", xml.as_bytes())?;
     add(
         "documentation/index.html",
-        pneumatic_robot::models::documentation::html_page(decl, &guid).as_bytes(),
+        pneumatic_robot_tools::documentation::html_page(decl, &guid).as_bytes(),
     )?;
     add(&format!("binaries/linux64/{id}.so"), library)?;
     if let Some(dll) = windows_dll {

@@ -2,7 +2,7 @@
 
 use super::bench::BenchPoint;
 use super::rls::{batch_least_squares, RecursiveLeastSquares};
-use crate::physics::polynomial::eval;
+use pneumatic_robot::physics::polynomial::eval;
 use nalgebra::DVector;
 
 /// Which characteristic is fitted: both are `g1(dl)·(p − p_atm) + sign·g2(dl)` with

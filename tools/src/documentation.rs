@@ -1,9 +1,10 @@
 //! Human-readable tables generated from the declarations (README, FMU documentation), so the
 //! documentation of a variable can never drift from its declaration.
 
-use super::variables::{Causality, ModelDeclaration, VarType};
+use pneumatic_robot::models::model_description::{xml_escape, FMU_VERSION};
+use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, Variable};
 
-fn start_text(v: &super::variables::Variable) -> String {
+fn start_text(v: &Variable) -> String {
     match (v.var_type, v.start) {
         (_, None) => String::new(),
         (VarType::Boolean, Some(s)) => (if s != 0.0 { "true" } else { "false" }).into(),
@@ -68,7 +69,7 @@ pub fn replace_table(text: &str, decl: &ModelDeclaration) -> Option<String> {
 const HTML_TEMPLATE: &str = include_str!("../../docs/fmu_documentation.html.in");
 
 fn html_escape(s: &str) -> String {
-    super::model_description::xml_escape(s)
+    xml_escape(s)
 }
 
 /// An HTML table of every variable of `decl`.
@@ -107,7 +108,7 @@ pub fn html_page(decl: &ModelDeclaration, guid: &str) -> String {
     HTML_TEMPLATE
         .replace("{{modelName}}", &html_escape(info.model_name))
         .replace("{{description}}", &html_escape(info.description))
-        .replace("{{version}}", env!("CARGO_PKG_VERSION"))
+        .replace("{{version}}", FMU_VERSION)
         .replace("{{guid}}", guid)
         .replace("{{stopTime}}", &format!("{:?}", info.stop_time))
         .replace("{{stepSize}}", &format!("{:?}", info.step_size))
@@ -117,7 +118,7 @@ pub fn html_page(decl: &ModelDeclaration, guid: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::all_declarations;
+    use pneumatic_robot::models::all_declarations;
 
     #[test]
     fn every_variable_appears_in_the_documentation_page() {

@@ -2,10 +2,10 @@
 //! be held at rest with a given mean muscle force, within the pressure range, the fitted
 //! contraction range and above a force floor. Nothing in here knows about FMI.
 
-use crate::control::allocation::allocate;
-use crate::physics::dynamics::gravity_torque;
-use crate::physics::kinematics::{muscles, Rotation};
-use crate::physics::PlantParameters;
+use pneumatic_robot::control::allocation::allocate;
+use pneumatic_robot::physics::dynamics::gravity_torque;
+use pneumatic_robot::physics::kinematics::{muscles, Rotation};
+use pneumatic_robot::physics::PlantParameters;
 
 /// Limits a static pose must respect.
 #[derive(Clone, Copy, Debug, PartialEq)]

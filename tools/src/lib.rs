@@ -1,0 +1,15 @@
+//! The engineer's tools beside the FMUs, used by `cargo xtask` and kept out of the FMU binary
+//! (which carries only what an importer calls):
+//!
+//! * [`identification`] — fitting a muscle's force and volume laws to bench data (paper §2.2,
+//!   SPEC §6): recursive least squares, the bench CSV reader, a synthetic bench.
+//! * [`workspace`] — the static workspace (paper §5.2, SPEC §6).
+//! * [`documentation`] — the variable tables of README.md and docs/variables.md, and each
+//!   FMU's `documentation/index.html`, generated from the declarations.
+//!
+//! Physics, control and the declarations come from [`pneumatic_robot`], so the tools compute
+//! with the same code the FMUs run.
+
+pub mod documentation;
+pub mod identification;
+pub mod workspace;
