@@ -1,6 +1,7 @@
 //! Benchmarks B1, B2 and B4: the FMUs driven through their exported C functions by a native
-//! driver, median of several runs. Run with `cargo bench --bench fmu_benchmarks` or
-//! `cargo xtask bench` (which adds B3 through fmpy).
+//! driver, median of several runs. Run with `cargo bench --profile profiling --bench
+//! fmu_benchmarks` (the release code with symbols, for callgrind) or `cargo xtask bench`
+//! (the same, then B3 through fmpy).
 
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::types::*;

@@ -115,12 +115,36 @@ fn fmu_dir() -> PathBuf {
     root().join("target/fmu")
 }
 
+/// The largest FMU binary (`.so` or `.dll`) we ship, bytes (issue 10: ≤ 3 MB; the release
+/// profile without debug info gives about 1.1 MB).
+const MAX_BINARY_BYTES: usize = 3_000_000;
+
+/// An error when a binary to pack is larger than [`MAX_BINARY_BYTES`] (debug info crept back
+/// into the release profile, or the FMU binary links code it does not need).
+fn check_binary_size(path: &Path, bytes: &[u8]) -> Result<()> {
+    if bytes.len() > MAX_BINARY_BYTES {
+        return Err(format!(
+            "{} has {} bytes, more than the {MAX_BINARY_BYTES} an FMU binary may have: \
+             is debug info on in [profile.release]?",
+            path.display(),
+            bytes.len()
+        ));
+    }
+    eprintln!("{}: {} bytes", path.display(), bytes.len());
+    Ok(())
+}
+
 /// Builds the shared library and packs one FMU per declaration.
 fn build_fmus() -> Result<Vec<PathBuf>> {
     run(cargo().args(["build", "--release", "--lib", "-p", "pneumatic_robot"]))?;
     let library = fs::read(library_path()).map_err(|e| format!("cannot read {}: {e}", library_path().display()))?;
+    check_binary_size(&library_path(), &library)?;
     let windows_dll = match windows::build_windows_dll(&root())? {
-        Some(path) => Some(fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?),
+        Some(path) => {
+            let dll = fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+            check_binary_size(&path, &dll)?;
+            Some(dll)
+        }
         None => None,
     };
     fs::create_dir_all(fmu_dir()).map_err(|e| e.to_string())?;
@@ -304,7 +328,9 @@ fn plot(script: &str, out: &Path, files: Vec<PathBuf>) -> Result<()> {
 fn bench() -> Result<()> {
     build_fmus()?;
     let out = cargo()
-        .args(["bench", "--bench", "fmu_benchmarks"])
+        // The profiling profile: release code with symbols, so that a benchmark can be rerun
+        // under callgrind (BENCH=B1 RUNS=1) from the same build.
+        .args(["bench", "--profile", "profiling", "--bench", "fmu_benchmarks"])
         .output()
         .map_err(|e| format!("cannot run cargo bench: {e}"))?;
     if !out.status.success() {
