@@ -115,7 +115,8 @@ pub fn analyse(params: &PlantParameters, limits: &WorkspaceLimits, phi: [f64; 2]
                 Some(Verdict::Overstretched { muscle })
             } else if k.contraction[i] > max_dl {
                 Some(Verdict::ContractionOutsideFit { muscle })
-            } else if !(pose.pressures[i] <= limits.p_max) {
+            } else if pose.pressures[i].is_nan() || pose.pressures[i] > limits.p_max {
+                // A NaN pressure (no finite solution) counts as above the maximum.
                 Some(Verdict::PressureAboveMax { muscle })
             } else if pose.pressures[i] < limits.p_min {
                 Some(Verdict::PressureBelowMin { muscle })

@@ -1,9 +1,9 @@
 //! Muscle identification (SPEC §6): against the published DMSP-10-250 map, batch least
 //! squares, synthetic benches with known truth, and bad input files.
 
+use pneumatic_robot::physics::params::{ForceCharacteristic, VolumeCharacteristic};
 use pneumatic_robot_tools::identification::bench::{read_csv, BenchPoint, ReadOptions, SyntheticBench};
 use pneumatic_robot_tools::identification::fit::{batch, identify, Characteristic, FitOptions};
-use pneumatic_robot::physics::params::{ForceCharacteristic, VolumeCharacteristic};
 
 const DMSP_MAP: &str = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../data/dmsp10-250_force_map.csv"));
 
@@ -59,7 +59,10 @@ fn true_force(truth: &ForceCharacteristic, dl: f64, p_gauge: f64) -> Option<f64>
 }
 
 /// RMS of the prediction error against `truth` over the measurable part of the bench range.
-fn error_against_truth(id: &pneumatic_robot_tools::identification::fit::Identification, truth: &ForceCharacteristic) -> f64 {
+fn error_against_truth(
+    id: &pneumatic_robot_tools::identification::fit::Identification,
+    truth: &ForceCharacteristic,
+) -> f64 {
     let bench = SyntheticBench::default();
     let (mut sum, mut n) = (0.0, 0);
     for &p in &bench.pressures {

@@ -1,9 +1,9 @@
 //! `cargo xtask identify` and `cargo xtask workspace`: the engineer's tools beside the FMUs.
 
-use pneumatic_robot_tools::identification::bench::{read_csv, ReadOptions, SyntheticBench};
-use pneumatic_robot_tools::identification::fit::{identify, FitOptions, Identification};
 use pneumatic_robot::physics::params::ForceCharacteristic;
 use pneumatic_robot::physics::PlantParameters;
+use pneumatic_robot_tools::identification::bench::{read_csv, ReadOptions, SyntheticBench};
+use pneumatic_robot_tools::identification::fit::{identify, FitOptions, Identification};
 use pneumatic_robot_tools::workspace::{axis_ranges, map, WorkspaceLimits};
 use std::fmt::Write as _;
 use std::fs;

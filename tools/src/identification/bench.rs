@@ -123,7 +123,8 @@ pub fn read_csv(text: &str, options: &ReadOptions) -> Result<BenchData, String> 
         }
     }
     if let Some(l0) = nominal {
-        if !(l0 > 0.0) {
+        // A NaN length is rejected like a non-positive one.
+        if l0.is_nan() || l0 <= 0.0 {
             return Err(format!("the nominal length {l0} m must be positive"));
         }
     }

@@ -2,8 +2,8 @@
 
 use super::bench::BenchPoint;
 use super::rls::{batch_least_squares, RecursiveLeastSquares};
-use pneumatic_robot::physics::polynomial::eval;
 use nalgebra::DVector;
+use pneumatic_robot::physics::polynomial::eval;
 
 /// Which characteristic is fitted: both are `g1(dl)·(p − p_atm) + sign·g2(dl)` with
 /// polynomials `g1`, `g2` in the contraction.
