@@ -2,10 +2,10 @@
 //! be held at rest with a given mean muscle force, within the pressure range, the fitted
 //! contraction range and above a force floor. Nothing in here knows about FMI.
 
-use crate::control::allocation::allocate;
-use crate::physics::dynamics::gravity_torque;
-use crate::physics::kinematics::{muscles, Rotation};
-use crate::physics::PlantParameters;
+use pneumatic_robot::control::allocation::allocate;
+use pneumatic_robot::physics::dynamics::gravity_torque;
+use pneumatic_robot::physics::kinematics::{muscles, Rotation};
+use pneumatic_robot::physics::PlantParameters;
 
 /// Limits a static pose must respect.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -115,7 +115,8 @@ pub fn analyse(params: &PlantParameters, limits: &WorkspaceLimits, phi: [f64; 2]
                 Some(Verdict::Overstretched { muscle })
             } else if k.contraction[i] > max_dl {
                 Some(Verdict::ContractionOutsideFit { muscle })
-            } else if !(pose.pressures[i] <= limits.p_max) {
+            } else if pose.pressures[i].is_nan() || pose.pressures[i] > limits.p_max {
+                // A NaN pressure (no finite solution) counts as above the maximum.
                 Some(Verdict::PressureAboveMax { muscle })
             } else if pose.pressures[i] < limits.p_min {
                 Some(Verdict::PressureBelowMin { muscle })
