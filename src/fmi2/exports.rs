@@ -2,7 +2,7 @@
 //! every pointer), checks the state machine, calls into the instance, and turns an error into a
 //! logged message and `fmi2Error`. Panics are caught here and answered with `fmi2Fatal`, so none
 //! crosses the C boundary.
-#![allow(non_snake_case, clippy::missing_safety_doc, clippy::not_unsafe_ptr_arg_deref)]
+#![allow(non_snake_case, clippy::missing_safety_doc)]
 
 use super::instance::{Common, Slave};
 use super::logging::{Category, Logger};
@@ -23,12 +23,12 @@ static TYPES_PLATFORM: &CStr = c"default";
 static VERSION: &CStr = c"2.0";
 
 #[no_mangle]
-pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+pub unsafe extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
     TYPES_PLATFORM.as_ptr()
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetVersion() -> *const c_char {
+pub unsafe extern "C" fn fmi2GetVersion() -> *const c_char {
     VERSION.as_ptr()
 }
 
@@ -134,7 +134,7 @@ fn call(
 const OK: Result<fmi2Status, String> = Ok(fmi2Status::fmi2OK);
 
 #[no_mangle]
-pub extern "C" fn fmi2Instantiate(
+pub unsafe extern "C" fn fmi2Instantiate(
     instanceName: fmi2String,
     fmuType: fmi2TypeRaw,
     fmuGUID: fmi2String,
@@ -250,7 +250,7 @@ pub(crate) fn instantiate(
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2FreeInstance(c: fmi2Component) {
+pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
     if c.is_null() {
         return;
     }
@@ -265,7 +265,7 @@ pub extern "C" fn fmi2FreeInstance(c: fmi2Component) {
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2SetDebugLogging(
+pub unsafe extern "C" fn fmi2SetDebugLogging(
     c: fmi2Component,
     loggingOn: fmi2Boolean,
     nCategories: usize,
@@ -283,7 +283,7 @@ pub extern "C" fn fmi2SetDebugLogging(
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2SetupExperiment(
+pub unsafe extern "C" fn fmi2SetupExperiment(
     c: fmi2Component,
     _toleranceDefined: fmi2Boolean,
     _tolerance: fmi2Real,
@@ -301,7 +301,7 @@ pub extern "C" fn fmi2SetupExperiment(
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
+pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
     call(
         c,
         Function::EnterInitializationMode,
@@ -315,7 +315,7 @@ pub extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
+pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
     call(
         c,
         Function::ExitInitializationMode,
@@ -329,7 +329,7 @@ pub extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
+pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
     call(c, Function::Terminate, "fmi2Terminate", |inst| {
         inst.common.state = FmiState::Terminated;
         OK
@@ -337,7 +337,7 @@ pub extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
+pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
     call(c, Function::Reset, "fmi2Reset", |inst| {
         inst.slave.reset();
         inst.common.state = FmiState::Instantiated;
@@ -348,7 +348,7 @@ pub extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
 macro_rules! getter {
     ($fn_name:ident, $c_type:ty, $method:ident, $rust:ty, $convert:expr) => {
         #[no_mangle]
-        pub extern "C" fn $fn_name(
+        pub unsafe extern "C" fn $fn_name(
             c: fmi2Component,
             vr: *const fmi2ValueReference,
             nvr: usize,
@@ -385,7 +385,7 @@ getter!(fmi2GetBoolean, fmi2Boolean, get_boolean, bool, |x: bool| if x {
 macro_rules! setter {
     ($fn_name:ident, $c_type:ty, $method:ident) => {
         #[no_mangle]
-        pub extern "C" fn $fn_name(
+        pub unsafe extern "C" fn $fn_name(
             c: fmi2Component,
             vr: *const fmi2ValueReference,
             nvr: usize,
@@ -406,7 +406,7 @@ setter!(fmi2SetInteger, fmi2Integer, set_integer);
 setter!(fmi2SetBoolean, fmi2Boolean, set_boolean);
 
 #[no_mangle]
-pub extern "C" fn fmi2GetString(
+pub unsafe extern "C" fn fmi2GetString(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -425,7 +425,7 @@ pub extern "C" fn fmi2GetString(
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2SetString(
+pub unsafe extern "C" fn fmi2SetString(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -444,7 +444,7 @@ pub extern "C" fn fmi2SetString(
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
     call(c, Function::FmuState, "fmi2GetFMUstate", |inst| {
         if FMUstate.is_null() {
             return Err("fmi2GetFMUstate: FMUstate is NULL".into());
@@ -457,7 +457,7 @@ pub extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate)
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
+pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
     call(c, Function::FmuState, "fmi2SetFMUstate", |inst| {
         inst.slave.set_fmu_state(&mut inst.common, FMUstate)?;
         OK
@@ -465,7 +465,7 @@ pub extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> f
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
     call(c, Function::FmuState, "fmi2FreeFMUstate", |inst| {
         if FMUstate.is_null() {
             return Err("fmi2FreeFMUstate: FMUstate is NULL".into());
@@ -481,7 +481,7 @@ pub extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, FMUstate: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, FMUstate: fmi2FMUstate, size: *mut usize) -> fmi2Status {
     call(c, Function::FmuState, "fmi2SerializedFMUstateSize", |inst| {
         if size.is_null() {
             return Err("fmi2SerializedFMUstateSize: size is NULL".into());
@@ -493,7 +493,7 @@ pub extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, FMUstate: fmi2FMU
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2SerializeFMUstate(
+pub unsafe extern "C" fn fmi2SerializeFMUstate(
     c: fmi2Component,
     FMUstate: fmi2FMUstate,
     serializedState: *mut fmi2Byte,
@@ -514,7 +514,7 @@ pub extern "C" fn fmi2SerializeFMUstate(
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2DeSerializeFMUstate(
+pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     c: fmi2Component,
     serializedState: *const fmi2Byte,
     size: usize,
@@ -535,7 +535,7 @@ pub extern "C" fn fmi2DeSerializeFMUstate(
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetDirectionalDerivative(
+pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     c: fmi2Component,
     _vUnknown_ref: *const fmi2ValueReference,
     _nUnknown: usize,
@@ -553,7 +553,7 @@ pub extern "C" fn fmi2GetDirectionalDerivative(
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2SetRealInputDerivatives(
+pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     c: fmi2Component,
     _vr: *const fmi2ValueReference,
     _nvr: usize,
@@ -571,7 +571,7 @@ pub extern "C" fn fmi2SetRealInputDerivatives(
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetRealOutputDerivatives(
+pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     c: fmi2Component,
     _vr: *const fmi2ValueReference,
     _nvr: usize,
@@ -587,7 +587,7 @@ pub extern "C" fn fmi2GetRealOutputDerivatives(
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2DoStep(
+pub unsafe extern "C" fn fmi2DoStep(
     c: fmi2Component,
     currentCommunicationPoint: fmi2Real,
     communicationStepSize: fmi2Real,
@@ -601,7 +601,7 @@ pub extern "C" fn fmi2DoStep(
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
+pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
     // fmi2DoStep never returns fmi2Pending, so there is never a step to cancel: the state
     // machine refuses this call in every reachable state.
     call(c, Function::CancelStep, "fmi2CancelStep", |_| OK)
@@ -625,7 +625,7 @@ fn status_query<T>(
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetStatus(c: fmi2Component, s: fmi2StatusKindRaw, value: *mut fmi2Status) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, s: fmi2StatusKindRaw, value: *mut fmi2Status) -> fmi2Status {
     status_query(c, "fmi2GetStatus", value, |_| {
         if s == fmi2DoStepStatus {
             unsafe { *value = fmi2Status::fmi2OK };
@@ -637,7 +637,7 @@ pub extern "C" fn fmi2GetStatus(c: fmi2Component, s: fmi2StatusKindRaw, value: *
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: fmi2StatusKindRaw, value: *mut fmi2Real) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: fmi2StatusKindRaw, value: *mut fmi2Real) -> fmi2Status {
     status_query(c, "fmi2GetRealStatus", value, |inst| {
         if s == fmi2LastSuccessfulTime {
             unsafe { *value = inst.slave.time() };
@@ -649,12 +649,12 @@ pub extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: fmi2StatusKindRaw, valu
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, _s: fmi2StatusKindRaw, value: *mut fmi2Integer) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, _s: fmi2StatusKindRaw, value: *mut fmi2Integer) -> fmi2Status {
     status_query(c, "fmi2GetIntegerStatus", value, |_| fmi2Status::fmi2Discard)
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, s: fmi2StatusKindRaw, value: *mut fmi2Boolean) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, s: fmi2StatusKindRaw, value: *mut fmi2Boolean) -> fmi2Status {
     status_query(c, "fmi2GetBooleanStatus", value, |_| {
         if s == fmi2Terminated {
             // The FMU never asks the master to stop.
@@ -667,6 +667,6 @@ pub extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, s: fmi2StatusKindRaw, v
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetStringStatus(c: fmi2Component, _s: fmi2StatusKindRaw, value: *mut fmi2String) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, _s: fmi2StatusKindRaw, value: *mut fmi2String) -> fmi2Status {
     status_query(c, "fmi2GetStringStatus", value, |_| fmi2Status::fmi2Discard)
 }
