@@ -5,7 +5,6 @@
 mod common;
 
 use common::Fmu;
-use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::models::closed_loop::ClosedLoopModel;
 use pneumatic_robot::models::CoSimModel;
@@ -40,9 +39,9 @@ fn late_communication_points_are_accepted() {
     // Around t = 512 s the sample instants k·1e-4 and the sums of 1 ms steps differ by more
     // than 1e-9·Ts; every step must still go through.
     let fmu = Fmu::new(ClosedLoopModel::declaration());
-    assert_eq!(fmi2SetupExperiment(fmu.c, 0, 0.0, 512.0, 0, 0.0), fmi2OK);
-    assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2OK);
-    assert_eq!(fmi2ExitInitializationMode(fmu.c), fmi2OK);
+    assert_eq!(fmu.setup_experiment(None, 512.0, None), fmi2OK);
+    assert_eq!(fmu.enter_initialization_mode(), fmi2OK);
+    assert_eq!(fmu.exit_initialization_mode(), fmi2OK);
     run(&fmu, 512.0, 100, 1e-3);
     assert!(fmu.get("phi[1]").is_finite());
 }

@@ -1,127 +1,219 @@
 //! Helpers for driving the FMUs through their exported C functions from Rust tests.
+//!
+//! The exported functions are `unsafe`: they dereference the importer's pointers. [`Fmu`] owns
+//! a live instance and offers a safe API over it, each call passing that instance and buffers
+//! of the announced length. Tests that pass NULL, stale or foreign pointers on purpose call the
+//! raw functions themselves, through [`Fmu::c`], in `unsafe` blocks.
 #![allow(dead_code)]
 
+use fmi_test_support::LogTarget;
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::model_description::guid;
 use pneumatic_robot::models::variables::{ModelDeclaration, VarType};
-use std::ffi::{c_char, CStr, CString};
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::sync::Mutex;
 
-/// Messages the logger received, with their status and category.
-#[derive(Default)]
+extern "C" {
+    /// The variadic logger of tests/c/test_logger.c (linked from `fmi_test_support`): formats
+    /// the message with vsnprintf, as an importer does, and hands the text to the
+    /// [`LogTarget`] at the start of the componentEnvironment.
+    fn fmi_test_logger(
+        componentEnvironment: fmi2ComponentEnvironment,
+        instanceName: fmi2String,
+        status: fmi2Status,
+        category: fmi2String,
+        message: fmi2String,
+        ...
+    );
+}
+
+/// Messages the logger received. `#[repr(C)]` with the [`LogTarget`] first: the C logger gets
+/// a pointer to this struct as componentEnvironment and reads the sink from there.
+#[repr(C)]
 pub struct LogSink {
+    target: LogTarget,
+    /// (status, category, message as formatted by the logger, i.e. what a user reads).
     pub messages: Mutex<Vec<(i32, String, String)>>,
+    /// The message of each entry of `messages` as the FMU passed it: a printf format.
+    pub formats: Mutex<Vec<String>>,
     /// The instance name passed with each message.
     pub names: Mutex<Vec<String>>,
 }
 
-/// Logger with the five fixed arguments. The FMU calls it through the variadic
-/// `fmi2CallbackLogger` type with no variadic arguments, which on the C ABIs we build for
-/// passes exactly these five (Rust cannot define a variadic function on stable).
-extern "C" fn record(
-    env: fmi2ComponentEnvironment,
-    name: fmi2String,
-    status: fmi2Status,
-    category: fmi2String,
-    message: fmi2String,
+impl Default for LogSink {
+    fn default() -> Self {
+        LogSink {
+            target: LogTarget { sink: record },
+            messages: Mutex::default(),
+            formats: Mutex::default(),
+            names: Mutex::default(),
+        }
+    }
+}
+
+/// The sink [`fmi_test_logger`] calls (non-variadic, so Rust can define it).
+///
+/// # Safety
+/// `environment` must point to a live [`LogSink`]; the strings must be NUL-terminated (NULL is
+/// tolerated and recorded as empty).
+unsafe extern "C" fn record(
+    environment: *mut c_void,
+    instance_name: *const c_char,
+    status: c_int,
+    category: *const c_char,
+    format: *const c_char,
+    formatted: *const c_char,
 ) {
-    let sink = unsafe { &*(env as *const LogSink) };
-    let text = |p: *const c_char| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned();
+    // SAFETY: the environment is the LogSink given to `callbacks`, which outlives its instances
+    // (the Fmu owns both; other users keep the sink alive while the instance logs).
+    let sink = unsafe { &*(environment as *const LogSink) };
+    let text = |p: *const c_char| {
+        if p.is_null() {
+            String::new()
+        } else {
+            // SAFETY: a non-NULL string from the logger is NUL-terminated and valid during
+            // this call (the FMU's own strings, or the logger's formatted buffer).
+            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+        }
+    };
     sink.messages
         .lock()
         .unwrap()
-        .push((status as i32, text(category), text(message)));
-    sink.names.lock().unwrap().push(text(name));
+        .push((status, text(category), text(formatted)));
+    sink.formats.lock().unwrap().push(text(format));
+    sink.names.lock().unwrap().push(text(instance_name));
 }
 
+/// Callbacks that log into `sink` through the C logger. The struct holds a pointer to `sink`:
+/// an instance created with it must be freed (or its logging switched off) before `sink` goes.
 pub fn callbacks(sink: &LogSink) -> fmi2CallbackFunctions {
     fmi2CallbackFunctions {
-        // SAFETY: see `record`.
-        logger: unsafe { std::mem::transmute::<*const (), fmi2CallbackLogger>(record as *const ()) },
+        logger: Some(fmi_test_logger),
         allocateMemory: None,
         freeMemory: None,
         stepFinished: None,
-        componentEnvironment: sink as *const LogSink as *mut _,
+        componentEnvironment: sink as *const LogSink as *mut c_void,
     }
+}
+
+/// A C string argument of fmi2Instantiate: None is NULL.
+fn optional_c_string(s: Option<&str>) -> Option<CString> {
+    s.map(|s| CString::new(s).expect("no NUL inside"))
+}
+
+fn c_ptr(s: &Option<CString>) -> *const c_char {
+    s.as_ref().map_or(std::ptr::null(), |s| s.as_ptr())
 }
 
 /// An instance with its log, freed on drop.
+///
+/// Invariant: `c` is NULL (after [`Fmu::free`]) or a live instance from fmi2Instantiate whose
+/// callbacks point to `sink` and `callbacks`, both owned here. Every safe method relies on it.
 pub struct Fmu {
-    pub c: fmi2Component,
+    c: fmi2Component,
     pub decl: &'static ModelDeclaration,
     pub sink: Box<LogSink>,
-    _callbacks: Box<fmi2CallbackFunctions>,
+    callbacks: Box<fmi2CallbackFunctions>,
+}
+
+/// The arguments of fmi2Instantiate a test may vary (None: NULL).
+pub struct Instantiation<'a> {
+    pub name: Option<&'a str>,
+    pub fmu_type: fmi2TypeRaw,
+    pub guid: Option<&'a str>,
+    pub resource: Option<&'a str>,
+    pub logging_on: bool,
 }
 
 impl Fmu {
-    pub fn try_new(decl: &'static ModelDeclaration, guid_text: &str, resource: &str) -> (Option<Fmu>, Vec<String>) {
+    /// fmi2Instantiate with the given arguments: the instance, or None, and the messages of
+    /// the call.
+    pub fn instantiate(decl: &'static ModelDeclaration, args: &Instantiation) -> (Option<Fmu>, Vec<String>) {
         let sink = Box::new(LogSink::default());
-        let cb = Box::new(callbacks(&sink));
-        let name = CString::new("test").unwrap();
-        let g = CString::new(guid_text).unwrap();
-        let r = CString::new(resource).unwrap();
-        let c = fmi2Instantiate(name.as_ptr(), fmi2CoSimulation, g.as_ptr(), r.as_ptr(), &*cb, 0, 1);
-        let messages = sink.messages.lock().unwrap().iter().map(|m| m.2.clone()).collect();
-        if c.is_null() {
-            (None, messages)
-        } else {
-            (
-                Some(Fmu {
-                    c,
-                    decl,
-                    sink,
-                    _callbacks: cb,
-                }),
-                messages,
+        let callbacks = Box::new(callbacks(&sink));
+        let name = optional_c_string(args.name);
+        let guid_text = optional_c_string(args.guid);
+        let resource = optional_c_string(args.resource);
+        // SAFETY: the strings are NUL-terminated or NULL and live through the call; the
+        // callbacks and their sink are boxed and moved into the Fmu, which frees the instance
+        // before dropping them.
+        let c = unsafe {
+            fmi2Instantiate(
+                c_ptr(&name),
+                args.fmu_type,
+                c_ptr(&guid_text),
+                c_ptr(&resource),
+                &*callbacks,
+                fmi2False,
+                args.logging_on as fmi2Boolean,
             )
-        }
+        };
+        let messages = sink.messages.lock().unwrap().iter().map(|m| m.2.clone()).collect();
+        let fmu = (!c.is_null()).then_some(Fmu {
+            c,
+            decl,
+            sink,
+            callbacks,
+        });
+        (fmu, messages)
+    }
+
+    pub fn try_new(decl: &'static ModelDeclaration, guid_text: &str, resource: &str) -> (Option<Fmu>, Vec<String>) {
+        let args = Instantiation {
+            name: Some("test"),
+            fmu_type: fmi2CoSimulation,
+            guid: Some(guid_text),
+            resource: Some(resource),
+            logging_on: true,
+        };
+        Self::instantiate(decl, &args)
     }
 
     pub fn new(decl: &'static ModelDeclaration) -> Fmu {
-        Self::try_new(decl, &guid(decl), "file:///tmp/resources")
-            .0
-            .expect("instantiate")
+        Self::with_logging(decl, true)
     }
 
     /// An instance created with `loggingOn` as given.
     pub fn with_logging(decl: &'static ModelDeclaration, logging_on: bool) -> Fmu {
-        let sink = Box::new(LogSink::default());
-        let cb = Box::new(callbacks(&sink));
-        let name = CString::new("test").unwrap();
-        let g = CString::new(guid(decl)).unwrap();
-        let r = CString::new("file:///tmp/resources").unwrap();
-        let c = fmi2Instantiate(
-            name.as_ptr(),
-            fmi2CoSimulation,
-            g.as_ptr(),
-            r.as_ptr(),
-            &*cb,
-            0,
-            logging_on as i32,
-        );
-        assert!(!c.is_null());
-        Fmu {
-            c,
-            decl,
-            sink,
-            _callbacks: cb,
-        }
+        let g = guid(decl);
+        let args = Instantiation {
+            name: Some("test"),
+            fmu_type: fmi2CoSimulation,
+            guid: Some(&g),
+            resource: Some("file:///tmp/resources"),
+            logging_on,
+        };
+        let (fmu, messages) = Self::instantiate(decl, &args);
+        fmu.unwrap_or_else(|| panic!("instantiate: {messages:?}"))
     }
 
-    /// Every message logged so far: (status, category, message).
+    /// The instance, for calling the raw FMI functions (NULL after [`Fmu::free`]).
+    pub fn c(&self) -> fmi2Component {
+        self.c
+    }
+
+    /// Every message logged so far: (status, category, message as formatted).
     pub fn messages(&self) -> Vec<(i32, String, String)> {
         self.sink.messages.lock().unwrap().clone()
     }
 
+    /// Every message logged so far as the FMU passed it (printf formats, `%` escaped).
+    pub fn formats(&self) -> Vec<String> {
+        self.sink.formats.lock().unwrap().clone()
+    }
+
     pub fn clear_log(&self) {
         self.sink.messages.lock().unwrap().clear();
+        self.sink.formats.lock().unwrap().clear();
         self.sink.names.lock().unwrap().clear();
     }
 
     /// Frees the instance now (Drop then does nothing).
     pub fn free(&mut self) {
-        fmi2FreeInstance(self.c);
+        // SAFETY: by the invariant c is live or NULL (a no-op); it is set to NULL right after,
+        // so it is freed once.
+        unsafe { fmi2FreeInstance(self.c) };
         self.c = std::ptr::null_mut();
     }
 
@@ -135,6 +227,45 @@ impl Fmu {
             .collect()
     }
 
+    // The value functions below pass the instance (live or NULL by the invariant; the FMU
+    // answers NULL with fmi2Error) and two slices whose common length is the announced count.
+
+    pub fn get_reals(&self, vrs: &[u32], out: &mut [f64]) -> fmi2Status {
+        assert_eq!(vrs.len(), out.len());
+        // SAFETY: see above.
+        unsafe { fmi2GetReal(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
+    }
+
+    pub fn set_reals(&self, vrs: &[u32], values: &[f64]) -> fmi2Status {
+        assert_eq!(vrs.len(), values.len());
+        // SAFETY: see above.
+        unsafe { fmi2SetReal(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+
+    pub fn get_integers(&self, vrs: &[u32], out: &mut [i32]) -> fmi2Status {
+        assert_eq!(vrs.len(), out.len());
+        // SAFETY: see above.
+        unsafe { fmi2GetInteger(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
+    }
+
+    pub fn set_integers(&self, vrs: &[u32], values: &[i32]) -> fmi2Status {
+        assert_eq!(vrs.len(), values.len());
+        // SAFETY: see above.
+        unsafe { fmi2SetInteger(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+
+    pub fn get_booleans(&self, vrs: &[u32], out: &mut [fmi2Boolean]) -> fmi2Status {
+        assert_eq!(vrs.len(), out.len());
+        // SAFETY: see above.
+        unsafe { fmi2GetBoolean(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
+    }
+
+    pub fn set_booleans(&self, vrs: &[u32], values: &[fmi2Boolean]) -> fmi2Status {
+        assert_eq!(vrs.len(), values.len());
+        // SAFETY: see above.
+        unsafe { fmi2SetBoolean(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+
     /// All Real, Integer and Boolean values (as f64), or None if a getter refuses.
     pub fn try_all_values(&self) -> Option<Vec<f64>> {
         let reals = self.vrs_of(VarType::Real);
@@ -143,9 +274,9 @@ impl Fmu {
         let mut r = vec![0.0; reals.len()];
         let mut i = vec![0i32; ints.len()];
         let mut b = vec![0i32; bools.len()];
-        let ok = fmi2GetReal(self.c, reals.as_ptr(), reals.len(), r.as_mut_ptr()) == fmi2Status::fmi2OK
-            && fmi2GetInteger(self.c, ints.as_ptr(), ints.len(), i.as_mut_ptr()) == fmi2Status::fmi2OK
-            && fmi2GetBoolean(self.c, bools.as_ptr(), bools.len(), b.as_mut_ptr()) == fmi2Status::fmi2OK;
+        let ok = self.get_reals(&reals, &mut r) == fmi2Status::fmi2OK
+            && self.get_integers(&ints, &mut i) == fmi2Status::fmi2OK
+            && self.get_booleans(&bools, &mut b) == fmi2Status::fmi2OK;
         ok.then(|| {
             r.into_iter()
                 .chain(i.into_iter().map(f64::from))
@@ -154,9 +285,179 @@ impl Fmu {
         })
     }
 
+    // The life-cycle functions take only the instance (live or NULL by the invariant) and
+    // plain values.
+
+    /// fmi2SetupExperiment; None leaves the tolerance or the stop time undefined.
+    pub fn setup_experiment(&self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe {
+            fmi2SetupExperiment(
+                self.c,
+                tolerance.is_some() as fmi2Boolean,
+                tolerance.unwrap_or(0.0),
+                start,
+                stop.is_some() as fmi2Boolean,
+                stop.unwrap_or(0.0),
+            )
+        }
+    }
+
+    pub fn enter_initialization_mode(&self) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { fmi2EnterInitializationMode(self.c) }
+    }
+
+    pub fn exit_initialization_mode(&self) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { fmi2ExitInitializationMode(self.c) }
+    }
+
+    pub fn terminate(&self) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { fmi2Terminate(self.c) }
+    }
+
+    pub fn reset(&self) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { fmi2Reset(self.c) }
+    }
+
+    pub fn cancel_step(&self) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { fmi2CancelStep(self.c) }
+    }
+
+    pub fn step(&self, t: f64, h: f64) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { fmi2DoStep(self.c, t, h, fmi2True) }
+    }
+
+    /// fmi2SetDebugLogging with these category names (none: all categories).
+    pub fn set_debug_logging(&self, on: bool, categories: &[&str]) -> fmi2Status {
+        let names: Vec<CString> = categories.iter().map(|n| CString::new(*n).unwrap()).collect();
+        let pointers: Vec<fmi2String> = names.iter().map(|s| s.as_ptr()).collect();
+        // SAFETY: a live (or NULL) instance and `pointers.len()` NUL-terminated names that
+        // outlive the call (NULL for none, which announces 0).
+        unsafe {
+            fmi2SetDebugLogging(
+                self.c,
+                on as fmi2Boolean,
+                pointers.len(),
+                if pointers.is_empty() {
+                    std::ptr::null()
+                } else {
+                    pointers.as_ptr()
+                },
+            )
+        }
+    }
+
+    /// fmi2GetRealStatus(fmi2LastSuccessfulTime): the instance's time, if it answers fmi2OK.
+    pub fn last_successful_time(&self) -> Option<f64> {
+        let mut t = f64::NAN;
+        // SAFETY: a live (or NULL) instance and a pointer to a local f64.
+        let status = unsafe { fmi2GetRealStatus(self.c, fmi2LastSuccessfulTime, &mut t) };
+        (status == fmi2Status::fmi2OK).then_some(t)
+    }
+
+    // FMU states are opaque handles: the FMU only uses one after finding it among the live
+    // states of this instance (a NULL, foreign, freed or made-up handle is refused with
+    // fmi2Error; fmi_bad_inputs.rs and fmi_state_roundtrip.rs check that). So passing any
+    // handle value is sound; only the pointers *to* handles and buffers need care.
+
+    /// Saves the current FMU state.
+    pub fn get_state(&self) -> fmi2FMUstate {
+        let mut s: fmi2FMUstate = std::ptr::null_mut();
+        // SAFETY: a live instance and a pointer to a local handle (NULL: make a new state).
+        let status = unsafe { fmi2GetFMUstate(self.c, &mut s) };
+        assert_eq!(status, fmi2Status::fmi2OK, "{:?}", self.errors());
+        s
+    }
+
+    /// fmi2GetFMUstate into an existing handle (overwritten in place if it is one of ours).
+    pub fn get_state_into(&self, s: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: a live instance and a pointer to the caller's handle.
+        unsafe { fmi2GetFMUstate(self.c, s) }
+    }
+
+    pub fn set_state(&self, s: fmi2FMUstate) -> fmi2Status {
+        // SAFETY: a live instance and a handle, which the FMU checks (see above).
+        unsafe { fmi2SetFMUstate(self.c, s) }
+    }
+
+    /// fmi2FreeFMUstate: on success `*s` becomes NULL.
+    pub fn free_state(&self, s: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: a live instance and a pointer to the caller's handle.
+        unsafe { fmi2FreeFMUstate(self.c, s) }
+    }
+
+    /// fmi2SerializedFMUstateSize: the status and the size.
+    pub fn serialized_size(&self, s: fmi2FMUstate) -> (fmi2Status, usize) {
+        let mut size = 0usize;
+        // SAFETY: a live instance, a handle, and a pointer to a local usize.
+        let status = unsafe { fmi2SerializedFMUstateSize(self.c, s, &mut size) };
+        (status, size)
+    }
+
+    /// fmi2SerializeFMUstate into `buffer`, announcing its length.
+    pub fn serialize_into(&self, s: fmi2FMUstate, buffer: &mut [u8]) -> fmi2Status {
+        // SAFETY: a live instance, a handle, and a buffer of exactly the announced length
+        // (fmi2Byte is a C char, u8 has its size and alignment).
+        unsafe { fmi2SerializeFMUstate(self.c, s, buffer.as_mut_ptr() as *mut fmi2Byte, buffer.len()) }
+    }
+
+    /// Serializes a state of this instance.
+    pub fn serialize(&self, s: fmi2FMUstate) -> Vec<u8> {
+        let (status, size) = self.serialized_size(s);
+        assert_eq!(status, fmi2Status::fmi2OK, "{:?}", self.errors());
+        let mut bytes = vec![0u8; size];
+        assert_eq!(self.serialize_into(s, &mut bytes), fmi2Status::fmi2OK, "{:?}", self.errors());
+        bytes
+    }
+
+    /// Deserializes into a new state of this instance (status and state).
+    pub fn deserialize(&self, bytes: &[u8]) -> (fmi2Status, fmi2FMUstate) {
+        let mut s: fmi2FMUstate = std::ptr::null_mut();
+        let status = self.deserialize_into(bytes, &mut s);
+        (status, s)
+    }
+
+    /// fmi2DeSerializeFMUstate into `*s` (reused if it is one of this instance's states).
+    pub fn deserialize_into(&self, bytes: &[u8], s: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: a live instance, `bytes.len()` readable bytes, a pointer to the caller's handle.
+        unsafe { fmi2DeSerializeFMUstate(self.c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), s) }
+    }
+
+    pub fn vr(&self, name: &str) -> u32 {
+        self.decl
+            .by_name(name)
+            .unwrap_or_else(|| panic!("no variable {name}"))
+            .value_reference
+    }
+
     /// setupExperiment(start 0, no stop time), enter and exit initialisation mode.
     pub fn init_default(&self) {
         self.init(&[]);
+    }
+
+    pub fn init(&self, start_values: &[(&str, f64)]) {
+        assert_eq!(self.setup_experiment(None, 0.0, None), fmi2Status::fmi2OK);
+        for (name, v) in start_values {
+            self.set_any(name, *v);
+        }
+        assert_eq!(
+            self.enter_initialization_mode(),
+            fmi2Status::fmi2OK,
+            "{:?}",
+            self.errors()
+        );
+        assert_eq!(
+            self.exit_initialization_mode(),
+            fmi2Status::fmi2OK,
+            "{:?}",
+            self.errors()
+        );
     }
 
     /// Steps `n` times by `h` from `t`, asserting fmi2OK; returns the end time.
@@ -168,121 +469,48 @@ impl Fmu {
         t
     }
 
-    /// Saves the current FMU state.
-    pub fn get_state(&self) -> fmi2FMUstate {
-        let mut s: fmi2FMUstate = std::ptr::null_mut();
-        assert_eq!(
-            fmi2GetFMUstate(self.c, &mut s),
-            fmi2Status::fmi2OK,
-            "{:?}",
-            self.errors()
-        );
-        s
-    }
-
-    /// Serializes a state of this instance.
-    pub fn serialize(&self, s: fmi2FMUstate) -> Vec<u8> {
-        let mut size = 0usize;
-        assert_eq!(fmi2SerializedFMUstateSize(self.c, s, &mut size), fmi2Status::fmi2OK);
-        let mut bytes = vec![0u8; size];
-        assert_eq!(
-            fmi2SerializeFMUstate(self.c, s, bytes.as_mut_ptr() as *mut fmi2Byte, size),
-            fmi2Status::fmi2OK
-        );
-        bytes
-    }
-
-    /// Deserializes into a new state of this instance (status and state).
-    pub fn deserialize(&self, bytes: &[u8]) -> (fmi2Status, fmi2FMUstate) {
-        let mut s: fmi2FMUstate = std::ptr::null_mut();
-        let status = fmi2DeSerializeFMUstate(self.c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), &mut s);
-        (status, s)
-    }
-
-    pub fn vr(&self, name: &str) -> u32 {
-        self.decl
-            .by_name(name)
-            .unwrap_or_else(|| panic!("no variable {name}"))
-            .value_reference
-    }
-
-    pub fn init(&self, start_values: &[(&str, f64)]) {
-        assert_eq!(fmi2SetupExperiment(self.c, 0, 0.0, 0.0, 0, 0.0), fmi2Status::fmi2OK);
-        for (name, v) in start_values {
-            self.set_any(name, *v);
-        }
-        assert_eq!(
-            fmi2EnterInitializationMode(self.c),
-            fmi2Status::fmi2OK,
-            "{:?}",
-            self.errors()
-        );
-        assert_eq!(
-            fmi2ExitInitializationMode(self.c),
-            fmi2Status::fmi2OK,
-            "{:?}",
-            self.errors()
-        );
-    }
-
     /// Sets a variable by name whatever its type (Booleans and Integers from the real value).
     pub fn set_any(&self, name: &str, v: f64) {
-        use pneumatic_robot::models::variables::VarType;
         let var = self.decl.by_name(name).unwrap_or_else(|| panic!("no variable {name}"));
         let vr = [var.value_reference];
         let status = match var.var_type {
-            VarType::Real => fmi2SetReal(self.c, vr.as_ptr(), 1, &v),
-            VarType::Integer => fmi2SetInteger(self.c, vr.as_ptr(), 1, &(v as i32)),
-            VarType::Boolean => fmi2SetBoolean(self.c, vr.as_ptr(), 1, &((v != 0.0) as i32)),
+            VarType::Real => self.set_reals(&vr, &[v]),
+            VarType::Integer => self.set_integers(&vr, &[v as i32]),
+            VarType::Boolean => self.set_booleans(&vr, &[(v != 0.0) as fmi2Boolean]),
         };
         assert_eq!(status, fmi2Status::fmi2OK, "set {name}: {:?}", self.errors());
     }
 
     pub fn set(&self, name: &str, v: f64) -> fmi2Status {
-        let vr = [self.vr(name)];
-        fmi2SetReal(self.c, vr.as_ptr(), 1, &v)
+        self.set_reals(&[self.vr(name)], &[v])
     }
 
     pub fn get(&self, name: &str) -> f64 {
-        let vr = [self.vr(name)];
-        let mut v = f64::NAN;
+        let mut v = [f64::NAN];
         assert_eq!(
-            fmi2GetReal(self.c, vr.as_ptr(), 1, &mut v),
+            self.get_reals(&[self.vr(name)], &mut v),
             fmi2Status::fmi2OK,
             "get {name}: {:?}",
             self.errors()
         );
-        v
+        v[0]
     }
 
     pub fn get_all_reals(&self) -> Vec<f64> {
-        use pneumatic_robot::models::variables::VarType;
-        let vrs: Vec<u32> = self
-            .decl
-            .variables
-            .iter()
-            .filter(|v| v.var_type == VarType::Real)
-            .map(|v| v.value_reference)
-            .collect();
+        let vrs = self.vrs_of(VarType::Real);
         let mut out = vec![0.0; vrs.len()];
-        assert_eq!(
-            fmi2GetReal(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()),
-            fmi2Status::fmi2OK
-        );
+        assert_eq!(self.get_reals(&vrs, &mut out), fmi2Status::fmi2OK);
         out
     }
 
-    pub fn step(&self, t: f64, h: f64) -> fmi2Status {
-        fmi2DoStep(self.c, t, h, 1)
-    }
-
+    /// The messages logged with fmi2Error or fmi2Fatal, formatted.
     pub fn errors(&self) -> Vec<String> {
         self.sink
             .messages
             .lock()
             .unwrap()
             .iter()
-            .filter(|m| m.0 >= 3)
+            .filter(|m| m.0 >= fmi2Status::fmi2Error as i32)
             .map(|m| m.2.clone())
             .collect()
     }
@@ -290,15 +518,21 @@ impl Fmu {
     pub fn last_error(&self) -> String {
         self.errors().last().cloned().unwrap_or_default()
     }
+
+    /// The status of the last message logged (None if nothing was).
+    pub fn last_status(&self) -> Option<i32> {
+        self.sink.messages.lock().unwrap().last().map(|m| m.0)
+    }
 }
 
 impl Drop for Fmu {
     fn drop(&mut self) {
-        fmi2FreeInstance(self.c);
+        self.free();
     }
 }
 
-// The instance and its log are owned by the Fmu and used by one thread at a time.
+// SAFETY: the instance shares nothing with other instances (SPEC §7, checked by
+// fmi_threads.rs) and the Fmu is used by one thread at a time; the log is behind mutexes.
 unsafe impl Send for Fmu {}
 
 /// A small seeded generator (PCG, from the library's own dependency) with the helpers the
