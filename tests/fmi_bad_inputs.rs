@@ -61,7 +61,7 @@ fn settable_reals(decl: &'static ModelDeclaration) -> Vec<&'static Variable> {
 }
 
 fn in_error_state(fmu: &Fmu) -> bool {
-    (unsafe { testing::state(fmu.c) }) == Some(FmiState::Error)
+    (unsafe { testing::state(fmu.c()) }) == Some(FmiState::Error)
 }
 
 #[test]
@@ -73,14 +73,14 @@ fn non_finite_values_are_refused_for_every_input_and_parameter() {
         for v in settable_reals(decl) {
             for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
                 assert_eq!(
-                    fmi2SetReal(fmu.c, &v.value_reference, 1, &x),
+                    fmi2SetReal(fmu.c(), &v.value_reference, 1, &x),
                     fmi2Error,
                     "{} = {x}",
                     v.name
                 );
                 let m = fmu.last_error();
                 assert!(m.contains(&v.name) && m.contains("not a finite number"), "{m}");
-                assert_eq!(fmi2SetFMUstate(fmu.c, saved), fmi2OK);
+                assert_eq!(fmu.set_state(saved), fmi2OK);
                 n += 1;
             }
         }
@@ -188,10 +188,10 @@ fn huge_parameters_are_refused_by_name_or_simulated_without_nan() {
             for x in [1e300, -1e300] {
                 let fmu = Fmu::new(decl);
                 assert_eq!(fmu.set(&v.name, x), fmi2OK);
-                assert_eq!(fmi2SetupExperiment(fmu.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
-                let mut status = fmi2EnterInitializationMode(fmu.c);
+                assert_eq!(fmu.setup_experiment(None, 0.0, None), fmi2OK);
+                let mut status = fmu.enter_initialization_mode();
                 if status == fmi2OK {
-                    status = fmi2ExitInitializationMode(fmu.c);
+                    status = fmu.exit_initialization_mode();
                 }
                 if status != fmi2OK {
                     assert_eq!(status, fmi2Error);
@@ -215,7 +215,7 @@ fn huge_parameters_are_refused_by_name_or_simulated_without_nan() {
                             let mut y = f64::NAN;
                             for w in &decl.variables {
                                 if w.var_type == VarType::Real
-                                    && fmi2GetReal(fmu.c, &w.value_reference, 1, &mut y) == fmi2OK
+                                    && fmi2GetReal(fmu.c(), &w.value_reference, 1, &mut y) == fmi2OK
                                 {
                                     assert!(y.is_finite(), "{} read as {y} with fmi2OK", w.name);
                                 }
@@ -288,8 +288,8 @@ fn invalid_physical_constants_are_refused_at_initialization_by_name() {
             // set while instantiated: refused by fmi2EnterInitializationMode
             let fmu = Fmu::new(decl);
             fmu.set_any(name, x);
-            assert_eq!(fmi2SetupExperiment(fmu.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
-            assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2Error, "{name} = {x}");
+            assert_eq!(fmu.setup_experiment(None, 0.0, None), fmi2OK);
+            assert_eq!(fmu.enter_initialization_mode(), fmi2Error, "{name} = {x}");
             let m = fmu.last_error();
             assert!(
                 m.starts_with("fmi2EnterInitializationMode: ") && m.contains(&format!("caused by {name} = ")),
@@ -302,10 +302,10 @@ fn invalid_physical_constants_are_refused_at_initialization_by_name() {
             }
             // set in initialisation mode: refused by fmi2ExitInitializationMode
             let fmu = Fmu::new(decl);
-            assert_eq!(fmi2SetupExperiment(fmu.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
-            assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2OK);
+            assert_eq!(fmu.setup_experiment(None, 0.0, None), fmi2OK);
+            assert_eq!(fmu.enter_initialization_mode(), fmi2OK);
             fmu.set_any(name, x);
-            assert_eq!(fmi2ExitInitializationMode(fmu.c), fmi2Error, "{name} = {x}");
+            assert_eq!(fmu.exit_initialization_mode(), fmi2Error, "{name} = {x}");
             let m = fmu.last_error();
             assert!(
                 m.starts_with("fmi2ExitInitializationMode: ") && m.contains(&format!("caused by {name} = ")),
@@ -333,7 +333,7 @@ fn integer_codes_outside_their_declared_range_are_refused_when_set() {
             let fmu = Fmu::new(decl);
             let vr = [v.value_reference];
             assert_eq!(
-                fmi2SetInteger(fmu.c, vr.as_ptr(), 1, &code),
+                fmi2SetInteger(fmu.c(), vr.as_ptr(), 1, &code),
                 fmi2Error,
                 "{name} = {code}"
             );
@@ -366,7 +366,7 @@ fn bad_step_sizes_are_refused() {
         ] {
             assert_eq!(fmu.step(0.0, h), fmi2Error, "h = {h}");
             assert!(fmu.last_error().contains(text), "h = {h}: {}", fmu.last_error());
-            assert_eq!(fmi2SetFMUstate(fmu.c, saved), fmi2OK);
+            assert_eq!(fmu.set_state(saved), fmi2OK);
         }
         // a step too small to change the time
         let t = fmu.run(0.0, 0.1, 10);
@@ -390,15 +390,15 @@ fn communication_points_must_match_the_time_up_to_rounding() {
         for wrong in [t + 1e-6, t - 1e-6, 0.0, t + H, f64::NAN, f64::INFINITY] {
             assert_eq!(fmu.step(wrong, H), fmi2Error, "t = {wrong}");
             assert!(fmu.last_error().contains("does not match the instance's time"));
-            assert_eq!(fmi2SetFMUstate(fmu.c, saved), fmi2OK);
+            assert_eq!(fmu.set_state(saved), fmi2OK);
         }
         // within rounding: accepted, and the master's value is adopted
         for near in [t + 5e-13, t - 5e-13, t * (1.0 + 1e-15)] {
             assert_eq!(fmu.step(near, H), fmi2OK, "t = {near}: {:?}", fmu.errors());
             let mut now = 0.0;
-            assert_eq!(fmi2GetRealStatus(fmu.c, fmi2LastSuccessfulTime, &mut now), fmi2OK);
+            assert_eq!(fmi2GetRealStatus(fmu.c(), fmi2LastSuccessfulTime, &mut now), fmi2OK);
             assert_eq!(now, near + H);
-            assert_eq!(fmi2SetFMUstate(fmu.c, saved), fmi2OK);
+            assert_eq!(fmu.set_state(saved), fmi2OK);
         }
     }
 }
@@ -407,9 +407,9 @@ fn communication_points_must_match_the_time_up_to_rounding() {
 fn steps_past_the_stop_time_are_refused() {
     for decl in all_declarations() {
         let fmu = Fmu::new(decl);
-        assert_eq!(fmi2SetupExperiment(fmu.c, 1, 1e-6, 0.0, 1, 0.01), fmi2OK);
-        assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2OK);
-        assert_eq!(fmi2ExitInitializationMode(fmu.c), fmi2OK);
+        assert_eq!(fmi2SetupExperiment(fmu.c(), 1, 1e-6, 0.0, 1, 0.01), fmi2OK);
+        assert_eq!(fmu.enter_initialization_mode(), fmi2OK);
+        assert_eq!(fmu.exit_initialization_mode(), fmi2OK);
         let t = fmu.run(0.0, H, 9);
         let saved = fmu.get_state();
         assert_eq!(fmu.step(t, 2.0 * H), fmi2Error);
@@ -418,14 +418,14 @@ fn steps_past_the_stop_time_are_refused() {
             "{}",
             fmu.last_error()
         );
-        assert_eq!(fmi2SetFMUstate(fmu.c, saved), fmi2OK);
+        assert_eq!(fmu.set_state(saved), fmi2OK);
         // the last step lands on the stop time up to rounding (t is 9 * 1e-3 summed up)
         assert_eq!(fmu.step(t, 0.01 - t + 1e-12), fmi2OK, "{:?}", fmu.errors());
         // a stop time before the start time is refused by fmi2SetupExperiment
         let other = Fmu::new(decl);
-        assert_eq!(fmi2SetupExperiment(other.c, 0, 0.0, 1.0, 1, 0.5), fmi2Error);
-        assert_eq!(fmi2Reset(other.c), fmi2OK);
-        assert_eq!(fmi2SetupExperiment(other.c, 0, 0.0, f64::NAN, 0, 0.0), fmi2Error);
+        assert_eq!(fmi2SetupExperiment(other.c(), 0, 0.0, 1.0, 1, 0.5), fmi2Error);
+        assert_eq!(other.reset(), fmi2OK);
+        assert_eq!(other.setup_experiment(None, f64::NAN, None), fmi2Error);
     }
 }
 
@@ -441,48 +441,48 @@ fn value_reference_arrays_with_null_or_unknown_entries_are_refused() {
         let mut iout = [0i32; 4];
         let restore = |what: &str, text: &str| {
             assert!(fmu.last_error().contains(text), "{what}: {}", fmu.last_error());
-            assert_eq!(fmi2SetFMUstate(fmu.c, saved), fmi2OK);
+            assert_eq!(fmu.set_state(saved), fmi2OK);
         };
-        assert_eq!(fmi2GetReal(fmu.c, std::ptr::null(), 2, out.as_mut_ptr()), fmi2Error);
+        assert_eq!(fmi2GetReal(fmu.c(), std::ptr::null(), 2, out.as_mut_ptr()), fmi2Error);
         restore("NULL vr", "vr is NULL but 2 elements");
-        assert_eq!(fmi2GetReal(fmu.c, [0u32].as_ptr(), 1, std::ptr::null_mut()), fmi2Error);
+        assert_eq!(fmi2GetReal(fmu.c(), [0u32].as_ptr(), 1, std::ptr::null_mut()), fmi2Error);
         restore("NULL value", "value is NULL");
-        assert_eq!(fmi2SetReal(fmu.c, std::ptr::null(), 1, &0.0), fmi2Error);
+        assert_eq!(fmi2SetReal(fmu.c(), std::ptr::null(), 1, &0.0), fmi2Error);
         restore("NULL vr (set)", "vr is NULL");
-        assert_eq!(fmi2SetInteger(fmu.c, [0u32].as_ptr(), 1, std::ptr::null()), fmi2Error);
+        assert_eq!(fmi2SetInteger(fmu.c(), [0u32].as_ptr(), 1, std::ptr::null()), fmi2Error);
         restore("NULL value (set)", "value is NULL");
         assert_eq!(
-            fmi2GetInteger(fmu.c, std::ptr::null(), usize::MAX, iout.as_mut_ptr()),
+            fmi2GetInteger(fmu.c(), std::ptr::null(), usize::MAX, iout.as_mut_ptr()),
             fmi2Error
         );
         restore("NULL vr, huge n", "NULL");
         // nvr = 0 with NULL arrays: nothing to do
-        assert_eq!(fmi2GetReal(fmu.c, std::ptr::null(), 0, std::ptr::null_mut()), fmi2OK);
-        assert_eq!(fmi2SetReal(fmu.c, std::ptr::null(), 0, std::ptr::null()), fmi2OK);
+        assert_eq!(fmi2GetReal(fmu.c(), std::ptr::null(), 0, std::ptr::null_mut()), fmi2OK);
+        assert_eq!(fmi2SetReal(fmu.c(), std::ptr::null(), 0, std::ptr::null()), fmi2OK);
         for bad in [n, n + 1, 100_000, u32::MAX] {
-            assert_eq!(fmi2GetReal(fmu.c, &bad, 1, out.as_mut_ptr()), fmi2Error);
+            assert_eq!(fmi2GetReal(fmu.c(), &bad, 1, out.as_mut_ptr()), fmi2Error);
             restore("unknown vr", &format!("unknown value reference {bad}"));
-            assert_eq!(fmi2GetBoolean(fmu.c, &bad, 1, iout.as_mut_ptr()), fmi2Error);
+            assert_eq!(fmi2GetBoolean(fmu.c(), &bad, 1, iout.as_mut_ptr()), fmi2Error);
             restore("unknown vr (Boolean)", "unknown value reference");
             // a valid input together with an unknown one: nothing is set
             let before = fmu.get(&input.name);
             let vrs = [input.value_reference, bad];
             assert_eq!(
-                fmi2SetReal(fmu.c, vrs.as_ptr(), 2, [before + 1e-3, 1.0].as_ptr()),
+                fmi2SetReal(fmu.c(), vrs.as_ptr(), 2, [before + 1e-3, 1.0].as_ptr()),
                 fmi2Error
             );
             assert!(in_error_state(&fmu));
             let mut now = 0.0;
-            assert_eq!(fmi2GetReal(fmu.c, &input.value_reference, 1, &mut now), fmi2OK);
+            assert_eq!(fmi2GetReal(fmu.c(), &input.value_reference, 1, &mut now), fmi2OK);
             assert_eq!(now, before, "nothing was set");
             restore("valid + unknown vr", "unknown value reference");
         }
         // String variables do not exist
         let mut sv: fmi2String = std::ptr::null();
-        assert_eq!(fmi2GetString(fmu.c, [0u32].as_ptr(), 1, &mut sv), fmi2Error);
+        assert_eq!(fmi2GetString(fmu.c(), [0u32].as_ptr(), 1, &mut sv), fmi2Error);
         restore("GetString", "no String variables");
         let text = CString::new("x").unwrap();
-        assert_eq!(fmi2SetString(fmu.c, [0u32].as_ptr(), 1, &text.as_ptr()), fmi2Error);
+        assert_eq!(fmi2SetString(fmu.c(), [0u32].as_ptr(), 1, &text.as_ptr()), fmi2Error);
         restore("SetString", "no String variables");
     }
 }
@@ -495,54 +495,54 @@ fn null_pointers_in_the_other_functions() {
         let saved = fmu.get_state();
         let back = |text: &str| {
             assert!(fmu.last_error().contains(text), "{text}: {}", fmu.last_error());
-            assert_eq!(fmi2SetFMUstate(fmu.c, saved), fmi2OK);
+            assert_eq!(fmu.set_state(saved), fmi2OK);
         };
-        assert_eq!(fmi2GetFMUstate(fmu.c, std::ptr::null_mut()), fmi2Error);
+        assert_eq!(fmi2GetFMUstate(fmu.c(), std::ptr::null_mut()), fmi2Error);
         back("FMUstate is NULL");
-        assert_eq!(fmi2SetFMUstate(fmu.c, std::ptr::null_mut()), fmi2Error);
+        assert_eq!(fmu.set_state(std::ptr::null_mut()), fmi2Error);
         back("not a state of this instance");
-        assert_eq!(fmi2FreeFMUstate(fmu.c, std::ptr::null_mut()), fmi2Error);
+        assert_eq!(fmu.free_state(std::ptr::null_mut()), fmi2Error);
         back("FMUstate is NULL");
         assert_eq!(
-            fmi2SerializedFMUstateSize(fmu.c, saved, std::ptr::null_mut()),
+            fmi2SerializedFMUstateSize(fmu.c(), saved, std::ptr::null_mut()),
             fmi2Error
         );
         back("size is NULL");
         let mut size = 0usize;
-        assert_eq!(fmi2SerializedFMUstateSize(fmu.c, saved, &mut size), fmi2OK);
+        assert_eq!(fmi2SerializedFMUstateSize(fmu.c(), saved, &mut size), fmi2OK);
         assert_eq!(
-            fmi2SerializeFMUstate(fmu.c, saved, std::ptr::null_mut(), size),
+            fmi2SerializeFMUstate(fmu.c(), saved, std::ptr::null_mut(), size),
             fmi2Error
         );
         back("serializedState is NULL");
         let mut small = vec![0 as fmi2Byte; size - 1];
         assert_eq!(
-            fmi2SerializeFMUstate(fmu.c, saved, small.as_mut_ptr(), size - 1),
+            fmi2SerializeFMUstate(fmu.c(), saved, small.as_mut_ptr(), size - 1),
             fmi2Error
         );
         back(&format!("holds {} bytes but the state needs {size}", size - 1));
         // a pointer that is not one of our states, as *FMUstate of fmi2GetFMUstate
         let mut bogus = 0x1234usize as fmi2FMUstate;
-        assert_eq!(fmi2GetFMUstate(fmu.c, &mut bogus), fmi2Error);
+        assert_eq!(fmu.get_state_into(&mut bogus), fmi2Error);
         back("not a state of this instance");
         // logging categories
-        assert_eq!(fmi2SetDebugLogging(fmu.c, 1, 2, std::ptr::null()), fmi2Error);
+        assert_eq!(fmi2SetDebugLogging(fmu.c(), 1, 2, std::ptr::null()), fmi2Error);
         back("categories is NULL");
         let names = [std::ptr::null()];
-        assert_eq!(fmi2SetDebugLogging(fmu.c, 1, 1, names.as_ptr()), fmi2Error);
+        assert_eq!(fmi2SetDebugLogging(fmu.c(), 1, 1, names.as_ptr()), fmi2Error);
         back("category name is NULL");
         // status queries: a NULL value is an error; a kind that does not apply is fmi2Discard
         // with the state unchanged
-        assert_eq!(fmi2GetStatus(fmu.c, fmi2DoStepStatus, std::ptr::null_mut()), fmi2Error);
+        assert_eq!(fmi2GetStatus(fmu.c(), fmi2DoStepStatus, std::ptr::null_mut()), fmi2Error);
         back("value is NULL");
         assert_eq!(
-            fmi2GetRealStatus(fmu.c, fmi2LastSuccessfulTime, std::ptr::null_mut()),
+            fmi2GetRealStatus(fmu.c(), fmi2LastSuccessfulTime, std::ptr::null_mut()),
             fmi2Error
         );
         back("value is NULL");
         let mut r = 0.0;
-        assert_eq!(fmi2GetRealStatus(fmu.c, 99, &mut r), fmi2Discard);
-        assert_eq!(unsafe { testing::state(fmu.c) }, Some(FmiState::StepComplete));
+        assert_eq!(fmi2GetRealStatus(fmu.c(), 99, &mut r), fmi2Discard);
+        assert_eq!(unsafe { testing::state(fmu.c()) }, Some(FmiState::StepComplete));
     }
     // a NULL instance: fmi2Error from everything, nothing else happens
     let null = std::ptr::null_mut();
@@ -700,7 +700,7 @@ fn refused_calls_leave_getters_working_and_reset_recovers() {
         assert!(in_error_state(&fmu));
         let values = fmu.try_all_values().expect("getters in the error state");
         assert!(values.iter().all(|x| x.is_finite()));
-        assert_eq!(fmi2Reset(fmu.c), fmi2OK);
+        assert_eq!(fmu.reset(), fmi2OK);
         fmu.init_default();
         fmu.run(0.0, H, 3);
     }

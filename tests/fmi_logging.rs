@@ -16,14 +16,12 @@
 
 mod common;
 
-use common::{callbacks, Fmu, LogSink};
-use pneumatic_robot::fmi2::exports::*;
+use common::{Fmu, Instantiation};
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::model_description::{generate, guid};
 use pneumatic_robot::models::variables::LOG_CATEGORIES;
 use pneumatic_robot::models::{all_declarations, variables::ModelDeclaration};
-use std::ffi::CString;
 
 const H: f64 = 1e-3;
 
@@ -33,17 +31,6 @@ fn categories(fmu: &Fmu) -> Vec<String> {
 
 fn count(fmu: &Fmu, category: &str) -> usize {
     categories(fmu).iter().filter(|c| *c == category).count()
-}
-
-fn set_logging(fmu: &Fmu, on: bool, names: &[&str]) -> fmi2Status {
-    let c: Vec<CString> = names.iter().map(|n| CString::new(*n).unwrap()).collect();
-    let p: Vec<fmi2String> = c.iter().map(|s| s.as_ptr()).collect();
-    fmi2SetDebugLogging(
-        fmu.c,
-        on as i32,
-        p.len(),
-        if p.is_empty() { std::ptr::null() } else { p.as_ptr() },
-    )
 }
 
 /// Produces one message of each category where the model has one: an error (illegal call, on
@@ -65,8 +52,8 @@ fn provoke(fmu: &Fmu) {
     assert_eq!(fmu.set(&tunable.name, tunable.start.unwrap() * 1.01), fmi2OK);
     fmu.run(t, H, 1);
     let saved = fmu.get_state();
-    assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2Error);
-    assert_eq!(fmi2SetFMUstate(fmu.c, saved), fmi2OK);
+    assert_eq!(fmu.enter_initialization_mode(), fmi2Error);
+    assert_eq!(fmu.set_state(saved), fmi2OK);
 }
 
 fn has_warnings(decl: &ModelDeclaration) -> bool {
@@ -81,7 +68,7 @@ fn the_declared_categories_are_the_ones_logged() {
             assert!(xml.contains(&format!("<Category name=\"{name}\"")), "{name} declared");
         }
         let fmu = Fmu::with_logging(decl, true);
-        assert_eq!(set_logging(&fmu, true, &[]), fmi2OK);
+        assert_eq!(fmu.set_debug_logging(true, &[]), fmi2OK);
         provoke(&fmu);
         for (category, status) in fmu.messages().iter().map(|m| (m.1.clone(), m.0)) {
             assert!(
@@ -144,7 +131,7 @@ fn defaults_are_all_but_log_calls() {
 fn log_calls_traces_every_call_when_asked_for() {
     for decl in all_declarations() {
         let fmu = Fmu::with_logging(decl, true);
-        assert_eq!(set_logging(&fmu, true, &["logCalls"]), fmi2OK);
+        assert_eq!(fmu.set_debug_logging(true, &["logCalls"]), fmi2OK);
         fmu.clear_log();
         fmu.init_default();
         fmu.run(0.0, H, 3);
@@ -166,7 +153,7 @@ fn log_calls_traces_every_call_when_asked_for() {
             ]
         );
         // and off again by name; the other categories keep their setting
-        assert_eq!(set_logging(&fmu, false, &["logCalls"]), fmi2OK);
+        assert_eq!(fmu.set_debug_logging(false, &["logCalls"]), fmi2OK);
         fmu.clear_log();
         assert_eq!(fmu.step(99.0, H), fmi2Error);
         assert_eq!(categories(&fmu), ["logStatusError"]);
@@ -178,8 +165,8 @@ fn each_category_can_be_switched_off_alone() {
     for decl in all_declarations() {
         for (off, _) in LOG_CATEGORIES {
             let fmu = Fmu::with_logging(decl, true);
-            assert_eq!(set_logging(&fmu, true, &[]), fmi2OK); // all four on
-            assert_eq!(set_logging(&fmu, false, &[off]), fmi2OK);
+            assert_eq!(fmu.set_debug_logging(true, &[]), fmi2OK); // all four on
+            assert_eq!(fmu.set_debug_logging(false, &[off]), fmi2OK);
             fmu.clear_log(); // that call itself was traced while logCalls was on
             provoke(&fmu);
             assert_eq!(count(&fmu, off), 0, "{} with {off} off", decl.info.model_identifier);
@@ -201,12 +188,12 @@ fn logging_off_is_silent() {
         assert_eq!(fmu.step(99.0, H), fmi2Error);
         assert!(fmu.messages().is_empty(), "{:?}", fmu.messages());
         // then only what is switched on by name
-        assert_eq!(set_logging(&fmu, true, &["logStatusError"]), fmi2OK);
-        assert_eq!(fmi2DoStep(fmu.c, 99.0, H, 0), fmi2Error);
+        assert_eq!(fmu.set_debug_logging(true, &["logStatusError"]), fmi2OK);
+        assert_eq!(fmu.step(99.0, H), fmi2Error);
         assert_eq!(categories(&fmu), ["logStatusError"]);
         // by fmi2SetDebugLogging(fmi2False, 0, NULL)
         let fmu = Fmu::with_logging(decl, true);
-        assert_eq!(set_logging(&fmu, false, &[]), fmi2OK);
+        assert_eq!(fmu.set_debug_logging(false, &[]), fmi2OK);
         provoke(&fmu);
         assert!(fmu.messages().is_empty(), "{:?}", fmu.messages());
     }
@@ -216,14 +203,14 @@ fn logging_off_is_silent() {
 fn unknown_categories_are_refused_and_change_nothing() {
     for decl in all_declarations() {
         let fmu = Fmu::with_logging(decl, true);
-        assert_eq!(set_logging(&fmu, false, &["logEvents", "logNothing"]), fmi2Error);
+        assert_eq!(fmu.set_debug_logging(false, &["logEvents", "logNothing"]), fmi2Error);
         let m = fmu.last_error();
         assert!(
             m.contains("unknown log category \"logNothing\"") && m.contains("logCalls"),
             "{m}"
         );
         // logEvents is still on (nothing changed), logCalls still off
-        assert_eq!(fmi2Reset(fmu.c), fmi2OK);
+        assert_eq!(fmu.reset(), fmi2OK);
         fmu.clear_log();
         fmu.init_default();
         assert!(count(&fmu, "logEvents") > 0);
@@ -235,8 +222,9 @@ fn unknown_categories_are_refused_and_change_nothing() {
 fn percent_signs_are_doubled_in_every_message() {
     for decl in all_declarations() {
         let fmu = Fmu::with_logging(decl, true);
-        assert_eq!(set_logging(&fmu, true, &["100%", "%s%n%d"]), fmi2Error);
-        let m = fmu.last_error();
+        assert_eq!(fmu.set_debug_logging(true, &["100%", "%s%n%d"]), fmi2Error);
+        // what the FMU passed to the logger, before printf
+        let m = fmu.formats().last().cloned().unwrap();
         assert!(m.contains("\"100%%\""), "{m}");
         assert_ne!(m.replace("%%", ""), m);
         assert!(
@@ -244,11 +232,29 @@ fn percent_signs_are_doubled_in_every_message() {
             "a single % would be a printf directive: {m}"
         );
         // and in everything else logged in a full run
-        assert_eq!(fmi2Reset(fmu.c), fmi2OK);
-        assert_eq!(set_logging(&fmu, true, &[]), fmi2OK);
+        assert_eq!(fmu.reset(), fmi2OK);
+        assert_eq!(fmu.set_debug_logging(true, &[]), fmi2OK);
         provoke(&fmu);
-        for (_, _, m) in fmu.messages() {
+        for m in fmu.formats() {
             assert!(!m.replace("%%", "").contains('%'), "{m}");
+        }
+    }
+}
+
+/// The round trip through an importer's printf: the logger (tests/c/test_logger.c) formats
+/// what the FMU passed with vsnprintf, and a literal `%`, even one that looks like a directive,
+/// arrives as one `%`.
+#[test]
+fn a_literal_percent_arrives_once_after_printf_formatting() {
+    for decl in all_declarations() {
+        let fmu = Fmu::with_logging(decl, true);
+        for (name, echoed) in [("100%", "\"100%\""), ("%s%n%d", "\"%s%n%d\"")] {
+            fmu.clear_log();
+            assert_eq!(fmu.set_debug_logging(true, &[name]), fmi2Error);
+            let m = fmu.last_error();
+            assert!(m.contains(&format!("unknown log category {echoed}")), "{m}");
+            assert!(!m.contains("%%"), "{m}");
+            assert_eq!(fmu.reset(), fmi2OK);
         }
     }
 }
@@ -258,34 +264,24 @@ fn the_component_environment_and_instance_name_come_back() {
     for decl in all_declarations() {
         // two instances, two environments (each a different sink): each message arrives at the
         // environment of its own instance, with that instance's name
-        let sinks = [LogSink::default(), LogSink::default()];
-        let names = [CString::new("first").unwrap(), CString::new("second 100%").unwrap()];
-        let g = CString::new(guid(decl)).unwrap();
-        let uri = CString::new("file:///tmp").unwrap();
-        let cbs = [callbacks(&sinks[0]), callbacks(&sinks[1])];
-        let cs: Vec<fmi2Component> = (0..2)
-            .map(|k| {
-                fmi2Instantiate(
-                    names[k].as_ptr(),
-                    fmi2CoSimulation,
-                    g.as_ptr(),
-                    uri.as_ptr(),
-                    &cbs[k],
-                    0,
-                    1,
-                )
-            })
-            .collect();
-        assert_eq!(fmi2DoStep(cs[0], 0.0, H, 0), fmi2Error);
-        assert_eq!(fmi2DoStep(cs[1], 0.0, H, 0), fmi2Error);
-        assert_eq!(fmi2DoStep(cs[1], 0.0, H, 0), fmi2Error);
-        assert_eq!(sinks[0].messages.lock().unwrap().len(), 1);
-        assert_eq!(sinks[1].messages.lock().unwrap().len(), 2);
-        assert!(sinks[0].names.lock().unwrap().iter().all(|n| n == "first"));
+        let g = guid(decl);
+        let [first, second] = ["first", "second 100%"].map(|name| {
+            let args = Instantiation {
+                name: Some(name),
+                fmu_type: fmi2CoSimulation,
+                guid: Some(&g),
+                resource: Some("file:///tmp"),
+                logging_on: true,
+            };
+            Fmu::instantiate(decl, &args).0.expect("instance")
+        });
+        assert_eq!(first.step(0.0, H), fmi2Error);
+        assert_eq!(second.step(0.0, H), fmi2Error);
+        assert_eq!(second.step(0.0, H), fmi2Error);
+        assert_eq!(first.messages().len(), 1);
+        assert_eq!(second.messages().len(), 2);
+        assert!(first.sink.names.lock().unwrap().iter().all(|n| n == "first"));
         // the instance name is an argument, not a format: passed unchanged
-        assert!(sinks[1].names.lock().unwrap().iter().all(|n| n == "second 100%"));
-        for c in cs {
-            fmi2FreeInstance(c);
-        }
+        assert!(second.sink.names.lock().unwrap().iter().all(|n| n == "second 100%"));
     }
 }

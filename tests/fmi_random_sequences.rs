@@ -129,7 +129,7 @@ struct Run<'a> {
 impl Run<'_> {
     fn time(&self) -> f64 {
         let mut t = 0.0;
-        if fmi2GetRealStatus(self.fmu.c, fmi2LastSuccessfulTime, &mut t) == fmi2OK {
+        if fmi2GetRealStatus(self.fmu.c(), fmi2LastSuccessfulTime, &mut t) == fmi2OK {
             t
         } else {
             0.0
@@ -158,7 +158,7 @@ impl Run<'_> {
     }
 
     fn one_call(&mut self) {
-        let c = self.fmu.c;
+        let c = self.fmu.c();
         let decl = self.decl;
         let errors_before = self.fmu.errors().len();
         let state = unsafe { testing::state(c) };
@@ -466,7 +466,7 @@ fn random_call_sequences_never_crash_panic_or_read_nan() {
         // free some states explicitly, leave the others to fmi2FreeInstance
         for mut s in std::mem::take(&mut run.states) {
             if run.rng.chance(0.5) {
-                let _ = fmi2FreeFMUstate(run.fmu.c, &mut s);
+                let _ = run.fmu.free_state(&mut s);
             }
         }
         drop(run);

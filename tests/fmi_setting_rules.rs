@@ -42,8 +42,8 @@ fn bring(fmu: &Fmu, state: S) {
     match state {
         S::Instantiated => {}
         S::InitializationMode => {
-            assert_eq!(fmi2SetupExperiment(fmu.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
-            assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2OK, "{:?}", fmu.errors());
+            assert_eq!(fmu.setup_experiment(None, 0.0, None), fmi2OK);
+            assert_eq!(fmu.enter_initialization_mode(), fmi2OK, "{:?}", fmu.errors());
         }
         S::StepComplete => {
             fmu.init_default();
@@ -54,9 +54,9 @@ fn bring(fmu: &Fmu, state: S) {
 
 fn set_as(fmu: &Fmu, vr: u32, ty: VarType, x: f64) -> fmi2Status {
     match ty {
-        VarType::Real => fmi2SetReal(fmu.c, &vr, 1, &x),
-        VarType::Integer => fmi2SetInteger(fmu.c, &vr, 1, &(x as i32)),
-        VarType::Boolean => fmi2SetBoolean(fmu.c, &vr, 1, &((x != 0.0) as i32)),
+        VarType::Real => fmi2SetReal(fmu.c(), &vr, 1, &x),
+        VarType::Integer => fmi2SetInteger(fmu.c(), &vr, 1, &(x as i32)),
+        VarType::Boolean => fmi2SetBoolean(fmu.c(), &vr, 1, &((x != 0.0) as i32)),
     }
 }
 
@@ -64,15 +64,15 @@ fn get_as(fmu: &Fmu, vr: u32, ty: VarType) -> (fmi2Status, f64) {
     match ty {
         VarType::Real => {
             let mut v = f64::NAN;
-            (fmi2GetReal(fmu.c, &vr, 1, &mut v), v)
+            (fmi2GetReal(fmu.c(), &vr, 1, &mut v), v)
         }
         VarType::Integer => {
             let mut v = 0;
-            (fmi2GetInteger(fmu.c, &vr, 1, &mut v), v as f64)
+            (fmi2GetInteger(fmu.c(), &vr, 1, &mut v), v as f64)
         }
         VarType::Boolean => {
             let mut v = 0;
-            (fmi2GetBoolean(fmu.c, &vr, 1, &mut v), v as f64)
+            (fmi2GetBoolean(fmu.c(), &vr, 1, &mut v), v as f64)
         }
     }
 }
@@ -101,7 +101,7 @@ impl Refusals {
     fn new(decl: &'static ModelDeclaration, state: S) -> Self {
         let twin = Fmu::new(decl);
         bring(&twin, state);
-        assert_eq!(fmi2CancelStep(twin.c), fmi2Error);
+        assert_eq!(twin.cancel_step(), fmi2Error);
         let s = twin.get_state();
         let twin_bytes = twin.serialize(s);
         let fmu = Fmu::new(decl);
@@ -125,8 +125,8 @@ impl Refusals {
         let bytes = self.fmu.serialize(s);
         assert!(bytes == self.twin_bytes, "{ctx}: the refused call changed the instance");
         let mut s = s;
-        assert_eq!(fmi2FreeFMUstate(self.fmu.c, &mut s), fmi2OK);
-        assert_eq!(fmi2SetFMUstate(self.fmu.c, self.saved), fmi2OK);
+        assert_eq!(self.fmu.free_state(&mut s), fmi2OK);
+        assert_eq!(self.fmu.set_state(self.saved), fmi2OK);
         self.cases += 1;
     }
 }
@@ -167,14 +167,14 @@ fn accepted_in(decl: &'static ModelDeclaration, v: &Variable, state: S) {
     let mut t = 0.0;
     match state {
         S::Instantiated => {
-            assert_eq!(fmi2SetupExperiment(fmu.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
-            assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2OK, "{ctx}: {:?}", fmu.errors());
+            assert_eq!(fmu.setup_experiment(None, 0.0, None), fmi2OK);
+            assert_eq!(fmu.enter_initialization_mode(), fmi2OK, "{ctx}: {:?}", fmu.errors());
             assert_eq!(get_as(&fmu, v.value_reference, v.var_type), (fmi2OK, x), "{ctx}");
-            assert_eq!(fmi2ExitInitializationMode(fmu.c), fmi2OK, "{ctx}: {:?}", fmu.errors());
+            assert_eq!(fmu.exit_initialization_mode(), fmi2OK, "{ctx}: {:?}", fmu.errors());
         }
         S::InitializationMode => {
             assert_eq!(get_as(&fmu, v.value_reference, v.var_type), (fmi2OK, x), "{ctx}");
-            assert_eq!(fmi2ExitInitializationMode(fmu.c), fmi2OK, "{ctx}: {:?}", fmu.errors());
+            assert_eq!(fmu.exit_initialization_mode(), fmi2OK, "{ctx}: {:?}", fmu.errors());
         }
         S::StepComplete => t = 2.0 * H,
     }
@@ -199,7 +199,7 @@ fn the_twin_comparison_detects_a_change() {
                 set_as(&r.fmu, input.value_reference, VarType::Real, new_value(input)),
                 fmi2OK
             );
-            assert_eq!(fmi2CancelStep(r.fmu.c), fmi2Error);
+            assert_eq!(r.fmu.cancel_step(), fmi2Error);
             let s = r.fmu.get_state();
             assert!(
                 r.fmu.serialize(s) != r.twin_bytes,
@@ -261,12 +261,12 @@ fn tunable_parameters_can_be_set_between_steps() {
             let Some(var) = decl.by_name(name) else { continue };
             let mut r = Refusals::new(decl, S::StepComplete);
             let ctx = format!("{} {name} = {bad} between steps", decl.info.model_identifier);
-            r.refused(&ctx, text, |f| fmi2SetReal(f.c, &var.value_reference, 1, &bad));
+            r.refused(&ctx, text, |f| fmi2SetReal(f.c(), &var.value_reference, 1, &bad));
             // and a set of several values with one bad one sets none of them
             if let Some(good) = tunables.iter().find(|t| t.name != name && t.var_type == VarType::Real) {
                 let vrs = [good.value_reference, var.value_reference];
                 let xs = [new_value(good), bad];
-                r.refused(&ctx, text, |f| fmi2SetReal(f.c, vrs.as_ptr(), 2, xs.as_ptr()));
+                r.refused(&ctx, text, |f| fmi2SetReal(f.c(), vrs.as_ptr(), 2, xs.as_ptr()));
             }
             n += r.cases;
         }
@@ -290,10 +290,10 @@ fn fixed_parameters_only_before_exit_initialization_mode() {
                 let x = new_value(v);
                 assert_eq!(set_as(&fmu, v.value_reference, v.var_type, x), fmi2OK, "{ctx}");
                 if state == S::Instantiated {
-                    assert_eq!(fmi2SetupExperiment(fmu.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
-                    assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2OK, "{ctx}: {:?}", fmu.errors());
+                    assert_eq!(fmu.setup_experiment(None, 0.0, None), fmi2OK);
+                    assert_eq!(fmu.enter_initialization_mode(), fmi2OK, "{ctx}: {:?}", fmu.errors());
                 }
-                assert_eq!(fmi2ExitInitializationMode(fmu.c), fmi2OK, "{ctx}: {:?}", fmu.errors());
+                assert_eq!(fmu.exit_initialization_mode(), fmi2OK, "{ctx}: {:?}", fmu.errors());
                 assert_eq!(get_as(&fmu, v.value_reference, v.var_type), (fmi2OK, x), "{ctx}");
                 accepted += 1;
             }
@@ -310,7 +310,7 @@ fn fixed_parameters_only_before_exit_initialization_mode() {
         let vrs = [input.value_reference, p.value_reference];
         let xs = [new_value(input), new_value(p)];
         r.refused("input + fixed parameter", "fixed parameter", |f| {
-            fmi2SetReal(f.c, vrs.as_ptr(), 2, xs.as_ptr())
+            fmi2SetReal(f.c(), vrs.as_ptr(), 2, xs.as_ptr())
         });
         refused += r.cases;
     }

@@ -65,21 +65,21 @@ fn restored_and_deserialized_states_continue_bit_identically() {
         let bytes = fmu.serialize(state);
         let reference = record(&fmu, 30, 40);
 
-        assert_eq!(fmi2SetFMUstate(fmu.c, state), fmi2OK);
+        assert_eq!(fmu.set_state(state), fmi2OK);
         assert_eq!(record(&fmu, 30, 40), reference, "{id}: restored state");
 
         // a second fmi2GetFMUstate into the same variable overwrites it in place
         let mut scratch = fmu.get_state();
         let first = scratch;
-        assert_eq!(fmi2GetFMUstate(fmu.c, &mut scratch), fmi2OK);
+        assert_eq!(fmu.get_state_into(&mut scratch), fmi2OK);
         assert_eq!(scratch, first);
-        assert_eq!(fmi2FreeFMUstate(fmu.c, &mut scratch), fmi2OK);
+        assert_eq!(fmu.free_state(&mut scratch), fmi2OK);
 
         // deserialized into a fresh instance that was never initialised
         let other = Fmu::new(decl);
         let (status, restored) = other.deserialize(&bytes);
         assert_eq!(status, fmi2OK, "{id}: {:?}", other.errors());
-        assert_eq!(fmi2SetFMUstate(other.c, restored), fmi2OK);
+        assert_eq!(other.set_state(restored), fmi2OK);
         assert_eq!(
             record(&other, 30, 40),
             reference,
@@ -90,11 +90,11 @@ fn restored_and_deserialized_states_continue_bit_identically() {
         let mut reused = fmu.get_state();
         let before = reused;
         assert_eq!(
-            fmi2DeSerializeFMUstate(fmu.c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), &mut reused),
+            fmi2DeSerializeFMUstate(fmu.c(), bytes.as_ptr() as *const fmi2Byte, bytes.len(), &mut reused),
             fmi2OK
         );
         assert_eq!(reused, before, "{id}: the existing state is reused");
-        assert_eq!(fmi2SetFMUstate(fmu.c, reused), fmi2OK);
+        assert_eq!(fmu.set_state(reused), fmi2OK);
         assert_eq!(
             record(&fmu, 30, 40),
             reference,
@@ -105,16 +105,16 @@ fn restored_and_deserialized_states_continue_bit_identically() {
         assert_eq!(other.serialize(restored), bytes, "{id}: serialization is canonical");
 
         // states survive fmi2Reset
-        assert_eq!(fmi2Reset(fmu.c), fmi2OK);
-        assert_eq!(fmi2SetFMUstate(fmu.c, state), fmi2OK);
+        assert_eq!(fmu.reset(), fmi2OK);
+        assert_eq!(fmu.set_state(state), fmi2OK);
         assert_eq!(record(&fmu, 30, 40), reference, "{id}: state restored after fmi2Reset");
 
         // freeing: *FMUstate becomes NULL, freeing NULL does nothing, a stale pointer is refused
         let stale = state;
-        assert_eq!(fmi2FreeFMUstate(fmu.c, &mut state), fmi2OK);
+        assert_eq!(fmu.free_state(&mut state), fmi2OK);
         assert!(state.is_null());
-        assert_eq!(fmi2FreeFMUstate(fmu.c, &mut state), fmi2OK);
-        assert_eq!(fmi2SetFMUstate(fmu.c, stale), fmi2Error);
+        assert_eq!(fmu.free_state(&mut state), fmi2OK);
+        assert_eq!(fmu.set_state(stale), fmi2Error);
         assert!(
             fmu.last_error().contains("not a state of this instance"),
             "{}",
@@ -122,7 +122,7 @@ fn restored_and_deserialized_states_continue_bit_identically() {
         );
         // and another instance's state is not ours
         let mut s = reused;
-        assert_eq!(fmi2FreeFMUstate(other.c, &mut s), fmi2Error);
+        assert_eq!(other.free_state(&mut s), fmi2Error);
         println!(
             "{id}: {} serialized bytes, 40 steps x {} values bit-identical",
             bytes.len(),
@@ -154,7 +154,7 @@ fn the_serialized_form_carries_version_guid_and_checksum() {
 fn refused(fmu: &Fmu, data: &[u8], ctx: &str) -> String {
     let before = fmu.errors().len();
     let mut s: fmi2FMUstate = std::ptr::null_mut();
-    let status = fmi2DeSerializeFMUstate(fmu.c, data.as_ptr() as *const fmi2Byte, data.len(), &mut s);
+    let status = fmi2DeSerializeFMUstate(fmu.c(), data.as_ptr() as *const fmi2Byte, data.len(), &mut s);
     assert_eq!(status, fmi2Error, "{ctx}");
     assert!(s.is_null(), "{ctx}: no state handed out");
     let errors = fmu.errors();
@@ -234,15 +234,15 @@ fn truncated_corrupted_random_and_foreign_data_is_refused() {
         }
         // a NULL buffer with a size, and a NULL FMUstate pointer
         let mut s: fmi2FMUstate = std::ptr::null_mut();
-        assert_eq!(fmi2DeSerializeFMUstate(fmu.c, std::ptr::null(), 10, &mut s), fmi2Error);
+        assert_eq!(fmi2DeSerializeFMUstate(fmu.c(), std::ptr::null(), 10, &mut s), fmi2Error);
         assert_eq!(
-            fmi2DeSerializeFMUstate(fmu.c, bytes.as_ptr() as *const fmi2Byte, size, std::ptr::null_mut()),
+            fmi2DeSerializeFMUstate(fmu.c(), bytes.as_ptr() as *const fmi2Byte, size, std::ptr::null_mut()),
             fmi2Error
         );
         // the instance still works after all this: the valid bytes are accepted and run
         let (status, s) = fmu.deserialize(bytes);
         assert_eq!(status, fmi2OK);
-        assert_eq!(fmi2SetFMUstate(fmu.c, s), fmi2OK);
+        assert_eq!(fmu.set_state(s), fmi2OK);
         record(&fmu, 30, 3);
     }
     // foreign: every FMU's state into every other FMU
@@ -280,8 +280,8 @@ fn reset_gives_exactly_a_fresh_instance() {
         }
         fmu.init_default();
         let changed = record(&fmu, 0, 30);
-        assert_eq!(fmi2Terminate(fmu.c), fmi2OK);
-        assert_eq!(fmi2Reset(fmu.c), fmi2OK);
+        assert_eq!(fmu.terminate(), fmi2OK);
+        assert_eq!(fmu.reset(), fmi2OK);
         fmu.init_default();
         assert_eq!(record(&fmu, 0, 30), fresh, "{id}: reset after terminate");
         if decl.by_name("plant.noise.seed").is_some() {
@@ -289,10 +289,10 @@ fn reset_gives_exactly_a_fresh_instance() {
         }
         // reset from the error state, and from initialisation mode
         assert_eq!(fmu.step(99.0, H), fmi2Error);
-        assert_eq!(fmi2Reset(fmu.c), fmi2OK);
-        assert_eq!(fmi2SetupExperiment(fmu.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
-        assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2OK);
-        assert_eq!(fmi2Reset(fmu.c), fmi2OK);
+        assert_eq!(fmu.reset(), fmi2OK);
+        assert_eq!(fmu.setup_experiment(None, 0.0, None), fmi2OK);
+        assert_eq!(fmu.enter_initialization_mode(), fmi2OK);
+        assert_eq!(fmu.reset(), fmi2OK);
         fmu.init_default();
         assert_eq!(record(&fmu, 0, 30), fresh, "{id}: reset after an error");
     }

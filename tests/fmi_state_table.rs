@@ -97,27 +97,27 @@ fn reach(decl: &'static ModelDeclaration, state: S) -> Setup {
     match state {
         Instantiated => {}
         InitializationMode => {
-            assert_eq!(fmi2SetupExperiment(fmu.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
-            assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2OK);
+            assert_eq!(fmu.setup_experiment(None, 0.0, None), fmi2OK);
+            assert_eq!(fmu.enter_initialization_mode(), fmi2OK);
         }
         StepComplete | Terminated | Error | Fatal => {
             fmu.init_default();
             time = fmu.run(0.0, H, 1);
             match state {
-                Terminated => assert_eq!(fmi2Terminate(fmu.c), fmi2OK),
+                Terminated => assert_eq!(fmu.terminate(), fmi2OK),
                 // A real failure (the communication point does not match), not an illegal call.
                 Error => assert_eq!(fmu.step(time + 0.5, H), fmi2Error),
                 Fatal => {
-                    assert!(unsafe { testing::panic_on_next_call(fmu.c) });
+                    assert!(unsafe { testing::panic_on_next_call(fmu.c()) });
                     let mut v = 0.0;
-                    assert_eq!(fmi2GetReal(fmu.c, [0u32].as_ptr(), 1, &mut v), fmi2Fatal);
+                    assert_eq!(fmi2GetReal(fmu.c(), [0u32].as_ptr(), 1, &mut v), fmi2Fatal);
                 }
                 _ => {}
             }
         }
     }
     assert_eq!(
-        unsafe { testing::state(fmu.c) },
+        unsafe { testing::state(fmu.c()) },
         Some(state.fmi()),
         "reaching {state:?}"
     );
@@ -168,7 +168,7 @@ fn functions() -> Vec<Func> {
             name: "fmi2SetDebugLogging",
             allowed: ALIVE,
             outcome: ok,
-            call: |s| Some(fmi2SetDebugLogging(s.fmu.c, 1, 0, std::ptr::null())),
+            call: |s| Some(fmi2SetDebugLogging(s.fmu.c(), 1, 0, std::ptr::null())),
         },
         Func {
             name: "fmi2FreeInstance",
@@ -183,31 +183,31 @@ fn functions() -> Vec<Func> {
             name: "fmi2SetupExperiment",
             allowed: &[Instantiated],
             outcome: ok,
-            call: |s| Some(fmi2SetupExperiment(s.fmu.c, 1, 1e-6, 0.0, 1, 1.0)),
+            call: |s| Some(fmi2SetupExperiment(s.fmu.c(), 1, 1e-6, 0.0, 1, 1.0)),
         },
         Func {
             name: "fmi2EnterInitializationMode",
             allowed: &[Instantiated],
             outcome: Status(fmi2OK, Some(InitializationMode)),
-            call: |s| Some(fmi2EnterInitializationMode(s.fmu.c)),
+            call: |s| Some(s.fmu.enter_initialization_mode()),
         },
         Func {
             name: "fmi2ExitInitializationMode",
             allowed: &[InitializationMode],
             outcome: Status(fmi2OK, Some(StepComplete)),
-            call: |s| Some(fmi2ExitInitializationMode(s.fmu.c)),
+            call: |s| Some(s.fmu.exit_initialization_mode()),
         },
         Func {
             name: "fmi2Terminate",
             allowed: &[StepComplete],
             outcome: Status(fmi2OK, Some(Terminated)),
-            call: |s| Some(fmi2Terminate(s.fmu.c)),
+            call: |s| Some(s.fmu.terminate()),
         },
         Func {
             name: "fmi2Reset",
             allowed: ALIVE,
             outcome: Status(fmi2OK, Some(Instantiated)),
-            call: |s| Some(fmi2Reset(s.fmu.c)),
+            call: |s| Some(s.fmu.reset()),
         },
         Func {
             name: "fmi2GetReal",
@@ -215,7 +215,7 @@ fn functions() -> Vec<Func> {
             outcome: ok,
             call: |s| {
                 let mut v = f64::NAN;
-                Some(fmi2GetReal(s.fmu.c, &s.real_vr, 1, &mut v))
+                Some(fmi2GetReal(s.fmu.c(), &s.real_vr, 1, &mut v))
             },
         },
         Func {
@@ -224,7 +224,7 @@ fn functions() -> Vec<Func> {
             outcome: ok,
             call: |s| {
                 let mut v = 0;
-                Some(fmi2GetInteger(s.fmu.c, &s.int_vr, 1, &mut v))
+                Some(fmi2GetInteger(s.fmu.c(), &s.int_vr, 1, &mut v))
             },
         },
         Func {
@@ -233,7 +233,7 @@ fn functions() -> Vec<Func> {
             outcome: ok,
             call: |s| {
                 let mut v = 0;
-                Some(fmi2GetBoolean(s.fmu.c, &s.bool_vr, 1, &mut v))
+                Some(fmi2GetBoolean(s.fmu.c(), &s.bool_vr, 1, &mut v))
             },
         },
         Func {
@@ -242,26 +242,26 @@ fn functions() -> Vec<Func> {
             outcome: ok,
             call: |s| {
                 let mut v: fmi2String = std::ptr::null();
-                Some(fmi2GetString(s.fmu.c, &s.real_vr, 0, &mut v))
+                Some(fmi2GetString(s.fmu.c(), &s.real_vr, 0, &mut v))
             },
         },
         Func {
             name: "fmi2SetReal",
             allowed: SETTABLE,
             outcome: ok,
-            call: |s| Some(fmi2SetReal(s.fmu.c, &s.input_vr, 1, &s.input_start)),
+            call: |s| Some(fmi2SetReal(s.fmu.c(), &s.input_vr, 1, &s.input_start)),
         },
         Func {
             name: "fmi2SetInteger",
             allowed: SETTABLE,
             outcome: ok,
-            call: |s| Some(fmi2SetInteger(s.fmu.c, &s.int_vr, 0, &0)),
+            call: |s| Some(fmi2SetInteger(s.fmu.c(), &s.int_vr, 0, &0)),
         },
         Func {
             name: "fmi2SetBoolean",
             allowed: SETTABLE,
             outcome: ok,
-            call: |s| Some(fmi2SetBoolean(s.fmu.c, &s.bool_vr, 0, &0)),
+            call: |s| Some(fmi2SetBoolean(s.fmu.c(), &s.bool_vr, 0, &0)),
         },
         Func {
             name: "fmi2SetString",
@@ -269,7 +269,7 @@ fn functions() -> Vec<Func> {
             outcome: ok,
             call: |s| {
                 let v: fmi2String = std::ptr::null();
-                Some(fmi2SetString(s.fmu.c, &s.real_vr, 0, &v))
+                Some(fmi2SetString(s.fmu.c(), &s.real_vr, 0, &v))
             },
         },
         Func {
@@ -278,7 +278,7 @@ fn functions() -> Vec<Func> {
             outcome: ok,
             call: |s| {
                 let mut st: fmi2FMUstate = std::ptr::null_mut();
-                Some(fmi2GetFMUstate(s.fmu.c, &mut st))
+                Some(s.fmu.get_state_into(&mut st))
             },
         },
         Func {
@@ -286,13 +286,13 @@ fn functions() -> Vec<Func> {
             allowed: ALIVE,
             // the saved state was taken while instantiated
             outcome: Status(fmi2OK, Some(Instantiated)),
-            call: |s| Some(fmi2SetFMUstate(s.fmu.c, s.saved)),
+            call: |s| Some(s.fmu.set_state(s.saved)),
         },
         Func {
             name: "fmi2FreeFMUstate",
             allowed: ALIVE,
             outcome: ok,
-            call: |s| Some(fmi2FreeFMUstate(s.fmu.c, &mut s.saved)),
+            call: |s| Some(s.fmu.free_state(&mut s.saved)),
         },
         Func {
             name: "fmi2SerializedFMUstateSize",
@@ -300,7 +300,7 @@ fn functions() -> Vec<Func> {
             outcome: ok,
             call: |s| {
                 let mut size = 0usize;
-                Some(fmi2SerializedFMUstateSize(s.fmu.c, s.saved, &mut size))
+                Some(fmi2SerializedFMUstateSize(s.fmu.c(), s.saved, &mut size))
             },
         },
         Func {
@@ -310,7 +310,7 @@ fn functions() -> Vec<Func> {
             call: |s| {
                 let mut buffer = vec![0u8; s.bytes.len()];
                 Some(fmi2SerializeFMUstate(
-                    s.fmu.c,
+                    s.fmu.c(),
                     s.saved,
                     buffer.as_mut_ptr() as *mut fmi2Byte,
                     buffer.len(),
@@ -330,7 +330,7 @@ fn functions() -> Vec<Func> {
             call: |s| {
                 let mut dv = 0.0;
                 Some(fmi2GetDirectionalDerivative(
-                    s.fmu.c,
+                    s.fmu.c(),
                     &s.real_vr,
                     1,
                     &s.input_vr,
@@ -344,7 +344,7 @@ fn functions() -> Vec<Func> {
             name: "fmi2SetRealInputDerivatives",
             allowed: SETTABLE,
             outcome: Unsupported("canInterpolateInputs = false"),
-            call: |s| Some(fmi2SetRealInputDerivatives(s.fmu.c, &s.input_vr, 1, &1, &0.0)),
+            call: |s| Some(fmi2SetRealInputDerivatives(s.fmu.c(), &s.input_vr, 1, &1, &0.0)),
         },
         Func {
             name: "fmi2GetRealOutputDerivatives",
@@ -352,20 +352,20 @@ fn functions() -> Vec<Func> {
             outcome: Unsupported("maxOutputDerivativeOrder = 0"),
             call: |s| {
                 let mut v = 0.0;
-                Some(fmi2GetRealOutputDerivatives(s.fmu.c, &s.real_vr, 1, &1, &mut v))
+                Some(fmi2GetRealOutputDerivatives(s.fmu.c(), &s.real_vr, 1, &1, &mut v))
             },
         },
         Func {
             name: "fmi2DoStep",
             allowed: &[StepComplete],
             outcome: ok,
-            call: |s| Some(fmi2DoStep(s.fmu.c, s.time, H, 0)),
+            call: |s| Some(fmi2DoStep(s.fmu.c(), s.time, H, 0)),
         },
         Func {
             name: "fmi2CancelStep",
             allowed: &[], // stepInProgress only, which is unreachable
             outcome: ok,
-            call: |s| Some(fmi2CancelStep(s.fmu.c)),
+            call: |s| Some(s.fmu.cancel_step()),
         },
         Func {
             name: "fmi2GetStatus",
@@ -373,7 +373,7 @@ fn functions() -> Vec<Func> {
             outcome: ok,
             call: |s| {
                 let mut v = fmi2Fatal;
-                let status = fmi2GetStatus(s.fmu.c, fmi2DoStepStatus, &mut v);
+                let status = fmi2GetStatus(s.fmu.c(), fmi2DoStepStatus, &mut v);
                 if status == fmi2OK {
                     assert_eq!(v, fmi2OK);
                 }
@@ -386,7 +386,7 @@ fn functions() -> Vec<Func> {
             outcome: ok,
             call: |s| {
                 let mut v = f64::NAN;
-                let status = fmi2GetRealStatus(s.fmu.c, fmi2LastSuccessfulTime, &mut v);
+                let status = fmi2GetRealStatus(s.fmu.c(), fmi2LastSuccessfulTime, &mut v);
                 if status == fmi2OK {
                     assert_eq!(v, s.time);
                 }
@@ -400,7 +400,7 @@ fn functions() -> Vec<Func> {
             outcome: Status(fmi2Discard, None),
             call: |s| {
                 let mut v = 0;
-                Some(fmi2GetIntegerStatus(s.fmu.c, fmi2DoStepStatus, &mut v))
+                Some(fmi2GetIntegerStatus(s.fmu.c(), fmi2DoStepStatus, &mut v))
             },
         },
         Func {
@@ -409,7 +409,7 @@ fn functions() -> Vec<Func> {
             outcome: ok,
             call: |s| {
                 let mut v = fmi2True;
-                let status = fmi2GetBooleanStatus(s.fmu.c, fmi2Terminated, &mut v);
+                let status = fmi2GetBooleanStatus(s.fmu.c(), fmi2Terminated, &mut v);
                 if status == fmi2OK {
                     assert_eq!(v, fmi2False, "the FMU never asks to terminate");
                 }
@@ -422,7 +422,7 @@ fn functions() -> Vec<Func> {
             outcome: Status(fmi2Discard, None),
             call: |s| {
                 let mut v: fmi2String = std::ptr::null();
-                Some(fmi2GetStringStatus(s.fmu.c, fmi2PendingStatus, &mut v))
+                Some(fmi2GetStringStatus(s.fmu.c(), fmi2PendingStatus, &mut v))
             },
         },
     ]
@@ -444,17 +444,17 @@ fn every_function_in_every_reachable_state() {
                 if f.allowed.contains(&state) {
                     allowed_pairs += 1;
                     match f.outcome {
-                        Outcome::Freed => assert!(status.is_none() && s.fmu.c.is_null(), "{ctx}"),
+                        Outcome::Freed => assert!(status.is_none() && s.fmu.c().is_null(), "{ctx}"),
                         Outcome::Status(expected, next) => {
                             assert_eq!(status, Some(expected), "{ctx}: {:?}", s.fmu.messages());
                             let next = next.unwrap_or(state);
-                            assert_eq!(unsafe { testing::state(s.fmu.c) }, Some(next.fmi()), "{ctx}");
+                            assert_eq!(unsafe { testing::state(s.fmu.c()) }, Some(next.fmi()), "{ctx}");
                             assert!(s.fmu.errors().is_empty(), "{ctx}: {:?}", s.fmu.errors());
                         }
                         Outcome::Unsupported(text) => {
                             assert_eq!(status, Some(fmi2Error), "{ctx}");
                             assert!(s.fmu.last_error().contains(text), "{ctx}: {}", s.fmu.last_error());
-                            assert_eq!(unsafe { testing::state(s.fmu.c) }, Some(FmiState::Error), "{ctx}");
+                            assert_eq!(unsafe { testing::state(s.fmu.c()) }, Some(FmiState::Error), "{ctx}");
                         }
                     }
                 } else {
@@ -469,7 +469,7 @@ fn every_function_in_every_reachable_state() {
                     } else {
                         FmiState::Error
                     };
-                    assert_eq!(unsafe { testing::state(s.fmu.c) }, Some(after), "{ctx}");
+                    assert_eq!(unsafe { testing::state(s.fmu.c()) }, Some(after), "{ctx}");
                 }
             }
         }
@@ -490,16 +490,16 @@ fn every_function_in_every_reachable_state() {
 fn an_illegal_call_leads_to_the_error_state_and_reset_recovers() {
     for decl in all_declarations() {
         let s = reach(decl, StepComplete);
-        assert_eq!(fmi2EnterInitializationMode(s.fmu.c), fmi2Error);
-        assert_eq!(fmi2DoStep(s.fmu.c, s.time, H, 0), fmi2Error, "no step after an error");
+        assert_eq!(s.fmu.enter_initialization_mode(), fmi2Error);
+        assert_eq!(fmi2DoStep(s.fmu.c(), s.time, H, 0), fmi2Error, "no step after an error");
         assert!(s.fmu.last_error().contains("illegal call sequence"));
         let mut v = 0.0;
         assert_eq!(
-            fmi2GetReal(s.fmu.c, &s.real_vr, 1, &mut v),
+            fmi2GetReal(s.fmu.c(), &s.real_vr, 1, &mut v),
             fmi2OK,
             "getters for diagnosis"
         );
-        assert_eq!(fmi2Reset(s.fmu.c), fmi2OK);
+        assert_eq!(s.fmu.reset(), fmi2OK);
         s.fmu.init_default();
         assert_eq!(s.fmu.run(0.0, H, 2), 2.0 * H);
     }
@@ -517,17 +517,17 @@ fn a_panic_inside_any_function_is_answered_with_fatal() {
             // a state where the call would be allowed (stepComplete for fmi2CancelStep)
             let state = f.allowed.iter().copied().find(|s| *s != Fatal).unwrap_or(StepComplete);
             let mut s = reach(decl, state);
-            assert!(unsafe { testing::panic_on_next_call(s.fmu.c) });
+            assert!(unsafe { testing::panic_on_next_call(s.fmu.c()) });
             let status = (f.call)(&mut s);
             let ctx = format!("{} {} in {state:?}", decl.info.model_identifier, f.name);
             n += 1;
             if f.name == "fmi2FreeInstance" {
                 // returns nothing; the unwinding dropped (freed) the instance
-                assert!(status.is_none() && s.fmu.c.is_null(), "{ctx}");
+                assert!(status.is_none() && s.fmu.c().is_null(), "{ctx}");
                 continue;
             }
             assert_eq!(status, Some(fmi2Fatal), "{ctx}");
-            assert_eq!(unsafe { testing::state(s.fmu.c) }, Some(FmiState::Fatal), "{ctx}");
+            assert_eq!(unsafe { testing::state(s.fmu.c()) }, Some(FmiState::Fatal), "{ctx}");
             let fatal = s.fmu.messages();
             assert!(
                 fatal
@@ -536,8 +536,8 @@ fn a_panic_inside_any_function_is_answered_with_fatal() {
                 "{ctx}: {fatal:?}"
             );
             // Nothing else is accepted afterwards, not even fmi2Reset.
-            assert_eq!(fmi2Reset(s.fmu.c), fmi2Error, "{ctx}");
-            assert_eq!(fmi2SetDebugLogging(s.fmu.c, 1, 0, std::ptr::null()), fmi2Error, "{ctx}");
+            assert_eq!(s.fmu.reset(), fmi2Error, "{ctx}");
+            assert_eq!(fmi2SetDebugLogging(s.fmu.c(), 1, 0, std::ptr::null()), fmi2Error, "{ctx}");
             assert!(s.fmu.last_error().contains("illegal call sequence"));
             s.fmu.free();
         }
@@ -569,7 +569,7 @@ fn a_panic_inside_instantiate_gives_null() {
     // The same arguments without the hook give an instance: the NULL came from the panic.
     let decl = all_declarations()[0];
     let fmu = Fmu::new(decl);
-    assert!(!fmu.c.is_null());
+    assert!(!fmu.c().is_null());
 }
 
 /// The unreachable states stay unreachable: no call in this file ever got fmi2Pending, and a
@@ -578,11 +578,11 @@ fn a_panic_inside_instantiate_gives_null() {
 fn steps_never_pend_and_failures_are_errors_not_discards() {
     for decl in all_declarations() {
         let s = reach(decl, StepComplete);
-        let status = fmi2DoStep(s.fmu.c, s.time, -1.0, 0);
+        let status = fmi2DoStep(s.fmu.c(), s.time, -1.0, 0);
         assert_eq!(status, fmi2Error);
-        assert_eq!(unsafe { testing::state(s.fmu.c) }, Some(FmiState::Error));
+        assert_eq!(unsafe { testing::state(s.fmu.c()) }, Some(FmiState::Error));
         let mut v = fmi2OK;
         // fmi2GetStatus is not allowed in the error state (stepFailed is where it would be).
-        assert_eq!(fmi2GetStatus(s.fmu.c, fmi2DoStepStatus, &mut v), fmi2Error);
+        assert_eq!(fmi2GetStatus(s.fmu.c(), fmi2DoStepStatus, &mut v), fmi2Error);
     }
 }
