@@ -89,10 +89,7 @@ fn restored_and_deserialized_states_continue_bit_identically() {
         // deserialized into an existing state of the same instance (reused, not a new one)
         let mut reused = fmu.get_state();
         let before = reused;
-        assert_eq!(
-            fmi2DeSerializeFMUstate(fmu.c(), bytes.as_ptr() as *const fmi2Byte, bytes.len(), &mut reused),
-            fmi2OK
-        );
+        assert_eq!(fmu.deserialize_into(&bytes, &mut reused), fmi2OK);
         assert_eq!(reused, before, "{id}: the existing state is reused");
         assert_eq!(fmu.set_state(reused), fmi2OK);
         assert_eq!(
@@ -154,7 +151,7 @@ fn the_serialized_form_carries_version_guid_and_checksum() {
 fn refused(fmu: &Fmu, data: &[u8], ctx: &str) -> String {
     let before = fmu.errors().len();
     let mut s: fmi2FMUstate = std::ptr::null_mut();
-    let status = fmi2DeSerializeFMUstate(fmu.c(), data.as_ptr() as *const fmi2Byte, data.len(), &mut s);
+    let status = fmu.deserialize_into(data, &mut s);
     assert_eq!(status, fmi2Error, "{ctx}");
     assert!(s.is_null(), "{ctx}: no state handed out");
     let errors = fmu.errors();
@@ -234,11 +231,15 @@ fn truncated_corrupted_random_and_foreign_data_is_refused() {
         }
         // a NULL buffer with a size, and a NULL FMUstate pointer
         let mut s: fmi2FMUstate = std::ptr::null_mut();
-        assert_eq!(fmi2DeSerializeFMUstate(fmu.c(), std::ptr::null(), 10, &mut s), fmi2Error);
-        assert_eq!(
-            fmi2DeSerializeFMUstate(fmu.c(), bytes.as_ptr() as *const fmi2Byte, size, std::ptr::null_mut()),
-            fmi2Error
-        );
+        // SAFETY: a live instance; the NULL pointers are what is tested (the FMU checks them
+        // before any access), the other pointers are valid (`size` is the length of `bytes`).
+        unsafe {
+            assert_eq!(fmi2DeSerializeFMUstate(fmu.c(), std::ptr::null(), 10, &mut s), fmi2Error);
+            assert_eq!(
+                fmi2DeSerializeFMUstate(fmu.c(), bytes.as_ptr() as *const fmi2Byte, size, std::ptr::null_mut()),
+                fmi2Error
+            );
+        }
         // the instance still works after all this: the valid bytes are accepted and run
         let (status, s) = fmu.deserialize(bytes);
         assert_eq!(status, fmi2OK);

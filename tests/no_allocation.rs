@@ -4,7 +4,6 @@
 mod common;
 
 use common::Fmu;
-use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::types::fmi2Status::fmi2OK;
 use pneumatic_robot::models::closed_loop::ClosedLoopModel;
 use pneumatic_robot::models::controller::ControllerModel;
@@ -56,15 +55,9 @@ fn steady_state_calls(fmu: &Fmu, inputs: &[u32], step: f64, warm_up: usize, coun
     let values = std::cell::RefCell::new(vec![0.0; outputs.len()]);
     let input_values = vec![1e-4; inputs.len()];
     let cycle = |k: usize| {
-        assert_eq!(
-            fmi2SetReal(fmu.c(), inputs.as_ptr(), inputs.len(), input_values.as_ptr()),
-            fmi2OK
-        );
-        assert_eq!(fmi2DoStep(fmu.c(), k as f64 * step, step, 1), fmi2OK);
-        assert_eq!(
-            fmi2GetReal(fmu.c(), outputs.as_ptr(), outputs.len(), values.borrow_mut().as_mut_ptr()),
-            fmi2OK
-        );
+        assert_eq!(fmu.set_reals(inputs, &input_values), fmi2OK);
+        assert_eq!(fmu.step(k as f64 * step, step), fmi2OK);
+        assert_eq!(fmu.get_reals(&outputs, &mut values.borrow_mut()), fmi2OK);
     };
     // Past the start, where conditions (saturation, force floor) start and end and are logged.
     for k in 0..warm_up {
@@ -106,7 +99,7 @@ fn the_controller_step_get_and_set_allocate_nothing() {
     ];
     // Sensor inputs held at a plausible operating point: 4.45 bar in every muscle.
     let p = [4.45e5; 3];
-    assert_eq!(fmi2SetReal(fmu.c(), inputs[2..].as_ptr(), 3, p.as_ptr()), fmi2OK);
+    assert_eq!(fmu.set_reals(&inputs[2..], &p), fmi2OK);
     assert_eq!(steady_state_calls(&fmu, &inputs[..2], 1e-4, 2000, 500), 0);
 }
 
