@@ -61,7 +61,7 @@ fn settable_reals(decl: &'static ModelDeclaration) -> Vec<&'static Variable> {
 }
 
 fn in_error_state(fmu: &Fmu) -> bool {
-    (unsafe { testing::state(fmu.c()) }) == Some(FmiState::Error)
+    fmu.fmi_state() == Some(FmiState::Error)
 }
 
 #[test]
@@ -542,7 +542,7 @@ fn null_pointers_in_the_other_functions() {
         back("value is NULL");
         let mut r = 0.0;
         assert_eq!(fmi2GetRealStatus(fmu.c(), 99, &mut r), fmi2Discard);
-        assert_eq!(unsafe { testing::state(fmu.c()) }, Some(FmiState::StepComplete));
+        assert_eq!(fmu.fmi_state(), Some(FmiState::StepComplete));
     }
     // a NULL instance: fmi2Error from everything, nothing else happens
     let null = std::ptr::null_mut();

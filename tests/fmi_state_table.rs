@@ -108,16 +108,15 @@ fn reach(decl: &'static ModelDeclaration, state: S) -> Setup {
                 // A real failure (the communication point does not match), not an illegal call.
                 Error => assert_eq!(fmu.step(time + 0.5, H), fmi2Error),
                 Fatal => {
-                    assert!(unsafe { testing::panic_on_next_call(fmu.c()) });
-                    let mut v = 0.0;
-                    assert_eq!(fmi2GetReal(fmu.c(), [0u32].as_ptr(), 1, &mut v), fmi2Fatal);
+                    assert!(fmu.panic_on_next_call());
+                    assert_eq!(fmu.get_reals(&[0], &mut [0.0]), fmi2Fatal);
                 }
                 _ => {}
             }
         }
     }
     assert_eq!(
-        unsafe { testing::state(fmu.c()) },
+        fmu.fmi_state(),
         Some(state.fmi()),
         "reaching {state:?}"
     );
@@ -163,12 +162,15 @@ const STATUS: &[S] = &[StepComplete, Terminated];
 fn functions() -> Vec<Func> {
     use Outcome::*;
     let ok = Status(fmi2OK, None);
+    // The calls go through the safe Fmu methods where there is one. The `unsafe` blocks pass
+    // s.fmu.c(), a live instance (each pair gets a fresh one; fmi2FreeInstance is the last call
+    // made on it), and pointers to locals or fields of `s`, each valid for the count announced.
     vec![
         Func {
             name: "fmi2SetDebugLogging",
             allowed: ALIVE,
             outcome: ok,
-            call: |s| Some(fmi2SetDebugLogging(s.fmu.c(), 1, 0, std::ptr::null())),
+            call: |s| Some(s.fmu.set_debug_logging(true, &[])),
         },
         Func {
             name: "fmi2FreeInstance",
@@ -183,7 +185,7 @@ fn functions() -> Vec<Func> {
             name: "fmi2SetupExperiment",
             allowed: &[Instantiated],
             outcome: ok,
-            call: |s| Some(fmi2SetupExperiment(s.fmu.c(), 1, 1e-6, 0.0, 1, 1.0)),
+            call: |s| Some(s.fmu.setup_experiment(Some(1e-6), 0.0, Some(1.0))),
         },
         Func {
             name: "fmi2EnterInitializationMode",
@@ -214,8 +216,7 @@ fn functions() -> Vec<Func> {
             allowed: AFTER_INIT,
             outcome: ok,
             call: |s| {
-                let mut v = f64::NAN;
-                Some(fmi2GetReal(s.fmu.c(), &s.real_vr, 1, &mut v))
+                Some(s.fmu.get_reals(&[s.real_vr], &mut [f64::NAN]))
             },
         },
         Func {
@@ -223,8 +224,7 @@ fn functions() -> Vec<Func> {
             allowed: AFTER_INIT,
             outcome: ok,
             call: |s| {
-                let mut v = 0;
-                Some(fmi2GetInteger(s.fmu.c(), &s.int_vr, 1, &mut v))
+                Some(s.fmu.get_integers(&[s.int_vr], &mut [0]))
             },
         },
         Func {
@@ -232,8 +232,7 @@ fn functions() -> Vec<Func> {
             allowed: AFTER_INIT,
             outcome: ok,
             call: |s| {
-                let mut v = 0;
-                Some(fmi2GetBoolean(s.fmu.c(), &s.bool_vr, 1, &mut v))
+                Some(s.fmu.get_booleans(&[s.bool_vr], &mut [0]))
             },
         },
         Func {
@@ -242,26 +241,26 @@ fn functions() -> Vec<Func> {
             outcome: ok,
             call: |s| {
                 let mut v: fmi2String = std::ptr::null();
-                Some(fmi2GetString(s.fmu.c(), &s.real_vr, 0, &mut v))
+                Some(unsafe { fmi2GetString(s.fmu.c(), &s.real_vr, 0, &mut v) })
             },
         },
         Func {
             name: "fmi2SetReal",
             allowed: SETTABLE,
             outcome: ok,
-            call: |s| Some(fmi2SetReal(s.fmu.c(), &s.input_vr, 1, &s.input_start)),
+            call: |s| Some(s.fmu.set_reals(&[s.input_vr], &[s.input_start])),
         },
         Func {
             name: "fmi2SetInteger",
             allowed: SETTABLE,
             outcome: ok,
-            call: |s| Some(fmi2SetInteger(s.fmu.c(), &s.int_vr, 0, &0)),
+            call: |s| Some(s.fmu.set_integers(&[], &[])),
         },
         Func {
             name: "fmi2SetBoolean",
             allowed: SETTABLE,
             outcome: ok,
-            call: |s| Some(fmi2SetBoolean(s.fmu.c(), &s.bool_vr, 0, &0)),
+            call: |s| Some(s.fmu.set_booleans(&[], &[])),
         },
         Func {
             name: "fmi2SetString",
@@ -269,7 +268,7 @@ fn functions() -> Vec<Func> {
             outcome: ok,
             call: |s| {
                 let v: fmi2String = std::ptr::null();
-                Some(fmi2SetString(s.fmu.c(), &s.real_vr, 0, &v))
+                Some(unsafe { fmi2SetString(s.fmu.c(), &s.real_vr, 0, &v) })
             },
         },
         Func {
@@ -299,8 +298,7 @@ fn functions() -> Vec<Func> {
             allowed: ALIVE,
             outcome: ok,
             call: |s| {
-                let mut size = 0usize;
-                Some(fmi2SerializedFMUstateSize(s.fmu.c(), s.saved, &mut size))
+                Some(s.fmu.serialized_size(s.saved).0)
             },
         },
         Func {
@@ -309,12 +307,7 @@ fn functions() -> Vec<Func> {
             outcome: ok,
             call: |s| {
                 let mut buffer = vec![0u8; s.bytes.len()];
-                Some(fmi2SerializeFMUstate(
-                    s.fmu.c(),
-                    s.saved,
-                    buffer.as_mut_ptr() as *mut fmi2Byte,
-                    buffer.len(),
-                ))
+                Some(s.fmu.serialize_into(s.saved, &mut buffer))
             },
         },
         Func {
@@ -329,22 +322,14 @@ fn functions() -> Vec<Func> {
             outcome: Unsupported("providesDirectionalDerivative = false"),
             call: |s| {
                 let mut dv = 0.0;
-                Some(fmi2GetDirectionalDerivative(
-                    s.fmu.c(),
-                    &s.real_vr,
-                    1,
-                    &s.input_vr,
-                    1,
-                    &1.0,
-                    &mut dv,
-                ))
+                Some(unsafe { fmi2GetDirectionalDerivative(s.fmu.c(), &s.real_vr, 1, &s.input_vr, 1, &1.0, &mut dv) })
             },
         },
         Func {
             name: "fmi2SetRealInputDerivatives",
             allowed: SETTABLE,
             outcome: Unsupported("canInterpolateInputs = false"),
-            call: |s| Some(fmi2SetRealInputDerivatives(s.fmu.c(), &s.input_vr, 1, &1, &0.0)),
+            call: |s| Some(unsafe { fmi2SetRealInputDerivatives(s.fmu.c(), &s.input_vr, 1, &1, &0.0) }),
         },
         Func {
             name: "fmi2GetRealOutputDerivatives",
@@ -352,14 +337,14 @@ fn functions() -> Vec<Func> {
             outcome: Unsupported("maxOutputDerivativeOrder = 0"),
             call: |s| {
                 let mut v = 0.0;
-                Some(fmi2GetRealOutputDerivatives(s.fmu.c(), &s.real_vr, 1, &1, &mut v))
+                Some(unsafe { fmi2GetRealOutputDerivatives(s.fmu.c(), &s.real_vr, 1, &1, &mut v) })
             },
         },
         Func {
             name: "fmi2DoStep",
             allowed: &[StepComplete],
             outcome: ok,
-            call: |s| Some(fmi2DoStep(s.fmu.c(), s.time, H, 0)),
+            call: |s| Some(s.fmu.step(s.time, H)),
         },
         Func {
             name: "fmi2CancelStep",
@@ -373,7 +358,7 @@ fn functions() -> Vec<Func> {
             outcome: ok,
             call: |s| {
                 let mut v = fmi2Fatal;
-                let status = fmi2GetStatus(s.fmu.c(), fmi2DoStepStatus, &mut v);
+                let status = unsafe { fmi2GetStatus(s.fmu.c(), fmi2DoStepStatus, &mut v) };
                 if status == fmi2OK {
                     assert_eq!(v, fmi2OK);
                 }
@@ -386,7 +371,7 @@ fn functions() -> Vec<Func> {
             outcome: ok,
             call: |s| {
                 let mut v = f64::NAN;
-                let status = fmi2GetRealStatus(s.fmu.c(), fmi2LastSuccessfulTime, &mut v);
+                let status = unsafe { fmi2GetRealStatus(s.fmu.c(), fmi2LastSuccessfulTime, &mut v) };
                 if status == fmi2OK {
                     assert_eq!(v, s.time);
                 }
@@ -400,7 +385,7 @@ fn functions() -> Vec<Func> {
             outcome: Status(fmi2Discard, None),
             call: |s| {
                 let mut v = 0;
-                Some(fmi2GetIntegerStatus(s.fmu.c(), fmi2DoStepStatus, &mut v))
+                Some(unsafe { fmi2GetIntegerStatus(s.fmu.c(), fmi2DoStepStatus, &mut v) })
             },
         },
         Func {
@@ -409,7 +394,7 @@ fn functions() -> Vec<Func> {
             outcome: ok,
             call: |s| {
                 let mut v = fmi2True;
-                let status = fmi2GetBooleanStatus(s.fmu.c(), fmi2Terminated, &mut v);
+                let status = unsafe { fmi2GetBooleanStatus(s.fmu.c(), fmi2Terminated, &mut v) };
                 if status == fmi2OK {
                     assert_eq!(v, fmi2False, "the FMU never asks to terminate");
                 }
@@ -422,7 +407,7 @@ fn functions() -> Vec<Func> {
             outcome: Status(fmi2Discard, None),
             call: |s| {
                 let mut v: fmi2String = std::ptr::null();
-                Some(fmi2GetStringStatus(s.fmu.c(), fmi2PendingStatus, &mut v))
+                Some(unsafe { fmi2GetStringStatus(s.fmu.c(), fmi2PendingStatus, &mut v) })
             },
         },
     ]
@@ -448,13 +433,13 @@ fn every_function_in_every_reachable_state() {
                         Outcome::Status(expected, next) => {
                             assert_eq!(status, Some(expected), "{ctx}: {:?}", s.fmu.messages());
                             let next = next.unwrap_or(state);
-                            assert_eq!(unsafe { testing::state(s.fmu.c()) }, Some(next.fmi()), "{ctx}");
+                            assert_eq!(s.fmu.fmi_state(), Some(next.fmi()), "{ctx}");
                             assert!(s.fmu.errors().is_empty(), "{ctx}: {:?}", s.fmu.errors());
                         }
                         Outcome::Unsupported(text) => {
                             assert_eq!(status, Some(fmi2Error), "{ctx}");
                             assert!(s.fmu.last_error().contains(text), "{ctx}: {}", s.fmu.last_error());
-                            assert_eq!(unsafe { testing::state(s.fmu.c()) }, Some(FmiState::Error), "{ctx}");
+                            assert_eq!(s.fmu.fmi_state(), Some(FmiState::Error), "{ctx}");
                         }
                     }
                 } else {
@@ -469,7 +454,7 @@ fn every_function_in_every_reachable_state() {
                     } else {
                         FmiState::Error
                     };
-                    assert_eq!(unsafe { testing::state(s.fmu.c()) }, Some(after), "{ctx}");
+                    assert_eq!(s.fmu.fmi_state(), Some(after), "{ctx}");
                 }
             }
         }
@@ -491,14 +476,9 @@ fn an_illegal_call_leads_to_the_error_state_and_reset_recovers() {
     for decl in all_declarations() {
         let s = reach(decl, StepComplete);
         assert_eq!(s.fmu.enter_initialization_mode(), fmi2Error);
-        assert_eq!(fmi2DoStep(s.fmu.c(), s.time, H, 0), fmi2Error, "no step after an error");
+        assert_eq!(s.fmu.step(s.time, H), fmi2Error, "no step after an error");
         assert!(s.fmu.last_error().contains("illegal call sequence"));
-        let mut v = 0.0;
-        assert_eq!(
-            fmi2GetReal(s.fmu.c(), &s.real_vr, 1, &mut v),
-            fmi2OK,
-            "getters for diagnosis"
-        );
+        assert_eq!(s.fmu.get_reals(&[s.real_vr], &mut [0.0]), fmi2OK, "getters for diagnosis");
         assert_eq!(s.fmu.reset(), fmi2OK);
         s.fmu.init_default();
         assert_eq!(s.fmu.run(0.0, H, 2), 2.0 * H);
@@ -517,7 +497,7 @@ fn a_panic_inside_any_function_is_answered_with_fatal() {
             // a state where the call would be allowed (stepComplete for fmi2CancelStep)
             let state = f.allowed.iter().copied().find(|s| *s != Fatal).unwrap_or(StepComplete);
             let mut s = reach(decl, state);
-            assert!(unsafe { testing::panic_on_next_call(s.fmu.c()) });
+            assert!(s.fmu.panic_on_next_call());
             let status = (f.call)(&mut s);
             let ctx = format!("{} {} in {state:?}", decl.info.model_identifier, f.name);
             n += 1;
@@ -527,7 +507,7 @@ fn a_panic_inside_any_function_is_answered_with_fatal() {
                 continue;
             }
             assert_eq!(status, Some(fmi2Fatal), "{ctx}");
-            assert_eq!(unsafe { testing::state(s.fmu.c()) }, Some(FmiState::Fatal), "{ctx}");
+            assert_eq!(s.fmu.fmi_state(), Some(FmiState::Fatal), "{ctx}");
             let fatal = s.fmu.messages();
             assert!(
                 fatal
@@ -537,7 +517,7 @@ fn a_panic_inside_any_function_is_answered_with_fatal() {
             );
             // Nothing else is accepted afterwards, not even fmi2Reset.
             assert_eq!(s.fmu.reset(), fmi2Error, "{ctx}");
-            assert_eq!(fmi2SetDebugLogging(s.fmu.c(), 1, 0, std::ptr::null()), fmi2Error, "{ctx}");
+            assert_eq!(s.fmu.set_debug_logging(true, &[]), fmi2Error, "{ctx}");
             assert!(s.fmu.last_error().contains("illegal call sequence"));
             s.fmu.free();
         }
@@ -556,6 +536,8 @@ fn a_panic_inside_instantiate_gives_null() {
         let name = CString::new("panicking").unwrap();
         let guid = CString::new(pneumatic_robot::models::model_description::guid(decl)).unwrap();
         let uri = CString::new("file:///tmp").unwrap();
+        // The strings and callbacks live through the call; no instance outlives it (the panic
+        // frees it), so the sink is not used afterwards.
         let c = testing::instantiate_with_panic(name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), uri.as_ptr(), &cb, 1);
         assert!(c.is_null());
         let messages = sink.messages.lock().unwrap();
@@ -578,11 +560,13 @@ fn a_panic_inside_instantiate_gives_null() {
 fn steps_never_pend_and_failures_are_errors_not_discards() {
     for decl in all_declarations() {
         let s = reach(decl, StepComplete);
-        let status = fmi2DoStep(s.fmu.c(), s.time, -1.0, 0);
+        let status = s.fmu.step(s.time, -1.0);
         assert_eq!(status, fmi2Error);
-        assert_eq!(unsafe { testing::state(s.fmu.c()) }, Some(FmiState::Error));
+        assert_eq!(s.fmu.fmi_state(), Some(FmiState::Error));
         let mut v = fmi2OK;
         // fmi2GetStatus is not allowed in the error state (stepFailed is where it would be).
-        assert_eq!(fmi2GetStatus(s.fmu.c(), fmi2DoStepStatus, &mut v), fmi2Error);
+        // SAFETY: a live instance and a pointer to a local status.
+        let status = unsafe { fmi2GetStatus(s.fmu.c(), fmi2DoStepStatus, &mut v) };
+        assert_eq!(status, fmi2Error);
     }
 }

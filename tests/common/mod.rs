@@ -8,6 +8,8 @@
 
 use fmi_test_support::LogTarget;
 use pneumatic_robot::fmi2::exports::*;
+use pneumatic_robot::fmi2::state_machine::FmiState;
+use pneumatic_robot::fmi2::testing;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::model_description::guid;
 use pneumatic_robot::models::variables::{ModelDeclaration, VarType};
@@ -191,6 +193,19 @@ impl Fmu {
     /// The instance, for calling the raw FMI functions (NULL after [`Fmu::free`]).
     pub fn c(&self) -> fmi2Component {
         self.c
+    }
+
+    /// The state-machine state (None after [`Fmu::free`]).
+    pub fn fmi_state(&self) -> Option<FmiState> {
+        // SAFETY: c is live or NULL (the invariant) and not in use elsewhere: the Fmu is used
+        // by one thread at a time and no FMI call is running.
+        unsafe { testing::state(self.c) }
+    }
+
+    /// Makes the next FMI call panic inside the FMU (the test hook); false after free.
+    pub fn panic_on_next_call(&self) -> bool {
+        // SAFETY: as for `fmi_state`.
+        unsafe { testing::panic_on_next_call(self.c) }
     }
 
     /// Every message logged so far: (status, category, message as formatted).
