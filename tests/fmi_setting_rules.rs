@@ -21,7 +21,6 @@
 mod common;
 
 use common::Fmu;
-use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::all_declarations;
@@ -54,38 +53,50 @@ fn bring(fmu: &Fmu, state: S) {
 
 fn set_as(fmu: &Fmu, vr: u32, ty: VarType, x: f64) -> fmi2Status {
     match ty {
-        VarType::Real => fmi2SetReal(fmu.c(), &vr, 1, &x),
-        VarType::Integer => fmi2SetInteger(fmu.c(), &vr, 1, &(x as i32)),
-        VarType::Boolean => fmi2SetBoolean(fmu.c(), &vr, 1, &((x != 0.0) as i32)),
+        VarType::Real => fmu.set_reals(&[vr], &[x]),
+        VarType::Integer => fmu.set_integers(&[vr], &[x as i32]),
+        VarType::Boolean => fmu.set_booleans(&[vr], &[(x != 0.0) as fmi2Boolean]),
     }
 }
 
 fn get_as(fmu: &Fmu, vr: u32, ty: VarType) -> (fmi2Status, f64) {
     match ty {
         VarType::Real => {
-            let mut v = f64::NAN;
-            (fmi2GetReal(fmu.c(), &vr, 1, &mut v), v)
+            let mut v = [f64::NAN];
+            (fmu.get_reals(&[vr], &mut v), v[0])
         }
         VarType::Integer => {
-            let mut v = 0;
-            (fmi2GetInteger(fmu.c(), &vr, 1, &mut v), v as f64)
+            let mut v = [0];
+            (fmu.get_integers(&[vr], &mut v), v[0] as f64)
         }
         VarType::Boolean => {
-            let mut v = 0;
-            (fmi2GetBoolean(fmu.c(), &vr, 1, &mut v), v as f64)
+            let mut v = [0];
+            (fmu.get_booleans(&[vr], &mut v), v[0] as f64)
         }
     }
 }
 
-/// A value different from the start value that the model accepts (Integer and Boolean
-/// parameters keep their start value: their other codes are not all valid).
+/// A value different from the start value that the model accepts, so that a set which is
+/// dropped cannot pass for one that arrived: Reals 1 % off, Integers one step away within the
+/// declared min/max (the admissible codes), Booleans negated.
 fn new_value(v: &Variable) -> f64 {
     let start = v.start.unwrap_or(0.0);
-    match v.var_type {
+    let x = match v.var_type {
         VarType::Real if start == 0.0 => 1e-4,
         VarType::Real => start * 1.01,
-        _ => start,
-    }
+        VarType::Integer if v.max.is_none_or(|max| start + 1.0 <= max) => start + 1.0,
+        VarType::Integer => start - 1.0,
+        VarType::Boolean => (start == 0.0) as i32 as f64,
+    };
+    assert_ne!(x, start, "{}", v.name);
+    assert!(
+        v.min.is_none_or(|min| x >= min) && v.max.is_none_or(|max| x <= max),
+        "{} = {x} outside [{:?}, {:?}]",
+        v.name,
+        v.min,
+        v.max
+    );
+    x
 }
 
 /// An instance in `state` that goes back there after each refused case, and the serialized
@@ -261,17 +272,76 @@ fn tunable_parameters_can_be_set_between_steps() {
             let Some(var) = decl.by_name(name) else { continue };
             let mut r = Refusals::new(decl, S::StepComplete);
             let ctx = format!("{} {name} = {bad} between steps", decl.info.model_identifier);
-            r.refused(&ctx, text, |f| fmi2SetReal(f.c(), &var.value_reference, 1, &bad));
+            r.refused(&ctx, text, |f| f.set_reals(&[var.value_reference], &[bad]));
             // and a set of several values with one bad one sets none of them
             if let Some(good) = tunables.iter().find(|t| t.name != name && t.var_type == VarType::Real) {
                 let vrs = [good.value_reference, var.value_reference];
                 let xs = [new_value(good), bad];
-                r.refused(&ctx, text, |f| fmi2SetReal(f.c(), vrs.as_ptr(), 2, xs.as_ptr()));
+                r.refused(&ctx, text, |f| f.set_reals(&vrs, &xs));
             }
             n += r.cases;
         }
     }
     println!("tunable parameters: {n} cases");
+}
+
+/// A tunable parameter set between steps acts from the next step on: twin instances run in
+/// step, one gets the new value, and after one more step the output the parameter drives
+/// differs between them (and was bit-identical before). A set that is only stored, or only
+/// read back, fails here.
+#[test]
+fn tunable_parameters_set_between_steps_act_on_the_outputs() {
+    // (tunable, new value, an output it drives within one communication step). ctrl.model.g
+    // acts only away from phi = 0, where gravity has a torque: ffi_closed_loop.rs checks it.
+    let cases: &[(&str, f64, &str)] = &[
+        ("plant.g", 2.0 * 9.81, "omega[1]"),
+        ("plant.friction.b", 1.0, "omega[1]"),
+        ("ctrl.lambda_phi", 150.0, "mdot[1]"),
+        ("ctrl.lambda_F", 700.0, "mdot[1]"),
+        ("ctrl.F_mean", 70.0, "mdot[1]"),
+        ("ctrl.traj.amplitude[1]", 0.1, "mdot[1]"),
+    ];
+    let mut n = 0;
+    for decl in all_declarations() {
+        let twins = || {
+            let fmu = Fmu::new(decl);
+            let mut start: Vec<(&str, f64)> = Vec::new();
+            if decl.by_name("plant.noise.enabled").is_some() {
+                start.push(("plant.noise.enabled", 0.0));
+            }
+            fmu.init(&start);
+            if decl.by_name("mdot[1]").is_some_and(|v| v.causality == Causality::Input) {
+                // the plant alone: tip the plate so that gravity and friction act
+                assert_eq!(fmu.set("mdot[1]", 0.002), fmi2OK);
+            }
+            if decl.by_name("p_meas[1]").is_some_and(|v| v.causality == Causality::Input) {
+                // the controller alone: measured pressures at an operating point (4.45 bar),
+                // where the commanded flows are not saturated at the valve limit
+                for i in 1..=3 {
+                    assert_eq!(fmu.set(&format!("p_meas[{i}]"), 4.45e5), fmi2OK);
+                }
+            }
+            fmu
+        };
+        for &(name, x, output) in cases {
+            let Some(v) = decl.by_name(name) else { continue };
+            assert!(is_tunable(v), "{name}");
+            assert_ne!(v.start, Some(x), "{name}: the new value must differ from the start");
+            let ctx = format!("{} {name} = {x}", decl.info.model_identifier);
+            let (kept, changed) = (twins(), twins());
+            let t = kept.run(0.0, H, 20);
+            changed.run(0.0, H, 20);
+            assert_eq!(kept.get(output).to_bits(), changed.get(output).to_bits(), "{ctx}: twins");
+            assert_eq!(changed.set(name, x), fmi2OK, "{ctx}: {:?}", changed.errors());
+            kept.run(t, H, 1);
+            changed.run(t, H, 1);
+            let (before, after) = (kept.get(output), changed.get(output));
+            assert!(before != after, "{ctx}: {output} stayed {before}");
+            n += 1;
+        }
+    }
+    assert!(n >= 9, "{n} cases");
+    println!("tunables between steps: {n} cases change their output");
 }
 
 #[test]
@@ -309,9 +379,7 @@ fn fixed_parameters_only_before_exit_initialization_mode() {
             .expect("a Real fixed parameter");
         let vrs = [input.value_reference, p.value_reference];
         let xs = [new_value(input), new_value(p)];
-        r.refused("input + fixed parameter", "fixed parameter", |f| {
-            fmi2SetReal(f.c(), vrs.as_ptr(), 2, xs.as_ptr())
-        });
+        r.refused("input + fixed parameter", "fixed parameter", |f| f.set_reals(&vrs, &xs));
         refused += r.cases;
     }
     println!("fixed parameters: {accepted} accepted before exitInitializationMode, {refused} refused after");
