@@ -40,10 +40,9 @@
 
 mod common;
 
-use common::{callbacks, Fmu, LogSink};
+use common::{Fmu, Instantiation};
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::state_machine::FmiState;
-use pneumatic_robot::fmi2::testing;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::all_declarations;
@@ -72,14 +71,13 @@ fn non_finite_values_are_refused_for_every_input_and_parameter() {
         let saved = fmu.get_state();
         for v in settable_reals(decl) {
             for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-                assert_eq!(
-                    fmi2SetReal(fmu.c(), &v.value_reference, 1, &x),
-                    fmi2Error,
-                    "{} = {x}",
-                    v.name
-                );
+                assert_eq!(fmu.set_reals(&[v.value_reference], &[x]), fmi2Error, "{} = {x}", v.name);
+                assert_eq!(fmu.last_status(), Some(fmi2Error as i32));
                 let m = fmu.last_error();
-                assert!(m.contains(&v.name) && m.contains("not a finite number"), "{m}");
+                assert!(
+                    m.starts_with(&format!("fmi2SetReal: {} = {x} is not a finite number", v.name)),
+                    "{m}"
+                );
                 assert_eq!(fmu.set_state(saved), fmi2OK);
                 n += 1;
             }
@@ -175,8 +173,10 @@ fn absurd_controller_inputs_give_saturated_finite_outputs() {
     }
 }
 
-/// Every Real parameter at ±1e300: refused at initialisation with its name, or accepted; then
-/// steps either succeed with finite values or fail with a message.
+/// Every Real parameter at ±1e300: refused at initialisation with its name, or accepted (the
+/// SPEC allows both); then steps either succeed with finite values or are refused by fmi2DoStep
+/// with the documented message. Each of the three outcomes is checked exactly: fmi2Error (never
+/// fmi2Fatal or a silent fmi2OK with a NaN) and a message naming the function and the cause.
 #[test]
 fn huge_parameters_are_refused_by_name_or_simulated_without_nan() {
     for decl in all_declarations() {
@@ -186,44 +186,65 @@ fn huge_parameters_are_refused_by_name_or_simulated_without_nan() {
             .filter(|v| v.causality == Causality::Parameter)
         {
             for x in [1e300, -1e300] {
+                let ctx = format!("{} {} = {x:e}", decl.info.model_identifier, v.name);
                 let fmu = Fmu::new(decl);
-                assert_eq!(fmu.set(&v.name, x), fmi2OK);
+                assert_eq!(fmu.set(&v.name, x), fmi2OK, "{ctx}");
                 assert_eq!(fmu.setup_experiment(None, 0.0, None), fmi2OK);
-                let mut status = fmu.enter_initialization_mode();
+                let (mut status, mut function) = (fmu.enter_initialization_mode(), "fmi2EnterInitializationMode");
                 if status == fmi2OK {
-                    status = fmu.exit_initialization_mode();
+                    (status, function) = (fmu.exit_initialization_mode(), "fmi2ExitInitializationMode");
                 }
                 if status != fmi2OK {
-                    assert_eq!(status, fmi2Error);
+                    assert_eq!(status, fmi2Error, "{ctx}");
+                    assert_eq!(fmu.last_status(), Some(fmi2Error as i32), "{ctx}");
                     let m = fmu.last_error();
-                    assert!(m.contains(&format!("caused by {}", v.name)), "{} = {x}: {m}", v.name);
+                    assert!(
+                        m.starts_with(&format!("{function}: ")) && m.contains(&format!("caused by {} = {x:e}", v.name)),
+                        "{ctx}: {m}"
+                    );
                     init_refused += 1;
                     continue;
                 }
                 let mut t = 0.0;
                 let mut failed = false;
                 for _ in 0..5 {
-                    match fmu.step(t, H) {
-                        fmi2OK => {
-                            t += H;
-                            assert!(fmu.try_all_values().is_some(), "{} = {x}: {:?}", v.name, fmu.errors());
-                        }
-                        status => {
-                            assert_eq!(status, fmi2Error);
-                            assert!(!fmu.last_error().is_empty());
-                            // what can still be read is finite
-                            let mut y = f64::NAN;
-                            for w in &decl.variables {
-                                if w.var_type == VarType::Real
-                                    && fmi2GetReal(fmu.c(), &w.value_reference, 1, &mut y) == fmi2OK
-                                {
-                                    assert!(y.is_finite(), "{} read as {y} with fmi2OK", w.name);
-                                }
+                    let status = fmu.step(t, H);
+                    if status == fmi2OK {
+                        t += H;
+                        let values = fmu.try_all_values();
+                        assert!(
+                            values.as_ref().is_some_and(|xs| xs.iter().all(|y| y.is_finite())),
+                            "{ctx}: fmi2OK but {values:?} {:?}",
+                            fmu.errors()
+                        );
+                        continue;
+                    }
+                    assert_eq!(status, fmi2Error, "{ctx}");
+                    assert_eq!(fmu.last_status(), Some(fmi2Error as i32), "{ctx}");
+                    let m = fmu.last_error();
+                    assert!(
+                        m.starts_with("fmi2DoStep: ")
+                            && ((m.contains("integration failed: step size") && m.contains("too small"))
+                                || m.contains("became non-finite")),
+                        "{ctx}: {m}"
+                    );
+                    // what can still be read is finite; the rest is refused, never NaN
+                    let mut y = [f64::NAN];
+                    for w in decl.variables.iter().filter(|w| w.var_type == VarType::Real) {
+                        match fmu.get_reals(&[w.value_reference], &mut y) {
+                            fmi2OK => assert!(y[0].is_finite(), "{ctx}: {} read as {} with fmi2OK", w.name, y[0]),
+                            status => {
+                                assert_eq!(status, fmi2Error, "{ctx}: {}", w.name);
+                                let m = fmu.last_error();
+                                assert!(
+                                    m.starts_with(&format!("fmi2GetReal: {} has no finite value", w.name)),
+                                    "{ctx}: {m}"
+                                );
                             }
-                            failed = true;
-                            break;
                         }
                     }
+                    failed = true;
+                    break;
                 }
                 if failed {
                     step_refused += 1
@@ -332,15 +353,12 @@ fn integer_codes_outside_their_declared_range_are_refused_when_set() {
             let Some(v) = decl.by_name(name) else { continue };
             let fmu = Fmu::new(decl);
             let vr = [v.value_reference];
-            assert_eq!(
-                fmi2SetInteger(fmu.c(), vr.as_ptr(), 1, &code),
-                fmi2Error,
-                "{name} = {code}"
-            );
+            assert_eq!(fmu.set_integers(&vr, &[code]), fmi2Error, "{name} = {code}");
+            assert_eq!(fmu.last_status(), Some(fmi2Error as i32));
+            let m = fmu.last_error();
             assert!(
-                fmu.last_error().contains(name) && fmu.last_error().contains("outside"),
-                "{}",
-                fmu.last_error()
+                m.starts_with(&format!("fmi2SetInteger: {name} = {code} lies outside [")) && m.ends_with("nothing was set"),
+                "{m}"
             );
             n += 1;
         }
@@ -365,7 +383,11 @@ fn bad_step_sizes_are_refused() {
             (1e3 * 1.5, "exceeds the largest supported step"),
         ] {
             assert_eq!(fmu.step(0.0, h), fmi2Error, "h = {h}");
-            assert!(fmu.last_error().contains(text), "h = {h}: {}", fmu.last_error());
+            assert!(
+                fmu.last_error().starts_with("fmi2DoStep: ") && fmu.last_error().contains(text),
+                "h = {h}: {}",
+                fmu.last_error()
+            );
             assert_eq!(fmu.set_state(saved), fmi2OK);
         }
         // a step too small to change the time
@@ -373,7 +395,7 @@ fn bad_step_sizes_are_refused() {
         assert!((t - 1.0).abs() < 1e-12);
         assert_eq!(fmu.step(t, 1e-300), fmi2Error);
         assert!(
-            fmu.last_error().contains("too small to advance"),
+            fmu.last_error().starts_with("fmi2DoStep: ") && fmu.last_error().contains("too small to advance"),
             "{}",
             fmu.last_error()
         );
@@ -389,15 +411,17 @@ fn communication_points_must_match_the_time_up_to_rounding() {
         let saved = fmu.get_state();
         for wrong in [t + 1e-6, t - 1e-6, 0.0, t + H, f64::NAN, f64::INFINITY] {
             assert_eq!(fmu.step(wrong, H), fmi2Error, "t = {wrong}");
-            assert!(fmu.last_error().contains("does not match the instance's time"));
+            assert!(
+                fmu.last_error().starts_with("fmi2DoStep: ") && fmu.last_error().contains("does not match the instance's time"),
+                "{}",
+                fmu.last_error()
+            );
             assert_eq!(fmu.set_state(saved), fmi2OK);
         }
         // within rounding: accepted, and the master's value is adopted
         for near in [t + 5e-13, t - 5e-13, t * (1.0 + 1e-15)] {
             assert_eq!(fmu.step(near, H), fmi2OK, "t = {near}: {:?}", fmu.errors());
-            let mut now = 0.0;
-            assert_eq!(fmi2GetRealStatus(fmu.c(), fmi2LastSuccessfulTime, &mut now), fmi2OK);
-            assert_eq!(now, near + H);
+            assert_eq!(fmu.last_successful_time(), Some(near + H));
             assert_eq!(fmu.set_state(saved), fmi2OK);
         }
     }
@@ -407,14 +431,14 @@ fn communication_points_must_match_the_time_up_to_rounding() {
 fn steps_past_the_stop_time_are_refused() {
     for decl in all_declarations() {
         let fmu = Fmu::new(decl);
-        assert_eq!(fmi2SetupExperiment(fmu.c(), 1, 1e-6, 0.0, 1, 0.01), fmi2OK);
+        assert_eq!(fmu.setup_experiment(Some(1e-6), 0.0, Some(0.01)), fmi2OK);
         assert_eq!(fmu.enter_initialization_mode(), fmi2OK);
         assert_eq!(fmu.exit_initialization_mode(), fmi2OK);
         let t = fmu.run(0.0, H, 9);
         let saved = fmu.get_state();
         assert_eq!(fmu.step(t, 2.0 * H), fmi2Error);
         assert!(
-            fmu.last_error().contains("goes past the stop time"),
+            fmu.last_error().starts_with("fmi2DoStep: ") && fmu.last_error().contains("goes past the stop time"),
             "{}",
             fmu.last_error()
         );
@@ -423,9 +447,13 @@ fn steps_past_the_stop_time_are_refused() {
         assert_eq!(fmu.step(t, 0.01 - t + 1e-12), fmi2OK, "{:?}", fmu.errors());
         // a stop time before the start time is refused by fmi2SetupExperiment
         let other = Fmu::new(decl);
-        assert_eq!(fmi2SetupExperiment(other.c(), 0, 0.0, 1.0, 1, 0.5), fmi2Error);
+        assert_eq!(other.setup_experiment(None, 1.0, Some(0.5)), fmi2Error);
+        let m = other.last_error();
+        assert!(m.starts_with("fmi2SetupExperiment: ") && m.contains("stop"), "{m}");
         assert_eq!(other.reset(), fmi2OK);
         assert_eq!(other.setup_experiment(None, f64::NAN, None), fmi2Error);
+        let m = other.last_error();
+        assert!(m.starts_with("fmi2SetupExperiment: ") && m.contains("start"), "{m}");
     }
 }
 
@@ -439,51 +467,58 @@ fn value_reference_arrays_with_null_or_unknown_entries_are_refused() {
         let input = decl.variables.iter().find(|v| v.causality == Causality::Input).unwrap();
         let mut out = [0.0f64; 4];
         let mut iout = [0i32; 4];
-        let restore = |what: &str, text: &str| {
-            assert!(fmu.last_error().contains(text), "{what}: {}", fmu.last_error());
+        // the refusal is logged as an error naming the function and the problem; then back
+        let refused = |status: fmi2Status, function: &str, text: &str| {
+            assert_eq!(status, fmi2Error, "{function}: {text}");
+            assert_eq!(fmu.last_status(), Some(fmi2Error as i32), "{function}: {text}");
+            let m = fmu.last_error();
+            assert!(m.starts_with(&format!("{function}: ")) && m.contains(text), "{text}: {m}");
             assert_eq!(fmu.set_state(saved), fmi2OK);
         };
-        assert_eq!(fmi2GetReal(fmu.c(), std::ptr::null(), 2, out.as_mut_ptr()), fmi2Error);
-        restore("NULL vr", "vr is NULL but 2 elements");
-        assert_eq!(fmi2GetReal(fmu.c(), [0u32].as_ptr(), 1, std::ptr::null_mut()), fmi2Error);
-        restore("NULL value", "value is NULL");
-        assert_eq!(fmi2SetReal(fmu.c(), std::ptr::null(), 1, &0.0), fmi2Error);
-        restore("NULL vr (set)", "vr is NULL");
-        assert_eq!(fmi2SetInteger(fmu.c(), [0u32].as_ptr(), 1, std::ptr::null()), fmi2Error);
-        restore("NULL value (set)", "value is NULL");
-        assert_eq!(
-            fmi2GetInteger(fmu.c(), std::ptr::null(), usize::MAX, iout.as_mut_ptr()),
-            fmi2Error
+        // SAFETY (each block): a live instance; the NULL array is what is tested and is
+        // checked by the FMU before any access; the other arrays have room for the count.
+        let status = unsafe { fmi2GetReal(fmu.c(), std::ptr::null(), 2, out.as_mut_ptr()) };
+        refused(status, "fmi2GetReal", "vr is NULL but 2 elements were announced");
+        let status = unsafe { fmi2GetReal(fmu.c(), [0u32].as_ptr(), 1, std::ptr::null_mut()) };
+        refused(status, "fmi2GetReal", "value is NULL but 1 elements were announced");
+        let status = unsafe { fmi2SetReal(fmu.c(), std::ptr::null(), 1, &0.0) };
+        refused(status, "fmi2SetReal", "vr is NULL but 1 elements were announced");
+        let status = unsafe { fmi2SetInteger(fmu.c(), [0u32].as_ptr(), 1, std::ptr::null()) };
+        refused(status, "fmi2SetInteger", "value is NULL but 1 elements were announced");
+        let status = unsafe { fmi2GetInteger(fmu.c(), std::ptr::null(), usize::MAX, iout.as_mut_ptr()) };
+        refused(
+            status,
+            "fmi2GetInteger",
+            &format!("vr is NULL but {} elements were announced", usize::MAX),
         );
-        restore("NULL vr, huge n", "NULL");
         // nvr = 0 with NULL arrays: nothing to do
-        assert_eq!(fmi2GetReal(fmu.c(), std::ptr::null(), 0, std::ptr::null_mut()), fmi2OK);
-        assert_eq!(fmi2SetReal(fmu.c(), std::ptr::null(), 0, std::ptr::null()), fmi2OK);
+        // SAFETY: nothing is announced, so nothing is read or written.
+        unsafe {
+            assert_eq!(fmi2GetReal(fmu.c(), std::ptr::null(), 0, std::ptr::null_mut()), fmi2OK);
+            assert_eq!(fmi2SetReal(fmu.c(), std::ptr::null(), 0, std::ptr::null()), fmi2OK);
+        }
         for bad in [n, n + 1, 100_000, u32::MAX] {
-            assert_eq!(fmi2GetReal(fmu.c(), &bad, 1, out.as_mut_ptr()), fmi2Error);
-            restore("unknown vr", &format!("unknown value reference {bad}"));
-            assert_eq!(fmi2GetBoolean(fmu.c(), &bad, 1, iout.as_mut_ptr()), fmi2Error);
-            restore("unknown vr (Boolean)", "unknown value reference");
+            let unknown = format!("unknown value reference {bad}");
+            refused(fmu.get_reals(&[bad], &mut out[..1]), "fmi2GetReal", &unknown);
+            refused(fmu.get_booleans(&[bad], &mut iout[..1]), "fmi2GetBoolean", &unknown);
             // a valid input together with an unknown one: nothing is set
             let before = fmu.get(&input.name);
-            let vrs = [input.value_reference, bad];
-            assert_eq!(
-                fmi2SetReal(fmu.c(), vrs.as_ptr(), 2, [before + 1e-3, 1.0].as_ptr()),
-                fmi2Error
-            );
+            let status = fmu.set_reals(&[input.value_reference, bad], &[before + 1e-3, 1.0]);
             assert!(in_error_state(&fmu));
-            let mut now = 0.0;
-            assert_eq!(fmi2GetReal(fmu.c(), &input.value_reference, 1, &mut now), fmi2OK);
-            assert_eq!(now, before, "nothing was set");
-            restore("valid + unknown vr", "unknown value reference");
+            let mut now = [0.0];
+            assert_eq!(fmu.get_reals(&[input.value_reference], &mut now), fmi2OK);
+            assert_eq!(now[0], before, "nothing was set");
+            refused(status, "fmi2SetReal", &unknown);
         }
         // String variables do not exist
         let mut sv: fmi2String = std::ptr::null();
-        assert_eq!(fmi2GetString(fmu.c(), [0u32].as_ptr(), 1, &mut sv), fmi2Error);
-        restore("GetString", "no String variables");
+        // SAFETY: a live instance, one value reference and room for one string.
+        let status = unsafe { fmi2GetString(fmu.c(), [0u32].as_ptr(), 1, &mut sv) };
+        refused(status, "fmi2GetString", "unknown value reference 0 (this model has no String variables)");
         let text = CString::new("x").unwrap();
-        assert_eq!(fmi2SetString(fmu.c(), [0u32].as_ptr(), 1, &text.as_ptr()), fmi2Error);
-        restore("SetString", "no String variables");
+        // SAFETY: a live instance, one value reference and one NUL-terminated string.
+        let status = unsafe { fmi2SetString(fmu.c(), [0u32].as_ptr(), 1, &text.as_ptr()) };
+        refused(status, "fmi2SetString", "unknown value reference 0 (this model has no String variables)");
     }
 }
 
@@ -493,92 +528,92 @@ fn null_pointers_in_the_other_functions() {
         let fmu = Fmu::new(decl);
         fmu.init_default();
         let saved = fmu.get_state();
-        let back = |text: &str| {
-            assert!(fmu.last_error().contains(text), "{text}: {}", fmu.last_error());
+        let refused = |status: fmi2Status, function: &str, text: &str| {
+            assert_eq!(status, fmi2Error, "{function}: {text}");
+            assert_eq!(fmu.last_status(), Some(fmi2Error as i32), "{function}: {text}");
+            let m = fmu.last_error();
+            assert!(m.starts_with(&format!("{function}: ")) && m.contains(text), "{text}: {m}");
             assert_eq!(fmu.set_state(saved), fmi2OK);
         };
-        assert_eq!(fmi2GetFMUstate(fmu.c(), std::ptr::null_mut()), fmi2Error);
-        back("FMUstate is NULL");
-        assert_eq!(fmu.set_state(std::ptr::null_mut()), fmi2Error);
-        back("not a state of this instance");
-        assert_eq!(fmu.free_state(std::ptr::null_mut()), fmi2Error);
-        back("FMUstate is NULL");
-        assert_eq!(
-            fmi2SerializedFMUstateSize(fmu.c(), saved, std::ptr::null_mut()),
-            fmi2Error
+        // SAFETY (each block): a live instance; the NULL pointer is what is tested and is
+        // checked by the FMU before any access; the other pointers are valid.
+        let status = unsafe { fmi2GetFMUstate(fmu.c(), std::ptr::null_mut()) };
+        refused(status, "fmi2GetFMUstate", "FMUstate is NULL");
+        refused(fmu.set_state(std::ptr::null_mut()), "fmi2SetFMUstate", "not a state of this instance");
+        let status = unsafe { fmi2FreeFMUstate(fmu.c(), std::ptr::null_mut()) };
+        refused(status, "fmi2FreeFMUstate", "FMUstate is NULL");
+        let status = unsafe { fmi2SerializedFMUstateSize(fmu.c(), saved, std::ptr::null_mut()) };
+        refused(status, "fmi2SerializedFMUstateSize", "size is NULL");
+        let (status, size) = fmu.serialized_size(saved);
+        assert_eq!(status, fmi2OK);
+        let status = unsafe { fmi2SerializeFMUstate(fmu.c(), saved, std::ptr::null_mut(), size) };
+        refused(status, "fmi2SerializeFMUstate", "serializedState is NULL");
+        let mut small = vec![0u8; size - 1];
+        refused(
+            fmu.serialize_into(saved, &mut small),
+            "fmi2SerializeFMUstate",
+            &format!("the buffer holds {} bytes but the state needs {size}", size - 1),
         );
-        back("size is NULL");
-        let mut size = 0usize;
-        assert_eq!(fmi2SerializedFMUstateSize(fmu.c(), saved, &mut size), fmi2OK);
-        assert_eq!(
-            fmi2SerializeFMUstate(fmu.c(), saved, std::ptr::null_mut(), size),
-            fmi2Error
-        );
-        back("serializedState is NULL");
-        let mut small = vec![0 as fmi2Byte; size - 1];
-        assert_eq!(
-            fmi2SerializeFMUstate(fmu.c(), saved, small.as_mut_ptr(), size - 1),
-            fmi2Error
-        );
-        back(&format!("holds {} bytes but the state needs {size}", size - 1));
         // a pointer that is not one of our states, as *FMUstate of fmi2GetFMUstate
         let mut bogus = 0x1234usize as fmi2FMUstate;
-        assert_eq!(fmu.get_state_into(&mut bogus), fmi2Error);
-        back("not a state of this instance");
-        // logging categories
-        assert_eq!(fmi2SetDebugLogging(fmu.c(), 1, 2, std::ptr::null()), fmi2Error);
-        back("categories is NULL");
-        let names = [std::ptr::null()];
-        assert_eq!(fmi2SetDebugLogging(fmu.c(), 1, 1, names.as_ptr()), fmi2Error);
-        back("category name is NULL");
-        // status queries: a NULL value is an error; a kind that does not apply is fmi2Discard
-        // with the state unchanged
-        assert_eq!(fmi2GetStatus(fmu.c(), fmi2DoStepStatus, std::ptr::null_mut()), fmi2Error);
-        back("value is NULL");
-        assert_eq!(
-            fmi2GetRealStatus(fmu.c(), fmi2LastSuccessfulTime, std::ptr::null_mut()),
-            fmi2Error
+        refused(
+            fmu.get_state_into(&mut bogus),
+            "fmi2GetFMUstate",
+            "*FMUstate is not NULL and is not a state of this instance",
         );
-        back("value is NULL");
+        // logging categories
+        let status = unsafe { fmi2SetDebugLogging(fmu.c(), 1, 2, std::ptr::null()) };
+        refused(status, "fmi2SetDebugLogging", "categories is NULL but 2 elements were announced");
+        let names = [std::ptr::null()];
+        let status = unsafe { fmi2SetDebugLogging(fmu.c(), 1, 1, names.as_ptr()) };
+        refused(status, "fmi2SetDebugLogging", "category name is NULL");
+        // status queries: a NULL value is an error; a kind that does not apply is fmi2Discard
+        // with the state unchanged and nothing logged
+        let status = unsafe { fmi2GetStatus(fmu.c(), fmi2DoStepStatus, std::ptr::null_mut()) };
+        refused(status, "fmi2GetStatus", "value is NULL");
+        let status = unsafe { fmi2GetRealStatus(fmu.c(), fmi2LastSuccessfulTime, std::ptr::null_mut()) };
+        refused(status, "fmi2GetRealStatus", "value is NULL");
+        fmu.clear_log();
         let mut r = 0.0;
-        assert_eq!(fmi2GetRealStatus(fmu.c(), 99, &mut r), fmi2Discard);
+        let status = unsafe { fmi2GetRealStatus(fmu.c(), 99, &mut r) };
+        assert_eq!(status, fmi2Discard);
         assert_eq!(fmu.fmi_state(), Some(FmiState::StepComplete));
+        assert!(fmu.errors().is_empty(), "{:?}", fmu.errors());
     }
     // a NULL instance: fmi2Error from everything, nothing else happens
     let null = std::ptr::null_mut();
     let mut v = 0.0;
     let mut s: fmi2FMUstate = std::ptr::null_mut();
-    assert_eq!(fmi2SetupExperiment(null, 0, 0.0, 0.0, 0, 0.0), fmi2Error);
-    assert_eq!(fmi2EnterInitializationMode(null), fmi2Error);
-    assert_eq!(fmi2DoStep(null, 0.0, H, 0), fmi2Error);
-    assert_eq!(fmi2GetReal(null, [0u32].as_ptr(), 1, &mut v), fmi2Error);
-    assert_eq!(fmi2GetFMUstate(null, &mut s), fmi2Error);
-    assert_eq!(fmi2Reset(null), fmi2Error);
-    assert_eq!(fmi2SetDebugLogging(null, 1, 0, std::ptr::null()), fmi2Error);
-    fmi2FreeInstance(null);
+    // SAFETY: a NULL instance is refused before any other argument is looked at.
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(null, 0, 0.0, 0.0, 0, 0.0), fmi2Error);
+        assert_eq!(fmi2EnterInitializationMode(null), fmi2Error);
+        assert_eq!(fmi2DoStep(null, 0.0, H, 0), fmi2Error);
+        assert_eq!(fmi2GetReal(null, [0u32].as_ptr(), 1, &mut v), fmi2Error);
+        assert_eq!(fmi2GetFMUstate(null, &mut s), fmi2Error);
+        assert_eq!(fmi2Reset(null), fmi2Error);
+        assert_eq!(fmi2SetDebugLogging(null, 1, 0, std::ptr::null()), fmi2Error);
+        fmi2FreeInstance(null);
+    }
 }
 
-/// fmi2Instantiate with its arguments given as `Option<&str>` (None = NULL).
+/// fmi2Instantiate with its arguments given as `Option<&str>` (None = NULL): the instance, if
+/// any, and the messages of the call.
 fn instantiate(
     decl: &'static ModelDeclaration,
     name: Option<&str>,
     guid_text: Option<&str>,
     resource: Option<&str>,
     fmu_type: fmi2TypeRaw,
-) -> (fmi2Component, Vec<String>) {
-    let sink = LogSink::default();
-    let cb = callbacks(&sink);
-    let cstr = |s: Option<&str>| s.map(|s| CString::new(s).unwrap());
-    let (n, g, r) = (cstr(name), cstr(guid_text), cstr(resource));
-    let ptr = |s: &Option<CString>| s.as_ref().map_or(std::ptr::null(), |s| s.as_ptr());
-    let c = fmi2Instantiate(ptr(&n), fmu_type, ptr(&g), ptr(&r), &cb, 0, 1);
-    let _ = decl;
-    let messages = sink.messages.lock().unwrap().iter().map(|m| m.2.clone()).collect();
-    if !c.is_null() {
-        // the sink dies here: never log into it again
-        assert_eq!(fmi2SetDebugLogging(c, 0, 0, std::ptr::null()), fmi2OK);
-    }
-    (c, messages)
+) -> (Option<Fmu>, Vec<String>) {
+    let args = Instantiation {
+        name,
+        fmu_type,
+        guid: guid_text,
+        resource,
+        logging_on: true,
+    };
+    Fmu::instantiate(decl, &args)
 }
 
 #[test]
@@ -596,19 +631,23 @@ fn instantiate_refuses_bad_names_guids_and_types_with_a_message() {
                 "instanceName is empty",
             ),
             (Some("x"), None, fmi2CoSimulation, "fmuGUID is NULL"),
-            (Some("x"), Some("{not-a-guid}"), fmi2CoSimulation, "matches no model"),
-            (Some("x"), Some(g.as_str()), fmi2ModelExchange, "Co-Simulation (1) only"),
-            (Some("x"), Some(g.as_str()), 7, "Co-Simulation (1) only"),
+            (Some("x"), Some("{not-a-guid}"), fmi2CoSimulation, "GUID {not-a-guid} matches no model"),
+            (Some("x"), Some(g.as_str()), fmi2ModelExchange, "fmuType 0 requested, but this FMU supports Co-Simulation (1) only"),
+            (Some("x"), Some(g.as_str()), 7, "fmuType 7 requested, but this FMU supports Co-Simulation (1) only"),
         ] {
-            let (c, messages) = instantiate(decl, name, guid_text, ok_uri, fmu_type);
-            assert!(c.is_null(), "{name:?} {guid_text:?} {fmu_type}");
-            assert!(messages.iter().any(|m| m.contains(text)), "{text}: {messages:?}");
+            let (fmu, messages) = instantiate(decl, name, guid_text, ok_uri, fmu_type);
+            assert!(fmu.is_none(), "{name:?} {guid_text:?} {fmu_type}");
+            assert!(
+                messages
+                    .iter()
+                    .any(|m| m.starts_with("fmi2Instantiate: ") && m.contains(text) && m.ends_with("; no instance created")),
+                "{text}: {messages:?}"
+            );
         }
         // the GUID ignores case and surrounding blanks
         for variant in [g.to_uppercase(), g.to_lowercase(), format!("  {g} ")] {
-            let (c, _) = instantiate(decl, Some("x"), Some(&variant), ok_uri, fmi2CoSimulation);
-            assert!(!c.is_null(), "{variant}");
-            fmi2FreeInstance(c);
+            let (fmu, messages) = instantiate(decl, Some("x"), Some(&variant), ok_uri, fmi2CoSimulation);
+            assert!(fmu.is_some(), "{variant}: {messages:?}");
         }
     }
 }
@@ -620,15 +659,18 @@ fn instantiate_without_callbacks_or_logger() {
     let g = CString::new(guid(decl)).unwrap();
     let uri = CString::new("file:///tmp").unwrap();
     // NULL callback struct: NULL (the message can only go to stderr)
-    let c = fmi2Instantiate(
-        name.as_ptr(),
-        fmi2CoSimulation,
-        g.as_ptr(),
-        uri.as_ptr(),
-        std::ptr::null(),
-        0,
-        1,
-    );
+    // SAFETY: valid strings; the NULL callback struct is what is tested (checked first).
+    let c = unsafe {
+        fmi2Instantiate(
+            name.as_ptr(),
+            fmi2CoSimulation,
+            g.as_ptr(),
+            uri.as_ptr(),
+            std::ptr::null(),
+            0,
+            1,
+        )
+    };
     assert!(c.is_null());
     // NULL logger (and NULL memory functions): a working, silent instance
     for decl in all_declarations() {
@@ -640,14 +682,18 @@ fn instantiate_without_callbacks_or_logger() {
             stepFinished: None,
             componentEnvironment: std::ptr::null_mut(),
         };
-        let c = fmi2Instantiate(name.as_ptr(), fmi2CoSimulation, g.as_ptr(), uri.as_ptr(), &cb, 0, 1);
-        assert!(!c.is_null());
-        assert_eq!(fmi2SetDebugLogging(c, 1, 0, std::ptr::null()), fmi2OK);
-        assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
-        assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
-        assert_eq!(fmi2DoStep(c, 0.0, H, 0), fmi2OK);
-        assert_eq!(fmi2DoStep(c, 5.0, H, 0), fmi2Error); // an error with nowhere to report it
-        fmi2FreeInstance(c);
+        // SAFETY: valid strings and callbacks (no logger: nothing to keep alive); the instance
+        // is used only below, with no pointer arguments, and freed once at the end.
+        unsafe {
+            let c = fmi2Instantiate(name.as_ptr(), fmi2CoSimulation, g.as_ptr(), uri.as_ptr(), &cb, 0, 1);
+            assert!(!c.is_null());
+            assert_eq!(fmi2SetDebugLogging(c, 1, 0, std::ptr::null()), fmi2OK);
+            assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
+            assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
+            assert_eq!(fmi2DoStep(c, 0.0, H, 0), fmi2OK);
+            assert_eq!(fmi2DoStep(c, 5.0, H, 0), fmi2Error); // an error with nowhere to report it
+            fmi2FreeInstance(c);
+        }
     }
 }
 
@@ -665,9 +711,8 @@ fn resource_locations_in_the_forms_importers_use() {
         "file:///C:/Users/x/fmu/resources",
         "FILE:///tmp/fmu/resources",
     ] {
-        let (c, messages) = instantiate(decl, Some("x"), Some(&g), Some(uri), fmi2CoSimulation);
-        assert!(!c.is_null(), "{uri}: {messages:?}");
-        fmi2FreeInstance(c);
+        let (fmu, messages) = instantiate(decl, Some("x"), Some(&g), Some(uri), fmi2CoSimulation);
+        assert!(fmu.is_some(), "{uri}: {messages:?}");
     }
     for uri in [
         None,
@@ -678,8 +723,8 @@ fn resource_locations_in_the_forms_importers_use() {
         Some("/tmp/plain/path"),
         Some("file:///bad%zzescape"),
     ] {
-        let (c, messages) = instantiate(decl, Some("x"), Some(&g), uri, fmi2CoSimulation);
-        assert!(c.is_null(), "{uri:?}");
+        let (fmu, messages) = instantiate(decl, Some("x"), Some(&g), uri, fmi2CoSimulation);
+        assert!(fmu.is_none(), "{uri:?}");
         assert!(
             messages
                 .iter()
@@ -697,6 +742,7 @@ fn refused_calls_leave_getters_working_and_reset_recovers() {
         fmu.init_default();
         let t = fmu.run(0.0, H, 3);
         assert_eq!(fmu.step(t, -1.0), fmi2Error);
+        assert!(fmu.last_error().contains("must be positive"), "{}", fmu.last_error());
         assert!(in_error_state(&fmu));
         let values = fmu.try_all_values().expect("getters in the error state");
         assert!(values.iter().all(|x| x.is_finite()));
