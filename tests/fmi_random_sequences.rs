@@ -7,7 +7,9 @@
 //!
 //! Checked: no crash and no escaped panic (either would end the test process), no fmi2Fatal
 //! (an internal panic: a bug), no fmi2Pending, every Real read with fmi2OK is finite, every
-//! fmi2Error of an instance whose error logging is on comes with a message.
+//! fmi2Error of an instance whose error logging is on comes with a message. Every call made
+//! reaches the FMU: with logCalls on (switched on for every sequence; a random
+//! fmi2SetDebugLogging may switch it off) the FMU's own trace lists exactly the calls made.
 //!
 //! Bounded for CI (300 sequences of 40 calls, a few seconds); a longer run with
 //! `FUZZ_SEQUENCES=N` (and `FUZZ_CALLS=M` calls per sequence, `FUZZ_SEED=S`):
@@ -24,7 +26,6 @@ mod common;
 use common::{Fmu, Rng};
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::state_machine::FmiState;
-use pneumatic_robot::fmi2::testing;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::all_declarations;
@@ -108,7 +109,12 @@ fn mutate(rng: &mut Rng, mut bytes: Vec<u8>) -> Vec<u8> {
 #[derive(Default)]
 struct Stats {
     sequences: u64,
-    calls: u64,
+    /// Random cases run (one per loop iteration; a case makes one or two FMI calls).
+    cases: u64,
+    /// FMI calls that the FMU itself reported through logCalls.
+    calls_traced: u64,
+    /// FMI calls made while a random fmi2SetDebugLogging had switched logCalls off.
+    calls_untraced: u64,
     by_status: BTreeMap<String, u64>,
     by_function: BTreeMap<&'static str, u64>,
     finite_reads: u64,
@@ -122,22 +128,32 @@ struct Run<'a> {
     states: Vec<fmi2FMUstate>,
     blobs: &'a mut Vec<Vec<u8>>,
     error_logging: bool,
+    /// Whether logCalls is on (the FMU then logs every call it receives).
+    call_trace: bool,
     stats: &'a mut Stats,
     trace: Vec<String>,
 }
 
 impl Run<'_> {
     fn time(&self) -> f64 {
-        let mut t = 0.0;
-        if fmi2GetRealStatus(self.fmu.c(), fmi2LastSuccessfulTime, &mut t) == fmi2OK {
-            t
-        } else {
-            0.0
-        }
+        self.fmu.last_successful_time().unwrap_or(0.0)
+    }
+
+    fn log_len(&self) -> usize {
+        self.fmu.sink.messages.lock().unwrap().len()
+    }
+
+    /// The function names the FMU logged under logCalls since the log had `len` entries.
+    fn calls_logged_since(&self, len: usize) -> Vec<String> {
+        self.fmu.sink.messages.lock().unwrap()[len..]
+            .iter()
+            .filter(|m| m.1 == "logCalls")
+            .map(|m| m.2.clone())
+            .collect()
     }
 
     fn check(&mut self, name: &'static str, status: fmi2Status, errors_before: usize) {
-        self.stats.calls += 1;
+        self.stats.cases += 1;
         *self.stats.by_function.entry(name).or_default() += 1;
         *self.stats.by_status.entry(format!("{status:?}")).or_default() += 1;
         let ctx = || format!("{}: {}", self.decl.info.model_identifier, self.trace.join(" -> "));
@@ -161,8 +177,13 @@ impl Run<'_> {
         let c = self.fmu.c();
         let decl = self.decl;
         let errors_before = self.fmu.errors().len();
-        let state = unsafe { testing::state(c) };
+        let state = self.fmu.fmi_state();
+        let log_before = self.log_len();
+        let traced_before = self.call_trace;
         let rng = &mut self.rng;
+        // The raw calls below (each in its own `unsafe` block) pass c, the live instance of this
+        // run, and vectors or locals whose lengths are the counts announced; the state handles
+        // may be NULL, stale, freed or made up, which the FMU checks before use (that is tested).
         // Like a master, mostly recover from an error (reset, or go back to a saved state), and
         // mostly initialise a fresh instance, so that the sequences get deep.
         let choice = match state {
@@ -185,11 +206,11 @@ impl Run<'_> {
                 let stop = start + *rng.pick(&[0.05, 1.0, -1.0, f64::INFINITY]);
                 (
                     "fmi2SetupExperiment",
-                    fmi2SetupExperiment(c, 1, 1e-6, start, stop_defined, stop),
+                    unsafe { fmi2SetupExperiment(c, 1, 1e-6, start, stop_defined, stop) },
                 )
             }
-            1 | 2 => ("fmi2EnterInitializationMode", fmi2EnterInitializationMode(c)),
-            3 | 4 => ("fmi2ExitInitializationMode", fmi2ExitInitializationMode(c)),
+            1 | 2 => ("fmi2EnterInitializationMode", unsafe { fmi2EnterInitializationMode(c) }),
+            3 | 4 => ("fmi2ExitInitializationMode", unsafe { fmi2ExitInitializationMode(c) }),
             5..=10 => {
                 let now = self.time();
                 let rng = &mut self.rng;
@@ -201,19 +222,19 @@ impl Run<'_> {
                     _ => now,
                 };
                 let h = random_step(rng);
-                ("fmi2DoStep", fmi2DoStep(c, t, h, rng.below(2) as i32))
+                ("fmi2DoStep", unsafe { fmi2DoStep(c, t, h, rng.below(2) as i32) })
             }
             11 | 12 => {
                 let vrs = random_vrs(rng, decl, Some(VarType::Real));
                 let values: Vec<f64> = vrs.iter().map(|&vr| random_real(rng, decl.variable(vr))).collect();
-                ("fmi2SetReal", fmi2SetReal(c, vrs.as_ptr(), vrs.len(), values.as_ptr()))
+                ("fmi2SetReal", unsafe { fmi2SetReal(c, vrs.as_ptr(), vrs.len(), values.as_ptr()) })
             }
             13 => {
                 let vrs = random_vrs(rng, decl, Some(VarType::Integer));
                 let values: Vec<i32> = vrs.iter().map(|&vr| random_int(rng, decl.variable(vr))).collect();
                 (
                     "fmi2SetInteger",
-                    fmi2SetInteger(c, vrs.as_ptr(), vrs.len(), values.as_ptr()),
+                    unsafe { fmi2SetInteger(c, vrs.as_ptr(), vrs.len(), values.as_ptr()) },
                 )
             }
             14 => {
@@ -221,7 +242,7 @@ impl Run<'_> {
                 let values: Vec<i32> = vrs.iter().map(|_| *rng.pick(&[0, 1, 2, -1])).collect();
                 (
                     "fmi2SetBoolean",
-                    fmi2SetBoolean(c, vrs.as_ptr(), vrs.len(), values.as_ptr()),
+                    unsafe { fmi2SetBoolean(c, vrs.as_ptr(), vrs.len(), values.as_ptr()) },
                 )
             }
             15..=17 => {
@@ -231,7 +252,7 @@ impl Run<'_> {
                     random_vrs(rng, decl, Some(VarType::Real))
                 };
                 let mut out = vec![f64::NAN; vrs.len()];
-                let status = fmi2GetReal(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr());
+                let status = unsafe { fmi2GetReal(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
                 if status == fmi2OK {
                     for (vr, x) in vrs.iter().zip(&out) {
                         assert!(
@@ -251,12 +272,12 @@ impl Run<'_> {
                 if rng.chance(0.5) {
                     (
                         "fmi2GetInteger",
-                        fmi2GetInteger(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()),
+                        unsafe { fmi2GetInteger(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) },
                     )
                 } else {
                     (
                         "fmi2GetBoolean",
-                        fmi2GetBoolean(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()),
+                        unsafe { fmi2GetBoolean(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) },
                     )
                 }
             }
@@ -266,7 +287,7 @@ impl Run<'_> {
                 } else {
                     std::ptr::null_mut()
                 };
-                let status = fmi2GetFMUstate(c, &mut s);
+                let status = unsafe { fmi2GetFMUstate(c, &mut s) };
                 if status == fmi2OK && !self.states.contains(&s) {
                     self.states.push(s);
                 }
@@ -278,7 +299,7 @@ impl Run<'_> {
                 } else {
                     *rng.pick(&self.states)
                 };
-                ("fmi2SetFMUstate", fmi2SetFMUstate(c, s))
+                ("fmi2SetFMUstate", unsafe { fmi2SetFMUstate(c, s) })
             }
             21 => {
                 // may free a state twice or a stale copy: both must be refused, not crash
@@ -287,7 +308,7 @@ impl Run<'_> {
                 } else {
                     *rng.pick(&self.states)
                 };
-                ("fmi2FreeFMUstate", fmi2FreeFMUstate(c, &mut s))
+                ("fmi2FreeFMUstate", unsafe { fmi2FreeFMUstate(c, &mut s) })
             }
             22 => {
                 let s = if self.states.is_empty() {
@@ -296,13 +317,13 @@ impl Run<'_> {
                     *rng.pick(&self.states)
                 };
                 let mut size = 0usize;
-                let status = fmi2SerializedFMUstateSize(c, s, &mut size);
+                let status = unsafe { fmi2SerializedFMUstateSize(c, s, &mut size) };
                 if status != fmi2OK {
                     ("fmi2SerializedFMUstateSize", status)
                 } else {
                     let give = if rng.chance(0.1) { size.saturating_sub(1) } else { size };
                     let mut buffer = vec![0u8; size];
-                    let status = fmi2SerializeFMUstate(c, s, buffer.as_mut_ptr() as *mut fmi2Byte, give);
+                    let status = unsafe { fmi2SerializeFMUstate(c, s, buffer.as_mut_ptr() as *mut fmi2Byte, give) };
                     if status == fmi2OK {
                         self.blobs.push(buffer);
                         if self.blobs.len() > 64 {
@@ -321,7 +342,7 @@ impl Run<'_> {
                     mutate(rng, b)
                 };
                 let mut s: fmi2FMUstate = std::ptr::null_mut();
-                let status = fmi2DeSerializeFMUstate(c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), &mut s);
+                let status = unsafe { fmi2DeSerializeFMUstate(c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), &mut s) };
                 if status == fmi2OK {
                     self.states.push(s);
                 }
@@ -330,10 +351,10 @@ impl Run<'_> {
             100 => {
                 let now = self.time();
                 let h = *self.rng.pick(&[1e-4, 1e-3, 1e-3, 2e-3, 0.01]);
-                ("fmi2DoStep", fmi2DoStep(c, now, h, 0))
+                ("fmi2DoStep", unsafe { fmi2DoStep(c, now, h, 0) })
             }
-            24 => ("fmi2Reset", fmi2Reset(c)),
-            25 => ("fmi2Terminate", fmi2Terminate(c)),
+            24 => ("fmi2Reset", unsafe { fmi2Reset(c) }),
+            25 => ("fmi2Terminate", unsafe { fmi2Terminate(c) }),
             26 => {
                 let names: &[&str] = &["logStatusError", "logStatusWarning", "logEvents", "logCalls", "bogus%s"];
                 let chosen: Vec<CString> = (0..rng.below(3))
@@ -341,11 +362,14 @@ impl Run<'_> {
                     .collect();
                 let ptrs: Vec<fmi2String> = chosen.iter().map(|s| s.as_ptr()).collect();
                 let on = rng.chance(0.7);
-                let status = fmi2SetDebugLogging(c, on as i32, ptrs.len(), ptrs.as_ptr());
+                let status = unsafe { fmi2SetDebugLogging(c, on as i32, ptrs.len(), ptrs.as_ptr()) };
                 if status == fmi2OK {
-                    let touches_errors = ptrs.is_empty() || chosen.iter().any(|s| s.to_bytes() == b"logStatusError");
-                    if touches_errors {
+                    let touches = |category: &[u8]| ptrs.is_empty() || chosen.iter().any(|s| s.to_bytes() == category);
+                    if touches(b"logStatusError") {
                         self.error_logging = on;
+                    }
+                    if touches(b"logCalls") {
+                        self.call_trace = on;
                     }
                 }
                 ("fmi2SetDebugLogging", status)
@@ -358,11 +382,11 @@ impl Run<'_> {
                 let mut b = 0;
                 let mut st: fmi2String = std::ptr::null();
                 match rng.below(5) {
-                    0 => ("fmi2GetStatus", fmi2GetStatus(c, kind, &mut s)),
-                    1 => ("fmi2GetRealStatus", fmi2GetRealStatus(c, kind, &mut r)),
-                    2 => ("fmi2GetIntegerStatus", fmi2GetIntegerStatus(c, kind, &mut i)),
-                    3 => ("fmi2GetBooleanStatus", fmi2GetBooleanStatus(c, kind, &mut b)),
-                    _ => ("fmi2GetStringStatus", fmi2GetStringStatus(c, kind, &mut st)),
+                    0 => ("fmi2GetStatus", unsafe { fmi2GetStatus(c, kind, &mut s) }),
+                    1 => ("fmi2GetRealStatus", unsafe { fmi2GetRealStatus(c, kind, &mut r) }),
+                    2 => ("fmi2GetIntegerStatus", unsafe { fmi2GetIntegerStatus(c, kind, &mut i) }),
+                    3 => ("fmi2GetBooleanStatus", unsafe { fmi2GetBooleanStatus(c, kind, &mut b) }),
+                    _ => ("fmi2GetStringStatus", unsafe { fmi2GetStringStatus(c, kind, &mut st) }),
                 }
             }
             28 => {
@@ -372,25 +396,27 @@ impl Run<'_> {
                 match rng.below(4) {
                     0 => (
                         "fmi2GetDirectionalDerivative",
-                        fmi2GetDirectionalDerivative(
-                            c,
-                            vrs.as_ptr(),
-                            vrs.len(),
-                            vrs.as_ptr(),
-                            vrs.len(),
-                            v.clone().as_ptr(),
-                            v.as_mut_ptr(),
-                        ),
+                        unsafe {
+                            fmi2GetDirectionalDerivative(
+                                c,
+                                vrs.as_ptr(),
+                                vrs.len(),
+                                vrs.as_ptr(),
+                                vrs.len(),
+                                v.clone().as_ptr(),
+                                v.as_mut_ptr(),
+                            )
+                        },
                     ),
                     1 => (
                         "fmi2SetRealInputDerivatives",
-                        fmi2SetRealInputDerivatives(c, vrs.as_ptr(), vrs.len(), order.as_ptr(), v.as_ptr()),
+                        unsafe { fmi2SetRealInputDerivatives(c, vrs.as_ptr(), vrs.len(), order.as_ptr(), v.as_ptr()) },
                     ),
                     2 => (
                         "fmi2GetRealOutputDerivatives",
-                        fmi2GetRealOutputDerivatives(c, vrs.as_ptr(), vrs.len(), order.as_ptr(), v.as_mut_ptr()),
+                        unsafe { fmi2GetRealOutputDerivatives(c, vrs.as_ptr(), vrs.len(), order.as_ptr(), v.as_mut_ptr()) },
                     ),
-                    _ => ("fmi2CancelStep", fmi2CancelStep(c)),
+                    _ => ("fmi2CancelStep", unsafe { fmi2CancelStep(c) }),
                 }
             }
             _ => {
@@ -401,12 +427,12 @@ impl Run<'_> {
                 if rng.chance(0.5) {
                     (
                         "fmi2SetString",
-                        fmi2SetString(c, vrs.as_ptr(), vrs.len(), values.as_ptr()),
+                        unsafe { fmi2SetString(c, vrs.as_ptr(), vrs.len(), values.as_ptr()) },
                     )
                 } else {
                     (
                         "fmi2GetString",
-                        fmi2GetString(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()),
+                        unsafe { fmi2GetString(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) },
                     )
                 }
             }
@@ -420,6 +446,20 @@ impl Run<'_> {
         }
         self.trace.push(format!("{name}={status:?}"));
         self.check(name, status, errors_before);
+        // What reached the FMU, by its own trace (logCalls names every call at its entry):
+        // exactly the calls this case made, in order. A step first asks for the time.
+        let made: Vec<&str> = match name {
+            "fmi2DoStep" => vec!["fmi2GetRealStatus", "fmi2DoStep"],
+            "fmi2SerializeFMUstate" => vec!["fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate"],
+            _ => vec![name],
+        };
+        if traced_before {
+            let traced = self.calls_logged_since(log_before);
+            assert_eq!(traced, made, "{}: {}", self.decl.info.model_identifier, self.trace.join(" -> "));
+            self.stats.calls_traced += traced.len() as u64;
+        } else {
+            self.stats.calls_untraced += made.len() as u64;
+        }
         // keep the log from growing without bound
         if self.fmu.sink.messages.lock().unwrap().len() > 200 {
             self.fmu.clear_log();
@@ -441,6 +481,8 @@ fn random_call_sequences_never_crash_panic_or_read_nan() {
         let mut rng = Rng::new(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(k));
         let logging = rng.chance(0.8);
         let fmu = Fmu::with_logging(decl, logging);
+        // the FMU's own trace of the calls it receives, whatever loggingOn is
+        assert_eq!(fmu.set_debug_logging(true, &["logCalls"]), fmi2OK);
         let mut run = Run {
             rng,
             fmu,
@@ -448,6 +490,7 @@ fn random_call_sequences_never_crash_panic_or_read_nan() {
             states: Vec::new(),
             blobs: &mut blobs,
             error_logging: logging,
+            call_trace: true,
             stats: &mut stats,
             trace: Vec::new(),
         };
@@ -460,6 +503,7 @@ fn random_call_sequences_never_crash_panic_or_read_nan() {
                 run.states.push(s);
             }
         }
+        run.fmu.clear_log();
         for _ in 0..calls {
             run.one_call();
         }
@@ -473,18 +517,27 @@ fn random_call_sequences_never_crash_panic_or_read_nan() {
         stats.sequences += 1;
     }
     println!(
-        "fuzz: {} sequences, {} calls ({} per sequence, seed {seed:#x}) in {:.1} s; {} successful steps, {} finite Reals read with fmi2OK",
+        "fuzz: {} sequences of {calls} random cases (seed {seed:#x}) in {:.1} s: {} FMI calls reported by the FMU's logCalls trace, {} more while the trace was switched off; {} successful steps, {} finite Reals read with fmi2OK",
         stats.sequences,
-        stats.calls,
-        calls,
         started.elapsed().as_secs_f64(),
+        stats.calls_traced,
+        stats.calls_untraced,
         stats.steps_ok,
         stats.finite_reads
     );
     println!("fuzz statuses: {:?}", stats.by_status);
-    println!("fuzz calls per function: {:?}", stats.by_function);
-    assert_eq!(stats.calls, sequences * calls);
+    println!("fuzz cases per function: {:?}", stats.by_function);
+    assert_eq!(stats.cases, sequences * calls);
+    // The calls reached the FMU: its own trace reports every call made while the trace was on
+    // (checked call by call above), and that is most of them. A random fmi2SetDebugLogging
+    // switches the trace off in some sequences; every case makes one call at least.
+    assert!(
+        stats.calls_traced >= 9 * stats.cases / 10,
+        "only {} of at least {} calls traced",
+        stats.calls_traced,
+        stats.cases
+    );
     // the sequences got somewhere: many calls and steps succeeded
-    assert!(stats.by_status.get("fmi2OK").copied().unwrap_or(0) > stats.calls / 3);
+    assert!(stats.by_status.get("fmi2OK").copied().unwrap_or(0) > stats.cases / 3);
     assert!(stats.steps_ok > sequences);
 }
