@@ -2,79 +2,35 @@
 //! driver, median of several runs. Run with `cargo bench --bench fmu_benchmarks` or
 //! `cargo xtask bench` (which adds B3 through fmpy).
 
-use pneumatic_robot::fmi2::exports::*;
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use common::Fmu;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::closed_loop::ClosedLoopModel;
-use pneumatic_robot::models::model_description::guid;
 use pneumatic_robot::models::plant::PlantModel;
-use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType};
+use pneumatic_robot::models::variables::{Causality, ModelDeclaration};
 use pneumatic_robot::models::CoSimModel;
-use std::ffi::CString;
 use std::time::Instant;
 
-extern "C" fn silent(_: fmi2ComponentEnvironment, _: fmi2String, _: fmi2Status, _: fmi2String, _: fmi2String) {}
-
-struct Instance {
-    c: fmi2Component,
-    decl: &'static ModelDeclaration,
-    _callbacks: Box<fmi2CallbackFunctions>,
-}
+/// An initialised instance, created like a master would with loggingOn = false, through the
+/// tests' safe wrapper (its logger is the C logger of tests/c/test_logger.c).
+struct Instance(Fmu);
 
 impl Instance {
     fn new(decl: &'static ModelDeclaration, start: &[(&str, f64)]) -> Self {
-        let callbacks = Box::new(fmi2CallbackFunctions {
-            // SAFETY: called without variadic arguments; see tests/common/mod.rs.
-            logger: unsafe { std::mem::transmute::<*const (), fmi2CallbackLogger>(silent as *const ()) },
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: std::ptr::null_mut(),
-        });
-        let (name, g, r) = (
-            CString::new("bench").unwrap(),
-            CString::new(guid(decl)).unwrap(),
-            CString::new("file:///tmp").unwrap(),
-        );
-        let c = fmi2Instantiate(
-            name.as_ptr(),
-            fmi2CoSimulation,
-            g.as_ptr(),
-            r.as_ptr(),
-            &*callbacks,
-            0,
-            0,
-        );
-        assert!(!c.is_null());
-        let me = Self {
-            c,
-            decl,
-            _callbacks: callbacks,
-        };
-        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), fmi2Status::fmi2OK);
-        for (n, v) in start {
-            let var = decl.by_name(n).unwrap();
-            let vr = [var.value_reference];
-            let s = match var.var_type {
-                VarType::Real => fmi2SetReal(c, vr.as_ptr(), 1, v),
-                VarType::Integer => fmi2SetInteger(c, vr.as_ptr(), 1, &(*v as i32)),
-                VarType::Boolean => fmi2SetBoolean(c, vr.as_ptr(), 1, &((*v != 0.0) as i32)),
-            };
-            assert_eq!(s, fmi2Status::fmi2OK);
-        }
-        assert_eq!(fmi2EnterInitializationMode(c), fmi2Status::fmi2OK);
-        assert_eq!(fmi2ExitInitializationMode(c), fmi2Status::fmi2OK);
-        me
+        let fmu = Fmu::with_logging(decl, false);
+        fmu.init(start);
+        Self(fmu)
     }
 
     fn vrs(&self, names: &[&str]) -> Vec<u32> {
-        names
-            .iter()
-            .map(|n| self.decl.by_name(n).unwrap().value_reference)
-            .collect()
+        names.iter().map(|n| self.0.vr(n)).collect()
     }
 
     fn outputs(&self) -> Vec<u32> {
-        self.decl
+        self.0
+            .decl
             .variables
             .iter()
             .filter(|v| v.causality == Causality::Output)
@@ -83,9 +39,10 @@ impl Instance {
     }
 }
 
-impl Drop for Instance {
-    fn drop(&mut self) {
-        fmi2FreeInstance(self.c);
+impl std::ops::Deref for Instance {
+    type Target = Fmu;
+    fn deref(&self) -> &Fmu {
+        &self.0
     }
 }
 
@@ -109,8 +66,8 @@ fn b1() -> f64 {
             let mut values = vec![0.0; outs.len()];
             let start = Instant::now();
             for k in 0..10_000 {
-                assert_eq!(fmi2DoStep(fmu.c, k as f64 * 1e-3, 1e-3, 1), fmi2Status::fmi2OK);
-                fmi2GetReal(fmu.c, outs.as_ptr(), outs.len(), values.as_mut_ptr());
+                assert_eq!(fmu.step(k as f64 * 1e-3, 1e-3), fmi2Status::fmi2OK);
+                fmu.get_reals(&outs, &mut values);
             }
             start.elapsed().as_secs_f64()
         })
@@ -137,10 +94,10 @@ fn plant_run(rtol: f64) -> (f64, Vec<[f64; 2]>) {
     for k in 0..10_000 {
         let t = k as f64 * 1e-3;
         let u = sinusoidal_flows(t);
-        fmi2SetReal(fmu.c, inputs.as_ptr(), 3, u.as_ptr());
-        assert_eq!(fmi2DoStep(fmu.c, t, 1e-3, 1), fmi2Status::fmi2OK);
+        fmu.set_reals(&inputs, &u);
+        assert_eq!(fmu.step(t, 1e-3), fmi2Status::fmi2OK);
         let mut phi = [0.0; 2];
-        fmi2GetReal(fmu.c, angles.as_ptr(), 2, phi.as_mut_ptr());
+        fmu.get_reals(&angles, &mut phi);
         trace.push(phi);
     }
     (start.elapsed().as_secs_f64(), trace)
@@ -184,16 +141,16 @@ fn b4() -> (f64, f64, f64) {
     let mut t = 0.0;
     let step = per_call(&mut |_| {
         let u = sinusoidal_flows(t);
-        fmi2SetReal(fmu.c, inputs.as_ptr(), 3, u.as_ptr());
-        fmi2DoStep(fmu.c, t, 1e-3, 1);
+        fmu.set_reals(&inputs, &u);
+        fmu.step(t, 1e-3);
         t += 1e-3;
     });
     let get = per_call(&mut |_| {
-        fmi2GetReal(fmu.c, outs.as_ptr(), outs.len(), values.as_mut_ptr());
+        fmu.get_reals(&outs, &mut values);
     });
     let set = per_call(&mut |k| {
         let u = [1e-4 * (k % 7) as f64; 3];
-        fmi2SetReal(fmu.c, inputs.as_ptr(), 3, u.as_ptr());
+        fmu.set_reals(&inputs, &u);
     });
     (step, get, set)
 }
