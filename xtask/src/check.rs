@@ -4,7 +4,24 @@
 use pneumatic_robot::models::model_description::guid;
 use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType};
 use serde::Deserialize;
+use sha2::{Digest, Sha256};
 use std::collections::{BTreeSet, HashMap};
+
+/// Whether `guid` is what a GUID is defined as (src/models/model_description.rs): the first 16
+/// bytes of the SHA-256 of the description text with the GUID left out (the placeholder
+/// `{{guid}}` in its place), as a braced UUID. Recomputed from the text that ships, so a GUID
+/// that does not follow from the content (stale, constant, from another build) is caught
+/// whatever the generator does.
+fn guid_is_the_hash_of(xml: &str, guid: &str) -> bool {
+    let digest = Sha256::digest(xml.replace(guid, "{{guid}}").as_bytes());
+    let hex: String = digest[..16].iter().map(|b| format!("{b:02x}")).collect();
+    let groups: Vec<&str> = guid
+        .strip_prefix('{')
+        .and_then(|g| g.strip_suffix('}'))
+        .map(|g| g.split('-').collect())
+        .unwrap_or_default();
+    groups.iter().map(|g| g.len()).eq([8, 4, 4, 4, 12]) && groups.concat() == hex
+}
 
 #[derive(Debug, Deserialize)]
 struct FmiModelDescription {
@@ -141,6 +158,11 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
     ensure(
         md.fmi_version == "2.0",
         || format!("fmiVersion {}", md.fmi_version),
+        &mut p,
+    );
+    ensure(
+        guid_is_the_hash_of(xml, &md.guid),
+        || format!("guid {} is not the SHA-256 of the description without it", md.guid),
         &mut p,
     );
     ensure(
@@ -333,5 +355,25 @@ mod tests {
         assert!(!check(decl, &tampered).unwrap().is_empty());
         let tampered = xml.replacen("unit=\"rad\"", "unit=\"m\"", 1);
         assert!(!check(decl, &tampered).unwrap().is_empty());
+    }
+
+    /// The GUID is checked against its definition, computed here from the shipped text: an
+    /// edit that no field check sees (a comment) leaves the GUID stale, and that is caught.
+    #[test]
+    fn the_guid_is_the_sha256_of_the_shipped_description() {
+        for decl in all_declarations() {
+            let (xml, g) = generate(decl).unwrap();
+            assert!(guid_is_the_hash_of(&xml, &g), "{g}");
+            let edited = xml.replacen("</fmiModelDescription>", "<!-- edited -->\n</fmiModelDescription>", 1);
+            assert_ne!(edited, xml);
+            let problems = check(decl, &edited).unwrap();
+            assert_eq!(problems.len(), 1, "{problems:?}");
+            assert!(problems[0].contains("is not the SHA-256"), "{problems:?}");
+        }
+        // a known answer computed outside Rust (Python's hashlib.sha256 of the text with the
+        // placeholder), and a GUID of the wrong shape
+        let text = "<a guid=\"{e4b39982-758f-4df8-2f59-8da4e8fbb884}\"/>";
+        assert!(guid_is_the_hash_of(text, "{e4b39982-758f-4df8-2f59-8da4e8fbb884}"));
+        assert!(!guid_is_the_hash_of(text, "{e4b39982758f4df82f598da4e8fbb884}"));
     }
 }
