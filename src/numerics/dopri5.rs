@@ -373,18 +373,33 @@ mod tests {
         );
     }
 
+    /// The global error against the analytic solution (x1 = cos t, x2 = -sin t) over 10 s.
+    ///
+    /// Bound: a step is accepted when the RMS over both components of error / scale is <= 1,
+    /// with scale = atol + rtol·|x| <= 2·rtol (|x| <= 1, atol = rtol), so each accepted step's
+    /// estimated local error has Euclidean norm <= sqrt(2)·2·rtol. The oscillator's flow is a
+    /// rotation, which carries an error forward without amplifying it, so the global error is at
+    /// most the sum over the accepted steps: err <= n_steps · 2·sqrt(2)·rtol.
+    ///
+    /// Proportionality: with error-per-step control the step size scales as rtol^(1/5) and the
+    /// fifth-order solution's global error as rtol, so err/rtol is the same at every tolerance
+    /// (observed 4.1 to 5.3 over six decades). It must stay within a factor 2: a wrong order or
+    /// a tolerance applied wrongly (say, to the square of the error) changes it by decades.
     #[test]
     fn adaptive_error_follows_tolerance() {
-        let mut previous = f64::INFINITY;
+        let mut ratios = Vec::new();
         for &rtol in &[1e-4, 1e-6, 1e-8, 1e-10] {
             let mut solver = Dopri5::new(Tolerances { rtol, atol: [rtol; 2] });
             let mut x = [1.0, 0.0];
-            solver.integrate(0.0, 10.0, &mut x, oscillator, |_| {}).unwrap();
+            let mut steps = 0usize;
+            solver.integrate(0.0, 10.0, &mut x, oscillator, |_| steps += 1).unwrap();
             let err = ((x[0] - 10f64.cos()).powi(2) + (x[1] + 10f64.sin()).powi(2)).sqrt();
-            assert!(err < 1000.0 * rtol, "rtol {rtol}: error {err}");
-            assert!(err < previous);
-            previous = err;
+            let bound = steps as f64 * 2.0 * 2f64.sqrt() * rtol;
+            assert!(err <= bound, "rtol {rtol}: error {err} above {bound} ({steps} steps)");
+            ratios.push(err / rtol);
         }
+        let (lo, hi) = ratios.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &r| (lo.min(r), hi.max(r)));
+        assert!(hi <= 2.0 * lo, "error / rtol not proportional: {ratios:?}");
     }
 
     #[test]
