@@ -5,13 +5,17 @@ plant and controller FMUs against the closed-loop FMU.
 Every metric is computed from the FMUs' outputs sampled every 1 ms on [0.5 s, end].
 """
 
+from ctypes import byref
 from pathlib import Path
 
 import fmpy
 import numpy as np
 import pytest
-from fmpy import read_model_description, simulate_fmu
-from fmpy.fmi2 import FMU2Slave
+from fmpy import calloc, free, read_model_description, simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
+                       fmi2CallbackLoggerTYPE, fmi2Error)
+from fmpy.logging import addLoggerProxy
 from fmpy.validation import validate_fmu
 
 FMU_DIR = Path(__file__).resolve().parents[2] / "target" / "fmu"
@@ -122,13 +126,27 @@ def test_s1_is_robust_to_ten_percent_model_errors():
 class Slave:
     """An FMU instance driven step by step by the test's own master loop."""
 
-    def __init__(self, path, name, start_values):
+    def __init__(self, path, name, start_values, log=None):
+        """`log`: a list that receives (status, category, message) of every message the FMU logs,
+        formatted by fmpy's logger proxy as an importer does (loggingOn = true); None: fmpy's
+        default logger, loggingOn = false."""
         self.md = read_model_description(str(path))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.types = {v.name: v.type for v in self.md.modelVariables}
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=fmpy.extract(str(path)),
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
-        self.fmu.instantiate()
+        if log is None:
+            self.fmu.instantiate()
+        else:
+            def record(_environment, _instance_name, status, category, message):
+                log.append((status, category.decode(), message.decode()))
+            # kept on self: the FMU calls back into these ctypes objects until freeInstance
+            self.callbacks = fmi2CallbackFunctions()
+            self.callbacks.logger = fmi2CallbackLoggerTYPE(record)
+            self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+            self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+            addLoggerProxy(byref(self.callbacks))  # formats the message like a C importer
+            self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
         self.fmu.setupExperiment(startTime=0.0)
         for key, value in start_values.items():
             setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger, "Boolean": self.fmu.setBoolean}
@@ -187,8 +205,16 @@ def test_plant_and_controller_fmus_reproduce_the_closed_loop(start_values):
 
 
 def test_controller_refuses_steps_that_are_not_multiples_of_its_sample_period():
-    controller = Slave(CONTROLLER, "controller", {})
+    log = []
+    controller = Slave(CONTROLLER, "controller", {}, log=log)
     controller.fmu.exitInitializationMode()
-    with pytest.raises(Exception):
+    with pytest.raises(FMICallException) as refused:
         controller.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=1.5e-4)
+    # exactly this call, with fmi2Error, and the message says why
+    assert refused.value.function == "fmi2DoStep"
+    assert refused.value.status == fmi2Error
+    errors = [message for status, category, message in log if status == fmi2Error]
+    assert errors == ["fmi2DoStep: the communication step 0.00015 s is not a whole multiple of ctrl.Ts = 0.0001 s "
+                      "(the controller runs one sample per ctrl.Ts on the held inputs)"], log
+    assert all(category == "logStatusError" for status, category, _ in log if status == fmi2Error)
     controller.fmu.freeInstance()
