@@ -70,15 +70,35 @@ struct Case {
 }
 
 const fn case(name: &'static str, value: f64) -> Case {
-    Case { name, fmu: None, value: Some(value), context: &[] }
+    Case {
+        name,
+        fmu: None,
+        value: Some(value),
+        context: &[],
+    }
 }
 
 const fn in_context(name: &'static str, value: Option<f64>, context: &'static [(&'static str, f64)]) -> Case {
-    Case { name, fmu: None, value, context }
+    Case {
+        name,
+        fmu: None,
+        value,
+        context,
+    }
 }
 
-const fn only_in(fmu: &'static str, name: &'static str, value: Option<f64>, context: &'static [(&'static str, f64)]) -> Case {
-    Case { name, fmu: Some(fmu), value, context }
+const fn only_in(
+    fmu: &'static str,
+    name: &'static str,
+    value: Option<f64>,
+    context: &'static [(&'static str, f64)],
+) -> Case {
+    Case {
+        name,
+        fmu: Some(fmu),
+        value,
+        context,
+    }
 }
 
 /// Physical parameters with default 0 (the generic rule scales the default), declared by both
@@ -139,7 +159,11 @@ fn cases() -> Vec<Case> {
         only_in(PLANT, "plant.p_min", Some(3e5), &[]),
         // Just below the equilibrium start at 4.45 bar: S1's initial step vents a muscle.
         only_in(CLOSED_LOOP, "plant.p_min", Some(4.3e5), &[]),
-        in_context("plant.valve.dp_taper", Some(5e4), &[("plant.p_max", 4.6e5), ("plant.p_min", 3e5)]),
+        in_context(
+            "plant.valve.dp_taper",
+            Some(5e4),
+            &[("plant.p_max", 4.6e5), ("plant.p_min", 3e5)],
+        ),
         only_in(PLANT, "plant.valve.model", None, LARGE_FLOWS),
         only_in(PLANT, "plant.valve.C", None, ISO_VALVE_PLANT),
         only_in(PLANT, "plant.valve.b_cr", None, ISO_VALVE_PLANT),
@@ -153,7 +177,12 @@ fn cases() -> Vec<Case> {
         // Below the controller's own saturation at ctrl.model.valve.mdot_max = 14.7 g/s, which
         // S1's initial step reaches.
         only_in(CLOSED_LOOP, "plant.valve.mdot_max", Some(0.01), &[]),
-        only_in(CONTROLLER, "ctrl.model.valve.mdot_max", None, &[("p_meas[1]", 1e5), ("p_meas[2]", 1e5)]),
+        only_in(
+            CONTROLLER,
+            "ctrl.model.valve.mdot_max",
+            None,
+            &[("p_meas[1]", 1e5), ("p_meas[2]", 1e5)],
+        ),
         // End stops (SPEC §3.4).
         only_in(PLANT, "plant.stop.phi", Some(0.1), LARGE_FLOWS),
         only_in(PLANT, "plant.stop.k", None, IN_END_STOP_PLANT),
@@ -177,7 +206,11 @@ fn cases() -> Vec<Case> {
         case("ctrl.traj.offset[2]", 0.05),
         case("ctrl.traj.phi_limit", 0.1),
         in_context("ctrl.traj.wp.start", Some(0.05), &[("ctrl.traj.mode", 3.0)]),
-        in_context("ctrl.traj.wp.move_time", None, &[("ctrl.traj.mode", 3.0), ("ctrl.traj.wp.start", 0.0)]),
+        in_context(
+            "ctrl.traj.wp.move_time",
+            None,
+            &[("ctrl.traj.mode", 3.0), ("ctrl.traj.wp.start", 0.0)],
+        ),
         in_context(
             "ctrl.traj.wp.hold_time",
             Some(0.03),
@@ -223,7 +256,11 @@ fn alternative_value(v: &Variable) -> f64 {
             }
         }
         VarType::Real => {
-            assert!(start != 0.0, "{}: default 0, give a legal alternative value in cases()", v.name);
+            assert!(
+                start != 0.0,
+                "{}: default 0, give a legal alternative value in cases()",
+                v.name
+            );
             let scaled = 1.1 * start;
             if v.max.is_some_and(|max| scaled > max) || v.min.is_some_and(|min| scaled < min) {
                 0.9 * start
@@ -293,8 +330,16 @@ fn every_parameter_of_every_fmu_changes_an_output() {
         let id = decl.info.model_identifier;
         let names = observed(decl);
         let mut baselines: HashMap<String, Vec<Vec<f64>>> = HashMap::new();
-        let parameters: Vec<&Variable> = decl.variables.iter().filter(|v| v.causality == Causality::Parameter).collect();
-        println!("{id}: {} parameters, {} observed outputs", parameters.len(), names.len());
+        let parameters: Vec<&Variable> = decl
+            .variables
+            .iter()
+            .filter(|v| v.causality == Causality::Parameter)
+            .collect();
+        println!(
+            "{id}: {} parameters, {} observed outputs",
+            parameters.len(),
+            names.len()
+        );
         for p in &parameters {
             let found = cases
                 .iter()
@@ -306,7 +351,12 @@ fn every_parameter_of_every_fmu_changes_an_output() {
                 Some(c) => (c.value.unwrap_or_else(|| alternative_value(p)), c.context),
                 None => (alternative_value(p), &[][..]),
             };
-            assert_ne!(Some(value), p.start, "{}: the alternative value equals the default", p.name);
+            assert_ne!(
+                Some(value),
+                p.start,
+                "{}: the alternative value equals the default",
+                p.name
+            );
             let mut start: Vec<(&str, f64)> = base_context(id).to_vec();
             start.extend_from_slice(context);
             let baseline = baselines
@@ -329,8 +379,17 @@ fn every_parameter_of_every_fmu_changes_an_output() {
         }
         total += parameters.len();
     }
-    let stale: Vec<&str> = cases.iter().zip(&used).filter(|(_, u)| !**u).map(|(c, _)| c.name).collect();
+    let stale: Vec<&str> = cases
+        .iter()
+        .zip(&used)
+        .filter(|(_, u)| !**u)
+        .map(|(c, _)| c.name)
+        .collect();
     assert!(stale.is_empty(), "table entries for no declared parameter: {stale:?}");
-    assert!(dead.is_empty(), "{} of {total} parameters change no output: {dead:#?}", dead.len());
+    assert!(
+        dead.is_empty(),
+        "{} of {total} parameters change no output: {dead:#?}",
+        dead.len()
+    );
     println!("all {total} parameters of the {} FMUs act", all_declarations().len());
 }

@@ -234,7 +234,12 @@ pub fn declare_controller(b: &mut DeclarationBuilder, mdot: Option<[ValueReferen
     );
     let settings = DeclaredParameters::declare(b, "ctrl.", CONTROLLER_PARAMETERS, &ControllerSettings::default());
     let trajectory = DeclaredParameters::declare(b, "ctrl.", TRAJECTORY_PARAMETERS, &TrajectorySettings::default());
-    let model = DeclaredParameters::declare(b, "ctrl.model.", controller_model_parameters(), &PlantParameters::default());
+    let model = DeclaredParameters::declare(
+        b,
+        "ctrl.model.",
+        controller_model_parameters(),
+        &PlantParameters::default(),
+    );
     model.declare_ranges(b);
     trajectory.declare_ranges(b);
     ControllerVariables {

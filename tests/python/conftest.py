@@ -5,13 +5,16 @@ once per session so that every simulation reuses the same unzipped directory and
 model description instead of unpacking the archive again.
 """
 
+from ctypes import byref
 from pathlib import Path
 
 import fmpy
 import numpy as np
 import pytest
-from fmpy import read_model_description, simulate_fmu
-from fmpy.fmi2 import FMU2Slave
+from fmpy import calloc, free, read_model_description, simulate_fmu
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
+                       fmi2CallbackLoggerTYPE)
+from fmpy.logging import addLoggerProxy
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 FMU_DIR = REPO_ROOT / "target" / "fmu"
@@ -123,13 +126,27 @@ def assert_physical(result, slack_free_after):
 class Slave:
     """An FMU instance driven step by step by the test's own master loop."""
 
-    def __init__(self, path, name, start_values):
+    def __init__(self, path, name, start_values, log=None):
+        """`log`: a list that receives (status, category, message) of every message the FMU logs,
+        formatted by fmpy's logger proxy as an importer does (loggingOn = true); None: fmpy's
+        default logger, loggingOn = false."""
         self.md = read_model_description(str(path))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.types = {v.name: v.type for v in self.md.modelVariables}
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=fmpy.extract(str(path)),
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
-        self.fmu.instantiate()
+        if log is None:
+            self.fmu.instantiate()
+        else:
+            def record(_environment, _instance_name, status, category, message):
+                log.append((status, category.decode(), message.decode()))
+            # kept on self: the FMU calls back into these ctypes objects until freeInstance
+            self.callbacks = fmi2CallbackFunctions()
+            self.callbacks.logger = fmi2CallbackLoggerTYPE(record)
+            self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+            self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+            addLoggerProxy(byref(self.callbacks))  # formats the message like a C importer
+            self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
         self.fmu.setupExperiment(startTime=0.0)
         for key, value in start_values.items():
             setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger, "Boolean": self.fmu.setBoolean}
