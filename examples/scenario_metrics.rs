@@ -7,6 +7,8 @@ use pneumatic_robot::physics::PlantParameters;
 use pneumatic_robot::simulation::closed_loop::ClosedLoopSimulation;
 use pneumatic_robot::simulation::plant::{PlantSetup, PlantSimulation};
 
+// Axis and muscle indices run over several parallel arrays at once.
+#[allow(clippy::needless_range_loop)]
 fn run(name: &str, noise: bool, traj: TrajectorySettings, setup: PlantSetup, stop: f64) {
     let sensors = if noise {
         SensorParameters::default()
@@ -44,9 +46,7 @@ fn run(name: &str, noise: bool, traj: TrajectorySettings, setup: PlantSetup, sto
             pmax = pmax.max(x[4 + i]);
         }
         if t >= 0.1 - 1e-12 {
-            for i in 0..3 {
-                fmin = fmin.min(o.force[i]);
-            }
+            fmin = o.force.iter().fold(fmin, |m, &f| m.min(f));
         }
         if t >= 0.5 - 1e-12 {
             let c = &sim.controller.last;

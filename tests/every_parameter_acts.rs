@@ -249,7 +249,7 @@ fn alternative_value(v: &Variable) -> f64 {
     match v.var_type {
         VarType::Boolean => 1.0 - start,
         VarType::Integer => {
-            if v.max.map_or(true, |max| start + 1.0 <= max) {
+            if v.max.is_none_or(|max| start + 1.0 <= max) {
                 start + 1.0
             } else {
                 start - 1.0
@@ -343,7 +343,7 @@ fn every_parameter_of_every_fmu_changes_an_output() {
         for p in &parameters {
             let found = cases
                 .iter()
-                .position(|c| c.name == p.name && c.fmu.map_or(true, |f| f == id));
+                .position(|c| c.name == p.name && c.fmu.is_none_or(|f| f == id));
             if let Some(k) = found {
                 used[k] = true;
             }

@@ -9,6 +9,7 @@
 #
 # Usage: bash tests/windows_exports.sh [FMU...]        (default: target/fmu/*.fmu)
 #   REQUIRE_WIN64=1  fail, instead of skipping, when no FMU has a win64 binary
+#   REQUIRE_WINE=1   fail, instead of skipping, when Wine or MinGW-w64 is missing
 #   SKIP_WINE=1      only check the export tables
 # Prints PASS/FAIL/SKIP lines and finally "N passed, M failed, K skipped"; exits non-zero on a failure.
 set -euo pipefail
@@ -96,7 +97,11 @@ if [ "${SKIP_WINE:-0}" = 1 ]; then
   finish
 fi
 if ! command -v wine >/dev/null 2>&1 || ! command -v x86_64-w64-mingw32-gcc >/dev/null 2>&1; then
-  skip "Wine run: needs wine and x86_64-w64-mingw32-gcc (apt-get install wine64 gcc-mingw-w64-x86-64)"
+  if [ "${REQUIRE_WINE:-0}" = 1 ]; then
+    fail "Wine run: needs wine and x86_64-w64-mingw32-gcc (apt-get install wine64 gcc-mingw-w64-x86-64) (REQUIRE_WINE=1)"
+  else
+    skip "Wine run: needs wine and x86_64-w64-mingw32-gcc (apt-get install wine64 gcc-mingw-w64-x86-64)"
+  fi
   finish
 fi
 

@@ -285,11 +285,11 @@ mod tests {
             let tau = k.torques(forces);
             let o = joint_centre(&g);
             let mut moment = Vector3::zeros();
-            for i in 0..3 {
+            for (i, force) in forces.iter().enumerate() {
                 let (a, d) = attachment_points(&g, i);
                 let r = rot.r * d;
                 let s = o + r - a;
-                let f = -forces[i] * s / s.norm();
+                let f = -force * s / s.norm();
                 moment += r.cross(&f);
             }
             let axis1 = Vector3::x();

@@ -244,9 +244,18 @@ fn c_abi_check(headers: &Path, label: &str) -> Result<()> {
 
 /// 1,000 instances created, simulated, serialised and freed by a C driver under valgrind: no
 /// memory errors, nothing definitely or indirectly lost.
+///
+/// Without valgrind the check is skipped with a line saying what to install, so the test
+/// command passes on a machine with only Rust, a C compiler and Python; `REQUIRE_VALGRIND=1`
+/// (set by `.ci/run`, which installs it) turns the skip into a failure.
 fn memory_check() -> Result<()> {
     if Command::new("valgrind").arg("--version").output().is_err() {
-        return Err("valgrind is not installed (apt-get install valgrind); .ci/run installs it".into());
+        let message = "valgrind memory check: valgrind is not installed (apt-get install valgrind)";
+        if std::env::var("REQUIRE_VALGRIND").as_deref() == Ok("1") {
+            return Err(format!("{message}; REQUIRE_VALGRIND=1"));
+        }
+        eprintln!("SKIP: {message}");
+        return Ok(());
     }
     let exe = root().join("target/memory_driver");
     run(Command::new("cc")
@@ -272,6 +281,7 @@ fn memory_check() -> Result<()> {
 
 fn test(no_python: bool) -> Result<()> {
     let fmus = build_fmus()?;
+    run(cargo().args(["clippy", "--release", "--workspace", "--all-targets", "--", "-D", "warnings"]))?;
     run(cargo().args(["test", "--workspace", "--release"]))?;
     c_abi_check(&root().join("fmi-headers"), "own_headers")?;
     // The Windows DLLs' exports (and a run under Wine where it is installed); skips with a
