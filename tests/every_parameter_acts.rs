@@ -279,7 +279,7 @@ fn observed(decl: &ModelDeclaration) -> Vec<(usize, &str)> {
         .flat_map(|ty| decl.variables.iter().filter(move |v| v.var_type == ty));
     ordered
         .enumerate()
-        .filter(|(_, v)| matches!(v.causality, Causality::Output | Causality::CalculatedParameter))
+        .filter(|(_, v)| v.causality == Causality::Output)
         .map(|(k, v)| (k, v.name.as_str()))
         .collect()
 }

@@ -41,11 +41,11 @@ mod common;
 
 use common::{Fmu, Instantiation};
 use pneumatic_robot::fmi2::exports::*;
+use pneumatic_robot::fmi2::model_description::guid;
 use pneumatic_robot::fmi2::state_machine::FmiState;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::models::model_description::guid;
 use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, Variable};
 use std::ffi::CString;
 
@@ -60,6 +60,19 @@ fn settable_reals(decl: &'static ModelDeclaration) -> Vec<&'static Variable> {
 
 fn in_error_state(fmu: &Fmu) -> bool {
     fmu.fmi_state() == Some(FmiState::Error)
+}
+
+/// A refusal: `fmi2Error`, logged as an error that starts with the function's name and names
+/// the problem (`text`); then the instance is put back into `saved`.
+fn assert_refused_and_restore(fmu: &Fmu, saved: fmi2FMUstate, status: fmi2Status, function: &str, text: &str) {
+    assert_eq!(status, fmi2Error, "{function}: {text}");
+    assert_eq!(fmu.last_status(), Some(fmi2Error as i32), "{function}: {text}");
+    let m = fmu.last_error();
+    assert!(
+        m.starts_with(&format!("{function}: ")) && m.contains(text),
+        "{text}: {m}"
+    );
+    assert_eq!(fmu.set_state(saved), fmi2OK);
 }
 
 #[test]
@@ -469,14 +482,7 @@ fn value_reference_arrays_with_null_or_unknown_entries_are_refused() {
         let mut iout = [0i32; 4];
         // the refusal is logged as an error naming the function and the problem; then back
         let refused = |status: fmi2Status, function: &str, text: &str| {
-            assert_eq!(status, fmi2Error, "{function}: {text}");
-            assert_eq!(fmu.last_status(), Some(fmi2Error as i32), "{function}: {text}");
-            let m = fmu.last_error();
-            assert!(
-                m.starts_with(&format!("{function}: ")) && m.contains(text),
-                "{text}: {m}"
-            );
-            assert_eq!(fmu.set_state(saved), fmi2OK);
+            assert_refused_and_restore(&fmu, saved, status, function, text)
         };
         // SAFETY (each block): a live instance; the NULL array is what is tested and is
         // checked by the FMU before any access; the other arrays have room for the count.
@@ -540,14 +546,7 @@ fn null_pointers_in_the_other_functions() {
         fmu.init_default();
         let saved = fmu.get_state();
         let refused = |status: fmi2Status, function: &str, text: &str| {
-            assert_eq!(status, fmi2Error, "{function}: {text}");
-            assert_eq!(fmu.last_status(), Some(fmi2Error as i32), "{function}: {text}");
-            let m = fmu.last_error();
-            assert!(
-                m.starts_with(&format!("{function}: ")) && m.contains(text),
-                "{text}: {m}"
-            );
-            assert_eq!(fmu.set_state(saved), fmi2OK);
+            assert_refused_and_restore(&fmu, saved, status, function, text)
         };
         // SAFETY (each block): a live instance; the NULL pointer is what is tested and is
         // checked by the FMU before any access; the other pointers are valid.

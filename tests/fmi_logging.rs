@@ -18,9 +18,9 @@ mod common;
 
 use common::{Fmu, Instantiation};
 use pneumatic_robot::fmi2::logging::LOG_CATEGORIES;
+use pneumatic_robot::fmi2::model_description::{generate, guid};
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
-use pneumatic_robot::models::model_description::{generate, guid};
 use pneumatic_robot::models::{all_declarations, variables::ModelDeclaration};
 
 const H: f64 = 1e-3;

@@ -8,11 +8,11 @@ mod common;
 
 use common::{Fmu, Rng};
 use pneumatic_robot::fmi2::exports::*;
+use pneumatic_robot::fmi2::model_description::guid;
 use pneumatic_robot::fmi2::serialization::FORMAT_VERSION;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::models::model_description::guid;
 use pneumatic_robot::models::variables::{Causality, ModelDeclaration};
 
 const H: f64 = 1e-3;

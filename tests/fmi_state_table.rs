@@ -526,7 +526,7 @@ fn a_panic_inside_instantiate_gives_null() {
         let sink = common::LogSink::default();
         let cb = common::callbacks(&sink);
         let name = CString::new("panicking").unwrap();
-        let guid = CString::new(pneumatic_robot::models::model_description::guid(decl)).unwrap();
+        let guid = CString::new(pneumatic_robot::fmi2::model_description::guid(decl)).unwrap();
         let uri = CString::new("file:///tmp").unwrap();
         // SAFETY: the strings and callbacks live through the call; no instance outlives it (the
         // panic frees it), so the sink is not used afterwards.

@@ -6,6 +6,7 @@ pub mod exports;
 mod initialization;
 pub mod instance;
 pub mod logging;
+pub mod model_description;
 pub mod registry;
 pub mod serialization;
 mod setting;

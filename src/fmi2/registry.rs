@@ -2,7 +2,7 @@
 
 use super::instance::{Component, Instance};
 use super::logging::Logger;
-use crate::models::model_description::guid;
+use crate::fmi2::model_description::guid;
 use crate::models::{for_each_model, CoSimModel, ModelVisitor};
 use std::sync::OnceLock;
 

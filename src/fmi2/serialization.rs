@@ -11,7 +11,7 @@
 //!
 //! Truncated, corrupted or foreign data fails one of the checks and is refused with a message.
 
-use crate::models::model_description::guid;
+use crate::fmi2::model_description::guid;
 use crate::models::variables::ModelDeclaration;
 use serde::{de::DeserializeOwned, Serialize};
 

@@ -3,7 +3,6 @@
 
 pub mod closed_loop;
 pub mod controller;
-pub mod model_description;
 pub mod parameters;
 pub mod plant;
 pub mod units;

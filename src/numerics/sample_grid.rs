@@ -1,8 +1,9 @@
 //! Instants `t_k = k·T` of a sampled part (sensors, controller) and the one rule for deciding
 //! whether a time computed elsewhere (a master's sum of steps, an integrator's step end) is the
 //! same instant as a grid point. Sums of steps and products `k·T` round apart by a few ulps of
-//! `t`, so an exact comparison would miss samples or take them twice; a tolerance of a
-//! millionth of a period is far below anything physical and far above that rounding.
+//! `t` (and a master's sum drifts further, step by step), so an exact comparison would miss
+//! samples or take them twice; the tolerance, a millionth of a period plus the rounding of `t`
+//! itself, is far below anything physical and far above that rounding.
 
 use serde::{Deserialize, Serialize};
 
@@ -63,10 +64,13 @@ impl SampleGrid {
         (k >= 0.0).then_some(k as u64)
     }
 
-    /// The number of whole periods in `duration`, if it is one (within the tolerance).
+    /// The number of whole periods in `duration`, if it is one: within a billionth of the
+    /// duration (a master's step, computed as a difference of late times, carries their
+    /// rounding; a step is a length, not an instant, so the instants' tolerance does not apply).
     pub fn whole_periods(&self, duration: f64) -> Option<u64> {
         let n = (duration / self.period).round();
-        (n >= 1.0 && self.same_instant(n * self.period, duration)).then_some(n as u64)
+        let tolerance = 1e-9 * duration.abs().max(self.period);
+        (n >= 1.0 && (n * self.period - duration).abs() <= tolerance).then_some(n as u64)
     }
 }
 
@@ -83,12 +87,13 @@ mod tests {
         assert!(grid.same_instant(summed, grid.time(10_000)));
         assert_eq!(grid.first_at_or_after(summed), 10_000);
         assert_eq!(grid.last_at_or_before(summed), Some(10_000));
-        // A hundredth of a period is a different instant.
+        // A hundredth of a period is a different instant, and so is a millionth.
         assert!(!grid.same_instant(1.0 + 1e-6, 1.0));
         assert_eq!(grid.first_at_or_after(1.0 + 1e-6), 10_001);
         assert_eq!(grid.last_at_or_before(1.0 - 1e-6), Some(9_999));
         assert_eq!(grid.last_at_or_before(-1e-6), None);
         assert!(grid.before(1.0 - 1e-6, 1.0) && !grid.before(summed, 1.0));
+        assert!(!grid.same_instant(1.0 + 1e-9, 1.0));
     }
 
     #[test]
@@ -108,5 +113,8 @@ mod tests {
         assert_eq!(grid.whole_periods(0.1 + 0.2 - 0.3 + 1e-4), Some(1));
         assert_eq!(grid.whole_periods(1.5e-4), None);
         assert_eq!(grid.whole_periods(0.4e-4), None);
+        // 1 ms computed as a difference of two times near 512 s (rounding 1e-13 s) is 10 samples.
+        assert_eq!(grid.whole_periods((512.001 - 512.0) * (1.0 + 1e-11)), Some(10));
+        assert_eq!(grid.whole_periods(1e-3 * (1.0 + 1e-8)), None);
     }
 }

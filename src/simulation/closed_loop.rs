@@ -74,7 +74,8 @@ impl ClosedLoopSimulation {
             let target = self.sample_time().min(t_end);
             self.plant.advance(target, self.mdot)?;
         }
-        self.plant.time = t_end;
-        Ok(())
+        // The loop stops within the grid's tolerance of t_end; what is left is integrated (or,
+        // below rounding, just reached), so the plant ends exactly at t_end.
+        self.plant.advance(t_end, self.mdot)
     }
 }

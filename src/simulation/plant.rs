@@ -160,8 +160,9 @@ impl PlantSimulation {
     /// sampling the sensors at every `t_k` passed on the way.
     pub fn advance(&mut self, t_end: f64, mdot: [f64; 3]) -> Result<(), String> {
         // An interval below rounding of the time itself (sample instants k·Ts against the
-        // master's sums of steps) is already reached.
-        if !self.sensors.grid().before(self.time, t_end) {
+        // master's sums of steps) is already reached. (Not the sample grid's "same instant":
+        // this asks whether there is an interval to integrate at all.)
+        if t_end - self.time <= 1e-12 * self.time.abs().max(1.0) {
             self.time = self.time.max(t_end);
             return Ok(());
         }

@@ -27,7 +27,6 @@ struct TrueSample {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct SensorChain {
     params: SensorParameters,
-    grid: SampleGrid,
     next_index: u64,
     line: VecDeque<TrueSample>,
 }
@@ -35,11 +34,9 @@ pub struct SensorChain {
 impl SensorChain {
     /// A chain whose first sample is the first `t_k = k·Ts ≥ t_start` (within rounding).
     pub fn new(params: SensorParameters, t_start: f64) -> Self {
-        let grid = SampleGrid::new(params.sample_period);
         let capacity = (params.delay / params.sample_period).ceil() as usize + 3;
         Self {
-            next_index: grid.first_at_or_after(t_start),
-            grid,
+            next_index: SampleGrid::new(params.sample_period).first_at_or_after(t_start),
             line: VecDeque::with_capacity(capacity),
             params,
         }
@@ -48,18 +45,19 @@ impl SensorChain {
     /// Time of the next sample to be taken.
     #[inline]
     pub fn next_sample_time(&self) -> f64 {
-        self.grid.time(self.next_index)
+        self.grid().time(self.next_index)
     }
 
     /// The sampling instants.
-    pub fn grid(&self) -> &SampleGrid {
-        &self.grid
+    #[inline]
+    pub fn grid(&self) -> SampleGrid {
+        SampleGrid::new(self.params.sample_period)
     }
 
     /// Skips the samples before the first one a query at or after `t` can observe (the latest
     /// `t_k ≤ t − delay`), so an integration up to `t` need not evaluate them.
     pub fn skip_unobservable(&mut self, t: f64) {
-        if let Some(observable) = self.grid.last_at_or_before(t - self.params.delay) {
+        if let Some(observable) = self.grid().last_at_or_before(t - self.params.delay) {
             self.next_index = self.next_index.max(observable);
         }
     }
@@ -87,7 +85,7 @@ impl SensorChain {
     /// The latest sample instant a query at `t` may see: `t − delay`, on the grid's tolerance.
     fn horizon(&self, t: f64) -> f64 {
         let seen = t - self.params.delay;
-        seen + self.grid.tolerance(seen)
+        seen + self.grid().tolerance(seen)
     }
 
     fn with_noise(&self, s: &TrueSample) -> Sample {

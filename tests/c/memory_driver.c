@@ -290,9 +290,14 @@ int main(int argc, char **argv)
             c = f.Instantiate("bad", fmi2CoSimulation, "{00000000-0000-0000-0000-000000000000}",
                               RESOURCES, &g_callbacks, fmi2False, fmi2True);
             EXPECT(c == NULL, "wrong GUID refused");
-            c = f.Instantiate("bad", fmi2CoSimulation, guid, "http://example.com/x", &g_callbacks,
+            /* any resource location gives an instance (the FMUs need no resources) */
+            c = f.Instantiate("odd", fmi2CoSimulation, guid, "http://example.com/x", &g_callbacks,
                               fmi2False, fmi2True);
-            EXPECT(c == NULL, "bad resource location refused");
+            EXPECT(c != NULL, "any resource location accepted");
+            f.FreeInstance(c);
+            c = f.Instantiate("odd", fmi2CoSimulation, guid, NULL, &g_callbacks, fmi2False, fmi2True);
+            EXPECT(c != NULL, "NULL resource location accepted");
+            f.FreeInstance(c);
             c = f.Instantiate("bad", fmi2ModelExchange, guid, RESOURCES, &g_callbacks, fmi2False,
                               fmi2True);
             EXPECT(c == NULL, "model exchange refused");

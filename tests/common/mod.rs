@@ -8,13 +8,13 @@
 
 use fmi_test_support::LogTarget;
 use pneumatic_robot::fmi2::exports::*;
+use pneumatic_robot::fmi2::model_description::guid;
 use pneumatic_robot::fmi2::state_machine::FmiState;
 use pneumatic_robot::fmi2::testing;
 use pneumatic_robot::fmi2::types::*;
-use pneumatic_robot::models::model_description::guid;
 use pneumatic_robot::models::variables::{ModelDeclaration, VarType};
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
-use std::sync::Mutex;
+use std::sync::{Mutex, PoisonError};
 
 extern "C" {
     /// The variadic logger of tests/c/test_logger.c (linked from `fmi_test_support`): formats
@@ -79,12 +79,15 @@ unsafe extern "C" fn record(
             unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
         }
     };
+    // Called from C: a mutex poisoned by a failed assertion elsewhere must not panic here
+    // (that would abort the process instead of reporting the first failure).
+    let push = |list: &Mutex<Vec<String>>, x: String| list.lock().unwrap_or_else(PoisonError::into_inner).push(x);
     sink.messages
         .lock()
-        .unwrap()
+        .unwrap_or_else(PoisonError::into_inner)
         .push((status, text(category), text(formatted)));
-    sink.formats.lock().unwrap().push(text(format));
-    sink.names.lock().unwrap().push(text(instance_name));
+    push(&sink.formats, text(format));
+    push(&sink.names, text(instance_name));
 }
 
 /// Callbacks that log into `sink` through the C logger. The struct holds a pointer to `sink`:
@@ -443,7 +446,7 @@ impl Fmu {
         (status, s)
     }
 
-    /// fmi2DeSerializeFMUstate into `*s` (reused if it is one of this instance's states).
+    /// fmi2DeSerializeFMUstate into `*s`: always a new state (`*s` is only written).
     pub fn deserialize_into(&self, bytes: &[u8], s: &mut fmi2FMUstate) -> fmi2Status {
         // SAFETY: a live instance, `bytes.len()` readable bytes, a pointer to the caller's handle.
         unsafe { fmi2DeSerializeFMUstate(self.c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), s) }

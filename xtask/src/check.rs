@@ -1,7 +1,7 @@
 //! Reads a generated modelDescription.xml back with quick-xml + serde and checks it against the
 //! Rust declaration it came from, so a generator bug can never ship.
 
-use pneumatic_robot::models::model_description::guid;
+use pneumatic_robot::fmi2::model_description::guid;
 use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType};
 use serde::Deserialize;
 use sha2::{Digest, Sha256};
@@ -337,7 +337,8 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use pneumatic_robot::models::{all_declarations, model_description::generate};
+    use pneumatic_robot::fmi2::model_description::generate;
+    use pneumatic_robot::models::all_declarations;
 
     #[test]
     fn generated_descriptions_agree_with_their_declarations() {

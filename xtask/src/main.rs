@@ -46,8 +46,8 @@ mod readme_tests {
 }
 
 use clap::{Parser, Subcommand};
+use pneumatic_robot::fmi2::model_description::generate;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::models::model_description::generate;
 use pneumatic_robot::models::variables::ModelDeclaration;
 use std::fs;
 use std::io::Write;
@@ -279,9 +279,36 @@ fn memory_check() -> Result<()> {
     run(&mut cmd)
 }
 
+/// `cargo clippy --workspace --all-targets -- -D warnings`. Without the clippy component the
+/// lint is skipped with a line saying how to install it; `REQUIRE_CLIPPY=1` (set by `.ci/run`,
+/// which installs it) turns the skip into a failure.
+fn lint() -> Result<()> {
+    let installed = cargo()
+        .args(["clippy", "--version"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !installed {
+        let message = "clippy: the clippy component is not installed (rustup component add clippy)";
+        if std::env::var("REQUIRE_CLIPPY").as_deref() == Ok("1") {
+            return Err(format!("{message}; REQUIRE_CLIPPY=1"));
+        }
+        eprintln!("SKIP: {message}");
+        return Ok(());
+    }
+    run(cargo().args([
+        "clippy",
+        "--release",
+        "--workspace",
+        "--all-targets",
+        "--",
+        "-D",
+        "warnings",
+    ]))
+}
+
 fn test(no_python: bool) -> Result<()> {
     let fmus = build_fmus()?;
-    run(cargo().args(["clippy", "--release", "--workspace", "--all-targets", "--", "-D", "warnings"]))?;
+    lint()?;
     run(cargo().args(["test", "--workspace", "--release"]))?;
     c_abi_check(&root().join("fmi-headers"), "own_headers")?;
     // The Windows DLLs' exports (and a run under Wine where it is installed); skips with a

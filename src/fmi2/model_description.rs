@@ -1,9 +1,9 @@
 //! Generates `modelDescription.xml` from a [`ModelDeclaration`] and the template
 //! `modelDescription.xml.in`, and derives the GUID from the generated text.
 
-use super::units::{display_offset, lookup, UNITS};
-use super::variables::{Causality, Initial, ModelDeclaration, VarType, Variable};
-use crate::fmi2::logging::LOG_CATEGORIES;
+use super::logging::LOG_CATEGORIES;
+use crate::models::units::{display_offset, lookup, UNITS};
+use crate::models::variables::{Causality, Initial, ModelDeclaration, VarType, Variable};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeSet;
 use std::fmt::Write;
