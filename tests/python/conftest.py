@@ -5,7 +5,6 @@ once per session so that every simulation reuses the same unzipped directory and
 model description instead of unpacking the archive again.
 """
 
-from ctypes import byref
 from pathlib import Path
 
 import fmpy
@@ -14,7 +13,6 @@ import pytest
 from fmpy import calloc, free, read_model_description, simulate_fmu
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
                        fmi2CallbackLoggerTYPE)
-from fmpy.logging import addLoggerProxy
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 FMU_DIR = REPO_ROOT / "target" / "fmu"
@@ -127,8 +125,8 @@ class Slave:
     """An FMU instance driven step by step by the test's own master loop."""
 
     def __init__(self, path, name, start_values, log=None):
-        """`log`: a list that receives (status, category, message) of every message the FMU logs,
-        formatted by fmpy's logger proxy as an importer does (loggingOn = true); None: fmpy's
+        """`log`: a list that receives (status, category, message) of every message the FMU logs
+        (loggingOn = true), as the FMU sends it (a printf format, `%` doubled); None: fmpy's
         default logger, loggingOn = false."""
         self.md = read_model_description(str(path))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
@@ -145,7 +143,9 @@ class Slave:
             self.callbacks.logger = fmi2CallbackLoggerTYPE(record)
             self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
             self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-            addLoggerProxy(byref(self.callbacks))  # formats the message like a C importer
+            # No fmpy.logging.addLoggerProxy here: its native proxy keeps the Python logger in a
+            # process-wide variable, shared with fmpy's default callbacks, so this test's logger
+            # would be called (after it is freed: a crash) by every later simulate_fmu.
             self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
         self.fmu.setupExperiment(startTime=0.0)
         for key, value in start_values.items():
