@@ -6,7 +6,7 @@
 #[path = "../tests/common/mod.rs"]
 mod common;
 
-use common::Fmu;
+use common::{sinusoidal_flows, Fmu};
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::closed_loop::ClosedLoopModel;
 use pneumatic_robot::models::plant::PlantModel;
@@ -74,15 +74,6 @@ fn b1() -> f64 {
         })
         .collect();
     10.0 / median(times)
-}
-
-fn sinusoidal_flows(t: f64) -> [f64; 3] {
-    let w = 2.0 * std::f64::consts::PI;
-    [
-        2e-4 * (w * t).sin(),
-        2e-4 * (w * 1.3 * t + 1.0).sin(),
-        2e-4 * (w * 0.7 * t + 2.0).sin(),
-    ]
 }
 
 /// Runs the plant 10 s with sinusoidal flows at 1 ms; returns (wall time, angles at every step).

@@ -548,6 +548,17 @@ impl Fmu {
     }
 }
 
+/// The plant benchmarks' inputs (B2, B4 and the callgrind count of `cargo xtask bench`): three
+/// sinusoidal mass flows, kg/s, at time t, so that every step sees new inputs.
+pub fn sinusoidal_flows(t: f64) -> [f64; 3] {
+    let w = 2.0 * std::f64::consts::PI;
+    [
+        2e-4 * (w * t).sin(),
+        2e-4 * (w * 1.3 * t + 1.0).sin(),
+        2e-4 * (w * 0.7 * t + 2.0).sin(),
+    ]
+}
+
 impl Drop for Fmu {
     fn drop(&mut self) {
         self.free();

@@ -77,7 +77,8 @@ enum Task {
     Identify(tools::IdentifyArgs),
     /// Map the angles the plate can be held at rest, write CSVs and maps.
     Workspace(tools::WorkspaceArgs),
-    /// Run the benchmarks B1-B4 (native driver, then B3 through fmpy) and print their table.
+    /// Run the benchmarks B1-B4 (native driver, then B3 through fmpy) and print their table,
+    /// with the instructions per controller sample and per plant step (callgrind).
     Bench,
     /// Regenerate the variable tables in README.md from the declarations.
     Readme,
@@ -377,6 +378,7 @@ fn bench() -> Result<()> {
     }
     let table = String::from_utf8_lossy(&out.stdout).to_string();
     print!("{table}");
+    instruction_counts()?;
     // B3's FMU share needs B1's native time for the same calls.
     let b1 = table
         .lines()
@@ -394,6 +396,70 @@ fn bench() -> Result<()> {
         std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
     );
     Ok(())
+}
+
+/// Communication steps per callgrind run: enough that the first steps' one-off work is a small
+/// share, few enough that a run under callgrind takes seconds.
+const CALLGRIND_STEPS: u64 = 200;
+
+/// Controller samples in one 1 ms communication step at the default ctrl.Ts = 1e-4 s.
+const CONTROLLER_SAMPLES_PER_STEP: u64 = 10;
+
+/// The cost unit of SPEC §12: instructions counted by callgrind inside `fmi2DoStep`, per
+/// controller sample of the closed loop and per 1 ms step of the plant, as two more rows of
+/// the benchmark table. Instruction counts, unlike wall time, compare across machines.
+///
+/// Without valgrind the counts are skipped with a line saying what to install.
+fn instruction_counts() -> Result<()> {
+    if Command::new("valgrind").arg("--version").output().is_err() {
+        eprintln!("SKIP: instruction counts: valgrind is not installed (apt-get install valgrind)");
+        return Ok(());
+    }
+    // The same profiling build as the benchmarks: release code, with symbols for callgrind.
+    run(cargo().args(["build", "--profile", "profiling", "--example", "fmu_steps"]))?;
+    // N steps minus 0 steps: whatever fmi2DoStep does only once per instance (nothing today,
+    // as the 0-step run counts 0) stays out of the per-step figure.
+    let per_step = |model: &str| -> Result<f64> {
+        let n = do_step_instructions(model, CALLGRIND_STEPS)?;
+        let zero = do_step_instructions(model, 0)?;
+        Ok(n.saturating_sub(zero) as f64 / CALLGRIND_STEPS as f64)
+    };
+    let closed_loop = per_step("closed_loop")? / CONTROLLER_SAMPLES_PER_STEP as f64;
+    let plant = per_step("plant")?;
+    println!("| cost: closed loop S1, noise + KF, Ts 1e-4, step 1 ms (callgrind, inside fmi2DoStep) | {closed_loop:.0} instructions per controller sample |");
+    println!("| cost: plant, step 1 ms, flows changing, rtol 1e-6 (callgrind, inside fmi2DoStep) | {plant:.0} instructions per step |");
+    Ok(())
+}
+
+/// Instructions executed inside `fmi2DoStep` (and what it calls) by examples/fmu_steps.rs for
+/// `steps` steps of `model`. Collection is off at start and toggled on only while
+/// fmi2DoStep runs, so instantiation, initialisation, the driver's fmi2SetReal calls and
+/// fmi2FreeInstance do not count. The callgrind file stays in target/callgrind for
+/// callgrind_annotate.
+fn do_step_instructions(model: &str, steps: u64) -> Result<u64> {
+    let dir = root().join("target/callgrind");
+    fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let out_file = dir.join(format!("fmu_steps.{model}.{steps}.out"));
+    let mut cmd = Command::new("valgrind");
+    cmd.args([
+        "--tool=callgrind",
+        "--collect-atstart=no",
+        "--toggle-collect=fmi2DoStep",
+    ])
+    .arg(format!("--callgrind-out-file={}", out_file.display()))
+    .arg(root().join("target/profiling/examples/fmu_steps"))
+    .arg(model)
+    .arg(steps.to_string());
+    let out = cmd.output().map_err(|e| format!("cannot run {cmd:?}: {e}"))?;
+    if !out.status.success() {
+        return Err(format!("{cmd:?} failed:\n{}", String::from_utf8_lossy(&out.stderr)));
+    }
+    let text = fs::read_to_string(&out_file).map_err(|e| format!("cannot read {}: {e}", out_file.display()))?;
+    // The file's `totals:` line: the collected events, here instructions (Ir) only.
+    text.lines()
+        .find_map(|l| l.strip_prefix("totals:"))
+        .and_then(|v| v.trim().parse().ok())
+        .ok_or_else(|| format!("no totals line in {}", out_file.display()))
 }
 
 fn readme() -> Result<()> {
