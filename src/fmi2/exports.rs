@@ -52,22 +52,9 @@ unsafe fn c_str<'a>(p: *const c_char, what: &str) -> Result<&'a str, String> {
         .map_err(|_| format!("{what} is not valid UTF-8"))
 }
 
-/// A slice from an importer's array; NULL is allowed only for zero length.
-unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
-    if n == 0 {
-        Ok(&[])
-    } else if p.is_null() {
-        Err(format!("{what} is NULL but {n} elements were announced"))
-    } else if n > (isize::MAX as usize) / std::mem::size_of::<T>().max(1) {
-        Err(format!("{what}: {n} elements is not a possible array length"))
-    } else {
-        Ok(std::slice::from_raw_parts(p, n))
-    }
-}
-
-/// Checks an importer's output array of `n` elements (NULL is allowed only for zero length);
-/// it is written element by element, never borrowed (see the module documentation).
-fn check_output<T>(p: *mut T, n: usize, what: &str) -> Result<(), String> {
+/// Checks an importer's array of `n` elements: NULL is allowed only for zero length, and the
+/// length must be possible for `T`.
+fn check_array<T>(p: *const T, n: usize, what: &str) -> Result<(), String> {
     if n > 0 && p.is_null() {
         Err(format!("{what} is NULL but {n} elements were announced"))
     } else if n > (isize::MAX as usize) / std::mem::size_of::<T>().max(1) {
@@ -75,6 +62,13 @@ fn check_output<T>(p: *mut T, n: usize, what: &str) -> Result<(), String> {
     } else {
         Ok(())
     }
+}
+
+/// A shared slice over an importer's input array (see the module documentation for why input
+/// arrays may be borrowed and output arrays may not).
+unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
+    check_array(p, n, what)?;
+    Ok(if n == 0 { &[] } else { std::slice::from_raw_parts(p, n) })
 }
 
 fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
@@ -170,6 +164,24 @@ pub unsafe extern "C" fn fmi2Instantiate(
     )
 }
 
+/// The logger of a new instance: the importer's callback, under the instance's name ("(unnamed)"
+/// when the name is NULL or not UTF-8, which `fmi2Instantiate` then refuses).
+///
+/// # Safety
+/// `instanceName` is NULL or a NUL-terminated string.
+unsafe fn importer_logger(
+    callbacks: &fmi2CallbackFunctions,
+    instanceName: fmi2String,
+    loggingOn: fmi2Boolean,
+) -> Logger {
+    Logger::new(
+        callbacks.logger,
+        callbacks.componentEnvironment,
+        c_str(instanceName, "instanceName").unwrap_or("(unnamed)"),
+        loggingOn != fmi2False,
+    )
+}
+
 /// The body of `fmi2Instantiate`. `fault` runs inside the panic frame just before the instance
 /// is handed out; it does nothing except for [`super::testing::instantiate_with_panic`].
 ///
@@ -196,14 +208,9 @@ pub(crate) unsafe fn instantiate(
         // SAFETY: non-NULL and provided by the importer for the duration of the call; the
         // struct is copied.
         let callbacks = *functions;
-        let name = c_str(instanceName, "instanceName");
         // A NULL logger is accepted (as by the FMI reference FMUs): the instance reports nothing.
-        let logger = Logger::new(
-            callbacks.logger,
-            callbacks.componentEnvironment,
-            name.as_deref().unwrap_or("(unnamed)"),
-            loggingOn != fmi2False,
-        );
+        let logger = importer_logger(&callbacks, instanceName, loggingOn);
+        let name = c_str(instanceName, "instanceName");
         let refuse = |logger: &Logger, message: String| {
             logger.error(&format!("fmi2Instantiate: {message}; no instance created"));
             std::ptr::null_mut()
@@ -238,12 +245,7 @@ pub(crate) unsafe fn instantiate(
         let _ = catch_unwind(AssertUnwindSafe(|| {
             let logged = match functions.as_ref() {
                 Some(callbacks) if callbacks.logger.is_some() => {
-                    let logger = Logger::new(
-                        callbacks.logger,
-                        callbacks.componentEnvironment,
-                        c_str(instanceName, "instanceName").unwrap_or("(unnamed)"),
-                        loggingOn != fmi2False,
-                    );
+                    let logger = importer_logger(callbacks, instanceName, loggingOn);
                     logger.log(fmi2Status::fmi2Fatal, Category::Error, &message);
                     true
                 }
@@ -365,8 +367,8 @@ macro_rules! getter {
             value: *mut $c_type,
         ) -> fmi2Status {
             call(c, Function::GetValues, stringify!($fn_name), |inst| {
-                check_output(vr as *mut fmi2ValueReference, nvr, "vr")?;
-                check_output(value, nvr, "value")?;
+                check_array(vr, nvr, "vr")?;
+                check_array(value.cast_const(), nvr, "value")?;
                 let mut refs = [0 as fmi2ValueReference; CHUNK];
                 let mut results: [$rust; CHUNK] = [Default::default(); CHUNK];
                 for start in (0..nvr).step_by(CHUNK) {
@@ -429,7 +431,7 @@ pub unsafe extern "C" fn fmi2GetString(
 ) -> fmi2Status {
     call(c, Function::GetValues, "fmi2GetString", |_| {
         let vrs = slice(vr, nvr, "vr")?;
-        check_output(value, nvr, "value")?;
+        check_array(value.cast_const(), nvr, "value")?;
         match vrs.first() {
             Some(v) => Err(format!(
                 "unknown value reference {v} (this model has no String variables)"
@@ -527,7 +529,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
                 bytes.len()
             ));
         }
-        check_output(serializedState, bytes.len(), "serializedState")?;
+        check_array(serializedState.cast_const(), bytes.len(), "serializedState")?;
         // SAFETY: the importer's buffer holds `size >= bytes.len()` bytes; our Vec cannot
         // overlap it.
         std::ptr::copy_nonoverlapping(bytes.as_ptr(), serializedState as *mut u8, bytes.len());

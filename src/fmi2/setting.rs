@@ -8,6 +8,13 @@ use super::state_machine::FmiState;
 use crate::models::variables::{Causality, Values, VarType, Variability};
 use crate::models::CoSimModel;
 
+/// Stores `values` (already checked) at `vrs`.
+fn write_values<T: Copy>(target: &mut Values, vrs: &[u32], values: &[T], as_real: &impl Fn(T) -> f64) {
+    for (&vr, &value) in vrs.iter().zip(values) {
+        target.set_real(vr, as_real(value));
+    }
+}
+
 impl<M: CoSimModel> Instance<M> {
     /// Reads values. In the error state nothing is recomputed: the values are those at the
     /// time of the error (for diagnosis). A value that is not finite is never handed out.
@@ -86,20 +93,14 @@ impl<M: CoSimModel> Instance<M> {
         if before_initialization {
             // Checked together at fmi2Enter/ExitInitializationMode (a consistent set of
             // parameters may pass through inconsistent combinations while being set).
-            let sim = &mut self.simulation;
-            for (&vr, &value) in vrs.iter().zip(values) {
-                sim.values.set_real(vr, as_real(value));
-            }
-            sim.needs_initialization = true;
+            write_values(&mut self.simulation.values, vrs, values, &as_real);
+            self.simulation.needs_initialization = true;
         } else if any_tunable {
             self.set_tunables(vrs, values, &as_real)?;
             self.simulation.inputs_changed |= any_input;
         } else {
-            let sim = &mut self.simulation;
-            for (&vr, &value) in vrs.iter().zip(values) {
-                sim.values.set_real(vr, as_real(value));
-            }
-            sim.inputs_changed |= any_input;
+            write_values(&mut self.simulation.values, vrs, values, &as_real);
+            self.simulation.inputs_changed |= any_input;
         }
         Ok(())
     }
@@ -110,9 +111,7 @@ impl<M: CoSimModel> Instance<M> {
         let decl = M::declaration();
         let sim = &mut self.simulation;
         let mut new_values = sim.values.clone();
-        for (&vr, &value) in vrs.iter().zip(values) {
-            new_values.set_real(vr, as_real(value));
-        }
+        write_values(&mut new_values, vrs, values, as_real);
         let setting = || {
             vrs.iter()
                 .zip(values)

@@ -2,11 +2,10 @@
 //! It solves the force allocation of the controller (eqs. 27–30) for the static torques, so it
 //! sits here, above both the physics and the control modules.
 
-use crate::control::allocation::allocation_matrix;
+use crate::control::allocation::allocate;
 use crate::physics::dynamics::gravity_torque;
 use crate::physics::kinematics::{muscles, Rotation};
 use crate::physics::PlantParameters;
-use nalgebra::Vector3;
 
 /// Absolute pressures that hold the plate at rest at `phi` with mean muscle force `mean_force`
 /// (SPEC §3.5): the muscle torques cancel gravity, friction is zero at rest.
@@ -14,11 +13,10 @@ pub fn equilibrium_pressures(params: &PlantParameters, phi: [f64; 2], mean_force
     let rot = Rotation::new(phi);
     let k = muscles(&params.geometry, &rot);
     let gravity = gravity_torque(&params.body, &rot);
-    let rhs = Vector3::new(-gravity[0], -gravity[1], mean_force);
-    let forces = allocation_matrix(&k)
-        .lu()
-        .solve(&rhs)
-        .ok_or_else(|| format!("the allocation matrix is singular at phi = {phi:?}"))?;
+    // The controller's allocation with no force floor: the torques cancel gravity.
+    let forces = allocate(&k, [-gravity[0], -gravity[1]], mean_force, f64::NEG_INFINITY)
+        .ok_or_else(|| format!("the allocation matrix is singular at phi = {phi:?}"))?
+        .forces;
     let mut p = [0.0; 3];
     for i in 0..3 {
         if forces[i] <= 0.0 {
