@@ -1,4 +1,5 @@
-//! The 34 functions a co-simulation importer loads. Each one converts its C arguments (checking
+//! The 44 functions of FMI 2.0: the 34 a co-simulation importer loads and the 10 of model
+//! exchange (`fmi2EnterEventMode` … `fmi2GetNominalsOfContinuousStates`). Each one converts its C arguments (checking
 //! every pointer), checks the state machine, calls into the instance, and turns an error into a
 //! logged message ("<function>: <why>") and `fmi2Error`. Panics are caught here and answered
 //! with `fmi2Fatal`, so none crosses the C boundary.
@@ -18,7 +19,7 @@
 use super::instance::Component;
 use super::logging::{Category, Logger};
 use super::registry;
-use super::state_machine::{FmiState, Function};
+use super::state_machine::{FmiState, Function, Interface};
 use super::types::*;
 use libc::c_char;
 use std::ffi::CStr;
@@ -221,17 +222,21 @@ pub(crate) unsafe fn instantiate(
             Ok(_) => return refuse(&logger, "instanceName is empty".into()),
             Err(e) => return refuse(&logger, e),
         }
-        if fmuType != fmi2CoSimulation {
-            return refuse(
-                &logger,
-                format!("fmuType {fmuType} requested, but this FMU supports Co-Simulation (1) only"),
-            );
-        }
+        let interface = match fmuType {
+            t if t == fmi2ModelExchange => Interface::ModelExchange,
+            t if t == fmi2CoSimulation => Interface::CoSimulation,
+            other => {
+                return refuse(
+                    &logger,
+                    format!("fmuType {other} is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)"),
+                )
+            }
+        };
         let create = match c_str(fmuGUID, "fmuGUID").and_then(registry::constructor) {
             Ok(create) => create,
             Err(e) => return refuse(&logger, e),
         };
-        let instance: Box<ComponentBox> = Box::new(create(logger));
+        let instance: Box<ComponentBox> = Box::new(create(logger, interface));
         fault();
         Box::into_raw(instance) as fmi2Component
     }))
@@ -559,18 +564,40 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     c: fmi2Component,
-    _vUnknown_ref: *const fmi2ValueReference,
-    _nUnknown: size_t,
-    _vKnown_ref: *const fmi2ValueReference,
-    _nKnown: size_t,
-    _dvKnown: *const fmi2Real,
-    _dvUnknown: *mut fmi2Real,
+    vUnknown_ref: *const fmi2ValueReference,
+    nUnknown: size_t,
+    vKnown_ref: *const fmi2ValueReference,
+    nKnown: size_t,
+    dvKnown: *const fmi2Real,
+    dvUnknown: *mut fmi2Real,
 ) -> fmi2Status {
     call(
         c,
         Function::GetDirectionalDerivative,
         "fmi2GetDirectionalDerivative",
-        |_| Err("not provided (providesDirectionalDerivative = false)".into()),
+        |inst| {
+            let known = slice(vKnown_ref, nKnown, "vKnown_ref")?;
+            let seed = slice(dvKnown, nKnown, "dvKnown")?;
+            check_array(vUnknown_ref, nUnknown, "vUnknown_ref")?;
+            check_array(dvUnknown.cast_const(), nUnknown, "dvUnknown")?;
+            // In chunks through our own buffers, like the getters: `dvUnknown` may overlap
+            // the importer's other arrays.
+            let mut refs = [0 as fmi2ValueReference; CHUNK];
+            let mut results = [0.0; CHUNK];
+            for start in (0..nUnknown).step_by(CHUNK) {
+                let n = CHUNK.min(nUnknown - start);
+                for (k, r) in refs[..n].iter_mut().enumerate() {
+                    // SAFETY: start + k < nUnknown elements, checked non-NULL above.
+                    *r = vUnknown_ref.add(start + k).read();
+                }
+                inst.get_directional_derivative(&refs[..n], known, seed, &mut results[..n])?;
+                for (k, x) in results[..n].iter().enumerate() {
+                    // SAFETY: as above; a raw write.
+                    dvUnknown.add(start + k).write(*x);
+                }
+            }
+            OK
+        },
     )
 }
 
@@ -700,4 +727,171 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
     value: *mut fmi2String,
 ) -> fmi2Status {
     status_query(c, "fmi2GetStringStatus", value, |_| fmi2Status::fmi2Discard)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Model Exchange (FMI 2.0 §3.2)
+
+/// Largest number of continuous states or event indicators of any model here (the arrays go
+/// through a buffer of this size, so nothing is allocated and the importer's array is never
+/// borrowed mutably).
+const ME_BUFFER: usize = 32;
+
+/// Checks that the importer's array length `n` is the model's count `expected`.
+fn check_count(n: usize, expected: usize, what: &str) -> Result<(), String> {
+    if n != expected {
+        Err(format!("{what} = {n}, but this model has {expected}"))
+    } else if expected > ME_BUFFER {
+        Err(format!("{what} = {n} exceeds the supported {ME_BUFFER}"))
+    } else {
+        Ok(())
+    }
+}
+
+/// Fills the importer's output array `out` of `n` elements, after checking `n` against the
+/// model's count, through a buffer.
+unsafe fn fill_array(
+    inst: &mut dyn Component,
+    out: *mut fmi2Real,
+    n: usize,
+    expected: usize,
+    what: &str,
+    fill: impl FnOnce(&mut dyn Component, &mut [f64]) -> Result<(), String>,
+) -> Result<fmi2Status, String> {
+    check_count(n, expected, what)?;
+    check_array(out.cast_const(), n, "the array")?;
+    let mut buffer = [0.0; ME_BUFFER];
+    fill(inst, &mut buffer[..n])?;
+    for (k, x) in buffer[..n].iter().enumerate() {
+        // SAFETY: the importer's array holds n elements (checked non-NULL for n > 0).
+        out.add(k).write(*x);
+    }
+    OK
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
+    call(c, Function::EnterEventMode, "fmi2EnterEventMode", |inst| {
+        inst.enter_event_mode()?;
+        OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2NewDiscreteStates(c: fmi2Component, eventInfo: *mut fmi2EventInfo) -> fmi2Status {
+    call(c, Function::NewDiscreteStates, "fmi2NewDiscreteStates", |inst| {
+        if eventInfo.is_null() {
+            return Err("fmi2eventInfo is NULL".into());
+        }
+        let next = inst.new_discrete_states()?;
+        // The sampled parts settle in one iteration and never change the continuous states.
+        eventInfo.write(fmi2EventInfo {
+            newDiscreteStatesNeeded: fmi2False,
+            terminateSimulation: fmi2False,
+            nominalsOfContinuousStatesChanged: fmi2False,
+            valuesOfContinuousStatesChanged: fmi2False,
+            nextEventTimeDefined: if next.is_some() { fmi2True } else { fmi2False },
+            nextEventTime: next.unwrap_or(0.0),
+        });
+        OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
+    call(
+        c,
+        Function::EnterContinuousTimeMode,
+        "fmi2EnterContinuousTimeMode",
+        |inst| {
+            inst.enter_continuous_time_mode()?;
+            OK
+        },
+    )
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+    c: fmi2Component,
+    _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+    enterEventMode: *mut fmi2Boolean,
+    terminateSimulation: *mut fmi2Boolean,
+) -> fmi2Status {
+    call(
+        c,
+        Function::CompletedIntegratorStep,
+        "fmi2CompletedIntegratorStep",
+        |_| {
+            if enterEventMode.is_null() || terminateSimulation.is_null() {
+                return Err("enterEventMode or terminateSimulation is NULL".into());
+            }
+            // No step events: every switch has an event indicator, every sample a time event.
+            enterEventMode.write(fmi2False);
+            terminateSimulation.write(fmi2False);
+            OK
+        },
+    )
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status {
+    call(c, Function::SetTime, "fmi2SetTime", |inst| {
+        inst.set_time(time)?;
+        OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetContinuousStates(c: fmi2Component, x: *const fmi2Real, nx: size_t) -> fmi2Status {
+    call(c, Function::SetContinuousStates, "fmi2SetContinuousStates", |inst| {
+        check_count(nx, inst.me_counts().0, "nx")?;
+        let states = slice(x, nx, "x")?;
+        inst.set_continuous_states(states)?;
+        OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetContinuousStates(c: fmi2Component, x: *mut fmi2Real, nx: size_t) -> fmi2Status {
+    call(c, Function::GetContinuousStates, "fmi2GetContinuousStates", |inst| {
+        let n = inst.me_counts().0;
+        fill_array(inst, x, nx, n, "nx", |i, b| i.get_continuous_states(b))
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetDerivatives(c: fmi2Component, derivatives: *mut fmi2Real, nx: size_t) -> fmi2Status {
+    call(c, Function::GetDerivatives, "fmi2GetDerivatives", |inst| {
+        let n = inst.me_counts().0;
+        fill_array(inst, derivatives, nx, n, "nx", |i, b| i.get_derivatives(b))
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetEventIndicators(
+    c: fmi2Component,
+    eventIndicators: *mut fmi2Real,
+    ni: size_t,
+) -> fmi2Status {
+    call(c, Function::GetEventIndicators, "fmi2GetEventIndicators", |inst| {
+        let n = inst.me_counts().1;
+        fill_array(inst, eventIndicators, ni, n, "ni", |i, b| i.get_event_indicators(b))
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+    c: fmi2Component,
+    x_nominal: *mut fmi2Real,
+    nx: size_t,
+) -> fmi2Status {
+    call(
+        c,
+        Function::GetNominalsOfContinuousStates,
+        "fmi2GetNominalsOfContinuousStates",
+        |inst| {
+            let n = inst.me_counts().0;
+            fill_array(inst, x_nominal, nx, n, "nx", |i, b| i.get_nominals(b))
+        },
+    )
 }

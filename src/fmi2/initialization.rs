@@ -117,6 +117,19 @@ impl<M: CoSimModel> Instance<M> {
                 return Err(format!("{} became non-finite after an input was set", v.name));
             }
         }
+        if sim.states_changed {
+            if let Some(model) = sim.model.as_mut() {
+                model.update_outputs(&mut sim.values);
+            }
+            sim.states_changed = false;
+            if let Some(v) = first_non_finite(M::declaration(), &sim.values) {
+                return Err(format!(
+                    "{} is not finite at t = {} for the time and states the solver set",
+                    v.name,
+                    fmt_real(sim.time)
+                ));
+            }
+        }
         Ok(())
     }
 }

@@ -9,7 +9,7 @@
 //! [`super::state_pool`] (FMU states).
 
 use super::logging::Logger;
-use super::state_machine::{FmiState, Function};
+use super::state_machine::{FmiState, Function, Interface};
 use super::state_pool::StatePool;
 use crate::models::variables::{ModelDeclaration, ValueReference, Values, VarType, Variable};
 use crate::models::CoSimModel;
@@ -26,11 +26,21 @@ pub trait Component: Send {
     /// Test hook ([`super::testing`]): whether the next call should panic (and clear it).
     fn take_injected_panic(&mut self) -> bool;
     fn inject_panic_on_next_call(&mut self);
+    fn interface(&self) -> Interface;
 
     /// Checks that `function` may be called now; if not, enters the error state (after
     /// `fmi2Fatal`, stays fatal).
     fn check_state(&mut self, function: Function) -> Result<(), String> {
         let state = self.fmi_state();
+        if let Some(other) = function.interface().filter(|&i| i != self.interface()) {
+            if state != FmiState::Fatal {
+                self.set_fmi_state(FmiState::Error);
+            }
+            return Err(format!(
+                "illegal call: a {other:?} function, but this instance was instantiated for {:?}",
+                self.interface()
+            ));
+        }
         if function.allowed_in(state) {
             Ok(())
         } else {
@@ -61,6 +71,27 @@ pub trait Component: Send {
     fn serialize_fmu_state(&self, state: *mut c_void) -> Result<Vec<u8>, String>;
     /// Decodes `bytes` into a new state of this instance.
     fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<*mut c_void, String>;
+
+    // Model Exchange (FMI 2.0 §3.2). Array lengths are checked against the model's counts.
+    /// Number of continuous states and of event indicators.
+    fn me_counts(&self) -> (usize, usize);
+    fn enter_event_mode(&mut self) -> Result<(), String>;
+    fn new_discrete_states(&mut self) -> Result<Option<f64>, String>;
+    fn enter_continuous_time_mode(&mut self) -> Result<(), String>;
+    fn set_time(&mut self, t: f64) -> Result<(), String>;
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String>;
+    fn get_continuous_states(&mut self, x: &mut [f64]) -> Result<(), String>;
+    fn get_derivatives(&mut self, dx: &mut [f64]) -> Result<(), String>;
+    fn get_event_indicators(&mut self, z: &mut [f64]) -> Result<(), String>;
+    fn get_nominals(&mut self, nominal: &mut [f64]) -> Result<(), String>;
+    /// `out[k]` = directional derivative of `unknown[k]` along `seed` of `known`.
+    fn get_directional_derivative(
+        &mut self,
+        unknown: &[u32],
+        known: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), String>;
 }
 
 /// The simulation data of an instance: what an FMU state captures.
@@ -76,6 +107,9 @@ pub struct Simulation<M: CoSimModel> {
     pub(super) needs_initialization: bool,
     /// An input was set since the outputs were computed.
     pub(super) inputs_changed: bool,
+    /// Model Exchange: the time or the continuous states were set since the outputs were
+    /// computed.
+    pub(super) states_changed: bool,
 }
 
 impl<M: CoSimModel> Simulation<M> {
@@ -88,6 +122,7 @@ impl<M: CoSimModel> Simulation<M> {
             time: 0.0,
             needs_initialization: true,
             inputs_changed: false,
+            states_changed: false,
         }
     }
 }
@@ -95,6 +130,7 @@ impl<M: CoSimModel> Simulation<M> {
 /// An instance of model `M`.
 pub struct Instance<M: CoSimModel> {
     pub(super) logger: Logger,
+    pub(super) interface: Interface,
     pub(super) state: FmiState,
     pub(super) simulation: Simulation<M>,
     pub(super) saved_states: StatePool<M>,
@@ -131,9 +167,10 @@ pub(super) fn first_non_finite(decl: &'static ModelDeclaration, values: &Values)
 }
 
 impl<M: CoSimModel> Instance<M> {
-    pub fn new(logger: Logger) -> Self {
+    pub fn new(logger: Logger, interface: Interface) -> Self {
         Self {
             logger,
+            interface,
             state: FmiState::Instantiated,
             simulation: Simulation::new(),
             saved_states: StatePool::default(),
@@ -187,6 +224,10 @@ impl<M: CoSimModel> Component for Instance<M> {
         self.panic_on_next_call = true;
     }
 
+    fn interface(&self) -> Interface {
+        self.interface
+    }
+
     fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> Result<(), String> {
         self.setup(start_time, stop_time)
     }
@@ -199,7 +240,11 @@ impl<M: CoSimModel> Component for Instance<M> {
 
     fn exit_initialization_mode(&mut self) -> Result<(), String> {
         self.refresh()?;
-        self.state = FmiState::StepComplete;
+        self.state = match self.interface {
+            Interface::CoSimulation => FmiState::StepComplete,
+            // FMI 2.0 §3.2.3: the first event iteration follows initialisation.
+            Interface::ModelExchange => FmiState::EventMode,
+        };
         Ok(())
     }
 
@@ -246,7 +291,7 @@ impl<M: CoSimModel> Component for Instance<M> {
     }
 
     fn set_fmu_state(&mut self, state: *mut c_void) -> Result<(), String> {
-        let snapshot = self.saved_states.get(state)?.clone();
+        let snapshot = self.saved_states.get_for(state, self.interface)?.clone();
         self.restore(snapshot);
         Ok(())
     }
@@ -260,6 +305,62 @@ impl<M: CoSimModel> Component for Instance<M> {
     }
 
     fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<*mut c_void, String> {
-        self.saved_states.deserialize(bytes)
+        self.saved_states.deserialize(bytes, self.interface)
+    }
+
+    fn me_counts(&self) -> (usize, usize) {
+        let decl = M::declaration();
+        (decl.states.len(), decl.event_indicators)
+    }
+
+    fn enter_event_mode(&mut self) -> Result<(), String> {
+        self.state = FmiState::EventMode;
+        Ok(())
+    }
+
+    fn new_discrete_states(&mut self) -> Result<Option<f64>, String> {
+        self.update_discrete_states()
+    }
+
+    fn enter_continuous_time_mode(&mut self) -> Result<(), String> {
+        self.state = FmiState::ContinuousTimeMode;
+        Ok(())
+    }
+
+    fn set_time(&mut self, t: f64) -> Result<(), String> {
+        self.set_model_time(t)
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String> {
+        self.set_states(x)
+    }
+
+    fn get_continuous_states(&mut self, x: &mut [f64]) -> Result<(), String> {
+        self.states(x)
+    }
+
+    fn get_derivatives(&mut self, dx: &mut [f64]) -> Result<(), String> {
+        self.derivatives(dx)
+    }
+
+    fn get_event_indicators(&mut self, z: &mut [f64]) -> Result<(), String> {
+        self.event_indicators(z)
+    }
+
+    fn get_nominals(&mut self, nominal: &mut [f64]) -> Result<(), String> {
+        for (n, s) in nominal.iter_mut().zip(&M::declaration().states) {
+            *n = s.nominal;
+        }
+        Ok(())
+    }
+
+    fn get_directional_derivative(
+        &mut self,
+        unknown: &[u32],
+        known: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), String> {
+        self.directional_derivative(unknown, known, seed, out)
     }
 }

@@ -1,5 +1,5 @@
-//! The FMI 2.0 co-simulation boundary: the exported C functions, the instance and its state
-//! machine, logging, FMU-state serialisation. Models are reached only through
+//! The FMI 2.0 boundary, co-simulation and model exchange: the exported C functions, the
+//! instance and its state machines, logging, FMU-state serialisation. Models are reached only through
 //! [`crate::models::CoSimModel`] and value references.
 
 pub mod exports;
@@ -7,6 +7,7 @@ mod initialization;
 pub mod instance;
 pub mod logging;
 pub mod model_description;
+mod model_exchange;
 pub mod registry;
 pub mod serialization;
 mod setting;

@@ -95,6 +95,13 @@ fn scalar_variable(v: &Variable) -> String {
     if let Some(display) = v.display_unit {
         let _ = write!(attrs, " displayUnit=\"{}\"", xml_escape(display));
     }
+    if let Some(state) = v.derivative_of {
+        // ScalarVariable indices count from 1 in value-reference order.
+        let _ = write!(attrs, " derivative=\"{}\"", state + 1);
+    }
+    if let Some(nominal) = v.nominal {
+        let _ = write!(attrs, " nominal=\"{}\"", format_real(nominal));
+    }
     // min and max in the variable's own type (xs:int for Integer).
     let bound = |x: f64| match v.var_type {
         VarType::Integer => format!("{}", x as i32),
@@ -121,20 +128,26 @@ fn scalar_variable(v: &Variable) -> String {
 fn render_without_guid(decl: &ModelDeclaration) -> Result<String, String> {
     let variables: Vec<String> = decl.variables.iter().map(scalar_variable).collect();
     let index_of = |vr: u32| vr + 1; // ModelVariables are listed in value-reference order
+    let unknown = |v: &Variable| {
+        let deps: Vec<String> = v.dependencies.iter().map(|d| index_of(*d).to_string()).collect();
+        format!(
+            "      <Unknown index=\"{}\" dependencies=\"{}\"/>\n",
+            index_of(v.value_reference),
+            deps.join(" ")
+        )
+    };
     let mut outputs = String::new();
     let mut initial_unknowns = String::new();
     for v in &decl.variables {
         if v.causality == Causality::Output {
-            let deps: Vec<String> = v.direct_dependencies.iter().map(|d| index_of(*d).to_string()).collect();
-            let _ = writeln!(
-                outputs,
-                "      <Unknown index=\"{}\" dependencies=\"{}\"/>",
-                index_of(v.value_reference),
-                deps.join(" ")
-            );
+            outputs.push_str(&unknown(v));
         }
+        // Outputs, calculated parameters and state derivatives the FMU computes at
+        // initialisation (the states among the outputs are in this list already).
         let calculated = matches!(v.initial, Some(Initial::Calculated) | Some(Initial::Approx));
-        if calculated && matches!(v.causality, Causality::Output | Causality::CalculatedParameter) {
+        let listed =
+            matches!(v.causality, Causality::Output | Causality::CalculatedParameter) || v.derivative_of.is_some();
+        if calculated && listed {
             let _ = writeln!(
                 initial_unknowns,
                 "      <Unknown index=\"{}\"/>",
@@ -142,6 +155,17 @@ fn render_without_guid(decl: &ModelDeclaration) -> Result<String, String> {
             );
         }
     }
+    // An empty <Derivatives> is not allowed by the schema: the element is left out without states.
+    let derivatives = if decl.states.is_empty() {
+        String::new()
+    } else {
+        let list: String = decl
+            .states
+            .iter()
+            .map(|s| unknown(&decl.variables[s.derivative as usize]))
+            .collect();
+        format!("    <Derivatives>\n{list}    </Derivatives>\n")
+    };
     let categories: Vec<String> = LOG_CATEGORIES
         .iter()
         .map(|(name, description)| {
@@ -164,6 +188,16 @@ fn render_without_guid(decl: &ModelDeclaration) -> Result<String, String> {
         .replace("{{LogCategories}}", &categories.join("\n"))
         .replace("{{ModelVariables}}", &variables.join("\n"))
         .replace("{{Outputs}}", outputs.trim_end())
+        .replace("{{Derivatives}}\n", &derivatives)
+        .replace("{{numberOfEventIndicators}}", &decl.event_indicators.to_string())
+        .replace(
+            "{{providesDirectionalDerivative}}",
+            if info.provides_directional_derivative {
+                "true"
+            } else {
+                "false"
+            },
+        )
         .replace("{{InitialUnknowns}}", initial_unknowns.trim_end());
     if let Some(start) = filled.find("{{") {
         if !filled[start..].starts_with(GUID_PLACEHOLDER) || filled.matches("{{").count() != 1 {

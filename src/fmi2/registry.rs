@@ -2,12 +2,13 @@
 
 use super::instance::{Component, Instance};
 use super::logging::Logger;
+use super::state_machine::Interface;
 use crate::fmi2::model_description::guid;
 use crate::models::{for_each_model, CoSimModel, ModelVisitor};
 use std::sync::OnceLock;
 
-/// Builds a new instance of one model around the importer's logger.
-pub type Constructor = fn(Logger) -> Box<dyn Component>;
+/// Builds a new instance of one model for one interface around the importer's logger.
+pub type Constructor = fn(Logger, Interface) -> Box<dyn Component>;
 
 struct Entry {
     guid: String,
@@ -15,8 +16,8 @@ struct Entry {
     create: Constructor,
 }
 
-fn create<M: CoSimModel>(logger: Logger) -> Box<dyn Component> {
-    Box::new(Instance::<M>::new(logger))
+fn create<M: CoSimModel>(logger: Logger, interface: Interface) -> Box<dyn Component> {
+    Box::new(Instance::<M>::new(logger, interface))
 }
 
 fn entries() -> &'static [Entry] {

@@ -60,6 +60,14 @@ impl<M: CoSimModel> Instance<M> {
             let x = as_real(value);
             match (v.causality, v.variability) {
                 (Causality::Input, _) => any_input = true,
+                // FMI 2.0 §3.2.3: in Continuous-Time Mode only continuous inputs may change;
+                // tunable parameters wait for Event Mode.
+                (Causality::Parameter, Variability::Tunable) if self.state == FmiState::ContinuousTimeMode => {
+                    return Err(format!(
+                        "{} is a tunable parameter: in Continuous-Time Mode only inputs can be set (call fmi2EnterEventMode first)",
+                        v.name
+                    ));
+                }
                 (Causality::Parameter, Variability::Tunable) => any_tunable = true,
                 (Causality::Parameter, _) => {
                     if !before_initialization {

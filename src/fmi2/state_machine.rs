@@ -1,10 +1,13 @@
-//! The FMI 2.0 co-simulation state machine (standard §4.2.4): which function may be called in
-//! which state.
+//! The FMI 2.0 state machines of co-simulation (standard §4.2.4) and model exchange (§3.2.3):
+//! which function may be called in which state. An instance lives in the states of one
+//! interface only, so one mask per function serves both (as in the FMI reference FMUs); the
+//! functions of the other interface are refused by [`Function::interface`] first.
 
 use serde::{Deserialize, Serialize};
 
-/// States of a co-simulation slave. `StepInProgress` is never observable here because
-/// `fmi2DoStep` always completes synchronously.
+/// States of an instance. `StepInProgress` is never observable here because `fmi2DoStep`
+/// always completes synchronously. `StepComplete` … `StepCanceled` are co-simulation states,
+/// `EventMode` and `ContinuousTimeMode` model-exchange states; the others are common.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum FmiState {
     Instantiated = 1 << 0,
@@ -16,10 +19,19 @@ pub enum FmiState {
     Terminated = 1 << 6,
     Error = 1 << 7,
     Fatal = 1 << 8,
+    EventMode = 1 << 9,
+    ContinuousTimeMode = 1 << 10,
+}
+
+/// The interface an instance was created for (`fmuType` of `fmi2Instantiate`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Interface {
+    ModelExchange,
+    CoSimulation,
 }
 
 impl FmiState {
-    pub const ALL: [FmiState; 9] = [
+    pub const ALL: [FmiState; 11] = [
         Self::Instantiated,
         Self::InitializationMode,
         Self::StepComplete,
@@ -29,6 +41,8 @@ impl FmiState {
         Self::Terminated,
         Self::Error,
         Self::Fatal,
+        Self::EventMode,
+        Self::ContinuousTimeMode,
     ];
 
     pub fn bit(self) -> u16 {
@@ -58,6 +72,8 @@ const ANY_BUT_FATAL: u16 = mask(&[
     StepCanceled,
     Terminated,
     Error,
+    EventMode,
+    ContinuousTimeMode,
 ]);
 const AFTER_INIT: u16 = mask(&[
     InitializationMode,
@@ -66,8 +82,19 @@ const AFTER_INIT: u16 = mask(&[
     StepCanceled,
     Terminated,
     Error,
+    EventMode,
+    ContinuousTimeMode,
 ]);
-const SETTABLE: u16 = mask(&[Instantiated, InitializationMode, StepComplete]);
+/// Where variables may be set (which ones, by causality and variability, is `setting`'s job).
+const SETTABLE: u16 = mask(&[
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    EventMode,
+    ContinuousTimeMode,
+]);
+/// Where the model-exchange inquiries of states and event indicators are allowed.
+const ME_INQUIRY: u16 = mask(&[InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error]);
 /// The FMU-state functions and reset: everywhere a getter may be called, and before initialisation.
 const STATE_OPS: u16 = AFTER_INIT | Instantiated as u16;
 
@@ -90,6 +117,16 @@ pub enum Function {
     DoStep,
     CancelStep,
     GetStatus,
+    EnterEventMode,
+    NewDiscreteStates,
+    EnterContinuousTimeMode,
+    CompletedIntegratorStep,
+    SetTime,
+    SetContinuousStates,
+    GetEventIndicators,
+    GetContinuousStates,
+    GetDerivatives,
+    GetNominalsOfContinuousStates,
 }
 
 impl Function {
@@ -100,7 +137,7 @@ impl Function {
             Self::FreeInstance => ANY_BUT_FATAL | Fatal.bit(),
             Self::SetupExperiment | Self::EnterInitializationMode => Instantiated.bit(),
             Self::ExitInitializationMode => InitializationMode.bit(),
-            Self::Terminate => mask(&[StepComplete, StepFailed, StepCanceled]),
+            Self::Terminate => mask(&[StepComplete, StepFailed, StepCanceled, EventMode, ContinuousTimeMode]),
             Self::Reset => STATE_OPS,
             Self::GetValues | Self::GetDirectionalDerivative => AFTER_INIT,
             Self::SetValues | Self::SetRealInputDerivatives => SETTABLE,
@@ -109,6 +146,37 @@ impl Function {
             Self::DoStep => StepComplete.bit(),
             Self::CancelStep => StepInProgress.bit(),
             Self::GetStatus => mask(&[StepComplete, StepInProgress, StepFailed, StepCanceled, Terminated]),
+            Self::EnterEventMode => mask(&[EventMode, ContinuousTimeMode]),
+            Self::NewDiscreteStates | Self::EnterContinuousTimeMode => EventMode.bit(),
+            Self::CompletedIntegratorStep | Self::SetContinuousStates => ContinuousTimeMode.bit(),
+            Self::SetTime => mask(&[EventMode, ContinuousTimeMode]),
+            Self::GetEventIndicators | Self::GetContinuousStates => ME_INQUIRY,
+            Self::GetDerivatives => mask(&[EventMode, ContinuousTimeMode, Terminated, Error]),
+            Self::GetNominalsOfContinuousStates => {
+                mask(&[Instantiated, EventMode, ContinuousTimeMode, Terminated, Error])
+            }
+        }
+    }
+
+    /// The interface a function belongs to, or `None` for the common functions.
+    pub fn interface(self) -> Option<Interface> {
+        match self {
+            Self::SetRealInputDerivatives
+            | Self::GetRealOutputDerivatives
+            | Self::DoStep
+            | Self::CancelStep
+            | Self::GetStatus => Some(Interface::CoSimulation),
+            Self::EnterEventMode
+            | Self::NewDiscreteStates
+            | Self::EnterContinuousTimeMode
+            | Self::CompletedIntegratorStep
+            | Self::SetTime
+            | Self::SetContinuousStates
+            | Self::GetEventIndicators
+            | Self::GetContinuousStates
+            | Self::GetDerivatives
+            | Self::GetNominalsOfContinuousStates => Some(Interface::ModelExchange),
+            _ => None,
         }
     }
 

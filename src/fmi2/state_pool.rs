@@ -4,7 +4,7 @@
 
 use super::instance::{Instance, Simulation};
 use super::serialization;
-use super::state_machine::FmiState;
+use super::state_machine::{FmiState, Interface};
 use crate::models::CoSimModel;
 use serde::{Deserialize, Serialize};
 use std::ffi::c_void;
@@ -13,6 +13,8 @@ use std::ffi::c_void;
 #[derive(Clone, Serialize, Deserialize)]
 #[serde(bound = "M: CoSimModel")]
 pub struct Snapshot<M: CoSimModel> {
+    /// The interface of the instance that saved it: a state continues only in its own.
+    interface: Interface,
     fmi_state: FmiState,
     simulation: Simulation<M>,
 }
@@ -37,6 +39,8 @@ fn savable(state: FmiState) -> bool {
             | FmiState::StepComplete
             | FmiState::Terminated
             | FmiState::Error
+            | FmiState::EventMode
+            | FmiState::ContinuousTimeMode
     )
 }
 
@@ -67,6 +71,19 @@ impl<M: CoSimModel> StatePool<M> {
         Ok(existing)
     }
 
+    /// The saved state `state`, if it is one of ours and was saved by an instance of
+    /// `interface`.
+    pub fn get_for(&self, state: *mut c_void, interface: Interface) -> Result<&Snapshot<M>, String> {
+        let snapshot = self.get(state)?;
+        if snapshot.interface != interface {
+            return Err(format!(
+                "the state was saved by a {:?} instance and cannot continue in this {interface:?} instance",
+                snapshot.interface
+            ));
+        }
+        Ok(snapshot)
+    }
+
     pub fn get(&self, state: *mut c_void) -> Result<&Snapshot<M>, String> {
         self.position(state)
             .map(|k| &*self.saved[k])
@@ -85,8 +102,14 @@ impl<M: CoSimModel> StatePool<M> {
 
     /// Decodes `bytes` into a new state. (`*FMUstate` on entry to `fmi2DeSerializeFMUstate` may
     /// be uninitialised, so it is never looked at: the result is always a new state.)
-    pub fn deserialize(&mut self, bytes: &[u8]) -> Result<*mut c_void, String> {
+    pub fn deserialize(&mut self, bytes: &[u8], interface: Interface) -> Result<*mut c_void, String> {
         let snapshot: Snapshot<M> = serialization::deserialize(M::declaration(), bytes)?;
+        if snapshot.interface != interface {
+            return Err(format!(
+                "the state was saved by a {:?} instance and cannot continue in this {interface:?} instance",
+                snapshot.interface
+            ));
+        }
         if snapshot.simulation.values.len() != M::declaration().variables.len() {
             return Err("the state holds the wrong number of variables".into());
         }
@@ -103,6 +126,7 @@ impl<M: CoSimModel> StatePool<M> {
 impl<M: CoSimModel> Instance<M> {
     pub(super) fn snapshot(&self) -> Snapshot<M> {
         Snapshot {
+            interface: self.interface,
             fmi_state: self.state,
             simulation: self.simulation.clone(),
         }

@@ -6,7 +6,9 @@
 use super::controller::{
     declare_controller, declare_reference_input, ConditionLog, ControllerVariables, MAX_SAMPLES_PER_STEP,
 };
-use super::plant::{declare_plant, read_plant_parameters, write_plant_outputs, FlowSource, PlantVariables};
+use super::plant::{
+    declare_plant, plant_event_indicators, read_plant_parameters, write_plant_outputs, FlowSource, PlantVariables,
+};
 use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
 use super::{CoSimModel, ModelError, ModelLog};
 use crate::control::controller::{Controller, Measurements};
@@ -35,6 +37,7 @@ fn closed_loop_declaration() -> &'static (ModelDeclaration, ClosedLoopVariables)
             stop_time: 5.0,
             step_size: 1e-3,
             tolerance: 1e-6,
+            provides_directional_derivative: false,
         };
         (b.finish(info), ClosedLoopVariables { plant, phi_ref, ctrl })
     })
@@ -48,13 +51,13 @@ pub struct ClosedLoopModel {
 }
 
 impl ClosedLoopModel {
-    fn write_outputs(&self, values: &mut Values) {
+    fn write_outputs(&mut self, values: &mut Values) {
         let v = &closed_loop_declaration().1;
         let controller = &self.sim.controller;
         v.ctrl
             .write(values, &controller.last, controller.desired_angles(self.sim.plant.time));
         values.set_reals(&v.plant.mdot, &self.sim.mdot);
-        write_plant_outputs(&self.sim.plant, &v.plant, values);
+        write_plant_outputs(&mut self.sim.plant, &v.plant, values);
     }
 }
 
@@ -69,7 +72,7 @@ impl CoSimModel for ClosedLoopModel {
         let plant = PlantSimulation::new(params, sensors, setup, start_time).map_err(ModelError::InvalidParameters)?;
         let (model, settings, trajectory) = v.ctrl.read(values);
         let phi_ref = values.reals(&v.phi_ref);
-        let first = plant.sensors.measured(start_time);
+        let first = plant.measured_at(start_time);
         let controller = Controller::new(
             model,
             settings,
@@ -87,7 +90,7 @@ impl CoSimModel for ClosedLoopModel {
         let out = preview.sample(start_time, &sim.measurements(start_time, phi_ref));
         sim.mdot = out.mdot;
         sim.controller.last = out;
-        let model = Self {
+        let mut model = Self {
             sim,
             conditions: ConditionLog::default(),
         };
@@ -130,5 +133,45 @@ impl CoSimModel for ClosedLoopModel {
             .map_err(ModelError::InvalidParameters)?;
         self.write_outputs(values);
         Ok(())
+    }
+
+    fn continuous_states(&self) -> &[f64] {
+        &self.sim.plant.state
+    }
+
+    fn set_time(&mut self, t: f64) {
+        self.sim.plant.time = t;
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) {
+        self.sim.plant.state.copy_from_slice(x);
+    }
+
+    fn derivatives(&mut self, _values: &Values, dx: &mut [f64]) {
+        let mdot = self.sim.mdot;
+        dx.copy_from_slice(&self.sim.plant.evaluation(&mdot).derivative);
+    }
+
+    fn event_indicators(&mut self, _values: &Values, z: &mut [f64]) {
+        let mdot = self.sim.mdot;
+        plant_event_indicators(&mut self.sim.plant, &mdot, z);
+    }
+
+    fn update_discrete_states(
+        &mut self,
+        values: &mut Values,
+        log: &mut dyn ModelLog,
+    ) -> Result<Option<f64>, ModelError> {
+        let v = &closed_loop_declaration().1;
+        let phi_ref = values.reals(&v.phi_ref);
+        let conditions = &mut self.conditions;
+        self.sim
+            .update_discrete_states(phi_ref, |t_k, out| conditions.report(t_k, out, log));
+        self.write_outputs(values);
+        Ok(Some(self.sim.next_event_time()))
+    }
+
+    fn update_outputs(&mut self, values: &mut Values) {
+        self.write_outputs(values);
     }
 }

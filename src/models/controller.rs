@@ -367,6 +367,7 @@ fn controller_declaration() -> &'static (ModelDeclaration, ControllerFmuVariable
             // (SPEC §7): the step is the default of ctrl.Ts itself, not a copy of its value.
             step_size: ControllerSettings::default().ts,
             tolerance: 1e-6,
+            provides_directional_derivative: false,
         };
         (b.finish(info), ControllerFmuVariables { time, inputs: ControllerInputs { dx_meas, p_meas, phi_ref }, ctrl })
     })
@@ -386,6 +387,8 @@ pub struct ControllerModel {
     controller: Controller,
     conditions: ConditionLog,
     time: f64,
+    /// Model Exchange: index k of the next sample at `k·ctrl.Ts` (a time event).
+    next_sample: u64,
 }
 
 impl CoSimModel for ControllerModel {
@@ -404,6 +407,7 @@ impl CoSimModel for ControllerModel {
         v.ctrl.write(values, &preview, controller.desired_angles(start_time));
         values.set_real(v.time, start_time);
         Ok(Self {
+            next_sample: SampleGrid::new(controller.settings.ts).first_at_or_after(start_time),
             controller,
             conditions: ConditionLog::default(),
             time: start_time,
@@ -430,6 +434,7 @@ impl CoSimModel for ControllerModel {
             self.conditions.report(t_k, &out, log);
         }
         self.time = t + h;
+        self.next_sample = SampleGrid::new(ts).first_at_or_after(self.time);
         v.ctrl
             .write(values, &self.controller.last, self.controller.desired_angles(self.time));
         values.set_real(v.time, self.time);
@@ -446,5 +451,46 @@ impl CoSimModel for ControllerModel {
         self.controller
             .retune(model, settings, trajectory)
             .map_err(ModelError::InvalidParameters)
+    }
+
+    fn continuous_states(&self) -> &[f64] {
+        &[]
+    }
+
+    fn set_time(&mut self, t: f64) {
+        self.time = t;
+    }
+
+    fn set_continuous_states(&mut self, _x: &[f64]) {}
+
+    fn derivatives(&mut self, _values: &Values, _dx: &mut [f64]) {}
+
+    fn event_indicators(&mut self, _values: &Values, _z: &mut [f64]) {}
+
+    /// Every sample due at the current time runs on the inputs as they are now (SPEC §9: a
+    /// time event at each `k·ctrl.Ts`).
+    fn update_discrete_states(
+        &mut self,
+        values: &mut Values,
+        log: &mut dyn ModelLog,
+    ) -> Result<Option<f64>, ModelError> {
+        let v = &controller_declaration().1;
+        let grid = SampleGrid::new(self.controller.settings.ts);
+        let m = measurements(values, &v.inputs);
+        while !grid.before(self.time, grid.time(self.next_sample)) {
+            let t_k = grid.time(self.next_sample);
+            let out = self.controller.sample(t_k, &m);
+            self.conditions.report(t_k, &out, log);
+            self.next_sample += 1;
+        }
+        self.update_outputs(values);
+        Ok(Some(grid.time(self.next_sample)))
+    }
+
+    fn update_outputs(&mut self, values: &mut Values) {
+        let v = &controller_declaration().1;
+        v.ctrl
+            .write(values, &self.controller.last, self.controller.desired_angles(self.time));
+        values.set_real(v.time, self.time);
     }
 }

@@ -9,7 +9,7 @@ pub mod units;
 pub mod variables;
 
 use serde::{de::DeserializeOwned, Serialize};
-use variables::{ModelDeclaration, Values};
+use variables::{ModelDeclaration, ValueReference, Values};
 
 /// Where a model reports what an importer should hear about (the FMI layer routes these to
 /// the logger callback under the declared categories).
@@ -39,12 +39,17 @@ pub enum ModelError {
     UnsupportedStep(String),
     /// The simulation failed on its way (the integrator gave up).
     SimulationFailed(String),
+    /// A request this model does not serve, or with arguments it cannot take (which variables).
+    Unsupported(String),
 }
 
 impl std::fmt::Display for ModelError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Self::InvalidParameters(m) | Self::UnsupportedStep(m) | Self::SimulationFailed(m) => f.write_str(m),
+            Self::InvalidParameters(m)
+            | Self::UnsupportedStep(m)
+            | Self::SimulationFailed(m)
+            | Self::Unsupported(m) => f.write_str(m),
         }
     }
 }
@@ -69,6 +74,54 @@ pub trait CoSimModel: Clone + Serialize + DeserializeOwned + Send + 'static {
 
     /// Takes over tunable parameters set between steps.
     fn tunable_parameters_changed(&mut self, values: &mut Values, log: &mut dyn ModelLog) -> Result<(), ModelError>;
+
+    // Model Exchange (SPEC §9): the importer's solver integrates the continuous states
+    // (`declaration().states`) and stops at the time events the model announces. The
+    // derivatives are the same function the co-simulation integrator calls.
+
+    /// The continuous states, in the order of `declaration().states`.
+    fn continuous_states(&self) -> &[f64];
+
+    /// Takes over the time the importer's solver is at.
+    fn set_time(&mut self, t: f64);
+
+    /// Takes over the continuous states (finite, as many as declared: checked by the caller).
+    fn set_continuous_states(&mut self, x: &[f64]);
+
+    /// The state derivatives at the current time, states and inputs.
+    fn derivatives(&mut self, values: &Values, dx: &mut [f64]);
+
+    /// The event indicators (`declaration().event_indicators` of them) at the current time,
+    /// states and inputs.
+    fn event_indicators(&mut self, values: &Values, z: &mut [f64]);
+
+    /// Runs the sampled parts due at the current time (sensor samples, controller samples),
+    /// writes the outputs, and returns the time of the next time event, if any.
+    fn update_discrete_states(
+        &mut self,
+        values: &mut Values,
+        log: &mut dyn ModelLog,
+    ) -> Result<Option<f64>, ModelError>;
+
+    /// Recomputes the outputs at the current time and states (after the importer changed them).
+    fn update_outputs(&mut self, values: &mut Values);
+
+    /// Directional derivative of the unknowns (state derivatives, outputs) `unknown` along the
+    /// seeds `seed` of the knowns (continuous states, inputs) `known`, written to `out`
+    /// (`fmi2GetDirectionalDerivative`). Only models whose declaration says
+    /// `provides_directional_derivative` implement it.
+    fn directional_derivative(
+        &self,
+        _values: &Values,
+        _known: &[ValueReference],
+        _seed: &[f64],
+        _unknown: &[ValueReference],
+        _out: &mut [f64],
+    ) -> Result<(), ModelError> {
+        Err(ModelError::Unsupported(
+            "not provided by this FMU (providesDirectionalDerivative = false)".into(),
+        ))
+    }
 }
 
 /// Something done for each model type this library exports (the one list of models: the FMI

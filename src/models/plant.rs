@@ -4,9 +4,11 @@
 use super::parameters::{real, Access, DeclaredParameters, ParamSpec, PHYSICAL_PARAMETERS};
 use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
 use super::{CoSimModel, ModelError, ModelLog};
+use crate::physics::plant::STATE_DIM;
 use crate::physics::sensors::SensorParameters;
+use crate::physics::switches::{switching_functions, SWITCH_COUNT};
 use crate::physics::PlantParameters;
-use crate::simulation::plant::{PlantSetup, PlantSimulation};
+use crate::simulation::plant::{PlantSetup, PlantSimulation, STATE_NOMINAL};
 use serde::{Deserialize, Serialize};
 use std::sync::OnceLock;
 
@@ -53,6 +55,13 @@ static SENSOR_PARAMETERS: &[ParamSpec<SensorParameters>] = &[
         "Transport delay of the measured outputs (0 allowed): *_meas at t is the sample of the latest t_k <= t - delay",
         |s| s.delay
     ),
+    ParamSpec {
+        name: "sensor.continuous",
+        unit: "",
+        description: "Continuous sensors: the *_meas outputs are the true values at every instant, without sampling, noise or delay (a Model Exchange plant then has no time events)",
+        tunable: false,
+        access: Access::Boolean(|s| &mut s.continuous),
+    },
 ];
 
 static SETUP_PARAMETERS: &[ParamSpec<PlantSetup>] = &[
@@ -72,10 +81,40 @@ static SETUP_PARAMETERS: &[ParamSpec<PlantSetup>] = &[
     real!("solver.rtol", "", "Relative error tolerance of the Dormand-Prince 5(4) integrator inside fmi2DoStep (absolute tolerances: rtol x 0.01 rad, 1 rad/s, 1e5 Pa)", |s| s.rtol),
 ];
 
+// TEMPORARY until the physics declares its Jacobian pattern.
+const DERIVATIVE_DEPENDS_ON_STATE: [[bool; 7]; 7] = {
+    const T: bool = true;
+    const F: bool = false;
+    [
+        [F, F, T, F, F, F, F],
+        [F, F, F, T, F, F, F],
+        [T, T, T, T, T, T, T],
+        [T, T, T, T, T, T, T],
+        [T, T, T, T, T, F, F],
+        [T, T, T, T, F, T, F],
+        [T, T, T, T, F, F, T],
+    ]
+};
+const DERIVATIVE_DEPENDS_ON_INPUT: [[bool; 3]; 7] = {
+    const T: bool = true;
+    const F: bool = false;
+    [
+        [F, F, F],
+        [F, F, F],
+        [F, F, F],
+        [F, F, F],
+        [T, F, F],
+        [F, T, F],
+        [F, F, T],
+    ]
+};
+
 /// Value references of the plant's variables.
 pub struct PlantVariables {
     pub time: ValueReference,
     pub mdot: [ValueReference; 3],
+    /// `der(phi[1])` … `der(p[3])`, in the order of the state vector.
+    pub derivatives: [ValueReference; STATE_DIM],
     pub phi: [ValueReference; 2],
     pub omega: [ValueReference; 2],
     pub force: [ValueReference; 3],
@@ -170,8 +209,61 @@ pub fn declare_plant(b: &mut DeclarationBuilder, flows: FlowSource) -> PlantVari
         "kg/s",
         "Mass flow actually entering muscle {i} after the valve and supply-pressure limits",
     );
-    if flows == FlowSource::Inputs {
-        for i in 0..3 {
+    // Model Exchange: the continuous states phi, omega, p (SPEC §9), in the order of the
+    // physics' state vector, with their derivatives and nominals.
+    let states = [
+        phi[0],
+        phi[1],
+        omega[0],
+        omega[1],
+        pressure[0],
+        pressure[1],
+        pressure[2],
+    ];
+    let derivative_units = ["rad/s", "rad/s", "rad/s2", "rad/s2", "Pa/s", "Pa/s", "Pa/s"];
+    let derivatives: [ValueReference; STATE_DIM] =
+        std::array::from_fn(|k| b.continuous_state(states[k], derivative_units[k], STATE_NOMINAL[k]));
+    b.event_indicators(SWITCH_COUNT);
+    // What each derivative and output depends on at the same instant (ModelStructure):
+    // the pattern of the physics' Jacobian.
+    for (k, &der) in derivatives.iter().enumerate() {
+        for (j, &state) in states.iter().enumerate() {
+            if DERIVATIVE_DEPENDS_ON_STATE[k][j] {
+                b.depends_on(der, state);
+            }
+        }
+        if flows == FlowSource::Inputs {
+            for (i, &input) in mdot.iter().enumerate() {
+                if DERIVATIVE_DEPENDS_ON_INPUT[k][i] {
+                    b.depends_on(der, input);
+                }
+            }
+        }
+    }
+    let pose = [phi[0], phi[1]];
+    for j in 0..2 {
+        b.depends_on(phi[j], phi[j]);
+        b.depends_on(omega[j], omega[j]);
+        b.depends_on(tau_f[j], omega[j]);
+        for &known in pose.iter().chain(&pressure) {
+            b.depends_on(tau[j], known);
+        }
+    }
+    for &output in [dx10, dx11, dx10_meas, dx11_meas].iter().chain(&contraction) {
+        for &known in &pose {
+            b.depends_on(output, known);
+        }
+    }
+    for i in 0..3 {
+        b.depends_on(pressure[i], pressure[i]);
+        // The measured pressure is the true one for continuous sensors (sampled: no instant
+        // dependency, which the superset covers).
+        b.depends_on(p_meas[i], pressure[i]);
+        b.depends_on(mdot_eff[i], pressure[i]);
+        for &known in pose.iter().chain([&pressure[i]]) {
+            b.depends_on(force[i], known);
+        }
+        if flows == FlowSource::Inputs {
             b.depends_on(mdot_eff[i], mdot[i]);
         }
     }
@@ -187,6 +279,7 @@ pub fn declare_plant(b: &mut DeclarationBuilder, flows: FlowSource) -> PlantVari
     PlantVariables {
         time,
         mdot,
+        derivatives,
         phi,
         omega,
         force,
@@ -219,6 +312,7 @@ fn plant_declaration() -> &'static (ModelDeclaration, PlantVariables) {
             stop_time: 5.0,
             step_size: 1e-3,
             tolerance: 1e-6,
+            provides_directional_derivative: true,
         };
         (b.finish(info), vars)
     })
@@ -236,16 +330,18 @@ pub struct PlantModel {
 }
 
 impl PlantModel {
-    fn write_outputs(&self, values: &mut Values) {
-        write_plant_outputs(&self.plant, plant_variables(), values);
+    fn write_outputs(&mut self, values: &mut Values) {
+        write_plant_outputs(&mut self.plant, plant_variables(), values);
     }
 }
 
-/// Writes every plant output of `plant` into `values` (the flows `mdot` are read from there).
-pub fn write_plant_outputs(plant: &PlantSimulation, v: &PlantVariables, values: &mut Values) {
-    let x = &plant.state;
+/// Writes every plant output of `plant` and the state derivatives into `values` (the flows
+/// `mdot` are read from there).
+pub fn write_plant_outputs(plant: &mut PlantSimulation, v: &PlantVariables, values: &mut Values) {
     let mdot = values.reals(&v.mdot);
-    let out = plant.outputs(&mdot);
+    let evaluation = plant.evaluation(&mdot);
+    let out = &evaluation.outputs;
+    let x = &plant.state;
     values.set_real(v.time, plant.time);
     values.set_reals(&v.phi, &[x[0], x[1]]);
     values.set_reals(&v.omega, &[x[2], x[3]]);
@@ -255,14 +351,21 @@ pub fn write_plant_outputs(plant: &PlantSimulation, v: &PlantVariables, values: 
     let dx = plant.true_sensor_values(x);
     values.set_real(v.dx10, dx[0]);
     values.set_real(v.dx11, dx[1]);
-    let measured = plant.sensors.measured(plant.time);
+    let measured = plant.measured_at(plant.time);
     values.set_real(v.dx10_meas, measured.dx[0]);
     values.set_real(v.dx11_meas, measured.dx[1]);
     values.set_reals(&v.p_meas, &measured.p);
     values.set_reals(&v.tau, &out.muscle_torque);
     values.set_reals(&v.tau_f, &out.friction_torque);
     values.set_reals(&v.mdot_eff, &out.mdot_effective);
+    values.set_reals(&v.derivatives, &evaluation.derivative);
     values.set_real(v.joint_height, plant.params().geometry.joint_height());
+}
+
+/// The plant's event indicators at its current state for the flows `mdot`.
+pub fn plant_event_indicators(plant: &mut PlantSimulation, mdot: &[f64; 3], z: &mut [f64]) {
+    let force = plant.evaluation(mdot).outputs.force;
+    z.copy_from_slice(&switching_functions(plant.params(), &plant.state, mdot, &force));
 }
 
 /// Reads the plant's parameter values into their structs.
@@ -283,7 +386,7 @@ impl CoSimModel for PlantModel {
 
     fn initialize(values: &mut Values, start_time: f64, _log: &mut dyn ModelLog) -> Result<Self, ModelError> {
         let (params, sensors, setup) = read_plant_parameters(values, plant_variables());
-        let model = Self {
+        let mut model = Self {
             plant: PlantSimulation::new(params, sensors, setup, start_time).map_err(ModelError::InvalidParameters)?,
         };
         model.write_outputs(values);
@@ -310,5 +413,41 @@ impl CoSimModel for PlantModel {
         self.plant.set_params(params);
         self.write_outputs(values);
         Ok(())
+    }
+
+    fn continuous_states(&self) -> &[f64] {
+        &self.plant.state
+    }
+
+    fn set_time(&mut self, t: f64) {
+        self.plant.time = t;
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) {
+        self.plant.state.copy_from_slice(x);
+    }
+
+    fn derivatives(&mut self, values: &Values, dx: &mut [f64]) {
+        let mdot = values.reals(&plant_variables().mdot);
+        dx.copy_from_slice(&self.plant.evaluation(&mdot).derivative);
+    }
+
+    fn event_indicators(&mut self, values: &Values, z: &mut [f64]) {
+        let mdot = values.reals(&plant_variables().mdot);
+        plant_event_indicators(&mut self.plant, &mdot, z);
+    }
+
+    fn update_discrete_states(
+        &mut self,
+        values: &mut Values,
+        _log: &mut dyn ModelLog,
+    ) -> Result<Option<f64>, ModelError> {
+        self.plant.take_due_samples();
+        self.write_outputs(values);
+        Ok(self.plant.next_sensor_event())
+    }
+
+    fn update_outputs(&mut self, values: &mut Values) {
+        self.write_outputs(values);
     }
 }

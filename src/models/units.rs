@@ -80,6 +80,11 @@ pub const UNITS: &[UnitDef] = &[
         display: &[("bar", 1e-5)],
     },
     UnitDef {
+        name: "Pa/s",
+        exponents: [1, -1, -3, 0, 0],
+        display: &[("bar/s", 1e-5)],
+    },
+    UnitDef {
         name: "1/Pa",
         exponents: [-1, 1, 2, 0, 0],
         display: &[],

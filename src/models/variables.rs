@@ -100,9 +100,22 @@ pub struct Variable {
     pub description: String,
     pub min: Option<f64>,
     pub max: Option<f64>,
-    /// For outputs: the inputs it depends on directly within a communication step
-    /// (`ModelStructure/Outputs/Unknown/@dependencies`).
-    pub direct_dependencies: Vec<ValueReference>,
+    /// For outputs and state derivatives: the knowns (inputs and continuous states) whose
+    /// value at the same instant it depends on (`ModelStructure/{Outputs,Derivatives}/
+    /// Unknown/@dependencies`).
+    pub dependencies: Vec<ValueReference>,
+    /// For a state derivative: the state it is the derivative of (`Real/@derivative`).
+    pub derivative_of: Option<ValueReference>,
+    /// For a continuous state: its nominal magnitude (`Real/@nominal`).
+    pub nominal: Option<f64>,
+}
+
+/// A continuous state of a Model Exchange FMU and the variable holding its derivative.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContinuousState {
+    pub state: ValueReference,
+    pub derivative: ValueReference,
+    pub nominal: f64,
 }
 
 /// Everything the model description says about an FMU besides its variables.
@@ -114,6 +127,8 @@ pub struct ModelInfo {
     pub stop_time: f64,
     pub step_size: f64,
     pub tolerance: f64,
+    /// Whether `fmi2GetDirectionalDerivative` gives the partial derivatives.
+    pub provides_directional_derivative: bool,
 }
 
 /// A complete declaration.
@@ -124,6 +139,10 @@ pub struct ModelDeclaration {
     /// Value references of the Real variables the model computes (everything but parameters
     /// and inputs): what must stay finite. Derived from `variables` by the builder.
     pub computed_reals: Vec<ValueReference>,
+    /// The continuous states in the order of the Model Exchange state vector.
+    pub states: Vec<ContinuousState>,
+    /// Number of event indicators (the non-smooth switches the model exposes to an ME solver).
+    pub event_indicators: usize,
 }
 
 impl ModelDeclaration {
@@ -145,6 +164,8 @@ impl ModelDeclaration {
 #[derive(Default)]
 pub struct DeclarationBuilder {
     variables: Vec<Variable>,
+    states: Vec<ContinuousState>,
+    event_indicators: usize,
 }
 
 /// Expands `{i}` in a description to the 1-based element index.
@@ -192,7 +213,9 @@ impl DeclarationBuilder {
             description,
             min: None,
             max: None,
-            direct_dependencies: Vec::new(),
+            dependencies: Vec::new(),
+            derivative_of: None,
+            nominal: None,
         });
         vr
     }
@@ -350,9 +373,52 @@ impl DeclarationBuilder {
         })
     }
 
-    /// Declares that output `output` depends directly (within a step) on input `input`.
-    pub fn depends_on(&mut self, output: ValueReference, input: ValueReference) {
-        self.variables[output as usize].direct_dependencies.push(input);
+    /// Declares that output (or state derivative) `unknown` depends at the same instant on the
+    /// input or continuous state `known`.
+    pub fn depends_on(&mut self, unknown: ValueReference, known: ValueReference) {
+        let deps = &mut self.variables[unknown as usize].dependencies;
+        if !deps.contains(&known) {
+            deps.push(known);
+            deps.sort_unstable();
+        }
+    }
+
+    /// Declares `state` (a continuous Real variable) a continuous state of Model Exchange, with a
+    /// new local variable `der(<name>)` for its derivative; returns the derivative's reference.
+    pub fn continuous_state(
+        &mut self,
+        state: ValueReference,
+        derivative_unit: &'static str,
+        nominal: f64,
+    ) -> ValueReference {
+        let (name, description) = {
+            let v = &self.variables[state as usize];
+            assert!(v.var_type == VarType::Real && v.variability == Variability::Continuous);
+            (v.name.clone(), v.description.clone())
+        };
+        let derivative = self.push(
+            format!("der({name})"),
+            VarType::Real,
+            Causality::Local,
+            Variability::Continuous,
+            Some(Initial::Calculated),
+            None,
+            derivative_unit,
+            format!("Time derivative of {name}: {description}"),
+        );
+        self.variables[derivative as usize].derivative_of = Some(state);
+        self.variables[state as usize].nominal = Some(nominal);
+        self.states.push(ContinuousState {
+            state,
+            derivative,
+            nominal,
+        });
+        derivative
+    }
+
+    /// Declares `n` more event indicators.
+    pub fn event_indicators(&mut self, n: usize) {
+        self.event_indicators += n;
     }
 
     /// Sets the admissible range of a variable (written as `min`/`max`).
@@ -373,6 +439,8 @@ impl DeclarationBuilder {
             info,
             computed_reals,
             variables: self.variables,
+            states: self.states,
+            event_indicators: self.event_indicators,
         }
     }
 }

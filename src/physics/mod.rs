@@ -9,5 +9,6 @@ pub mod plant;
 pub mod pneumatics;
 pub mod polynomial;
 pub mod sensors;
+pub mod switches;
 
 pub use params::PlantParameters;

@@ -21,6 +21,9 @@ pub struct SensorParameters {
     pub sample_period: f64,
     /// Transport delay, s (0 allowed).
     pub delay: f64,
+    /// Continuous sensors: the measured outputs are the true values at every instant (no
+    /// sampling, noise or delay), so a Model Exchange plant has no time events (SPEC §9).
+    pub continuous: bool,
 }
 
 impl Default for SensorParameters {
@@ -32,6 +35,7 @@ impl Default for SensorParameters {
             noise_enabled: true,
             sample_period: 1e-4,
             delay: 1e-4,
+            continuous: false,
         }
     }
 }

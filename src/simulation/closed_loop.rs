@@ -41,11 +41,41 @@ impl ClosedLoopSimulation {
 
     /// What the controller sees at `t`: the plant's measured signals and the reference input.
     pub fn measurements(&self, t: f64, phi_ref: [f64; 2]) -> Measurements {
-        let s = self.plant.sensors.measured(t);
+        let s = self.plant.measured_at(t);
         Measurements {
             dx: s.dx,
             p: s.p,
             phi_ref,
+        }
+    }
+
+    /// Runs the controller samples due at the plant's current time (`k·Ts` within rounding of
+    /// it) on the measurements at their instants, and holds the flows they command.
+    fn sample_if_due(&mut self, phi_ref: [f64; 2], on_sample: &mut impl FnMut(f64, &ControllerOutputs)) {
+        while !self.grid().before(self.plant.time, self.sample_time()) {
+            let t = self.sample_time();
+            let m = self.measurements(t, phi_ref);
+            let out = self.controller.sample(t, &m);
+            self.mdot = out.mdot;
+            on_sample(t, &out);
+            self.next_sample += 1;
+        }
+    }
+
+    /// Model Exchange (SPEC §9): at a time event, the sensor samples due now, then the
+    /// controller samples due now (the order of the co-simulation loop, so both interfaces
+    /// sample at the same instants on the same values).
+    pub fn update_discrete_states(&mut self, phi_ref: [f64; 2], mut on_sample: impl FnMut(f64, &ControllerOutputs)) {
+        self.plant.take_due_samples();
+        self.sample_if_due(phi_ref, &mut on_sample);
+    }
+
+    /// Model Exchange: the next time event (a sensor sample or a controller sample).
+    pub fn next_event_time(&self) -> f64 {
+        let controller = self.sample_time();
+        match self.plant.next_sensor_event() {
+            Some(sensor) if self.grid().before(sensor, controller) => sensor,
+            _ => controller,
         }
     }
 
@@ -63,14 +93,7 @@ impl ClosedLoopSimulation {
         // Sample instants k·Ts and the master's times differ by rounding that grows with t.
         let grid = self.grid();
         while grid.before(self.plant.time, t_end) {
-            if !grid.before(self.plant.time, self.sample_time()) {
-                let t = self.sample_time();
-                let m = self.measurements(t, phi_ref);
-                let out = self.controller.sample(t, &m);
-                self.mdot = out.mdot;
-                on_sample(t, &out);
-                self.next_sample += 1;
-            }
+            self.sample_if_due(phi_ref, &mut on_sample);
             let target = self.sample_time().min(t_end);
             self.plant.advance(target, self.mdot)?;
         }

@@ -6,8 +6,8 @@ use super::equilibrium::equilibrium_pressures;
 use super::sensors::SensorChain;
 use crate::numerics::dopri5::{Dopri5, Tolerances};
 use crate::physics::kinematics::{sensor_lengths, sensor_zero_lengths, Rotation};
-use crate::physics::plant::{Evaluation, Plant, PlantOutputs, StateVector, STATE_DIM};
-use crate::physics::sensors::SensorParameters;
+use crate::physics::plant::{Evaluation, Plant, StateVector, STATE_DIM};
+use crate::physics::sensors::{Sample, SensorParameters};
 use crate::physics::PlantParameters;
 use serde::{Deserialize, Serialize};
 
@@ -35,7 +35,7 @@ impl Default for PlantSetup {
 
 /// Nominal magnitudes of the states; the absolute tolerance of each is `rtol` times this, so
 /// one relative tolerance sets the accuracy of angles, rates and pressures alike.
-const STATE_NOMINAL: StateVector = [0.01, 0.01, 1.0, 1.0, 1e5, 1e5, 1e5];
+pub const STATE_NOMINAL: StateVector = [0.01, 0.01, 1.0, 1.0, 1e5, 1e5, 1e5];
 
 /// The simulated plant: parameters, continuous state, integrator and sensors.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -127,7 +127,9 @@ impl PlantSimulation {
             sensor_zero,
             last_evaluation: None,
         };
-        if plant
+        if plant.sensors.is_continuous() {
+            // Nothing sampled: the measured values are the true ones at every instant.
+        } else if plant
             .sensors
             .grid()
             .same_instant(plant.sensors.next_sample_time(), start_time)
@@ -175,7 +177,10 @@ impl PlantSimulation {
             last_evaluation,
             ..
         } = self;
-        sensors.skip_unobservable(t_end);
+        let sampled = !sensors.is_continuous();
+        if sampled {
+            sensors.skip_unobservable(t_end);
+        }
         // The derivative at the start: the last evaluation, updated for the new flows.
         let start = last_evaluation.as_ref().filter(|c| c.x == *state).map(|c| {
             if c.mdot == mdot {
@@ -198,7 +203,7 @@ impl PlantSimulation {
                 },
                 |step| {
                     // Every sample instant up to the step's end (the same instant included).
-                    while !sensors.grid().before(step.t1, sensors.next_sample_time()) {
+                    while sampled && !sensors.grid().before(step.t1, sensors.next_sample_time()) {
                         let t_k = sensors.next_sample_time();
                         let x = if sensors.grid().same_instant(t_k, step.t1) {
                             *step.x1
@@ -218,13 +223,56 @@ impl PlantSimulation {
         Ok(())
     }
 
-    /// The outputs at the current state for the flows `mdot` (from the last evaluation when it
-    /// was made there with these flows).
-    pub fn outputs(&self, mdot: &[f64; 3]) -> PlantOutputs {
+    /// The model evaluated at the current state for the flows `mdot`: the last evaluation when
+    /// it was made there with these flows, otherwise a new one, kept for the next request
+    /// (a Model Exchange solver asks for derivatives, event indicators and outputs at the
+    /// same point).
+    pub fn evaluation(&mut self, mdot: &[f64; 3]) -> Evaluation {
         match &self.last_evaluation {
-            Some(c) if c.x == self.state && c.mdot == *mdot => c.evaluation.outputs,
-            _ => self.model.outputs(&self.state, mdot),
+            Some(c) if c.x == self.state && c.mdot == *mdot => c.evaluation,
+            _ => {
+                let evaluation = self.model.evaluate(&self.state, mdot);
+                self.last_evaluation = Some(LastEvaluation {
+                    x: self.state,
+                    mdot: *mdot,
+                    evaluation,
+                });
+                evaluation
+            }
         }
+    }
+
+    /// What the sensors show at `t` (the current time, or a sample instant within its
+    /// rounding): the sampled, noisy, delayed values, or for continuous sensors the true values
+    /// at the current state.
+    pub fn measured_at(&self, t: f64) -> Sample {
+        if self.sensors.is_continuous() {
+            let x = &self.state;
+            Sample {
+                time: self.time,
+                dx: self.true_sensor_values(x),
+                p: [x[4], x[5], x[6]],
+            }
+        } else {
+            self.sensors.measured(t)
+        }
+    }
+
+    /// Model Exchange (SPEC §9): takes the sensor samples due at the current time from the
+    /// current state, which the importer's solver has brought to this time event.
+    pub fn take_due_samples(&mut self) {
+        if self.sensors.is_continuous() {
+            return;
+        }
+        let state = self.state;
+        while !self.sensors.grid().before(self.time, self.sensors.next_sample_time()) {
+            self.sample(&state);
+        }
+    }
+
+    /// Model Exchange: the next time event of the sensors (none for continuous sensors).
+    pub fn next_sensor_event(&self) -> Option<f64> {
+        (!self.sensors.is_continuous()).then(|| self.sensors.next_event_after(self.time))
     }
 
     /// Replaces the physical parameters (tunable ones changed between steps).

@@ -48,6 +48,33 @@ impl SensorChain {
         self.grid().time(self.next_index)
     }
 
+    /// Whether the sensors are continuous (no sampling: see [`SensorParameters::continuous`]).
+    #[inline]
+    pub fn is_continuous(&self) -> bool {
+        self.params.continuous
+    }
+
+    /// After `t`, the first instant at which a sample already taken becomes visible through
+    /// the delay (`t_k + delay`), if any.
+    pub fn next_visible_after(&self, t: f64) -> Option<f64> {
+        let horizon = self.horizon(t);
+        self.line
+            .iter()
+            .find(|s| s.values.time > horizon)
+            .map(|s| s.values.time + self.params.delay)
+    }
+
+    /// The next instant after `t` at which the measured values change or a sample is due:
+    /// the next sample instant, or an earlier one at which a delayed sample becomes visible.
+    /// Instants within the grid's rounding of the next sample instant are that instant.
+    pub fn next_event_after(&self, t: f64) -> f64 {
+        let next_sample = self.next_sample_time();
+        match self.next_visible_after(t) {
+            Some(visible) if self.grid().before(visible, next_sample) => visible,
+            _ => next_sample,
+        }
+    }
+
     /// The sampling instants.
     #[inline]
     pub fn grid(&self) -> SampleGrid {

@@ -31,6 +31,10 @@ struct FmiModelDescription {
     guid: String,
     #[serde(rename = "@modelName")]
     model_name: String,
+    #[serde(rename = "@numberOfEventIndicators")]
+    number_of_event_indicators: usize,
+    #[serde(rename = "ModelExchange")]
+    model_exchange: ModelExchange,
     #[serde(rename = "CoSimulation")]
     co_simulation: CoSimulation,
     #[serde(rename = "UnitDefinitions")]
@@ -44,7 +48,17 @@ struct FmiModelDescription {
 }
 
 #[derive(Debug, Deserialize)]
+struct ModelExchange {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: String,
+    #[serde(rename = "@providesDirectionalDerivative")]
+    provides_directional_derivative: bool,
+}
+
+#[derive(Debug, Deserialize)]
 struct CoSimulation {
+    #[serde(rename = "@providesDirectionalDerivative")]
+    provides_directional_derivative: bool,
     #[serde(rename = "@modelIdentifier")]
     model_identifier: String,
     #[serde(rename = "@canGetAndSetFMUstate")]
@@ -111,12 +125,16 @@ struct TypeElement {
     unit: Option<String>,
     #[serde(rename = "@displayUnit")]
     display_unit: Option<String>,
+    #[serde(rename = "@derivative")]
+    derivative: Option<usize>,
 }
 
 #[derive(Debug, Deserialize)]
 struct ModelStructure {
     #[serde(rename = "Outputs")]
     outputs: Option<UnknownList>,
+    #[serde(rename = "Derivatives")]
+    derivatives: Option<UnknownList>,
     #[serde(rename = "InitialUnknowns")]
     initial_unknowns: Option<UnknownList>,
 }
@@ -176,8 +194,25 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
         &mut p,
     );
     ensure(
-        md.co_simulation.model_identifier == info.model_identifier,
+        md.co_simulation.model_identifier == info.model_identifier
+            && md.model_exchange.model_identifier == info.model_identifier,
         || "modelIdentifier".into(),
+        &mut p,
+    );
+    ensure(
+        md.number_of_event_indicators == decl.event_indicators,
+        || {
+            format!(
+                "numberOfEventIndicators {} vs declared {}",
+                md.number_of_event_indicators, decl.event_indicators
+            )
+        },
+        &mut p,
+    );
+    ensure(
+        md.model_exchange.provides_directional_derivative == info.provides_directional_derivative
+            && md.co_simulation.provides_directional_derivative == info.provides_directional_derivative,
+        || "providesDirectionalDerivative".into(),
         &mut p,
     );
     ensure(
@@ -308,10 +343,53 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
             .split_whitespace()
             .filter_map(|d| d.parse().ok())
             .collect();
-        let declared: Vec<usize> = v.direct_dependencies.iter().map(|d| *d as usize + 1).collect();
+        let declared: Vec<usize> = v.dependencies.iter().map(|d| *d as usize + 1).collect();
         ensure(
             deps == declared,
             || format!("{}: output dependencies {deps:?} vs declared {declared:?}", v.name),
+            &mut p,
+        );
+    }
+    // Model Exchange: the derivatives in state order, each pointing at its state, with the
+    // declared dependencies.
+    let derivatives = md
+        .model_structure
+        .derivatives
+        .as_ref()
+        .map(|o| &o.unknowns[..])
+        .unwrap_or(&[]);
+    ensure(
+        derivatives.len() == decl.states.len(),
+        || format!("{} Derivatives for {} states", derivatives.len(), decl.states.len()),
+        &mut p,
+    );
+    for (u, state) in derivatives.iter().zip(&decl.states) {
+        let v = &decl.variables[state.derivative as usize];
+        ensure(
+            u.index == state.derivative as usize + 1,
+            || format!("Derivatives lists {} where {} belongs", u.index, v.name),
+            &mut p,
+        );
+        let points_at = md.model_variables.variables[state.derivative as usize]
+            .real
+            .as_ref()
+            .and_then(|r| r.derivative);
+        ensure(
+            points_at == Some(state.state as usize + 1),
+            || format!("{}: derivative attribute {points_at:?}", v.name),
+            &mut p,
+        );
+        let deps: Vec<usize> = u
+            .dependencies
+            .as_deref()
+            .unwrap_or("")
+            .split_whitespace()
+            .filter_map(|d| d.parse().ok())
+            .collect();
+        let declared: Vec<usize> = v.dependencies.iter().map(|d| *d as usize + 1).collect();
+        ensure(
+            deps == declared,
+            || format!("{}: derivative dependencies {deps:?} vs declared {declared:?}", v.name),
             &mut p,
         );
     }
