@@ -1,0 +1,138 @@
+"""Model Exchange through fmpy (SPEC section 9): the importer's own solvers (CVode, Euler)
+integrate the FMUs' continuous states and stop at their time and state events. Compared with
+co-simulation of the same FMU, which integrates with its internal Dormand-Prince solver.
+
+Inputs are held constant (or changed in steps): fmpy interpolates inputs linearly in Model
+Exchange but holds them over a co-simulation step, so only such inputs mean the same in both.
+"""
+
+import time
+
+import numpy as np
+import pytest
+from conftest import CLOSED_LOOP, CONTROLLER, NOISE_AND_DELAY_OFF, PLANT, S1_TARGETS, SIGNALS, assert_physical, metrics
+from fmpy import read_model_description, simulate_fmu
+
+FLOWS = {"mdot[1]": 1e-3, "mdot[2]": -5e-4, "mdot[3]": 0.0}
+STATES = ["phi[1]", "phi[2]", "omega[1]", "omega[2]", "p[1]", "p[2]", "p[3]"]
+
+
+def at(times, result, name):
+    """`result[name]` at `times`; at an event time (two rows) the value after the event."""
+    t = result["time"]
+    k = np.searchsorted(t, times - 1e-12, side="left")
+    # Rows at the same time: take the last one (after the event iteration).
+    while True:
+        later = (k + 1 < len(t)) & (np.abs(t[np.minimum(k + 1, len(t) - 1)] - times) <= 1e-12)
+        if not later.any():
+            break
+        k = np.where(later, k + 1, k)
+    assert np.allclose(t[k], times, atol=1e-9), "the result has no row at the requested times"
+    return result[name][k]
+
+
+@pytest.mark.parametrize("path", [PLANT, CONTROLLER, CLOSED_LOOP], ids=lambda p: p.stem)
+def test_model_exchange_is_declared_beside_co_simulation(path):
+    md = read_model_description(str(path))
+    assert md.modelExchange is not None and md.coSimulation is not None
+    assert md.modelExchange.modelIdentifier == md.coSimulation.modelIdentifier
+    states = [sv.name for sv in md.modelVariables if sv.derivative is None and any(
+        d.derivative is sv for d in md.modelVariables)]
+    derivatives = [u.variable.name for u in md.derivatives]
+    if path == CONTROLLER:
+        assert states == [] and derivatives == [] and md.numberOfEventIndicators == 0
+    else:
+        assert sorted(states) == sorted(STATES)
+        assert derivatives == [f"der({s})" for s in STATES]
+        # End stops (2), slack (3), supply (3), exhaust (3), valve capacity (3).
+        assert md.numberOfEventIndicators == 14
+    if path == PLANT:
+        assert md.modelExchange.providesDirectionalDerivative and md.coSimulation.providesDirectionalDerivative
+
+
+def plant(fmi_type, stop_time, start_values, **options):
+    return simulate_fmu(str(PLANT), fmi_type=fmi_type, stop_time=stop_time, output_interval=1e-3,
+                        start_values=start_values, output=STATES + ["dX10", "dX10_meas", "p_meas[1]"], **options)
+
+
+def test_plant_in_model_exchange_with_cvode_follows_co_simulation_within_1e_6_rad():
+    # Noise off; continuous sensors (the sensors do not act on the motion, and so the run has no
+    # 10 kHz time events); the same tight tolerance for fmpy's CVode and the internal solver.
+    start = dict(FLOWS, **{"plant.noise.enabled": False, "plant.sensor.continuous": True})
+    me = plant("ModelExchange", 2.0, start, solver="CVode", relative_tolerance=1e-10)
+    cs = plant("CoSimulation", 2.0, dict(start, **{"plant.solver.rtol": 1e-10}))
+    worst = max(np.max(np.abs(at(cs["time"], me, n) - cs[n])) for n in ("phi[1]", "phi[2]"))
+    print(f"plant ME (CVode, rtol 1e-10) vs CS (rtol 1e-10) over 2 s: max |dphi| = {worst:.3e} rad")
+    assert worst <= 1e-6
+    # The run reaches the end stop of phi1 and the supply limit of muscle 1: both switches lie in it.
+    assert np.max(np.abs(cs["phi[1]"])) > 0.35 or np.max(cs["p[1]"]) > 7.9e5
+    # Continuous sensors: the measured outputs are the true ones.
+    assert np.array_equal(me["dX10_meas"], me["dX10"]) and np.array_equal(me["p_meas[1]"], me["p[1]"])
+
+
+def test_plant_input_steps_are_events_in_model_exchange():
+    # A flow step at 0.3 s: fmpy gives an input with a repeated time a discontinuity (an event).
+    signal = np.array([(0.0, 1e-3, 0.0, 0.0), (0.3, 1e-3, 0.0, 0.0), (0.3, -1e-3, 0.0, 0.0), (0.6, -1e-3, 0.0, 0.0)],
+                      dtype=[("time", float), ("mdot[1]", float), ("mdot[2]", float), ("mdot[3]", float)])
+    start = {"plant.noise.enabled": False, "plant.sensor.continuous": True}
+    me = simulate_fmu(str(PLANT), fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-10, stop_time=0.6,
+                      output_interval=1e-3, start_values=start, input=signal, output=STATES)
+    cs = simulate_fmu(str(PLANT), fmi_type="CoSimulation", stop_time=0.6, output_interval=1e-3,
+                      start_values=dict(start, **{"plant.solver.rtol": 1e-10}), input=signal, output=STATES)
+    worst = max(np.max(np.abs(at(cs["time"], me, n) - cs[n])) for n in ("phi[1]", "phi[2]"))
+    print(f"plant with a flow step, ME vs CS: max |dphi| = {worst:.3e} rad")
+    assert worst <= 1e-6
+
+
+def test_explicit_euler_converges_at_first_order():
+    start = dict(FLOWS, **{"plant.noise.enabled": False, "plant.sensor.continuous": True})
+    reference = plant("CoSimulation", 0.2, dict(start, **{"plant.solver.rtol": 1e-10}))
+    errors = []
+    for h in (4e-4, 1e-4):
+        me = simulate_fmu(str(PLANT), fmi_type="ModelExchange", solver="Euler", step_size=h, output_interval=h,
+                          stop_time=0.2, start_values=start, output=["phi[1]"])
+        errors.append(np.max(np.abs(np.interp(reference["time"], me["time"], me["phi[1]"]) - reference["phi[1]"])))
+    print(f"explicit Euler: max |dphi1| = {errors[0]:.3e} rad (h = 4e-4 s), {errors[1]:.3e} rad (h = 1e-4 s)")
+    assert errors[1] < 1e-3
+    assert 3.0 < errors[0] / errors[1] < 5.5, "first order: a quarter of the step, a quarter of the error"
+
+
+def test_sampled_sensors_are_time_events_on_the_sample_grid():
+    # Sampled, noisy, delayed sensors: p_meas changes only at k * Ts (the events fmpy stops at).
+    me = simulate_fmu(str(PLANT), fmi_type="ModelExchange", solver="CVode", stop_time=0.01, output_interval=1e-3,
+                      start_values=FLOWS, output=["p[1]", "p_meas[1]"])
+    t, p_meas = me["time"], me["p_meas[1]"]
+    changes = t[1:][np.diff(p_meas) != 0]
+    assert len(changes) >= 90, f"only {len(changes)} changes of p_meas in 10 ms at Ts = 1e-4 s"
+    assert np.allclose(changes / 1e-4, np.round(changes / 1e-4), atol=1e-6)
+
+
+def closed_loop(fmi_type, stop_time, start_values, **options):
+    return simulate_fmu(str(CLOSED_LOOP), fmi_type=fmi_type, stop_time=stop_time, output_interval=1e-3,
+                        start_values=start_values, output=SIGNALS, **options)
+
+
+def test_closed_loop_in_model_exchange_matches_co_simulation_without_noise_and_delay():
+    # The controller samples at the same instants k * ctrl.Ts in both; in between, CVode and the
+    # internal Dormand-Prince solver integrate the same derivatives.
+    start = dict(NOISE_AND_DELAY_OFF)
+    me = closed_loop("ModelExchange", 0.5, start, solver="CVode", relative_tolerance=1e-10)
+    cs = closed_loop("CoSimulation", 0.5, dict(start, **{"plant.solver.rtol": 1e-10}))
+    worst = max(np.max(np.abs(at(cs["time"], me, n) - cs[n])) for n in ("phi[1]", "phi[2]"))
+    print(f"closed loop ME vs CS (noise and delay off, 0.5 s): max |dphi| = {worst:.3e} rad")
+    assert worst <= 1e-6
+
+
+def test_closed_loop_in_model_exchange_meets_the_noisy_s1_targets():
+    start_values, angle_target, force_target, friction_target = S1_TARGETS["noise on"]
+    began = time.perf_counter()
+    me = closed_loop("ModelExchange", 5.0, start_values, solver="CVode")
+    elapsed = time.perf_counter() - began
+    # Rows at the 1 ms output grid only (fmpy also records every event).
+    grid = np.round(np.arange(0.0, 5.0 + 1e-9, 1e-3), 6)
+    sampled = {name: at(grid, me, name) for name in ["time"] + SIGNALS}
+    angle, force, friction = metrics(sampled)
+    print(f"closed loop ME (CVode) S1 noisy: angle {angle:.3e} rad, force {force:.3e} N, "
+          f"friction {100 * friction:.2f} %; {elapsed:.1f} s wall time for 5 s (50,000 time events)")
+    assert angle <= angle_target and force <= force_target and friction <= friction_target
+    assert_physical(sampled, slack_free_after=0.0)
