@@ -13,12 +13,14 @@ fn start_text(v: &Variable) -> String {
     }
 }
 
-/// A Markdown table of every input, output and parameter of `decl`.
+/// A Markdown table of every input, output, state derivative and parameter of `decl`
+/// (continuous states and derivatives marked: they are what Model Exchange integrates).
 pub fn markdown_variable_table(decl: &ModelDeclaration) -> String {
     let mut out = String::from("| name | causality | type | unit | start | description |\n|---|---|---|---|---|---|\n");
     let order = [
         Causality::Input,
         Causality::Output,
+        Causality::Local,
         Causality::Parameter,
         Causality::CalculatedParameter,
     ];
@@ -26,6 +28,10 @@ pub fn markdown_variable_table(decl: &ModelDeclaration) -> String {
         for v in decl.variables.iter().filter(|v| v.causality == causality) {
             let variability = if v.causality == Causality::Parameter {
                 format!(" ({})", v.variability.as_str())
+            } else if v.nominal.is_some() {
+                " (state)".to_string()
+            } else if v.derivative_of.is_some() {
+                " (state derivative)".to_string()
             } else {
                 String::new()
             };
@@ -80,6 +86,7 @@ pub fn html_variable_table(decl: &ModelDeclaration) -> String {
     let order = [
         Causality::Input,
         Causality::Output,
+        Causality::Local,
         Causality::Parameter,
         Causality::CalculatedParameter,
         Causality::Independent,
