@@ -2,33 +2,35 @@
 
 use super::kinematics::Rotation;
 use super::params::{Body, EndStop, Friction};
+use super::scalar::Scalar;
 
 /// Friction torque per axis, `tau_f = b omega + tau_R tanh(omega/eps)` (eq. 39).
 #[inline]
-pub fn friction_torque(f: &Friction, omega: f64) -> f64 {
-    f.viscous * omega + f.coulomb * (omega / f.eps).tanh()
+pub fn friction_torque<T: Scalar>(f: &Friction, omega: T) -> T {
+    omega * f.viscous + (omega / f.eps).tanh() * f.coulomb
 }
 
 /// Generalised gravity torques of the centre of mass above the joint: it tips the plate away
 /// from upright, `(m g d_c sin phi1 cos phi2, m g d_c cos phi1 sin phi2)`.
 #[inline]
-pub fn gravity_torque(body: &Body, rot: &Rotation) -> [f64; 2] {
+pub fn gravity_torque<T: Scalar>(body: &Body, rot: &Rotation<T>) -> [T; 2] {
     let ([s1, s2], [c1, c2]) = (rot.sin, rot.cos);
     let w = body.mass * body.g * body.com_height;
-    [w * s1 * c2, w * c1 * s2]
+    [s1 * w * c2, c1 * w * s2]
 }
 
-/// End-stop torque: a spring–damper acting on the excess beyond `±phi_stop`, zero inside.
+/// End-stop torque: a spring–damper acting on the excess beyond `±phi_stop`, zero inside
+/// (and at `±phi_stop` itself, where a dual gets the inside derivative 0).
 #[inline]
-pub fn end_stop_torque(stop: &EndStop, phi: f64, omega: f64) -> f64 {
-    let excess = if phi > stop.phi_stop {
+pub fn end_stop_torque<T: Scalar>(stop: &EndStop, phi: T, omega: T) -> T {
+    let excess = if phi.re() > stop.phi_stop {
         phi - stop.phi_stop
-    } else if phi < -stop.phi_stop {
+    } else if phi.re() < -stop.phi_stop {
         phi + stop.phi_stop
     } else {
-        return 0.0;
+        return T::zero();
     };
-    -stop.stiffness * excess - stop.damping * omega
+    excess * -stop.stiffness - omega * stop.damping
 }
 
 /// Angular accelerations from the generalised forces `q` (muscle torque minus friction plus
@@ -36,13 +38,13 @@ pub fn end_stop_torque(stop: &EndStop, phi: f64, omega: f64) -> f64 {
 /// `(I1 cos²phi2 + I3 sin²phi2) phi1'' + 2 (I3 − I1) sin phi2 cos phi2 phi1' phi2' = Q1`,
 /// `I2 phi2'' − (I3 − I1) sin phi2 cos phi2 phi1'² = Q2`.
 #[inline]
-pub fn accelerations(body: &Body, rot: &Rotation, omega: [f64; 2], q: [f64; 2]) -> [f64; 2] {
+pub fn accelerations<T: Scalar>(body: &Body, rot: &Rotation<T>, omega: [T; 2], q: [T; 2]) -> [T; 2] {
     let [i1, i2, i3] = body.inertia;
     let (s2, c2) = (rot.sin[1], rot.cos[1]);
-    let m11 = i1 * c2 * c2 + i3 * s2 * s2;
-    let coupling = (i3 - i1) * s2 * c2;
+    let m11 = c2 * i1 * c2 + s2 * i3 * s2;
+    let coupling = s2 * (i3 - i1) * c2;
     [
-        (q[0] - 2.0 * coupling * omega[0] * omega[1]) / m11,
+        (q[0] - coupling * 2.0 * omega[0] * omega[1]) / m11,
         (q[1] + coupling * omega[0] * omega[0]) / i2,
     ]
 }

@@ -2,18 +2,20 @@
 //! 21–26).
 
 use super::params::Geometry;
+use super::scalar::Scalar;
 use nalgebra::{Matrix3, Vector3};
 
 /// Rotation of system 3 relative to system 1 and its partial derivatives with respect to
-/// `phi1` and `phi2`: `R = Rx(phi1)·Ry(phi2)` (eq. 1).
+/// `phi1` and `phi2`: `R = Rx(phi1)·Ry(phi2)` (eq. 1). Generic over the [`Scalar`] (`f64`
+/// unless said otherwise).
 #[derive(Clone, Copy, Debug)]
-pub struct Rotation {
+pub struct Rotation<T: Scalar = f64> {
     /// `sin phi_j` and `cos phi_j`, kept for the dynamics.
-    pub sin: [f64; 2],
-    pub cos: [f64; 2],
-    pub r: Matrix3<f64>,
-    pub dr_dphi1: Matrix3<f64>,
-    pub dr_dphi2: Matrix3<f64>,
+    pub sin: [T; 2],
+    pub cos: [T; 2],
+    pub r: Matrix3<T>,
+    pub dr_dphi1: Matrix3<T>,
+    pub dr_dphi2: Matrix3<T>,
 }
 
 /// `sin x` and `cos x`: Taylor polynomials for |x| ≤ 0.8 rad (truncation below 2e-19, so
@@ -49,27 +51,28 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     (sin, cos)
 }
 
-impl Rotation {
-    pub fn new(phi: [f64; 2]) -> Self {
-        let (s1, c1) = sin_cos(phi[0]);
-        let (s2, c2) = sin_cos(phi[1]);
+impl<T: Scalar> Rotation<T> {
+    pub fn new(phi: [T; 2]) -> Self {
+        let (s1, c1) = phi[0].sin_cos();
+        let (s2, c2) = phi[1].sin_cos();
+        let o = T::zero();
         #[rustfmt::skip]
         let r = Matrix3::new(
-            c2,       0.0, s2,
-            s1 * s2,  c1,  -s1 * c2,
-            -c1 * s2, s1,  c1 * c2,
+            c2,       o,  s2,
+            s1 * s2,  c1, -s1 * c2,
+            -c1 * s2, s1, c1 * c2,
         );
         #[rustfmt::skip]
         let dr_dphi1 = Matrix3::new(
-            0.0,      0.0, 0.0,
+            o,        o,   o,
             c1 * s2,  -s1, -c1 * c2,
             s1 * s2,  c1,  -s1 * c2,
         );
         #[rustfmt::skip]
         let dr_dphi2 = Matrix3::new(
-            -s2,      0.0, c2,
-            s1 * c2,  0.0, s1 * s2,
-            -c1 * c2, 0.0, -c1 * s2,
+            -s2,      o, c2,
+            s1 * c2,  o, s1 * s2,
+            -c1 * c2, o, -c1 * s2,
         );
         Self {
             sin: [s1, s2],
@@ -83,26 +86,41 @@ impl Rotation {
 
 /// Muscle vectors, lengths and their derivatives at one pose.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct MuscleKinematics {
+pub struct MuscleKinematics<T = f64> {
     /// Base-to-top distance `l_i = |s_i|` including the connector, m (eq. 11).
-    pub length: [f64; 3],
+    pub length: [T; 3],
     /// `∂l_i/∂phi_j`, m/rad: row i, column j.
-    pub dlength_dphi: [[f64; 2]; 3],
+    pub dlength_dphi: [[T; 2]; 3],
     /// Contraction `dl_i = L0 − (l_i − l_c)`, m.
-    pub contraction: [f64; 3],
+    pub contraction: [T; 3],
 }
 
-impl MuscleKinematics {
+impl<T: Scalar> MuscleKinematics<T> {
     /// Contraction rate `d(dl_i)/dt = −(∂l_i/∂phi)·omega`.
-    pub fn contraction_rate(&self, omega: [f64; 2]) -> [f64; 3] {
+    pub fn contraction_rate(&self, omega: [T; 2]) -> [T; 3] {
         std::array::from_fn(|i| -(self.dlength_dphi[i][0] * omega[0] + self.dlength_dphi[i][1] * omega[1]))
     }
 
     /// Generalised muscle torques by virtual work, `tau_j = −Σ_i F_i ∂l_i/∂phi_j` (SPEC §3.4).
     /// `forces` are the forces acting on the plate (already clipped at zero for slack muscles).
-    pub fn torques(&self, forces: [f64; 3]) -> [f64; 2] {
-        std::array::from_fn(|j| -(0..3).map(|i| forces[i] * self.dlength_dphi[i][j]).sum::<f64>())
+    pub fn torques(&self, forces: [T; 3]) -> [T; 2] {
+        // Written out: the f64 `Iterator::sum` it replaces starts at −0.0, and −0.0 + a = a.
+        let d = &self.dlength_dphi;
+        std::array::from_fn(|j| -(forces[0] * d[0][j] + forces[1] * d[1][j] + forces[2] * d[2][j]))
     }
+}
+
+/// `|v|` as nalgebra's `norm()` computes it for `f64` (`√(0 + v·v)`, and `0 + x = x` for the
+/// non-negative `x = v·v`), for any [`Scalar`].
+#[inline]
+fn norm<T: Scalar>(v: &Vector3<T>) -> T {
+    v.dot(v).sqrt()
+}
+
+/// A parameter vector in the scalar type of the evaluation.
+#[inline]
+fn lift<T: Scalar>(v: &Vector3<f64>) -> Vector3<T> {
+    v.map(T::from)
 }
 
 /// Attachment points of muscle i: base `a_i` in system 1 and top `d_i` in system 3.
@@ -145,16 +163,21 @@ impl Attachments {
     /// Muscle lengths, contractions and the analytic `∂l/∂phi` at the pose of `rot`
     /// (eqs. 8–11).
     #[inline]
-    pub fn muscles(&self, rot: &Rotation) -> MuscleKinematics {
-        let mut k = MuscleKinematics::default();
+    pub fn muscles<T: Scalar>(&self, rot: &Rotation<T>) -> MuscleKinematics<T> {
+        let zero = T::zero();
+        let mut k = MuscleKinematics {
+            length: [zero; 3],
+            dlength_dphi: [[zero; 2]; 3],
+            contraction: [zero; 3],
+        };
         for i in 0..3 {
-            let d = self.top[i];
-            let s = self.joint_centre + rot.r * d - self.base[i];
-            let l = s.norm();
+            let d = lift(&self.top[i]);
+            let s = lift(&self.joint_centre) + rot.r * d - lift(&self.base[i]);
+            let l = norm(&s);
             k.length[i] = l;
             // ∂l/∂phi_j = s·(∂R/∂phi_j d) / l
             k.dlength_dphi[i] = [s.dot(&(rot.dr_dphi1 * d)) / l, s.dot(&(rot.dr_dphi2 * d)) / l];
-            k.contraction[i] = self.nominal_length - (l - self.connector_length);
+            k.contraction[i] = T::from(self.nominal_length) - (l - self.connector_length);
         }
         k
     }
@@ -162,21 +185,21 @@ impl Attachments {
 
 /// Muscle lengths, contractions and the analytic `∂l/∂phi` at pose `phi` (eqs. 8–11); for
 /// repeated use, keep an [`Attachments`].
-pub fn muscles(g: &Geometry, rot: &Rotation) -> MuscleKinematics {
+pub fn muscles<T: Scalar>(g: &Geometry, rot: &Rotation<T>) -> MuscleKinematics<T> {
     Attachments::new(g).muscles(rot)
 }
 
 /// Potentiometer lengths `X_j = |o + R t_j − b_j|` (eqs. 21–26) and their Jacobian
 /// `∂X_j/∂phi_k` (row j, column k).
-pub fn sensor_lengths_with_jacobian(g: &Geometry, rot: &Rotation) -> ([f64; 2], [[f64; 2]; 2]) {
-    let o = joint_centre(g);
-    let mut x = [0.0; 2];
-    let mut jac = [[0.0; 2]; 2];
+pub fn sensor_lengths_with_jacobian<T: Scalar>(g: &Geometry, rot: &Rotation<T>) -> ([T; 2], [[T; 2]; 2]) {
+    let o = lift(&joint_centre(g));
+    let mut x = [T::zero(); 2];
+    let mut jac = [[T::zero(); 2]; 2];
     for j in 0..2 {
-        let t = Vector3::from(g.sensor_top[j]);
-        let b = Vector3::from(g.sensor_base[j]);
+        let t = lift(&Vector3::from(g.sensor_top[j]));
+        let b = lift(&Vector3::from(g.sensor_base[j]));
         let v = o + rot.r * t - b;
-        let len = v.norm();
+        let len = norm(&v);
         x[j] = len;
         jac[j] = [v.dot(&(rot.dr_dphi1 * t)) / len, v.dot(&(rot.dr_dphi2 * t)) / len];
     }
@@ -184,9 +207,11 @@ pub fn sensor_lengths_with_jacobian(g: &Geometry, rot: &Rotation) -> ([f64; 2], 
 }
 
 /// Potentiometer lengths `X_j` alone (no Jacobian), for sampling the sensors.
-pub fn sensor_lengths(g: &Geometry, rot: &Rotation) -> [f64; 2] {
-    let o = joint_centre(g);
-    std::array::from_fn(|j| (o + rot.r * Vector3::from(g.sensor_top[j]) - Vector3::from(g.sensor_base[j])).norm())
+pub fn sensor_lengths<T: Scalar>(g: &Geometry, rot: &Rotation<T>) -> [T; 2] {
+    let o = lift(&joint_centre(g));
+    std::array::from_fn(|j| {
+        norm(&(o + rot.r * lift(&Vector3::from(g.sensor_top[j])) - lift(&Vector3::from(g.sensor_base[j]))))
+    })
 }
 
 /// Potentiometer lengths at `phi = 0`: the zero of the reported length changes `dX`.
@@ -195,7 +220,7 @@ pub fn sensor_zero_lengths(g: &Geometry) -> [f64; 2] {
 }
 
 /// Sensor length changes `dX_j = X_j(phi) − X_j(0)`, as the potentiometers report them.
-pub fn sensor_length_changes(g: &Geometry, phi: [f64; 2]) -> [f64; 2] {
+pub fn sensor_length_changes<T: Scalar>(g: &Geometry, phi: [T; 2]) -> [T; 2] {
     let x = sensor_lengths(g, &Rotation::new(phi));
     let x0 = sensor_zero_lengths(g);
     [x[0] - x0[0], x[1] - x0[1]]

@@ -8,6 +8,8 @@ pub mod params;
 pub mod plant;
 pub mod pneumatics;
 pub mod polynomial;
+pub mod scalar;
 pub mod sensors;
+pub mod tangent;
 
 pub use params::PlantParameters;

@@ -2,6 +2,7 @@
 
 use super::params::ForceCharacteristic;
 use super::polynomial::{eval, eval_with_derivative};
+use super::scalar::Scalar;
 
 impl ForceCharacteristic {
     /// `f1(dl) = Σ a_m dl^m`, m², and its derivative.
@@ -19,14 +20,14 @@ impl ForceCharacteristic {
     /// Force of the characteristic, `F = f1(dl)(p − p_atm) − f2(dl)`, N; negative where the
     /// muscle would have to push (eq. 4, hysteresis neglected). `p` is absolute.
     #[inline]
-    pub fn force(&self, dl: f64, p: f64) -> f64 {
+    pub fn force<T: Scalar>(&self, dl: T, p: T) -> T {
         eval(&self.a, dl) * (p - self.p_atm) - eval(&self.b, dl)
     }
 
     /// Force acting on the plate: a muscle cannot push, so a slack muscle gives 0 (SPEC §3.2).
     #[inline]
-    pub fn tension(&self, dl: f64, p: f64) -> f64 {
-        self.force(dl, p).max(0.0)
+    pub fn tension<T: Scalar>(&self, dl: T, p: T) -> T {
+        self.force(dl, p).max(T::zero())
     }
 
     /// Absolute pressure at which the muscle produces `force` at contraction `dl` (the inverse of

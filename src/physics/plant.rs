@@ -1,11 +1,18 @@
 //! The plant's state equations: kinematics, muscles, pneumatics and dynamics put together
 //! (SPEC §3.1–§3.4).
+//!
+//! [`Plant::evaluate`] is generic over the [`Scalar`]: with `f64` it is the simulation's
+//! right-hand side, with dual numbers it gives exact directional derivatives
+//! ([`Plant::directional_derivative`], [`Plant::jacobians`], in `physics::tangent`).
 
 use super::dynamics::{accelerations, end_stop_torque, friction_torque, gravity_torque};
 use super::kinematics::{Attachments, MuscleKinematics, Rotation};
 use super::params::PlantParameters;
 use super::pneumatics::{effective_flow, pressure_gain};
+use super::scalar::Scalar;
 use serde::{Deserialize, Serialize};
+
+pub use super::tangent::{PlantTangent, DERIVATIVE_DEPENDS_ON_INPUT, DERIVATIVE_DEPENDS_ON_STATE};
 
 /// Number of continuous states: `phi[2], omega[2], p[3]`.
 pub const STATE_DIM: usize = 7;
@@ -15,23 +22,23 @@ pub type StateVector = [f64; STATE_DIM];
 
 /// Everything the plant computes at one instant besides the derivatives: what the outputs show.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct PlantOutputs {
-    pub kinematics: MuscleKinematics,
+pub struct PlantOutputs<T = f64> {
+    pub kinematics: MuscleKinematics<T>,
     /// Force of the characteristic (negative when slack would be needed), N.
-    pub force: [f64; 3],
+    pub force: [T; 3],
     /// Tension acting on the plate, `max(F, 0)`, N.
-    pub tension: [f64; 3],
+    pub tension: [T; 3],
     /// Generalised muscle torques, N m.
-    pub muscle_torque: [f64; 2],
+    pub muscle_torque: [T; 2],
     /// Friction torques, N m.
-    pub friction_torque: [f64; 2],
+    pub friction_torque: [T; 2],
     /// Mass flow after valve and supply limits, kg/s.
-    pub mdot_effective: [f64; 3],
+    pub mdot_effective: [T; 3],
 }
 
 /// Splits a state vector into its parts.
 #[inline]
-pub fn unpack(x: &StateVector) -> ([f64; 2], [f64; 2], [f64; 3]) {
+pub fn unpack<T: Copy>(x: &[T; STATE_DIM]) -> ([T; 2], [T; 2], [T; 3]) {
     ([x[0], x[1]], [x[2], x[3]], [x[4], x[5], x[6]])
 }
 
@@ -72,21 +79,21 @@ impl Plant {
 
     /// Muscle kinematics at the pose of `rot`.
     #[inline]
-    pub fn kinematics_at(&self, rot: &Rotation) -> MuscleKinematics {
+    pub fn kinematics_at<T: Scalar>(&self, rot: &Rotation<T>) -> MuscleKinematics<T> {
         self.attachments.muscles(rot)
     }
 
     /// Algebraic part of the model at state `x` with commanded flows `mdot`.
-    pub fn outputs(&self, x: &StateVector, mdot: &[f64; 3]) -> PlantOutputs {
+    pub fn outputs<T: Scalar>(&self, x: &[T; STATE_DIM], mdot: &[T; 3]) -> PlantOutputs<T> {
         self.outputs_at(&Rotation::new([x[0], x[1]]), x, mdot)
     }
 
-    fn outputs_at(&self, rot: &Rotation, x: &StateVector, mdot: &[f64; 3]) -> PlantOutputs {
+    fn outputs_at<T: Scalar>(&self, rot: &Rotation<T>, x: &[T; STATE_DIM], mdot: &[T; 3]) -> PlantOutputs<T> {
         let params = &self.params;
         let (_, omega, p) = unpack(x);
         let kinematics = self.attachments.muscles(rot);
-        let force: [f64; 3] = std::array::from_fn(|i| params.force.force(kinematics.contraction[i], p[i]));
-        let tension = force.map(|f| f.max(0.0));
+        let force: [T; 3] = std::array::from_fn(|i| params.force.force(kinematics.contraction[i], p[i]));
+        let tension = force.map(|f| f.max(T::zero()));
         PlantOutputs {
             kinematics,
             force,
@@ -98,28 +105,29 @@ impl Plant {
     }
 
     /// State derivative `dx/dt` (SPEC §3.3, §3.4).
-    pub fn derivatives(&self, x: &StateVector, mdot: &[f64; 3]) -> StateVector {
+    pub fn derivatives<T: Scalar>(&self, x: &[T; STATE_DIM], mdot: &[T; 3]) -> [T; STATE_DIM] {
         self.evaluate(x, mdot).derivative
     }
 
-    /// State derivative with the outputs and pressure gains it was computed from.
-    pub fn evaluate(&self, x: &StateVector, mdot: &[f64; 3]) -> Evaluation {
+    /// State derivative with the outputs and pressure gains it was computed from: `f64` for
+    /// simulation, a dual number for derivatives (the one model code for both).
+    pub fn evaluate<T: Scalar>(&self, x: &[T; STATE_DIM], mdot: &[T; 3]) -> Evaluation<T> {
         let params = &self.params;
         let (phi, omega, p) = unpack(x);
         let rot = Rotation::new(phi);
         let out = self.outputs_at(&rot, x, mdot);
         let gravity = gravity_torque(&params.body, &rot);
-        let q: [f64; 2] = std::array::from_fn(|j| {
+        let q: [T; 2] = std::array::from_fn(|j| {
             out.muscle_torque[j] - out.friction_torque[j] + gravity[j] + end_stop_torque(&params.stop, phi[j], omega[j])
         });
         let alpha = accelerations(&params.body, &rot, omega, q);
         let contraction_rate = out.kinematics.contraction_rate(omega);
-        let mut dx = [0.0; STATE_DIM];
+        let mut dx = [T::zero(); STATE_DIM];
         dx[0] = omega[0];
         dx[1] = omega[1];
         dx[2] = alpha[0];
         dx[3] = alpha[1];
-        let mut gain = [0.0; 3];
+        let mut gain = [T::zero(); 3];
         let rt = params.gas.r * params.gas.temperature;
         for i in 0..3 {
             let vol = params
@@ -127,7 +135,7 @@ impl Plant {
                 .evaluate(out.kinematics.contraction[i], p[i], params.force.p_atm);
             gain[i] = pressure_gain(&params.gas, &vol, p[i]);
             // eq. 34
-            dx[4 + i] = gain[i] * (rt * out.mdot_effective[i] - vol.dv_ddl * contraction_rate[i] * p[i]);
+            dx[4 + i] = gain[i] * (out.mdot_effective[i] * rt - vol.dv_ddl * contraction_rate[i] * p[i]);
         }
         Evaluation {
             derivative: dx,
@@ -154,10 +162,10 @@ impl Plant {
 /// One evaluation of the model: the derivative, the outputs, and the pressure gains
 /// `n/(V + n p ∂V/∂p)`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Evaluation {
-    pub derivative: StateVector,
-    pub outputs: PlantOutputs,
-    pub pressure_gain: [f64; 3],
+pub struct Evaluation<T = f64> {
+    pub derivative: [T; STATE_DIM],
+    pub outputs: PlantOutputs<T>,
+    pub pressure_gain: [T; 3],
 }
 
 /// Algebraic part of the model (convenience for one-off use; simulations keep a [`Plant`]).

@@ -2,22 +2,23 @@
 
 use super::params::{Gas, Valve, ValveModel, VolumeCharacteristic};
 use super::polynomial::eval_with_derivative;
+use super::scalar::Scalar;
 
 /// Volume of one muscle and its partial derivatives.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct VolumeState {
+pub struct VolumeState<T = f64> {
     /// `V`, m³.
-    pub volume: f64,
+    pub volume: T,
     /// `∂V/∂p`, m³/Pa.
-    pub dv_dp: f64,
+    pub dv_dp: T,
     /// `∂V/∂dl`, m³/m.
-    pub dv_ddl: f64,
+    pub dv_ddl: T,
 }
 
 impl VolumeCharacteristic {
     /// `V(dl, p) = Σ aV_k dl^k (p − p_atm) + Σ bV_l dl^l` with gauge pressure (SPEC §3.3).
     #[inline]
-    pub fn evaluate(&self, dl: f64, p: f64, p_atm: f64) -> VolumeState {
+    pub fn evaluate<T: Scalar>(&self, dl: T, p: T, p_atm: f64) -> VolumeState<T> {
         let gauge = p - p_atm;
         let (av, dav) = eval_with_derivative(&self.a_v, dl);
         let (bv, dbv) = eval_with_derivative(&self.b_v, dl);
@@ -32,40 +33,42 @@ impl VolumeCharacteristic {
 /// `dp/dt = n / (V + n p ∂V/∂p) · [R T mdot − ∂V/∂dl · d(dl)/dt · p]` (eq. 34 with the SPEC's
 /// corrected denominator), absolute `p`.
 #[inline]
-pub fn pressure_rate(gas: &Gas, vol: &VolumeState, p: f64, mdot: f64, contraction_rate: f64) -> f64 {
-    pressure_gain(gas, vol, p) * (gas.r * gas.temperature * mdot - vol.dv_ddl * contraction_rate * p)
+pub fn pressure_rate<T: Scalar>(gas: &Gas, vol: &VolumeState<T>, p: T, mdot: T, contraction_rate: T) -> T {
+    pressure_gain(gas, vol, p) * (mdot * (gas.r * gas.temperature) - vol.dv_ddl * contraction_rate * p)
 }
 
 /// `n / (V + n p ∂V/∂p)`: the factor of eq. 34; `dp/dt` changes by `gain · R T · Δmdot` when
 /// only the flow changes.
 #[inline]
-pub fn pressure_gain(gas: &Gas, vol: &VolumeState, p: f64) -> f64 {
-    gas.n / (vol.volume + gas.n * p * vol.dv_dp)
+pub fn pressure_gain<T: Scalar>(gas: &Gas, vol: &VolumeState<T>, p: T) -> T {
+    T::from(gas.n) / (vol.volume + p * gas.n * vol.dv_dp)
 }
 
 /// ISO 6358 mass-flow capacity from `p_up` to `p_down` (SPEC §3.3), kg/s.
-pub fn iso6358_capacity(valve: &Valve, gas: &Gas, p_up: f64, p_down: f64) -> f64 {
-    if p_up <= 0.0 || p_down >= p_up {
-        return 0.0;
+/// Generic over the [`Scalar`]: at the choked/subsonic switch the derivative is the choked
+/// branch's (the f64 code's `ratio <= b_cr`).
+pub fn iso6358_capacity<T: Scalar>(valve: &Valve, gas: &Gas, p_up: T, p_down: T) -> T {
+    if p_up.re() <= 0.0 || p_down.re() >= p_up.re() {
+        return T::zero();
     }
-    let choked = valve.conductance * valve.rho0 * p_up * (valve.t0 / gas.temperature).sqrt();
+    let choked = p_up * (valve.conductance * valve.rho0) * (valve.t0 / gas.temperature).sqrt();
     let ratio = p_down / p_up;
-    if ratio <= valve.critical_ratio {
+    if ratio.re() <= valve.critical_ratio {
         choked
     } else {
         let x = (ratio - valve.critical_ratio) / (1.0 - valve.critical_ratio);
-        choked * (1.0 - x * x).max(0.0).sqrt()
+        choked * (T::one() - x * x).max(T::zero()).sqrt()
     }
 }
 
 /// Fraction of the flow that passes at distance `margin` from a pressure limit: 1 beyond the
 /// taper band, fading linearly to 0 at the limit.
 #[inline]
-fn taper_factor(margin: f64, taper: f64) -> f64 {
-    if margin <= 0.0 {
-        0.0
-    } else if margin >= taper {
-        1.0
+fn taper_factor<T: Scalar>(margin: T, taper: f64) -> T {
+    if margin.re() <= 0.0 {
+        T::zero()
+    } else if margin.re() >= taper {
+        T::one()
     } else {
         margin / taper
     }
@@ -75,25 +78,32 @@ fn taper_factor(margin: f64, taper: f64) -> f64 {
 /// for: limited to `±mdot_max`, no inflow at or above the supply pressure, no outflow at or
 /// below the exhaust pressure (both faded in over `taper`), and, for the ISO 6358 model, no
 /// more than the valve passes in that direction (SPEC §3.3). A non-finite command gives no flow.
-pub fn effective_flow(valve: &Valve, gas: &Gas, p: f64, commanded: f64) -> f64 {
-    if !commanded.is_finite() {
-        return 0.0;
+///
+/// Generic over the [`Scalar`]; at the kinks (the `±mdot_max` clamp, the ends of the taper
+/// bands, the valve capacity taking over) the derivative is that of the branch the f64 code
+/// takes. A zero command is no kink away from the limits: the fill and vent branches meet
+/// there with the same slope, and a dual takes the branch its derivative part points to
+/// (the one-sided derivative in that direction); the f64 value is the `0` of either.
+pub fn effective_flow<T: Scalar>(valve: &Valve, gas: &Gas, p: T, commanded: T) -> T {
+    if !commanded.re().is_finite() {
+        return T::zero();
     }
     let limited = commanded.clamp(-valve.mdot_max, valve.mdot_max);
-    if limited > 0.0 {
-        let fill = limited * taper_factor(valve.p_max - p, valve.taper);
+    let (value, direction) = (limited.re(), limited.tangent());
+    if value > 0.0 || (value == 0.0 && direction > 0.0) {
+        let fill = limited * taper_factor(T::from(valve.p_max) - p, valve.taper);
         match valve.model {
             ValveModel::Ideal => fill,
-            ValveModel::Iso6358 => fill.min(iso6358_capacity(valve, gas, valve.p_max, p)),
+            ValveModel::Iso6358 => fill.min(iso6358_capacity(valve, gas, T::from(valve.p_max), p)),
         }
-    } else if limited < 0.0 {
+    } else if value < 0.0 || (value == 0.0 && direction < 0.0) {
         let vent = limited * taper_factor(p - valve.p_min, valve.taper);
         match valve.model {
             ValveModel::Ideal => vent,
-            ValveModel::Iso6358 => vent.max(-iso6358_capacity(valve, gas, p, valve.p_min)),
+            ValveModel::Iso6358 => vent.max(-iso6358_capacity(valve, gas, p, T::from(valve.p_min))),
         }
     } else {
-        0.0
+        T::zero()
     }
 }
 

@@ -1,10 +1,13 @@
 //! Cubic (or any degree) polynomials in the contraction, used by the force and volume laws.
+//! Generic over the [`Scalar`] (the coefficients are parameters, `f64`).
+
+use super::scalar::Scalar;
 
 /// Evaluates `Σ c_k x^k` and its derivative with Horner's scheme.
 #[inline]
-pub fn eval_with_derivative(coefficients: &[f64], x: f64) -> (f64, f64) {
-    let mut value = 0.0;
-    let mut derivative = 0.0;
+pub fn eval_with_derivative<T: Scalar>(coefficients: &[f64], x: T) -> (T, T) {
+    let mut value = T::zero();
+    let mut derivative = T::zero();
     for &c in coefficients.iter().rev() {
         derivative = derivative * x + value;
         value = value * x + c;
@@ -14,8 +17,8 @@ pub fn eval_with_derivative(coefficients: &[f64], x: f64) -> (f64, f64) {
 
 /// Evaluates `Σ c_k x^k`.
 #[inline]
-pub fn eval(coefficients: &[f64], x: f64) -> f64 {
-    coefficients.iter().rev().fold(0.0, |acc, &c| acc * x + c)
+pub fn eval<T: Scalar>(coefficients: &[f64], x: T) -> T {
+    coefficients.iter().rev().fold(T::zero(), |acc, &c| acc * x + c)
 }
 
 #[cfg(test)]

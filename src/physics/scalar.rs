@@ -1,0 +1,162 @@
+//! The number type the plant's equations are written in: `f64` for simulation, and
+//! [`Dual64`] (forward-mode automatic differentiation, crate `num-dual`) for exact
+//! directional derivatives and Jacobians. One model code serves both: every function of
+//! the plant is generic over [`Scalar`] and monomorphised, so the `f64` path compiles to the
+//! same operations, in the same order, as a plain `f64` implementation.
+//!
+//! Parameters stay `f64`. Mixed operations are written with the scalar on the left
+//! (`x * c`, `x + c`, `x / c`; `T::from(c) - x` where a constant comes first), which for
+//! `f64` is bit-identical to the other order (IEEE addition and multiplication commute).
+//!
+//! Non-smooth functions (`max`, `min`, `clamp`, branches on a comparison) compare real parts
+//! and return the branch the `f64` code takes, with that branch's derivative: a one-sided
+//! derivative at a kink.
+
+use nalgebra::{ClosedAddAssign, ClosedMulAssign, ClosedSubAssign};
+use num_dual::Dual64;
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+/// A real number, or a real number with a derivative part, as the plant's equations use it.
+pub trait Scalar:
+    nalgebra::Scalar
+    + Copy
+    + num_traits::Zero
+    + num_traits::One
+    + ClosedAddAssign
+    + ClosedMulAssign
+    + ClosedSubAssign
+    + Sub<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + Add<f64, Output = Self>
+    + Sub<f64, Output = Self>
+    + Mul<f64, Output = Self>
+    + Div<f64, Output = Self>
+    + From<f64>
+{
+    /// The value (real part).
+    fn re(self) -> f64;
+    /// The derivative part (0 for `f64`): which way a directional derivative points.
+    fn tangent(self) -> f64;
+    fn sqrt(self) -> Self;
+    fn tanh(self) -> Self;
+    /// `(sin x, cos x)` by [`crate::physics::kinematics::sin_cos`] (the Taylor polynomial of
+    /// the plant); for duals the derivative parts are `cos x · ε` and `−sin x · ε`.
+    fn sin_cos(self) -> (Self, Self);
+    /// `f64::max` (a NaN gives the other operand); duals: the operand with the larger real part,
+    /// `other` on a tie.
+    fn max(self, other: Self) -> Self;
+    /// `f64::min`; duals: the operand with the smaller real part, `other` on a tie.
+    fn min(self, other: Self) -> Self;
+    /// `f64::clamp`; duals: the bound (derivative 0) only strictly outside `[lo, hi]`.
+    fn clamp(self, lo: f64, hi: f64) -> Self;
+}
+
+impl Scalar for f64 {
+    #[inline(always)]
+    fn re(self) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn tangent(self) -> f64 {
+        0.0
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn tanh(self) -> Self {
+        f64::tanh(self)
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        super::kinematics::sin_cos(self)
+    }
+    #[inline(always)]
+    fn max(self, other: Self) -> Self {
+        f64::max(self, other)
+    }
+    #[inline(always)]
+    fn min(self, other: Self) -> Self {
+        f64::min(self, other)
+    }
+    #[inline(always)]
+    fn clamp(self, lo: f64, hi: f64) -> Self {
+        f64::clamp(self, lo, hi)
+    }
+}
+
+impl Scalar for Dual64 {
+    #[inline]
+    fn re(self) -> f64 {
+        self.re
+    }
+    #[inline]
+    fn tangent(self) -> f64 {
+        self.eps
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        num_dual::DualNum::sqrt(&self)
+    }
+    #[inline]
+    fn tanh(self) -> Self {
+        num_dual::DualNum::tanh(&self)
+    }
+    #[inline]
+    fn sin_cos(self) -> (Self, Self) {
+        // The real parts are exactly the f64 path's.
+        let (s, c) = super::kinematics::sin_cos(self.re);
+        (Dual64::new(s, self.eps * c), Dual64::new(c, -self.eps * s))
+    }
+    #[inline]
+    fn max(self, other: Self) -> Self {
+        if self.re > other.re || other.re.is_nan() {
+            self
+        } else {
+            other
+        }
+    }
+    #[inline]
+    fn min(self, other: Self) -> Self {
+        if self.re < other.re || other.re.is_nan() {
+            self
+        } else {
+            other
+        }
+    }
+    #[inline]
+    fn clamp(self, lo: f64, hi: f64) -> Self {
+        let x = f64::clamp(self.re, lo, hi);
+        if x == self.re {
+            self
+        } else {
+            Dual64::from(x)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dual_rules_match_the_f64_values_and_the_calculus() {
+        let x = Dual64::new(0.3, 1.0);
+        let (s, c) = Scalar::sin_cos(x);
+        assert_eq!((s.re, c.re), crate::physics::kinematics::sin_cos(0.3));
+        assert!((s.eps - 0.3f64.cos()).abs() < 1e-15 && (c.eps + 0.3f64.sin()).abs() < 1e-15);
+        let t = Scalar::tanh(x);
+        assert!((t.eps - (1.0 - 0.3f64.tanh().powi(2))).abs() < 1e-15);
+        let r = Scalar::sqrt(x);
+        assert!((r.eps - 0.5 / 0.3f64.sqrt()).abs() < 1e-15);
+        // Kinks: the branch the f64 code takes, with its derivative.
+        assert_eq!(Scalar::max(x, Dual64::from(0.0)).eps, 1.0);
+        assert_eq!(Scalar::max(-x, Dual64::from(0.0)).eps, 0.0);
+        assert_eq!(Scalar::min(x, Dual64::from(0.1)).eps, 0.0);
+        assert_eq!(Scalar::clamp(x, -0.3, 0.3).eps, 1.0);
+        assert_eq!(Scalar::clamp(x, -0.2, 0.2).eps, 0.0);
+        assert_eq!(Scalar::clamp(x, -0.2, 0.2).re, 0.2);
+    }
+}
