@@ -8,7 +8,9 @@ pub mod params;
 pub mod plant;
 pub mod pneumatics;
 pub mod polynomial;
+pub mod scalar;
 pub mod sensors;
 pub mod switches;
+pub mod tangent;
 
 pub use params::PlantParameters;
