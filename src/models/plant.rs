@@ -7,6 +7,7 @@ use super::{CoSimModel, ModelError, ModelLog};
 use crate::physics::plant::STATE_DIM;
 use crate::physics::sensors::SensorParameters;
 use crate::physics::switches::{switching_functions, SWITCH_COUNT};
+use crate::physics::tangent::{PlantTangent, DERIVATIVE_DEPENDS_ON_INPUT, DERIVATIVE_DEPENDS_ON_STATE};
 use crate::physics::PlantParameters;
 use crate::simulation::plant::{PlantSetup, PlantSimulation, STATE_NOMINAL};
 use serde::{Deserialize, Serialize};
@@ -80,34 +81,6 @@ static SETUP_PARAMETERS: &[ParamSpec<PlantSetup>] = &[
     real!("p_start[3]", "Pa", "Initial absolute pressure of muscle 3 when init.equilibrium = false", |s| s.p_start[2]),
     real!("solver.rtol", "", "Relative error tolerance of the Dormand-Prince 5(4) integrator inside fmi2DoStep (absolute tolerances: rtol x 0.01 rad, 1 rad/s, 1e5 Pa)", |s| s.rtol),
 ];
-
-// TEMPORARY until the physics declares its Jacobian pattern.
-const DERIVATIVE_DEPENDS_ON_STATE: [[bool; 7]; 7] = {
-    const T: bool = true;
-    const F: bool = false;
-    [
-        [F, F, T, F, F, F, F],
-        [F, F, F, T, F, F, F],
-        [T, T, T, T, T, T, T],
-        [T, T, T, T, T, T, T],
-        [T, T, T, T, T, F, F],
-        [T, T, T, T, F, T, F],
-        [T, T, T, T, F, F, T],
-    ]
-};
-const DERIVATIVE_DEPENDS_ON_INPUT: [[bool; 3]; 7] = {
-    const T: bool = true;
-    const F: bool = false;
-    [
-        [F, F, F],
-        [F, F, F],
-        [F, F, F],
-        [F, F, F],
-        [T, F, F],
-        [F, T, F],
-        [F, F, T],
-    ]
-};
 
 /// Value references of the plant's variables.
 pub struct PlantVariables {
@@ -450,4 +423,75 @@ impl CoSimModel for PlantModel {
     fn update_outputs(&mut self, values: &mut Values) {
         self.write_outputs(values);
     }
+
+    /// Exact partial derivatives (forward-mode AD through the same equations, SPEC §9) of the
+    /// state derivatives and outputs with respect to the continuous states and the inputs.
+    fn directional_derivative(
+        &self,
+        values: &Values,
+        known: &[ValueReference],
+        seed: &[f64],
+        unknown: &[ValueReference],
+        out: &mut [f64],
+    ) -> Result<(), ModelError> {
+        let v = plant_variables();
+        let decl = Self::declaration();
+        let states = state_references(v);
+        let mut dx = [0.0; STATE_DIM];
+        let mut dmdot = [0.0; 3];
+        for (&vr, &s) in known.iter().zip(seed) {
+            if let Some(k) = states.iter().position(|&r| r == vr) {
+                dx[k] += s;
+            } else if let Some(i) = v.mdot.iter().position(|&r| r == vr) {
+                dmdot[i] += s;
+            } else {
+                return Err(ModelError::Unsupported(format!(
+                    "{} is not a known of the directional derivative (the continuous states phi, omega, p and the inputs mdot are)",
+                    decl.variables[vr as usize].name
+                )));
+            }
+        }
+        let mdot = values.reals(&v.mdot);
+        let tangent = self.plant.model.directional_derivative(&self.plant.state, &mdot, &dx, &dmdot);
+        for (o, &vr) in out.iter_mut().zip(unknown) {
+            *o = plant_tangent_of(v, &tangent, &dx, &dmdot, self.plant.sensors.is_continuous(), vr).ok_or_else(|| {
+                ModelError::Unsupported(format!(
+                    "{} is not an unknown of the directional derivative (state derivatives and Real outputs are)",
+                    decl.variables[vr as usize].name
+                ))
+            })?;
+        }
+        Ok(())
+    }
+}
+
+/// The continuous states' value references in the order of the state vector.
+fn state_references(v: &PlantVariables) -> [ValueReference; STATE_DIM] {
+    [v.phi[0], v.phi[1], v.omega[0], v.omega[1], v.pressure[0], v.pressure[1], v.pressure[2]]
+}
+
+/// The directional derivative of the plant variable `vr` (a state derivative or an output),
+/// from the tangent of the physics along the seeds `dx`, `dmdot`. Sampled sensor outputs
+/// change only at sample instants: their derivative is 0 (for continuous sensors, that of the
+/// true values).
+fn plant_tangent_of(
+    v: &PlantVariables,
+    t: &PlantTangent,
+    dx: &[f64; STATE_DIM],
+    dmdot: &[f64; 3],
+    continuous_sensors: bool,
+    vr: ValueReference,
+) -> Option<f64> {
+    let find = |refs: &[ValueReference], values: &[f64]| refs.iter().position(|&r| r == vr).map(|k| values[k]);
+    let measured = |value: f64| if continuous_sensors { value } else { 0.0 };
+    find(&v.derivatives, &t.derivative)
+        .or_else(|| find(&state_references(v), dx))
+        .or_else(|| find(&v.force, &t.force))
+        .or_else(|| find(&v.contraction, &t.contraction))
+        .or_else(|| find(&[v.dx10, v.dx11], &t.sensor_change))
+        .or_else(|| find(&[v.dx10_meas, v.dx11_meas], &t.sensor_change).map(measured))
+        .or_else(|| find(&v.p_meas, &dx[4..]).map(measured))
+        .or_else(|| find(&v.tau, &t.muscle_torque))
+        .or_else(|| find(&v.tau_f, &t.friction_torque))
+        .or_else(|| find(&v.mdot_eff, &t.mdot_effective))
 }
