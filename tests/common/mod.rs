@@ -16,6 +16,8 @@ use pneumatic_robot::models::variables::{ModelDeclaration, VarType};
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::sync::{Mutex, PoisonError};
 
+pub mod me;
+
 extern "C" {
     /// The variadic logger of tests/c/test_logger.c (linked from `fmi_test_support`): formats
     /// the message with vsnprintf, as an importer does, and hands the text to the
@@ -181,10 +183,20 @@ impl Fmu {
 
     /// An instance created with `loggingOn` as given.
     pub fn with_logging(decl: &'static ModelDeclaration, logging_on: bool) -> Fmu {
+        Self::of_type(decl, fmi2CoSimulation, logging_on)
+    }
+
+    /// A Model Exchange instance (logging on).
+    pub fn new_me(decl: &'static ModelDeclaration) -> Fmu {
+        Self::of_type(decl, fmi2ModelExchange, true)
+    }
+
+    /// An instance of the given fmuType (fmi2ModelExchange or fmi2CoSimulation).
+    pub fn of_type(decl: &'static ModelDeclaration, fmu_type: fmi2TypeRaw, logging_on: bool) -> Fmu {
         let g = guid(decl);
         let args = Instantiation {
             name: Some("test"),
-            fmu_type: fmi2CoSimulation,
+            fmu_type,
             guid: Some(&g),
             resource: Some("file:///tmp/resources"),
             logging_on,
@@ -524,6 +536,119 @@ impl Fmu {
         let mut out = vec![0.0; vrs.len()];
         assert_eq!(self.get_reals(&vrs, &mut out), fmi2Status::fmi2OK);
         out
+    }
+
+    // Model Exchange (FMI 2.0 §3.2). The array functions pass the instance (live or NULL by
+    // the invariant) and a slice whose length is the announced nx or ni, so a test announces a
+    // wrong count by passing a slice of that length; NULL arrays are passed by raw calls.
+
+    /// Number of continuous states of the model.
+    pub fn nx(&self) -> usize {
+        self.decl.states.len()
+    }
+
+    /// Number of event indicators of the model.
+    pub fn ni(&self) -> usize {
+        self.decl.event_indicators
+    }
+
+    pub fn enter_event_mode(&self) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { fmi2EnterEventMode(self.c) }
+    }
+
+    /// fmi2NewDiscreteStates: the status and the event info it wrote.
+    pub fn new_discrete_states(&self) -> (fmi2Status, fmi2EventInfo) {
+        let mut info = fmi2EventInfo {
+            newDiscreteStatesNeeded: -1,
+            terminateSimulation: -1,
+            nominalsOfContinuousStatesChanged: -1,
+            valuesOfContinuousStatesChanged: -1,
+            nextEventTimeDefined: -1,
+            nextEventTime: f64::NAN,
+        };
+        // SAFETY: a live (or NULL) instance and a pointer to a local event info.
+        let status = unsafe { fmi2NewDiscreteStates(self.c, &mut info) };
+        (status, info)
+    }
+
+    pub fn enter_continuous_time_mode(&self) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { fmi2EnterContinuousTimeMode(self.c) }
+    }
+
+    /// fmi2CompletedIntegratorStep: the status, enterEventMode and terminateSimulation.
+    pub fn completed_integrator_step(&self) -> (fmi2Status, fmi2Boolean, fmi2Boolean) {
+        let (mut enter, mut terminate) = (-1, -1);
+        // SAFETY: a live (or NULL) instance and pointers to two local booleans.
+        let status = unsafe { fmi2CompletedIntegratorStep(self.c, fmi2True, &mut enter, &mut terminate) };
+        (status, enter, terminate)
+    }
+
+    pub fn set_time(&self, t: f64) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { fmi2SetTime(self.c, t) }
+    }
+
+    /// fmi2SetContinuousStates with nx = `x.len()`.
+    pub fn set_continuous_states(&self, x: &[f64]) -> fmi2Status {
+        // SAFETY: a live (or NULL) instance and `x.len()` readable values.
+        unsafe { fmi2SetContinuousStates(self.c, x.as_ptr(), x.len()) }
+    }
+
+    /// fmi2GetContinuousStates with nx = `x.len()`.
+    pub fn get_continuous_states(&self, x: &mut [f64]) -> fmi2Status {
+        // SAFETY: a live (or NULL) instance and `x.len()` writable values.
+        unsafe { fmi2GetContinuousStates(self.c, x.as_mut_ptr(), x.len()) }
+    }
+
+    /// fmi2GetDerivatives with nx = `dx.len()`.
+    pub fn get_derivatives(&self, dx: &mut [f64]) -> fmi2Status {
+        // SAFETY: a live (or NULL) instance and `dx.len()` writable values.
+        unsafe { fmi2GetDerivatives(self.c, dx.as_mut_ptr(), dx.len()) }
+    }
+
+    /// fmi2GetEventIndicators with ni = `z.len()`.
+    pub fn get_event_indicators(&self, z: &mut [f64]) -> fmi2Status {
+        // SAFETY: a live (or NULL) instance and `z.len()` writable values.
+        unsafe { fmi2GetEventIndicators(self.c, z.as_mut_ptr(), z.len()) }
+    }
+
+    /// fmi2GetNominalsOfContinuousStates with nx = `nominal.len()`.
+    pub fn get_nominals(&self, nominal: &mut [f64]) -> fmi2Status {
+        // SAFETY: a live (or NULL) instance and `nominal.len()` writable values.
+        unsafe { fmi2GetNominalsOfContinuousStates(self.c, nominal.as_mut_ptr(), nominal.len()) }
+    }
+
+    /// The continuous states (asserting fmi2OK).
+    pub fn states(&self) -> Vec<f64> {
+        let mut x = vec![f64::NAN; self.nx()];
+        assert_eq!(
+            self.get_continuous_states(&mut x),
+            fmi2Status::fmi2OK,
+            "{:?}",
+            self.errors()
+        );
+        x
+    }
+
+    /// The state derivatives (asserting fmi2OK).
+    pub fn derivatives(&self) -> Vec<f64> {
+        let mut dx = vec![f64::NAN; self.nx()];
+        assert_eq!(self.get_derivatives(&mut dx), fmi2Status::fmi2OK, "{:?}", self.errors());
+        dx
+    }
+
+    /// The event indicators (asserting fmi2OK).
+    pub fn indicators(&self) -> Vec<f64> {
+        let mut z = vec![f64::NAN; self.ni()];
+        assert_eq!(
+            self.get_event_indicators(&mut z),
+            fmi2Status::fmi2OK,
+            "{:?}",
+            self.errors()
+        );
+        z
     }
 
     /// The messages logged with fmi2Error or fmi2Fatal, formatted.
