@@ -1,6 +1,8 @@
 //! The FMI 2.0 co-simulation state machine (standard §4.2.4), table-driven: every function that
-//! takes an instance (31 of the 34; fmi2GetTypesPlatform, fmi2GetVersion and fmi2Instantiate do
-//! not) is called in every reachable state of all three FMUs, on a fresh instance per pair.
+//! takes an instance (41 of the 44; fmi2GetTypesPlatform, fmi2GetVersion and fmi2Instantiate do
+//! not) is called in every reachable state of all three FMUs, on a fresh co-simulation
+//! instance per pair. The 10 Model Exchange functions are refused in every state of a
+//! co-simulation instance (fmi_me_state_table.rs has the table of Model Exchange instances).
 //!
 //! Reachable states: instantiated, initializationMode, stepComplete, terminated, error, fatal.
 //! Unreachable, by design: stepInProgress (fmi2DoStep is synchronous and never returns
@@ -398,13 +400,93 @@ fn functions() -> Vec<Func> {
                 Some(unsafe { fmi2GetStringStatus(s.fmu.c(), fmi2PendingStatus, &mut v) })
             },
         },
+        // The 10 Model Exchange functions: refused in a co-simulation instance in every
+        // state, with a message naming the interface mismatch.
+        Func {
+            name: "fmi2EnterEventMode",
+            allowed: &[],
+            outcome: ok,
+            call: |s| Some(s.fmu.enter_event_mode()),
+        },
+        Func {
+            name: "fmi2NewDiscreteStates",
+            allowed: &[],
+            outcome: ok,
+            call: |s| Some(s.fmu.new_discrete_states().0),
+        },
+        Func {
+            name: "fmi2EnterContinuousTimeMode",
+            allowed: &[],
+            outcome: ok,
+            call: |s| Some(s.fmu.enter_continuous_time_mode()),
+        },
+        Func {
+            name: "fmi2CompletedIntegratorStep",
+            allowed: &[],
+            outcome: ok,
+            call: |s| Some(s.fmu.completed_integrator_step().0),
+        },
+        Func {
+            name: "fmi2SetTime",
+            allowed: &[],
+            outcome: ok,
+            call: |s| Some(s.fmu.set_time(s.time)),
+        },
+        Func {
+            name: "fmi2SetContinuousStates",
+            allowed: &[],
+            outcome: ok,
+            call: |s| {
+                let x = vec![1.0; s.fmu.nx()];
+                Some(s.fmu.set_continuous_states(&x))
+            },
+        },
+        Func {
+            name: "fmi2GetContinuousStates",
+            allowed: &[],
+            outcome: ok,
+            call: |s| Some(s.fmu.get_continuous_states(&mut vec![0.0; s.fmu.nx()])),
+        },
+        Func {
+            name: "fmi2GetDerivatives",
+            allowed: &[],
+            outcome: ok,
+            call: |s| Some(s.fmu.get_derivatives(&mut vec![0.0; s.fmu.nx()])),
+        },
+        Func {
+            name: "fmi2GetEventIndicators",
+            allowed: &[],
+            outcome: ok,
+            call: |s| Some(s.fmu.get_event_indicators(&mut vec![0.0; s.fmu.ni()])),
+        },
+        Func {
+            name: "fmi2GetNominalsOfContinuousStates",
+            allowed: &[],
+            outcome: ok,
+            call: |s| Some(s.fmu.get_nominals(&mut vec![0.0; s.fmu.nx()])),
+        },
     ]
 }
+
+/// The functions of Model Exchange only: a co-simulation instance refuses them in every state
+/// ("a ModelExchange function, but this instance was instantiated for CoSimulation").
+const ME_FUNCTIONS: [&str; 10] = [
+    "fmi2EnterEventMode",
+    "fmi2NewDiscreteStates",
+    "fmi2EnterContinuousTimeMode",
+    "fmi2CompletedIntegratorStep",
+    "fmi2SetTime",
+    "fmi2SetContinuousStates",
+    "fmi2GetContinuousStates",
+    "fmi2GetDerivatives",
+    "fmi2GetEventIndicators",
+    "fmi2GetNominalsOfContinuousStates",
+];
 
 #[test]
 fn every_function_in_every_reachable_state() {
     let funcs = functions();
-    assert_eq!(funcs.len() + 3, 34, "31 functions take an instance");
+    assert_eq!(funcs.len() + 3, 44, "41 functions take an instance");
     let mut pairs = 0;
     let mut allowed_pairs = 0;
     for decl in all_declarations() {
@@ -433,8 +515,13 @@ fn every_function_in_every_reachable_state() {
                 } else {
                     assert_eq!(status, Some(fmi2Error), "{ctx} must be refused");
                     let last = s.fmu.last_error();
+                    let why = if ME_FUNCTIONS.contains(&f.name) {
+                        "illegal call: a ModelExchange function, but this instance was instantiated for CoSimulation"
+                    } else {
+                        "illegal call sequence"
+                    };
                     assert!(
-                        last.contains("illegal call sequence") && last.contains(f.name),
+                        last.starts_with(&format!("{}: ", f.name)) && last.contains(why),
                         "{ctx}: {last}"
                     );
                     let after = if state == Fatal {
@@ -454,7 +541,7 @@ fn every_function_in_every_reachable_state() {
         all_declarations().len(),
         pairs - allowed_pairs
     );
-    assert_eq!(pairs, 31 * 6 * 3);
+    assert_eq!(pairs, 41 * 6 * 3);
 }
 
 /// An illegal call is not only refused: the instance is then in the error state, where only
