@@ -452,9 +452,12 @@ impl CoSimModel for PlantModel {
             }
         }
         let mdot = values.reals(&v.mdot);
-        let tangent = self.plant.model.directional_derivative(&self.plant.state, &mdot, &dx, &dmdot);
+        let tangent = self
+            .plant
+            .model
+            .directional_derivative(&self.plant.state, &mdot, &dx, &dmdot);
         for (o, &vr) in out.iter_mut().zip(unknown) {
-            *o = plant_tangent_of(v, &tangent, &dx, &dmdot, self.plant.sensors.is_continuous(), vr).ok_or_else(|| {
+            *o = plant_tangent_of(v, &tangent, &dx, self.plant.sensors.is_continuous(), vr).ok_or_else(|| {
                 ModelError::Unsupported(format!(
                     "{} is not an unknown of the directional derivative (state derivatives and Real outputs are)",
                     decl.variables[vr as usize].name
@@ -467,18 +470,25 @@ impl CoSimModel for PlantModel {
 
 /// The continuous states' value references in the order of the state vector.
 fn state_references(v: &PlantVariables) -> [ValueReference; STATE_DIM] {
-    [v.phi[0], v.phi[1], v.omega[0], v.omega[1], v.pressure[0], v.pressure[1], v.pressure[2]]
+    [
+        v.phi[0],
+        v.phi[1],
+        v.omega[0],
+        v.omega[1],
+        v.pressure[0],
+        v.pressure[1],
+        v.pressure[2],
+    ]
 }
 
 /// The directional derivative of the plant variable `vr` (a state derivative or an output),
-/// from the tangent of the physics along the seeds `dx`, `dmdot`. Sampled sensor outputs
+/// from the tangent of the physics along the seeds (`dx` those of the states). Sampled sensor outputs
 /// change only at sample instants: their derivative is 0 (for continuous sensors, that of the
 /// true values).
 fn plant_tangent_of(
     v: &PlantVariables,
     t: &PlantTangent,
     dx: &[f64; STATE_DIM],
-    dmdot: &[f64; 3],
     continuous_sensors: bool,
     vr: ValueReference,
 ) -> Option<f64> {
