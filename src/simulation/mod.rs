@@ -3,5 +3,6 @@
 
 pub mod closed_loop;
 pub mod equilibrium;
+pub mod linearization;
 pub mod plant;
 pub mod sensors;

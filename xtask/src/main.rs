@@ -1,6 +1,7 @@
 //! Project tasks: `cargo xtask fmu` packs the FMUs, `cargo xtask test` runs every test.
 
 mod check;
+mod linearize;
 mod ssp;
 mod tools;
 mod windows;
@@ -82,6 +83,8 @@ enum Task {
     Bench,
     /// Regenerate the variable tables in README.md from the declarations.
     Readme,
+    /// Linearise the plant at a static equilibrium: print A, B, C, D and the eigenvalues of A, write CSVs.
+    Linearize(linearize::LinearizeArgs),
 }
 
 type Result<T> = std::result::Result<T, String>;
@@ -482,6 +485,7 @@ fn main() {
         Task::Demo => demo(),
         Task::Readme => readme(),
         Task::Bench => bench(),
+        Task::Linearize(args) => linearize::linearize_command(&root(), &args).map(|_| ()),
         Task::Identify(args) => {
             tools::identify_command(&root(), &args).and_then(|files| plot("plot_identification.py", &args.out, files))
         }
