@@ -96,13 +96,19 @@ impl Scalar for Dual64 {
     fn tangent(self) -> f64 {
         self.eps
     }
+    /// Written here rather than num-dual's: a zero derivative part stays 0 at `sqrt(0)`
+    /// (num-dual's gives `0 · ∞ = NaN`).
     #[inline]
     fn sqrt(self) -> Self {
-        num_dual::DualNum::sqrt(&self)
+        let r = self.re.sqrt();
+        Dual64::new(r, if self.eps == 0.0 { 0.0 } else { self.eps * 0.5 / r })
     }
+    /// `tanh' = 1 − tanh²`, written here: num-dual's `sinh/cosh` overflows to NaN beyond an
+    /// argument of about 710 (omega > 7 rad/s with the default eps = 0.01 rad/s).
     #[inline]
     fn tanh(self) -> Self {
-        num_dual::DualNum::tanh(&self)
+        let t = self.re.tanh();
+        Dual64::new(t, self.eps * (1.0 - t * t))
     }
     #[inline]
     fn sin_cos(self) -> (Self, Self) {
@@ -151,6 +157,10 @@ mod tests {
         assert!((t.eps - (1.0 - 0.3f64.tanh().powi(2))).abs() < 1e-15);
         let r = Scalar::sqrt(x);
         assert!((r.eps - 0.5 / 0.3f64.sqrt()).abs() < 1e-15);
+        // Far out and at zero: finite derivatives.
+        let far = Scalar::tanh(Dual64::new(1000.0, 1.0));
+        assert_eq!((far.re, far.eps), (1.0, 0.0));
+        assert_eq!(Scalar::sqrt(Dual64::from(0.0)).eps, 0.0);
         // Kinks: the branch the f64 code takes, with its derivative.
         assert_eq!(Scalar::max(x, Dual64::from(0.0)).eps, 1.0);
         assert_eq!(Scalar::max(-x, Dual64::from(0.0)).eps, 0.0);
