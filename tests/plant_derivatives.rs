@@ -3,6 +3,9 @@
 //! plant declares, and the linearisation at a static equilibrium against finite differences
 //! and against expectations derived here from the SPEC's formulas (SPEC §3, §9).
 
+// Rows and columns of several matrices (AD, FD, the patterns) run together.
+#![allow(clippy::needless_range_loop)]
+
 use num_dual::Dual64;
 use pneumatic_robot::physics::kinematics::sensor_length_changes;
 use pneumatic_robot::physics::params::ValveModel;

@@ -102,8 +102,8 @@ mod tests {
         a[0][1] = 1.0;
         a[1][0] = -5.0;
         a[1][1] = -2.0;
-        for k in 3..STATE_DIM {
-            a[k][k] = -(k as f64);
+        for (k, row) in a.iter_mut().enumerate().skip(3) {
+            row[k] = -(k as f64);
         }
         let e = eigenvalues(&a).unwrap();
         assert!((e[0].re + 6.0).abs() < 1e-12 && e[0].im == 0.0);
