@@ -2,7 +2,7 @@
 //! Rust declaration it came from, so a generator bug can never ship.
 
 use pneumatic_robot::fmi2::model_description::guid;
-use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType};
+use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, Variable};
 use serde::Deserialize;
 use sha2::{Digest, Sha256};
 use std::collections::{BTreeSet, HashMap};
@@ -165,6 +165,18 @@ fn ensure(ok: bool, message: impl FnOnce() -> String, problems: &mut Vec<String>
     if !ok {
         problems.push(message());
     }
+}
+
+/// The dependency indices of `u` in the description and those declared for `v`.
+fn dependencies(u: &Unknown, v: &Variable) -> (Vec<usize>, Vec<usize>) {
+    let listed = u
+        .dependencies
+        .as_deref()
+        .unwrap_or("")
+        .split_whitespace()
+        .filter_map(|d| d.parse().ok())
+        .collect();
+    (listed, v.dependencies.iter().map(|d| *d as usize + 1).collect())
 }
 
 /// Every difference between `xml` and `decl`, as readable messages (empty: they agree).
@@ -336,14 +348,7 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
     );
     for u in listed {
         let v = &decl.variables[u.index - 1];
-        let deps: Vec<usize> = u
-            .dependencies
-            .as_deref()
-            .unwrap_or("")
-            .split_whitespace()
-            .filter_map(|d| d.parse().ok())
-            .collect();
-        let declared: Vec<usize> = v.dependencies.iter().map(|d| *d as usize + 1).collect();
+        let (deps, declared) = dependencies(u, v);
         ensure(
             deps == declared,
             || format!("{}: output dependencies {deps:?} vs declared {declared:?}", v.name),
@@ -379,14 +384,7 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
             || format!("{}: derivative attribute {points_at:?}", v.name),
             &mut p,
         );
-        let deps: Vec<usize> = u
-            .dependencies
-            .as_deref()
-            .unwrap_or("")
-            .split_whitespace()
-            .filter_map(|d| d.parse().ok())
-            .collect();
-        let declared: Vec<usize> = v.dependencies.iter().map(|d| *d as usize + 1).collect();
+        let (deps, declared) = dependencies(u, v);
         ensure(
             deps == declared,
             || format!("{}: derivative dependencies {deps:?} vs declared {declared:?}", v.name),
