@@ -781,7 +781,7 @@ pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
 pub unsafe extern "C" fn fmi2NewDiscreteStates(c: fmi2Component, eventInfo: *mut fmi2EventInfo) -> fmi2Status {
     call(c, Function::NewDiscreteStates, "fmi2NewDiscreteStates", |inst| {
         if eventInfo.is_null() {
-            return Err("fmi2eventInfo is NULL".into());
+            return Err("eventInfo is NULL".into());
         }
         let next = inst.new_discrete_states()?;
         // The sampled parts settle in one iteration and never change the continuous states.

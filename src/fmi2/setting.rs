@@ -17,7 +17,10 @@ fn write_values<T: Copy>(target: &mut Values, vrs: &[u32], values: &[T], as_real
 
 impl<M: CoSimModel> Instance<M> {
     /// Reads values. In the error state nothing is recomputed: the values are those at the
-    /// time of the error (for diagnosis). A value that is not finite is never handed out.
+    /// time of the error (for diagnosis), which in Model Exchange are those at the time and
+    /// states the solver set last (the outputs follow them as they do outside the error state,
+    /// so fmi2GetReal and fmi2GetContinuousStates agree). A value that is not finite is never
+    /// handed out.
     pub(super) fn get<T>(
         &mut self,
         vrs: &[u32],
@@ -30,6 +33,12 @@ impl<M: CoSimModel> Instance<M> {
         }
         if self.state != FmiState::Error {
             self.refresh()?;
+        } else if self.simulation.states_changed {
+            let sim = &mut self.simulation;
+            if let Some(model) = sim.model.as_mut() {
+                model.update_outputs(&mut sim.values);
+            }
+            sim.states_changed = false;
         }
         let values = &self.simulation.values;
         if let Some(&vr) = vrs.iter().find(|&&vr| !values.real(vr).is_finite()) {
