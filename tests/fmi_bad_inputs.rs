@@ -33,7 +33,8 @@
 //! | fmi2Instantiate: NULL logger function | an instance that works and reports nothing (as the FMI reference FMUs); allocateMemory/freeMemory may be NULL (canNotUseMemoryManagementFunctions = true) |
 //! | fmi2Instantiate: NULL, empty or all-blank instanceName | NULL + message |
 //! | fmi2Instantiate: NULL GUID, unknown GUID | NULL + message listing the GUIDs of this binary; the GUID is matched ignoring case and surrounding blanks |
-//! | fmi2Instantiate: fmuType ModelExchange or anything but CoSimulation | NULL + message |
+//! | fmi2Instantiate: fmuType other than ModelExchange (0) or CoSimulation (1), e.g. 2 or -1 | NULL + message |
+//! | Model Exchange functions (non-finite time or states, wrong nx / ni, NULL arrays, ...) | see fmi_me_bad_inputs.rs |
 //! | any resource location: NULL, empty, a plain or relative path, a Windows path, a URI of any scheme | accepted, nothing logged |
 //! | internal panic (a bug) | fmi2Fatal and a message; NULL from fmi2Instantiate (see fmi_state_table.rs) |
 
@@ -661,14 +662,20 @@ fn instantiate_refuses_bad_names_guids_and_types_with_a_message() {
             (
                 Some("x"),
                 Some(g.as_str()),
-                fmi2ModelExchange,
-                "fmuType 0 requested, but this FMU supports Co-Simulation (1) only",
+                2,
+                "fmuType 2 is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)",
+            ),
+            (
+                Some("x"),
+                Some(g.as_str()),
+                -1,
+                "fmuType -1 is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)",
             ),
             (
                 Some("x"),
                 Some(g.as_str()),
                 7,
-                "fmuType 7 requested, but this FMU supports Co-Simulation (1) only",
+                "fmuType 7 is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)",
             ),
         ] {
             let (fmu, messages) = instantiate(decl, name, guid_text, ok_uri, fmu_type);
@@ -679,6 +686,11 @@ fn instantiate_refuses_bad_names_guids_and_types_with_a_message() {
                     && m.ends_with("; no instance created")),
                 "{text}: {messages:?}"
             );
+        }
+        // both interfaces are offered (SPEC §9)
+        for fmu_type in [fmi2ModelExchange, fmi2CoSimulation] {
+            let (fmu, messages) = instantiate(decl, Some("x"), Some(&g), ok_uri, fmu_type);
+            assert!(fmu.is_some(), "fmuType {fmu_type}: {messages:?}");
         }
         // the GUID ignores case and surrounding blanks
         for variant in [g.to_uppercase(), g.to_lowercase(), format!("  {g} ")] {
