@@ -34,6 +34,7 @@ pub struct Event {
 }
 
 /// The state of an ME simulation of one instance in continuous-time mode.
+#[derive(Clone)]
 pub struct MeDriver<'a> {
     pub fmu: &'a Fmu,
     pub t: f64,
@@ -141,8 +142,27 @@ impl<'a> MeDriver<'a> {
         d
     }
 
+    /// The same driver state for another instance (one restored from an FMU state of this one).
+    pub fn rebind<'b>(&self, fmu: &'b Fmu) -> MeDriver<'b> {
+        MeDriver {
+            fmu,
+            t: self.t,
+            x: self.x.clone(),
+            z: self.z.clone(),
+            atol: self.atol.clone(),
+            rtol: self.rtol,
+            h: self.h,
+            next_time_event: self.next_time_event,
+            events: self.events.clone(),
+            steps: self.steps,
+            rejected: self.rejected,
+            event_tolerance: self.event_tolerance,
+            announced: self.announced.clone(),
+        }
+    }
+
     /// The event iteration (already in event mode unless `enter`), then continuous-time mode.
-    fn event(&mut self, kind: EventKind, z_before: Vec<f64>, enter: bool) {
+    pub fn event(&mut self, kind: EventKind, z_before: Vec<f64>, enter: bool) {
         let fmu = self.fmu;
         if enter {
             assert_eq!(fmu.enter_event_mode(), fmi2OK, "{:?}", fmu.errors());
