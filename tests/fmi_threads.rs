@@ -1,10 +1,13 @@
 //! Instances are independent: eight closed-loop instances stepped at the same time in eight
 //! threads (different noise seeds, noise on, 0.5 s at 1 ms communication steps) give
-//! bit-identical results to the same eight runs made one after another. Nothing in the library
-//! is shared between instances but immutable declarations.
+//! bit-identical results to the same eight runs made one after another; likewise eight Model
+//! Exchange instances of the closed loop integrated by the native ME driver (tests/common/me.rs)
+//! in eight threads. Nothing in the library is shared between instances but immutable
+//! declarations.
 
 mod common;
 
+use common::me::MeDriver;
 use common::Fmu;
 use pneumatic_robot::models::all_declarations;
 use std::sync::Barrier;
@@ -75,5 +78,58 @@ fn eight_instances_in_eight_threads_match_the_sequential_runs() {
         sequential[0].len(),
         t_seq.as_secs_f64(),
         t_par.as_secs_f64()
+    );
+}
+
+/// One Model Exchange run of the closed loop: every Real and the continuous states at every
+/// 1 ms output point, as bits.
+fn run_me(seed: u64, start: Option<&Barrier>) -> Vec<u64> {
+    let fmu = Fmu::new_me(closed_loop());
+    let mut d = MeDriver::start(
+        &fmu,
+        0.0,
+        &[("plant.noise.seed", seed as f64), ("plant.noise.enabled", 1.0)],
+        1e-8,
+    );
+    if let Some(b) = start {
+        b.wait();
+    }
+    let mut out = Vec::new();
+    for k in 1..=ME_POINTS {
+        d.advance_to(k as f64 * H);
+        out.extend(fmu.get_all_reals().iter().map(|x| x.to_bits()));
+        out.extend(fmu.states().iter().map(|x| x.to_bits()));
+    }
+    out
+}
+
+const ME_POINTS: usize = 100;
+
+#[test]
+fn eight_me_instances_in_eight_threads_match_the_sequential_runs() {
+    let sequential: Vec<Vec<u64>> = (1..=RUNS).map(|seed| run_me(seed, None)).collect();
+    let barrier = Barrier::new(RUNS as usize);
+    let parallel: Vec<Vec<u64>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (1..=RUNS)
+            .map(|seed| {
+                s.spawn({
+                    let barrier = &barrier;
+                    move || run_me(seed, Some(barrier))
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().expect("thread")).collect()
+    });
+    for (k, (a, b)) in sequential.iter().zip(&parallel).enumerate() {
+        assert!(
+            a == b,
+            "seed {}: the threaded ME run differs from the sequential one",
+            k + 1
+        );
+    }
+    assert!(sequential[0] != sequential[1]);
+    println!(
+        "threads: {RUNS} closed-loop ME runs of {ME_POINTS} output points bit-identical ({} values each)",
+        sequential[0].len()
     );
 }

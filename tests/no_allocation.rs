@@ -1,5 +1,8 @@
-//! After initialisation, fmi2DoStep, fmi2GetReal and fmi2SetReal allocate no heap memory:
-//! counted by a global allocator that wraps the system one.
+//! After initialisation, fmi2DoStep, fmi2GetReal and fmi2SetReal allocate no heap memory, nor
+//! do the Model Exchange calls of a solver's step (fmi2SetTime, fmi2SetContinuousStates,
+//! fmi2GetDerivatives, fmi2GetEventIndicators, fmi2CompletedIntegratorStep) and of an event
+//! (fmi2EnterEventMode, fmi2NewDiscreteStates, fmi2EnterContinuousTimeMode): counted by a
+//! global allocator that wraps the system one.
 
 mod common;
 
@@ -101,6 +104,97 @@ fn the_controller_step_get_and_set_allocate_nothing() {
     let p = [4.45e5; 3];
     assert_eq!(fmu.set_reals(&inputs[2..], &p), fmi2OK);
     assert_eq!(steady_state_calls(&fmu, &inputs[..2], 1e-4, 2000, 500), 0);
+}
+
+/// A Model Exchange instance driven like a solver with explicit Euler steps of `h` (time events
+/// every step for the sampled parts), with the inputs set in event mode: allocations in
+/// `counted` steps after `warm_up`.
+fn me_steady_state_calls(fmu: &Fmu, inputs: &[u32], h: f64, warm_up: usize, counted: usize) -> usize {
+    let (nx, ni) = (fmu.nx(), fmu.ni());
+    let x = std::cell::RefCell::new(vec![0.0; nx]);
+    let dx = std::cell::RefCell::new(vec![0.0; nx]);
+    let z = std::cell::RefCell::new(vec![0.0; ni]);
+    let outputs: Vec<u32> = fmu
+        .decl
+        .variables
+        .iter()
+        .filter(|v| v.causality == Causality::Output)
+        .map(|v| v.value_reference)
+        .collect();
+    let values = std::cell::RefCell::new(vec![0.0; outputs.len()]);
+    let input_values = vec![1e-4; inputs.len()];
+    assert_eq!(fmu.get_continuous_states(&mut x.borrow_mut()), fmi2OK);
+    let cycle = |k: usize| {
+        let (mut x, mut dx, mut z) = (x.borrow_mut(), dx.borrow_mut(), z.borrow_mut());
+        // continuous-time mode: one Euler step to t_(k+1)
+        assert_eq!(fmu.set_time(k as f64 * h), fmi2OK);
+        assert_eq!(fmu.set_continuous_states(&x), fmi2OK);
+        assert_eq!(fmu.get_derivatives(&mut dx), fmi2OK);
+        for i in 0..nx {
+            x[i] += h * dx[i];
+        }
+        assert_eq!(fmu.set_time((k + 1) as f64 * h), fmi2OK);
+        assert_eq!(fmu.set_continuous_states(&x), fmi2OK);
+        assert_eq!(fmu.get_event_indicators(&mut z), fmi2OK);
+        assert_eq!(fmu.completed_integrator_step().0, fmi2OK);
+        // the time event at t_(k+1)
+        assert_eq!(fmu.enter_event_mode(), fmi2OK);
+        assert_eq!(fmu.set_reals(inputs, &input_values), fmi2OK);
+        let (status, info) = fmu.new_discrete_states();
+        assert_eq!(status, fmi2OK);
+        assert_eq!(info.newDiscreteStatesNeeded, 0);
+        assert_eq!(fmu.enter_continuous_time_mode(), fmi2OK);
+        assert_eq!(fmu.get_reals(&outputs, &mut values.borrow_mut()), fmi2OK);
+    };
+    for k in 0..warm_up {
+        cycle(k);
+    }
+    allocations_in(|| {
+        for k in warm_up..warm_up + counted {
+            cycle(k);
+        }
+    })
+}
+
+fn me_instance(decl: &'static pneumatic_robot::models::variables::ModelDeclaration) -> Fmu {
+    let fmu = Fmu::new_me(decl);
+    fmu.init(&[]);
+    let (status, _) = fmu.new_discrete_states();
+    assert_eq!(status, fmi2OK);
+    assert_eq!(fmu.enter_continuous_time_mode(), fmi2OK);
+    fmu
+}
+
+#[test]
+fn the_model_exchange_calls_allocate_nothing() {
+    // Steps of the sample periods (1e-4 s: plant.sensor.Ts and ctrl.Ts), so every step ends
+    // at a time event.
+    let plant = me_instance(PlantModel::declaration());
+    let inputs = [plant.vr("mdot[1]"), plant.vr("mdot[2]"), plant.vr("mdot[3]")];
+    assert_eq!(me_steady_state_calls(&plant, &inputs, 1e-4, 50, 500), 0, "plant");
+    let closed_loop = me_instance(ClosedLoopModel::declaration());
+    let inputs = [closed_loop.vr("phi_ref[1]"), closed_loop.vr("phi_ref[2]")];
+    assert_eq!(
+        me_steady_state_calls(&closed_loop, &inputs, 1e-4, 1000, 500),
+        0,
+        "closed loop"
+    );
+    let controller = me_instance(ControllerModel::declaration());
+    let p = [
+        controller.vr("p_meas[1]"),
+        controller.vr("p_meas[2]"),
+        controller.vr("p_meas[3]"),
+    ];
+    assert_eq!(controller.enter_event_mode(), fmi2OK);
+    assert_eq!(controller.set_reals(&p, &[4.45e5; 3]), fmi2OK);
+    assert_eq!(controller.new_discrete_states().0, fmi2OK);
+    assert_eq!(controller.enter_continuous_time_mode(), fmi2OK);
+    let inputs = [controller.vr("dX10_meas"), controller.vr("dX11_meas")];
+    assert_eq!(
+        me_steady_state_calls(&controller, &inputs, 1e-4, 2000, 500),
+        0,
+        "controller"
+    );
 }
 
 #[test]
