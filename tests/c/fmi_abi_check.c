@@ -1,10 +1,11 @@
 /*
- * fmi_abi_check.c -- C-side ABI check of an FMI 2.0 Co-Simulation FMU binary.
+ * fmi_abi_check.c -- C-side ABI check of an FMI 2.0 FMU binary (Co-Simulation
+ * and Model Exchange).
  *
- * Loads the shared library with dlopen, resolves the 34 functions a
- * Co-Simulation importer uses through the function types of
- * "fmi2Functions.h", and calls every one of them, checking the results
- * against the behaviour expected from our FMU.
+ * Loads the shared library with dlopen, resolves all 44 FMI 2.0 functions (the
+ * 34 a Co-Simulation importer uses and the 10 of Model Exchange) through the
+ * function types of "fmi2Functions.h", and calls every one of them, checking
+ * the results against the behaviour expected from our FMU.
  *
  * Build (against our headers or the official ones, both must work):
  *     gcc -std=c99 -Wall -Wextra -Werror -I<headers> tests/c/fmi_abi_check.c -ldl
@@ -12,6 +13,11 @@
  * Usage:
  *     fmi_abi_check <lib.so> <GUID> <resourceURI>
  *                   <realInputVR> <realOutputVR> <integerParamVR> <booleanParamVR>
+ *                   [<nx> <ni>]
+ *
+ * <nx> and <ni> are the model's numbers of continuous states and event
+ * indicators (default 7 and 14, the plant's); realOutputVR must be the first
+ * continuous state (phi[1] of the plant).
  *
  * Prints one line per check and finally "N passed, M failed"; the exit
  * status is 0 only if every check passed (2 for usage / loading problems).
@@ -165,6 +171,17 @@ typedef struct {
     fmi2GetIntegerStatusTYPE         *GetIntegerStatus;
     fmi2GetBooleanStatusTYPE         *GetBooleanStatus;
     fmi2GetStringStatusTYPE          *GetStringStatus;
+    /* Model Exchange */
+    fmi2EnterEventModeTYPE                *EnterEventMode;
+    fmi2NewDiscreteStatesTYPE             *NewDiscreteStates;
+    fmi2EnterContinuousTimeModeTYPE       *EnterContinuousTimeMode;
+    fmi2CompletedIntegratorStepTYPE       *CompletedIntegratorStep;
+    fmi2SetTimeTYPE                       *SetTime;
+    fmi2SetContinuousStatesTYPE           *SetContinuousStates;
+    fmi2GetDerivativesTYPE                *GetDerivatives;
+    fmi2GetEventIndicatorsTYPE            *GetEventIndicators;
+    fmi2GetContinuousStatesTYPE           *GetContinuousStates;
+    fmi2GetNominalsOfContinuousStatesTYPE *GetNominalsOfContinuousStates;
 } Fmu;
 
 
@@ -207,6 +224,16 @@ static int load_functions(void *lib, Fmu *f)
     FMI_LOAD(f, lib, missing, GetIntegerStatus);
     FMI_LOAD(f, lib, missing, GetBooleanStatus);
     FMI_LOAD(f, lib, missing, GetStringStatus);
+    FMI_LOAD(f, lib, missing, EnterEventMode);
+    FMI_LOAD(f, lib, missing, NewDiscreteStates);
+    FMI_LOAD(f, lib, missing, EnterContinuousTimeMode);
+    FMI_LOAD(f, lib, missing, CompletedIntegratorStep);
+    FMI_LOAD(f, lib, missing, SetTime);
+    FMI_LOAD(f, lib, missing, SetContinuousStates);
+    FMI_LOAD(f, lib, missing, GetDerivatives);
+    FMI_LOAD(f, lib, missing, GetEventIndicators);
+    FMI_LOAD(f, lib, missing, GetContinuousStates);
+    FMI_LOAD(f, lib, missing, GetNominalsOfContinuousStates);
 
     return missing;
 }
@@ -259,6 +286,137 @@ static int same_string(const char *got, const char *expected)
     return got != NULL && strcmp(got, expected) == 0;
 }
 
+/* Largest nx or ni this check handles (the FMU's own limit is 32). */
+#define ME_MAX 32
+
+/* The event iteration of FMI 2.0 section 3.2.3 (the instance is in event
+ * mode), then continuous-time mode. Returns the next time event or -1. */
+static double event_iteration(const Fmu *f, fmi2Component c, const char *when)
+{
+    fmi2EventInfo info;
+    char what[160];
+    int iterations = 0;
+
+    memset(&info, 0xFF, sizeof info);
+    do {
+        snprintf(what, sizeof what, "fmi2NewDiscreteStates (%s)", when);
+        if (!check_status(f->NewDiscreteStates(c, &info), fmi2OK, what)) {
+            return -1.0;
+        }
+        iterations++;
+    } while (info.newDiscreteStatesNeeded != fmi2False && iterations < 10);
+    check(info.newDiscreteStatesNeeded == fmi2False && info.terminateSimulation == fmi2False &&
+              info.valuesOfContinuousStatesChanged == fmi2False &&
+              info.nominalsOfContinuousStatesChanged == fmi2False,
+          "event iteration (%s) settles in %d iteration(s), no state or nominal change", when,
+          iterations);
+    snprintf(what, sizeof what, "fmi2EnterContinuousTimeMode (%s)", when);
+    check_status(f->EnterContinuousTimeMode(c), fmi2OK, what);
+    return info.nextEventTimeDefined != fmi2False ? info.nextEventTime : -1.0;
+}
+
+/* Model Exchange: one instance through initialisation, the first event
+ * iteration, explicit Euler steps over fmi2SetTime / fmi2SetContinuousStates /
+ * fmi2GetDerivatives with the time events it announces, the inquiries, the
+ * refusals (wrong nx, a co-simulation function), an FMU state, and shutdown. */
+static void model_exchange(const Fmu *f, const char *guid, const char *resource_uri,
+                           fmi2ValueReference vr_state, size_t nx, size_t ni)
+{
+    fmi2Component c;
+    fmi2Real x[ME_MAX], dx[ME_MAX], z[ME_MAX], nominal[ME_MAX], x_saved[ME_MAX];
+    const double h = 1e-5;
+    double t = 0.0, next_event;
+    size_t i;
+    int k, ok, events = 0;
+    fmi2Boolean enter = fmi2True, terminate = fmi2True;
+    fmi2FMUstate state = NULL;
+    fmi2Real y = NAN;
+
+    if (!check(nx <= ME_MAX && ni <= ME_MAX, "nx = %lu and ni = %lu fit the check's buffers",
+               (unsigned long)nx, (unsigned long)ni)) {
+        return;
+    }
+    c = f->Instantiate("abi_check_me", fmi2ModelExchange, guid, resource_uri, &g_callbacks,
+                       fmi2False, fmi2True);
+    if (!check(c != NULL, "fmi2Instantiate(fmi2ModelExchange) returns an instance")) {
+        return;
+    }
+    check_status(f->GetNominalsOfContinuousStates(c, nominal, nx), fmi2OK,
+                 "fmi2GetNominalsOfContinuousStates (instantiated)");
+    for (ok = 1, i = 0; i < nx; i++) ok = ok && nominal[i] > 0.0 && isfinite(nominal[i]);
+    check(ok, "the nominals are positive and finite");
+    check_status(f->SetupExperiment(c, fmi2True, 1e-6, 0.0, fmi2False, 0.0), fmi2OK,
+                 "ME fmi2SetupExperiment");
+    check_status(f->EnterInitializationMode(c), fmi2OK, "ME fmi2EnterInitializationMode");
+    check_status(f->GetContinuousStates(c, x, nx), fmi2OK,
+                 "fmi2GetContinuousStates (initialization mode)");
+    check_status(f->ExitInitializationMode(c), fmi2OK, "ME fmi2ExitInitializationMode");
+    next_event = event_iteration(f, c, "after initialisation");
+    check(next_event > 0.0, "a time event is announced after t = 0 (%g)", next_event);
+
+    check_status(f->GetContinuousStates(c, x, nx), fmi2OK, "fmi2GetContinuousStates");
+    check_status(f->GetEventIndicators(c, z, ni), fmi2OK, "fmi2GetEventIndicators");
+    for (ok = 1, i = 0; i < ni; i++) ok = ok && isfinite(z[i]);
+    check(ok, "the %lu event indicators are finite", (unsigned long)ni);
+
+    ok = 1;
+    for (k = 0; k < 100 && ok; k++) {
+        ok = f->SetTime(c, t) == fmi2OK && f->SetContinuousStates(c, x, nx) == fmi2OK &&
+             f->GetDerivatives(c, dx, nx) == fmi2OK;
+        for (i = 0; i < nx && ok; i++) {
+            ok = isfinite(dx[i]);
+            x[i] += h * dx[i];
+        }
+        t += h;
+        ok = ok && f->SetTime(c, t) == fmi2OK && f->SetContinuousStates(c, x, nx) == fmi2OK &&
+             f->GetEventIndicators(c, z, ni) == fmi2OK &&
+             f->CompletedIntegratorStep(c, fmi2True, &enter, &terminate) == fmi2OK &&
+             enter == fmi2False && terminate == fmi2False;
+        if (ok && next_event > 0.0 && t >= next_event - 1e-12) {
+            ok = f->EnterEventMode(c) == fmi2OK;
+            next_event = event_iteration(f, c, "time event");
+            events++;
+        }
+    }
+    check(ok, "100 Euler steps of %g s with SetTime/SetContinuousStates/GetDerivatives/"
+              "GetEventIndicators/CompletedIntegratorStep and %d time events", h, events);
+    check_status(f->GetReal(c, &vr_state, 1, &y), fmi2OK, "ME fmi2GetReal(first state)");
+    check(y == x[0], "the output of the first state is the state set (%.17g, %.17g)", y, x[0]);
+
+    /* An FMU state in continuous-time mode: restored, the derivatives agree. */
+    check_status(f->GetFMUstate(c, &state), fmi2OK, "ME fmi2GetFMUstate (continuous-time mode)");
+    check_status(f->GetDerivatives(c, dx, nx), fmi2OK, "ME fmi2GetDerivatives");
+    for (i = 0; i < nx; i++) x_saved[i] = x[i] + 1e-3 * nominal[i];
+    check_status(f->SetContinuousStates(c, x_saved, nx), fmi2OK, "ME fmi2SetContinuousStates (moved)");
+    check_status(f->SetFMUstate(c, state), fmi2OK, "ME fmi2SetFMUstate");
+    check_status(f->GetContinuousStates(c, x_saved, nx), fmi2OK, "ME fmi2GetContinuousStates (restored)");
+    for (ok = 1, i = 0; i < nx; i++) ok = ok && x_saved[i] == x[i];
+    check(ok, "the restored states are those saved");
+    check_status(f->FreeFMUstate(c, &state), fmi2OK, "ME fmi2FreeFMUstate");
+
+    /* Refusals: a wrong nx, a co-simulation function. */
+    if (nx > 0) {
+        check_status(f->GetDerivatives(c, dx, nx - 1), fmi2Error, "fmi2GetDerivatives(nx - 1)");
+        check_status(f->Reset(c), fmi2OK, "ME fmi2Reset");
+        check_status(f->SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), fmi2OK,
+                     "ME fmi2SetupExperiment (after reset)");
+        check_status(f->EnterInitializationMode(c), fmi2OK, "ME fmi2EnterInitializationMode");
+        check_status(f->ExitInitializationMode(c), fmi2OK, "ME fmi2ExitInitializationMode");
+        event_iteration(f, c, "after reset");
+    }
+    check_status(f->DoStep(c, t, 1e-3, fmi2True), fmi2Error, "fmi2DoStep in an ME instance");
+    check_status(f->Reset(c), fmi2OK, "ME fmi2Reset (after fmi2DoStep)");
+    check_status(f->SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), fmi2OK,
+                 "ME fmi2SetupExperiment (again)");
+    check_status(f->EnterInitializationMode(c), fmi2OK, "ME fmi2EnterInitializationMode (again)");
+    check_status(f->ExitInitializationMode(c), fmi2OK, "ME fmi2ExitInitializationMode (again)");
+    check_status(f->EnterEventMode(c), fmi2OK, "fmi2EnterEventMode (in event mode)");
+    check_status(f->Terminate(c), fmi2OK, "ME fmi2Terminate (event mode)");
+    check_status(f->GetDerivatives(c, dx, nx), fmi2OK, "fmi2GetDerivatives (terminated)");
+    f->FreeInstance(c);
+    check(1, "ME fmi2FreeInstance returned");
+}
+
 /* ------------------------------------------------------------------------
  * Main test sequence
  * --------------------------------------------------------------------- */
@@ -274,13 +432,18 @@ int main(int argc, char **argv)
     Fmu f;
     fmi2Component c;
     int log_calls_before, i;
+    size_t nx = 7, ni = 14;
 
-    if (argc != 8) {
+    if (argc != 8 && argc != 10) {
         fprintf(stderr,
                 "usage: %s <lib.so> <GUID> <resourceURI> <realInputVR> "
-                "<realOutputVR> <integerParamVR> <booleanParamVR>\n",
+                "<realOutputVR> <integerParamVR> <booleanParamVR> [<nx> <ni>]\n",
                 argc > 0 ? argv[0] : "fmi_abi_check");
         return 2;
+    }
+    if (argc == 10) {
+        nx = (size_t)strtoul(argv[8], NULL, 10);
+        ni = (size_t)strtoul(argv[9], NULL, 10);
     }
     lib_path = argv[1];
     guid = argv[2];
@@ -291,7 +454,7 @@ int main(int argc, char **argv)
         return 2;
     }
 
-    /* --- Load the library and resolve all 34 functions --------------- */
+    /* --- Load the library and resolve all 44 functions --------------- */
     lib = dlopen(lib_path, RTLD_NOW | RTLD_LOCAL);
     if (lib == NULL) {
         fprintf(stderr, "dlopen(%s) failed: %s\n", lib_path, dlerror());
@@ -301,12 +464,12 @@ int main(int argc, char **argv)
     {
         int missing = load_functions(lib, &f);
         if (missing > 0) {
-            fprintf(stderr, "%d of 34 FMI 2.0 symbols missing in %s\n", missing, lib_path);
+            fprintf(stderr, "%d of 44 FMI 2.0 symbols missing in %s\n", missing, lib_path);
             dlclose(lib);
             return 2;
         }
     }
-    check(1, "all 34 FMI 2.0 Co-Simulation symbols resolved");
+    check(1, "all 44 FMI 2.0 symbols (Co-Simulation and Model Exchange) resolved");
 
     /* --- Inquiry functions ------------------------------------------- */
     {
@@ -320,7 +483,7 @@ int main(int argc, char **argv)
               version != NULL ? version : "<null>");
     }
 
-    /* --- Instantiation must be refused for a wrong GUID / ME --------- */
+    /* --- Instantiation must be refused for a wrong GUID / fmuType ---- */
     log_calls_before = g_log_calls;
     c = f.Instantiate("abi_check_bad_guid", fmi2CoSimulation,
                       "{00000000-0000-0000-0000-000000000000}", resource_uri,
@@ -331,12 +494,15 @@ int main(int argc, char **argv)
         f.FreeInstance(c);
     }
 
-    c = f.Instantiate("abi_check_me", fmi2ModelExchange, guid, resource_uri,
+    c = f.Instantiate("abi_check_bad_type", (fmi2Type)2, guid, resource_uri,
                       &g_callbacks, fmi2False, fmi2True);
-    check(c == NULL, "fmi2Instantiate with fmi2ModelExchange returns NULL");
+    check(c == NULL, "fmi2Instantiate with fmuType 2 returns NULL");
     if (c != NULL) {
         f.FreeInstance(c);
     }
+
+    /* --- Model Exchange ---------------------------------------------- */
+    model_exchange(&f, guid, resource_uri, vr_out, nx, ni);
 
     /* --- The real instance ------------------------------------------- */
     c = f.Instantiate("abi_check", fmi2CoSimulation, guid, resource_uri,
@@ -494,6 +660,16 @@ int main(int argc, char **argv)
 
         check_status(f.CancelStep(c), fmi2Error, "fmi2CancelStep (not provided)");
         reset_and_reinitialize(&f, c, "fmi2CancelStep");
+    }
+
+    /* --- Model Exchange functions in a Co-Simulation instance: refused */
+    {
+        fmi2Real x[ME_MAX];
+        check_status(f.EnterEventMode(c), fmi2Error, "fmi2EnterEventMode in a CS instance");
+        reset_and_reinitialize(&f, c, "fmi2EnterEventMode");
+        check_status(f.GetContinuousStates(c, x, nx), fmi2Error,
+                     "fmi2GetContinuousStates in a CS instance");
+        reset_and_reinitialize(&f, c, "fmi2GetContinuousStates");
     }
 
     /* --- Shutdown ----------------------------------------------------- */

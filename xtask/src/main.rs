@@ -240,7 +240,9 @@ fn c_abi_check(headers: &Path, label: &str) -> Result<()> {
         .arg(vr("mdot[1]")?)
         .arg(vr("phi[1]")?)
         .arg(vr("plant.noise.seed")?)
-        .arg(vr("plant.noise.enabled")?))
+        .arg(vr("plant.noise.enabled")?)
+        .arg(decl.states.len().to_string())
+        .arg(decl.event_indicators.to_string()))
 }
 
 /// 1,000 instances created, simulated, serialised and freed by a C driver under valgrind: no
