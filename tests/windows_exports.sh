@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Checks the win64 binaries of the FMUs.
-#   1. Every binaries/win64/<modelIdentifier>.dll exports all 34 FMI 2.0 Co-Simulation functions
-#      (read with objdump -p).
+#   1. Every binaries/win64/<modelIdentifier>.dll exports all 44 FMI 2.0 functions, Co-Simulation
+#      and Model Exchange (read with objdump -p).
 #   2. Where Wine and the MinGW-w64 compiler are installed, under Wine: a small loader built with
-#      MinGW LoadLibrary's each DLL, GetProcAddress's the 34 functions, instantiates the model by
+#      MinGW LoadLibrary's each DLL, GetProcAddress's the 44 functions, instantiates the model by
 #      its GUID and takes ten steps; and tests/c/fmi_abi_check.c (the C ABI check that
-#      `cargo xtask test` runs on the Linux binary) runs on PneumaticRobotPlant's DLL.
+#      `cargo xtask test` runs on the Linux binary, Model Exchange included) runs on
+#      PneumaticRobotPlant's DLL.
 #
 # Usage: bash tests/windows_exports.sh [FMU...]        (default: target/fmu/*.fmu)
 #   REQUIRE_WIN64=1  fail, instead of skipping, when no FMU has a win64 binary
@@ -21,7 +22,10 @@ fmi2GetReal fmi2GetInteger fmi2GetBoolean fmi2GetString fmi2SetReal fmi2SetInteg
 fmi2SetString fmi2GetFMUstate fmi2SetFMUstate fmi2FreeFMUstate fmi2SerializedFMUstateSize
 fmi2SerializeFMUstate fmi2DeSerializeFMUstate fmi2GetDirectionalDerivative
 fmi2SetRealInputDerivatives fmi2GetRealOutputDerivatives fmi2DoStep fmi2CancelStep fmi2GetStatus
-fmi2GetRealStatus fmi2GetIntegerStatus fmi2GetBooleanStatus fmi2GetStringStatus"
+fmi2GetRealStatus fmi2GetIntegerStatus fmi2GetBooleanStatus fmi2GetStringStatus
+fmi2EnterEventMode fmi2NewDiscreteStates fmi2EnterContinuousTimeMode fmi2CompletedIntegratorStep
+fmi2SetTime fmi2SetContinuousStates fmi2GetEventIndicators fmi2GetContinuousStates
+fmi2GetDerivatives fmi2GetNominalsOfContinuousStates"
 INSTALL="rustup target add x86_64-pc-windows-gnu && apt-get install gcc-mingw-w64-x86-64, then cargo xtask fmu"
 
 passed=0 failed=0 skipped=0
@@ -85,9 +89,9 @@ for id in "${with_dll[@]}"; do
     grep -qx "$f" <<<"$exports" || missing+=("$f")
   done
   if [ ${#missing[@]} -eq 0 ]; then
-    pass "$id.dll exports all 34 FMI 2.0 Co-Simulation functions ($objdump -p)"
+    pass "$id.dll exports all 44 FMI 2.0 functions, Co-Simulation and Model Exchange ($objdump -p)"
   else
-    fail "$id.dll does not export ${#missing[@]} of 34 functions: ${missing[*]}"
+    fail "$id.dll does not export ${#missing[@]} of 44 FMI 2.0 functions: ${missing[*]}"
   fi
 done
 
@@ -108,8 +112,8 @@ fi
 bin="$work/bin"
 mkdir -p "$bin/shim"
 cat >"$bin/fmi_win_load.c" <<'EOF'
-/* LoadLibrary's an FMU DLL, GetProcAddress's the 34 FMI 2.0 CS functions, instantiates the model
- * by GUID and takes ten steps. usage: fmi_win_load <dll> <GUID> <resourceURI> [<outputRealVR>] */
+/* LoadLibrary's an FMU DLL, GetProcAddress's the 44 FMI 2.0 functions (CS and ME), instantiates
+ * the model by GUID and takes ten steps. usage: fmi_win_load <dll> <GUID> <resourceURI> [<outputRealVR>] */
 #include <windows.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -117,7 +121,7 @@ cat >"$bin/fmi_win_load.c" <<'EOF'
 #include <string.h>
 #include "fmi2Functions.h"
 
-static const char *NAMES[34] = {
+static const char *NAMES[44] = {
     "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate",
     "fmi2FreeInstance", "fmi2SetupExperiment", "fmi2EnterInitializationMode",
     "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2Reset", "fmi2GetReal",
@@ -127,7 +131,10 @@ static const char *NAMES[34] = {
     "fmi2DeSerializeFMUstate", "fmi2GetDirectionalDerivative",
     "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives", "fmi2DoStep",
     "fmi2CancelStep", "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus", "fmi2GetStringStatus"};
+    "fmi2GetBooleanStatus", "fmi2GetStringStatus", "fmi2EnterEventMode",
+    "fmi2NewDiscreteStates", "fmi2EnterContinuousTimeMode", "fmi2CompletedIntegratorStep",
+    "fmi2SetTime", "fmi2SetContinuousStates", "fmi2GetEventIndicators",
+    "fmi2GetContinuousStates", "fmi2GetDerivatives", "fmi2GetNominalsOfContinuousStates"};
 
 static int failures = 0;
 static void check(int ok, const char *what) {
@@ -153,7 +160,7 @@ static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL
 
 int main(int argc, char **argv) {
     HMODULE lib;
-    FARPROC f[34];
+    FARPROC f[44];
     int i, missing = 0;
     if (argc != 4 && argc != 5) {
         fprintf(stderr, "usage: %s <dll> <GUID> <resourceURI> [<outputRealVR>]\n", argv[0]);
@@ -164,11 +171,11 @@ int main(int argc, char **argv) {
         printf("LoadLibrary(%s) failed: error %lu\n", argv[1], GetLastError());
         return 3;
     }
-    for (i = 0; i < 34; i++) {
+    for (i = 0; i < 44; i++) {
         f[i] = GetProcAddress(lib, NAMES[i]);
         if (!f[i]) { printf("missing export %s\n", NAMES[i]); missing++; }
     }
-    check(missing == 0, "GetProcAddress resolves all 34 functions");
+    check(missing == 0, "GetProcAddress resolves all 44 functions");
     if (missing) return 1;
     {
         fmi2GetVersionTYPE *getVersion = (fmi2GetVersionTYPE *)(void *)f[1];
@@ -283,7 +290,7 @@ for id in "${with_dll[@]}"; do
     show "$work/$id.wine"
   fi
   if [ $status -eq 0 ]; then
-    pass "$id.dll under Wine: loaded, 34 functions resolved, instantiated by GUID, 10 steps"
+    pass "$id.dll under Wine: loaded, 44 functions resolved, instantiated by GUID, 10 steps"
   else
     fail "$id.dll under Wine (exit $status, output above)$(tr -d '\r' <"$work/$id.wine.err" | tail -c 1000 | sed '1s/^/: /')"
   fi
@@ -295,7 +302,9 @@ if [[ " ${with_dll[*]} " == *" PneumaticRobotPlant "* ]]; then
   xml="$dir/modelDescription.xml"
   vr() { grep -F "name=\"$1\"" "$xml" | head -1 | grep -o 'valueReference="[0-9]*"' | cut -d'"' -f2 || true; }
   guid=$(grep -o 'guid="[^"]*"' "$xml" | head -1 | cut -d'"' -f2 || true)
-  args=("$(vr 'mdot[1]')" "$(vr 'phi[1]')" "$(vr plant.noise.seed)" "$(vr plant.noise.enabled)")
+  nx=$(grep -c 'derivative="' "$xml" || true)
+  ni=$(grep -o 'numberOfEventIndicators="[0-9]*"' "$xml" | head -1 | cut -d'"' -f2 || true)
+  args=("$(vr 'mdot[1]')" "$(vr 'phi[1]')" "$(vr plant.noise.seed)" "$(vr plant.noise.enabled)" "$nx" "$ni")
   status=0
   run_wine "$work/abi.wine" "$bin/fmi_abi_check.exe" "Z:$dir/binaries/win64/PneumaticRobotPlant.dll" "$guid" \
     "file:///Z:$dir/resources/" "${args[@]}" || status=$?

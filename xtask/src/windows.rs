@@ -6,7 +6,8 @@
 //! without the cross toolchain. The environment variable `FMU_WIN64` changes that:
 //! `FMU_WIN64=require` turns a missing prerequisite into an error (for CI), `FMU_WIN64=skip`
 //! skips the Windows build. The DLL is built into its own target directory, `target/windows`,
-//! and its export table is checked for the 34 FMI 2.0 Co-Simulation functions with objdump.
+//! and its export table is checked for all 44 FMI 2.0 functions (Co-Simulation and Model
+//! Exchange) with objdump.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -26,8 +27,9 @@ pub const INSTALL_TARGET: &str = "rustup target add x86_64-pc-windows-gnu";
 /// What installs the MinGW-w64 cross compiler (Debian and Ubuntu).
 pub const INSTALL_MINGW: &str = "apt-get install gcc-mingw-w64-x86-64";
 
-/// The 34 functions of the FMI 2.0 Co-Simulation API (common and CS-specific).
-pub const FMI2_CS_FUNCTIONS: [&str; 34] = [
+/// The 44 functions of FMI 2.0: the common ones, the Co-Simulation ones and the Model
+/// Exchange ones.
+pub const FMI2_FUNCTIONS: [&str; 44] = [
     "fmi2GetTypesPlatform",
     "fmi2GetVersion",
     "fmi2SetDebugLogging",
@@ -62,6 +64,16 @@ pub const FMI2_CS_FUNCTIONS: [&str; 34] = [
     "fmi2GetIntegerStatus",
     "fmi2GetBooleanStatus",
     "fmi2GetStringStatus",
+    "fmi2EnterEventMode",
+    "fmi2NewDiscreteStates",
+    "fmi2EnterContinuousTimeMode",
+    "fmi2CompletedIntegratorStep",
+    "fmi2SetTime",
+    "fmi2SetContinuousStates",
+    "fmi2GetEventIndicators",
+    "fmi2GetContinuousStates",
+    "fmi2GetDerivatives",
+    "fmi2GetNominalsOfContinuousStates",
 ];
 
 /// Builds `pneumatic_robot.dll` for win64 and checks its exports; `Ok(None)` (after one line
@@ -122,14 +134,14 @@ pub fn build_windows_dll(root: &Path) -> Result<Option<PathBuf>, String> {
     let absent = missing_functions(&exports);
     if !absent.is_empty() {
         return Err(format!(
-            "{} does not export {} of the 34 FMI 2.0 Co-Simulation functions: {}",
+            "{} does not export {} of the 44 FMI 2.0 functions (Co-Simulation and Model Exchange): {}",
             dll.display(),
             absent.len(),
             absent.join(", ")
         ));
     }
     eprintln!(
-        "built {} (exports all 34 FMI 2.0 Co-Simulation functions)",
+        "built {} (exports all 44 FMI 2.0 functions, Co-Simulation and Model Exchange)",
         dll.display()
     );
     Ok(Some(dll))
@@ -219,9 +231,9 @@ pub fn parse_fmi_exports(objdump_output: &str) -> Vec<String> {
     names
 }
 
-/// The FMI 2.0 Co-Simulation functions that are not among `exports`.
+/// The FMI 2.0 functions (Co-Simulation and Model Exchange) that are not among `exports`.
 pub fn missing_functions(exports: &[String]) -> Vec<&'static str> {
-    FMI2_CS_FUNCTIONS
+    FMI2_FUNCTIONS
         .iter()
         .copied()
         .filter(|f| !exports.iter().any(|e| e == f))
@@ -305,17 +317,17 @@ vma:			BeginAddress	 EndAddress	  UnwindData
     fn names_the_functions_that_are_not_exported() {
         let exports = parse_fmi_exports(SAMPLE);
         let missing = missing_functions(&exports);
-        assert_eq!(missing.len(), 31);
+        assert_eq!(missing.len(), 41);
         assert!(missing.contains(&"fmi2Instantiate") && !missing.contains(&"fmi2DoStep"));
-        let all: Vec<String> = FMI2_CS_FUNCTIONS.iter().map(|s| s.to_string()).collect();
+        let all: Vec<String> = FMI2_FUNCTIONS.iter().map(|s| s.to_string()).collect();
         assert!(missing_functions(&all).is_empty());
     }
 
     #[test]
-    fn the_function_list_has_34_distinct_names() {
-        let mut names = FMI2_CS_FUNCTIONS.to_vec();
+    fn the_function_list_has_44_distinct_names() {
+        let mut names = FMI2_FUNCTIONS.to_vec();
         names.sort();
         names.dedup();
-        assert_eq!(names.len(), 34);
+        assert_eq!(names.len(), 44);
     }
 }
