@@ -170,8 +170,8 @@ fn reach(decl: &'static ModelDeclaration, state: S, x0: &[f64]) -> Setup {
 enum Outcome {
     /// This status, and then this state (None: unchanged).
     Status(fmi2Status, Option<S>),
-    /// fmi2GetDirectionalDerivative: fmi2OK where the model provides it; where it does not,
-    /// fmi2Error naming `providesDirectionalDerivative = false`, then the error state.
+    /// fmi2GetDirectionalDerivative: fmi2OK if the model description says it is provided;
+    /// otherwise fmi2Error naming `providesDirectionalDerivative = false`, then the error state.
     Directional,
     /// The instance is gone.
     Freed,
@@ -580,11 +580,10 @@ fn every_function_in_every_reachable_model_exchange_state() {
                             assert!(s.fmu.errors().is_empty(), "{ctx}: {:?}", s.fmu.errors());
                         }
                         Outcome::Directional => {
-                            if status == Some(fmi2OK) {
-                                assert!(decl.info.provides_directional_derivative, "{ctx}");
+                            if decl.info.provides_directional_derivative {
+                                assert_eq!(status, Some(fmi2OK), "{ctx}: {:?}", s.fmu.errors());
                                 assert_eq!(s.fmu.fmi_state(), Some(state.fmi()), "{ctx}");
                             } else {
-                                // Not provided (or, for the plant, not provided yet).
                                 assert_eq!(status, Some(fmi2Error), "{ctx}");
                                 let last = s.fmu.last_error();
                                 assert!(last.contains("providesDirectionalDerivative = false"), "{ctx}: {last}");

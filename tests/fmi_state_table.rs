@@ -75,6 +75,8 @@ struct Setup {
     bytes: Vec<u8>,
     time: f64,
     real_vr: u32,
+    /// An output (an unknown of fmi2GetDirectionalDerivative; the input is its known).
+    output_vr: u32,
     input_vr: u32,
     input_start: f64,
     int_vr: u32,
@@ -124,6 +126,9 @@ fn reach(decl: &'static ModelDeclaration, state: S) -> Setup {
         bytes,
         time,
         real_vr: first(decl, |v| v.var_type == VarType::Real),
+        output_vr: first(decl, |v| {
+            v.var_type == VarType::Real && v.causality == Causality::Output
+        }),
         input_vr: input.value_reference,
         input_start: input.start.unwrap_or(0.0),
         int_vr: first(decl, |v| v.var_type == VarType::Integer),
@@ -140,6 +145,9 @@ enum Outcome {
     /// fmi2Error with a message containing the text (an unsupported optional function), then
     /// the error state.
     Unsupported(&'static str),
+    /// fmi2GetDirectionalDerivative: fmi2OK (state unchanged) if the model description says
+    /// providesDirectionalDerivative, otherwise fmi2Error naming it, then the error state.
+    Directional,
     /// The instance is gone.
     Freed,
 }
@@ -309,10 +317,10 @@ fn functions() -> Vec<Func> {
         Func {
             name: "fmi2GetDirectionalDerivative",
             allowed: AFTER_INIT,
-            outcome: Unsupported("providesDirectionalDerivative = false"),
+            outcome: Directional,
             call: |s| {
                 let mut dv = 0.0;
-                Some(unsafe { fmi2GetDirectionalDerivative(s.fmu.c(), &s.real_vr, 1, &s.input_vr, 1, &1.0, &mut dv) })
+                Some(unsafe { fmi2GetDirectionalDerivative(s.fmu.c(), &s.output_vr, 1, &s.input_vr, 1, &1.0, &mut dv) })
             },
         },
         Func {
@@ -505,6 +513,16 @@ fn every_function_in_every_reachable_state() {
                             let next = next.unwrap_or(state);
                             assert_eq!(s.fmu.fmi_state(), Some(next.fmi()), "{ctx}");
                             assert!(s.fmu.errors().is_empty(), "{ctx}: {:?}", s.fmu.errors());
+                        }
+                        Outcome::Directional if decl.info.provides_directional_derivative => {
+                            assert_eq!(status, Some(fmi2OK), "{ctx}: {:?}", s.fmu.errors());
+                            assert_eq!(s.fmu.fmi_state(), Some(state.fmi()), "{ctx}");
+                        }
+                        Outcome::Directional => {
+                            assert_eq!(status, Some(fmi2Error), "{ctx}");
+                            let last = s.fmu.last_error();
+                            assert!(last.contains("providesDirectionalDerivative = false"), "{ctx}: {last}");
+                            assert_eq!(s.fmu.fmi_state(), Some(FmiState::Error), "{ctx}");
                         }
                         Outcome::Unsupported(text) => {
                             assert_eq!(status, Some(fmi2Error), "{ctx}");

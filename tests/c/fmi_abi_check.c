@@ -638,7 +638,7 @@ int main(int argc, char **argv)
         check_status(f.FreeFMUstate(c, &s2), fmi2OK, "fmi2FreeFMUstate(deserialized state)");
     }
 
-    /* --- Capabilities this FMU does not provide: must be fmi2Error --- */
+    /* --- Directional derivatives (provided) and capabilities this FMU does not provide --- */
     {
         const fmi2Real dv_known = 1.0;
         fmi2Real dv_unknown = 0.0;
@@ -646,8 +646,15 @@ int main(int argc, char **argv)
         const fmi2Real derivative_in = 0.0;
         fmi2Real derivative_out = 0.0;
 
+        /* The plant provides directional derivatives: the output phi[1] has no direct
+           dependency on the input mdot[1] (it is a state), so its derivative is exactly 0. */
+        dv_unknown = -1.0;
         check_status(f.GetDirectionalDerivative(c, &vr_out, 1, &vr_in, 1, &dv_known, &dv_unknown),
-                     fmi2Error, "fmi2GetDirectionalDerivative (not provided)");
+                     fmi2OK, "fmi2GetDirectionalDerivative(d phi[1] / d mdot[1])");
+        check(dv_unknown == 0.0, "fmi2GetDirectionalDerivative(d phi[1] / d mdot[1]) = %g (expected 0)",
+              dv_unknown);
+        check_status(f.GetDirectionalDerivative(c, &vr_out, 1, &vr_int, 1, &dv_known, &dv_unknown),
+                     fmi2Error, "fmi2GetDirectionalDerivative(known = a parameter)");
         reset_and_reinitialize(&f, c, "fmi2GetDirectionalDerivative");
 
         check_status(f.SetRealInputDerivatives(c, &vr_in, 1, &order, &derivative_in),
