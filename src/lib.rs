@@ -21,6 +21,7 @@
 
 pub mod control;
 pub mod fmi2;
+pub mod fmi3;
 pub mod models;
 pub mod numerics;
 pub mod physics;

@@ -44,7 +44,7 @@ pub unsafe extern "C" fn fmi2GetVersion() -> *const c_char {
 }
 
 /// Reads a C string argument; NULL and invalid UTF-8 are errors naming the argument.
-unsafe fn c_str<'a>(p: *const c_char, what: &str) -> Result<&'a str, String> {
+pub(crate) unsafe fn c_str<'a>(p: *const c_char, what: &str) -> Result<&'a str, String> {
     if p.is_null() {
         return Err(format!("{what} is NULL"));
     }
@@ -55,7 +55,7 @@ unsafe fn c_str<'a>(p: *const c_char, what: &str) -> Result<&'a str, String> {
 
 /// Checks an importer's array of `n` elements: NULL is allowed only for zero length, and the
 /// length must be possible for `T`.
-fn check_array<T>(p: *const T, n: usize, what: &str) -> Result<(), String> {
+pub(crate) fn check_array<T>(p: *const T, n: usize, what: &str) -> Result<(), String> {
     if n > 0 && p.is_null() {
         Err(format!("{what} is NULL but {n} elements were announced"))
     } else if n > (isize::MAX as usize) / std::mem::size_of::<T>().max(1) {
@@ -67,12 +67,12 @@ fn check_array<T>(p: *const T, n: usize, what: &str) -> Result<(), String> {
 
 /// A shared slice over an importer's input array (see the module documentation for why input
 /// arrays may be borrowed and output arrays may not).
-unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
+pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
     check_array(p, n, what)?;
     Ok(if n == 0 { &[] } else { std::slice::from_raw_parts(p, n) })
 }
 
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     payload
         .downcast_ref::<&str>()
         .map(|s| s.to_string())
@@ -94,18 +94,25 @@ unsafe fn component<'a>(c: fmi2Component) -> &'a mut dyn Component {
     &mut **(c as *mut ComponentBox)
 }
 
-/// The common frame of every function that takes an instance: the call trace, the state
-/// machine, and the rendering of errors and panics.
-unsafe fn call(
-    c: fmi2Component,
-    function: Function,
+/// How a guarded call ended (see [`guarded`]).
+pub(crate) enum Outcome<T> {
+    Done(T),
+    /// Refused or failed: the message is logged and the instance is in the error state.
+    Failed,
+    /// A panic was caught: logged as fatal, the instance is fatal.
+    Panicked,
+}
+
+/// The frame of every function that takes an instance, FMI 2 and FMI 3 alike: the call trace,
+/// the state machine (`allowed` states, functions of one `interface`), and the rendering of
+/// errors ("<function>: <why>") and panics.
+pub(crate) fn guarded<T>(
+    instance: &mut dyn Component,
     name: &str,
-    body: impl FnOnce(&mut dyn Component) -> Result<fmi2Status, String>,
-) -> fmi2Status {
-    if c.is_null() {
-        return fmi2Status::fmi2Error;
-    }
-    let instance = component(c);
+    allowed: u16,
+    interface: Option<Interface>,
+    body: impl FnOnce(&mut dyn Component) -> Result<T, String>,
+) -> Outcome<T> {
     let result = catch_unwind(AssertUnwindSafe(|| {
         if instance.logger().is_enabled(Category::Calls) {
             instance.logger().log(fmi2Status::fmi2OK, Category::Calls, name);
@@ -113,11 +120,11 @@ unsafe fn call(
         if instance.take_injected_panic() {
             injected_panic(name);
         }
-        instance.check_state(function)?;
+        instance.check_allowed(allowed, interface)?;
         body(&mut *instance)
     }));
     match result {
-        Ok(Ok(status)) => status,
+        Ok(Ok(value)) => Outcome::Done(value),
         Ok(Err(message)) => {
             if instance.fmi_state() != FmiState::Fatal {
                 instance.set_fmi_state(FmiState::Error);
@@ -126,7 +133,7 @@ unsafe fn call(
             let _ = catch_unwind(AssertUnwindSafe(|| {
                 instance.logger().error(&format!("{name}: {message}"))
             }));
-            fmi2Status::fmi2Error
+            Outcome::Failed
         }
         Err(payload) => {
             instance.set_fmi_state(FmiState::Fatal);
@@ -137,8 +144,25 @@ unsafe fn call(
             let _ = catch_unwind(AssertUnwindSafe(|| {
                 instance.logger().log(fmi2Status::fmi2Fatal, Category::Error, &message)
             }));
-            fmi2Status::fmi2Fatal
+            Outcome::Panicked
         }
+    }
+}
+
+/// [`guarded`] for the FMI 2 functions.
+unsafe fn call(
+    c: fmi2Component,
+    function: Function,
+    name: &str,
+    body: impl FnOnce(&mut dyn Component) -> Result<fmi2Status, String>,
+) -> fmi2Status {
+    if c.is_null() {
+        return fmi2Status::fmi2Error;
+    }
+    match guarded(component(c), name, function.allowed_states(), function.interface(), body) {
+        Outcome::Done(status) => status,
+        Outcome::Failed => fmi2Status::fmi2Error,
+        Outcome::Panicked => fmi2Status::fmi2Fatal,
     }
 }
 

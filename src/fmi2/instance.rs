@@ -27,12 +27,21 @@ pub trait Component: Send {
     fn take_injected_panic(&mut self) -> bool;
     fn inject_panic_on_next_call(&mut self);
     fn interface(&self) -> Interface;
+    /// The declaration of the instance's model.
+    fn declaration(&self) -> &'static ModelDeclaration;
 
     /// Checks that `function` may be called now; if not, enters the error state (after
     /// `fmi2Fatal`, stays fatal).
     fn check_state(&mut self, function: Function) -> Result<(), String> {
+        self.check_allowed(function.allowed_states(), function.interface())
+    }
+
+    /// Checks that a function of `interface` (None: common) allowed in the states of the mask
+    /// `allowed` ([`FmiState::bit`]) may be called now; if not, enters the error state (after
+    /// `fmi2Fatal`, stays fatal). Serves the FMI 2 and FMI 3 tables alike.
+    fn check_allowed(&mut self, allowed: u16, interface: Option<Interface>) -> Result<(), String> {
         let state = self.fmi_state();
-        if let Some(other) = function.interface().filter(|&i| i != self.interface()) {
+        if let Some(other) = interface.filter(|&i| i != self.interface()) {
             if state != FmiState::Fatal {
                 self.set_fmi_state(FmiState::Error);
             }
@@ -41,7 +50,7 @@ pub trait Component: Send {
                 self.interface()
             ));
         }
-        if function.allowed_in(state) {
+        if allowed & state.bit() != 0 {
             Ok(())
         } else {
             if state != FmiState::Fatal {
@@ -226,6 +235,10 @@ impl<M: CoSimModel> Component for Instance<M> {
 
     fn interface(&self) -> Interface {
         self.interface
+    }
+
+    fn declaration(&self) -> &'static ModelDeclaration {
+        M::declaration()
     }
 
     fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> Result<(), String> {

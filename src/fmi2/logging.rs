@@ -1,6 +1,7 @@
 //! Logging through the importer's callback, filtered by the declared categories.
 
 use super::types::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
+use crate::fmi3::types::{fmi3LogMessageCallback, fmi3Status};
 use crate::models::ModelLog;
 use std::ffi::CString;
 
@@ -41,10 +42,18 @@ const ENABLED_WITH_LOGGING_ON: [bool; LOG_CATEGORIES.len()] = [true, true, true,
 /// about debug logging. Only `fmi2SetDebugLogging` switching `logStatusError` off silences them.
 const ENABLED_WITH_LOGGING_OFF: [bool; LOG_CATEGORIES.len()] = [true, false, false, false];
 
+/// The importer's callback: FMI 2's printf-style logger with the instance name, or FMI 3's
+/// plain-message logger.
+#[derive(Clone, Copy)]
+pub enum Callback {
+    Fmi2(fmi2CallbackLogger),
+    Fmi3(fmi3LogMessageCallback),
+}
+
 /// The importer's logger and what is switched on. A NULL logger callback is accepted (as by the
 /// FMI reference FMUs): such an instance works but reports nothing.
 pub struct Logger {
-    callback: fmi2CallbackLogger,
+    callback: Callback,
     environment: fmi2ComponentEnvironment,
     instance_name: CString,
     enabled: [bool; LOG_CATEGORIES.len()],
@@ -63,6 +72,25 @@ pub fn escape_percent(message: &str) -> CString {
 impl Logger {
     pub fn new(
         callback: fmi2CallbackLogger,
+        environment: fmi2ComponentEnvironment,
+        instance_name: &str,
+        logging_on: bool,
+    ) -> Self {
+        Self::with_callback(Callback::Fmi2(callback), environment, instance_name, logging_on)
+    }
+
+    /// A logger for an FMI 3 instance (`fmi3LogMessageCallback`, the instance environment).
+    pub fn fmi3(
+        callback: fmi3LogMessageCallback,
+        environment: fmi2ComponentEnvironment,
+        instance_name: &str,
+        logging_on: bool,
+    ) -> Self {
+        Self::with_callback(Callback::Fmi3(callback), environment, instance_name, logging_on)
+    }
+
+    fn with_callback(
+        callback: Callback,
         environment: fmi2ComponentEnvironment,
         instance_name: &str,
         logging_on: bool,
@@ -109,18 +137,38 @@ impl Logger {
         if !self.is_enabled(category) {
             return;
         }
-        let Some(callback) = self.callback else { return };
-        let text = escape_percent(message);
-        // SAFETY: the callback and environment were given by the importer for this purpose;
-        // every string passed is a valid NUL-terminated C string that outlives the call.
-        unsafe {
-            callback(
-                self.environment,
-                self.instance_name.as_ptr(),
-                status,
-                self.category_names[category as usize].as_ptr(),
-                text.as_ptr(),
-            );
+        let category_name = self.category_names[category as usize].as_ptr();
+        match self.callback {
+            Callback::Fmi2(Some(callback)) => {
+                let text = escape_percent(message);
+                // SAFETY: the callback and environment were given by the importer for this
+                // purpose; every string passed is a valid NUL-terminated C string that outlives
+                // the call.
+                unsafe {
+                    callback(
+                        self.environment,
+                        self.instance_name.as_ptr(),
+                        status,
+                        category_name,
+                        text.as_ptr(),
+                    );
+                }
+            }
+            Callback::Fmi3(Some(callback)) => {
+                // FMI 3 passes the message as text, not as a format: nothing to escape.
+                let text = CString::new(message.replace('\0', " ")).unwrap_or_default();
+                // The status codes 0..4 are the same in both standards.
+                let status = match status {
+                    fmi2Status::fmi2OK => fmi3Status::fmi3OK,
+                    fmi2Status::fmi2Warning => fmi3Status::fmi3Warning,
+                    fmi2Status::fmi2Discard => fmi3Status::fmi3Discard,
+                    fmi2Status::fmi2Error | fmi2Status::fmi2Pending => fmi3Status::fmi3Error,
+                    fmi2Status::fmi2Fatal => fmi3Status::fmi3Fatal,
+                };
+                // SAFETY: as above.
+                unsafe { callback(self.environment, status, category_name, text.as_ptr()) }
+            }
+            Callback::Fmi2(None) | Callback::Fmi3(None) => {}
         }
     }
 

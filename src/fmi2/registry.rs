@@ -12,6 +12,8 @@ pub type Constructor = fn(Logger, Interface) -> Box<dyn Component>;
 
 struct Entry {
     guid: String,
+    /// The FMI 3 instantiation token (the hash of the FMI 3 model description).
+    token: String,
     identifier: &'static str,
     create: Constructor,
 }
@@ -29,6 +31,7 @@ fn entries() -> &'static [Entry] {
                 let decl = M::declaration();
                 self.0.push(Entry {
                     guid: guid(decl),
+                    token: crate::fmi3::model_description::instantiation_token(decl),
                     identifier: decl.info.model_identifier,
                     create: create::<M>,
                 });
@@ -51,6 +54,22 @@ pub fn constructor(guid: &str) -> Result<Constructor, String> {
             let known: Vec<String> = entries().iter().map(|e| format!("{} {}", e.identifier, e.guid)).collect();
             format!(
                 "GUID {guid} matches no model of this binary (known: {}); the modelDescription.xml and the binary come from different builds",
+                known.join(", ")
+            )
+        })
+}
+
+/// The constructor of the model whose FMI 3 instantiation token is `token`.
+pub fn constructor_for_token(token: &str) -> Result<Constructor, String> {
+    let wanted = token.trim();
+    entries()
+        .iter()
+        .find(|e| e.token.eq_ignore_ascii_case(wanted))
+        .map(|e| e.create)
+        .ok_or_else(|| {
+            let known: Vec<String> = entries().iter().map(|e| format!("{} {}", e.identifier, e.token)).collect();
+            format!(
+                "instantiationToken {token} matches no model of this binary (known: {}); the modelDescription.xml and the binary come from different builds",
                 known.join(", ")
             )
         })
