@@ -4,6 +4,8 @@
 //!
 //! * [`fmi2`] — the C boundary: exported functions, the instance and its state machine,
 //!   logging, FMU-state serialisation. It knows variables only by value reference.
+//! * [`fmi3`] — the FMI 3.0 view of the same declarations (vectors as arrays) and its model
+//!   description.
 //! * [`models`] — one thin description per FMU (variable declaration + the step that wires
 //!   physics to variables), and the generator of `modelDescription.xml`.
 //! * [`simulation`] — the plant integrated between communication points or samples, and the
@@ -21,6 +23,7 @@
 
 pub mod control;
 pub mod fmi2;
+pub mod fmi3;
 pub mod models;
 pub mod numerics;
 pub mod physics;

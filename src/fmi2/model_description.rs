@@ -36,7 +36,7 @@ pub fn format_real(v: f64) -> String {
     format!("{v:?}")
 }
 
-fn unit_definitions(decl: &ModelDeclaration) -> Result<String, String> {
+pub(crate) fn unit_definitions(decl: &ModelDeclaration) -> Result<String, String> {
     let used: BTreeSet<&str> = decl.variables.iter().filter_map(|v| v.unit).collect();
     let mut out = String::new();
     // Keep the order of the unit table so the output is stable and grouped sensibly.
@@ -212,7 +212,7 @@ fn render_without_guid(decl: &ModelDeclaration) -> Result<String, String> {
 
 /// GUID of the description text: a SHA-256 of the text with the GUID left out, written as a
 /// braced UUID.
-fn guid_of(text_without_guid: &str) -> String {
+pub(crate) fn guid_of(text_without_guid: &str) -> String {
     let digest = Sha256::digest(text_without_guid.as_bytes());
     let h: String = digest.iter().take(16).map(|b| format!("{b:02x}")).collect();
     format!(

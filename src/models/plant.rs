@@ -196,7 +196,7 @@ pub fn declare_plant(b: &mut DeclarationBuilder, flows: FlowSource) -> PlantVari
     let derivative_units = ["rad/s", "rad/s", "rad/s2", "rad/s2", "Pa/s", "Pa/s", "Pa/s"];
     let derivatives: [ValueReference; STATE_DIM] =
         std::array::from_fn(|k| b.continuous_state(states[k], derivative_units[k], STATE_NOMINAL[k]));
-    b.event_indicators(SWITCH_COUNT);
+    b.event_indicator_variables(SWITCH_COUNT);
     // What each derivative and output depends on at the same instant (ModelStructure):
     // the pattern of the physics' Jacobian.
     for (k, &der) in derivatives.iter().enumerate() {

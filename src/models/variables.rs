@@ -98,6 +98,10 @@ pub struct Variable {
     pub unit: Option<&'static str>,
     pub display_unit: Option<&'static str>,
     pub description: String,
+    /// For an element `name[i]` of a vector declared in one call: the description of the whole
+    /// vector, the template with `{i}` for the index (the FMI 3.0 array variable's description,
+    /// `crate::fmi3::variables`). `None` for scalars and elements declared one by one.
+    pub array_description: Option<String>,
     pub min: Option<f64>,
     pub max: Option<f64>,
     /// For outputs and state derivatives: the knowns (inputs and continuous states) whose
@@ -143,6 +147,9 @@ pub struct ModelDeclaration {
     pub states: Vec<ContinuousState>,
     /// Number of event indicators (the non-smooth switches the model exposes to an ME solver).
     pub event_indicators: usize,
+    /// The variables `eventIndicator[1..]` holding them, in the order of the indicator vector
+    /// (`event_indicators` of them).
+    pub event_indicator_variables: Vec<ValueReference>,
 }
 
 impl ModelDeclaration {
@@ -165,7 +172,7 @@ impl ModelDeclaration {
 pub struct DeclarationBuilder {
     variables: Vec<Variable>,
     states: Vec<ContinuousState>,
-    event_indicators: usize,
+    event_indicator_variables: Vec<ValueReference>,
 }
 
 /// Expands `{i}` in a description to the 1-based element index.
@@ -211,6 +218,7 @@ impl DeclarationBuilder {
             unit,
             display_unit,
             description,
+            array_description: None,
             min: None,
             max: None,
             dependencies: Vec::new(),
@@ -334,12 +342,14 @@ impl DeclarationBuilder {
         description: &str,
     ) -> [ValueReference; N] {
         std::array::from_fn(|k| {
-            self.real_input(
+            let vr = self.real_input(
                 &format!("{name}[{}]", k + 1),
                 start,
                 unit,
                 &element_description(description, k + 1),
-            )
+            );
+            self.variables[vr as usize].array_description = Some(description.into());
+            vr
         })
     }
 
@@ -365,11 +375,13 @@ impl DeclarationBuilder {
         description: &str,
     ) -> [ValueReference; N] {
         std::array::from_fn(|k| {
-            self.real_output(
+            let vr = self.real_output(
                 &format!("{name}[{}]", k + 1),
                 unit,
                 &element_description(description, k + 1),
-            )
+            );
+            self.variables[vr as usize].array_description = Some(description.into());
+            vr
         })
     }
 
@@ -391,10 +403,15 @@ impl DeclarationBuilder {
         derivative_unit: &'static str,
         nominal: f64,
     ) -> ValueReference {
-        let (name, description) = {
+        let (name, description, array_description) = {
             let v = &self.variables[state as usize];
             assert!(v.var_type == VarType::Real && v.variability == Variability::Continuous);
-            (v.name.clone(), v.description.clone())
+            // The derivative of an element `x[k]` of a vector is an element of `der(x)`.
+            let array_description = v.array_description.as_ref().and_then(|template| {
+                let base = v.name.strip_suffix(']')?.rsplit_once('[')?.0;
+                Some(format!("Time derivative of {base}[{{i}}]: {template}"))
+            });
+            (v.name.clone(), v.description.clone(), array_description)
         };
         let derivative = self.push(
             format!("der({name})"),
@@ -407,6 +424,7 @@ impl DeclarationBuilder {
             format!("Time derivative of {name}: {description}"),
         );
         self.variables[derivative as usize].derivative_of = Some(state);
+        self.variables[derivative as usize].array_description = array_description;
         self.variables[state as usize].nominal = Some(nominal);
         self.states.push(ContinuousState {
             state,
@@ -416,9 +434,31 @@ impl DeclarationBuilder {
         derivative
     }
 
-    /// Declares `n` more event indicators.
-    pub fn event_indicators(&mut self, n: usize) {
-        self.event_indicators += n;
+    /// Declares `n` event indicators as the local continuous Real vector `eventIndicator[1..n]`
+    /// (FMI 3.0 lists event indicators in `ModelStructure/EventIndicator` by value reference,
+    /// so they are variables; FMI 2.0 counts them in `numberOfEventIndicators`). The model's
+    /// `event_indicators` computes their values; returns their value references.
+    pub fn event_indicator_variables(&mut self, n: usize) -> Vec<ValueReference> {
+        const DESCRIPTION: &str = "Event indicator {i} of the switches of SPEC §3 (sign change = a switch)";
+        let first = self.event_indicator_variables.len();
+        let vrs: Vec<ValueReference> = (first + 1..=first + n)
+            .map(|i| {
+                let vr = self.push(
+                    format!("eventIndicator[{i}]"),
+                    VarType::Real,
+                    Causality::Local,
+                    Variability::Continuous,
+                    Some(Initial::Calculated),
+                    None,
+                    "",
+                    element_description(DESCRIPTION, i),
+                );
+                self.variables[vr as usize].array_description = Some(DESCRIPTION.into());
+                vr
+            })
+            .collect();
+        self.event_indicator_variables.extend(&vrs);
+        vrs
     }
 
     /// Sets the admissible range of a variable (written as `min`/`max`).
@@ -440,7 +480,8 @@ impl DeclarationBuilder {
             computed_reals,
             variables: self.variables,
             states: self.states,
-            event_indicators: self.event_indicators,
+            event_indicators: self.event_indicator_variables.len(),
+            event_indicator_variables: self.event_indicator_variables,
         }
     }
 }
