@@ -159,7 +159,13 @@ unsafe fn call(
     if c.is_null() {
         return fmi2Status::fmi2Error;
     }
-    match guarded(component(c), name, function.allowed_states(), function.interface(), body) {
+    match guarded(
+        component(c),
+        name,
+        function.allowed_states(),
+        function.interface(),
+        body,
+    ) {
         Outcome::Done(status) => status,
         Outcome::Failed => fmi2Status::fmi2Error,
         Outcome::Panicked => fmi2Status::fmi2Fatal,

@@ -17,7 +17,7 @@
 use super::state_machine::{self as sm, COMMON, CS, ME};
 use super::types::*;
 use super::variables::{view, ArrayVariable};
-use crate::fmi2::exports::{check_array, c_str, guarded, panic_message, slice, ComponentBox, Outcome};
+use crate::fmi2::exports::{c_str, check_array, guarded, panic_message, slice, ComponentBox, Outcome};
 use crate::fmi2::instance::Component;
 use crate::fmi2::logging::Logger;
 use crate::fmi2::registry;
@@ -55,7 +55,9 @@ unsafe fn call(
     // SAFETY: `c` came from an fmi3Instantiate* and is not freed; one thread at a time.
     let instance = &mut *(c as *mut Fmi3Instance);
     let event_mode_used = &mut instance.event_mode_used;
-    match guarded(&mut *instance.component, name, allowed, interface, |inst| body(inst, event_mode_used)) {
+    match guarded(&mut *instance.component, name, allowed, interface, |inst| {
+        body(inst, event_mode_used)
+    }) {
         Outcome::Done(status) => status,
         Outcome::Failed => fmi3Status::fmi3Error,
         Outcome::Panicked => fmi3Status::fmi3Fatal,
@@ -64,7 +66,9 @@ unsafe fn call(
 
 /// A function this FMU does not provide: refused with `why` in every state but the fatal one.
 unsafe fn not_provided(c: fmi3Instance, name: &str, why: &str) -> fmi3Status {
-    call(c, sm::ANY_BUT_FATAL, COMMON, name, |_, _| Err(format!("not provided: {why}")))
+    call(c, sm::ANY_BUT_FATAL, COMMON, name, |_, _| {
+        Err(format!("not provided: {why}"))
+    })
 }
 
 #[no_mangle]
@@ -233,35 +237,53 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
     stopTimeDefined: fmi3Boolean,
     stopTime: fmi3Float64,
 ) -> fmi3Status {
-    call(instance, sm::ENTER_INITIALIZATION, COMMON, "fmi3EnterInitializationMode", |inst, _| {
-        // As in FMI 2: the tolerance is the parameter plant.solver.rtol, not the master's.
-        let stop = (stopTimeDefined != fmi3False).then_some(stopTime);
-        inst.setup_experiment(startTime, stop)?;
-        inst.enter_initialization_mode()?;
-        OK
-    })
+    call(
+        instance,
+        sm::ENTER_INITIALIZATION,
+        COMMON,
+        "fmi3EnterInitializationMode",
+        |inst, _| {
+            // As in FMI 2: the tolerance is the parameter plant.solver.rtol, not the master's.
+            let stop = (stopTimeDefined != fmi3False).then_some(stopTime);
+            inst.setup_experiment(startTime, stop)?;
+            inst.enter_initialization_mode()?;
+            OK
+        },
+    )
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3ExitInitializationMode(instance: fmi3Instance) -> fmi3Status {
-    call(instance, sm::EXIT_INITIALIZATION, COMMON, "fmi3ExitInitializationMode", |inst, event_mode_used| {
-        inst.exit_initialization_mode()?;
-        if *event_mode_used && inst.interface() == Interface::CoSimulation {
-            inst.set_fmi_state(FmiState::EventMode);
-        }
-        OK
-    })
+    call(
+        instance,
+        sm::EXIT_INITIALIZATION,
+        COMMON,
+        "fmi3ExitInitializationMode",
+        |inst, event_mode_used| {
+            inst.exit_initialization_mode()?;
+            if *event_mode_used && inst.interface() == Interface::CoSimulation {
+                inst.set_fmi_state(FmiState::EventMode);
+            }
+            OK
+        },
+    )
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3EnterEventMode(instance: fmi3Instance) -> fmi3Status {
-    call(instance, sm::ENTER_EVENT_MODE, COMMON, "fmi3EnterEventMode", |inst, event_mode_used| {
-        if inst.interface() == Interface::CoSimulation && !*event_mode_used {
-            return Err("the instance was created with eventModeUsed = false".into());
-        }
-        inst.enter_event_mode()?;
-        OK
-    })
+    call(
+        instance,
+        sm::ENTER_EVENT_MODE,
+        COMMON,
+        "fmi3EnterEventMode",
+        |inst, event_mode_used| {
+            if inst.interface() == Interface::CoSimulation && !*event_mode_used {
+                return Err("the instance was created with eventModeUsed = false".into());
+            }
+            inst.enter_event_mode()?;
+            OK
+        },
+    )
 }
 
 #[no_mangle]
@@ -305,7 +327,10 @@ fn checked_variables<'a>(
             )
         })?;
         if a.var_type != ty {
-            return Err(format!("value reference {vr} ({}) is not a {type_name} variable", a.name));
+            return Err(format!(
+                "value reference {vr} ({}) is not a {type_name} variable",
+                a.name
+            ));
         }
         total += a.elements.len();
     }
@@ -328,7 +353,9 @@ unsafe fn get_values<T: Copy + Default, C>(
     check_array(out.cast_const(), n_values, "values")?;
     let (variables, total) = checked_variables(inst, vrs, ty, type_name)?;
     if total != n_values {
-        return Err(format!("the value references hold {total} values, but nValues = {n_values}"));
+        return Err(format!(
+            "the value references hold {total} values, but nValues = {n_values}"
+        ));
     }
     let mut buffer = [T::default(); CHUNK];
     let mut offset = 0;
@@ -364,7 +391,9 @@ unsafe fn set_values<T: Copy + Default, C: Copy>(
     let values = slice(values, n_values, "values")?;
     let (variables, total) = checked_variables(inst, vrs, ty, type_name)?;
     if total != n_values {
-        return Err(format!("the value references hold {total} values, but nValues = {n_values}"));
+        return Err(format!(
+            "the value references hold {total} values, but nValues = {n_values}"
+        ));
     }
     let mut buffer = [T::default(); CHUNK];
     let mut offset = 0;
@@ -389,7 +418,17 @@ pub unsafe extern "C" fn fmi3GetFloat64(
     nValues: size_t,
 ) -> fmi3Status {
     call(instance, sm::GETTABLE, COMMON, "fmi3GetFloat64", |inst, _| {
-        get_values(inst, valueReferences, nValueReferences, values, nValues, VarType::Real, "Float64", |i, v, o| i.get_real(v, o), |x: f64| x)
+        get_values(
+            inst,
+            valueReferences,
+            nValueReferences,
+            values,
+            nValues,
+            VarType::Real,
+            "Float64",
+            |i, v, o| i.get_real(v, o),
+            |x: f64| x,
+        )
     })
 }
 
@@ -402,7 +441,17 @@ pub unsafe extern "C" fn fmi3GetInt32(
     nValues: size_t,
 ) -> fmi3Status {
     call(instance, sm::GETTABLE, COMMON, "fmi3GetInt32", |inst, _| {
-        get_values(inst, valueReferences, nValueReferences, values, nValues, VarType::Integer, "Int32", |i, v, o| i.get_integer(v, o), |x: i32| x)
+        get_values(
+            inst,
+            valueReferences,
+            nValueReferences,
+            values,
+            nValues,
+            VarType::Integer,
+            "Int32",
+            |i, v, o| i.get_integer(v, o),
+            |x: i32| x,
+        )
     })
 }
 
@@ -415,7 +464,17 @@ pub unsafe extern "C" fn fmi3GetBoolean(
     nValues: size_t,
 ) -> fmi3Status {
     call(instance, sm::GETTABLE, COMMON, "fmi3GetBoolean", |inst, _| {
-        get_values(inst, valueReferences, nValueReferences, values, nValues, VarType::Boolean, "Boolean", |i, v, o| i.get_boolean(v, o), |x: bool| if x { fmi3True } else { fmi3False })
+        get_values(
+            inst,
+            valueReferences,
+            nValueReferences,
+            values,
+            nValues,
+            VarType::Boolean,
+            "Boolean",
+            |i, v, o| i.get_boolean(v, o),
+            |x: bool| if x { fmi3True } else { fmi3False },
+        )
     })
 }
 
@@ -428,7 +487,17 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     nValues: size_t,
 ) -> fmi3Status {
     call(instance, sm::FLOAT_SETTABLE, COMMON, "fmi3SetFloat64", |inst, _| {
-        set_values(inst, valueReferences, nValueReferences, values, nValues, VarType::Real, "Float64", |i, v, x| i.set_real(v, x), |x: f64| x)
+        set_values(
+            inst,
+            valueReferences,
+            nValueReferences,
+            values,
+            nValues,
+            VarType::Real,
+            "Float64",
+            |i, v, x| i.set_real(v, x),
+            |x: f64| x,
+        )
     })
 }
 
@@ -441,7 +510,17 @@ pub unsafe extern "C" fn fmi3SetInt32(
     nValues: size_t,
 ) -> fmi3Status {
     call(instance, sm::DISCRETE_SETTABLE, COMMON, "fmi3SetInt32", |inst, _| {
-        set_values(inst, valueReferences, nValueReferences, values, nValues, VarType::Integer, "Int32", |i, v, x| i.set_integer(v, x), |x: i32| x)
+        set_values(
+            inst,
+            valueReferences,
+            nValueReferences,
+            values,
+            nValues,
+            VarType::Integer,
+            "Int32",
+            |i, v, x| i.set_integer(v, x),
+            |x: i32| x,
+        )
     })
 }
 
@@ -454,7 +533,17 @@ pub unsafe extern "C" fn fmi3SetBoolean(
     nValues: size_t,
 ) -> fmi3Status {
     call(instance, sm::DISCRETE_SETTABLE, COMMON, "fmi3SetBoolean", |inst, _| {
-        set_values(inst, valueReferences, nValueReferences, values, nValues, VarType::Boolean, "Boolean", |i, v, x| i.set_boolean(v, x), |x: u8| i32::from(x != 0))
+        set_values(
+            inst,
+            valueReferences,
+            nValueReferences,
+            values,
+            nValues,
+            VarType::Boolean,
+            "Boolean",
+            |i, v, x| i.set_boolean(v, x),
+            |x: u8| i32::from(x != 0),
+        )
     })
 }
 
@@ -471,7 +560,13 @@ macro_rules! absent_type {
             nValues: size_t,
         ) -> fmi3Status {
             call(instance, sm::GETTABLE, COMMON, stringify!($get), |_, _| {
-                absent(valueReferences, nValueReferences, values.cast_const(), nValues, $type_name)
+                absent(
+                    valueReferences,
+                    nValueReferences,
+                    values.cast_const(),
+                    nValues,
+                    $type_name,
+                )
             })
         }
 
@@ -490,11 +585,19 @@ macro_rules! absent_type {
     };
 }
 
-unsafe fn absent<C>(vr: *const fmi3ValueReference, nvr: usize, values: *const C, n: usize, type_name: &str) -> Result<fmi3Status, String> {
+unsafe fn absent<C>(
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    values: *const C,
+    n: usize,
+    type_name: &str,
+) -> Result<fmi3Status, String> {
     let vrs = slice(vr, nvr, "valueReferences")?;
     check_array(values, n, "values")?;
     match vrs.first() {
-        Some(v) => Err(format!("unknown value reference {v} (this model has no {type_name} variables)")),
+        Some(v) => Err(format!(
+            "unknown value reference {v} (this model has no {type_name} variables)"
+        )),
         None if n != 0 => Err(format!("no value references, but nValues = {n}")),
         None => OK,
     }
@@ -522,7 +625,13 @@ pub unsafe extern "C" fn fmi3GetBinary(
 ) -> fmi3Status {
     call(instance, sm::GETTABLE, COMMON, "fmi3GetBinary", |_, _| {
         check_array(valueSizes.cast_const(), nValues, "valueSizes")?;
-        absent(valueReferences, nValueReferences, values.cast_const(), nValues, "Binary")
+        absent(
+            valueReferences,
+            nValueReferences,
+            values.cast_const(),
+            nValues,
+            "Binary",
+        )
     })
 }
 
@@ -547,7 +656,11 @@ pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(
     _valueReference: fmi3ValueReference,
     _nDependencies: *mut size_t,
 ) -> fmi3Status {
-    not_provided(instance, "fmi3GetNumberOfVariableDependencies", "the dependencies are listed in the model description's ModelStructure")
+    not_provided(
+        instance,
+        "fmi3GetNumberOfVariableDependencies",
+        "the dependencies are listed in the model description's ModelStructure",
+    )
 }
 
 #[no_mangle]
@@ -560,7 +673,11 @@ pub unsafe extern "C" fn fmi3GetVariableDependencies(
     _dependencyKinds: *mut libc::c_int,
     _nDependencies: size_t,
 ) -> fmi3Status {
-    not_provided(instance, "fmi3GetVariableDependencies", "the dependencies are listed in the model description's ModelStructure")
+    not_provided(
+        instance,
+        "fmi3GetVariableDependencies",
+        "the dependencies are listed in the model description's ModelStructure",
+    )
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -603,14 +720,24 @@ pub unsafe extern "C" fn fmi3FreeFMUState(instance: fmi3Instance, FMUState: *mut
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3SerializedFMUStateSize(instance: fmi3Instance, FMUState: fmi3FMUState, size: *mut size_t) -> fmi3Status {
-    call(instance, sm::ANY_BUT_FATAL, COMMON, "fmi3SerializedFMUStateSize", |inst, _| {
-        if size.is_null() {
-            return Err("size is NULL".into());
-        }
-        *size = inst.serialize_fmu_state(FMUState)?.len();
-        OK
-    })
+pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
+    instance: fmi3Instance,
+    FMUState: fmi3FMUState,
+    size: *mut size_t,
+) -> fmi3Status {
+    call(
+        instance,
+        sm::ANY_BUT_FATAL,
+        COMMON,
+        "fmi3SerializedFMUStateSize",
+        |inst, _| {
+            if size.is_null() {
+                return Err("size is NULL".into());
+            }
+            *size = inst.serialize_fmu_state(FMUState)?.len();
+            OK
+        },
+    )
 }
 
 #[no_mangle]
@@ -620,16 +747,25 @@ pub unsafe extern "C" fn fmi3SerializeFMUState(
     serializedState: *mut fmi3Byte,
     size: size_t,
 ) -> fmi3Status {
-    call(instance, sm::ANY_BUT_FATAL, COMMON, "fmi3SerializeFMUState", |inst, _| {
-        let bytes = inst.serialize_fmu_state(FMUState)?;
-        if size < bytes.len() {
-            return Err(format!("the buffer holds {size} bytes but the state needs {}", bytes.len()));
-        }
-        check_array(serializedState.cast_const(), bytes.len(), "serializedState")?;
-        // SAFETY: the importer's buffer holds at least bytes.len() bytes; ours cannot overlap it.
-        std::ptr::copy_nonoverlapping(bytes.as_ptr(), serializedState, bytes.len());
-        OK
-    })
+    call(
+        instance,
+        sm::ANY_BUT_FATAL,
+        COMMON,
+        "fmi3SerializeFMUState",
+        |inst, _| {
+            let bytes = inst.serialize_fmu_state(FMUState)?;
+            if size < bytes.len() {
+                return Err(format!(
+                    "the buffer holds {size} bytes but the state needs {}",
+                    bytes.len()
+                ));
+            }
+            check_array(serializedState.cast_const(), bytes.len(), "serializedState")?;
+            // SAFETY: the importer's buffer holds at least bytes.len() bytes; ours cannot overlap it.
+            std::ptr::copy_nonoverlapping(bytes.as_ptr(), serializedState, bytes.len());
+            OK
+        },
+    )
 }
 
 #[no_mangle]
@@ -639,15 +775,21 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(
     size: size_t,
     FMUState: *mut fmi3FMUState,
 ) -> fmi3Status {
-    call(instance, sm::ANY_BUT_FATAL, COMMON, "fmi3DeserializeFMUState", |inst, _| {
-        if FMUState.is_null() {
-            return Err("FMUState is NULL".into());
-        }
-        let bytes = slice(serializedState, size, "serializedState")?;
-        let state = inst.deserialize_fmu_state(bytes)?;
-        FMUState.write(state);
-        OK
-    })
+    call(
+        instance,
+        sm::ANY_BUT_FATAL,
+        COMMON,
+        "fmi3DeserializeFMUState",
+        |inst, _| {
+            if FMUState.is_null() {
+                return Err("FMUState is NULL".into());
+            }
+            let bytes = slice(serializedState, size, "serializedState")?;
+            let state = inst.deserialize_fmu_state(bytes)?;
+            FMUState.write(state);
+            OK
+        },
+    )
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -678,26 +820,32 @@ pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
     sensitivity: *mut fmi3Float64,
     nSensitivity: size_t,
 ) -> fmi3Status {
-    call(instance, sm::DIRECTIONAL_DERIVATIVE, COMMON, "fmi3GetDirectionalDerivative", |inst, _| {
-        let unknown = scalars_of(inst, slice(unknowns, nUnknowns, "unknowns")?, "unknowns")?;
-        let known = scalars_of(inst, slice(knowns, nKnowns, "knowns")?, "knowns")?;
-        let seed = slice(seed, nSeed, "seed")?;
-        check_array(sensitivity.cast_const(), nSensitivity, "sensitivity")?;
-        if seed.len() != known.len() || nSensitivity != unknown.len() {
-            return Err(format!(
+    call(
+        instance,
+        sm::DIRECTIONAL_DERIVATIVE,
+        COMMON,
+        "fmi3GetDirectionalDerivative",
+        |inst, _| {
+            let unknown = scalars_of(inst, slice(unknowns, nUnknowns, "unknowns")?, "unknowns")?;
+            let known = scalars_of(inst, slice(knowns, nKnowns, "knowns")?, "knowns")?;
+            let seed = slice(seed, nSeed, "seed")?;
+            check_array(sensitivity.cast_const(), nSensitivity, "sensitivity")?;
+            if seed.len() != known.len() || nSensitivity != unknown.len() {
+                return Err(format!(
                 "the knowns hold {} values and the unknowns {}, but nSeed = {nSeed} and nSensitivity = {nSensitivity}",
                 known.len(),
                 unknown.len()
             ));
-        }
-        let mut out = vec![0.0; unknown.len()];
-        inst.get_directional_derivative(&unknown, &known, seed, &mut out)?;
-        for (k, x) in out.iter().enumerate() {
-            // SAFETY: nSensitivity = out.len() elements, checked non-NULL.
-            sensitivity.add(k).write(*x);
-        }
-        OK
-    })
+            }
+            let mut out = vec![0.0; unknown.len()];
+            inst.get_directional_derivative(&unknown, &known, seed, &mut out)?;
+            for (k, x) in out.iter().enumerate() {
+                // SAFETY: nSensitivity = out.len() elements, checked non-NULL.
+                sensitivity.add(k).write(*x);
+            }
+            OK
+        },
+    )
 }
 
 #[no_mangle]
@@ -712,7 +860,11 @@ pub unsafe extern "C" fn fmi3GetAdjointDerivative(
     _sensitivity: *mut fmi3Float64,
     _nSensitivity: size_t,
 ) -> fmi3Status {
-    not_provided(instance, "fmi3GetAdjointDerivative", "providesAdjointDerivatives = false")
+    not_provided(
+        instance,
+        "fmi3GetAdjointDerivative",
+        "providesAdjointDerivatives = false",
+    )
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -720,12 +872,20 @@ pub unsafe extern "C" fn fmi3GetAdjointDerivative(
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3EnterConfigurationMode(instance: fmi3Instance) -> fmi3Status {
-    not_provided(instance, "fmi3EnterConfigurationMode", "the models have no structural parameters")
+    not_provided(
+        instance,
+        "fmi3EnterConfigurationMode",
+        "the models have no structural parameters",
+    )
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3ExitConfigurationMode(instance: fmi3Instance) -> fmi3Status {
-    not_provided(instance, "fmi3ExitConfigurationMode", "the models have no structural parameters")
+    not_provided(
+        instance,
+        "fmi3ExitConfigurationMode",
+        "the models have no structural parameters",
+    )
 }
 
 macro_rules! no_clock {
@@ -751,7 +911,13 @@ no_clock!(fmi3ActivateModelPartition, _clock: fmi3ValueReference, _time: fmi3Flo
 #[no_mangle]
 pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(instance: fmi3Instance) -> fmi3Status {
     // No clocked partitions: nothing to evaluate.
-    call(instance, sm::UPDATE_DISCRETE_STATES, COMMON, "fmi3EvaluateDiscreteStates", |_, _| OK)
+    call(
+        instance,
+        sm::UPDATE_DISCRETE_STATES,
+        COMMON,
+        "fmi3EvaluateDiscreteStates",
+        |_, _| OK,
+    )
 }
 
 /// Writes `value` through the importer's pointer `p`; NULL is an error naming it.
@@ -773,34 +939,52 @@ pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
     nextEventTimeDefined: *mut fmi3Boolean,
     nextEventTime: *mut fmi3Float64,
 ) -> fmi3Status {
-    call(instance, sm::UPDATE_DISCRETE_STATES, COMMON, "fmi3UpdateDiscreteStates", |inst, _| {
-        for (p, what) in [
-            (discreteStatesNeedUpdate, "discreteStatesNeedUpdate"),
-            (terminateSimulation, "terminateSimulation"),
-            (nominalsOfContinuousStatesChanged, "nominalsOfContinuousStatesChanged"),
-            (valuesOfContinuousStatesChanged, "valuesOfContinuousStatesChanged"),
-            (nextEventTimeDefined, "nextEventTimeDefined"),
-        ] {
-            if p.is_null() {
-                return Err(format!("{what} is NULL"));
+    call(
+        instance,
+        sm::UPDATE_DISCRETE_STATES,
+        COMMON,
+        "fmi3UpdateDiscreteStates",
+        |inst, _| {
+            for (p, what) in [
+                (discreteStatesNeedUpdate, "discreteStatesNeedUpdate"),
+                (terminateSimulation, "terminateSimulation"),
+                (nominalsOfContinuousStatesChanged, "nominalsOfContinuousStatesChanged"),
+                (valuesOfContinuousStatesChanged, "valuesOfContinuousStatesChanged"),
+                (nextEventTimeDefined, "nextEventTimeDefined"),
+            ] {
+                if p.is_null() {
+                    return Err(format!("{what} is NULL"));
+                }
             }
-        }
-        // Model Exchange: the sampled parts due now run. Co-Simulation with event mode: the
-        // samples run inside fmi3DoStep, so there is nothing to update here.
-        let next = match inst.interface() {
-            Interface::ModelExchange => inst.new_discrete_states()?,
-            Interface::CoSimulation => None,
-        };
-        put(discreteStatesNeedUpdate, fmi3False, "discreteStatesNeedUpdate")?;
-        put(terminateSimulation, fmi3False, "terminateSimulation")?;
-        put(nominalsOfContinuousStatesChanged, fmi3False, "nominalsOfContinuousStatesChanged")?;
-        put(valuesOfContinuousStatesChanged, fmi3False, "valuesOfContinuousStatesChanged")?;
-        put(nextEventTimeDefined, if next.is_some() { fmi3True } else { fmi3False }, "nextEventTimeDefined")?;
-        if let Some(t) = next {
-            put(nextEventTime, t, "nextEventTime")?;
-        }
-        OK
-    })
+            // Model Exchange: the sampled parts due now run. Co-Simulation with event mode: the
+            // samples run inside fmi3DoStep, so there is nothing to update here.
+            let next = match inst.interface() {
+                Interface::ModelExchange => inst.new_discrete_states()?,
+                Interface::CoSimulation => None,
+            };
+            put(discreteStatesNeedUpdate, fmi3False, "discreteStatesNeedUpdate")?;
+            put(terminateSimulation, fmi3False, "terminateSimulation")?;
+            put(
+                nominalsOfContinuousStatesChanged,
+                fmi3False,
+                "nominalsOfContinuousStatesChanged",
+            )?;
+            put(
+                valuesOfContinuousStatesChanged,
+                fmi3False,
+                "valuesOfContinuousStatesChanged",
+            )?;
+            put(
+                nextEventTimeDefined,
+                if next.is_some() { fmi3True } else { fmi3False },
+                "nextEventTimeDefined",
+            )?;
+            if let Some(t) = next {
+                put(nextEventTime, t, "nextEventTime")?;
+            }
+            OK
+        },
+    )
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -808,10 +992,16 @@ pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(instance: fmi3Instance) -> fmi3Status {
-    call(instance, sm::ENTER_CONTINUOUS_TIME_MODE, ME, "fmi3EnterContinuousTimeMode", |inst, _| {
-        inst.enter_continuous_time_mode()?;
-        OK
-    })
+    call(
+        instance,
+        sm::ENTER_CONTINUOUS_TIME_MODE,
+        ME,
+        "fmi3EnterContinuousTimeMode",
+        |inst, _| {
+            inst.enter_continuous_time_mode()?;
+            OK
+        },
+    )
 }
 
 #[no_mangle]
@@ -821,14 +1011,20 @@ pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
     enterEventMode: *mut fmi3Boolean,
     terminateSimulation: *mut fmi3Boolean,
 ) -> fmi3Status {
-    call(instance, sm::CONTINUOUS_TIME, ME, "fmi3CompletedIntegratorStep", |_, _| {
-        if enterEventMode.is_null() || terminateSimulation.is_null() {
-            return Err("enterEventMode or terminateSimulation is NULL".into());
-        }
-        put(enterEventMode, fmi3False, "enterEventMode")?;
-        put(terminateSimulation, fmi3False, "terminateSimulation")?;
-        OK
-    })
+    call(
+        instance,
+        sm::CONTINUOUS_TIME,
+        ME,
+        "fmi3CompletedIntegratorStep",
+        |_, _| {
+            if enterEventMode.is_null() || terminateSimulation.is_null() {
+                return Err("enterEventMode or terminateSimulation is NULL".into());
+            }
+            put(enterEventMode, fmi3False, "enterEventMode")?;
+            put(terminateSimulation, fmi3False, "terminateSimulation")?;
+            OK
+        },
+    )
 }
 
 #[no_mangle]
@@ -877,11 +1073,17 @@ pub unsafe extern "C" fn fmi3SetContinuousStates(
     continuousStates: *const fmi3Float64,
     nContinuousStates: size_t,
 ) -> fmi3Status {
-    call(instance, sm::CONTINUOUS_TIME, ME, "fmi3SetContinuousStates", |inst, _| {
-        check_count(nContinuousStates, inst.me_counts().0, "nContinuousStates")?;
-        inst.set_continuous_states(slice(continuousStates, nContinuousStates, "continuousStates")?)?;
-        OK
-    })
+    call(
+        instance,
+        sm::CONTINUOUS_TIME,
+        ME,
+        "fmi3SetContinuousStates",
+        |inst, _| {
+            check_count(nContinuousStates, inst.me_counts().0, "nContinuousStates")?;
+            inst.set_continuous_states(slice(continuousStates, nContinuousStates, "continuousStates")?)?;
+            OK
+        },
+    )
 }
 
 #[no_mangle]
@@ -890,10 +1092,18 @@ pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(
     derivatives: *mut fmi3Float64,
     nContinuousStates: size_t,
 ) -> fmi3Status {
-    call(instance, sm::ME_INQUIRY, ME, "fmi3GetContinuousStateDerivatives", |inst, _| {
-        let n = inst.me_counts().0;
-        fill(inst, derivatives, nContinuousStates, n, "nContinuousStates", |i, b| i.get_derivatives(b))
-    })
+    call(
+        instance,
+        sm::ME_INQUIRY,
+        ME,
+        "fmi3GetContinuousStateDerivatives",
+        |inst, _| {
+            let n = inst.me_counts().0;
+            fill(inst, derivatives, nContinuousStates, n, "nContinuousStates", |i, b| {
+                i.get_derivatives(b)
+            })
+        },
+    )
 }
 
 #[no_mangle]
@@ -904,7 +1114,14 @@ pub unsafe extern "C" fn fmi3GetEventIndicators(
 ) -> fmi3Status {
     call(instance, sm::ME_INQUIRY, ME, "fmi3GetEventIndicators", |inst, _| {
         let n = inst.me_counts().1;
-        fill(inst, eventIndicators, nEventIndicators, n, "nEventIndicators", |i, b| i.get_event_indicators(b))
+        fill(
+            inst,
+            eventIndicators,
+            nEventIndicators,
+            n,
+            "nEventIndicators",
+            |i, b| i.get_event_indicators(b),
+        )
     })
 }
 
@@ -916,7 +1133,14 @@ pub unsafe extern "C" fn fmi3GetContinuousStates(
 ) -> fmi3Status {
     call(instance, sm::ME_INQUIRY, ME, "fmi3GetContinuousStates", |inst, _| {
         let n = inst.me_counts().0;
-        fill(inst, continuousStates, nContinuousStates, n, "nContinuousStates", |i, b| i.get_continuous_states(b))
+        fill(
+            inst,
+            continuousStates,
+            nContinuousStates,
+            n,
+            "nContinuousStates",
+            |i, b| i.get_continuous_states(b),
+        )
     })
 }
 
@@ -926,26 +1150,52 @@ pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(
     nominals: *mut fmi3Float64,
     nContinuousStates: size_t,
 ) -> fmi3Status {
-    call(instance, sm::ME_INQUIRY | FmiState::Instantiated.bit(), ME, "fmi3GetNominalsOfContinuousStates", |inst, _| {
-        let n = inst.me_counts().0;
-        fill(inst, nominals, nContinuousStates, n, "nContinuousStates", |i, b| i.get_nominals(b))
-    })
+    call(
+        instance,
+        sm::ME_INQUIRY | FmiState::Instantiated.bit(),
+        ME,
+        "fmi3GetNominalsOfContinuousStates",
+        |inst, _| {
+            let n = inst.me_counts().0;
+            fill(inst, nominals, nContinuousStates, n, "nContinuousStates", |i, b| {
+                i.get_nominals(b)
+            })
+        },
+    )
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(instance: fmi3Instance, nEventIndicators: *mut size_t) -> fmi3Status {
-    call(instance, sm::ANY_BUT_FATAL, ME, "fmi3GetNumberOfEventIndicators", |inst, _| {
-        put(nEventIndicators, inst.me_counts().1, "nEventIndicators")?;
-        OK
-    })
+pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(
+    instance: fmi3Instance,
+    nEventIndicators: *mut size_t,
+) -> fmi3Status {
+    call(
+        instance,
+        sm::ANY_BUT_FATAL,
+        ME,
+        "fmi3GetNumberOfEventIndicators",
+        |inst, _| {
+            put(nEventIndicators, inst.me_counts().1, "nEventIndicators")?;
+            OK
+        },
+    )
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(instance: fmi3Instance, nContinuousStates: *mut size_t) -> fmi3Status {
-    call(instance, sm::ANY_BUT_FATAL, ME, "fmi3GetNumberOfContinuousStates", |inst, _| {
-        put(nContinuousStates, inst.me_counts().0, "nContinuousStates")?;
-        OK
-    })
+pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(
+    instance: fmi3Instance,
+    nContinuousStates: *mut size_t,
+) -> fmi3Status {
+    call(
+        instance,
+        sm::ANY_BUT_FATAL,
+        ME,
+        "fmi3GetNumberOfContinuousStates",
+        |inst, _| {
+            put(nContinuousStates, inst.me_counts().0, "nContinuousStates")?;
+            OK
+        },
+    )
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -968,9 +1218,13 @@ pub unsafe extern "C" fn fmi3GetOutputDerivatives(
     _values: *mut fmi3Float64,
     _nValues: size_t,
 ) -> fmi3Status {
-    call(instance, sm::OUTPUT_DERIVATIVES, CS, "fmi3GetOutputDerivatives", |_, _| {
-        Err("not provided (maxOutputDerivativeOrder = 0)".into())
-    })
+    call(
+        instance,
+        sm::OUTPUT_DERIVATIVES,
+        CS,
+        "fmi3GetOutputDerivatives",
+        |_, _| Err("not provided (maxOutputDerivativeOrder = 0)".into()),
+    )
 }
 
 /// A step always completes: no event handling is needed, no early return.

@@ -38,7 +38,13 @@ pub const GETTABLE: u16 = mask(&[
 ]);
 /// Where Float64 variables may be set (which ones, by causality and variability, is the
 /// setting rules' job).
-pub const FLOAT_SETTABLE: u16 = mask(&[Instantiated, InitializationMode, EventMode, ContinuousTimeMode, StepComplete]);
+pub const FLOAT_SETTABLE: u16 = mask(&[
+    Instantiated,
+    InitializationMode,
+    EventMode,
+    ContinuousTimeMode,
+    StepComplete,
+]);
 /// Where Int32 and Boolean variables may be set (not in Continuous-Time Mode: they are never
 /// continuous).
 pub const DISCRETE_SETTABLE: u16 = mask(&[Instantiated, InitializationMode, EventMode, StepComplete]);
@@ -46,7 +52,14 @@ pub const ENTER_INITIALIZATION: u16 = Instantiated as u16;
 pub const EXIT_INITIALIZATION: u16 = InitializationMode as u16;
 pub const ENTER_EVENT_MODE: u16 = mask(&[ContinuousTimeMode, StepComplete]);
 pub const TERMINATE: u16 = mask(&[EventMode, ContinuousTimeMode, StepComplete]);
-pub const DIRECTIONAL_DERIVATIVE: u16 = mask(&[InitializationMode, EventMode, ContinuousTimeMode, StepComplete, Terminated, Error]);
+pub const DIRECTIONAL_DERIVATIVE: u16 = mask(&[
+    InitializationMode,
+    EventMode,
+    ContinuousTimeMode,
+    StepComplete,
+    Terminated,
+    Error,
+]);
 pub const UPDATE_DISCRETE_STATES: u16 = EventMode as u16;
 pub const ENTER_CONTINUOUS_TIME_MODE: u16 = EventMode as u16;
 pub const CONTINUOUS_TIME: u16 = ContinuousTimeMode as u16;

@@ -88,6 +88,8 @@ pub struct PlantVariables {
     pub mdot: [ValueReference; 3],
     /// `der(phi[1])` … `der(p[3])`, in the order of the state vector.
     pub derivatives: [ValueReference; STATE_DIM],
+    /// `eventIndicator[1..]`: the switching functions of `crate::physics::switches`.
+    pub event_indicators: [ValueReference; SWITCH_COUNT],
     pub phi: [ValueReference; 2],
     pub omega: [ValueReference; 2],
     pub force: [ValueReference; 3],
@@ -196,7 +198,10 @@ pub fn declare_plant(b: &mut DeclarationBuilder, flows: FlowSource) -> PlantVari
     let derivative_units = ["rad/s", "rad/s", "rad/s2", "rad/s2", "Pa/s", "Pa/s", "Pa/s"];
     let derivatives: [ValueReference; STATE_DIM] =
         std::array::from_fn(|k| b.continuous_state(states[k], derivative_units[k], STATE_NOMINAL[k]));
-    b.event_indicator_variables(SWITCH_COUNT);
+    let event_indicators: [ValueReference; SWITCH_COUNT] = b
+        .event_indicator_variables(SWITCH_COUNT)
+        .try_into()
+        .expect("SWITCH_COUNT indicators");
     // What each derivative and output depends on at the same instant (ModelStructure):
     // the pattern of the physics' Jacobian.
     for (k, &der) in derivatives.iter().enumerate() {
@@ -253,6 +258,7 @@ pub fn declare_plant(b: &mut DeclarationBuilder, flows: FlowSource) -> PlantVari
         time,
         mdot,
         derivatives,
+        event_indicators,
         phi,
         omega,
         force,
@@ -332,6 +338,8 @@ pub fn write_plant_outputs(plant: &mut PlantSimulation, v: &PlantVariables, valu
     values.set_reals(&v.tau_f, &out.friction_torque);
     values.set_reals(&v.mdot_eff, &out.mdot_effective);
     values.set_reals(&v.derivatives, &evaluation.derivative);
+    let indicators = switching_functions(plant.params(), &plant.state, &mdot, &out.force);
+    values.set_reals(&v.event_indicators, &indicators);
     values.set_real(v.joint_height, plant.params().geometry.joint_height());
 }
 
