@@ -13,7 +13,15 @@ use std::collections::{BTreeSet, HashMap};
 /// that does not follow from the content (stale, constant, from another build) is caught
 /// whatever the generator does.
 fn guid_is_the_hash_of(xml: &str, guid: &str) -> bool {
-    let digest = Sha256::digest(xml.replace(guid, "{{guid}}").as_bytes());
+    token_is_the_hash_of(xml, guid, "{{guid}}")
+}
+
+/// Whether `token` is the first 16 bytes of the SHA-256 of `xml` with `placeholder` in the
+/// token's place, as a braced UUID (the FMI 2 GUID, and the FMI 3 instantiation token with
+/// its own placeholder).
+pub(crate) fn token_is_the_hash_of(xml: &str, token: &str, placeholder: &str) -> bool {
+    let guid = token;
+    let digest = Sha256::digest(xml.replace(guid, placeholder).as_bytes());
     let hex: String = digest[..16].iter().map(|b| format!("{b:02x}")).collect();
     let groups: Vec<&str> = guid
         .strip_prefix('{')

@@ -1,6 +1,7 @@
 //! Project tasks: `cargo xtask fmu` packs the FMUs, `cargo xtask test` runs every test.
 
 mod check;
+mod check3;
 mod linearize;
 mod ssp;
 mod tools;
@@ -64,7 +65,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Task {
-    /// Build the cdylib in release mode and pack target/fmu/<modelIdentifier>.fmu for every model.
+    /// Build the cdylib in release mode and pack target/fmu/<modelIdentifier>.fmu (FMI 2.0) and
+    /// target/fmu/fmi3/<modelIdentifier>.fmu (FMI 3.0) for every model.
     Fmu,
     /// Build, pack, and run the Rust, C and Python (fmpy) tests.
     Test {
@@ -139,7 +141,8 @@ fn check_binary_size(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
-/// Builds the shared library, packs one FMU per declaration and the SSP of the plant and controller.
+/// Builds the shared library, packs one FMI 2.0 FMU per declaration and the SSP of the plant and
+/// controller, and one FMI 3.0 FMU per declaration (target/fmu/fmi3/); returns the FMI 2.0 FMUs.
 fn build_fmus() -> Result<Vec<PathBuf>> {
     run(cargo().args(["build", "--release", "--lib", "-p", "pneumatic_robot"]))?;
     let library = fs::read(library_path()).map_err(|e| format!("cannot read {}: {e}", library_path().display()))?;
@@ -158,7 +161,56 @@ fn build_fmus() -> Result<Vec<PathBuf>> {
         written.push(pack(decl, &library, windows_dll.as_deref())?);
     }
     ssp::pack(&fmu_dir())?;
+    fs::create_dir_all(fmu3_dir()).map_err(|e| e.to_string())?;
+    for decl in all_declarations() {
+        pack_fmi3(decl, &library, windows_dll.as_deref())?;
+    }
     Ok(written)
+}
+
+/// Where the FMI 3.0 FMUs go (SPEC §10).
+fn fmu3_dir() -> PathBuf {
+    fmu_dir().join("fmi3")
+}
+
+/// Packs `target/fmu/fmi3/<modelIdentifier>.fmu`: the FMI 3.0 description (checked against
+/// the declaration first), the same cdylib under the FMI 3 platform names, and the
+/// documentation page.
+fn pack_fmi3(decl: &ModelDeclaration, library: &[u8], windows_dll: Option<&[u8]>) -> Result<PathBuf> {
+    let id = decl.info.model_identifier;
+    let (xml, token) = pneumatic_robot::fmi3::model_description::generate(decl)?;
+    let problems = check3::check(decl, &xml)?;
+    if !problems.is_empty() {
+        return Err(format!(
+            "{id}: the generated FMI 3.0 modelDescription.xml disagrees with the declaration:\n  {}",
+            problems.join("\n  ")
+        ));
+    }
+    let path = fmu3_dir().join(format!("{id}.fmu"));
+    let file = fs::File::create(&path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let options = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+    let mut add = |name: &str, bytes: &[u8]| -> Result<()> {
+        zip.start_file(name, options).map_err(|e| e.to_string())?;
+        zip.write_all(bytes).map_err(|e| e.to_string())
+    };
+    add("modelDescription.xml", xml.as_bytes())?;
+    add(
+        "documentation/index.html",
+        pneumatic_robot_tools::documentation::html_page_fmi3(decl, &token).as_bytes(),
+    )?;
+    add(&format!("binaries/x86_64-linux/{id}.so"), library)?;
+    if let Some(dll) = windows_dll {
+        add(&format!("binaries/x86_64-windows/{id}.dll"), dll)?;
+    }
+    zip.finish().map_err(|e| e.to_string())?;
+    eprintln!(
+        "packed {} (FMI 3.0, {} variables for {} scalars, instantiation token {token})",
+        path.display(),
+        pneumatic_robot::fmi3::variables::Fmi3View::new(decl).variables.len(),
+        decl.variables.len()
+    );
+    Ok(path)
 }
 
 fn pack(decl: &ModelDeclaration, library: &[u8], windows_dll: Option<&[u8]>) -> Result<PathBuf> {
