@@ -132,11 +132,7 @@ fn model_structure(decl: &ModelDeclaration, view: &Fmi3View) -> String {
 /// The filled-in template with the token placeholder still in place.
 fn render_without_token(decl: &ModelDeclaration) -> Result<String, String> {
     let view = Fmi3View::new(decl);
-    let variables: Vec<String> = view
-        .variables
-        .iter()
-        .map(|a| model_variable(decl, &view, a))
-        .collect();
+    let variables: Vec<String> = view.variables.iter().map(|a| model_variable(decl, &view, a)).collect();
     let categories: Vec<String> = LOG_CATEGORIES
         .iter()
         .map(|(name, description)| {
@@ -236,7 +232,10 @@ mod tests {
             "<Float64 name=\"der(phi)\" valueReference=\"{}\"",
             vr("der(phi)")
         )));
-        assert!(xml.contains(&format!("derivative=\"{}\">\n      <Dimension start=\"2\"/>", vr("phi"))));
+        assert!(xml.contains(&format!(
+            "derivative=\"{}\">\n      <Dimension start=\"2\"/>",
+            vr("phi")
+        )));
         assert!(xml.contains(&format!(
             "<EventIndicator valueReference=\"{}\"/>",
             vr("eventIndicator")

@@ -192,7 +192,10 @@ impl Fmi3View {
             };
             let state = view.variable(view.of_scalar(first).0).expect("state in the view");
             assert!(
-                states.iter().map(|s| s.expect("all elements are derivatives")).eq(state.elements.iter().copied()),
+                states
+                    .iter()
+                    .map(|s| s.expect("all elements are derivatives"))
+                    .eq(state.elements.iter().copied()),
                 "{}: the derivatives of a state array must form one array in the same order (state {})",
                 a.name,
                 state.name
@@ -325,7 +328,10 @@ mod tests {
     fn element_names_split_into_base_and_index() {
         assert_eq!(split_element("phi[2]"), Some(("phi".into(), 2)));
         assert_eq!(split_element("der(p[3])"), Some(("der(p)".into(), 3)));
-        assert_eq!(split_element("ctrl.traj.wp.phi1[8]"), Some(("ctrl.traj.wp.phi1".into(), 8)));
+        assert_eq!(
+            split_element("ctrl.traj.wp.phi1[8]"),
+            Some(("ctrl.traj.wp.phi1".into(), 8))
+        );
         assert_eq!(split_element("phi"), None);
         assert_eq!(split_element("x[0]"), None);
         assert_eq!(split_element("[1]"), None);
@@ -344,7 +350,10 @@ mod tests {
                     seen[vr as usize] += 1;
                     assert_eq!(v.of_scalar(vr), (a.value_reference, i));
                     let s = &decl.variables[vr as usize];
-                    assert_eq!((s.var_type, s.causality, s.variability), (a.var_type, a.causality, a.variability));
+                    assert_eq!(
+                        (s.var_type, s.causality, s.variability),
+                        (a.var_type, a.causality, a.variability)
+                    );
                     let expected = match a.dimension {
                         None => a.name.clone(),
                         Some(_) => match a.name.strip_prefix("der(").and_then(|n| n.strip_suffix(')')) {
@@ -391,7 +400,10 @@ mod tests {
             .map(|&d| v.variables[d as usize].name.as_str())
             .collect();
         assert_eq!(ders, ["der(phi)", "der(omega)", "der(p)"]);
-        assert_eq!(v.event_indicators(decl), [v.by_name("eventIndicator").unwrap().value_reference]);
+        assert_eq!(
+            v.event_indicators(decl),
+            [v.by_name("eventIndicator").unwrap().value_reference]
+        );
         assert_eq!(
             v.description(decl, phi),
             "Joint angle phi_i of the top plate (true plant state) (i = 1..2)"
@@ -400,7 +412,9 @@ mod tests {
             v.description(decl, v.by_name("mdot").unwrap()),
             "Commanded mass flow into muscle i (positive: filling); limited by the valve and supply, see mdot_eff (i = 1..3)"
         );
-        assert!(v.description(decl, der_phi).starts_with("Time derivative of phi[i]: Joint angle phi_i"));
+        assert!(v
+            .description(decl, der_phi)
+            .starts_with("Time derivative of phi[i]: Joint angle phi_i"));
         // dependencies of an array: the union over its elements, as FMI 3 references
         let deps = v.dependencies(decl, v.by_name("F").unwrap());
         assert_eq!(deps, [phi.value_reference, v.by_name("p").unwrap().value_reference]);
@@ -429,7 +443,13 @@ mod tests {
         let names: Vec<(&str, Option<usize>)> = v.variables.iter().map(|a| (a.name.as_str(), a.dimension)).collect();
         assert_eq!(
             names,
-            [("time", None), ("a[1]", None), ("a[2]", None), ("c", Some(2)), ("d[2]", None)]
+            [
+                ("time", None),
+                ("a[1]", None),
+                ("a[2]", None),
+                ("c", Some(2)),
+                ("d[2]", None)
+            ]
         );
         assert_eq!(v.description(&decl, &v.variables[3]), "[1] c one; [2] c two");
     }
