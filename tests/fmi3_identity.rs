@@ -364,15 +364,15 @@ fn arrays_flatten_in_order_and_wrong_counts_types_and_missing_features_are_error
         "{:?}",
         fmu.errors()
     );
-    for (status, what) in [
-        // SAFETY: a live instance (the ones refused do not touch their pointers).
-        (
-            unsafe { fmi3EnterConfigurationMode(Fmu3::new(decl, false).c) },
-            "structural",
-        ),
-    ] {
-        assert_eq!(status, fmi3Error, "{what}");
-    }
+    // No structural parameters: configuration mode is refused.
+    let fresh = Fmu3::new(decl, false);
+    // SAFETY: a live instance.
+    assert_eq!(unsafe { fmi3EnterConfigurationMode(fresh.c) }, fmi3Error);
+    assert!(
+        fresh.errors().last().unwrap().contains("no structural parameters"),
+        "{:?}",
+        fresh.errors()
+    );
     // Scheduled execution is not offered.
     let token = CString::new(instantiation_token(decl)).unwrap();
     let name = CString::new("x").unwrap();
