@@ -85,6 +85,13 @@ enum Task {
     Bench,
     /// Regenerate the variable tables in README.md from the declarations.
     Readme,
+    /// Compile and run the C ABI checks (FMI 2.0 and 3.0, the project's headers, and the official
+    /// ones given with --official) on the release library, which must be built.
+    CAbi {
+        /// A directory with the official FMI headers (e.g. fmpy's c-code).
+        #[arg(long)]
+        official: Option<PathBuf>,
+    },
     /// Linearise the plant at a static equilibrium: print A, B, C, D and the eigenvalues of A, write CSVs.
     Linearize(linearize::LinearizeArgs),
 }
@@ -300,6 +307,45 @@ fn c_abi_check(headers: &Path, label: &str) -> Result<()> {
         .arg(decl.event_indicators.to_string()))
 }
 
+/// The FMI 3.0 C ABI check (tests/c/fmi3_abi_check.c) compiled against a header directory and
+/// run on the library with the plant's instantiation token, the FMI 3 value references and
+/// lengths of the arrays `mdot` (input) and `phi` (output, the first continuous state) and the
+/// numbers of continuous states and event indicators.
+fn c_abi_check3(headers: &Path, label: &str) -> Result<()> {
+    let decl = all_declarations()[0];
+    let exe = root().join(format!("target/fmi3_abi_check_{label}"));
+    run(Command::new("cc")
+        .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-I"])
+        .arg(headers)
+        .arg(root().join("tests/c/fmi3_abi_check.c"))
+        .arg("-o")
+        .arg(&exe)
+        .args(["-ldl", "-lm"]))?;
+    run(Command::new(&exe).arg(library_path()).args(fmi3_abi_args(decl)?))
+}
+
+/// The arguments of fmi3_abi_check after the library: token, input array VR and length,
+/// output array VR and length, nx, ni.
+fn fmi3_abi_args(decl: &'static ModelDeclaration) -> Result<Vec<String>> {
+    let view = pneumatic_robot::fmi3::variables::view(decl);
+    let array = |name: &str| {
+        view.by_name(name)
+            .map(|a| (a.value_reference, a.len()))
+            .ok_or_else(|| format!("no FMI 3 variable {name}"))
+    };
+    let (mdot, n_in) = array("mdot")?;
+    let (phi, n_out) = array("phi")?;
+    Ok(vec![
+        pneumatic_robot::fmi3::model_description::instantiation_token(decl),
+        mdot.to_string(),
+        n_in.to_string(),
+        phi.to_string(),
+        n_out.to_string(),
+        decl.states.len().to_string(),
+        decl.event_indicators.to_string(),
+    ])
+}
+
 /// 1,000 instances created, simulated, serialised and freed by a C driver under valgrind: no
 /// memory errors, nothing definitely or indirectly lost.
 ///
@@ -364,11 +410,23 @@ fn lint() -> Result<()> {
     ]))
 }
 
+fn c_abi(official: Option<&Path>) -> Result<()> {
+    let own = root().join("fmi-headers");
+    c_abi_check(&own, "own_headers")?;
+    c_abi_check3(&own, "own_headers")?;
+    if let Some(official) = official {
+        c_abi_check(official, "official_headers")?;
+        c_abi_check3(official, "official_headers")?;
+    }
+    Ok(())
+}
+
 fn test(no_python: bool) -> Result<()> {
     let fmus = build_fmus()?;
     lint()?;
     run(cargo().args(["test", "--workspace", "--release"]))?;
     c_abi_check(&root().join("fmi-headers"), "own_headers")?;
+    c_abi_check3(&root().join("fmi-headers"), "own_headers")?;
     // The Windows DLLs' exports (and a run under Wine where it is installed); skips with a
     // message when the FMUs carry no win64 binary.
     run(Command::new("bash")
@@ -389,6 +447,7 @@ fn test(no_python: bool) -> Result<()> {
         .map_err(|e| e.to_string())?;
     let official = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
     c_abi_check(&official, "official_headers")?;
+    c_abi_check3(&official, "official_headers")?;
     for fmu in &fmus {
         // fmpy's console script; it exits non-zero when the validation finds problems.
         run(Command::new(python.with_file_name("fmpy")).arg("validate").arg(fmu))?;
@@ -538,6 +597,7 @@ fn main() {
         Task::Test { no_python } => test(no_python),
         Task::Demo => demo(),
         Task::Readme => readme(),
+        Task::CAbi { official } => c_abi(official.as_deref()),
         Task::Bench => bench(),
         Task::Linearize(args) => linearize::linearize_command(&root(), &args).map(|_| ()),
         Task::Identify(args) => {
