@@ -32,7 +32,7 @@ static VERSION: &CStr = c"3.0";
 
 /// What an `fmi3Instance` points to: the instance and what FMI 3 adds to it.
 pub struct Fmi3Instance {
-    component: ComponentBox,
+    pub(super) component: ComponentBox,
     /// Co-Simulation: the importer handles Event Mode (`eventModeUsed`); after initialisation
     /// the instance is then in Event Mode and enters Step Mode with `fmi3EnterStepMode`. The
     /// models have no events in Co-Simulation, so nothing else changes.

@@ -6,5 +6,6 @@
 pub mod exports;
 pub mod model_description;
 pub mod state_machine;
+pub mod testing;
 pub mod types;
 pub mod variables;
