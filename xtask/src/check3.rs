@@ -260,11 +260,9 @@ fn declared_dependencies(decl: &ModelDeclaration, view: &Fmi3View, a: &ArrayVari
 }
 
 fn listed_dependencies(u: &Unknown) -> Option<Vec<u32>> {
-    u.dependencies.as_deref().map(|d| {
-        d.split_whitespace()
-            .map(|x| x.parse().unwrap_or(u32::MAX))
-            .collect()
-    })
+    u.dependencies
+        .as_deref()
+        .map(|d| d.split_whitespace().map(|x| x.parse().unwrap_or(u32::MAX)).collect())
 }
 
 /// Checks one FMI 3 variable against the declaration scalars it holds.
@@ -281,15 +279,25 @@ fn check_variable(
     let what = |field: &str| format!("{}: {field} differs", a.name);
     ensure(e.name == a.name, || format!("{}: name {}", a.name, e.name), p);
     ensure(tag == type_element(v.var_type), || what("type"), p);
-    ensure(e.causality.as_deref() == Some(v.causality.as_str()), || what("causality"), p);
+    ensure(
+        e.causality.as_deref() == Some(v.causality.as_str()),
+        || what("causality"),
+        p,
+    );
     ensure(
         e.variability.as_deref() == Some(v.variability.as_str()),
         || what("variability"),
         p,
     );
-    ensure(e.initial.as_deref() == v.initial.map(Initial::as_str), || what("initial"), p);
     ensure(
-        e.description.as_deref().is_some_and(|d| !d.is_empty() && d == view.description(decl, a)),
+        e.initial.as_deref() == v.initial.map(Initial::as_str),
+        || what("initial"),
+        p,
+    );
+    ensure(
+        e.description
+            .as_deref()
+            .is_some_and(|d| !d.is_empty() && d == view.description(decl, a)),
         || what("description"),
         p,
     );
@@ -320,7 +328,14 @@ fn check_variable(
                 && e.dimensions[0].start == Some(n)
                 && e.dimensions[0].value_reference.is_none()
                 && n == a.elements.len(),
-            || format!("{}: Dimension {:?} for {} elements", a.name, e.dimensions, a.elements.len()),
+            || {
+                format!(
+                    "{}: Dimension {:?} for {} elements",
+                    a.name,
+                    e.dimensions,
+                    a.elements.len()
+                )
+            },
             p,
         ),
     }
@@ -346,11 +361,7 @@ fn check_variable(
         );
     }
     // Start values: one per element, or none at all.
-    let declared: Vec<Option<f64>> = a
-        .elements
-        .iter()
-        .map(|&vr| decl.variables[vr as usize].start)
-        .collect();
+    let declared: Vec<Option<f64>> = a.elements.iter().map(|&vr| decl.variables[vr as usize].start).collect();
     let listed: Option<Vec<Option<f64>>> = e
         .start
         .as_deref()
@@ -368,7 +379,11 @@ fn check_variable(
         ),
     }
     if matches!(v.causality, Causality::Parameter | Causality::Input) {
-        ensure(e.start.is_some(), || what("start (required for parameters and inputs)"), p);
+        ensure(
+            e.start.is_some(),
+            || what("start (required for parameters and inputs)"),
+            p,
+        );
     }
     // The derivative link, element by element: element i of der(x) is the derivative of
     // element i of x.
@@ -386,7 +401,12 @@ fn check_variable(
         (Some(d), Some(_)) => ensure(
             states.iter().enumerate().all(|(i, s)| *s == Some((d, i)))
                 && view.variable(d).is_some_and(|s| s.elements.len() == a.elements.len()),
-            || format!("{}: derivative=\"{d}\" is not the declared state, element by element", a.name),
+            || {
+                format!(
+                    "{}: derivative=\"{d}\" is not the declared state, element by element",
+                    a.name
+                )
+            },
             p,
         ),
         (listed, declared) => p.push(format!(
@@ -399,12 +419,16 @@ fn check_variable(
 /// Every difference between the FMI 3.0 `xml` and `decl`, as readable messages (empty: they
 /// agree).
 pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> {
-    let md: FmiModelDescription = quick_xml::de::from_str(xml)
-        .map_err(|e| format!("the FMI 3.0 modelDescription.xml does not parse: {e}"))?;
+    let md: FmiModelDescription =
+        quick_xml::de::from_str(xml).map_err(|e| format!("the FMI 3.0 modelDescription.xml does not parse: {e}"))?;
     let view = Fmi3View::new(decl);
     let mut p = Vec::new();
     let info = &decl.info;
-    ensure(md.fmi_version == "3.0", || format!("fmiVersion {}", md.fmi_version), &mut p);
+    ensure(
+        md.fmi_version == "3.0",
+        || format!("fmiVersion {}", md.fmi_version),
+        &mut p,
+    );
     let token = &md.instantiation_token;
     ensure(
         token_is_the_hash_of(xml, token, TOKEN_PLACEHOLDER),
@@ -413,10 +437,19 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
     );
     ensure(
         *token == instantiation_token(decl),
-        || format!("instantiationToken {token} differs from the declaration's {}", instantiation_token(decl)),
+        || {
+            format!(
+                "instantiationToken {token} differs from the declaration's {}",
+                instantiation_token(decl)
+            )
+        },
         &mut p,
     );
-    ensure(md.model_name == info.model_name, || format!("modelName {}", md.model_name), &mut p);
+    ensure(
+        md.model_name == info.model_name,
+        || format!("modelName {}", md.model_name),
+        &mut p,
+    );
     ensure(
         md.naming_convention.as_deref() == Some("structured"),
         || "variableNamingConvention".into(),
@@ -503,7 +536,13 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
     let variables = &md.model_variables.variables;
     ensure(
         variables.len() == view.variables.len(),
-        || format!("{} variables for {} in the FMI 3 view", variables.len(), view.variables.len()),
+        || {
+            format!(
+                "{} variables for {} in the FMI 3 view",
+                variables.len(),
+                view.variables.len()
+            )
+        },
         &mut p,
     );
     let mut covered = vec![0usize; decl.variables.len()];
@@ -542,13 +581,8 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
         || "ModelStructure elements out of the schema's order".into(),
         &mut p,
     );
-    let of_kind = |kind: Kind| -> Vec<&Unknown> {
-        entries
-            .iter()
-            .filter(|(k, _)| *k == kind)
-            .map(|(_, u)| *u)
-            .collect()
-    };
+    let of_kind =
+        |kind: Kind| -> Vec<&Unknown> { entries.iter().filter(|(k, _)| *k == kind).map(|(_, u)| *u).collect() };
     let outputs = of_kind(Kind::Output);
     let expected: Vec<u32> = view
         .variables
@@ -570,7 +604,10 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
         }
     }
     ensure(
-        derivatives.iter().map(|u| u.value_reference).eq(expected.iter().copied()),
+        derivatives
+            .iter()
+            .map(|u| u.value_reference)
+            .eq(expected.iter().copied()),
         || "ModelStructure/ContinuousStateDerivative does not list the state derivatives in state order".into(),
         &mut p,
     );
@@ -579,7 +616,11 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
         .iter()
         .filter_map(|u| {
             let d = view.variable(u.value_reference)?;
-            let s = variables.get(d.value_reference as usize)?.tag_and_element().1.derivative?;
+            let s = variables
+                .get(d.value_reference as usize)?
+                .tag_and_element()
+                .1
+                .derivative?;
             view.variable(s).map(|s| s.elements.clone())
         })
         .flatten()
@@ -591,7 +632,10 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
     );
     for u in outputs.iter().chain(&derivatives) {
         let Some(a) = view.variable(u.value_reference) else {
-            p.push(format!("ModelStructure lists the unknown value reference {}", u.value_reference));
+            p.push(format!(
+                "ModelStructure lists the unknown value reference {}",
+                u.value_reference
+            ));
             continue;
         };
         let declared = declared_dependencies(decl, &view, a);
@@ -659,7 +703,12 @@ mod tests {
     fn generated_descriptions_agree_with_their_declarations() {
         for decl in all_declarations() {
             let (xml, _) = generate(decl).unwrap();
-            assert_eq!(check(decl, &xml).unwrap(), Vec::<String>::new(), "{}", decl.info.model_identifier);
+            assert_eq!(
+                check(decl, &xml).unwrap(),
+                Vec::<String>::new(),
+                "{}",
+                decl.info.model_identifier
+            );
         }
     }
 
@@ -672,7 +721,10 @@ mod tests {
         let view = Fmi3View::new(decl);
         let vr = |name: &str| view.by_name(name).unwrap().value_reference;
         let edits = [
-            ("<Dimension start=\"2\"/>".to_string(), "<Dimension start=\"3\"/>".to_string()),
+            (
+                "<Dimension start=\"2\"/>".to_string(),
+                "<Dimension start=\"3\"/>".to_string(),
+            ),
             (
                 format!("derivative=\"{}\"", vr("phi")),
                 format!("derivative=\"{}\"", vr("omega")),
@@ -685,7 +737,11 @@ mod tests {
             ("causality=\"input\"".into(), "causality=\"output\"".into()),
             ("unit=\"rad\"".into(), "unit=\"m\"".into()),
             (
-                format!("<Output valueReference=\"{}\" dependencies=\"{}\"", vr("phi"), vr("phi")),
+                format!(
+                    "<Output valueReference=\"{}\" dependencies=\"{}\"",
+                    vr("phi"),
+                    vr("phi")
+                ),
                 format!("<Output valueReference=\"{}\" dependencies=\"\"", vr("phi")),
             ),
         ];
