@@ -65,7 +65,9 @@ pub const ENTER_CONTINUOUS_TIME_MODE: u16 = EventMode as u16;
 pub const CONTINUOUS_TIME: u16 = ContinuousTimeMode as u16;
 pub const SET_TIME: u16 = mask(&[EventMode, ContinuousTimeMode]);
 pub const ME_INQUIRY: u16 = mask(&[InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error]);
-pub const ENTER_STEP_MODE: u16 = mask(&[InitializationMode, EventMode]);
+/// Co-Simulation: from Event Mode only ("to change from Event Mode into Step Mode"); without
+/// eventModeUsed, fmi3ExitInitializationMode itself enters Step Mode.
+pub const ENTER_STEP_MODE: u16 = EventMode as u16;
 pub const DO_STEP: u16 = StepComplete as u16;
 pub const OUTPUT_DERIVATIVES: u16 = mask(&[StepComplete, Terminated, Error]);
 
