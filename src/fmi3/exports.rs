@@ -548,9 +548,11 @@ pub unsafe extern "C" fn fmi3SetBoolean(
 }
 
 /// The getters and setters of the types no variable of these models has: nothing to do for
-/// no value references, an unknown value reference otherwise.
+/// no value references, an unknown value reference otherwise. `$settable` is where the setter
+/// is allowed: in Continuous-Time Mode only continuous-time variables may be set, which only
+/// the floating-point types can be.
 macro_rules! absent_type {
-    ($get:ident, $set:ident, $c_type:ty, $type_name:literal) => {
+    ($get:ident, $set:ident, $c_type:ty, $type_name:literal, $settable:expr) => {
         #[no_mangle]
         pub unsafe extern "C" fn $get(
             instance: fmi3Instance,
@@ -578,7 +580,7 @@ macro_rules! absent_type {
             values: *const $c_type,
             nValues: size_t,
         ) -> fmi3Status {
-            call(instance, sm::FLOAT_SETTABLE, COMMON, stringify!($set), |_, _| {
+            call(instance, $settable, COMMON, stringify!($set), |_, _| {
                 absent(valueReferences, nValueReferences, values, nValues, $type_name)
             })
         }
@@ -603,16 +605,16 @@ unsafe fn absent<C>(
     }
 }
 
-absent_type!(fmi3GetFloat32, fmi3SetFloat32, fmi3Float32, "Float32");
-absent_type!(fmi3GetInt8, fmi3SetInt8, fmi3Int8, "Int8");
-absent_type!(fmi3GetUInt8, fmi3SetUInt8, fmi3UInt8, "UInt8");
-absent_type!(fmi3GetInt16, fmi3SetInt16, fmi3Int16, "Int16");
-absent_type!(fmi3GetUInt16, fmi3SetUInt16, fmi3UInt16, "UInt16");
-absent_type!(fmi3GetUInt32, fmi3SetUInt32, fmi3UInt32, "UInt32");
-absent_type!(fmi3GetInt64, fmi3SetInt64, fmi3Int64, "Int64");
-absent_type!(fmi3GetUInt64, fmi3SetUInt64, fmi3UInt64, "UInt64");
-absent_type!(fmi3GetString, fmi3SetString, fmi3String, "String");
-absent_type!(fmi3GetClock, fmi3SetClock, fmi3Clock, "Clock");
+absent_type!(fmi3GetFloat32, fmi3SetFloat32, fmi3Float32, "Float32", sm::FLOAT_SETTABLE);
+absent_type!(fmi3GetInt8, fmi3SetInt8, fmi3Int8, "Int8", sm::DISCRETE_SETTABLE);
+absent_type!(fmi3GetUInt8, fmi3SetUInt8, fmi3UInt8, "UInt8", sm::DISCRETE_SETTABLE);
+absent_type!(fmi3GetInt16, fmi3SetInt16, fmi3Int16, "Int16", sm::DISCRETE_SETTABLE);
+absent_type!(fmi3GetUInt16, fmi3SetUInt16, fmi3UInt16, "UInt16", sm::DISCRETE_SETTABLE);
+absent_type!(fmi3GetUInt32, fmi3SetUInt32, fmi3UInt32, "UInt32", sm::DISCRETE_SETTABLE);
+absent_type!(fmi3GetInt64, fmi3SetInt64, fmi3Int64, "Int64", sm::DISCRETE_SETTABLE);
+absent_type!(fmi3GetUInt64, fmi3SetUInt64, fmi3UInt64, "UInt64", sm::DISCRETE_SETTABLE);
+absent_type!(fmi3GetString, fmi3SetString, fmi3String, "String", sm::DISCRETE_SETTABLE);
+absent_type!(fmi3GetClock, fmi3SetClock, fmi3Clock, "Clock", sm::DISCRETE_SETTABLE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetBinary(
@@ -644,7 +646,7 @@ pub unsafe extern "C" fn fmi3SetBinary(
     values: *const fmi3Binary,
     nValues: size_t,
 ) -> fmi3Status {
-    call(instance, sm::FLOAT_SETTABLE, COMMON, "fmi3SetBinary", |_, _| {
+    call(instance, sm::DISCRETE_SETTABLE, COMMON, "fmi3SetBinary", |_, _| {
         check_array(valueSizes, nValues, "valueSizes")?;
         absent(valueReferences, nValueReferences, values, nValues, "Binary")
     })
