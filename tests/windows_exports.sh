@@ -7,6 +7,11 @@
 #      its GUID and takes ten steps; and tests/c/fmi_abi_check.c (the C ABI check that
 #      `cargo xtask test` runs on the Linux binary, Model Exchange included) runs on
 #      PneumaticRobotPlant's DLL.
+#   3. The FMI 3.0 FMUs beside them (<dir>/fmi3/<modelIdentifier>.fmu): every
+#      binaries/x86_64-windows/<modelIdentifier>.dll exports all 75 FMI 3.0 functions, and under
+#      Wine tests/c/fmi3_abi_check.c runs on PneumaticRobotPlant's FMI 3 DLL with the arguments
+#      in FMI3_ABI_ARGS (token, mdot VR and length, phi VR and length, nx, ni; set by
+#      `cargo xtask test`).
 #
 # Usage: bash tests/windows_exports.sh [FMU...]        (default: target/fmu/*.fmu)
 #   REQUIRE_WIN64=1  fail, instead of skipping, when no FMU has a win64 binary
@@ -26,6 +31,22 @@ fmi2GetRealStatus fmi2GetIntegerStatus fmi2GetBooleanStatus fmi2GetStringStatus
 fmi2EnterEventMode fmi2NewDiscreteStates fmi2EnterContinuousTimeMode fmi2CompletedIntegratorStep
 fmi2SetTime fmi2SetContinuousStates fmi2GetEventIndicators fmi2GetContinuousStates
 fmi2GetDerivatives fmi2GetNominalsOfContinuousStates"
+FUNCTIONS3="fmi3GetVersion fmi3SetDebugLogging fmi3InstantiateModelExchange fmi3InstantiateCoSimulation
+fmi3InstantiateScheduledExecution fmi3FreeInstance fmi3EnterInitializationMode fmi3ExitInitializationMode
+fmi3EnterEventMode fmi3Terminate fmi3Reset fmi3GetFloat32 fmi3GetFloat64 fmi3GetInt8 fmi3GetUInt8
+fmi3GetInt16 fmi3GetUInt16 fmi3GetInt32 fmi3GetUInt32 fmi3GetInt64 fmi3GetUInt64 fmi3GetBoolean
+fmi3GetString fmi3GetBinary fmi3GetClock fmi3SetFloat32 fmi3SetFloat64 fmi3SetInt8 fmi3SetUInt8
+fmi3SetInt16 fmi3SetUInt16 fmi3SetInt32 fmi3SetUInt32 fmi3SetInt64 fmi3SetUInt64 fmi3SetBoolean
+fmi3SetString fmi3SetBinary fmi3SetClock fmi3GetNumberOfVariableDependencies fmi3GetVariableDependencies
+fmi3GetFMUState fmi3SetFMUState fmi3FreeFMUState fmi3SerializedFMUStateSize fmi3SerializeFMUState
+fmi3DeserializeFMUState fmi3GetDirectionalDerivative fmi3GetAdjointDerivative fmi3EnterConfigurationMode
+fmi3ExitConfigurationMode fmi3GetIntervalDecimal fmi3GetIntervalFraction fmi3GetShiftDecimal
+fmi3GetShiftFraction fmi3SetIntervalDecimal fmi3SetIntervalFraction fmi3SetShiftDecimal
+fmi3SetShiftFraction fmi3EvaluateDiscreteStates fmi3UpdateDiscreteStates fmi3EnterContinuousTimeMode
+fmi3CompletedIntegratorStep fmi3SetTime fmi3SetContinuousStates fmi3GetContinuousStateDerivatives
+fmi3GetEventIndicators fmi3GetContinuousStates fmi3GetNominalsOfContinuousStates
+fmi3GetNumberOfEventIndicators fmi3GetNumberOfContinuousStates fmi3EnterStepMode fmi3GetOutputDerivatives
+fmi3DoStep fmi3ActivateModelPartition"
 INSTALL="rustup target add x86_64-pc-windows-gnu && apt-get install gcc-mingw-w64-x86-64, then cargo xtask fmu"
 
 passed=0 failed=0 skipped=0
@@ -54,6 +75,18 @@ for fmu in "${fmus[@]}"; do
     mkdir -p "$work/$id"
     unzip -q -o "$fmu" -d "$work/$id"
     with_dll+=("$id")
+  fi
+done
+# The FMI 3.0 FMU of each model, beside the FMI 2.0 ones.
+with_dll3=()
+for fmu in "${fmus[@]}"; do
+  id=$(basename "$fmu" .fmu)
+  fmu3="$(dirname "$fmu")/fmi3/$id.fmu"
+  [ -f "$fmu3" ] || continue
+  if unzip -l "$fmu3" "binaries/x86_64-windows/$id.dll" >/dev/null 2>&1; then
+    mkdir -p "$work/fmi3/$id"
+    unzip -q -o "$fmu3" -d "$work/fmi3/$id"
+    with_dll3+=("$id")
   fi
 done
 if [ ${#with_dll[@]} -eq 0 ]; then
@@ -92,6 +125,34 @@ for id in "${with_dll[@]}"; do
     pass "$id.dll exports all 44 FMI 2.0 functions, Co-Simulation and Model Exchange ($objdump -p)"
   else
     fail "$id.dll does not export ${#missing[@]} of 44 FMI 2.0 functions: ${missing[*]}"
+  fi
+done
+
+# FMI 3.0: binaries/x86_64-windows/<id>.dll of the FMI 3 FMUs exports the 75 functions.
+if [ ${#with_dll3[@]} -eq 0 ]; then
+  if [ "${REQUIRE_WIN64:-0}" = 1 ]; then
+    fail "no FMI 3.0 FMU (fmi3/<id>.fmu beside the FMI 2.0 ones) has a binaries/x86_64-windows DLL (REQUIRE_WIN64=1)"
+  else
+    skip "no FMI 3.0 FMU has a binaries/x86_64-windows DLL"
+  fi
+fi
+for id in "${with_dll3[@]}"; do
+  dll="$work/fmi3/$id/binaries/x86_64-windows/$id.dll"
+  if [ -z "$objdump" ] || ! "$objdump" -p "$dll" >"$work/$id.fmi3.objdump" 2>&1; then
+    fail "FMI 3 $id.dll: cannot read its exports with ${objdump:-objdump}"
+    continue
+  fi
+  exports=$(awk '/\[Ordinal\/Name Pointer\] Table/ { on = 1; next }
+                 on && /^[[:space:]]*$/ { exit }
+                 on && $1 ~ /^\[/ && $NF ~ /^fmi3/ { print $NF }' "$work/$id.fmi3.objdump" | sort -u)
+  missing=()
+  for f in $FUNCTIONS3; do
+    grep -qx "$f" <<<"$exports" || missing+=("$f")
+  done
+  if [ ${#missing[@]} -eq 0 ]; then
+    pass "FMI 3 $id.dll (binaries/x86_64-windows) exports all 75 FMI 3.0 functions ($objdump -p)"
+  else
+    fail "FMI 3 $id.dll does not export ${#missing[@]} of 75 FMI 3.0 functions: ${missing[*]}"
   fi
 done
 
@@ -249,7 +310,8 @@ __declspec(dllexport) BOOL WINAPI ProcessPrng(PBYTE data, SIZE_T len) {
 EOF
 cc_flags=(-std=c99 -O1 -Wall -Wextra -Werror -Ifmi-headers)
 if ! x86_64-w64-mingw32-gcc "${cc_flags[@]}" "$bin/fmi_win_load.c" -o "$bin/fmi_win_load.exe" 2>"$work/cc.log" ||
-   ! x86_64-w64-mingw32-gcc "${cc_flags[@]}" -I"$bin/shim" tests/c/fmi_abi_check.c -o "$bin/fmi_abi_check.exe" 2>>"$work/cc.log"; then
+   ! x86_64-w64-mingw32-gcc "${cc_flags[@]}" -I"$bin/shim" tests/c/fmi_abi_check.c -o "$bin/fmi_abi_check.exe" 2>>"$work/cc.log" ||
+   ! x86_64-w64-mingw32-gcc "${cc_flags[@]}" -I"$bin/shim" tests/c/fmi3_abi_check.c -o "$bin/fmi3_abi_check.exe" 2>>"$work/cc.log"; then
   fail "compiling the Windows test programs with x86_64-w64-mingw32-gcc: $(head -c 2000 "$work/cc.log")"
   finish
 fi
@@ -314,6 +376,25 @@ if [[ " ${with_dll[*]} " == *" PneumaticRobotPlant "* ]]; then
     pass "tests/c/fmi_abi_check.c on PneumaticRobotPlant.dll under Wine: ${summary:-no summary}"
   else
     fail "tests/c/fmi_abi_check.c on PneumaticRobotPlant.dll under Wine (exit $status): ${summary:-no summary}$(tr -d '\r' <"$work/abi.wine.err" | tail -c 1000 | sed '1s/^/; /')"
+  fi
+fi
+
+# The FMI 3.0 C ABI check on the FMI 3 plant's DLL.
+if [[ " ${with_dll3[*]} " == *" PneumaticRobotPlant "* ]]; then
+  if [ -z "${FMI3_ABI_ARGS:-}" ]; then
+    skip "tests/c/fmi3_abi_check.c under Wine: FMI3_ABI_ARGS is not set (cargo xtask test sets it)"
+  else
+    read -r -a args3 <<<"$FMI3_ABI_ARGS"
+    status=0
+    run_wine "$work/abi3.wine" "$bin/fmi3_abi_check.exe" \
+      "Z:$work/fmi3/PneumaticRobotPlant/binaries/x86_64-windows/PneumaticRobotPlant.dll" "${args3[@]}" || status=$?
+    show "$work/abi3.wine" '^(PASS:|  \[log\])|^[0-9]+ passed, [0-9]+ failed$'
+    summary=$(grep -E '^[0-9]+ passed, [0-9]+ failed$' "$work/abi3.wine" | tail -1 || true)
+    if [ $status -eq 0 ]; then
+      pass "tests/c/fmi3_abi_check.c on the FMI 3 PneumaticRobotPlant.dll under Wine: ${summary:-no summary}"
+    else
+      fail "tests/c/fmi3_abi_check.c on the FMI 3 PneumaticRobotPlant.dll under Wine (exit $status): ${summary:-no summary}$(tr -d '\r' <"$work/abi3.wine.err" | tail -c 1000 | sed '1s/^/; /')"
+    fi
   fi
 fi
 finish

@@ -380,7 +380,54 @@ fn memory_check() -> Result<()> {
     for decl in all_declarations() {
         cmd.arg(generate(decl)?.1);
     }
+    run(&mut cmd)?;
+    // The FMI 3.0 life cycles (tests/c/fmi3_memory_driver.c), under valgrind the same way.
+    let exe3 = root().join("target/fmi3_memory_driver");
+    run(Command::new("cc")
+        .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-I"])
+        .arg(root().join("fmi-headers"))
+        .arg(root().join("tests/c/fmi3_memory_driver.c"))
+        .arg("-o")
+        .arg(&exe3)
+        .args(["-ldl", "-lm"]))?;
+    let mut cmd = Command::new("valgrind");
+    cmd.args([
+        "--error-exitcode=1",
+        "--leak-check=full",
+        "--errors-for-leak-kinds=definite,indirect",
+    ])
+    .arg(&exe3)
+    .arg(library_path());
+    for decl in all_declarations() {
+        cmd.args(fmi3_memory_args(decl)?);
+    }
     run(&mut cmd)
+}
+
+/// The per-model arguments of fmi3_memory_driver: the instantiation token, a continuous
+/// Float64 input array (value reference, length) and a Float64 output (value reference,
+/// length).
+fn fmi3_memory_args(decl: &'static ModelDeclaration) -> Result<Vec<String>> {
+    use pneumatic_robot::models::variables::{Causality, VarType, Variability};
+    let view = pneumatic_robot::fmi3::variables::view(decl);
+    let id = decl.info.model_identifier;
+    let input = view
+        .variables
+        .iter()
+        .find(|a| a.causality == Causality::Input && a.variability == Variability::Continuous)
+        .ok_or_else(|| format!("{id}: no continuous input"))?;
+    let output = view
+        .variables
+        .iter()
+        .find(|a| a.causality == Causality::Output && a.var_type == VarType::Real)
+        .ok_or_else(|| format!("{id}: no Float64 output"))?;
+    Ok(vec![
+        pneumatic_robot::fmi3::model_description::instantiation_token(decl),
+        input.value_reference.to_string(),
+        input.len().to_string(),
+        output.value_reference.to_string(),
+        output.len().to_string(),
+    ])
 }
 
 /// `cargo clippy --workspace --all-targets -- -D warnings`. Without the clippy component the
@@ -431,7 +478,8 @@ fn test(no_python: bool) -> Result<()> {
     // message when the FMUs carry no win64 binary.
     run(Command::new("bash")
         .arg(root().join("tests/windows_exports.sh"))
-        .args(&fmus))?;
+        .args(&fmus)
+        .env("FMI3_ABI_ARGS", fmi3_abi_args(all_declarations()[0])?.join(" ")))?;
     memory_check()?;
     if no_python {
         eprintln!("skipping the Python tests (--no-python)");

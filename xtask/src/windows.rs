@@ -7,7 +7,7 @@
 //! `FMU_WIN64=require` turns a missing prerequisite into an error (for CI), `FMU_WIN64=skip`
 //! skips the Windows build. The DLL is built into its own target directory, `target/windows`,
 //! and its export table is checked for all 44 FMI 2.0 functions (Co-Simulation and Model
-//! Exchange) with objdump.
+//! Exchange) and all 75 FMI 3.0 functions with objdump.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -76,6 +76,86 @@ pub const FMI2_FUNCTIONS: [&str; 44] = [
     "fmi2GetNominalsOfContinuousStates",
 ];
 
+/// The 75 functions of FMI 3.0 (common, Model Exchange, Co-Simulation, Scheduled Execution),
+/// exported beside the FMI 2.0 ones by the same binary.
+pub const FMI3_FUNCTIONS: [&str; 75] = [
+    "fmi3GetVersion",
+    "fmi3SetDebugLogging",
+    "fmi3InstantiateModelExchange",
+    "fmi3InstantiateCoSimulation",
+    "fmi3InstantiateScheduledExecution",
+    "fmi3FreeInstance",
+    "fmi3EnterInitializationMode",
+    "fmi3ExitInitializationMode",
+    "fmi3EnterEventMode",
+    "fmi3Terminate",
+    "fmi3Reset",
+    "fmi3GetFloat32",
+    "fmi3GetFloat64",
+    "fmi3GetInt8",
+    "fmi3GetUInt8",
+    "fmi3GetInt16",
+    "fmi3GetUInt16",
+    "fmi3GetInt32",
+    "fmi3GetUInt32",
+    "fmi3GetInt64",
+    "fmi3GetUInt64",
+    "fmi3GetBoolean",
+    "fmi3GetString",
+    "fmi3GetBinary",
+    "fmi3GetClock",
+    "fmi3SetFloat32",
+    "fmi3SetFloat64",
+    "fmi3SetInt8",
+    "fmi3SetUInt8",
+    "fmi3SetInt16",
+    "fmi3SetUInt16",
+    "fmi3SetInt32",
+    "fmi3SetUInt32",
+    "fmi3SetInt64",
+    "fmi3SetUInt64",
+    "fmi3SetBoolean",
+    "fmi3SetString",
+    "fmi3SetBinary",
+    "fmi3SetClock",
+    "fmi3GetNumberOfVariableDependencies",
+    "fmi3GetVariableDependencies",
+    "fmi3GetFMUState",
+    "fmi3SetFMUState",
+    "fmi3FreeFMUState",
+    "fmi3SerializedFMUStateSize",
+    "fmi3SerializeFMUState",
+    "fmi3DeserializeFMUState",
+    "fmi3GetDirectionalDerivative",
+    "fmi3GetAdjointDerivative",
+    "fmi3EnterConfigurationMode",
+    "fmi3ExitConfigurationMode",
+    "fmi3GetIntervalDecimal",
+    "fmi3GetIntervalFraction",
+    "fmi3GetShiftDecimal",
+    "fmi3GetShiftFraction",
+    "fmi3SetIntervalDecimal",
+    "fmi3SetIntervalFraction",
+    "fmi3SetShiftDecimal",
+    "fmi3SetShiftFraction",
+    "fmi3EvaluateDiscreteStates",
+    "fmi3UpdateDiscreteStates",
+    "fmi3EnterContinuousTimeMode",
+    "fmi3CompletedIntegratorStep",
+    "fmi3SetTime",
+    "fmi3SetContinuousStates",
+    "fmi3GetContinuousStateDerivatives",
+    "fmi3GetEventIndicators",
+    "fmi3GetContinuousStates",
+    "fmi3GetNominalsOfContinuousStates",
+    "fmi3GetNumberOfEventIndicators",
+    "fmi3GetNumberOfContinuousStates",
+    "fmi3EnterStepMode",
+    "fmi3GetOutputDerivatives",
+    "fmi3DoStep",
+    "fmi3ActivateModelPartition",
+];
+
 /// Builds `pneumatic_robot.dll` for win64 and checks its exports; `Ok(None)` (after one line
 /// on stderr) when the Rust target or the MinGW-w64 linker is not installed.
 pub fn build_windows_dll(root: &Path) -> Result<Option<PathBuf>, String> {
@@ -134,14 +214,14 @@ pub fn build_windows_dll(root: &Path) -> Result<Option<PathBuf>, String> {
     let absent = missing_functions(&exports);
     if !absent.is_empty() {
         return Err(format!(
-            "{} does not export {} of the 44 FMI 2.0 functions (Co-Simulation and Model Exchange): {}",
+            "{} does not export {} of the 44 FMI 2.0 and 75 FMI 3.0 functions: {}",
             dll.display(),
             absent.len(),
             absent.join(", ")
         ));
     }
     eprintln!(
-        "built {} (exports all 44 FMI 2.0 functions, Co-Simulation and Model Exchange)",
+        "built {} (exports all 44 FMI 2.0 functions, Co-Simulation and Model Exchange, and all 75 FMI 3.0 functions)",
         dll.display()
     );
     Ok(Some(dll))
@@ -188,7 +268,7 @@ fn runs(cmd: &mut Command) -> bool {
     cmd.output().is_ok_and(|o| o.status.success())
 }
 
-/// The exported `fmi2*` symbols of a PE DLL, sorted, read with `objdump -p` (the MinGW-w64
+/// The exported `fmi2*` and `fmi3*` symbols of a PE DLL, sorted, read with `objdump -p` (the MinGW-w64
 /// one, or the host's, which also reads PE files on Debian).
 pub fn exported_fmi_functions(dll: &Path) -> Result<Vec<String>, String> {
     let mut errors = Vec::new();
@@ -212,7 +292,7 @@ pub fn exported_fmi_functions(dll: &Path) -> Result<Vec<String>, String> {
     ))
 }
 
-/// The `fmi2*` names in the "[Ordinal/Name Pointer] Table" of `objdump -p` output, sorted and
+/// The `fmi2*` and `fmi3*` names in the "[Ordinal/Name Pointer] Table" of `objdump -p` output, sorted and
 /// without duplicates. The table ends at the first blank line; each entry is `[ n] name`
 /// (binutils 2.40) or `[ n] +base[ m]  hint name` (other versions): the name is the last field.
 pub fn parse_fmi_exports(objdump_output: &str) -> Vec<String> {
@@ -223,7 +303,7 @@ pub fn parse_fmi_exports(objdump_output: &str) -> Vec<String> {
         .take_while(|line| !line.trim().is_empty())
         .filter(|line| line.trim_start().starts_with('['))
         .filter_map(|line| line.split_whitespace().last())
-        .filter(|name| name.starts_with("fmi2"))
+        .filter(|name| name.starts_with("fmi2") || name.starts_with("fmi3"))
         .map(str::to_string)
         .collect();
     names.sort();
@@ -231,10 +311,12 @@ pub fn parse_fmi_exports(objdump_output: &str) -> Vec<String> {
     names
 }
 
-/// The FMI 2.0 functions (Co-Simulation and Model Exchange) that are not among `exports`.
+/// The FMI 2.0 functions (Co-Simulation and Model Exchange) and FMI 3.0 functions that are
+/// not among `exports`.
 pub fn missing_functions(exports: &[String]) -> Vec<&'static str> {
     FMI2_FUNCTIONS
         .iter()
+        .chain(FMI3_FUNCTIONS.iter())
         .copied()
         .filter(|f| !exports.iter().any(|e| e == f))
         .collect()
@@ -286,7 +368,8 @@ Export Address Table -- Ordinal Base 1
 	[   0] fmi2CancelStep
 	[   1] fmi2DoStep
 	[   2] fmi2GetVersion
-	[   3] rust_eh_personality
+	[   3] fmi3DoStep
+	[   4] rust_eh_personality
 
 The Function Table (interpreted .pdata section contents)
 vma:			BeginAddress	 EndAddress	  UnwindData
@@ -297,7 +380,7 @@ vma:			BeginAddress	 EndAddress	  UnwindData
     fn parses_the_export_names_of_objdump_output() {
         assert_eq!(
             parse_fmi_exports(SAMPLE),
-            ["fmi2CancelStep", "fmi2DoStep", "fmi2GetVersion"]
+            ["fmi2CancelStep", "fmi2DoStep", "fmi2GetVersion", "fmi3DoStep"]
         );
     }
 
@@ -317,10 +400,24 @@ vma:			BeginAddress	 EndAddress	  UnwindData
     fn names_the_functions_that_are_not_exported() {
         let exports = parse_fmi_exports(SAMPLE);
         let missing = missing_functions(&exports);
-        assert_eq!(missing.len(), 41);
+        assert_eq!(missing.len(), 41 + 74);
         assert!(missing.contains(&"fmi2Instantiate") && !missing.contains(&"fmi2DoStep"));
-        let all: Vec<String> = FMI2_FUNCTIONS.iter().map(|s| s.to_string()).collect();
+        assert!(missing.contains(&"fmi3GetFloat64") && !missing.contains(&"fmi3DoStep"));
+        let all: Vec<String> = FMI2_FUNCTIONS
+            .iter()
+            .chain(FMI3_FUNCTIONS.iter())
+            .map(|s| s.to_string())
+            .collect();
         assert!(missing_functions(&all).is_empty());
+    }
+
+    #[test]
+    fn the_fmi3_function_list_has_75_distinct_names() {
+        let mut names = FMI3_FUNCTIONS.to_vec();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), 75);
+        assert!(names.iter().all(|n| n.starts_with("fmi3")));
     }
 
     #[test]
