@@ -605,15 +605,45 @@ unsafe fn absent<C>(
     }
 }
 
-absent_type!(fmi3GetFloat32, fmi3SetFloat32, fmi3Float32, "Float32", sm::FLOAT_SETTABLE);
+absent_type!(
+    fmi3GetFloat32,
+    fmi3SetFloat32,
+    fmi3Float32,
+    "Float32",
+    sm::FLOAT_SETTABLE
+);
 absent_type!(fmi3GetInt8, fmi3SetInt8, fmi3Int8, "Int8", sm::DISCRETE_SETTABLE);
 absent_type!(fmi3GetUInt8, fmi3SetUInt8, fmi3UInt8, "UInt8", sm::DISCRETE_SETTABLE);
 absent_type!(fmi3GetInt16, fmi3SetInt16, fmi3Int16, "Int16", sm::DISCRETE_SETTABLE);
-absent_type!(fmi3GetUInt16, fmi3SetUInt16, fmi3UInt16, "UInt16", sm::DISCRETE_SETTABLE);
-absent_type!(fmi3GetUInt32, fmi3SetUInt32, fmi3UInt32, "UInt32", sm::DISCRETE_SETTABLE);
+absent_type!(
+    fmi3GetUInt16,
+    fmi3SetUInt16,
+    fmi3UInt16,
+    "UInt16",
+    sm::DISCRETE_SETTABLE
+);
+absent_type!(
+    fmi3GetUInt32,
+    fmi3SetUInt32,
+    fmi3UInt32,
+    "UInt32",
+    sm::DISCRETE_SETTABLE
+);
 absent_type!(fmi3GetInt64, fmi3SetInt64, fmi3Int64, "Int64", sm::DISCRETE_SETTABLE);
-absent_type!(fmi3GetUInt64, fmi3SetUInt64, fmi3UInt64, "UInt64", sm::DISCRETE_SETTABLE);
-absent_type!(fmi3GetString, fmi3SetString, fmi3String, "String", sm::DISCRETE_SETTABLE);
+absent_type!(
+    fmi3GetUInt64,
+    fmi3SetUInt64,
+    fmi3UInt64,
+    "UInt64",
+    sm::DISCRETE_SETTABLE
+);
+absent_type!(
+    fmi3GetString,
+    fmi3SetString,
+    fmi3String,
+    "String",
+    sm::DISCRETE_SETTABLE
+);
 absent_type!(fmi3GetClock, fmi3SetClock, fmi3Clock, "Clock", sm::DISCRETE_SETTABLE);
 
 #[no_mangle]
