@@ -364,15 +364,9 @@ fn arrays_flatten_in_order_and_wrong_counts_types_and_missing_features_are_error
         "{:?}",
         fmu.errors()
     );
-    for (status, what) in [
-        // SAFETY: a live instance (the ones refused do not touch their pointers).
-        (
-            unsafe { fmi3EnterConfigurationMode(Fmu3::new(decl, false).c) },
-            "structural",
-        ),
-    ] {
-        assert_eq!(status, fmi3Error, "{what}");
-    }
+    // SAFETY: a live instance (a refused call does not touch it).
+    let status = unsafe { fmi3EnterConfigurationMode(Fmu3::new(decl, false).c) };
+    assert_eq!(status, fmi3Error, "structural parameters");
     // Scheduled execution is not offered.
     let token = CString::new(instantiation_token(decl)).unwrap();
     let name = CString::new("x").unwrap();
