@@ -44,7 +44,12 @@ fn ready(decl: &'static ModelDeclaration, kind: Kind) -> (Fmu3, f64) {
 /// logged although loggingOn is false; the instance is in the error state and fmi3Reset
 /// recovers it.
 fn refused(fmu: &Fmu3, status: fmi3Status, name: &str, why: &str, ctx: &str) {
-    assert_eq!(status, fmi3Error, "{ctx}: {name} must be refused ({:?})", fmu.messages());
+    assert_eq!(
+        status,
+        fmi3Error,
+        "{ctx}: {name} must be refused ({:?})",
+        fmu.messages()
+    );
     let last = fmu.last_error();
     assert!(
         last.starts_with(&format!("{name}: ")) && last.contains(why),
@@ -81,7 +86,11 @@ fn vars(decl: &'static ModelDeclaration) -> Vars {
         .iter()
         .find(|a| a.causality == Causality::Output && a.var_type == VarType::Real)
         .expect("an output");
-    let int = v.variables.iter().find(|a| a.var_type == VarType::Integer).expect("an Int32");
+    let int = v
+        .variables
+        .iter()
+        .find(|a| a.var_type == VarType::Integer)
+        .expect("an Int32");
     Vars {
         input: input.value_reference,
         n_in: input.len(),
@@ -192,7 +201,18 @@ fn co_simulation_step_errors_are_refused_and_logged() {
                 let p = |i: usize, x: *mut u8| if i == k { null_mut() } else { x };
                 let pl = if k == 3 { null_mut() } else { &mut last as *mut f64 };
                 // SAFETY: a live instance; pointers to locals or NULL.
-                let s = unsafe { fmi3DoStep(fmu.c, 0.0, H, fmi3False, p(0, &mut e), p(1, &mut term), p(2, &mut early), pl) };
+                let s = unsafe {
+                    fmi3DoStep(
+                        fmu.c,
+                        0.0,
+                        H,
+                        fmi3False,
+                        p(0, &mut e),
+                        p(1, &mut term),
+                        p(2, &mut early),
+                        pl,
+                    )
+                };
                 refused(&fmu, s, "fmi3DoStep", "is NULL", &format!("{ctx} out pointer {k}"));
                 step_mode(&fmu);
             }
@@ -201,6 +221,9 @@ fn co_simulation_step_errors_are_refused_and_logged() {
         }
     }
 }
+
+/// A refused ME call: the function, what its message names, the call (given nx and ni).
+type Case = (&'static str, &'static str, fn(&Fmu3, usize, usize) -> fmi3Status);
 
 #[test]
 fn model_exchange_errors_are_refused_and_logged() {
@@ -231,11 +254,19 @@ fn model_exchange_errors_are_refused_and_logged() {
             }
         }
         // wrong nContinuousStates / nEventIndicators
-        let cases: [(&str, &str, fn(&Fmu3, usize, usize) -> fmi3Status); 8] = [
-            ("fmi3SetContinuousStates", "nContinuousStates", |f, nx, _| f.set_states(&vec![0.0; nx + 1])),
-            ("fmi3GetContinuousStates", "nContinuousStates", |f, nx, _| f.get_states(&mut vec![0.0; nx + 1])),
-            ("fmi3GetContinuousStateDerivatives", "nContinuousStates", |f, nx, _| f.derivatives(&mut vec![0.0; nx + 1])),
-            ("fmi3GetEventIndicators", "nEventIndicators", |f, _, ni| f.event_indicators(&mut vec![0.0; ni + 1])),
+        let cases: [Case; 8] = [
+            ("fmi3SetContinuousStates", "nContinuousStates", |f, nx, _| {
+                f.set_states(&vec![0.0; nx + 1])
+            }),
+            ("fmi3GetContinuousStates", "nContinuousStates", |f, nx, _| {
+                f.get_states(&mut vec![0.0; nx + 1])
+            }),
+            ("fmi3GetContinuousStateDerivatives", "nContinuousStates", |f, nx, _| {
+                f.derivatives(&mut vec![0.0; nx + 1])
+            }),
+            ("fmi3GetEventIndicators", "nEventIndicators", |f, _, ni| {
+                f.event_indicators(&mut vec![0.0; ni + 1])
+            }),
             ("fmi3GetNominalsOfContinuousStates", "nContinuousStates", |f, nx, _| {
                 let mut v = vec![0.0; nx + 1];
                 // SAFETY: a live instance, an array of the announced length.
@@ -267,7 +298,13 @@ fn model_exchange_errors_are_refused_and_logged() {
             let pt = if k == 1 { null_mut() } else { &mut t as *mut u8 };
             // SAFETY: a live instance; pointers to locals or NULL.
             let s = unsafe { fmi3CompletedIntegratorStep(fmu.c, fmi3True, pe, pt) };
-            refused(&fmu, s, "fmi3CompletedIntegratorStep", "is NULL", &format!("{ctx} pointer {k}"));
+            refused(
+                &fmu,
+                s,
+                "fmi3CompletedIntegratorStep",
+                "is NULL",
+                &format!("{ctx} pointer {k}"),
+            );
             back_to_ct(&fmu);
         }
         // NULL out pointers of fmi3UpdateDiscreteStates (in Event Mode)
@@ -281,7 +318,13 @@ fn model_exchange_errors_are_refused_and_logged() {
             let pn = if k == 5 { null_mut() } else { &mut next as *mut f64 };
             // SAFETY: a live instance; pointers to locals or NULL.
             let s = unsafe { fmi3UpdateDiscreteStates(fmu.c, p(0), p(1), p(2), p(3), p(4), pn) };
-            refused(&fmu, s, "fmi3UpdateDiscreteStates", "is NULL", &format!("{ctx} pointer {k}"));
+            refused(
+                &fmu,
+                s,
+                "fmi3UpdateDiscreteStates",
+                "is NULL",
+                &format!("{ctx} pointer {k}"),
+            );
             back_to_ct(&fmu);
         }
         // and the instance still integrates
@@ -338,7 +381,9 @@ fn errors_are_logged_with_logging_on_and_off() {
             assert_eq!(fmu.get_f64(&[999_999], &mut [0.0]), fmi3Error);
             let errors: Vec<_> = fmu.messages().into_iter().filter(|(s, _)| *s == fmi3Error).collect();
             assert_eq!(errors.len(), 1, "loggingOn={on}: {errors:?}");
-            assert!(errors[0].1.starts_with("fmi3GetFloat64: unknown value reference 999999"));
+            assert!(errors[0]
+                .1
+                .starts_with("fmi3GetFloat64: unknown value reference 999999"));
             if !on {
                 assert_eq!(fmu.messages().len(), 1, "only the error with loggingOn = false");
             }

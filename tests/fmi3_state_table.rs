@@ -767,7 +767,13 @@ fn functions() -> Vec<Func> {
     f.extend(absent!(fmi3GetUInt32, fmi3SetUInt32, u32, 0, OTHER_SETTABLE));
     f.extend(absent!(fmi3GetInt64, fmi3SetInt64, i64, 0, OTHER_SETTABLE));
     f.extend(absent!(fmi3GetUInt64, fmi3SetUInt64, u64, 0, OTHER_SETTABLE));
-    f.extend(absent!(fmi3GetString, fmi3SetString, fmi3String, null(), OTHER_SETTABLE));
+    f.extend(absent!(
+        fmi3GetString,
+        fmi3SetString,
+        fmi3String,
+        null(),
+        OTHER_SETTABLE
+    ));
     f.extend(absent!(fmi3GetClock, fmi3SetClock, u8, 0, OTHER_SETTABLE));
     f
 }
@@ -812,7 +818,9 @@ fn every_function_in_every_reachable_state() {
                         match f.outcome {
                             Outcome::Freed => status.is_none() && s.fmu.c.is_null(),
                             Outcome::Status(expected, next) => {
-                                status == Some(expected) && now == Some(next.unwrap_or(state).fmi()) && errors.is_empty()
+                                status == Some(expected)
+                                    && now == Some(next.unwrap_or(state).fmi())
+                                    && errors.is_empty()
                             }
                             Outcome::ByKind(me, cs, cse) => {
                                 let next = match kind {
@@ -851,7 +859,12 @@ fn every_function_in_every_reachable_state() {
             }
         }
     }
-    assert!(mismatches.is_empty(), "{} mismatches:\n{}", mismatches.len(), mismatches.join("\n"));
+    assert!(
+        mismatches.is_empty(),
+        "{} mismatches:\n{}",
+        mismatches.len(),
+        mismatches.join("\n")
+    );
     println!(
         "FMI 3 state table: {pairs} function x state pairs ({} functions, 3 instance kinds, {} FMUs), {allowed_pairs} allowed, {} refused",
         funcs.len(),

@@ -79,7 +79,11 @@ impl Fmu3 {
                     std::ptr::null(),
                     fmi3False,
                     logging,
-                    if kind == Kind::CoSimulationEvents { fmi3True } else { fmi3False },
+                    if kind == Kind::CoSimulationEvents {
+                        fmi3True
+                    } else {
+                        fmi3False
+                    },
                     fmi3False,
                     std::ptr::null(),
                     0,
@@ -183,9 +187,8 @@ impl Fmu3 {
     pub fn update_discrete_states(&self) -> (fmi3Status, bool, Option<f64>) {
         let (mut need, mut term, mut nom, mut val, mut def, mut next) = (9u8, 9u8, 9u8, 9u8, 9u8, f64::NAN);
         // SAFETY: a live instance and pointers to locals.
-        let status = unsafe {
-            fmi3UpdateDiscreteStates(self.c, &mut need, &mut term, &mut nom, &mut val, &mut def, &mut next)
-        };
+        let status =
+            unsafe { fmi3UpdateDiscreteStates(self.c, &mut need, &mut term, &mut nom, &mut val, &mut def, &mut next) };
         (status, need == fmi3True, (def == fmi3True).then_some(next))
     }
 
@@ -196,7 +199,12 @@ impl Fmu3 {
             assert_eq!(status, fmi3OK, "{:?}", self.errors());
             if !need {
                 // SAFETY: a live instance.
-                assert_eq!(unsafe { fmi3EnterContinuousTimeMode(self.c) }, fmi3OK, "{:?}", self.errors());
+                assert_eq!(
+                    unsafe { fmi3EnterContinuousTimeMode(self.c) },
+                    fmi3OK,
+                    "{:?}",
+                    self.errors()
+                );
                 return next;
             }
         }

@@ -503,7 +503,7 @@ fn test(no_python: bool) -> Result<()> {
     run(Command::new(&python)
         .args(["-m", "pytest", "-q", "tests/python"])
         .current_dir(root()))?;
-    eprintln!("all tests passed: Rust (cargo test), C ABI (own and official headers), fmpy validate and pytest");
+    eprintln!("all tests passed: Rust (cargo test), C ABI FMI 2 and FMI 3 (own and official headers), Windows exports, valgrind (FMI 2 and FMI 3), fmpy validate and pytest");
     Ok(())
 }
 
