@@ -85,6 +85,13 @@ enum Task {
     Bench,
     /// Regenerate the variable tables in README.md from the declarations.
     Readme,
+    /// Compile and run the C ABI checks (FMI 2.0 and 3.0, the project's headers, and the official
+    /// ones given with --official) on the release library, which must be built.
+    CAbi {
+        /// A directory with the official FMI headers (e.g. fmpy's c-code).
+        #[arg(long)]
+        official: Option<PathBuf>,
+    },
     /// Linearise the plant at a static equilibrium: print A, B, C, D and the eigenvalues of A, write CSVs.
     Linearize(linearize::LinearizeArgs),
 }
@@ -300,6 +307,45 @@ fn c_abi_check(headers: &Path, label: &str) -> Result<()> {
         .arg(decl.event_indicators.to_string()))
 }
 
+/// The FMI 3.0 C ABI check (tests/c/fmi3_abi_check.c) compiled against a header directory and
+/// run on the library with the plant's instantiation token, the FMI 3 value references and
+/// lengths of the arrays `mdot` (input) and `phi` (output, the first continuous state) and the
+/// numbers of continuous states and event indicators.
+fn c_abi_check3(headers: &Path, label: &str) -> Result<()> {
+    let decl = all_declarations()[0];
+    let exe = root().join(format!("target/fmi3_abi_check_{label}"));
+    run(Command::new("cc")
+        .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-I"])
+        .arg(headers)
+        .arg(root().join("tests/c/fmi3_abi_check.c"))
+        .arg("-o")
+        .arg(&exe)
+        .args(["-ldl", "-lm"]))?;
+    run(Command::new(&exe).arg(library_path()).args(fmi3_abi_args(decl)?))
+}
+
+/// The arguments of fmi3_abi_check after the library: token, input array VR and length,
+/// output array VR and length, nx, ni.
+fn fmi3_abi_args(decl: &'static ModelDeclaration) -> Result<Vec<String>> {
+    let view = pneumatic_robot::fmi3::variables::view(decl);
+    let array = |name: &str| {
+        view.by_name(name)
+            .map(|a| (a.value_reference, a.len()))
+            .ok_or_else(|| format!("no FMI 3 variable {name}"))
+    };
+    let (mdot, n_in) = array("mdot")?;
+    let (phi, n_out) = array("phi")?;
+    Ok(vec![
+        pneumatic_robot::fmi3::model_description::instantiation_token(decl),
+        mdot.to_string(),
+        n_in.to_string(),
+        phi.to_string(),
+        n_out.to_string(),
+        decl.states.len().to_string(),
+        decl.event_indicators.to_string(),
+    ])
+}
+
 /// 1,000 instances created, simulated, serialised and freed by a C driver under valgrind: no
 /// memory errors, nothing definitely or indirectly lost.
 ///
@@ -334,7 +380,54 @@ fn memory_check() -> Result<()> {
     for decl in all_declarations() {
         cmd.arg(generate(decl)?.1);
     }
+    run(&mut cmd)?;
+    // The FMI 3.0 life cycles (tests/c/fmi3_memory_driver.c), under valgrind the same way.
+    let exe3 = root().join("target/fmi3_memory_driver");
+    run(Command::new("cc")
+        .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-I"])
+        .arg(root().join("fmi-headers"))
+        .arg(root().join("tests/c/fmi3_memory_driver.c"))
+        .arg("-o")
+        .arg(&exe3)
+        .args(["-ldl", "-lm"]))?;
+    let mut cmd = Command::new("valgrind");
+    cmd.args([
+        "--error-exitcode=1",
+        "--leak-check=full",
+        "--errors-for-leak-kinds=definite,indirect",
+    ])
+    .arg(&exe3)
+    .arg(library_path());
+    for decl in all_declarations() {
+        cmd.args(fmi3_memory_args(decl)?);
+    }
     run(&mut cmd)
+}
+
+/// The per-model arguments of fmi3_memory_driver: the instantiation token, a continuous
+/// Float64 input array (value reference, length) and a Float64 output (value reference,
+/// length).
+fn fmi3_memory_args(decl: &'static ModelDeclaration) -> Result<Vec<String>> {
+    use pneumatic_robot::models::variables::{Causality, VarType, Variability};
+    let view = pneumatic_robot::fmi3::variables::view(decl);
+    let id = decl.info.model_identifier;
+    let input = view
+        .variables
+        .iter()
+        .find(|a| a.causality == Causality::Input && a.variability == Variability::Continuous)
+        .ok_or_else(|| format!("{id}: no continuous input"))?;
+    let output = view
+        .variables
+        .iter()
+        .find(|a| a.causality == Causality::Output && a.var_type == VarType::Real)
+        .ok_or_else(|| format!("{id}: no Float64 output"))?;
+    Ok(vec![
+        pneumatic_robot::fmi3::model_description::instantiation_token(decl),
+        input.value_reference.to_string(),
+        input.len().to_string(),
+        output.value_reference.to_string(),
+        output.len().to_string(),
+    ])
 }
 
 /// `cargo clippy --workspace --all-targets -- -D warnings`. Without the clippy component the
@@ -364,16 +457,29 @@ fn lint() -> Result<()> {
     ]))
 }
 
+fn c_abi(official: Option<&Path>) -> Result<()> {
+    let own = root().join("fmi-headers");
+    c_abi_check(&own, "own_headers")?;
+    c_abi_check3(&own, "own_headers")?;
+    if let Some(official) = official {
+        c_abi_check(official, "official_headers")?;
+        c_abi_check3(official, "official_headers")?;
+    }
+    Ok(())
+}
+
 fn test(no_python: bool) -> Result<()> {
     let fmus = build_fmus()?;
     lint()?;
     run(cargo().args(["test", "--workspace", "--release"]))?;
     c_abi_check(&root().join("fmi-headers"), "own_headers")?;
+    c_abi_check3(&root().join("fmi-headers"), "own_headers")?;
     // The Windows DLLs' exports (and a run under Wine where it is installed); skips with a
     // message when the FMUs carry no win64 binary.
     run(Command::new("bash")
         .arg(root().join("tests/windows_exports.sh"))
-        .args(&fmus))?;
+        .args(&fmus)
+        .env("FMI3_ABI_ARGS", fmi3_abi_args(all_declarations()[0])?.join(" ")))?;
     memory_check()?;
     if no_python {
         eprintln!("skipping the Python tests (--no-python)");
@@ -389,6 +495,7 @@ fn test(no_python: bool) -> Result<()> {
         .map_err(|e| e.to_string())?;
     let official = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
     c_abi_check(&official, "official_headers")?;
+    c_abi_check3(&official, "official_headers")?;
     for fmu in &fmus {
         // fmpy's console script; it exits non-zero when the validation finds problems.
         run(Command::new(python.with_file_name("fmpy")).arg("validate").arg(fmu))?;
@@ -396,7 +503,7 @@ fn test(no_python: bool) -> Result<()> {
     run(Command::new(&python)
         .args(["-m", "pytest", "-q", "tests/python"])
         .current_dir(root()))?;
-    eprintln!("all tests passed: Rust (cargo test), C ABI (own and official headers), fmpy validate and pytest");
+    eprintln!("all tests passed: Rust (cargo test), C ABI FMI 2 and FMI 3 (own and official headers), Windows exports, valgrind (FMI 2 and FMI 3), fmpy validate and pytest");
     Ok(())
 }
 
@@ -538,6 +645,7 @@ fn main() {
         Task::Test { no_python } => test(no_python),
         Task::Demo => demo(),
         Task::Readme => readme(),
+        Task::CAbi { official } => c_abi(official.as_deref()),
         Task::Bench => bench(),
         Task::Linearize(args) => linearize::linearize_command(&root(), &args).map(|_| ()),
         Task::Identify(args) => {
