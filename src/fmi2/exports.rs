@@ -768,7 +768,7 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
 const ME_BUFFER: usize = 32;
 
 /// Checks that the importer's array length `n` is the model's count `expected`.
-fn check_count(n: usize, expected: usize, what: &str) -> Result<(), String> {
+pub(crate) fn check_count(n: usize, expected: usize, what: &str) -> Result<(), String> {
     if n != expected {
         Err(format!("{what} = {n}, but this model has {expected}"))
     } else if expected > ME_BUFFER {
@@ -779,15 +779,15 @@ fn check_count(n: usize, expected: usize, what: &str) -> Result<(), String> {
 }
 
 /// Fills the importer's output array `out` of `n` elements, after checking `n` against the
-/// model's count, through a buffer.
-unsafe fn fill_array(
+/// model's count, through a buffer (FMI 2 and FMI 3 alike).
+pub(crate) unsafe fn fill_array(
     inst: &mut dyn Component,
     out: *mut fmi2Real,
     n: usize,
     expected: usize,
     what: &str,
     fill: impl FnOnce(&mut dyn Component, &mut [f64]) -> Result<(), String>,
-) -> Result<fmi2Status, String> {
+) -> Result<(), String> {
     check_count(n, expected, what)?;
     check_array(out.cast_const(), n, "the array")?;
     let mut buffer = [0.0; ME_BUFFER];
@@ -796,7 +796,7 @@ unsafe fn fill_array(
         // SAFETY: the importer's array holds n elements (checked non-NULL for n > 0).
         out.add(k).write(*x);
     }
-    OK
+    Ok(())
 }
 
 #[no_mangle]
@@ -885,7 +885,8 @@ pub unsafe extern "C" fn fmi2SetContinuousStates(c: fmi2Component, x: *const fmi
 pub unsafe extern "C" fn fmi2GetContinuousStates(c: fmi2Component, x: *mut fmi2Real, nx: size_t) -> fmi2Status {
     call(c, Function::GetContinuousStates, "fmi2GetContinuousStates", |inst| {
         let n = inst.me_counts().0;
-        fill_array(inst, x, nx, n, "nx", |i, b| i.get_continuous_states(b))
+        fill_array(inst, x, nx, n, "nx", |i, b| i.get_continuous_states(b))?;
+        OK
     })
 }
 
@@ -893,7 +894,8 @@ pub unsafe extern "C" fn fmi2GetContinuousStates(c: fmi2Component, x: *mut fmi2R
 pub unsafe extern "C" fn fmi2GetDerivatives(c: fmi2Component, derivatives: *mut fmi2Real, nx: size_t) -> fmi2Status {
     call(c, Function::GetDerivatives, "fmi2GetDerivatives", |inst| {
         let n = inst.me_counts().0;
-        fill_array(inst, derivatives, nx, n, "nx", |i, b| i.get_derivatives(b))
+        fill_array(inst, derivatives, nx, n, "nx", |i, b| i.get_derivatives(b))?;
+        OK
     })
 }
 
@@ -905,7 +907,8 @@ pub unsafe extern "C" fn fmi2GetEventIndicators(
 ) -> fmi2Status {
     call(c, Function::GetEventIndicators, "fmi2GetEventIndicators", |inst| {
         let n = inst.me_counts().1;
-        fill_array(inst, eventIndicators, ni, n, "ni", |i, b| i.get_event_indicators(b))
+        fill_array(inst, eventIndicators, ni, n, "ni", |i, b| i.get_event_indicators(b))?;
+        OK
     })
 }
 
@@ -921,7 +924,8 @@ pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
         "fmi2GetNominalsOfContinuousStates",
         |inst| {
             let n = inst.me_counts().0;
-            fill_array(inst, x_nominal, nx, n, "nx", |i, b| i.get_nominals(b))
+            fill_array(inst, x_nominal, nx, n, "nx", |i, b| i.get_nominals(b))?;
+            OK
         },
     )
 }

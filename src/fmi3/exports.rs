@@ -17,7 +17,9 @@
 use super::state_machine::{self as sm, COMMON, CS, ME};
 use super::types::*;
 use super::variables::{view, ArrayVariable};
-use crate::fmi2::exports::{c_str, check_array, guarded, panic_message, slice, ComponentBox, Outcome};
+use crate::fmi2::exports::{
+    c_str, check_array, check_count, fill_array, guarded, panic_message, slice, ComponentBox, Outcome,
+};
 use crate::fmi2::instance::Component;
 use crate::fmi2::logging::Logger;
 use crate::fmi2::registry;
@@ -1067,19 +1069,8 @@ pub unsafe extern "C" fn fmi3SetTime(instance: fmi3Instance, time: fmi3Float64) 
     })
 }
 
-/// The largest number of continuous states or event indicators (as for FMI 2).
-const ME_BUFFER: usize = 32;
-
-fn check_count(n: usize, expected: usize, what: &str) -> Result<(), String> {
-    if n != expected {
-        Err(format!("{what} = {n}, but this model has {expected}"))
-    } else if expected > ME_BUFFER {
-        Err(format!("{what} = {n} exceeds the supported {ME_BUFFER}"))
-    } else {
-        Ok(())
-    }
-}
-
+/// Fills an importer's state or indicator array (the FMI 2 helper: counts checked, through a
+/// buffer, raw writes).
 unsafe fn fill(
     inst: &mut dyn Component,
     out: *mut f64,
@@ -1088,14 +1079,7 @@ unsafe fn fill(
     what: &str,
     get: impl FnOnce(&mut dyn Component, &mut [f64]) -> Result<(), String>,
 ) -> Result<fmi3Status, String> {
-    check_count(n, expected, what)?;
-    check_array(out.cast_const(), n, "the array")?;
-    let mut buffer = [0.0; ME_BUFFER];
-    get(inst, &mut buffer[..n])?;
-    for (k, x) in buffer[..n].iter().enumerate() {
-        // SAFETY: n elements, checked non-NULL for n > 0.
-        out.add(k).write(*x);
-    }
+    fill_array(inst, out, n, expected, what, get)?;
     OK
 }
 
