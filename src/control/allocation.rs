@@ -28,10 +28,22 @@ pub struct Allocation {
 
 /// `A_f F = [tau_d1, tau_d2, F_m]` with `F = u + F_m n`, `u = A_f⁻¹[tau_d; 0]`, `n = A_f⁻¹e₃`,
 /// `F_m = max(mean_force, max_i (floor − u_i)/n_i)`.
+///
+/// Solved in closed form: with the rows `r_1, r_2, r_3` of `A_f`, the columns of `A_f⁻¹` are
+/// `r_2×r_3`, `r_3×r_1`, `r_1×r_2` over `det = r_1·(r_2×r_3)`, so `u` and `n` cost three cross
+/// products (a twelfth of an LU factorisation with two solves). `None` when `A_f` is singular.
 pub fn allocate(k: &MuscleKinematics, tau_d: [f64; 2], mean_force: f64, floor: f64) -> Option<Allocation> {
-    let lu = allocation_matrix(k).lu();
-    let u = lu.solve(&Vector3::new(tau_d[0], tau_d[1], 0.0))?;
-    let n = lu.solve(&Vector3::new(0.0, 0.0, 1.0))?;
+    let d = &k.dlength_dphi;
+    let r1 = Vector3::new(-d[0][0], -d[1][0], -d[2][0]);
+    let r2 = Vector3::new(-d[0][1], -d[1][1], -d[2][1]);
+    let r3 = Vector3::repeat(1.0 / 3.0);
+    let (c23, c31, c12) = (r2.cross(&r3), r3.cross(&r1), r1.cross(&r2));
+    let det = r1.dot(&c23);
+    if !(det.is_finite() && det != 0.0) {
+        return None;
+    }
+    let u = (c23 * tau_d[0] + c31 * tau_d[1]) / det;
+    let n = c12 / det;
     let mut mean = mean_force;
     for i in 0..3 {
         if n[i] > 0.0 {
@@ -63,6 +75,23 @@ mod tests {
             assert!((tau[0] - tau_d[0]).abs() < 1e-12 && (tau[1] - tau_d[1]).abs() < 1e-12);
             assert!((a.forces.iter().sum::<f64>() / 3.0 - 50.0).abs() < 1e-12);
             assert!(!a.floor_active);
+        }
+    }
+
+    #[test]
+    fn closed_form_agrees_with_lu_over_the_workspace() {
+        let g = Geometry::default();
+        for a in -3..=3 {
+            for b in -3..=3 {
+                let k = muscles(&g, &Rotation::new([a as f64 * 0.1, b as f64 * 0.1]));
+                let (tau_d, mean) = ([0.3 * a as f64, -0.2 * b as f64 + 0.1], 50.0);
+                let lu = allocation_matrix(&k).lu();
+                let expected = lu.solve(&Vector3::new(tau_d[0], tau_d[1], mean)).unwrap();
+                let got = allocate(&k, tau_d, mean, 0.0).unwrap().forces;
+                for i in 0..3 {
+                    assert!((got[i] - expected[i]).abs() < 1e-11 * (1.0 + expected[i].abs()), "{got:?} vs {expected}");
+                }
+            }
         }
     }
 

@@ -28,6 +28,9 @@ pub struct AxisKalman {
     r: f64,
     pub x: Vector3<f64>,
     pub p: Matrix3<f64>,
+    /// The gain, once the covariance has reached its fixed point: from then on the Riccati
+    /// recursion would reproduce the same covariance and gain bit for bit, so it is skipped.
+    steady_gain: Option<Vector3<f64>>,
 }
 
 impl AxisKalman {
@@ -49,6 +52,7 @@ impl AxisKalman {
             r: s.r,
             x: Vector3::new(phi0, 0.0, 0.0),
             p: Matrix3::from_diagonal(&Vector3::from(s.p0)),
+            steady_gain: None,
         }
     }
 
@@ -56,14 +60,29 @@ impl AxisKalman {
     /// correct with the measured angle.
     pub fn step(&mut self, u: f64, measured_phi: f64) {
         self.x = self.phi * self.x + self.gamma * u;
+        if let Some(k) = self.steady_gain {
+            self.x += k * (measured_phi - self.x[0]);
+            return;
+        }
+        let previous = self.p;
         self.p = self.phi * self.p * self.phi.transpose() + self.q;
         let h = RowVector3::new(1.0, 0.0, 0.0);
         let s = self.p[(0, 0)] + self.r;
         let k = self.p.column(0) / s;
         self.x += k * (measured_phi - self.x[0]);
-        // Joseph form: stays symmetric positive definite in floating point.
         let i_kh = Matrix3::identity() - k * h;
         self.p = i_kh * self.p * i_kh.transpose() + k * self.r * k.transpose();
+        // A covariance that maps onto itself bit for bit stays there (the recursion does not
+        // depend on the data): the steady state, reached after about 600 samples with the
+        // SPEC's defaults. The estimates are unchanged by skipping it.
+        if self.p == previous {
+            self.steady_gain = Some(k.into_owned());
+        }
+    }
+
+    /// Whether the covariance has reached its fixed point (the gain is constant from now on).
+    pub fn is_steady(&self) -> bool {
+        self.steady_gain.is_some()
     }
 
     pub fn angle(&self) -> f64 {
@@ -130,5 +149,58 @@ mod tests {
             kf.friction()
         );
         assert!((kf.angle() - truth[0]).abs() < 1e-12);
+    }
+
+    #[test]
+    fn steady_state_gain_changes_the_estimates_by_less_than_1e_12() {
+        // An independent scalar implementation of eqs. 40–42 (covariance recursion in
+        // Joseph form, written out entry by entry) runs beside the filter on noisy data for
+        // 1 s; the filter switches to its steady gain on the way and must not drift from it.
+        let s = spec_settings();
+        let mut kf = AxisKalman::new(&s, 0.0);
+        let (ts, j) = (s.ts, s.inertia);
+        let a = [[1.0, ts, -ts * ts / (2.0 * j)], [0.0, 1.0, -ts / j], [0.0, 0.0, 1.0]];
+        let g = [ts * ts / (2.0 * j), ts / j, 0.0];
+        let mut x = [0.0; 3];
+        let mut p = [[0.0; 3]; 3];
+        for i in 0..3 {
+            p[i][i] = s.p0[i];
+        }
+        let mut worst: f64 = 0.0;
+        let mut noise = 0.37_f64;
+        for k in 0..10_000 {
+            let u = 0.02 * (k as f64 * 1e-4 * 6.0).sin();
+            noise = (noise * 997.0 + 0.123).fract();
+            let y = 0.1 * (k as f64 * 1e-4 * 5.0).sin() + 3e-4 * (noise - 0.5);
+            kf.step(u, y);
+            // Reference: predict, P = A P Aᵀ + Q, K = P e1 / (P11 + r), Joseph update.
+            let xp: [f64; 3] = std::array::from_fn(|r| (0..3).map(|c| a[r][c] * x[c]).sum::<f64>() + g[r] * u);
+            let mut pp = [[0.0; 3]; 3];
+            for r in 0..3 {
+                for c in 0..3 {
+                    pp[r][c] = (0..3)
+                        .map(|m| (0..3).map(|n| a[r][m] * p[m][n] * a[c][n]).sum::<f64>())
+                        .sum::<f64>()
+                        + if r == c { s.q[r] * ts } else { 0.0 };
+                }
+            }
+            let gain: [f64; 3] = std::array::from_fn(|r| pp[r][0] / (pp[0][0] + s.r));
+            x = std::array::from_fn(|r| xp[r] + gain[r] * (y - xp[0]));
+            let ikh = |r: usize, c: usize| (if r == c { 1.0 } else { 0.0 }) - if c == 0 { gain[r] } else { 0.0 };
+            for r in 0..3 {
+                for c in 0..3 {
+                    p[r][c] = (0..3)
+                        .map(|m| (0..3).map(|n| ikh(r, m) * pp[m][n] * ikh(c, n)).sum::<f64>())
+                        .sum::<f64>()
+                        + gain[r] * s.r * gain[c];
+                }
+            }
+            let scale = [1.0, 10.0, 1.0];
+            for i in 0..3 {
+                worst = worst.max((kf.x[i] - x[i]).abs() / scale[i]);
+            }
+        }
+        assert!(kf.is_steady(), "the covariance should reach its fixed point within 1 s");
+        assert!(worst < 1e-12, "estimates differ by up to {worst:e}");
     }
 }

@@ -2,6 +2,7 @@
 //! multi-sines, and point-to-point polynomial moves through waypoints.
 
 use super::flatness::AxisReference;
+use crate::physics::kinematics::sin_cos_reduced;
 use nalgebra::{Matrix3, Matrix4, Vector3};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -247,7 +248,7 @@ fn analytic_reference(s: &TrajectorySettings, t: f64) -> Option<[AxisReference; 
         TrajectoryMode::External => None,
         TrajectoryMode::Sine => Some(std::array::from_fn(|j| {
             let w = 2.0 * PI * s.frequency[j];
-            let (sn, cs) = (w * t + s.phase[j]).sin_cos();
+            let (sn, cs) = sin_cos_reduced(w * t + s.phase[j]);
             AxisReference {
                 phi: s.amplitude[j] * sn + s.offset[j],
                 rate: s.amplitude[j] * w * cs,
@@ -262,7 +263,7 @@ fn analytic_reference(s: &TrajectorySettings, t: f64) -> Option<[AxisReference; 
             for k in 0..MULTISINE_COMPONENTS {
                 let w = 2.0 * PI * s.ms_frequency[j][k];
                 let a = s.ms_amplitude[j][k];
-                let (sn, cs) = (w * t).sin_cos();
+                let (sn, cs) = sin_cos_reduced(w * t);
                 r.phi += a * sn;
                 r.rate += a * w * cs;
                 r.acceleration -= a * w * w * sn;

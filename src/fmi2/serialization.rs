@@ -17,9 +17,10 @@ use serde::{de::DeserializeOwned, Serialize};
 
 const MAGIC: &[u8; 8] = b"PNEUROB\0";
 /// Version 3: the payload is postcard (versions 1 and 2 were bincode 1.x, which is no longer
-/// maintained); version 4 adds the interface (Model Exchange) and its states. States of older
+/// maintained); version 4 adds the interface (Model Exchange) and its states; version 5 the
+/// fixed-step integrator of the closed loop and the steady Kalman gain. States of older
 /// versions are refused with a message naming both versions.
-pub const FORMAT_VERSION: u32 = 4;
+pub const FORMAT_VERSION: u32 = 5;
 
 pub fn serialize<T: Serialize>(decl: &ModelDeclaration, value: &T) -> Result<Vec<u8>, String> {
     let payload = postcard::to_allocvec(value).map_err(|e| format!("cannot serialise the FMU state: {e}"))?;
@@ -116,15 +117,15 @@ mod tests {
         let bytes = serialize(decl, &sample()).unwrap();
         assert_eq!(deserialize::<Payload>(decl, &bytes).unwrap(), sample());
         // A state written by an FMU of an older format version (1, 2: bincode payload; 3: no
-        // interface): same header, older version number. It must be refused by its version,
-        // before its payload is looked at.
-        for old in [1u32, 2, 3] {
+        // interface; 4: no fixed-step integrator or steady Kalman gain): same header, older
+        // version number. It must be refused by its version, before its payload is looked at.
+        for old in [1u32, 2, 3, 4] {
             let mut legacy = bytes.clone();
             legacy[8..12].copy_from_slice(&old.to_le_bytes());
             let e = deserialize::<Payload>(decl, &legacy).unwrap_err();
             assert_eq!(
                 e,
-                format!("serialised FMU state has format version {old}, this FMU reads 4")
+                format!("serialised FMU state has format version {old}, this FMU reads 5")
             );
         }
     }

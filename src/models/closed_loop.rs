@@ -68,9 +68,11 @@ impl CoSimModel for ClosedLoopModel {
 
     fn initialize(values: &mut Values, start_time: f64, _log: &mut dyn ModelLog) -> Result<Self, ModelError> {
         let v = &closed_loop_declaration().1;
-        let (params, sensors, setup) = read_plant_parameters(values, &v.plant);
-        let plant = PlantSimulation::new(params, sensors, setup, start_time).map_err(ModelError::InvalidParameters)?;
+        let (params, sensors, mut setup) = read_plant_parameters(values, &v.plant);
         let (model, settings, trajectory) = v.ctrl.read(values);
+        // One fixed step per controller sample (the samples are the step ends).
+        setup.integrator.max_step = settings.ts;
+        let plant = PlantSimulation::new(params, sensors, setup, start_time).map_err(ModelError::InvalidParameters)?;
         let phi_ref = values.reals(&v.phi_ref);
         let first = plant.measured_at(start_time);
         let controller = Controller::new(

@@ -82,6 +82,23 @@ static SETUP_PARAMETERS: &[ParamSpec<PlantSetup>] = &[
     real!("solver.rtol", "", "Relative error tolerance of the Dormand-Prince 5(4) integrator inside fmi2DoStep (absolute tolerances: rtol x 0.01 rad, 1 rad/s, 1e5 Pa)", |s| s.rtol),
 ];
 
+/// Setup parameters only the closed loop has: its plant input changes at every controller
+/// sample, so a fixed step per sample is an option there (issue 14).
+static CLOSED_LOOP_SETUP_PARAMETERS: &[ParamSpec<PlantSetup>] = &[ParamSpec {
+    name: "solver.fixed_step",
+    unit: "",
+    description: "Integrate the plant with one classical Runge-Kutta 4 step per controller sample (error below 1e-7 rad on S1, see README); false: Dormand-Prince 5(4) with solver.rtol",
+    tunable: false,
+    access: Access::Boolean(|s| &mut s.integrator.fixed_step),
+}];
+
+/// The closed loop's plant setup defaults: the fixed step on.
+pub fn closed_loop_setup_default() -> PlantSetup {
+    let mut setup = PlantSetup::default();
+    setup.integrator.fixed_step = true;
+    setup
+}
+
 /// Value references of the plant's variables.
 pub struct PlantVariables {
     pub time: ValueReference,
@@ -253,7 +270,16 @@ pub fn declare_plant(b: &mut DeclarationBuilder, flows: FlowSource) -> PlantVari
         "Height of the joint centre above the base, L0 (1 - kappa0) + l_c",
     );
     let sensors = DeclaredParameters::declare(b, "plant.", SENSOR_PARAMETERS, &SensorParameters::default());
-    let setup = DeclaredParameters::declare(b, "plant.", SETUP_PARAMETERS, &PlantSetup::default());
+    let setup = match flows {
+        FlowSource::Inputs => DeclaredParameters::declare(b, "plant.", SETUP_PARAMETERS, &PlantSetup::default()),
+        // The closed loop integrates one fixed step per controller sample by default.
+        FlowSource::Controller => DeclaredParameters::declare(
+            b,
+            "plant.",
+            SETUP_PARAMETERS.iter().chain(CLOSED_LOOP_SETUP_PARAMETERS),
+            &closed_loop_setup_default(),
+        ),
+    };
     PlantVariables {
         time,
         mdot,

@@ -1,4 +1,5 @@
 //! Numerical integration, independent of the model and of FMI.
 
 pub mod dopri5;
+pub mod fixed_step;
 pub mod sample_grid;

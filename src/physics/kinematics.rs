@@ -5,17 +5,16 @@ use super::params::Geometry;
 use super::scalar::Scalar;
 use nalgebra::{Matrix3, Vector3};
 
-/// Rotation of system 3 relative to system 1 and its partial derivatives with respect to
-/// `phi1` and `phi2`: `R = Rx(phi1)·Ry(phi2)` (eq. 1). Generic over the [`Scalar`] (`f64`
-/// unless said otherwise).
+/// Rotation of system 3 relative to system 1, `R = Rx(phi1)·Ry(phi2)` (eq. 1), by the sines
+/// and cosines of the two angles. Products with `R` and its partial derivatives are written
+/// out in closed form ([`Self::rotate_with_partials`]) rather than built as matrices: the
+/// muscle and sensor kinematics run in every derivative evaluation, and the closed form costs
+/// a fifth of the matrix products. Generic over the [`Scalar`] (`f64` unless said otherwise).
 #[derive(Clone, Copy, Debug)]
 pub struct Rotation<T: Scalar = f64> {
-    /// `sin phi_j` and `cos phi_j`, kept for the dynamics.
+    /// `sin phi_j` and `cos phi_j`.
     pub sin: [T; 2],
     pub cos: [T; 2],
-    pub r: Matrix3<T>,
-    pub dr_dphi1: Matrix3<T>,
-    pub dr_dphi2: Matrix3<T>,
 }
 
 /// `sin x` and `cos x`: Taylor polynomials for |x| ≤ 0.8 rad (truncation below 2e-19, so
@@ -51,36 +50,81 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     (sin, cos)
 }
 
+/// `sin x` and `cos x` for any argument (the trajectories' `2π f t`): reduced by the nearest
+/// multiple `k π/2` (Cody–Waite, π/2 in two parts, exact to rounding for |x| < 1e5) to
+/// |r| ≤ π/4, where [`sin_cos`]'s polynomial applies, then rotated by the quadrant `k mod 4`.
+/// Beyond 1e5 rad, libm. A third of libm's instructions.
+#[inline]
+pub fn sin_cos_reduced(x: f64) -> (f64, f64) {
+    // π/2 = PIO2_HI + PIO2_LO with PIO2_HI's last 20 mantissa bits zero (fdlibm's pio2_1,
+    // pio2_1t), so k·PIO2_HI is exact for |k| < 2^20.
+    const PIO2_HI: f64 = 1.570_796_326_734_125_614_17;
+    const PIO2_LO: f64 = 6.077_100_506_506_192_249_32e-11;
+    if !(x.abs() < 1e5) {
+        return x.sin_cos();
+    }
+    let k = (x * std::f64::consts::FRAC_2_PI).round();
+    let r = (x - k * PIO2_HI) - k * PIO2_LO;
+    let (s, c) = sin_cos(r);
+    match (k as i64).rem_euclid(4) {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
 impl<T: Scalar> Rotation<T> {
+    #[inline]
     pub fn new(phi: [T; 2]) -> Self {
         let (s1, c1) = phi[0].sin_cos();
         let (s2, c2) = phi[1].sin_cos();
-        let o = T::zero();
-        #[rustfmt::skip]
-        let r = Matrix3::new(
-            c2,       o,  s2,
-            s1 * s2,  c1, -s1 * c2,
-            -c1 * s2, s1, c1 * c2,
-        );
-        #[rustfmt::skip]
-        let dr_dphi1 = Matrix3::new(
-            o,        o,   o,
-            c1 * s2,  -s1, -c1 * c2,
-            s1 * s2,  c1,  -s1 * c2,
-        );
-        #[rustfmt::skip]
-        let dr_dphi2 = Matrix3::new(
-            -s2,      o, c2,
-            s1 * c2,  o, s1 * s2,
-            -c1 * c2, o, -c1 * s2,
-        );
         Self {
             sin: [s1, s2],
             cos: [c1, c2],
-            r,
-            dr_dphi1,
-            dr_dphi2,
         }
+    }
+
+    /// `R v`, `∂R/∂phi1 v` and `∂R/∂phi2 v` for a vector `v` fixed in system 3. With
+    /// `Ry(phi2) v = (u, v_y, w)`, `u = c2 v_x + s2 v_z`, `w = −s2 v_x + c2 v_z`:
+    /// `R v = (u, c1 v_y − s1 w, s1 v_y + c1 w)`; `∂/∂phi1` rotates the last two components
+    /// by a quarter turn, `(0, −s1 v_y − c1 w, c1 v_y − s1 w)`; `∂/∂phi2` replaces
+    /// `(u, w)` by `(w, −u)`: `(w, s1 u, −c1 u)`.
+    #[inline]
+    pub fn rotate_with_partials(&self, v: &Vector3<f64>) -> (Vector3<T>, Vector3<T>, Vector3<T>) {
+        let ([s1, s2], [c1, c2]) = (self.sin, self.cos);
+        let (vx, vy, vz) = (v.x, v.y, v.z);
+        let u = c2 * vx + s2 * vz;
+        let w = c2 * vz - s2 * vx;
+        let rotated = Vector3::new(u, c1 * vy - s1 * w, s1 * vy + c1 * w);
+        let d1 = Vector3::new(T::zero(), -(s1 * vy) - c1 * w, c1 * vy - s1 * w);
+        let d2 = Vector3::new(w, s1 * u, -(c1 * u));
+        (rotated, d1, d2)
+    }
+
+    /// `R v` alone.
+    #[inline]
+    pub fn rotate(&self, v: &Vector3<f64>) -> Vector3<T> {
+        let ([s1, s2], [c1, c2]) = (self.sin, self.cos);
+        let u = c2 * v.x + s2 * v.z;
+        let w = c2 * v.z - s2 * v.x;
+        Vector3::new(u, c1 * v.y - s1 * w, s1 * v.y + c1 * w)
+    }
+}
+
+impl Rotation<f64> {
+    /// The matrix `R` (for tests and one-off use; the model code uses the closed forms).
+    pub fn matrix(&self) -> Matrix3<f64> {
+        Matrix3::from_columns(&[Vector3::x(), Vector3::y(), Vector3::z()].map(|e| self.rotate(&e)))
+    }
+
+    /// `∂R/∂phi1` and `∂R/∂phi2` as matrices (for tests).
+    pub fn partial_matrices(&self) -> (Matrix3<f64>, Matrix3<f64>) {
+        let columns = [Vector3::x(), Vector3::y(), Vector3::z()].map(|e| self.rotate_with_partials(&e));
+        (
+            Matrix3::from_columns(&columns.map(|c| c.1)),
+            Matrix3::from_columns(&columns.map(|c| c.2)),
+        )
     }
 }
 
@@ -142,6 +186,8 @@ pub fn joint_centre(g: &Geometry) -> Vector3<f64> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Attachments {
     pub joint_centre: Vector3<f64>,
+    /// `o − a_i`: from the base point of muscle i to the joint centre.
+    pub base_to_centre: [Vector3<f64>; 3],
     pub base: [Vector3<f64>; 3],
     pub top: [Vector3<f64>; 3],
     pub nominal_length: f64,
@@ -151,8 +197,10 @@ pub struct Attachments {
 impl Attachments {
     pub fn new(g: &Geometry) -> Self {
         let points: [(Vector3<f64>, Vector3<f64>); 3] = std::array::from_fn(|i| attachment_points(g, i));
+        let centre = joint_centre(g);
         Self {
-            joint_centre: joint_centre(g),
+            joint_centre: centre,
+            base_to_centre: points.map(|p| centre - p.0),
             base: points.map(|p| p.0),
             top: points.map(|p| p.1),
             nominal_length: g.nominal_length,
@@ -171,12 +219,13 @@ impl Attachments {
             contraction: [zero; 3],
         };
         for i in 0..3 {
-            let d = lift(&self.top[i]);
-            let s = lift(&self.joint_centre) + rot.r * d - lift(&self.base[i]);
+            let (rd, d1, d2) = rot.rotate_with_partials(&self.top[i]);
+            let s = lift(&self.base_to_centre[i]) + rd;
             let l = norm(&s);
             k.length[i] = l;
             // ∂l/∂phi_j = s·(∂R/∂phi_j d) / l
-            k.dlength_dphi[i] = [s.dot(&(rot.dr_dphi1 * d)) / l, s.dot(&(rot.dr_dphi2 * d)) / l];
+            let inverse = T::one() / l;
+            k.dlength_dphi[i] = [s.dot(&d1) * inverse, s.dot(&d2) * inverse];
             k.contraction[i] = T::from(self.nominal_length) - (l - self.connector_length);
         }
         k
@@ -196,12 +245,12 @@ pub fn sensor_lengths_with_jacobian<T: Scalar>(g: &Geometry, rot: &Rotation<T>) 
     let mut x = [T::zero(); 2];
     let mut jac = [[T::zero(); 2]; 2];
     for j in 0..2 {
-        let t = lift(&Vector3::from(g.sensor_top[j]));
-        let b = lift(&Vector3::from(g.sensor_base[j]));
-        let v = o + rot.r * t - b;
+        let (rt, d1, d2) = rot.rotate_with_partials(&Vector3::from(g.sensor_top[j]));
+        let v = o + rt - lift(&Vector3::from(g.sensor_base[j]));
         let len = norm(&v);
         x[j] = len;
-        jac[j] = [v.dot(&(rot.dr_dphi1 * t)) / len, v.dot(&(rot.dr_dphi2 * t)) / len];
+        let inverse = T::one() / len;
+        jac[j] = [v.dot(&d1) * inverse, v.dot(&d2) * inverse];
     }
     (x, jac)
 }
@@ -210,7 +259,7 @@ pub fn sensor_lengths_with_jacobian<T: Scalar>(g: &Geometry, rot: &Rotation<T>) 
 pub fn sensor_lengths<T: Scalar>(g: &Geometry, rot: &Rotation<T>) -> [T; 2] {
     let o = lift(&joint_centre(g));
     std::array::from_fn(|j| {
-        norm(&(o + rot.r * lift(&Vector3::from(g.sensor_top[j])) - lift(&Vector3::from(g.sensor_base[j]))))
+        norm(&(o + rot.rotate(&Vector3::from(g.sensor_top[j])) - lift(&Vector3::from(g.sensor_base[j]))))
     })
 }
 
@@ -244,12 +293,27 @@ mod tests {
     fn rotation_is_rx_times_ry_and_derivatives_match_finite_differences() {
         let phi = [0.23, -0.17];
         let rot = Rotation::new(phi);
-        assert!((rot.r - rx(phi[0]) * ry(phi[1])).norm() < 1e-15);
+        assert!((rot.matrix() - rx(phi[0]) * ry(phi[1])).norm() < 1e-15);
+        let (dr_dphi1, dr_dphi2) = rot.partial_matrices();
         let h = 1e-6;
         let d1 = (rx(phi[0] + h) * ry(phi[1]) - rx(phi[0] - h) * ry(phi[1])) / (2.0 * h);
         let d2 = (rx(phi[0]) * ry(phi[1] + h) - rx(phi[0]) * ry(phi[1] - h)) / (2.0 * h);
-        assert!((rot.dr_dphi1 - d1).norm() < 1e-9);
-        assert!((rot.dr_dphi2 - d2).norm() < 1e-9);
+        assert!((dr_dphi1 - d1).norm() < 1e-9);
+        assert!((dr_dphi2 - d2).norm() < 1e-9);
+    }
+
+    #[test]
+    fn reduced_sin_cos_agrees_with_libm_over_many_periods() {
+        let mut worst: f64 = 0.0;
+        for k in 0..200_000 {
+            let x = -300.0 + k as f64 * 3e-3 + 1.1e-6;
+            let (s, c) = sin_cos_reduced(x);
+            let (s0, c0) = x.sin_cos();
+            worst = worst.max((s - s0).abs()).max((c - c0).abs());
+        }
+        // The reduction's rounding grows with |x| (ulp of 300 is 6e-14).
+        assert!(worst <= 1e-15, "{worst}");
+        assert_eq!(sin_cos_reduced(1e6), 1e6f64.sin_cos());
     }
 
     #[test]
@@ -312,7 +376,7 @@ mod tests {
             let mut moment = Vector3::zeros();
             for (i, force) in forces.iter().enumerate() {
                 let (a, d) = attachment_points(&g, i);
-                let r = rot.r * d;
+                let r = rot.matrix() * d;
                 let s = o + r - a;
                 let f = -force * s / s.norm();
                 moment += r.cross(&f);

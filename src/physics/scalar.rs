@@ -52,6 +52,31 @@ pub trait Scalar:
     fn clamp(self, lo: f64, hi: f64) -> Self;
 }
 
+/// `tanh x` to within two ulps of libm's, at a third of its instructions (the friction law
+/// calls it twice per derivative evaluation): Lambert's continued fraction
+/// `x/(1 + x²/(3 + x²/(5 + …)))` below |x| = 1 (ten levels: truncation below 1e-19 there),
+/// `1 − 2/(e^{2|x|} + 1)` up to 20 (no cancellation, tanh > 0.76), and ±1 beyond (where
+/// `1 − tanh` is below half an ulp of 1).
+#[inline]
+pub fn tanh(x: f64) -> f64 {
+    let a = x.abs();
+    let t = if a < 1.0 {
+        let z = a * a;
+        let mut d = 21.0;
+        for k in (0..10).rev() {
+            d = (2 * k + 1) as f64 + z / d;
+        }
+        a / d
+    } else if a < 20.0 {
+        1.0 - 2.0 / ((2.0 * a).exp() + 1.0)
+    } else if a >= 20.0 {
+        1.0
+    } else {
+        return x; // NaN
+    };
+    t.copysign(x)
+}
+
 impl Scalar for f64 {
     #[inline(always)]
     fn re(self) -> f64 {
@@ -67,7 +92,7 @@ impl Scalar for f64 {
     }
     #[inline(always)]
     fn tanh(self) -> Self {
-        f64::tanh(self)
+        tanh(self)
     }
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
@@ -107,7 +132,7 @@ impl Scalar for Dual64 {
     /// argument of about 710 (omega > 7 rad/s with the default eps = 0.01 rad/s).
     #[inline]
     fn tanh(self) -> Self {
-        let t = self.re.tanh();
+        let t = tanh(self.re);
         Dual64::new(t, self.eps * (1.0 - t * t))
     }
     #[inline]
@@ -140,6 +165,27 @@ impl Scalar for Dual64 {
         } else {
             Dual64::from(x)
         }
+    }
+}
+
+#[cfg(test)]
+mod tanh_tests {
+    use super::tanh;
+
+    #[test]
+    fn agrees_with_libm_to_two_ulps() {
+        let mut worst: f64 = 0.0;
+        for k in -40_000..=40_000 {
+            let x = k as f64 * 5e-4 + 1.3e-7;
+            let (ours, libm) = (tanh(x), x.tanh());
+            worst = worst.max((ours - libm).abs() / (libm.abs() * f64::EPSILON));
+        }
+        assert!(worst <= 2.0, "worst difference {worst} ulps");
+        assert_eq!(tanh(0.0), 0.0);
+        assert_eq!(tanh(25.0), 1.0);
+        assert_eq!(tanh(-1e300), -1.0);
+        assert!(tanh(f64::NAN).is_nan());
+        assert_eq!(tanh(1e-300), 1e-300);
     }
 }
 

@@ -5,6 +5,7 @@
 use super::equilibrium::equilibrium_pressures;
 use super::sensors::SensorChain;
 use crate::numerics::dopri5::{Dopri5, Tolerances};
+use crate::numerics::fixed_step::FixedStepMethod;
 use crate::physics::kinematics::{sensor_lengths, sensor_zero_lengths, Rotation};
 use crate::physics::plant::{Evaluation, Plant, StateVector, STATE_DIM};
 use crate::physics::sensors::{Sample, SensorParameters};
@@ -19,6 +20,31 @@ pub struct PlantSetup {
     pub equilibrium_mean_force: f64,
     pub p_start: [f64; 3],
     pub rtol: f64,
+    pub integrator: Integrator,
+}
+
+/// How [`PlantSimulation::advance`] integrates.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Integrator {
+    /// false: Dormand–Prince 5(4) with error control at `rtol` (the plant FMU: its inputs are
+    /// held over a communication step that may span many time constants). true: `method` in
+    /// equal steps of at most `max_step`, ending at every sensor sample and at the end of
+    /// every advance (the closed loop: one step per controller sample; its input changes at
+    /// every sample, so no adaptive step could be longer).
+    pub fixed_step: bool,
+    pub method: FixedStepMethod,
+    /// Longest fixed step, s (the closed loop sets it to `ctrl.Ts`).
+    pub max_step: f64,
+}
+
+impl Default for Integrator {
+    fn default() -> Self {
+        Self {
+            fixed_step: false,
+            method: FixedStepMethod::Classic4,
+            max_step: f64::INFINITY,
+        }
+    }
 }
 
 impl Default for PlantSetup {
@@ -29,6 +55,7 @@ impl Default for PlantSetup {
             equilibrium_mean_force: 50.0,
             p_start: [1e5; 3],
             rtol: 1e-6,
+            integrator: Integrator::default(),
         }
     }
 }
@@ -75,6 +102,10 @@ impl PlantSimulation {
         sensor_params.validate()?;
         if !(setup.rtol.is_finite() && setup.rtol > 0.0 && setup.rtol < 1.0) {
             return Err(format!("plant.solver.rtol = {} must lie in (0, 1)", setup.rtol));
+        }
+        let integrator = setup.integrator;
+        if integrator.fixed_step && !(integrator.max_step.is_finite() && integrator.max_step > 0.0) {
+            return Err(format!("fixed integration step {} s must be positive", integrator.max_step));
         }
         if setup
             .phi_start
@@ -168,6 +199,11 @@ impl PlantSimulation {
             self.time = self.time.max(t_end);
             return Ok(());
         }
+        let integrator = self.setup.integrator;
+        if integrator.fixed_step {
+            self.advance_fixed_step(t_end, mdot, integrator.method, integrator.max_step);
+            return Ok(());
+        }
         let Self {
             model,
             solver,
@@ -221,6 +257,48 @@ impl PlantSimulation {
             .map(|(x, evaluation)| LastEvaluation { x, mdot, evaluation });
         self.time = t_end;
         Ok(())
+    }
+
+    /// [`Self::advance`] with a fixed-step method: each interval between sensor samples (or
+    /// to `t_end`) in the fewest equal steps of at most `max_step`.
+    fn advance_fixed_step(&mut self, t_end: f64, mdot: [f64; 3], method: FixedStepMethod, max_step: f64) {
+        let Self {
+            model,
+            sensors,
+            state,
+            sensor_zero,
+            last_evaluation,
+            time,
+            ..
+        } = self;
+        let sampled = !sensors.is_continuous();
+        if sampled {
+            sensors.skip_unobservable(t_end);
+        }
+        let mut f = |x: &StateVector| model.evaluate(x, &mdot).derivative;
+        let mut t = *time;
+        while t < t_end {
+            // The next sensor sample within (t, t_end), or t_end.
+            let next_sample = sensors.next_sample_time();
+            let t_next = if sampled && sensors.grid().before(next_sample, t_end) && next_sample > t {
+                next_sample
+            } else {
+                t_end
+            };
+            let interval = t_next - t;
+            // A millionth of a step of rounding in the ratio does not cost a step.
+            let steps = ((interval / max_step) * (1.0 - 1e-6)).ceil().max(1.0);
+            let h = interval / steps;
+            for _ in 0..steps as u64 {
+                *state = method.step(&mut f, state, h);
+            }
+            t = t_next;
+            while sampled && !sensors.grid().before(t, sensors.next_sample_time()) {
+                sensors.take_sample(sensor_changes(&model.params, sensor_zero, state), [state[4], state[5], state[6]]);
+            }
+        }
+        *last_evaluation = None;
+        *time = t_end;
     }
 
     /// The model evaluated at the current state for the flows `mdot`: the last evaluation when
