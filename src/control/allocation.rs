@@ -32,6 +32,7 @@ pub struct Allocation {
 /// Solved in closed form: with the rows `r_1, r_2, r_3` of `A_f`, the columns of `A_f⁻¹` are
 /// `r_2×r_3`, `r_3×r_1`, `r_1×r_2` over `det = r_1·(r_2×r_3)`, so `u` and `n` cost three cross
 /// products (a twelfth of an LU factorisation with two solves). `None` when `A_f` is singular.
+#[inline(always)]
 pub fn allocate(k: &MuscleKinematics, tau_d: [f64; 2], mean_force: f64, floor: f64) -> Option<Allocation> {
     let d = &k.dlength_dphi;
     let r1 = Vector3::new(-d[0][0], -d[1][0], -d[2][0]);

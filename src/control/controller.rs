@@ -201,6 +201,7 @@ impl Controller {
     }
 
     /// Runs one sample at time `t` and returns (and keeps) its outputs.
+    #[inline(always)]
     pub fn sample(&mut self, t: f64, m: &Measurements) -> ControllerOutputs {
         let s = &self.settings;
         let plant = &self.model;
@@ -208,26 +209,29 @@ impl Controller {
         // 1. Inverse kinematics, warm-started; on failure keep the previous angle.
         let ik = &self.ik;
         let previous_ik = self.phi_ik;
-        let (phi_ik, ik_failed) = match ik.solve(&model.geometry, m.dx, self.phi_ik) {
-            Ok(phi) => (phi, false),
-            Err(_) => (self.phi_ik, true),
+        let (phi_ik, rot, ik_failed) = match ik.solve_with_rotation(&model.geometry, m.dx, self.phi_ik) {
+            Ok((phi, rot)) => (phi, rot, false),
+            Err(_) => (self.phi_ik, Rotation::new(self.phi_ik), true),
         };
         self.phi_ik = phi_ik;
-        let rot = Rotation::new(phi_ik);
         let k = plant.kinematics_at(&rot);
-        let f_est: [f64; 3] = std::array::from_fn(|i| model.force.force(k.contraction[i], m.p[i]));
-        let tau_m = k.torques(f_est.map(|f| f.max(0.0)));
+        // Plain loops rather than `array::from_fn`/`map` on this path: they run every sample and
+        // the combinators cost more instructions than the arithmetic inside them.
+        let mut f_est = [0.0; 3];
+        let mut tension = [0.0; 3];
+        for i in 0..3 {
+            f_est[i] = model.force.force(k.contraction[i], m.p[i]);
+            tension[i] = f_est[i].max(0.0);
+        }
+        let tau_m = k.torques(tension);
         let tau_g = gravity_torque(&model.body, &rot);
         // 2. State and friction estimate.
         let (phi_est, omega_est, tau_f_est) = if s.kf_enabled {
             for j in 0..2 {
                 self.kalman[j].step(tau_m[j] + tau_g[j], phi_ik[j]);
             }
-            (
-                self.kalman.each_ref().map(|k| k.angle()),
-                self.kalman.each_ref().map(|k| k.rate()),
-                self.kalman.each_ref().map(|k| k.friction()),
-            )
+            let [a, b] = &self.kalman;
+            ([a.angle(), b.angle()], [a.rate(), b.rate()], [a.friction(), b.friction()])
         } else {
             // Backward-Euler discretisation of omega = s/(tau s + 1) phi.
             for j in 0..2 {
@@ -238,10 +242,11 @@ impl Controller {
         };
         // 3.–4. Angle controller and desired torques.
         let (reference, reference_clamped) = self.trajectory.reference(t, m.phi_ref);
-        let tau_d: [f64; 2] = std::array::from_fn(|j| {
+        let mut tau_d = [0.0; 2];
+        for j in 0..2 {
             let v = angle_control(&reference[j], phi_est[j], omega_est[j], s.lambda_phi);
-            desired_torque(model.body.inertia[j], v, tau_f_est[j], tau_g[j])
-        });
+            tau_d[j] = desired_torque(model.body.inertia[j], v, tau_f_est[j], tau_g[j]);
+        }
         // 5. Force allocation with the mean-force floor.
         let mean = s.f_mean.max(s.f_min);
         let allocation = allocate(&k, tau_d, mean, s.f_floor);
@@ -250,15 +255,18 @@ impl Controller {
             None => (self.previous_f_des.unwrap_or([mean; 3]), false),
         };
         // 6. Force controller.
-        let f_des_rate = match self.previous_f_des {
-            Some(prev) => std::array::from_fn(|i| (f_des[i] - prev[i]) / s.ts),
-            None => [0.0; 3],
-        };
+        let mut f_des_rate = [0.0; 3];
+        if let Some(prev) = self.previous_f_des {
+            for i in 0..3 {
+                f_des_rate[i] = (f_des[i] - prev[i]) / s.ts;
+            }
+        }
         self.previous_f_des = Some(f_des);
         // 7. Mass-flow law and valve saturation.
         let dl_rate = k.contraction_rate(omega_est);
         let mut flow_saturated = false;
-        let mdot = std::array::from_fn(|i| {
+        let mut mdot = [0.0; 3];
+        for i in 0..3 {
             let v_f = force_control(f_des[i], f_des_rate[i], f_est[i], s.lambda_f);
             let raw = mass_flow(
                 &model.force,
@@ -272,11 +280,11 @@ impl Controller {
             let limit = model.valve.mdot_max;
             if !raw.is_finite() {
                 flow_saturated = true;
-                return 0.0;
+                continue;
             }
             flow_saturated |= raw.abs() > limit;
-            raw.clamp(-limit, limit)
-        });
+            mdot[i] = raw.clamp(-limit, limit);
+        }
         self.last = ControllerOutputs {
             mdot,
             phi_ik,

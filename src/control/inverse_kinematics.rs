@@ -59,10 +59,25 @@ impl InverseKinematics {
     }
 
     pub fn solve(&self, geometry: &Geometry, measured: [f64; 2], guess: [f64; 2]) -> Result<[f64; 2], IkError> {
+        self.solve_with_rotation(geometry, measured, guess).map(|(phi, _)| phi)
+    }
+
+    /// [`Self::solve`], returning the rotation at the solution too. The iterates stay within
+    /// a few 1e-4 rad of the warm start, so their rotations come from the start's by
+    /// [`Rotation::near`] (one sine and cosine per angle and sample instead of one per
+    /// iteration).
+    #[inline(always)]
+    pub fn solve_with_rotation(
+        &self,
+        geometry: &Geometry,
+        measured: [f64; 2],
+        guess: [f64; 2],
+    ) -> Result<([f64; 2], Rotation), IkError> {
+        let base = Rotation::new(guess);
         let mut phi = guess;
         let mut residual = f64::INFINITY;
         for _ in 0..self.max_iterations {
-            let (x, jac) = sensor_lengths_with_jacobian(geometry, &Rotation::new(phi));
+            let (x, jac) = sensor_lengths_with_jacobian(geometry, &base.near(guess, phi));
             let r = [x[0] - self.zero[0] - measured[0], x[1] - self.zero[1] - measured[1]];
             residual = r[0].abs().max(r[1].abs());
             let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
@@ -82,7 +97,7 @@ impl InverseKinematics {
             // evaluation of the sensor kinematics per sample saved).
             let size = step[0].abs().max(step[1].abs());
             if size <= self.tolerance || NEWTON_CONTRACTION * size * size <= self.tolerance {
-                return Ok(phi);
+                return Ok((phi, base.near(guess, phi)));
             }
         }
         Err(IkError::NotConverged {

@@ -58,6 +58,7 @@ impl AxisKalman {
 
     /// One sample: predict with the input torque `u = tau_M + tau_g` of this sample, then
     /// correct with the measured angle.
+    #[inline(always)]
     pub fn step(&mut self, u: f64, measured_phi: f64) {
         self.x = self.phi * self.x + self.gamma * u;
         if let Some(k) = self.steady_gain {

@@ -5,6 +5,7 @@ use crate::physics::params::{ForceCharacteristic, Gas, VolumeCharacteristic};
 
 /// `mdot = (v_F − f1'(dl) dl' (p − p_atm) + f2'(dl) dl' + f1 k_p p) / (f1 k_u)` with
 /// `k_u = n R T / (V + n p ∂V/∂p)` and `k_p = n ∂V/∂dl dl' / (V + n p ∂V/∂p)`; not saturated.
+#[inline(always)]
 pub fn mass_flow(
     force: &ForceCharacteristic,
     volume: &VolumeCharacteristic,

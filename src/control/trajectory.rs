@@ -210,6 +210,7 @@ impl Trajectory {
     /// The reference at time `t` (`external` is the `phi_ref` input, used in mode 0, whose
     /// prefilter advances by one sample per call). Returns the reference and whether it was
     /// clamped to the limit.
+    #[inline(always)]
     pub fn reference(&mut self, t: f64, external: [f64; 2]) -> ([AxisReference; 2], bool) {
         let refs = match analytic_reference(&self.settings, t) {
             Some(r) => r,
@@ -243,18 +244,25 @@ fn clamp(mut refs: [AxisReference; 2], limit: f64) -> ([AxisReference; 2], bool)
 }
 
 /// The time-defined trajectories (modes 1–3); `None` for the external reference.
+#[inline(always)]
 fn analytic_reference(s: &TrajectorySettings, t: f64) -> Option<[AxisReference; 2]> {
     match s.mode {
         TrajectoryMode::External => None,
-        TrajectoryMode::Sine => Some(std::array::from_fn(|j| {
-            let w = 2.0 * PI * s.frequency[j];
-            let (sn, cs) = sin_cos_reduced(w * t + s.phase[j]);
-            AxisReference {
-                phi: s.amplitude[j] * sn + s.offset[j],
-                rate: s.amplitude[j] * w * cs,
-                acceleration: -s.amplitude[j] * w * w * sn,
+        TrajectoryMode::Sine => {
+            // A plain loop, not `array::from_fn`: this runs every sample, and the combinator
+            // costs more than the sine.
+            let mut r = [AxisReference::default(); 2];
+            for j in 0..2 {
+                let w = 2.0 * PI * s.frequency[j];
+                let (sn, cs) = sin_cos_reduced(w * t + s.phase[j]);
+                r[j] = AxisReference {
+                    phi: s.amplitude[j] * sn + s.offset[j],
+                    rate: s.amplitude[j] * w * cs,
+                    acceleration: -s.amplitude[j] * w * w * sn,
+                };
             }
-        })),
+            Some(r)
+        }
         TrajectoryMode::MultiSine => Some(std::array::from_fn(|j| {
             let mut r = AxisReference {
                 phi: s.offset[j],

@@ -5,6 +5,20 @@
 
 use serde::{Deserialize, Serialize};
 
+/// The right-hand side `x' = f(x)` of one step (the inputs held over it). Closures are stage
+/// functions; a model can implement it directly with an always-inlined method, so that an
+/// instruction-set-specific caller (see [`super::isa`]) compiles the evaluation too.
+pub trait StageFunction<const N: usize> {
+    fn derivative(&mut self, x: &[f64; N]) -> [f64; N];
+}
+
+impl<F: FnMut(&[f64; N]) -> [f64; N], const N: usize> StageFunction<N> for F {
+    #[inline(always)]
+    fn derivative(&mut self, x: &[f64; N]) -> [f64; N] {
+        self(x)
+    }
+}
+
 /// The fixed-step methods offered (Butcher 2016, §23–§32).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum FixedStepMethod {
@@ -35,32 +49,32 @@ impl FixedStepMethod {
 
     /// One step of size `h` from `x`, for `x' = f(x)` (autonomous over the step: the inputs
     /// are held).
-    #[inline]
-    pub fn step<const N: usize>(self, f: &mut impl FnMut(&[f64; N]) -> [f64; N], x: &[f64; N], h: f64) -> [f64; N] {
+    #[inline(always)]
+    pub fn step<const N: usize>(self, f: &mut impl StageFunction<N>, x: &[f64; N], h: f64) -> [f64; N] {
         match self {
             Self::Heun2 => {
-                let k1 = f(x);
-                let k2 = f(&axpy(x, h, &k1));
+                let k1 = f.derivative(x);
+                let k2 = f.derivative(&axpy(x, h, &k1));
                 std::array::from_fn(|i| x[i] + 0.5 * h * (k1[i] + k2[i]))
             }
             Self::Kutta3 => {
-                let k1 = f(x);
-                let k2 = f(&axpy(x, 0.5 * h, &k1));
+                let k1 = f.derivative(x);
+                let k2 = f.derivative(&axpy(x, 0.5 * h, &k1));
                 let x3: [f64; N] = std::array::from_fn(|i| x[i] + h * (2.0 * k2[i] - k1[i]));
-                let k3 = f(&x3);
+                let k3 = f.derivative(&x3);
                 std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 4.0 * k2[i] + k3[i]))
             }
             Self::Ralston3 => {
-                let k1 = f(x);
-                let k2 = f(&axpy(x, 0.5 * h, &k1));
-                let k3 = f(&axpy(x, 0.75 * h, &k2));
+                let k1 = f.derivative(x);
+                let k2 = f.derivative(&axpy(x, 0.5 * h, &k1));
+                let k3 = f.derivative(&axpy(x, 0.75 * h, &k2));
                 std::array::from_fn(|i| x[i] + h / 9.0 * (2.0 * k1[i] + 3.0 * k2[i] + 4.0 * k3[i]))
             }
             Self::Classic4 => {
-                let k1 = f(x);
-                let k2 = f(&axpy(x, 0.5 * h, &k1));
-                let k3 = f(&axpy(x, 0.5 * h, &k2));
-                let k4 = f(&axpy(x, h, &k3));
+                let k1 = f.derivative(x);
+                let k2 = f.derivative(&axpy(x, 0.5 * h, &k1));
+                let k3 = f.derivative(&axpy(x, 0.5 * h, &k2));
+                let k4 = f.derivative(&axpy(x, h, &k3));
                 std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]))
             }
         }
@@ -68,7 +82,7 @@ impl FixedStepMethod {
 }
 
 /// `x + a·k`.
-#[inline]
+#[inline(always)]
 fn axpy<const N: usize>(x: &[f64; N], a: f64, k: &[f64; N]) -> [f64; N] {
     std::array::from_fn(|i| x[i] + a * k[i])
 }

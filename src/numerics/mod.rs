@@ -2,4 +2,5 @@
 
 pub mod dopri5;
 pub mod fixed_step;
+pub mod isa;
 pub mod sample_grid;

@@ -17,36 +17,35 @@ pub struct Rotation<T: Scalar = f64> {
     pub cos: [T; 2],
 }
 
-/// `sin x` and `cos x`: Taylor polynomials for |x| ≤ 0.8 rad (truncation below 2e-19, so
-/// the result is within rounding of libm's) and libm beyond. The joint angles stay within
-/// the end stops (0.35 rad), and this is a quarter of the cost of libm's `sincos` in every
-/// derivative evaluation.
-#[inline]
+/// `sin x` and `cos x`: for |x| ≤ π/4 the minimax polynomials of fdlibm's kernels
+/// (`__kernel_sin`, `__kernel_cos`, Sun Microsystems 1993, freely distributable; error below one
+/// ulp there, the cosine in its compensated form `w + ((1 − w) − x²/2 + x⁴ C(x²))`, `w = 1 − x²/2`),
+/// libm beyond. The joint angles stay within the end stops (0.35 rad) and the trajectories are
+/// reduced to this interval first ([`sin_cos_reduced`]); this costs a third of a Taylor
+/// polynomial to rounding and a sixth of libm's `sincos`, in every derivative evaluation.
+#[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if x.abs() > 0.8 {
+    if !(x.abs() <= std::f64::consts::FRAC_PI_4) {
         return x.sin_cos();
     }
+    const S1: f64 = -1.666_666_666_666_663_243_48e-1;
+    const S2: f64 = 8.333_333_333_322_489_461_24e-3;
+    const S3: f64 = -1.984_126_982_985_794_931_34e-4;
+    const S4: f64 = 2.755_731_370_707_006_767_89e-6;
+    const S5: f64 = -2.505_076_025_340_686_341_95e-8;
+    const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+    const C1: f64 = 4.166_666_666_666_660_190_37e-2;
+    const C2: f64 = -1.388_888_888_887_410_957_49e-3;
+    const C3: f64 = 2.480_158_728_947_672_941_78e-5;
+    const C4: f64 = -2.755_731_435_139_066_330_35e-7;
+    const C5: f64 = 2.087_572_321_298_174_827_90e-9;
+    const C6: f64 = -1.135_964_755_778_819_482_65e-11;
     let z = x * x;
-    // Horner in x² with the Taylor coefficients ±1/n!, written out so the compiler keeps
-    // everything in registers.
-    let sin = x
-        * (1.0
-            + z * (-1.0 / 6.0
-                + z * (1.0 / 120.0
-                    + z * (-1.0 / 5040.0
-                        + z * (1.0 / 362880.0
-                            + z * (-1.0 / 39916800.0
-                                + z * (1.0 / 6227020800.0
-                                    + z * (-1.0 / 1307674368000.0 + z * (1.0 / 355687428096000.0)))))))));
-    let cos = 1.0
-        + z * (-0.5
-            + z * (1.0 / 24.0
-                + z * (-1.0 / 720.0
-                    + z * (1.0 / 40320.0
-                        + z * (-1.0 / 3628800.0
-                            + z * (1.0 / 479001600.0
-                                + z * (-1.0 / 87178291200.0
-                                    + z * (1.0 / 20922789888000.0 + z * (-1.0 / 6402373705728000.0)))))))));
+    let sin = x + z * x * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
+    let r = z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+    let half = 0.5 * z;
+    let w = 1.0 - half;
+    let cos = w + (((1.0 - w) - half) + r);
     (sin, cos)
 }
 
@@ -54,7 +53,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 /// multiple `k π/2` (Cody–Waite, π/2 in two parts, exact to rounding for |x| < 1e5) to
 /// |r| ≤ π/4, where [`sin_cos`]'s polynomial applies, then rotated by the quadrant `k mod 4`.
 /// Beyond 1e5 rad, libm. A third of libm's instructions.
-#[inline]
+#[inline(always)]
 pub fn sin_cos_reduced(x: f64) -> (f64, f64) {
     // π/2 = PIO2_HI + PIO2_LO with PIO2_HI's last 20 mantissa bits zero (fdlibm's pio2_1,
     // pio2_1t), so k·PIO2_HI is exact for |k| < 2^20.
@@ -63,7 +62,10 @@ pub fn sin_cos_reduced(x: f64) -> (f64, f64) {
     if !(x.abs() < 1e5) {
         return x.sin_cos();
     }
-    let k = (x * std::f64::consts::FRAC_2_PI).round();
+    // Round to nearest by the 1.5·2^52 trick (exact for |x·2/π| < 2^51; `f64::round` is a libm
+    // call without SSE4.1). Ties may round either way: both quadrants are then valid.
+    const ROUNDER: f64 = 6_755_399_441_055_744.0;
+    let k = (x * std::f64::consts::FRAC_2_PI + ROUNDER) - ROUNDER;
     let r = (x - k * PIO2_HI) - k * PIO2_LO;
     let (s, c) = sin_cos(r);
     match (k as i64).rem_euclid(4) {
@@ -113,6 +115,29 @@ impl<T: Scalar> Rotation<T> {
 }
 
 impl Rotation<f64> {
+    /// The rotation at `phi`, from this one at `base` when the two are close: by the addition
+    /// theorems with the sine and cosine of the small differences `δ_j = phi_j − base_j`
+    /// (Taylor polynomials to δ⁷, truncation below 3e-21 for |δ| ≤ 0.01 rad), which costs a
+    /// fifth of [`sin_cos`]. The stages of one integration step and the Newton iterates of one
+    /// sample lie within 1e-3 rad of each other. Farther away, [`Rotation::new`].
+    #[inline(always)]
+    pub fn near(&self, base: [f64; 2], phi: [f64; 2]) -> Self {
+        let delta = [phi[0] - base[0], phi[1] - base[1]];
+        if !(delta[0].abs() <= 0.01 && delta[1].abs() <= 0.01) {
+            return Self::new(phi);
+        }
+        let mut sin = [0.0; 2];
+        let mut cos = [0.0; 2];
+        for j in 0..2 {
+            let (d, z) = (delta[j], delta[j] * delta[j]);
+            let sin_d = d * (1.0 + z * (-1.0 / 6.0 + z * (1.0 / 120.0 + z * (-1.0 / 5040.0))));
+            let cos_d = 1.0 + z * (-0.5 + z * (1.0 / 24.0 + z * (-1.0 / 720.0)));
+            sin[j] = self.sin[j] * cos_d + self.cos[j] * sin_d;
+            cos[j] = self.cos[j] * cos_d - self.sin[j] * sin_d;
+        }
+        Self { sin, cos }
+    }
+
     /// The matrix `R` (for tests and one-off use; the model code uses the closed forms).
     pub fn matrix(&self) -> Matrix3<f64> {
         Matrix3::from_columns(&[Vector3::x(), Vector3::y(), Vector3::z()].map(|e| self.rotate(&e)))
@@ -210,7 +235,8 @@ impl Attachments {
 
     /// Muscle lengths, contractions and the analytic `∂l/∂phi` at the pose of `rot`
     /// (eqs. 8–11).
-    #[inline]
+    // Always inlined: out of line, its result travelled through memory in every evaluation.
+    #[inline(always)]
     pub fn muscles<T: Scalar>(&self, rot: &Rotation<T>) -> MuscleKinematics<T> {
         let zero = T::zero();
         let mut k = MuscleKinematics {
@@ -218,14 +244,27 @@ impl Attachments {
             dlength_dphi: [[zero; 2]; 3],
             contraction: [zero; 3],
         };
+        let ([s1, s2], [c1, c2]) = (rot.sin, rot.cos);
         for i in 0..3 {
-            let (rd, d1, d2) = rot.rotate_with_partials(&self.top[i]);
-            let s = lift(&self.base_to_centre[i]) + rd;
-            let l = norm(&s);
+            // R d = (u, y, z) with u = c2 d_x + s2 d_z, w = c2 d_z − s2 d_x, y = c1 d_y − s1 w,
+            // z = s1 d_y + c1 w (see `Rotation::rotate_with_partials`); ∂(R d)/∂phi1 = (0, −z, y)
+            // and ∂(R d)/∂phi2 = (w, s1 u, −c1 u). Written out in scalars: a third fewer
+            // operations than through the vectors, in every derivative evaluation.
+            let d = &self.top[i];
+            let a = &self.base_to_centre[i];
+            let u = c2 * d.x + s2 * d.z;
+            let w = c2 * d.z - s2 * d.x;
+            let y = c1 * d.y - s1 * w;
+            let z = s1 * d.y + c1 * w;
+            let (sx, sy, sz) = (u + a.x, y + a.y, z + a.z);
+            let l = (sx * sx + sy * sy + sz * sz).sqrt();
             k.length[i] = l;
             // ∂l/∂phi_j = s·(∂R/∂phi_j d) / l
             let inverse = T::one() / l;
-            k.dlength_dphi[i] = [s.dot(&d1) * inverse, s.dot(&d2) * inverse];
+            k.dlength_dphi[i] = [
+                (sz * y - sy * z) * inverse,
+                (sx * w + u * (s1 * sy - c1 * sz)) * inverse,
+            ];
             k.contraction[i] = T::from(self.nominal_length) - (l - self.connector_length);
         }
         k
@@ -240,6 +279,7 @@ pub fn muscles<T: Scalar>(g: &Geometry, rot: &Rotation<T>) -> MuscleKinematics<T
 
 /// Potentiometer lengths `X_j = |o + R t_j − b_j|` (eqs. 21–26) and their Jacobian
 /// `∂X_j/∂phi_k` (row j, column k).
+#[inline(always)]
 pub fn sensor_lengths_with_jacobian<T: Scalar>(g: &Geometry, rot: &Rotation<T>) -> ([T; 2], [[T; 2]; 2]) {
     let o = lift(&joint_centre(g));
     let mut x = [T::zero(); 2];
@@ -256,6 +296,7 @@ pub fn sensor_lengths_with_jacobian<T: Scalar>(g: &Geometry, rot: &Rotation<T>) 
 }
 
 /// Potentiometer lengths `X_j` alone (no Jacobian), for sampling the sensors.
+#[inline(always)]
 pub fn sensor_lengths<T: Scalar>(g: &Geometry, rot: &Rotation<T>) -> [T; 2] {
     let o = lift(&joint_centre(g));
     std::array::from_fn(|j| {
@@ -317,14 +358,32 @@ mod tests {
     }
 
     #[test]
+    fn nearby_rotation_agrees_with_a_new_one() {
+        let mut worst: f64 = 0.0;
+        for k in 0..2000 {
+            let base = [-0.3 + k as f64 * 3e-4, 0.25 - k as f64 * 2.5e-4];
+            let phi = [base[0] + 0.01 * ((k as f64) * 0.7).sin(), base[1] - 0.01 * ((k as f64) * 1.3).cos()];
+            let near = Rotation::new(base).near(base, phi);
+            let direct = Rotation::new(phi);
+            for j in 0..2 {
+                worst = worst.max((near.sin[j] - direct.sin[j]).abs()).max((near.cos[j] - direct.cos[j]).abs());
+            }
+        }
+        assert!(worst <= 4.0 * f64::EPSILON, "{worst:e}");
+        // Far away it is a new rotation.
+        let far = Rotation::new([0.0, 0.0]).near([0.0, 0.0], [0.2, -0.1]);
+        assert_eq!(far.sin, Rotation::new([0.2, -0.1]).sin);
+    }
+
+    #[test]
     fn polynomial_sin_cos_agrees_with_libm() {
         let mut worst: f64 = 0.0;
-        for k in -2000..=2000 {
-            let x = k as f64 * 0.8 / 2000.0 + 1e-7;
+        for k in -20000..=20000 {
+            let x = k as f64 * std::f64::consts::FRAC_PI_4 / 20000.0 + 1e-9;
             let (s, c) = sin_cos(x);
             worst = worst.max((s - x.sin()).abs()).max((c - x.cos()).abs());
         }
-        assert!(worst <= 3e-16, "{worst}");
+        assert!(worst <= 2.3e-16, "{worst}");
         assert_eq!(sin_cos(2.0), 2.0f64.sin_cos());
     }
 

@@ -88,19 +88,30 @@ impl Plant {
         self.outputs_at(&Rotation::new([x[0], x[1]]), x, mdot)
     }
 
+    // Plain loops rather than `array::map`/`from_fn`, and inlined into `evaluate`: this runs
+    // four times per controller sample, and the combinators cost a third more instructions.
+    #[inline(always)]
     fn outputs_at<T: Scalar>(&self, rot: &Rotation<T>, x: &[T; STATE_DIM], mdot: &[T; 3]) -> PlantOutputs<T> {
         let params = &self.params;
         let (_, omega, p) = unpack(x);
         let kinematics = self.attachments.muscles(rot);
-        let force: [T; 3] = std::array::from_fn(|i| params.force.force(kinematics.contraction[i], p[i]));
-        let tension = force.map(|f| f.max(T::zero()));
+        let zero = T::zero();
+        let (mut force, mut tension, mut mdot_effective) = ([zero; 3], [zero; 3], [zero; 3]);
+        for i in 0..3 {
+            force[i] = params.force.force(kinematics.contraction[i], p[i]);
+            tension[i] = force[i].max(zero);
+            mdot_effective[i] = effective_flow(&params.valve, &params.gas, p[i], mdot[i]);
+        }
         PlantOutputs {
             kinematics,
             force,
             tension,
             muscle_torque: kinematics.torques(tension),
-            friction_torque: omega.map(|w| friction_torque(&params.friction, w)),
-            mdot_effective: std::array::from_fn(|i| effective_flow(&params.valve, &params.gas, p[i], mdot[i])),
+            friction_torque: [
+                friction_torque(&params.friction, omega[0]),
+                friction_torque(&params.friction, omega[1]),
+            ],
+            mdot_effective,
         }
     }
 
@@ -111,16 +122,25 @@ impl Plant {
 
     /// State derivative with the outputs and pressure gains it was computed from: `f64` for
     /// simulation, a dual number for derivatives (the one model code for both).
+    #[inline]
     pub fn evaluate<T: Scalar>(&self, x: &[T; STATE_DIM], mdot: &[T; 3]) -> Evaluation<T> {
+        self.evaluate_at(&Rotation::new([x[0], x[1]]), x, mdot)
+    }
+
+    /// [`Self::evaluate`] with the rotation at the state's angles given (an integrator that
+    /// has it from a nearby point, see [`Rotation::near`]). Always inlined: an integrator
+    /// stage needs only the derivative, and inlined, the outputs it does not use cost nothing.
+    #[inline(always)]
+    pub fn evaluate_at<T: Scalar>(&self, rot: &Rotation<T>, x: &[T; STATE_DIM], mdot: &[T; 3]) -> Evaluation<T> {
         let params = &self.params;
         let (phi, omega, p) = unpack(x);
-        let rot = Rotation::new(phi);
-        let out = self.outputs_at(&rot, x, mdot);
-        let gravity = gravity_torque(&params.body, &rot);
-        let q: [T; 2] = std::array::from_fn(|j| {
-            out.muscle_torque[j] - out.friction_torque[j] + gravity[j] + end_stop_torque(&params.stop, phi[j], omega[j])
-        });
-        let alpha = accelerations(&params.body, &rot, omega, q);
+        let out = self.outputs_at(rot, x, mdot);
+        let gravity = gravity_torque(&params.body, rot);
+        let mut q = [T::zero(); 2];
+        for j in 0..2 {
+            q[j] = out.muscle_torque[j] - out.friction_torque[j] + gravity[j] + end_stop_torque(&params.stop, phi[j], omega[j]);
+        }
+        let alpha = accelerations(&params.body, rot, omega, q);
         let contraction_rate = out.kinematics.contraction_rate(omega);
         let mut dx = [T::zero(); STATE_DIM];
         dx[0] = omega[0];

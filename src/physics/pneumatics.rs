@@ -84,6 +84,9 @@ fn taper_factor<T: Scalar>(margin: T, taper: f64) -> T {
 /// takes. A zero command is no kink away from the limits: the fill and vent branches meet
 /// there with the same slope, and a dual takes the branch its derivative part points to
 /// (the one-sided derivative in that direction); the f64 value is the `0` of either.
+// Always inlined: called out of line, the valve parameters were copied to the stack before
+// each of the three calls per derivative evaluation.
+#[inline(always)]
 pub fn effective_flow<T: Scalar>(valve: &Valve, gas: &Gas, p: T, commanded: T) -> T {
     if !commanded.re().is_finite() {
         return T::zero();

@@ -84,6 +84,7 @@ impl SensorParameters {
     /// `values` (the true sample number `index`) with the sensor noise of that sample added:
     /// five draws in the order X10, X11, p1, p2, p3 from a generator seeded by `(seed, index)`
     /// alone, so the noise of a sample does not depend on which other samples were taken.
+    #[inline(always)]
     pub fn with_noise(&self, index: u64, values: Sample) -> Sample {
         let mut out = values;
         if self.noise_enabled {

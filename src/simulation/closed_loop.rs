@@ -4,6 +4,7 @@
 
 use super::plant::PlantSimulation;
 use crate::control::controller::{Controller, ControllerOutputs, Measurements};
+use crate::numerics::isa::{self, Isa};
 use crate::numerics::sample_grid::SampleGrid;
 use serde::{Deserialize, Serialize};
 
@@ -51,6 +52,7 @@ impl ClosedLoopSimulation {
 
     /// Runs the controller samples due at the plant's current time (`k·Ts` within rounding of
     /// it) on the measurements at their instants, and holds the flows they command.
+    #[inline(always)]
     fn sample_if_due(&mut self, phi_ref: [f64; 2], on_sample: &mut impl FnMut(f64, &ControllerOutputs)) {
         while !self.grid().before(self.plant.time, self.sample_time()) {
             let t = self.sample_time();
@@ -81,6 +83,46 @@ impl ClosedLoopSimulation {
 
     /// Runs the loop to `t_end`; `on_sample` sees every controller sample (for logging).
     pub fn advance(
+        &mut self,
+        t_end: f64,
+        phi_ref: [f64; 2],
+        on_sample: impl FnMut(f64, &ControllerOutputs),
+    ) -> Result<(), String> {
+        self.advance_with(Isa::Detected, t_end, phi_ref, on_sample)
+    }
+
+    /// [`Self::advance`] with the compilation of the loop chosen (see [`crate::numerics::isa`];
+    /// the results are the same).
+    pub fn advance_with(
+        &mut self,
+        isa: Isa,
+        t_end: f64,
+        phi_ref: [f64; 2],
+        on_sample: impl FnMut(f64, &ControllerOutputs),
+    ) -> Result<(), String> {
+        let mut on_sample = on_sample;
+        #[cfg(target_arch = "x86_64")]
+        if isa == Isa::Detected && isa::has_avx() {
+            // SAFETY: the processor has AVX, checked just above.
+            return unsafe { self.advance_avx(t_end, phi_ref, &mut on_sample) };
+        }
+        self.advance_inline(t_end, phi_ref, &mut on_sample)
+    }
+
+    /// The loop compiled for AVX (see [`crate::numerics::isa`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn advance_avx(
+        &mut self,
+        t_end: f64,
+        phi_ref: [f64; 2],
+        on_sample: &mut dyn FnMut(f64, &ControllerOutputs),
+    ) -> Result<(), String> {
+        self.advance_inline(t_end, phi_ref, on_sample)
+    }
+
+    #[inline(always)]
+    fn advance_inline(
         &mut self,
         t_end: f64,
         phi_ref: [f64; 2],

@@ -5,7 +5,7 @@
 use super::equilibrium::equilibrium_pressures;
 use super::sensors::SensorChain;
 use crate::numerics::dopri5::{Dopri5, Tolerances};
-use crate::numerics::fixed_step::FixedStepMethod;
+use crate::numerics::fixed_step::{FixedStepMethod, StageFunction};
 use crate::physics::kinematics::{sensor_lengths, sensor_zero_lengths, Rotation};
 use crate::physics::plant::{Evaluation, Plant, StateVector, STATE_DIM};
 use crate::physics::sensors::{Sample, SensorParameters};
@@ -41,7 +41,7 @@ impl Default for Integrator {
     fn default() -> Self {
         Self {
             fixed_step: false,
-            method: FixedStepMethod::Classic4,
+            method: FixedStepMethod::Ralston3,
             max_step: f64::INFINITY,
         }
     }
@@ -191,6 +191,7 @@ impl PlantSimulation {
 
     /// Integrates from the current time to `t_end` with the flows `mdot` held constant,
     /// sampling the sensors at every `t_k` passed on the way.
+    #[inline(always)]
     pub fn advance(&mut self, t_end: f64, mdot: [f64; 3]) -> Result<(), String> {
         // An interval below rounding of the time itself (sample instants k·Ts against the
         // master's sums of steps) is already reached. (Not the sample grid's "same instant":
@@ -261,6 +262,7 @@ impl PlantSimulation {
 
     /// [`Self::advance`] with a fixed-step method: each interval between sensor samples (or
     /// to `t_end`) in the fewest equal steps of at most `max_step`.
+    #[inline(always)]
     fn advance_fixed_step(&mut self, t_end: f64, mdot: [f64; 3], method: FixedStepMethod, max_step: f64) {
         let Self {
             model,
@@ -275,7 +277,6 @@ impl PlantSimulation {
         if sampled {
             sensors.skip_unobservable(t_end);
         }
-        let mut f = |x: &StateVector| model.evaluate(x, &mdot).derivative;
         let mut t = *time;
         while t < t_end {
             // The next sensor sample within (t, t_end), or t_end.
@@ -289,12 +290,29 @@ impl PlantSimulation {
             // A millionth of a step of rounding in the ratio does not cost a step.
             let steps = ((interval / max_step) * (1.0 - 1e-6)).ceil().max(1.0);
             let h = interval / steps;
-            for _ in 0..steps as u64 {
+            let mut base = [state[0], state[1]];
+            let mut base_rotation = Rotation::new(base);
+            for step in 0..steps as u64 {
+                if step > 0 {
+                    base = [state[0], state[1]];
+                    base_rotation = Rotation::new(base);
+                }
+                let mut f = Stage {
+                    model,
+                    base,
+                    base_rotation,
+                    mdot,
+                };
                 *state = method.step(&mut f, state, h);
             }
             t = t_next;
-            while sampled && !sensors.grid().before(t, sensors.next_sample_time()) {
-                sensors.take_sample(sensor_changes(&model.params, sensor_zero, state), [state[4], state[5], state[6]]);
+            if sampled && !sensors.grid().before(t, sensors.next_sample_time()) {
+                let rotation = base_rotation.near(base, [state[0], state[1]]);
+                let lengths = sensor_lengths(&model.params.geometry, &rotation);
+                let dx = [lengths[0] - sensor_zero[0], lengths[1] - sensor_zero[1]];
+                while !sensors.grid().before(t, sensors.next_sample_time()) {
+                    sensors.take_sample(dx, [state[4], state[5], state[6]]);
+                }
             }
         }
         *last_evaluation = None;
@@ -323,6 +341,7 @@ impl PlantSimulation {
     /// What the sensors show at `t` (the current time, or a sample instant within its
     /// rounding): the sampled, noisy, delayed values, or for continuous sensors the true values
     /// at the current state.
+    #[inline(always)]
     pub fn measured_at(&self, t: f64) -> Sample {
         if self.sensors.is_continuous() {
             let x = &self.state;
@@ -357,6 +376,24 @@ impl PlantSimulation {
     pub fn set_params(&mut self, params: PlantParameters) {
         self.model = Plant::new(params);
         self.last_evaluation = None;
+    }
+}
+
+/// One integration step's right-hand side: the model with the flows held. The stages' angles
+/// lie within h·|omega| of the step's start, so their rotations come from the start's by the
+/// addition theorems ([`Rotation::near`]).
+struct Stage<'a> {
+    model: &'a Plant,
+    base: [f64; 2],
+    base_rotation: Rotation,
+    mdot: [f64; 3],
+}
+
+impl StageFunction<STATE_DIM> for Stage<'_> {
+    #[inline(always)]
+    fn derivative(&mut self, x: &StateVector) -> StateVector {
+        let rotation = self.base_rotation.near(self.base, [x[0], x[1]]);
+        self.model.evaluate_at(&rotation, x, &self.mdot).derivative
     }
 }
 

@@ -90,6 +90,7 @@ impl SensorChain {
     }
 
     /// Records the true values at [`Self::next_sample_time`].
+    #[inline(always)]
     pub fn take_sample(&mut self, dx: [f64; 2], p: [f64; 3]) {
         let sample = TrueSample {
             index: self.next_index,
@@ -115,6 +116,7 @@ impl SensorChain {
         seen + self.grid().tolerance(seen)
     }
 
+    #[inline(always)]
     fn with_noise(&self, s: &TrueSample) -> Sample {
         if s.index == INITIAL_READING {
             // The initial reading between two sample instants carries no noise.
@@ -126,6 +128,7 @@ impl SensorChain {
 
     /// The measured values at time `t`: the sample of the latest `t_k ≤ t − delay`; before the
     /// first such sample exists, the first sample taken (the sensor's initial reading).
+    #[inline(always)]
     pub fn measured(&self, t: f64) -> Sample {
         let horizon = self.horizon(t);
         let mut chosen = match self.line.front() {

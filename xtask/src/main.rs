@@ -562,9 +562,11 @@ fn bench() -> Result<()> {
     Ok(())
 }
 
-/// Communication steps per callgrind run: enough that the first steps' one-off work is a small
-/// share, few enough that a run under callgrind takes seconds.
-const CALLGRIND_STEPS: u64 = 200;
+/// Communication steps per callgrind run: 1 s, enough that the first steps' one-off work (the
+/// Kalman covariance reaches its fixed point after 0.06 s, the initial transient of S1) is a
+/// small share of what a long study pays per sample, few enough that a run under callgrind
+/// takes seconds.
+const CALLGRIND_STEPS: u64 = 1000;
 
 /// Controller samples in one 1 ms communication step at the default ctrl.Ts = 1e-4 s.
 const CONTROLLER_SAMPLES_PER_STEP: u64 = 10;
