@@ -90,7 +90,10 @@ mod tests {
                 let expected = lu.solve(&Vector3::new(tau_d[0], tau_d[1], mean)).unwrap();
                 let got = allocate(&k, tau_d, mean, 0.0).unwrap().forces;
                 for i in 0..3 {
-                    assert!((got[i] - expected[i]).abs() < 1e-11 * (1.0 + expected[i].abs()), "{got:?} vs {expected}");
+                    assert!(
+                        (got[i] - expected[i]).abs() < 1e-11 * (1.0 + expected[i].abs()),
+                        "{got:?} vs {expected}"
+                    );
                 }
             }
         }

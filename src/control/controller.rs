@@ -231,7 +231,11 @@ impl Controller {
                 self.kalman[j].step(tau_m[j] + tau_g[j], phi_ik[j]);
             }
             let [a, b] = &self.kalman;
-            ([a.angle(), b.angle()], [a.rate(), b.rate()], [a.friction(), b.friction()])
+            (
+                [a.angle(), b.angle()],
+                [a.rate(), b.rate()],
+                [a.friction(), b.friction()],
+            )
         } else {
             // Backward-Euler discretisation of omega = s/(tau s + 1) phi.
             for j in 0..2 {

@@ -108,7 +108,12 @@ mod tests {
 
     #[test]
     fn each_method_converges_with_its_order() {
-        for method in [FixedStepMethod::Heun2, FixedStepMethod::Kutta3, FixedStepMethod::Ralston3, FixedStepMethod::Classic4] {
+        for method in [
+            FixedStepMethod::Heun2,
+            FixedStepMethod::Kutta3,
+            FixedStepMethod::Ralston3,
+            FixedStepMethod::Classic4,
+        ] {
             let (coarse, fine) = (error(method, 40), error(method, 80));
             let observed = (coarse / fine).log2();
             let order = method.order() as f64;

@@ -60,7 +60,7 @@ pub fn kinetic_energy(body: &Body, phi: [f64; 2], omega: [f64; 2]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::numerics::dopri5::{Dopri5, Tolerances};
+    use crate::numerics::embedded_rk::{AcceptedStep, EmbeddedRk, Tolerances};
 
     #[test]
     fn free_rotation_conserves_kinetic_energy() {
@@ -71,7 +71,7 @@ mod tests {
         };
         let mut x = [0.1, -0.2, 3.0, -2.0];
         let e0 = kinetic_energy(&body, [x[0], x[1]], [x[2], x[3]]);
-        let mut solver = Dopri5::new(Tolerances {
+        let mut solver = EmbeddedRk::new(Tolerances {
             rtol: 1e-10,
             atol: [1e-12; 4],
         });
@@ -80,11 +80,11 @@ mod tests {
                 0.0,
                 0.5,
                 &mut x,
-                |_, x| {
+                |_: f64, x: &[f64; 4]| {
                     let a = accelerations(&body, &Rotation::new([x[0], x[1]]), [x[2], x[3]], [0.0, 0.0]);
                     [x[2], x[3], a[0], a[1]]
                 },
-                |_| {},
+                |_: &AcceptedStep<'_, 4>| {},
             )
             .unwrap();
         let e1 = kinetic_energy(&body, [x[0], x[1]], [x[2], x[3]]);

@@ -362,11 +362,16 @@ mod tests {
         let mut worst: f64 = 0.0;
         for k in 0..2000 {
             let base = [-0.3 + k as f64 * 3e-4, 0.25 - k as f64 * 2.5e-4];
-            let phi = [base[0] + 0.01 * ((k as f64) * 0.7).sin(), base[1] - 0.01 * ((k as f64) * 1.3).cos()];
+            let phi = [
+                base[0] + 0.01 * ((k as f64) * 0.7).sin(),
+                base[1] - 0.01 * ((k as f64) * 1.3).cos(),
+            ];
             let near = Rotation::new(base).near(base, phi);
             let direct = Rotation::new(phi);
             for j in 0..2 {
-                worst = worst.max((near.sin[j] - direct.sin[j]).abs()).max((near.cos[j] - direct.cos[j]).abs());
+                worst = worst
+                    .max((near.sin[j] - direct.sin[j]).abs())
+                    .max((near.cos[j] - direct.cos[j]).abs());
             }
         }
         assert!(worst <= 4.0 * f64::EPSILON, "{worst:e}");

@@ -138,7 +138,9 @@ impl Plant {
         let gravity = gravity_torque(&params.body, rot);
         let mut q = [T::zero(); 2];
         for j in 0..2 {
-            q[j] = out.muscle_torque[j] - out.friction_torque[j] + gravity[j] + end_stop_torque(&params.stop, phi[j], omega[j]);
+            q[j] = out.muscle_torque[j] - out.friction_torque[j]
+                + gravity[j]
+                + end_stop_torque(&params.stop, phi[j], omega[j]);
         }
         let alpha = accelerations(&params.body, rot, omega, q);
         let contraction_rate = out.kinematics.contraction_rate(omega);
@@ -181,7 +183,7 @@ impl Plant {
 
 /// One evaluation of the model: the derivative, the outputs, and the pressure gains
 /// `n/(V + n p ∂V/∂p)`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Evaluation<T = f64> {
     pub derivative: [T; STATE_DIM],
     pub outputs: PlantOutputs<T>,

@@ -137,10 +137,10 @@ impl ClosedLoopSimulation {
         while grid.before(self.plant.time, t_end) {
             self.sample_if_due(phi_ref, &mut on_sample);
             let target = self.sample_time().min(t_end);
-            self.plant.advance(target, self.mdot)?;
+            self.plant.advance_inline(target, self.mdot)?;
         }
         // The loop stops within the grid's tolerance of t_end; what is left is integrated (or,
         // below rounding, just reached), so the plant ends exactly at t_end.
-        self.plant.advance(t_end, self.mdot)
+        self.plant.advance_inline(t_end, self.mdot)
     }
 }

@@ -4,8 +4,9 @@
 
 use super::equilibrium::equilibrium_pressures;
 use super::sensors::SensorChain;
-use crate::numerics::dopri5::{Dopri5, Tolerances};
+use crate::numerics::embedded_rk::{AcceptedStep, EmbeddedRk, RightHandSide, StepObserver, Tolerances};
 use crate::numerics::fixed_step::{FixedStepMethod, StageFunction};
+use crate::numerics::isa::Isa;
 use crate::physics::kinematics::{sensor_lengths, sensor_zero_lengths, Rotation};
 use crate::physics::plant::{Evaluation, Plant, StateVector, STATE_DIM};
 use crate::physics::sensors::{Sample, SensorParameters};
@@ -26,7 +27,7 @@ pub struct PlantSetup {
 /// How [`PlantSimulation::advance`] integrates.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Integrator {
-    /// false: Dormand–Prince 5(4) with error control at `rtol` (the plant FMU: its inputs are
+    /// false: the adaptive embedded pair with error control at `rtol` (the plant FMU: its inputs are
     /// held over a communication step that may span many time constants). true: `method` in
     /// equal steps of at most `max_step`, ending at every sensor sample and at the end of
     /// every advance (the closed loop: one step per controller sample; its input changes at
@@ -72,7 +73,7 @@ pub struct PlantSimulation {
     pub setup: PlantSetup,
     pub time: f64,
     pub state: StateVector,
-    pub solver: Dopri5<STATE_DIM>,
+    pub solver: EmbeddedRk<STATE_DIM>,
     pub sensors: SensorChain,
     /// Potentiometer lengths at phi = 0, the zero of `dX`.
     sensor_zero: [f64; 2],
@@ -105,7 +106,10 @@ impl PlantSimulation {
         }
         let integrator = setup.integrator;
         if integrator.fixed_step && !(integrator.max_step.is_finite() && integrator.max_step > 0.0) {
-            return Err(format!("fixed integration step {} s must be positive", integrator.max_step));
+            return Err(format!(
+                "fixed integration step {} s must be positive",
+                integrator.max_step
+            ));
         }
         if setup
             .phi_start
@@ -154,7 +158,7 @@ impl PlantSimulation {
             setup,
             time: start_time,
             state,
-            solver: Dopri5::new(tolerances),
+            solver: EmbeddedRk::new(tolerances),
             sensor_zero,
             last_evaluation: None,
         };
@@ -191,8 +195,30 @@ impl PlantSimulation {
 
     /// Integrates from the current time to `t_end` with the flows `mdot` held constant,
     /// sampling the sensors at every `t_k` passed on the way.
-    #[inline(always)]
     pub fn advance(&mut self, t_end: f64, mdot: [f64; 3]) -> Result<(), String> {
+        self.advance_with(Isa::Detected, t_end, mdot)
+    }
+
+    /// [`Self::advance`] with the compilation of the integration chosen (see
+    /// [`crate::numerics::isa`]; the results are the same).
+    pub fn advance_with(&mut self, isa: Isa, t_end: f64, mdot: [f64; 3]) -> Result<(), String> {
+        #[cfg(target_arch = "x86_64")]
+        if isa == Isa::Detected && crate::numerics::isa::has_avx() {
+            // SAFETY: the processor has AVX, checked just above.
+            return unsafe { self.advance_avx(t_end, mdot) };
+        }
+        self.advance_inline(t_end, mdot)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn advance_avx(&mut self, t_end: f64, mdot: [f64; 3]) -> Result<(), String> {
+        self.advance_inline(t_end, mdot)
+    }
+
+    /// [`Self::advance`] compiled into its caller (the closed loop's AVX compilation).
+    #[inline(always)]
+    pub(crate) fn advance_inline(&mut self, t_end: f64, mdot: [f64; 3]) -> Result<(), String> {
         // An interval below rounding of the time itself (sample instants k·Ts against the
         // master's sums of steps) is already reached. (Not the sample grid's "same instant":
         // this asks whether there is an interval to integrate at all.)
@@ -226,36 +252,33 @@ impl PlantSimulation {
                 model.with_flows(&c.evaluation, state, &mdot)
             }
         });
-        let mut latest: Option<(StateVector, Evaluation)> = None;
+        let mut rhs = RecordingRhs {
+            model,
+            mdot,
+            latest_x: None,
+            latest: Evaluation::default(),
+        };
         solver
             .integrate_from(
                 self.time,
                 t_end,
                 state,
                 start.map(|e| e.derivative),
-                |_, x| {
-                    let e = model.evaluate(x, &mdot);
-                    latest = Some((*x, e));
-                    e.derivative
-                },
-                |step| {
-                    // Every sample instant up to the step's end (the same instant included).
-                    while sampled && !sensors.grid().before(step.t1, sensors.next_sample_time()) {
-                        let t_k = sensors.next_sample_time();
-                        let x = if sensors.grid().same_instant(t_k, step.t1) {
-                            *step.x1
-                        } else {
-                            step.interpolate(t_k)
-                        };
-                        sensors.take_sample(sensor_changes(&model.params, sensor_zero, &x), [x[4], x[5], x[6]]);
-                    }
+                &mut rhs,
+                SensorSampler {
+                    model,
+                    sensors,
+                    sensor_zero,
+                    sampled,
                 },
             )
             .map_err(|e| format!("plant integration failed: {e}"))?;
         // The integrator's last evaluation is the first-same-as-last one at the final state.
-        *last_evaluation = latest
-            .filter(|(x, _)| x == state)
-            .map(|(x, evaluation)| LastEvaluation { x, mdot, evaluation });
+        *last_evaluation = rhs.latest_x.filter(|x| x == state).map(|x| LastEvaluation {
+            x,
+            mdot,
+            evaluation: rhs.latest,
+        });
         self.time = t_end;
         Ok(())
     }
@@ -379,6 +402,54 @@ impl PlantSimulation {
     }
 }
 
+/// The adaptive integrator's right-hand side: the model with the flows held, keeping its
+/// latest evaluation (at the end of the last step: first same as last).
+struct RecordingRhs<'a> {
+    model: &'a Plant,
+    mdot: [f64; 3],
+    /// The latest evaluation and its state (written in place: a copy of the evaluation per
+    /// stage cost a tenth of the evaluation itself).
+    latest_x: Option<StateVector>,
+    latest: Evaluation,
+}
+
+impl RightHandSide<STATE_DIM> for &mut RecordingRhs<'_> {
+    #[inline(always)]
+    fn derivative(&mut self, _t: f64, x: &StateVector) -> StateVector {
+        self.latest = self.model.evaluate_at(&Rotation::new([x[0], x[1]]), x, &self.mdot);
+        self.latest_x = Some(*x);
+        self.latest.derivative
+    }
+}
+
+/// Takes the sensor samples that fall inside an accepted step (the same instant as its end
+/// included), interpolated between the step's ends.
+struct SensorSampler<'a> {
+    model: &'a Plant,
+    sensors: &'a mut SensorChain,
+    sensor_zero: &'a [f64; 2],
+    sampled: bool,
+}
+
+impl StepObserver<STATE_DIM> for SensorSampler<'_> {
+    #[inline(always)]
+    fn accepted(&mut self, step: &AcceptedStep<'_, STATE_DIM>) {
+        let sensors = &mut *self.sensors;
+        while self.sampled && !sensors.grid().before(step.t1, sensors.next_sample_time()) {
+            let t_k = sensors.next_sample_time();
+            let x = if sensors.grid().same_instant(t_k, step.t1) {
+                *step.x1
+            } else {
+                step.interpolate(t_k)
+            };
+            sensors.take_sample(
+                sensor_changes(&self.model.params, self.sensor_zero, &x),
+                [x[4], x[5], x[6]],
+            );
+        }
+    }
+}
+
 /// One integration step's right-hand side: the model with the flows held. The stages' angles
 /// lie within h·|omega| of the step's start, so their rotations come from the start's by the
 /// addition theorems ([`Rotation::near`]).
@@ -397,6 +468,7 @@ impl StageFunction<STATE_DIM> for Stage<'_> {
     }
 }
 
+#[inline(always)]
 fn sensor_changes(params: &PlantParameters, zero: &[f64; 2], x: &StateVector) -> [f64; 2] {
     let lengths = sensor_lengths(&params.geometry, &Rotation::new([x[0], x[1]]));
     [lengths[0] - zero[0], lengths[1] - zero[1]]

@@ -1,7 +1,9 @@
-//! Dormand–Prince 5(4) with error control, first-same-as-last, and cubic Hermite interpolation
-//! between accepted steps (for sampling sensors at instants inside a step).
+//! Embedded Runge–Kutta pairs with error control, first-same-as-last, and cubic Hermite
+//! interpolation between accepted steps (for sampling sensors at instants inside a step): the
+//! classical fourth-order method with a third-order companion for moderate tolerances,
+//! Dormand–Prince 5(4) for tight ones ([`EmbeddedPair::for_tolerance`]).
 //!
-//! Each call of [`Dopri5::integrate`] restarts the method at its first point (the FSAL
+//! Each call of [`EmbeddedRk::integrate`] restarts the method at its first point (the FSAL
 //! derivative is recomputed), because the FMU's inputs change at communication points; the
 //! proposed step size is carried over, so a sequence of short communication steps costs no
 //! more than the error control demands.
@@ -59,6 +61,7 @@ pub struct AcceptedStep<'a, const N: usize> {
 
 impl<const N: usize> AcceptedStep<'_, N> {
     /// Cubic Hermite interpolation at `t` in `[t0, t1]`: third order, local error O(h⁴).
+    #[inline(always)]
     pub fn interpolate(&self, t: f64) -> [f64; N] {
         let h = self.t1 - self.t0;
         if h <= 0.0 {
@@ -70,6 +73,32 @@ impl<const N: usize> AcceptedStep<'_, N> {
         let h01 = s * s * (3.0 - 2.0 * s);
         let h11 = s * s * (s - 1.0);
         std::array::from_fn(|i| h00 * self.x0[i] + h10 * h * self.f0[i] + h01 * self.x1[i] + h11 * h * self.f1[i])
+    }
+}
+
+/// The right-hand side `x' = f(t, x)`. Closures are right-hand sides; a model can implement it
+/// directly with an always-inlined method, so that an instruction-set-specific caller (see
+/// [`super::isa`]) compiles the evaluation too.
+pub trait RightHandSide<const N: usize> {
+    fn derivative(&mut self, t: f64, x: &[f64; N]) -> [f64; N];
+}
+
+impl<F: FnMut(f64, &[f64; N]) -> [f64; N], const N: usize> RightHandSide<N> for F {
+    #[inline(always)]
+    fn derivative(&mut self, t: f64, x: &[f64; N]) -> [f64; N] {
+        self(t, x)
+    }
+}
+
+/// What is done after each accepted step (sampling inside it); closures are observers.
+pub trait StepObserver<const N: usize> {
+    fn accepted(&mut self, step: &AcceptedStep<'_, N>);
+}
+
+impl<G: FnMut(&AcceptedStep<'_, N>), const N: usize> StepObserver<N> for G {
+    #[inline(always)]
+    fn accepted(&mut self, step: &AcceptedStep<'_, N>) {
+        self(step)
     }
 }
 
@@ -111,7 +140,7 @@ const FAC_MIN: f64 = 0.2;
 const FAC_MAX: f64 = 5.0;
 const MAX_STEPS_PER_CALL: u64 = 1_000_000;
 
-#[inline]
+#[inline(always)]
 fn combine<const N: usize>(x: &[f64; N], h: f64, terms: &[(f64, &[f64; N])]) -> [f64; N] {
     let mut out = *x;
     for (c, k) in terms {
@@ -123,10 +152,64 @@ fn combine<const N: usize>(x: &[f64; N], h: f64, terms: &[(f64, &[f64; N])]) -> 
     out
 }
 
+/// The embedded Runge–Kutta pair: both advance with the higher-order solution (local
+/// extrapolation) and control the step by its difference to the lower-order one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum EmbeddedPair {
+    /// Dormand–Prince 5(4): six new evaluations per step.
+    DormandPrince54,
+    /// The classical fourth-order method with the third-order companion
+    /// `x̂₁ = x + h(k₁ + 2k₂ + 2k₃ + k₅)/6` through its first-same-as-last stage
+    /// `k₅ = f(x₁)` (order conditions checked in the tests): four new evaluations per step,
+    /// error estimate `h(k₄ − k₅)/6`.
+    Classic43,
+}
+
+impl EmbeddedPair {
+    /// The pair for a relative tolerance. Down to 1e-8 the fourth-order pair: at the plant's
+    /// default 1e-6 its step is limited by the 1 ms communication interval, not by the error
+    /// (one step of four evaluations per interval instead of six; angle error 3.6e-10 rad
+    /// after 0.2 s against the stated bound rtol × 1 rad, `tests/plant_numerics.rs`).
+    /// Tighter, Dormand–Prince, whose fifth order then takes fewer evaluations.
+    pub fn for_tolerance(rtol: f64) -> Self {
+        if rtol >= 1e-8 {
+            Self::Classic43
+        } else {
+            Self::DormandPrince54
+        }
+    }
+
+    /// Order of the error estimate minus one: the step-size exponent is `−1/(order + 1)`.
+    fn estimate_order(self) -> u32 {
+        match self {
+            Self::DormandPrince54 => 4,
+            Self::Classic43 => 3,
+        }
+    }
+}
+
+/// Step-size factors without libm: `x^(−1/k)` for `x > 0` by a bit-level first
+/// guess and four Newton steps on `y^(−k) = x` (relative error below 1e-6, far more than a
+/// step-size factor needs; a libm `powf` costs 100 instructions per step).
+#[inline(always)]
+fn inverse_root(x: f64, k: u32) -> f64 {
+    // log2(y) = −log2(x)/k, read off the exponent-and-mantissa bits.
+    const ONE_BITS: f64 = 4_607_182_418_800_017_408.0; // bits of 1.0 as a number
+    let kf = k as f64;
+    let guess_bits = ONE_BITS + (ONE_BITS - x.to_bits() as f64) / kf;
+    let mut y = f64::from_bits(guess_bits as u64);
+    for _ in 0..4 {
+        // y ← y (k + 1 − x y^k) / k
+        y *= (kf + 1.0 - x * y.powi(k as i32)) / kf;
+    }
+    y
+}
+
 /// The integrator with its carried-over step-size proposal.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Dopri5<const N: usize> {
+pub struct EmbeddedRk<const N: usize> {
     pub tolerances: Tolerances<N>,
+    pub pair: EmbeddedPair,
     /// Largest step allowed (infinite: no limit).
     pub max_step: f64,
     /// Step size proposed by the last accepted step.
@@ -134,28 +217,32 @@ pub struct Dopri5<const N: usize> {
     pub statistics: Statistics,
 }
 
-impl<const N: usize> Dopri5<N> {
+impl<const N: usize> EmbeddedRk<N> {
     pub fn new(tolerances: Tolerances<N>) -> Self {
         Self {
             tolerances,
+            pair: EmbeddedPair::for_tolerance(tolerances.rtol),
             max_step: f64::INFINITY,
             proposed_step: None,
             statistics: Statistics::default(),
         }
     }
 
+    #[inline(always)]
     fn scale(&self, x0: &[f64; N], x1: &[f64; N], i: usize) -> f64 {
         self.tolerances.atol[i] + self.tolerances.rtol * x0[i].abs().max(x1[i].abs())
     }
 
+    #[inline(always)]
     fn norm(&self, v: &[f64; N], x0: &[f64; N], x1: &[f64; N]) -> f64 {
         let sum: f64 = (0..N).map(|i| (v[i] / self.scale(x0, x1, i)).powi(2)).sum();
         (sum / N as f64).sqrt()
     }
 
-    /// One Dormand–Prince step of size `h` from `(t, x)` with `f0 = f(t, x)`: returns the
-    /// fifth-order solution, its derivative and the error estimate vector.
-    pub fn step<F: FnMut(f64, &[f64; N]) -> [f64; N]>(
+    /// One step of the pair of size `h` from `(t, x)` with `f0 = f(t, x)`: returns the
+    /// higher-order solution, its derivative and the error estimate vector.
+    #[inline(always)]
+    pub fn step<F: RightHandSide<N>>(
         &mut self,
         f: &mut F,
         t: f64,
@@ -163,20 +250,35 @@ impl<const N: usize> Dopri5<N> {
         f0: &[f64; N],
         h: f64,
     ) -> ([f64; N], [f64; N], [f64; N]) {
+        if self.pair == EmbeddedPair::Classic43 {
+            let k1 = *f0;
+            let k2 = f.derivative(t + 0.5 * h, &combine(x, h, &[(0.5, &k1)]));
+            let k3 = f.derivative(t + 0.5 * h, &combine(x, h, &[(0.5, &k2)]));
+            let k4 = f.derivative(t + h, &combine(x, h, &[(1.0, &k3)]));
+            let x1 = combine(
+                x,
+                h,
+                &[(1.0 / 6.0, &k1), (1.0 / 3.0, &k2), (1.0 / 3.0, &k3), (1.0 / 6.0, &k4)],
+            );
+            let k5 = f.derivative(t + h, &x1);
+            self.statistics.rhs_evaluations += 4;
+            let err = std::array::from_fn(|i| h / 6.0 * (k4[i] - k5[i]));
+            return (x1, k5, err);
+        }
         let k1 = *f0;
-        let k2 = f(t + C2 * h, &combine(x, h, &[(A21, &k1)]));
-        let k3 = f(t + C3 * h, &combine(x, h, &[(A31, &k1), (A32, &k2)]));
-        let k4 = f(t + C4 * h, &combine(x, h, &[(A41, &k1), (A42, &k2), (A43, &k3)]));
-        let k5 = f(
+        let k2 = f.derivative(t + C2 * h, &combine(x, h, &[(A21, &k1)]));
+        let k3 = f.derivative(t + C3 * h, &combine(x, h, &[(A31, &k1), (A32, &k2)]));
+        let k4 = f.derivative(t + C4 * h, &combine(x, h, &[(A41, &k1), (A42, &k2), (A43, &k3)]));
+        let k5 = f.derivative(
             t + C5 * h,
             &combine(x, h, &[(A51, &k1), (A52, &k2), (A53, &k3), (A54, &k4)]),
         );
-        let k6 = f(
+        let k6 = f.derivative(
             t + h,
             &combine(x, h, &[(A61, &k1), (A62, &k2), (A63, &k3), (A64, &k4), (A65, &k5)]),
         );
         let x1 = combine(x, h, &[(A71, &k1), (A73, &k3), (A74, &k4), (A75, &k5), (A76, &k6)]);
-        let k7 = f(t + h, &x1);
+        let k7 = f.derivative(t + h, &x1);
         self.statistics.rhs_evaluations += 6;
         let err =
             std::array::from_fn(|i| h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]));
@@ -184,25 +286,19 @@ impl<const N: usize> Dopri5<N> {
     }
 
     /// Starting step by the heuristic of Hairer, Nørsett & Wanner (II.4).
-    fn initial_step<F: FnMut(f64, &[f64; N]) -> [f64; N]>(
-        &mut self,
-        f: &mut F,
-        t: f64,
-        x: &[f64; N],
-        f0: &[f64; N],
-    ) -> f64 {
+    fn initial_step<F: RightHandSide<N>>(&mut self, f: &mut F, t: f64, x: &[f64; N], f0: &[f64; N]) -> f64 {
         let d0 = self.norm(x, x, x);
         let d1 = self.norm(f0, x, x);
         let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
         let x_euler = combine(x, h0, &[(1.0, f0)]);
-        let f_euler = f(t + h0, &x_euler);
+        let f_euler = f.derivative(t + h0, &x_euler);
         self.statistics.rhs_evaluations += 1;
         let diff: [f64; N] = std::array::from_fn(|i| f_euler[i] - f0[i]);
         let d2 = self.norm(&diff, x, x) / h0;
         let h1 = if d1.max(d2) <= 1e-15 {
             (h0 * 1e-3).max(1e-6)
         } else {
-            (0.01 / d1.max(d2)).powf(0.2)
+            (0.01 / d1.max(d2)).powf(1.0 / (self.pair.estimate_order() + 1) as f64)
         };
         (100.0 * h0).min(h1)
     }
@@ -218,8 +314,8 @@ impl<const N: usize> Dopri5<N> {
         on_step: G,
     ) -> Result<(), IntegrationError>
     where
-        F: FnMut(f64, &[f64; N]) -> [f64; N],
-        G: FnMut(&AcceptedStep<'_, N>),
+        F: RightHandSide<N>,
+        G: StepObserver<N>,
     {
         self.integrate_from(t0, t1, x, None, f, on_step)
     }
@@ -227,6 +323,7 @@ impl<const N: usize> Dopri5<N> {
     /// As [`Self::integrate`], with the derivative at the start given by the caller when it
     /// has it (`start_derivative = f(t0, x)`, e.g. updated cheaply for a new input), which
     /// saves one evaluation per restart.
+    #[inline(always)]
     pub fn integrate_from<F, G>(
         &mut self,
         t0: f64,
@@ -237,8 +334,8 @@ impl<const N: usize> Dopri5<N> {
         mut on_step: G,
     ) -> Result<(), IntegrationError>
     where
-        F: FnMut(f64, &[f64; N]) -> [f64; N],
-        G: FnMut(&AcceptedStep<'_, N>),
+        F: RightHandSide<N>,
+        G: StepObserver<N>,
     {
         if t1 <= t0 {
             return Ok(());
@@ -248,7 +345,7 @@ impl<const N: usize> Dopri5<N> {
             Some(f0) => f0,
             None => {
                 self.statistics.rhs_evaluations += 1;
-                f(t, x)
+                f.derivative(t, x)
             }
         };
         let mut h = match self.proposed_step {
@@ -277,7 +374,7 @@ impl<const N: usize> Dopri5<N> {
             let finite = error.is_finite() && x1.iter().all(|v| v.is_finite());
             if finite && error <= 1.0 {
                 let t_new = if last { t1 } else { t + h_try };
-                on_step(&AcceptedStep {
+                on_step.accepted(&AcceptedStep {
                     t0: t,
                     x0: x,
                     f0: &f0,
@@ -292,7 +389,7 @@ impl<const N: usize> Dopri5<N> {
                 let mut fac = if error == 0.0 {
                     FAC_MAX
                 } else {
-                    SAFETY * error.powf(-0.2)
+                    SAFETY * inverse_root(error, self.pair.estimate_order() + 1)
                 };
                 fac = fac.clamp(FAC_MIN, if last_rejected { 1.0 } else { FAC_MAX });
                 h = h_try * fac;
@@ -303,7 +400,7 @@ impl<const N: usize> Dopri5<N> {
             } else {
                 self.statistics.rejected_steps += 1;
                 let fac = if finite {
-                    (SAFETY * error.powf(-0.2)).clamp(FAC_MIN, 1.0)
+                    (SAFETY * inverse_root(error, self.pair.estimate_order() + 1)).clamp(FAC_MIN, 1.0)
                 } else {
                     0.25
                 };
@@ -342,17 +439,18 @@ mod tests {
         [x[1], -x[0]]
     }
 
-    fn fixed_step_error(h: f64) -> f64 {
-        let mut solver = Dopri5::new(Tolerances {
+    fn fixed_step_error(pair: EmbeddedPair, h: f64) -> f64 {
+        let mut solver = EmbeddedRk::new(Tolerances {
             rtol: 1.0,
             atol: [1.0; 2],
         });
+        solver.pair = pair;
         let mut x = [1.0, 0.0];
         let mut t = 0.0;
         let n = (1.0 / h).round() as usize;
         let mut f = oscillator;
         for _ in 0..n {
-            let f0 = f(t, &x);
+            let f0 = f.derivative(t, &x);
             let (x1, _, _) = solver.step(&mut f, t, &x, &f0, h);
             x = x1;
             t += h;
@@ -361,16 +459,43 @@ mod tests {
     }
 
     #[test]
-    fn fixed_step_convergence_order_is_five() {
-        let e1 = fixed_step_error(0.1);
-        let e2 = fixed_step_error(0.05);
-        let e3 = fixed_step_error(0.025);
-        let order1 = (e1 / e2).log2();
-        let order2 = (e2 / e3).log2();
-        assert!(
-            (order1 - 5.0).abs() < 0.3 && (order2 - 5.0).abs() < 0.3,
-            "{order1} {order2}"
-        );
+    fn fixed_step_convergence_orders_are_five_and_four() {
+        for (pair, order) in [(EmbeddedPair::DormandPrince54, 5.0), (EmbeddedPair::Classic43, 4.0)] {
+            let e1 = fixed_step_error(pair, 0.1);
+            let e2 = fixed_step_error(pair, 0.05);
+            let e3 = fixed_step_error(pair, 0.025);
+            let order1 = (e1 / e2).log2();
+            let order2 = (e2 / e3).log2();
+            assert!(
+                (order1 - order).abs() < 0.3 && (order2 - order).abs() < 0.3,
+                "{pair:?}: {order1} {order2}"
+            );
+        }
+    }
+
+    #[test]
+    fn third_order_companion_meets_the_order_conditions_and_no_fourth() {
+        // Stages of the classical method plus k5 = f(x1): c = (0, 1/2, 1/2, 1, 1); the
+        // companion weights b̂ = (1, 2, 2, 0, 1)/6. Third order: Σb̂ = 1, Σb̂c = 1/2,
+        // Σb̂c² = 1/3, Σb̂(Ac) = 1/6; the fourth-order condition Σb̂(Ac²) = 1/12 fails, so the
+        // difference to the fourth-order solution is a genuine error estimate.
+        let c = [0.0, 0.5, 0.5, 1.0, 1.0];
+        let b_hat = [1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 0.0, 1.0 / 6.0];
+        let a: [[f64; 5]; 5] = [
+            [0.0; 5],
+            [0.5, 0.0, 0.0, 0.0, 0.0],
+            [0.0, 0.5, 0.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.0, 0.0],
+            [1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0, 0.0],
+        ];
+        let dot = |u: &[f64; 5], v: &[f64; 5]| (0..5).map(|i| u[i] * v[i]).sum::<f64>();
+        let times = |m: &[[f64; 5]; 5], v: &[f64; 5]| -> [f64; 5] { std::array::from_fn(|i| dot(&m[i], v)) };
+        let c2 = c.map(|x| x * x);
+        assert!((dot(&b_hat, &[1.0; 5]) - 1.0).abs() < 1e-15);
+        assert!((dot(&b_hat, &c) - 0.5).abs() < 1e-15);
+        assert!((dot(&b_hat, &c2) - 1.0 / 3.0).abs() < 1e-15);
+        assert!((dot(&b_hat, &times(&a, &c)) - 1.0 / 6.0).abs() < 1e-15);
+        assert!((dot(&b_hat, &times(&a, &c2)) - 1.0 / 12.0).abs() > 1e-3);
     }
 
     /// The global error against the analytic solution (x1 = cos t, x2 = -sin t) over 10 s.
@@ -381,27 +506,33 @@ mod tests {
     /// rotation, which carries an error forward without amplifying it, so the global error is at
     /// most the sum over the accepted steps: err <= n_steps · 2·sqrt(2)·rtol.
     ///
-    /// Proportionality: with error-per-step control the step size scales as rtol^(1/5) and the
-    /// fifth-order solution's global error as rtol, so err/rtol is the same at every tolerance
-    /// (observed 4.1 to 5.3 over six decades). It must stay within a factor 2: a wrong order or
+    /// Proportionality: with error-per-step control the step size scales as rtol^(1/(q+1))
+    /// (q the order of the estimate) and the higher-order solution's global error as rtol, so
+    /// err/rtol is the same at every tolerance (observed 4.1 to 5.3 over six decades for
+    /// Dormand–Prince). It must stay within a factor 2: a wrong order or
     /// a tolerance applied wrongly (say, to the square of the error) changes it by decades.
     #[test]
     fn adaptive_error_follows_tolerance() {
-        let mut ratios = Vec::new();
-        for &rtol in &[1e-4, 1e-6, 1e-8, 1e-10] {
-            let mut solver = Dopri5::new(Tolerances { rtol, atol: [rtol; 2] });
-            let mut x = [1.0, 0.0];
-            let mut steps = 0usize;
-            solver.integrate(0.0, 10.0, &mut x, oscillator, |_| steps += 1).unwrap();
-            let err = ((x[0] - 10f64.cos()).powi(2) + (x[1] + 10f64.sin()).powi(2)).sqrt();
-            let bound = steps as f64 * 2.0 * 2f64.sqrt() * rtol;
-            assert!(err <= bound, "rtol {rtol}: error {err} above {bound} ({steps} steps)");
-            ratios.push(err / rtol);
+        for pair in [EmbeddedPair::DormandPrince54, EmbeddedPair::Classic43] {
+            let mut ratios = Vec::new();
+            for &rtol in &[1e-4, 1e-6, 1e-8, 1e-10] {
+                let mut solver = EmbeddedRk::new(Tolerances { rtol, atol: [rtol; 2] });
+                solver.pair = pair;
+                let mut x = [1.0, 0.0];
+                let mut steps = 0usize;
+                solver
+                    .integrate(0.0, 10.0, &mut x, oscillator, |_: &AcceptedStep<'_, 2>| steps += 1)
+                    .unwrap();
+                let err = ((x[0] - 10f64.cos()).powi(2) + (x[1] + 10f64.sin()).powi(2)).sqrt();
+                let bound = steps as f64 * 2.0 * 2f64.sqrt() * rtol;
+                assert!(err <= bound, "rtol {rtol}: error {err} above {bound} ({steps} steps)");
+                ratios.push(err / rtol);
+            }
+            let (lo, hi) = ratios
+                .iter()
+                .fold((f64::INFINITY, 0.0f64), |(lo, hi), &r| (lo.min(r), hi.max(r)));
+            assert!(hi <= 2.0 * lo, "{pair:?}: error / rtol not proportional: {ratios:?}");
         }
-        let (lo, hi) = ratios
-            .iter()
-            .fold((f64::INFINITY, 0.0f64), |(lo, hi), &r| (lo.min(r), hi.max(r)));
-        assert!(hi <= 2.0 * lo, "error / rtol not proportional: {ratios:?}");
     }
 
     #[test]
@@ -424,14 +555,16 @@ mod tests {
 
     #[test]
     fn step_endpoints_are_hit_exactly_and_callbacks_cover_the_interval() {
-        let mut solver = Dopri5::new(Tolerances {
+        let mut solver = EmbeddedRk::new(Tolerances {
             rtol: 1e-8,
             atol: [1e-8; 2],
         });
         let mut x = [1.0, 0.0];
         let mut covered = Vec::new();
         solver
-            .integrate(0.3, 1.7, &mut x, oscillator, |s| covered.push((s.t0, s.t1)))
+            .integrate(0.3, 1.7, &mut x, oscillator, |s: &AcceptedStep<'_, 2>| {
+                covered.push((s.t0, s.t1))
+            })
             .unwrap();
         assert_eq!(covered.first().unwrap().0, 0.3);
         assert_eq!(covered.last().unwrap().1, 1.7);
