@@ -1,26 +1,32 @@
-//! Closed loop S1 with noise and delay off: the largest angle difference over 5 s between the
-//! closed loop integrated with each integrator and an adaptive rtol 1e-11 reference (the
-//! accuracy figure of SPEC §12 / issue 14). Usage: `integrator_accuracy [seconds]`.
+//! The accuracy figures beside the cost (issue 14, SPEC §12), printed by `cargo xtask bench`:
+//! the closed loop on S1 (noise and delay off, 5 s) with its fixed step per controller sample
+//! against an rtol 1e-11 reference, and the plant alone at each tolerance against rtol 1e-11.
 use pneumatic_robot::control::controller::{Controller, ControllerSettings, Measurements};
 use pneumatic_robot::control::trajectory::TrajectorySettings;
-use pneumatic_robot::numerics::fixed_step::FixedStepMethod;
 use pneumatic_robot::physics::sensors::SensorParameters;
 use pneumatic_robot::physics::PlantParameters;
 use pneumatic_robot::simulation::closed_loop::ClosedLoopSimulation;
 use pneumatic_robot::simulation::plant::{Integrator, PlantSetup, PlantSimulation};
 
-fn trajectory(integrator: Integrator, rtol: f64, seconds: f64) -> Vec<[f64; 2]> {
-    let sensors = SensorParameters {
+fn quiet() -> SensorParameters {
+    SensorParameters {
         noise_enabled: false,
         delay: 0.0,
         ..Default::default()
-    };
+    }
+}
+
+fn plant(integrator: Integrator, rtol: f64) -> PlantSimulation {
     let setup = PlantSetup {
         rtol,
         integrator,
         ..Default::default()
     };
-    let plant = PlantSimulation::new(PlantParameters::default(), sensors, setup, 0.0).unwrap();
+    PlantSimulation::new(PlantParameters::default(), quiet(), setup, 0.0).unwrap()
+}
+
+fn closed_loop_angles(integrator: Integrator, rtol: f64) -> Vec<[f64; 2]> {
+    let plant = plant(integrator, rtol);
     let m = plant.sensors.measured(0.0);
     let first = Measurements {
         dx: m.dx,
@@ -35,7 +41,7 @@ fn trajectory(integrator: Integrator, rtol: f64, seconds: f64) -> Vec<[f64; 2]> 
     )
     .unwrap();
     let mut sim = ClosedLoopSimulation::new(plant, ctrl);
-    (1..=(seconds * 1000.0).round() as usize)
+    (1..=5000)
         .map(|k| {
             sim.advance(k as f64 * 1e-3, [0.0; 2], |_, _| {}).unwrap();
             [sim.plant.state[0], sim.plant.state[1]]
@@ -43,45 +49,41 @@ fn trajectory(integrator: Integrator, rtol: f64, seconds: f64) -> Vec<[f64; 2]> 
         .collect()
 }
 
+fn plant_angles(rtol: f64) -> [f64; 2] {
+    // 0.2 s of 1 ms steps with flows that move the plate without reaching a limit.
+    let mut p = plant(Integrator::default(), rtol);
+    for k in 1..=200 {
+        p.advance(k as f64 * 1e-3, [0.003, -0.001, 0.0005]).unwrap();
+    }
+    [p.state[0], p.state[1]]
+}
+
 fn main() {
-    let seconds: f64 = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(5.0);
-    let reference = trajectory(Integrator::default(), 1e-11, seconds);
-    let deviation = |run: &[[f64; 2]]| {
-        let d: Vec<f64> = run
-            .iter()
-            .zip(&reference)
-            .map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()))
-            .collect();
-        let (k, worst) = d
-            .iter()
-            .enumerate()
-            .fold((0, 0.0f64), |(bk, bv), (k, v)| if *v > bv { (k, *v) } else { (bk, bv) });
-        let late = d[500..].iter().fold(0.0f64, |a, v| a.max(*v));
-        format!(
-            "{worst:.3e} at t = {:.3} s; after 0.5 s {late:.3e}",
-            (k + 1) as f64 * 1e-3
-        )
+    let reference = closed_loop_angles(Integrator::default(), 1e-11);
+    let fixed = Integrator {
+        fixed_step: true,
+        max_step: ControllerSettings::default().ts,
+        ..Default::default()
     };
-    println!(
-        "adaptive rtol 1e-6: {} rad",
-        deviation(&trajectory(Integrator::default(), 1e-6, seconds))
-    );
-    for method in [
-        FixedStepMethod::Kutta3,
-        FixedStepMethod::Ralston3,
-        FixedStepMethod::Classic4,
-    ] {
-        for max_step in [1e-4, 5e-5] {
-            let run = trajectory(
-                Integrator {
-                    fixed_step: true,
-                    method,
-                    max_step,
-                },
-                1e-6,
-                seconds,
-            );
-            println!("{method:?} h = {max_step:e}: {} rad", deviation(&run));
-        }
+    let run = closed_loop_angles(fixed, 1e-6);
+    let deviation = |a: &[[f64; 2]]| {
+        a.iter()
+            .zip(&reference)
+            .map(|(x, y)| (x[0] - y[0]).abs().max((x[1] - y[1]).abs()))
+            .fold(0.0, f64::max)
+    };
+    let late = run[500..]
+        .iter()
+        .zip(&reference[500..])
+        .map(|(x, y)| (x[0] - y[0]).abs().max((x[1] - y[1]).abs()))
+        .fold(0.0, f64::max);
+    println!("| accuracy: closed loop S1 (noise off, 5 s), {:?} step per sample vs rtol 1e-11 | {:.3e} rad (target 1e-7; after 0.5 s {late:.3e} rad) |", fixed.method, deviation(&run));
+    let plant_reference = plant_angles(1e-11);
+    for rtol in [1e-4, 1e-6, 1e-8, 1e-10] {
+        let x = plant_angles(rtol);
+        let error = (x[0] - plant_reference[0]).abs().max((x[1] - plant_reference[1]).abs());
+        println!(
+            "| accuracy: plant 0.2 s, 1 ms steps, rtol {rtol:e} vs 1e-11 | {error:.3e} rad (bound: rtol x 1 rad) |"
+        );
     }
 }

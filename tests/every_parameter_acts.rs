@@ -152,8 +152,16 @@ fn cases() -> Vec<Case> {
         in_context("plant.p_start[2]", Some(2e5), &[("plant.init.equilibrium", 0.0)]),
         in_context("plant.p_start[3]", Some(2e5), &[("plant.init.equilibrium", 0.0)]),
         case("plant.sensor.Ts", 2e-4),
-        // Tighter: the default already accepts one step per controller sample in the closed loop.
-        case("plant.solver.rtol", 1e-10),
+        // Tighter: the default already accepts one step per communication step of the plant;
+        // the closed loop integrates with its fixed step unless that is switched off.
+        only_in(PLANT, "plant.solver.rtol", Some(1e-10), &[]),
+        only_in(
+            CLOSED_LOOP,
+            "plant.solver.rtol",
+            Some(1e-10),
+            &[("plant.solver.fixed_step", 0.0)],
+        ),
+        only_in(CLOSED_LOOP, "plant.solver.fixed_step", None, &[]),
         // Supply and exhaust limits the pressures reach within the run.
         case("plant.p_max", 4.6e5),
         only_in(PLANT, "plant.p_min", Some(3e5), &[]),

@@ -81,10 +81,13 @@ fn plant_me_matches_plant_cs() {
 #[test]
 fn closed_loop_me_matches_closed_loop_cs() {
     let decl = ClosedLoopModel::declaration();
+    // The closed loop in CS with the adaptive integrator at the driver's tolerance (its fixed
+    // step per sample has its own bound, tests/closed_loop_integrator.rs).
     let start = [
         ("plant.noise.enabled", 0.0),
         ("plant.sensor.delay", 0.0),
         ("plant.solver.rtol", RTOL),
+        ("plant.solver.fixed_step", 0.0),
     ];
     let (h, n) = (1e-3, 200);
     let cs = Fmu::new(decl);

@@ -114,10 +114,11 @@ def closed_loop(fmi_type, stop_time, start_values, **options):
 
 def test_closed_loop_in_model_exchange_matches_co_simulation_without_noise_and_delay():
     # The controller samples at the same instants k * ctrl.Ts in both; in between, CVode and the
-    # internal Dormand-Prince solver integrate the same derivatives.
+    # internal adaptive solver (the fixed step per sample switched off) integrate the same
+    # derivatives.
     start = dict(NOISE_AND_DELAY_OFF)
     me = closed_loop("ModelExchange", 0.5, start, solver="CVode", relative_tolerance=1e-10)
-    cs = closed_loop("CoSimulation", 0.5, dict(start, **{"plant.solver.rtol": 1e-10}))
+    cs = closed_loop("CoSimulation", 0.5, dict(start, **{"plant.solver.rtol": 1e-10, "plant.solver.fixed_step": False}))
     worst = max(np.max(np.abs(at(cs["time"], me, n) - cs[n])) for n in ("phi[1]", "phi[2]"))
     print(f"closed loop ME vs CS (noise and delay off, 0.5 s): max |dphi| = {worst:.3e} rad")
     assert worst <= 1e-6

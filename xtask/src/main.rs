@@ -543,6 +543,19 @@ fn bench() -> Result<()> {
     let table = String::from_utf8_lossy(&out.stdout).to_string();
     print!("{table}");
     instruction_counts()?;
+    // The accuracy the cost is bought at (issue 14): fixed step of the closed loop and the
+    // plant's adaptive integrator against tight references.
+    let accuracy = cargo()
+        .args(["run", "--release", "--quiet", "--example", "integrator_accuracy"])
+        .output()
+        .map_err(|e| format!("cannot run the accuracy example: {e}"))?;
+    if !accuracy.status.success() {
+        return Err(format!(
+            "integrator_accuracy failed:\n{}",
+            String::from_utf8_lossy(&accuracy.stderr)
+        ));
+    }
+    print!("{}", String::from_utf8_lossy(&accuracy.stdout));
     // B3's FMU share needs B1's native time for the same calls.
     let b1 = table
         .lines()
@@ -592,8 +605,8 @@ fn instruction_counts() -> Result<()> {
     };
     let closed_loop = per_step("closed_loop")? / CONTROLLER_SAMPLES_PER_STEP as f64;
     let plant = per_step("plant")?;
-    println!("| cost: closed loop S1, noise + KF, Ts 1e-4, step 1 ms (callgrind, inside fmi2DoStep) | {closed_loop:.0} instructions per controller sample |");
-    println!("| cost: plant, step 1 ms, flows changing, rtol 1e-6 (callgrind, inside fmi2DoStep) | {plant:.0} instructions per step |");
+    println!("| cost: closed loop S1, noise + KF, Ts 1e-4, step 1 ms (callgrind, inside fmi2DoStep) | {closed_loop:.0} instructions per controller sample (target 5,000) |");
+    println!("| cost: plant, step 1 ms, flows changing, rtol 1e-6 (callgrind, inside fmi2DoStep) | {plant:.0} instructions per step (target 7,000) |");
     Ok(())
 }
 
