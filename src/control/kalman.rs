@@ -164,8 +164,8 @@ mod tests {
         let g = [ts * ts / (2.0 * j), ts / j, 0.0];
         let mut x = [0.0; 3];
         let mut p = [[0.0; 3]; 3];
-        for i in 0..3 {
-            p[i][i] = s.p0[i];
+        for (i, row) in p.iter_mut().enumerate() {
+            row[i] = s.p0[i];
         }
         let mut worst: f64 = 0.0;
         let mut noise = 0.37_f64;

@@ -252,10 +252,10 @@ fn analytic_reference(s: &TrajectorySettings, t: f64) -> Option<[AxisReference; 
             // A plain loop, not `array::from_fn`: this runs every sample, and the combinator
             // costs more than the sine.
             let mut r = [AxisReference::default(); 2];
-            for j in 0..2 {
+            for (j, axis) in r.iter_mut().enumerate() {
                 let w = 2.0 * PI * s.frequency[j];
                 let (sn, cs) = sin_cos_reduced(w * t + s.phase[j]);
-                r[j] = AxisReference {
+                *axis = AxisReference {
                     phi: s.amplitude[j] * sn + s.offset[j],
                     rate: s.amplitude[j] * w * cs,
                     acceleration: -s.amplitude[j] * w * w * sn,

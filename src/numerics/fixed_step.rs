@@ -94,15 +94,15 @@ mod tests {
     /// Global error at t = 1 of `x' = A x` (a damped oscillator and a decay), exact solution
     /// known in closed form, for `n` steps.
     fn error(method: FixedStepMethod, n: u32) -> f64 {
-        let (sigma, w, k) = (0.7, 3.0, 1.3);
+        let (sigma, w, k): (f64, f64, f64) = (0.7, 3.0, 1.3);
         let mut f = |x: &[f64; 3]| [-sigma * x[0] + w * x[1], -w * x[0] - sigma * x[1], -k * x[2]];
         let mut x = [1.0, 0.0, 1.0];
         let h = 1.0 / n as f64;
         for _ in 0..n {
             x = method.step(&mut f, &x, h);
         }
-        let decay = (-sigma as f64).exp();
-        let exact = [decay * w.cos(), -decay * w.sin(), (-k as f64).exp()];
+        let decay = (-sigma).exp();
+        let exact = [decay * w.cos(), -decay * w.sin(), (-k).exp()];
         (0..3).map(|i| (x[i] - exact[i]).abs()).fold(0.0, f64::max)
     }
 

@@ -24,10 +24,12 @@ pub struct Rotation<T: Scalar = f64> {
 /// reduced to this interval first ([`sin_cos_reduced`]); this costs a third of a Taylor
 /// polynomial to rounding and a sixth of libm's `sincos`, in every derivative evaluation.
 #[inline(always)]
+#[allow(clippy::excessive_precision)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if !(x.abs() <= std::f64::consts::FRAC_PI_4) {
+    if x.abs() > std::f64::consts::FRAC_PI_4 || x.is_nan() {
         return x.sin_cos();
     }
+    // The published decimal digits of fdlibm's coefficients (they round to its bit patterns).
     const S1: f64 = -1.666_666_666_666_663_243_48e-1;
     const S2: f64 = 8.333_333_333_322_489_461_24e-3;
     const S3: f64 = -1.984_126_982_985_794_931_34e-4;
@@ -54,12 +56,13 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 /// |r| ≤ π/4, where [`sin_cos`]'s polynomial applies, then rotated by the quadrant `k mod 4`.
 /// Beyond 1e5 rad, libm. A third of libm's instructions.
 #[inline(always)]
+#[allow(clippy::excessive_precision)]
 pub fn sin_cos_reduced(x: f64) -> (f64, f64) {
     // π/2 = PIO2_HI + PIO2_LO with PIO2_HI's last 20 mantissa bits zero (fdlibm's pio2_1,
     // pio2_1t), so k·PIO2_HI is exact for |k| < 2^20.
     const PIO2_HI: f64 = 1.570_796_326_734_125_614_17;
     const PIO2_LO: f64 = 6.077_100_506_506_192_249_32e-11;
-    if !(x.abs() < 1e5) {
+    if x.abs() >= 1e5 || x.is_nan() {
         return x.sin_cos();
     }
     // Round to nearest by the 1.5·2^52 trick (exact for |x·2/π| < 2^51; `f64::round` is a libm
