@@ -1,7 +1,7 @@
 //! The plant's integration inside fmi2DoStep: convergence order, error against tolerance,
 //! independence of the communication step, and the equilibrium start.
 
-use pneumatic_robot::numerics::embedded_rk::{EmbeddedPair, EmbeddedRk, Tolerances};
+use pneumatic_robot::numerics::embedded_rk::{EmbeddedRk, Tolerances};
 use pneumatic_robot::physics::plant::{derivatives, STATE_DIM};
 use pneumatic_robot::physics::sensors::SensorParameters;
 use pneumatic_robot::physics::PlantParameters;
@@ -54,7 +54,7 @@ fn equilibrium_start_stays_at_rest_for_five_seconds() {
 }
 
 #[test]
-fn both_pairs_converge_on_the_plant_with_their_order() {
+fn fixed_step_method_on_the_plant_converges_with_order_five() {
     // The smoothed Coulomb friction tanh(omega/eps) with eps = 0.01 rad/s has huge higher
     // derivatives while omega crosses zero, which keeps any step size of interest out of the
     // asymptotic range there; a wider eps leaves the order of the method to be seen.
@@ -63,42 +63,36 @@ fn both_pairs_converge_on_the_plant_with_their_order() {
     let start = plant(1e-6).state;
     // The angles at 0.8 ms intervals over 20 ms of motion; the error is the largest deviation
     // over all of them, so a lucky cancellation at one instant cannot fake the order.
-    for (pair, order) in [(EmbeddedPair::DormandPrince54, 5.0), (EmbeddedPair::Classic43, 4.0)] {
-        let run = |h: f64| {
-            let mut solver = EmbeddedRk::new(Tolerances {
-                rtol: 1.0,
-                atol: [1.0; STATE_DIM],
-            });
-            solver.pair = pair;
-            let mut f = |_: f64, x: &[f64; STATE_DIM]| derivatives(&params, x, &FLOWS);
-            let mut x = start;
-            let per_sample = (0.0008 / h).round() as usize;
-            let mut samples = Vec::new();
-            for k in 0..25 * per_sample {
-                let f0 = f(k as f64 * h, &x);
-                x = solver.step(&mut f, k as f64 * h, &x, &f0, h).0;
-                if (k + 1) % per_sample == 0 {
-                    samples.push([x[0], x[1]]);
-                }
+    let run = |h: f64| {
+        let mut solver = EmbeddedRk::new(Tolerances {
+            rtol: 1.0,
+            atol: [1.0; STATE_DIM],
+        });
+        let mut f = |_: f64, x: &[f64; STATE_DIM]| derivatives(&params, x, &FLOWS);
+        let mut x = start;
+        let per_sample = (0.0008 / h).round() as usize;
+        let mut samples = Vec::new();
+        for k in 0..25 * per_sample {
+            let f0 = f(k as f64 * h, &x);
+            x = solver.step(&mut f, k as f64 * h, &x, &f0, h).0;
+            if (k + 1) % per_sample == 0 {
+                samples.push([x[0], x[1]]);
             }
-            samples
-        };
-        let reference = run(0.0008 / 256.0);
-        let error = |h: f64| {
-            run(h)
-                .iter()
-                .zip(&reference)
-                .map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()))
-                .fold(0.0, f64::max)
-        };
-        let (e1, e2, e3) = (error(0.0008 / 2.0), error(0.0008 / 4.0), error(0.0008 / 8.0));
-        let (o1, o2) = ((e1 / e2).log2(), (e2 / e3).log2());
-        eprintln!("{pair:?}: observed order on the plant: {o1:.2}, {o2:.2} (errors {e1:e}, {e2:e}, {e3:e})");
-        assert!(
-            (o1 - order).abs() < 0.5 && (o2 - order).abs() < 0.5,
-            "{pair:?}: {o1} {o2}"
-        );
-    }
+        }
+        samples
+    };
+    let reference = run(0.0008 / 256.0);
+    let error = |h: f64| {
+        run(h)
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()))
+            .fold(0.0, f64::max)
+    };
+    let (e1, e2, e3) = (error(0.0008 / 2.0), error(0.0008 / 4.0), error(0.0008 / 8.0));
+    let (o1, o2) = ((e1 / e2).log2(), (e2 / e3).log2());
+    eprintln!("observed order on the plant: {o1:.2}, {o2:.2} (errors {e1:e}, {e2:e}, {e3:e})");
+    assert!((o1 - 5.0).abs() < 0.5 && (o2 - 5.0).abs() < 0.5, "{o1} {o2}");
 }
 
 #[test]

@@ -79,7 +79,7 @@ static SETUP_PARAMETERS: &[ParamSpec<PlantSetup>] = &[
     real!("p_start[1]", "Pa", "Initial absolute pressure of muscle 1 when init.equilibrium = false", |s| s.p_start[0]),
     real!("p_start[2]", "Pa", "Initial absolute pressure of muscle 2 when init.equilibrium = false", |s| s.p_start[1]),
     real!("p_start[3]", "Pa", "Initial absolute pressure of muscle 3 when init.equilibrium = false", |s| s.p_start[2]),
-    real!("solver.rtol", "", "Relative error tolerance of the adaptive integrator inside fmi2DoStep: classical Runge-Kutta 4(3) down to 1e-8, Dormand-Prince 5(4) below (absolute tolerances: rtol x 0.01 rad, 1 rad/s, 1e5 Pa)", |s| s.rtol),
+    real!("solver.rtol", "", "Relative error tolerance of the Dormand-Prince 5(4) integrator inside fmi2DoStep (absolute tolerances: rtol x 0.01 rad, 1 rad/s, 1e5 Pa)", |s| s.rtol),
 ];
 
 /// Setup parameters only the closed loop has: its plant input changes at every controller
@@ -87,7 +87,7 @@ static SETUP_PARAMETERS: &[ParamSpec<PlantSetup>] = &[
 static CLOSED_LOOP_SETUP_PARAMETERS: &[ParamSpec<PlantSetup>] = &[ParamSpec {
     name: "solver.fixed_step",
     unit: "",
-    description: "Integrate the plant with one step of Ralston's third-order method per controller sample (error below 1e-7 rad on S1, see README); false: the adaptive integrator with solver.rtol",
+    description: "Integrate the plant with one step of Ralston's third-order method per controller sample (error below 1e-7 rad on S1, see README); false: the Dormand-Prince 5(4) integrator with solver.rtol",
     tunable: false,
     access: Access::Boolean(|s| &mut s.integrator.fixed_step),
 }];

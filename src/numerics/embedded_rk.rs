@@ -1,7 +1,5 @@
-//! Embedded Runge–Kutta pairs with error control, first-same-as-last, and cubic Hermite
-//! interpolation between accepted steps (for sampling sensors at instants inside a step): the
-//! classical fourth-order method with a third-order companion for moderate tolerances,
-//! Dormand–Prince 5(4) for tight ones ([`EmbeddedPair::for_tolerance`]).
+//! Dormand–Prince 5(4) with error control, first-same-as-last, and cubic Hermite interpolation
+//! between accepted steps (for sampling sensors at instants inside a step).
 //!
 //! Each call of [`EmbeddedRk::integrate`] restarts the method at its first point (the FSAL
 //! derivative is recomputed), because the FMU's inputs change at communication points; the
@@ -152,42 +150,6 @@ fn combine<const N: usize>(x: &[f64; N], h: f64, terms: &[(f64, &[f64; N])]) -> 
     out
 }
 
-/// The embedded Runge–Kutta pair: both advance with the higher-order solution (local
-/// extrapolation) and control the step by its difference to the lower-order one.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum EmbeddedPair {
-    /// Dormand–Prince 5(4): six new evaluations per step.
-    DormandPrince54,
-    /// The classical fourth-order method with the third-order companion
-    /// `x̂₁ = x + h(k₁ + 2k₂ + 2k₃ + k₅)/6` through its first-same-as-last stage
-    /// `k₅ = f(x₁)` (order conditions checked in the tests): four new evaluations per step,
-    /// error estimate `h(k₄ − k₅)/6`.
-    Classic43,
-}
-
-impl EmbeddedPair {
-    /// The pair for a relative tolerance. Down to 1e-8 the fourth-order pair: at the plant's
-    /// default 1e-6 its step is limited by the 1 ms communication interval, not by the error
-    /// (one step of four evaluations per interval instead of six; angle error 3.6e-10 rad
-    /// after 0.2 s against the stated bound rtol × 1 rad, `tests/plant_numerics.rs`).
-    /// Tighter, Dormand–Prince, whose fifth order then takes fewer evaluations.
-    pub fn for_tolerance(rtol: f64) -> Self {
-        if rtol >= 1e-8 {
-            Self::Classic43
-        } else {
-            Self::DormandPrince54
-        }
-    }
-
-    /// Order of the error estimate minus one: the step-size exponent is `−1/(order + 1)`.
-    fn estimate_order(self) -> u32 {
-        match self {
-            Self::DormandPrince54 => 4,
-            Self::Classic43 => 3,
-        }
-    }
-}
-
 /// Step-size factors without libm: `x^(−1/k)` for `x > 0` by a bit-level first
 /// guess and four Newton steps on `y^(−k) = x` (relative error below 1e-6, far more than a
 /// step-size factor needs; a libm `powf` costs 100 instructions per step).
@@ -209,7 +171,6 @@ fn inverse_root(x: f64, k: u32) -> f64 {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EmbeddedRk<const N: usize> {
     pub tolerances: Tolerances<N>,
-    pub pair: EmbeddedPair,
     /// Largest step allowed (infinite: no limit).
     pub max_step: f64,
     /// Step size proposed by the last accepted step.
@@ -221,7 +182,6 @@ impl<const N: usize> EmbeddedRk<N> {
     pub fn new(tolerances: Tolerances<N>) -> Self {
         Self {
             tolerances,
-            pair: EmbeddedPair::for_tolerance(tolerances.rtol),
             max_step: f64::INFINITY,
             proposed_step: None,
             statistics: Statistics::default(),
@@ -239,8 +199,8 @@ impl<const N: usize> EmbeddedRk<N> {
         (sum / N as f64).sqrt()
     }
 
-    /// One step of the pair of size `h` from `(t, x)` with `f0 = f(t, x)`: returns the
-    /// higher-order solution, its derivative and the error estimate vector.
+    /// One Dormand–Prince step of size `h` from `(t, x)` with `f0 = f(t, x)`: returns the
+    /// fifth-order solution, its derivative and the error estimate vector.
     #[inline(always)]
     pub fn step<F: RightHandSide<N>>(
         &mut self,
@@ -250,21 +210,6 @@ impl<const N: usize> EmbeddedRk<N> {
         f0: &[f64; N],
         h: f64,
     ) -> ([f64; N], [f64; N], [f64; N]) {
-        if self.pair == EmbeddedPair::Classic43 {
-            let k1 = *f0;
-            let k2 = f.derivative(t + 0.5 * h, &combine(x, h, &[(0.5, &k1)]));
-            let k3 = f.derivative(t + 0.5 * h, &combine(x, h, &[(0.5, &k2)]));
-            let k4 = f.derivative(t + h, &combine(x, h, &[(1.0, &k3)]));
-            let x1 = combine(
-                x,
-                h,
-                &[(1.0 / 6.0, &k1), (1.0 / 3.0, &k2), (1.0 / 3.0, &k3), (1.0 / 6.0, &k4)],
-            );
-            let k5 = f.derivative(t + h, &x1);
-            self.statistics.rhs_evaluations += 4;
-            let err = std::array::from_fn(|i| h / 6.0 * (k4[i] - k5[i]));
-            return (x1, k5, err);
-        }
         let k1 = *f0;
         let k2 = f.derivative(t + C2 * h, &combine(x, h, &[(A21, &k1)]));
         let k3 = f.derivative(t + C3 * h, &combine(x, h, &[(A31, &k1), (A32, &k2)]));
@@ -298,7 +243,7 @@ impl<const N: usize> EmbeddedRk<N> {
         let h1 = if d1.max(d2) <= 1e-15 {
             (h0 * 1e-3).max(1e-6)
         } else {
-            (0.01 / d1.max(d2)).powf(1.0 / (self.pair.estimate_order() + 1) as f64)
+            (0.01 / d1.max(d2)).powf(0.2)
         };
         (100.0 * h0).min(h1)
     }
@@ -389,7 +334,7 @@ impl<const N: usize> EmbeddedRk<N> {
                 let mut fac = if error == 0.0 {
                     FAC_MAX
                 } else {
-                    SAFETY * inverse_root(error, self.pair.estimate_order() + 1)
+                    SAFETY * inverse_root(error, 5)
                 };
                 fac = fac.clamp(FAC_MIN, if last_rejected { 1.0 } else { FAC_MAX });
                 h = h_try * fac;
@@ -400,7 +345,7 @@ impl<const N: usize> EmbeddedRk<N> {
             } else {
                 self.statistics.rejected_steps += 1;
                 let fac = if finite {
-                    (SAFETY * inverse_root(error, self.pair.estimate_order() + 1)).clamp(FAC_MIN, 1.0)
+                    (SAFETY * inverse_root(error, 5)).clamp(FAC_MIN, 1.0)
                 } else {
                     0.25
                 };
@@ -439,12 +384,11 @@ mod tests {
         [x[1], -x[0]]
     }
 
-    fn fixed_step_error(pair: EmbeddedPair, h: f64) -> f64 {
+    fn fixed_step_error(h: f64) -> f64 {
         let mut solver = EmbeddedRk::new(Tolerances {
             rtol: 1.0,
             atol: [1.0; 2],
         });
-        solver.pair = pair;
         let mut x = [1.0, 0.0];
         let mut t = 0.0;
         let n = (1.0 / h).round() as usize;
@@ -459,43 +403,16 @@ mod tests {
     }
 
     #[test]
-    fn fixed_step_convergence_orders_are_five_and_four() {
-        for (pair, order) in [(EmbeddedPair::DormandPrince54, 5.0), (EmbeddedPair::Classic43, 4.0)] {
-            let e1 = fixed_step_error(pair, 0.1);
-            let e2 = fixed_step_error(pair, 0.05);
-            let e3 = fixed_step_error(pair, 0.025);
-            let order1 = (e1 / e2).log2();
-            let order2 = (e2 / e3).log2();
-            assert!(
-                (order1 - order).abs() < 0.3 && (order2 - order).abs() < 0.3,
-                "{pair:?}: {order1} {order2}"
-            );
-        }
-    }
-
-    #[test]
-    fn third_order_companion_meets_the_order_conditions_and_no_fourth() {
-        // Stages of the classical method plus k5 = f(x1): c = (0, 1/2, 1/2, 1, 1); the
-        // companion weights b̂ = (1, 2, 2, 0, 1)/6. Third order: Σb̂ = 1, Σb̂c = 1/2,
-        // Σb̂c² = 1/3, Σb̂(Ac) = 1/6; the fourth-order condition Σb̂(Ac²) = 1/12 fails, so the
-        // difference to the fourth-order solution is a genuine error estimate.
-        let c = [0.0, 0.5, 0.5, 1.0, 1.0];
-        let b_hat = [1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 0.0, 1.0 / 6.0];
-        let a: [[f64; 5]; 5] = [
-            [0.0; 5],
-            [0.5, 0.0, 0.0, 0.0, 0.0],
-            [0.0, 0.5, 0.0, 0.0, 0.0],
-            [0.0, 0.0, 1.0, 0.0, 0.0],
-            [1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0, 0.0],
-        ];
-        let dot = |u: &[f64; 5], v: &[f64; 5]| (0..5).map(|i| u[i] * v[i]).sum::<f64>();
-        let times = |m: &[[f64; 5]; 5], v: &[f64; 5]| -> [f64; 5] { std::array::from_fn(|i| dot(&m[i], v)) };
-        let c2 = c.map(|x| x * x);
-        assert!((dot(&b_hat, &[1.0; 5]) - 1.0).abs() < 1e-15);
-        assert!((dot(&b_hat, &c) - 0.5).abs() < 1e-15);
-        assert!((dot(&b_hat, &c2) - 1.0 / 3.0).abs() < 1e-15);
-        assert!((dot(&b_hat, &times(&a, &c)) - 1.0 / 6.0).abs() < 1e-15);
-        assert!((dot(&b_hat, &times(&a, &c2)) - 1.0 / 12.0).abs() > 1e-3);
+    fn fixed_step_convergence_order_is_five() {
+        let e1 = fixed_step_error(0.1);
+        let e2 = fixed_step_error(0.05);
+        let e3 = fixed_step_error(0.025);
+        let order1 = (e1 / e2).log2();
+        let order2 = (e2 / e3).log2();
+        assert!(
+            (order1 - 5.0).abs() < 0.3 && (order2 - 5.0).abs() < 0.3,
+            "{order1} {order2}"
+        );
     }
 
     /// The global error against the analytic solution (x1 = cos t, x2 = -sin t) over 10 s.
@@ -506,32 +423,36 @@ mod tests {
     /// rotation, which carries an error forward without amplifying it, so the global error is at
     /// most the sum over the accepted steps: err <= n_steps · 2·sqrt(2)·rtol.
     ///
-    /// Proportionality: with error-per-step control the step size scales as rtol^(1/(q+1))
-    /// (q the order of the estimate) and the higher-order solution's global error as rtol, so
-    /// err/rtol is the same at every tolerance (observed 4.1 to 5.3 over six decades for
-    /// Dormand–Prince). It must stay within a factor 2: a wrong order or
+    /// Proportionality: with error-per-step control the step size scales as rtol^(1/5) and the
+    /// fifth-order solution's global error as rtol, so err/rtol is the same at every tolerance
+    /// (observed 4.1 to 5.3 over six decades). It must stay within a factor 2: a wrong order or
     /// a tolerance applied wrongly (say, to the square of the error) changes it by decades.
     #[test]
     fn adaptive_error_follows_tolerance() {
-        for pair in [EmbeddedPair::DormandPrince54, EmbeddedPair::Classic43] {
-            let mut ratios = Vec::new();
-            for &rtol in &[1e-4, 1e-6, 1e-8, 1e-10] {
-                let mut solver = EmbeddedRk::new(Tolerances { rtol, atol: [rtol; 2] });
-                solver.pair = pair;
-                let mut x = [1.0, 0.0];
-                let mut steps = 0usize;
-                solver
-                    .integrate(0.0, 10.0, &mut x, oscillator, |_: &AcceptedStep<'_, 2>| steps += 1)
-                    .unwrap();
-                let err = ((x[0] - 10f64.cos()).powi(2) + (x[1] + 10f64.sin()).powi(2)).sqrt();
-                let bound = steps as f64 * 2.0 * 2f64.sqrt() * rtol;
-                assert!(err <= bound, "rtol {rtol}: error {err} above {bound} ({steps} steps)");
-                ratios.push(err / rtol);
-            }
-            let (lo, hi) = ratios
-                .iter()
-                .fold((f64::INFINITY, 0.0f64), |(lo, hi), &r| (lo.min(r), hi.max(r)));
-            assert!(hi <= 2.0 * lo, "{pair:?}: error / rtol not proportional: {ratios:?}");
+        let mut ratios = Vec::new();
+        for &rtol in &[1e-4, 1e-6, 1e-8, 1e-10] {
+            let mut solver = EmbeddedRk::new(Tolerances { rtol, atol: [rtol; 2] });
+            let mut x = [1.0, 0.0];
+            let mut steps = 0usize;
+            solver
+                .integrate(0.0, 10.0, &mut x, oscillator, |_: &AcceptedStep<'_, 2>| steps += 1)
+                .unwrap();
+            let err = ((x[0] - 10f64.cos()).powi(2) + (x[1] + 10f64.sin()).powi(2)).sqrt();
+            let bound = steps as f64 * 2.0 * 2f64.sqrt() * rtol;
+            assert!(err <= bound, "rtol {rtol}: error {err} above {bound} ({steps} steps)");
+            ratios.push(err / rtol);
+        }
+        let (lo, hi) = ratios
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(lo, hi), &r| (lo.min(r), hi.max(r)));
+        assert!(hi <= 2.0 * lo, "error / rtol not proportional: {ratios:?}");
+    }
+
+    #[test]
+    fn inverse_root_is_accurate_for_step_factors() {
+        for &x in &[1e-12, 3e-7, 0.01, 0.5, 1.0, 7.3, 1e6] {
+            let exact = f64::powf(x, -0.2);
+            assert!((inverse_root(x, 5) - exact).abs() <= 1e-6 * exact, "{x}");
         }
     }
 

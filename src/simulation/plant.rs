@@ -27,7 +27,7 @@ pub struct PlantSetup {
 /// How [`PlantSimulation::advance`] integrates.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Integrator {
-    /// false: the adaptive embedded pair with error control at `rtol` (the plant FMU: its inputs are
+    /// false: Dormand–Prince 5(4) with error control at `rtol` (the plant FMU: its inputs are
     /// held over a communication step that may span many time constants). true: `method` in
     /// equal steps of at most `max_step`, ending at every sensor sample and at the end of
     /// every advance (the closed loop: one step per controller sample; its input changes at

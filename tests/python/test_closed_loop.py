@@ -108,7 +108,10 @@ def co_simulate(stop_time, plant_start_values):
 def test_plant_and_controller_fmus_reproduce_the_closed_loop(start_values):
     stop = 1.0
     times, phis = co_simulate(stop, start_values)
-    closed = simulate_fmu(str(CLOSED_LOOP), stop_time=stop, output_interval=1e-3, start_values=start_values,
+    # The closed loop with the plant FMU's integrator (its default is one fixed step per
+    # sample, whose own bound, 1e-7 rad, is tested natively): the same arithmetic.
+    adaptive = dict(start_values, **{"plant.solver.fixed_step": False})
+    closed = simulate_fmu(str(CLOSED_LOOP), stop_time=stop, output_interval=1e-3, start_values=adaptive,
                           output=["phi[1]", "phi[2]"])
     reference = np.column_stack([closed["phi[1]"][1:], closed["phi[2]"][1:]])
     assert np.allclose(closed["time"][1:], times)
@@ -116,6 +119,11 @@ def test_plant_and_controller_fmus_reproduce_the_closed_loop(start_values):
     print(f"co-simulation vs closed-loop FMU ({start_values}): max |phi difference| = {difference:.3e} rad")
     # Same arithmetic up to the rounding of the master's times: 1e-15 rad measured.
     assert difference <= 1e-12
+    # With its default fixed step, the closed loop stays within the fixed step's bound.
+    default = simulate_fmu(str(CLOSED_LOOP), stop_time=stop, output_interval=1e-3, start_values=start_values,
+                           output=["phi[1]", "phi[2]"])
+    fixed = np.column_stack([default["phi[1]"][1:], default["phi[2]"][1:]])
+    assert np.max(np.abs(fixed - reference)) <= 1e-7
 
 
 def test_controller_refuses_steps_that_are_not_multiples_of_its_sample_period():
