@@ -140,6 +140,11 @@ const ISO_VALVE_PLANT: &[(&str, f64)] = &[("plant.valve.model", 1.0), ("mdot[1]"
 /// loop, where S1 asks for 0.12 rad within the run).
 const IN_END_STOP_PLANT: &[(&str, f64)] = &[("plant.stop.phi", 0.1), ("mdot[1]", 0.0145), ("mdot[2]", -0.0145)];
 const IN_END_STOP_LOOP: &[(&str, f64)] = &[("plant.stop.phi", 0.05)];
+/// The other control laws of SPEC §4.1, and the controller's full rigid-body model (where
+/// I3 enters, through the mass matrix and the Coriolis terms).
+const SLIDING_MODE: &[(&str, f64)] = &[("ctrl.law", 1.0)];
+const BACKSTEPPING: &[(&str, f64)] = &[("ctrl.law", 2.0)];
+const FULL_DYNAMICS: &[(&str, f64)] = &[("ctrl.model.full_dynamics", 1.0)];
 
 fn cases() -> Vec<Case> {
     let mut cases = vec![
@@ -198,6 +203,16 @@ fn cases() -> Vec<Case> {
         in_context("ctrl.F_min", Some(200.0), &[("ctrl.F_mean", 10.0)]),
         case("ctrl.F_floor", 30.0),
         case("ctrl.kf.q[1]", 1e-6),
+        // Control laws (SPEC §4.1).
+        in_context("ctrl.smc.c", None, SLIDING_MODE),
+        in_context("ctrl.smc.k", None, SLIDING_MODE),
+        in_context("ctrl.smc.boundary", None, SLIDING_MODE),
+        in_context("ctrl.smc.k_F", None, SLIDING_MODE),
+        in_context("ctrl.smc.boundary_F", None, SLIDING_MODE),
+        in_context("ctrl.bs.k1", None, BACKSTEPPING),
+        in_context("ctrl.bs.k2", None, BACKSTEPPING),
+        in_context("ctrl.bs.k3", None, BACKSTEPPING),
+        in_context("ctrl.model.I3", None, FULL_DYNAMICS),
         in_context("ctrl.kf.off_tau", None, &[("ctrl.kf.enabled", 0.0)]),
         // Trajectories (SPEC §4).
         in_context("ctrl.traj.prefilter_pole", None, &[("ctrl.traj.mode", 0.0)]),

@@ -13,7 +13,7 @@
 //! | ±1e300 for a parameter | either Error at fmi2Enter/ExitInitializationMode naming the parameter, or accepted; a step that then cannot be computed is an Error of fmi2DoStep ("plant integration failed: step size ... too small", "... became non-finite"); never a NaN with fmi2OK |
 //! | negative physical constants, zero inertia, zero sample times, ... (`plant.I1 = 0`, `plant.gas.T = -1`, `ctrl.Ts = 0`, `ctrl.model.I1 = 0`, ...) | Error at fmi2EnterInitializationMode (set while instantiated) or fmi2ExitInitializationMode (set in initialisation mode), the message names the parameter with its full name: "fmi2EnterInitializationMode: I1 = 0 must be positive: caused by plant.I1 = 0 (start value 0.0005632583333333332)" |
 //! | a tunable parameter the model refuses, set between steps (`plant.friction.b = -1`) | Error of that fmi2SetReal, nothing set |
-//! | invalid Integer codes (`ctrl.traj.mode = 9`, `ctrl.traj.wp.count = 9`, `plant.valve.model = 2`) | Error from the fmi2SetInteger, naming the declared range |
+//! | invalid Integer codes (`ctrl.traj.mode = 9`, `ctrl.traj.wp.count = 9`, `plant.valve.model = 2`, `ctrl.law = 3`) | Error from the fmi2SetInteger, naming the declared range |
 //! | communication step size 0, negative, NaN, ±inf | Error "communication step size ... must be positive and finite" |
 //! | step size above 1000 s | Error "exceeds the largest supported step" (each ctrl.Ts sample runs inside a step: 1000 s are 1e7 samples) |
 //! | step size too small to change the time (1e-300 at t = 1) | Error "too small to advance the time" |
@@ -307,6 +307,9 @@ fn invalid_physical_constants_are_refused_at_initialization_by_name() {
         ("ctrl.F_floor", -1.0),
         ("ctrl.traj.prefilter_pole", 0.0),
         ("ctrl.traj.phi_limit", 0.0),
+        ("ctrl.smc.c", 0.0),
+        ("ctrl.smc.boundary", -1.0),
+        ("ctrl.bs.k3", -1500.0),
         ("ctrl.model.I1", 0.0),
         ("ctrl.model.gas.T", -1.0),
         ("ctrl.model.m", 0.0),
@@ -358,6 +361,8 @@ fn integer_codes_outside_their_declared_range_are_refused_when_set() {
         ("ctrl.traj.mode", -1),
         ("ctrl.traj.wp.count", 9),
         ("plant.valve.model", 2),
+        ("ctrl.law", 3),
+        ("ctrl.law", -1),
     ];
     let mut n = 0;
     for decl in all_declarations() {
@@ -376,7 +381,7 @@ fn integer_codes_outside_their_declared_range_are_refused_when_set() {
             n += 1;
         }
     }
-    assert!(n >= 7, "{n}");
+    assert!(n >= 11, "{n}");
 }
 
 #[test]

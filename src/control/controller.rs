@@ -2,10 +2,15 @@
 //! desired torques → force allocation → force controller → mass-flow law → saturation.
 
 use super::allocation::allocate;
-use super::flatness::{angle_control, desired_torque, force_control, AxisReference};
+use super::backstepping::BacksteppingGains;
+use super::body_model::body_terms;
+use super::flatness::AxisReference;
 use super::inverse_kinematics::InverseKinematics;
 use super::kalman::{AxisKalman, KalmanSettings};
+pub use super::law::ControlLaw;
+use super::law::{angle_stage, force_stage, DesiredForces, Estimates};
 use super::mass_flow::mass_flow;
+pub use super::sliding_mode::SlidingModeGains;
 use super::trajectory::{Trajectory, TrajectorySettings};
 use crate::physics::dynamics::gravity_torque;
 use crate::physics::kinematics::Rotation;
@@ -34,6 +39,15 @@ pub struct ControllerSettings {
     pub kf_p0: [f64; 3],
     /// Time constant of the rate filter used when the Kalman filter is off, s.
     pub kf_off_tau: f64,
+    /// The control law (`ctrl.law`, SPEC §4.1).
+    pub law: ControlLaw,
+    /// Angle laws and Kalman filter with the pose-dependent mass matrix, Coriolis and gravity
+    /// terms instead of `J = diag(I1, I2)` (`ctrl.model.full_dynamics`, SPEC §4.1).
+    pub full_dynamics: bool,
+    /// Gains of the sliding-mode law (`ctrl.smc.*`).
+    pub smc: SlidingModeGains,
+    /// Gains of the backstepping law (`ctrl.bs.*`).
+    pub bs: BacksteppingGains,
 }
 
 impl Default for ControllerSettings {
@@ -51,6 +65,10 @@ impl Default for ControllerSettings {
             kf_r: (1e-5f64 / 0.035).powi(2),
             kf_p0: [1e-6, 1e-2, 1e-2],
             kf_off_tau: 1e-3,
+            law: ControlLaw::Flatness,
+            full_dynamics: false,
+            smc: SlidingModeGains::default(),
+            bs: BacksteppingGains::default(),
         }
     }
 }
@@ -89,7 +107,8 @@ impl ControllerSettings {
         if !(1e-6..=0.1).contains(&self.ts) {
             return Err(format!("ctrl.Ts = {} s must lie in [1e-6, 0.1] s", self.ts));
         }
-        Ok(())
+        self.smc.validate()?;
+        self.bs.validate()
     }
 }
 
@@ -220,8 +239,19 @@ impl Controller {
         let tau_g = gravity_torque(&model.body, &rot);
         // 2. State and friction estimate.
         let (phi_est, omega_est, tau_f_est) = if s.kf_enabled {
-            for j in 0..2 {
-                self.kalman[j].step(tau_m[j] + tau_g[j], phi_ik[j]);
+            if s.full_dynamics {
+                // SPEC §4.1: M(phi_IK) as the axis inertia and C(phi_IK, omega) at the rate
+                // estimate the prediction starts from, moved to the input side.
+                let prior = self.kalman.each_ref().map(|k| k.rate());
+                let terms = body_terms(&model.body, true, &rot, prior);
+                for j in 0..2 {
+                    self.kalman[j].set_inertia(terms.mass[j], s.ts);
+                    self.kalman[j].step(tau_m[j] + tau_g[j] - terms.velocity[j], phi_ik[j]);
+                }
+            } else {
+                for j in 0..2 {
+                    self.kalman[j].step(tau_m[j] + tau_g[j], phi_ik[j]);
+                }
             }
             (
                 self.kalman.each_ref().map(|k| k.angle()),
@@ -236,12 +266,20 @@ impl Controller {
             }
             (phi_ik, self.filtered_rate, [0.0; 2])
         };
-        // 3.–4. Angle controller and desired torques.
+        // 3.–4. Angle law (SPEC §4.1) and desired torques.
         let (reference, reference_clamped) = self.trajectory.reference(t, m.phi_ref);
-        let tau_d: [f64; 2] = std::array::from_fn(|j| {
-            let v = angle_control(&reference[j], phi_est[j], omega_est[j], s.lambda_phi);
-            desired_torque(model.body.inertia[j], v, tau_f_est[j], tau_g[j])
-        });
+        let terms = body_terms(&model.body, s.full_dynamics, &rot, omega_est);
+        let estimates = Estimates {
+            phi: phi_est,
+            omega: omega_est,
+            friction: tau_f_est,
+            // The filter's update of its friction state this sample (0 at the first sample
+            // and without the filter, where the estimate stays 0).
+            friction_rate: std::array::from_fn(|j| (tau_f_est[j] - self.last.tau_f_est[j]) / s.ts),
+            muscle_torque: tau_m,
+        };
+        let angle = angle_stage(s, plant, &reference, &estimates, phi_ik, &terms);
+        let tau_d = angle.torque;
         // 5. Force allocation with the mean-force floor.
         let mean = s.f_mean.max(s.f_min);
         let allocation = allocate(&k, tau_d, mean, s.f_floor);
@@ -255,11 +293,16 @@ impl Controller {
             None => [0.0; 3],
         };
         self.previous_f_des = Some(f_des);
+        let desired = DesiredForces {
+            forces: f_des,
+            difference_rate: f_des_rate,
+            floor_muscle: floor_active.then(|| (0..3).fold(0, |m, i| if f_des[i] < f_des[m] { i } else { m })),
+        };
+        let v_f = force_stage(s, &angle, &k, &desired, f_est);
         // 7. Mass-flow law and valve saturation.
         let dl_rate = k.contraction_rate(omega_est);
         let mut flow_saturated = false;
         let mdot = std::array::from_fn(|i| {
-            let v_f = force_control(f_des[i], f_des_rate[i], f_est[i], s.lambda_f);
             let raw = mass_flow(
                 &model.force,
                 &model.volume,
@@ -267,7 +310,7 @@ impl Controller {
                 k.contraction[i],
                 dl_rate[i],
                 m.p[i],
-                v_f,
+                v_f[i],
             );
             let limit = model.valve.mdot_max;
             if !raw.is_finite() {

@@ -1,12 +1,14 @@
 //! Flatness-based control laws (paper §4): the angle controller (eq. 32) and desired torques
 //! (eq. 33), and the muscle force controller (eq. 37).
 
-/// Reference of one axis: angle and its first two derivatives.
+/// Reference of one axis: angle and its first three derivatives (the jerk is what the
+/// backstepping law's analytic virtual-control derivatives need, SPEC §4.1).
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct AxisReference {
     pub phi: f64,
     pub rate: f64,
     pub acceleration: f64,
+    pub jerk: f64,
 }
 
 /// Angle controller, eq. 32: `v = phi_d'' + a1 (phi_d' − omega) + a0 (phi_d − phi)` with the

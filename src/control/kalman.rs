@@ -52,6 +52,16 @@ impl AxisKalman {
         }
     }
 
+    /// Takes a new inertia for the next predictions (`ctrl.model.full_dynamics`, SPEC §4.1: the
+    /// axis' entry of the pose-dependent mass matrix): the same exact discretisation as
+    /// [`Self::new`] with `J` replaced; the state and covariance stay.
+    pub fn set_inertia(&mut self, inertia: f64, ts: f64) {
+        let j = inertia;
+        self.phi[(0, 2)] = -ts * ts / (2.0 * j);
+        self.phi[(1, 2)] = -ts / j;
+        self.gamma = Vector3::new(ts * ts / (2.0 * j), ts / j, 0.0);
+    }
+
     /// One sample: predict with the input torque `u = tau_M + tau_g` of this sample, then
     /// correct with the measured angle.
     pub fn step(&mut self, u: f64, measured_phi: f64) {

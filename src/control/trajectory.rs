@@ -144,6 +144,8 @@ pub struct Prefilter {
     gamma: Vector3<f64>,
     /// `[y, y', y'']` per axis.
     state: [Vector3<f64>; 2],
+    /// The pole `p`, for the jerk `y''' = p³(r − y) − 3p² y' − 3p y''`.
+    pole: f64,
 }
 
 impl Prefilter {
@@ -161,20 +163,24 @@ impl Prefilter {
             phi: e.fixed_view::<3, 3>(0, 0).into_owned(),
             gamma: e.fixed_view::<3, 1>(0, 3).into_owned(),
             state: initial.map(|y| Vector3::new(y, 0.0, 0.0)),
+            pole,
         }
     }
 
-    /// The filter's present output (after a sample: its value one period later).
+    /// The filter's present output (after a sample: its value one period later). The jerk
+    /// needs the input and is left 0 (only the desired angle is read from here).
     pub fn current(&self) -> [AxisReference; 2] {
         self.state.map(|x| AxisReference {
             phi: x[0],
             rate: x[1],
             acceleration: x[2],
+            jerk: 0.0,
         })
     }
 
     /// The smoothed reference at this sample; then advances by one period with `input` held.
     pub fn sample(&mut self, input: [f64; 2]) -> [AxisReference; 2] {
+        let p = self.pole;
         std::array::from_fn(|j| {
             let x = self.state[j];
             self.state[j] = self.phi * x + self.gamma * input[j];
@@ -182,6 +188,7 @@ impl Prefilter {
                 phi: x[0],
                 rate: x[1],
                 acceleration: x[2],
+                jerk: p * p * p * (input[j] - x[0]) - 3.0 * p * p * x[1] - 3.0 * p * x[2],
             }
         })
     }
@@ -234,6 +241,7 @@ fn clamp(mut refs: [AxisReference; 2], limit: f64) -> ([AxisReference; 2], bool)
                 phi: r.phi.clamp(-limit, limit),
                 rate: 0.0,
                 acceleration: 0.0,
+                jerk: 0.0,
             };
             clamped = true;
         }
@@ -252,6 +260,7 @@ fn analytic_reference(s: &TrajectorySettings, t: f64) -> Option<[AxisReference; 
                 phi: s.amplitude[j] * sn + s.offset[j],
                 rate: s.amplitude[j] * w * cs,
                 acceleration: -s.amplitude[j] * w * w * sn,
+                jerk: -s.amplitude[j] * w * w * w * cs,
             }
         })),
         TrajectoryMode::MultiSine => Some(std::array::from_fn(|j| {
@@ -266,6 +275,7 @@ fn analytic_reference(s: &TrajectorySettings, t: f64) -> Option<[AxisReference; 
                 r.phi += a * sn;
                 r.rate += a * w * cs;
                 r.acceleration -= a * w * w * sn;
+                r.jerk -= a * w * w * w * cs;
             }
             r
         })),
@@ -280,13 +290,14 @@ fn waypoint_reference(s: &TrajectorySettings, t: f64) -> [AxisReference; 2] {
         let to = s.waypoints[k];
         if t < start + s.move_time {
             let tau = (t - start) / s.move_time;
-            let [pos, vel, acc, _] = smoothstep7(tau);
+            let [pos, vel, acc, jerk] = smoothstep7(tau);
             return std::array::from_fn(|j| {
                 let d = to[j] - from[j];
                 AxisReference {
                     phi: from[j] + d * pos,
                     rate: d * vel / s.move_time,
                     acceleration: d * acc / (s.move_time * s.move_time),
+                    jerk: d * jerk / (s.move_time * s.move_time * s.move_time),
                 }
             });
         }
@@ -297,6 +308,7 @@ fn waypoint_reference(s: &TrajectorySettings, t: f64) -> [AxisReference; 2] {
         phi,
         rate: 0.0,
         acceleration: 0.0,
+        jerk: 0.0,
     })
 }
 

@@ -6,7 +6,7 @@
 use super::parameters::{controller_model_parameters, real, Access, DeclaredParameters, ParamSpec};
 use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
 use super::{CoSimModel, ModelError, ModelLog};
-use crate::control::controller::{Controller, ControllerOutputs, ControllerSettings, Measurements};
+use crate::control::controller::{ControlLaw, Controller, ControllerOutputs, ControllerSettings, Measurements};
 use crate::control::trajectory::{TrajectoryMode, TrajectorySettings};
 use crate::numerics::sample_grid::SampleGrid;
 use crate::physics::PlantParameters;
@@ -109,6 +109,81 @@ static CONTROLLER_PARAMETERS: &[ParamSpec<ControllerSettings>] = &[
         "s",
         "Time constant of the rate filter used when the Kalman filter is off",
         |c| c.kf_off_tau
+    ),
+    ParamSpec {
+        name: "law",
+        unit: "",
+        description: "Control law (SPEC 4.1): 0 = the paper's flatness-based cascade, 1 = sliding mode with boundary layers (ctrl.smc.*), 2 = backstepping through the actuator dynamics (ctrl.bs.*)",
+        tunable: false,
+        access: Access::Integer {
+            get: |c| c.law as i32,
+            // The declared range refuses other codes when they are set.
+            set: |c, v| c.law = ControlLaw::try_from(v).unwrap_or_default(),
+            range: (0, 2),
+        },
+    },
+    ParamSpec {
+        name: "model.full_dynamics",
+        unit: "",
+        description: "Angle laws and Kalman filter with the controller model's pose-dependent mass matrix, Coriolis and gravity terms (I1, I2, I3) instead of J = diag(I1, I2)",
+        tunable: false,
+        access: Access::Boolean(|c| &mut c.full_dynamics),
+    },
+    real!(
+        "smc.c",
+        "1/s",
+        "Sliding mode: slope c of the angle surface s = (omega - phi_d') + c (phi - phi_d)",
+        tunable,
+        |c| c.smc.c
+    ),
+    real!(
+        "smc.k",
+        "rad/s2",
+        "Sliding mode: switching gain k of the angle loop, v = phi_d'' - c (omega - phi_d') - k sat(s / boundary)",
+        tunable,
+        |c| c.smc.k
+    ),
+    real!(
+        "smc.boundary",
+        "rad/s",
+        "Sliding mode: boundary layer of the angle surface (0: the discontinuous sign)",
+        tunable,
+        |c| c.smc.boundary
+    ),
+    real!(
+        "smc.k_F",
+        "N/s",
+        "Sliding mode: switching gain of the force loop, v_F = F_des' - k_F sat((F_est - F_des) / boundary_F)",
+        tunable,
+        |c| c.smc.k_f
+    ),
+    real!(
+        "smc.boundary_F",
+        "N",
+        "Sliding mode: boundary layer of the force surface (0: the discontinuous sign)",
+        tunable,
+        |c| c.smc.boundary_f
+    ),
+    real!(
+        "bs.k1",
+        "1/s",
+        "Backstepping: gain of the angle error (virtual rate phi_d' - k1 (phi - phi_d))",
+        tunable,
+        |c| c.bs.k1
+    ),
+    real!(
+        "bs.k2",
+        "1/s",
+        "Backstepping: gain of the rate error against the virtual rate",
+        tunable,
+        |c| c.bs.k2
+    ),
+    real!(
+        "bs.k3",
+        "1/s",
+        "Backstepping: gain of the torque (muscle force) error against the virtual torque",
+        tunable,
+        |c| c.bs.k3
     ),
 ];
 
@@ -240,6 +315,7 @@ pub fn declare_controller(b: &mut DeclarationBuilder, mdot: Option<[ValueReferen
         controller_model_parameters(),
         &PlantParameters::default(),
     );
+    settings.declare_ranges(b);
     model.declare_ranges(b);
     trajectory.declare_ranges(b);
     ControllerVariables {

@@ -215,15 +215,13 @@ pub const PLANT_ONLY_PARAMETERS: &[&str] = &[
     // spring and damper beyond it are plant physics the controller never models.
     "stop.k",
     "stop.d",
-    // The angle laws and the Kalman filter use J = diag(I1, I2) (SPEC §4 steps 2 and 4); I3
-    // would enter only the pose-dependent mass matrix of ctrl.model.full_dynamics (SPEC §4.1),
-    // which this controller does not have.
-    "I3",
 ];
 
 /// The physical parameters the controller's model uses: geometry (inverse kinematics,
 /// allocation, contractions), force and volume laws, gas, p_atm and valve.mdot_max (mass-flow
-/// law and saturation), I1, I2 (J), m, d_c, g (gravity torque) and stop.phi (IK range check).
+/// law and saturation), I1, I2 (J), I3 (with I1 the mass matrix and Coriolis terms of
+/// `ctrl.model.full_dynamics`, SPEC §4.1), m, d_c, g (gravity torque) and stop.phi (IK range
+/// check).
 pub fn controller_model_parameters() -> impl Iterator<Item = &'static ParamSpec<PlantParameters>> {
     PHYSICAL_PARAMETERS
         .iter()

@@ -33,20 +33,38 @@ pub fn end_stop_torque<T: Scalar>(stop: &EndStop, phi: T, omega: T) -> T {
     excess * -stop.stiffness - omega * stop.damping
 }
 
+/// The diagonal of the mass matrix of the Lagrange equations of SPEC §3.4,
+/// `M(phi) = diag(I1 cos²phi2 + I3 sin²phi2, I2)` (the plate's inertia seen by each axis).
+#[inline]
+pub fn mass_matrix<T: Scalar>(body: &Body, rot: &Rotation<T>) -> [T; 2] {
+    let [i1, i2, i3] = body.inertia;
+    let (s2, c2) = (rot.sin[1], rot.cos[1]);
+    [c2 * i1 * c2 + s2 * i3 * s2, T::from(i2)]
+}
+
+/// The velocity terms of the Lagrange equations of SPEC §3.4 (Coriolis and centrifugal),
+/// `C(phi, omega) = (2 (I3 − I1) sin phi2 cos phi2 phi1' phi2', −(I3 − I1) sin phi2 cos phi2 phi1'²)`,
+/// so that `M(phi) omega' + C(phi, omega) = Q`.
+#[inline]
+pub fn velocity_terms<T: Scalar>(body: &Body, rot: &Rotation<T>, omega: [T; 2]) -> [T; 2] {
+    let [i1, _, i3] = body.inertia;
+    let (s2, c2) = (rot.sin[1], rot.cos[1]);
+    let coupling = s2 * (i3 - i1) * c2;
+    [coupling * 2.0 * omega[0] * omega[1], -(coupling * omega[0] * omega[0])]
+}
+
 /// Angular accelerations from the generalised forces `q` (muscle torque minus friction plus
-/// gravity and end stops) by the Lagrange equations of SPEC §3.4:
+/// gravity and end stops) by the Lagrange equations of SPEC §3.4,
+/// `omega' = M(phi)⁻¹ (Q − C(phi, omega))`:
 /// `(I1 cos²phi2 + I3 sin²phi2) phi1'' + 2 (I3 − I1) sin phi2 cos phi2 phi1' phi2' = Q1`,
 /// `I2 phi2'' − (I3 − I1) sin phi2 cos phi2 phi1'² = Q2`.
 #[inline]
 pub fn accelerations<T: Scalar>(body: &Body, rot: &Rotation<T>, omega: [T; 2], q: [T; 2]) -> [T; 2] {
-    let [i1, i2, i3] = body.inertia;
-    let (s2, c2) = (rot.sin[1], rot.cos[1]);
-    let m11 = c2 * i1 * c2 + s2 * i3 * s2;
-    let coupling = s2 * (i3 - i1) * c2;
-    [
-        (q[0] - coupling * 2.0 * omega[0] * omega[1]) / m11,
-        (q[1] + coupling * omega[0] * omega[0]) / i2,
-    ]
+    let m11 = mass_matrix(body, rot)[0];
+    let c = velocity_terms(body, rot, omega);
+    // q − (−x) is q + x exactly in IEEE arithmetic, and M22 = I2 divides as the parameter
+    // itself (for duals too): the same numbers as the equations written out.
+    [(q[0] - c[0]) / m11, (q[1] - c[1]) / body.inertia[1]]
 }
 
 /// Kinetic energy `½(I1 phi1'² cos²phi2 + I2 phi2'² + I3 phi1'² sin²phi2)` from the body-frame
