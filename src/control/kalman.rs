@@ -121,6 +121,23 @@ mod tests {
     }
 
     #[test]
+    fn a_new_inertia_gives_the_discretisation_of_a_filter_built_with_it() {
+        let s = spec_settings();
+        let mut kf = AxisKalman::new(&s, 0.01);
+        kf.step(0.02, 0.011);
+        let heavier = KalmanSettings {
+            inertia: 1.0168 * s.inertia,
+            ..s.clone()
+        };
+        let reference = AxisKalman::new(&heavier, 0.0);
+        let (x, p) = (kf.x, kf.p);
+        kf.set_inertia(heavier.inertia, s.ts);
+        assert_eq!(kf.phi, reference.phi);
+        assert_eq!(kf.gamma, reference.gamma);
+        assert_eq!((kf.x, kf.p), (x, p), "the estimate and its covariance stay");
+    }
+
+    #[test]
     fn constant_disturbance_is_estimated_exactly_in_steady_state() {
         // A plate held by a known input against an unknown constant friction-like torque:
         // simulate the exact discrete model and check the estimate converges to the truth.

@@ -359,6 +359,58 @@ mod tests {
         for j in 0..2 {
             assert!((r[j].rate - (rp[j].phi - rm[j].phi) / (2.0 * h)).abs() < 1e-6);
             assert!((r[j].acceleration - (rp[j].rate - rm[j].rate) / (2.0 * h)).abs() < 1e-4);
+            assert!((r[j].jerk - (rp[j].acceleration - rm[j].acceleration) / (2.0 * h)).abs() < 1e-3);
+        }
+    }
+
+    #[test]
+    fn the_jerk_is_the_derivative_of_the_acceleration_for_every_mode() {
+        // Multi-sine and waypoint moves, and the prefilter's samples (its states are exact
+        // samples of the continuous filter): central differences of the acceleration.
+        let h = 1e-6;
+        for mode in [TrajectoryMode::MultiSine, TrajectoryMode::Waypoints] {
+            let mut tr = Trajectory::new(
+                TrajectorySettings {
+                    mode,
+                    ..Default::default()
+                },
+                1e-4,
+                [0.0; 2],
+            );
+            for &t in &[0.3, 0.71, 1.37, 2.05] {
+                let r = tr.reference(t, [0.0; 2]).0;
+                let (rp, rm) = (tr.reference(t + h, [0.0; 2]).0, tr.reference(t - h, [0.0; 2]).0);
+                for j in 0..2 {
+                    let fd = (rp[j].acceleration - rm[j].acceleration) / (2.0 * h);
+                    assert!(
+                        (r[j].jerk - fd).abs() < 1e-4 * (1.0 + fd.abs()),
+                        "{mode:?} t = {t}: {} vs {fd}",
+                        r[j].jerk
+                    );
+                }
+            }
+        }
+        let ts = 1e-6;
+        let mut tr = Trajectory::new(
+            TrajectorySettings {
+                mode: TrajectoryMode::External,
+                ..Default::default()
+            },
+            ts,
+            [0.0; 2],
+        );
+        let samples: Vec<_> = (0..20000)
+            .map(|k| tr.reference(k as f64 * ts, [0.1, -0.05]).0)
+            .collect();
+        for k in 1..samples.len() - 1 {
+            for j in 0..2 {
+                let fd = (samples[k + 1][j].acceleration - samples[k - 1][j].acceleration) / (2.0 * ts);
+                let jerk = samples[k][j].jerk;
+                assert!(
+                    (jerk - fd).abs() < 1e-5 * (1.0 + fd.abs()),
+                    "sample {k}: {jerk} vs {fd}"
+                );
+            }
         }
     }
 
