@@ -402,10 +402,10 @@ mod tests {
         let samples: Vec<_> = (0..20000)
             .map(|k| tr.reference(k as f64 * ts, [0.1, -0.05]).0)
             .collect();
-        for k in 1..samples.len() - 1 {
-            for j in 0..2 {
-                let fd = (samples[k + 1][j].acceleration - samples[k - 1][j].acceleration) / (2.0 * ts);
-                let jerk = samples[k][j].jerk;
+        for (k, w) in samples.windows(3).enumerate() {
+            for ((before, now), after) in w[0].iter().zip(&w[1]).zip(&w[2]) {
+                let fd = (after.acceleration - before.acceleration) / (2.0 * ts);
+                let jerk = now.jerk;
                 assert!(
                     (jerk - fd).abs() < 1e-5 * (1.0 + fd.abs()),
                     "sample {k}: {jerk} vs {fd}"
