@@ -273,9 +273,13 @@ impl Controller {
             phi: phi_est,
             omega: omega_est,
             friction: tau_f_est,
-            // The filter's update of its friction state this sample (0 at the first sample
-            // and without the filter, where the estimate stays 0).
-            friction_rate: std::array::from_fn(|j| (tau_f_est[j] - self.last.tau_f_est[j]) / s.ts),
+            // The filter's update of its friction state this sample (0 at the first sample and
+            // without the filter, where the estimate stays 0); only backstepping uses it.
+            friction_rate: if s.law == ControlLaw::Backstepping && self.previous_f_des.is_some() {
+                std::array::from_fn(|j| (tau_f_est[j] - self.last.tau_f_est[j]) / s.ts)
+            } else {
+                [0.0; 2]
+            },
             muscle_torque: tau_m,
         };
         let angle = angle_stage(s, plant, &reference, &estimates, phi_ik, &terms);
@@ -296,7 +300,9 @@ impl Controller {
         let desired = DesiredForces {
             forces: f_des,
             difference_rate: f_des_rate,
-            floor_muscle: floor_active.then(|| (0..3).fold(0, |m, i| if f_des[i] < f_des[m] { i } else { m })),
+            // The muscle at the floor is the weakest (only backstepping needs to know).
+            floor_muscle: (floor_active && s.law == ControlLaw::Backstepping)
+                .then(|| (0..3).fold(0, |m, i| if f_des[i] < f_des[m] { i } else { m })),
         };
         let v_f = force_stage(s, &angle, &k, &desired, f_est);
         // 7. Mass-flow law and valve saturation.
