@@ -69,8 +69,11 @@ fn run(settings: ControllerSettings, model: PlantParameters, noise: bool, stop: 
         }
         if t >= 0.5 - 1e-12 {
             let c = &sim.controller.last;
+            // phi_des as the FMUs output it: the trajectory at the output time (SPEC §5; the
+            // last sample's reference lags it by up to one sample).
+            let phi_des = sim.controller.desired_angles(t);
             for j in 0..2 {
-                ea += (x[j] - c.reference[j].phi).powi(2);
+                ea += (x[j] - phi_des[j]).powi(2);
                 efr += (c.tau_f_est[j] - o.friction_torque[j]).powi(2);
                 tf += o.friction_torque[j].powi(2);
             }

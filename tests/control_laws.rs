@@ -101,8 +101,10 @@ fn s1(
         }
         if t >= 0.5 - 1e-12 {
             let c = &sim.controller.last;
+            // phi_des as the FMUs output it: the trajectory at the output time (SPEC §5).
+            let phi_des = sim.controller.desired_angles(t);
             for j in 0..2 {
-                angle += (x[j] - c.reference[j].phi).powi(2);
+                angle += (x[j] - phi_des[j]).powi(2);
                 friction_error += (c.tau_f_est[j] - o.friction_torque[j]).powi(2);
                 friction += o.friction_torque[j].powi(2);
             }

@@ -39,7 +39,7 @@ impl Default for BacksteppingGains {
     /// Provisional: `e1' = −k1 e1 + e2`, `e2' = −e1 − k2 e2` has the poles of
     /// `s² + (k1 + k2) s + k1 k2 + 1`, a double pole at 300 1/s for `k1 = k2 = 300`, a little
     /// faster than the paper's 225 1/s (eq. 43), and `k3` a little faster than its force pole
-    /// 1100 1/s: with the paper's poles this law misses the S1 noisy target (2.06e-4 rad).
+    /// 1100 1/s: noisy S1 1.29e-4 rad against 1.59e-4 rad with the paper's poles.
     fn default() -> Self {
         // tuned by cargo xtask tune
         Self {
