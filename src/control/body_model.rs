@@ -42,6 +42,16 @@ pub fn body_terms<T: Scalar>(body: &Body, full: bool, rot: &Rotation<T>, omega: 
 }
 
 impl BodyTerms {
+    /// The paper's model (`J` fixed) with the gravity torque already evaluated.
+    #[inline]
+    pub fn fixed(body: &Body, gravity: [f64; 2]) -> Self {
+        Self {
+            mass: [body.inertia[0], body.inertia[1]],
+            velocity: [0.0; 2],
+            gravity,
+        }
+    }
+
     /// The angular acceleration the model predicts, `omega' = M⁻¹(tau_M + tau_g − tau_f − C)`.
     pub fn acceleration(&self, muscle_torque: [f64; 2], friction: [f64; 2]) -> [f64; 2] {
         std::array::from_fn(|j| (muscle_torque[j] + self.gravity[j] - friction[j] - self.velocity[j]) / self.mass[j])

@@ -3,7 +3,7 @@
 
 use super::allocation::allocate;
 use super::backstepping::BacksteppingGains;
-use super::body_model::body_terms;
+use super::body_model::{body_terms, BodyTerms};
 use super::flatness::AxisReference;
 use super::inverse_kinematics::InverseKinematics;
 use super::kalman::{AxisKalman, KalmanSettings};
@@ -268,7 +268,11 @@ impl Controller {
         };
         // 3.–4. Angle law (SPEC §4.1) and desired torques.
         let (reference, reference_clamped) = self.trajectory.reference(t, m.phi_ref);
-        let terms = body_terms(&model.body, s.full_dynamics, &rot, omega_est);
+        let terms = if s.full_dynamics {
+            body_terms(&model.body, true, &rot, omega_est)
+        } else {
+            BodyTerms::fixed(&model.body, tau_g)
+        };
         let estimates = Estimates {
             phi: phi_est,
             omega: omega_est,

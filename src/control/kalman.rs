@@ -54,7 +54,8 @@ impl AxisKalman {
 
     /// Takes a new inertia for the next predictions (`ctrl.model.full_dynamics`, SPEC §4.1: the
     /// axis' entry of the pose-dependent mass matrix): the same exact discretisation as
-    /// [`Self::new`] with `J` replaced; the state and covariance stay.
+    /// [`Self::new`] with `J` replaced; the state and covariance stay (so does nothing else:
+    /// a gain or covariance fixed point found for another inertia no longer applies).
     pub fn set_inertia(&mut self, inertia: f64, ts: f64) {
         let j = inertia;
         self.phi[(0, 2)] = -ts * ts / (2.0 * j);

@@ -72,6 +72,7 @@ pub struct Estimates {
 /// Steps 3–4: desired torques `tau_d = M v + C + tau_f_est − tau_g` (eq. 33; `M = J`, `C = 0`
 /// unless `full_dynamics`) with `v` from the flatness (eq. 32) or sliding-mode law, or the
 /// backstepping law's virtual torque. `terms` is the model at `phi_IK` and the estimated rate.
+#[inline]
 pub fn angle_stage(
     s: &ControllerSettings,
     model: &Plant,
@@ -80,29 +81,26 @@ pub fn angle_stage(
     phi_ik: [f64; 2],
     terms: &BodyTerms,
 ) -> AngleStage {
-    let torque_for = |v: [f64; 2]| -> [f64; 2] {
-        std::array::from_fn(|j| {
-            let tau = desired_torque(terms.mass[j], v[j], e.friction[j], terms.gravity[j]);
-            if s.full_dynamics {
-                tau + terms.velocity[j]
-            } else {
-                tau
-            }
-        })
-    };
     match s.law {
-        ControlLaw::Flatness => AngleStage {
-            torque: torque_for(std::array::from_fn(|j| {
-                angle_control(&reference[j], e.phi[j], e.omega[j], s.lambda_phi)
-            })),
-            backstepping: None,
-        },
-        ControlLaw::SlidingMode => AngleStage {
-            torque: torque_for(std::array::from_fn(|j| {
-                sliding_mode::angle_control(&s.smc, &reference[j], e.phi[j], e.omega[j])
-            })),
-            backstepping: None,
-        },
+        ControlLaw::Flatness | ControlLaw::SlidingMode => {
+            // Plain loops: this runs every sample (issue 14 counts its instructions).
+            let mut torque = [0.0; 2];
+            for j in 0..2 {
+                let v = if s.law == ControlLaw::Flatness {
+                    angle_control(&reference[j], e.phi[j], e.omega[j], s.lambda_phi)
+                } else {
+                    sliding_mode::angle_control(&s.smc, &reference[j], e.phi[j], e.omega[j])
+                };
+                torque[j] = desired_torque(terms.mass[j], v, e.friction[j], terms.gravity[j]);
+                if s.full_dynamics {
+                    torque[j] += terms.velocity[j];
+                }
+            }
+            AngleStage {
+                torque,
+                backstepping: None,
+            }
+        }
         ControlLaw::Backstepping => {
             let omega_dot = terms.acceleration(e.muscle_torque, e.friction);
             let rate = body_terms_rate(&model.params.body, s.full_dynamics, phi_ik, e.omega, omega_dot);
@@ -141,6 +139,7 @@ pub struct DesiredForces {
 }
 
 /// Step 6: the force rates `v_F` per muscle.
+#[inline]
 pub fn force_stage(
     s: &ControllerSettings,
     angle: &AngleStage,
@@ -163,10 +162,17 @@ pub fn force_stage(
         )
         // A singular allocation matrix (never inside the workspace): the plain force loop.
         .unwrap_or_else(|| std::array::from_fn(|i| -s.bs.k3 * (f_est[i] - f_des[i]))),
-        (ControlLaw::SlidingMode, _) => {
-            std::array::from_fn(|i| sliding_mode::force_control(&s.smc, f_des[i], f_des_rate[i], f_est[i]))
+        _ => {
+            let mut v_f = [0.0; 3];
+            for i in 0..3 {
+                v_f[i] = if s.law == ControlLaw::SlidingMode {
+                    sliding_mode::force_control(&s.smc, f_des[i], f_des_rate[i], f_est[i])
+                } else {
+                    force_control(f_des[i], f_des_rate[i], f_est[i], s.lambda_f)
+                };
+            }
+            v_f
         }
-        _ => std::array::from_fn(|i| force_control(f_des[i], f_des_rate[i], f_est[i], s.lambda_f)),
     }
 }
 
