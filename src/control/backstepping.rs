@@ -340,3 +340,90 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+mod allocation_rate_tests {
+    use super::*;
+    use crate::control::allocation::allocate;
+    use crate::control::body_model::{body_terms, body_terms_rate};
+    use crate::physics::kinematics::{muscles, Rotation};
+    use crate::physics::params::{Body, Geometry};
+    use num_dual::Dual64;
+
+    /// `F_d'` as the force loop computes it (no force or rate error: `v_F = F_d'`), against
+    /// central differences of the allocation along a prescribed motion, with the mean-force
+    /// row and with the floor holding the weakest muscle.
+    #[test]
+    fn the_desired_force_rate_is_the_derivative_of_the_allocation_with_and_without_the_floor() {
+        let (body, geometry) = (Body::default(), Geometry::default());
+        let g = BacksteppingGains::default();
+        let (phi0, omega, omega_dot) = ([0.1, -0.12], [0.8, -0.6], [-5.0, 7.0]);
+        let reference = [0, 1].map(|j| AxisReference {
+            phi: [0.12, -0.1][j],
+            rate: [0.5, -0.4][j],
+            acceleration: [-3.0, 2.0][j],
+            jerk: [10.0, -20.0][j],
+        });
+        let friction = [0.02, -0.01];
+        // The desired forces at time t along phi0 + omega t + ½ omega_dot t², the reference
+        // moving with its own derivatives.
+        let at = |t: f64, floor: f64| {
+            let phi = [0, 1].map(|j| phi0[j] + omega[j] * t + 0.5 * omega_dot[j] * t * t);
+            let w = [0, 1].map(|j| omega[j] + omega_dot[j] * t);
+            let r = [0, 1].map(|j| {
+                let q = reference[j];
+                AxisReference {
+                    phi: q.phi + q.rate * t + 0.5 * q.acceleration * t * t + q.jerk * t * t * t / 6.0,
+                    rate: q.rate + q.acceleration * t + 0.5 * q.jerk * t * t,
+                    acceleration: q.acceleration + q.jerk * t,
+                    jerk: q.jerk,
+                }
+            });
+            let rot = Rotation::new(phi);
+            let kin = muscles(&geometry, &rot);
+            let terms = body_terms(&body, true, &rot, w);
+            let rate = body_terms_rate(&body, true, phi, w, omega_dot);
+            let motion = Motion {
+                phi,
+                omega: w,
+                omega_dot,
+                friction,
+                friction_rate: [0.0; 2],
+            };
+            let vt = virtual_torque(&g, &r, &motion, &terms, &rate);
+            let alloc = allocate(&kin, vt.torque, 50.0, floor).unwrap();
+            (kin, vt, terms, rate, alloc)
+        };
+        let h = 1e-6;
+        for floor in [0.0, 49.0] {
+            let (kin, mut vt, terms, rate, alloc) = at(0.0, floor);
+            assert_eq!(alloc.floor_active, floor > 0.0, "floor {floor}: {:?}", alloc.forces);
+            let weakest = (0..3).fold(0, |m, i| if alloc.forces[i] < alloc.forces[m] { i } else { m });
+            let dual = Rotation::new([Dual64::new(phi0[0], omega[0]), Dual64::new(phi0[1], omega[1])]);
+            let arm_rate = muscles(&geometry, &dual).dlength_dphi.map(|r| r.map(|x| x.eps));
+            vt.rate_error = [0.0; 2];
+            let floor_muscle = alloc.floor_active.then_some(weakest);
+            let analytic = force_rates(
+                &g,
+                &kin,
+                &arm_rate,
+                alloc.forces,
+                alloc.forces,
+                floor_muscle,
+                &vt,
+                &terms,
+                &rate,
+            )
+            .unwrap();
+            let (plus, minus) = (at(h, floor).4.forces, at(-h, floor).4.forces);
+            for i in 0..3 {
+                let fd = (plus[i] - minus[i]) / (2.0 * h);
+                assert!(
+                    (analytic[i] - fd).abs() < 1e-5 * (1.0 + fd.abs()),
+                    "floor {floor}, muscle {i}: {} vs {fd}",
+                    analytic[i]
+                );
+            }
+        }
+    }
+}
