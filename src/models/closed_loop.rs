@@ -33,7 +33,7 @@ fn closed_loop_declaration() -> &'static (ModelDeclaration, ClosedLoopVariables)
         let info = ModelInfo {
             model_identifier: "PneumaticRobot",
             model_name: "PneumaticRobot",
-            description: "Closed loop of the pneumatic robot hand axis: the three-muscle plant with sensor noise and delay, controlled by the flatness-based cascade with Kalman friction observer (defaults: scenario S1, a 1 Hz sine on both axes)",
+            description: "Closed loop of the pneumatic robot hand axis: the three-muscle plant with sensor noise and delay, controlled by the flatness-based cascade with Kalman friction observer (or sliding mode or backstepping, ctrl.law) (defaults: scenario S1, a 1 Hz sine on both axes)",
             stop_time: 5.0,
             step_size: 1e-3,
             tolerance: 1e-6,

@@ -437,7 +437,7 @@ fn controller_declaration() -> &'static (ModelDeclaration, ControllerFmuVariable
         let info = ModelInfo {
             model_identifier: "PneumaticRobotController",
             model_name: "PneumaticRobotController",
-            description: "Flatness-based cascade controller with Kalman friction observer for the pneumatic robot hand axis: inputs the measured sensor lengths and pressures, outputs the muscle mass flows",
+            description: "Flatness-based cascade controller (or sliding mode or backstepping, ctrl.law) with Kalman friction observer for the pneumatic robot hand axis: inputs the measured sensor lengths and pressures, outputs the muscle mass flows",
             stop_time: 5.0,
             // A master that takes the default step then runs one sample per step, as designed
             // (SPEC §7): the step is the default of ctrl.Ts itself, not a copy of its value.
