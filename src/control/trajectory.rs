@@ -402,10 +402,10 @@ mod tests {
         let samples: Vec<_> = (0..20000)
             .map(|k| tr.reference(k as f64 * ts, [0.1, -0.05]).0)
             .collect();
-        for k in 1..samples.len() - 1 {
+        for (k, w) in samples.windows(3).enumerate() {
             for j in 0..2 {
-                let fd = (samples[k + 1][j].acceleration - samples[k - 1][j].acceleration) / (2.0 * ts);
-                let jerk = samples[k][j].jerk;
+                let fd = (w[2][j].acceleration - w[0][j].acceleration) / (2.0 * ts);
+                let jerk = w[1][j].jerk;
                 assert!(
                     (jerk - fd).abs() < 1e-5 * (1.0 + fd.abs()),
                     "sample {k}: {jerk} vs {fd}"
