@@ -56,6 +56,22 @@ impl AxisKalman {
         }
     }
 
+    /// Takes a new inertia for the next predictions (`ctrl.model.full_dynamics`, SPEC §4.1: the
+    /// axis' entry of the pose-dependent mass matrix): the same exact discretisation as
+    /// [`Self::new`] with `J` replaced; the state and covariance stay (so does nothing else:
+    /// a gain or covariance fixed point found for another inertia no longer applies).
+    pub fn set_inertia(&mut self, inertia: f64, ts: f64) {
+        let j = inertia;
+        let (phi, gamma) = (self.phi, self.gamma);
+        self.phi[(0, 2)] = -ts * ts / (2.0 * j);
+        self.phi[(1, 2)] = -ts / j;
+        self.gamma = Vector3::new(ts * ts / (2.0 * j), ts / j, 0.0);
+        // A steady gain belongs to the model it was reached with.
+        if self.phi != phi || self.gamma != gamma {
+            self.steady_gain = None;
+        }
+    }
+
     /// One sample: predict with the input torque `u = tau_M + tau_g` of this sample, then
     /// correct with the measured angle.
     #[inline(always)]
@@ -131,6 +147,23 @@ mod tests {
     }
 
     #[test]
+    fn a_new_inertia_gives_the_discretisation_of_a_filter_built_with_it() {
+        let s = spec_settings();
+        let mut kf = AxisKalman::new(&s, 0.01);
+        kf.step(0.02, 0.011);
+        let heavier = KalmanSettings {
+            inertia: 1.0168 * s.inertia,
+            ..s.clone()
+        };
+        let reference = AxisKalman::new(&heavier, 0.0);
+        let (x, p) = (kf.x, kf.p);
+        kf.set_inertia(heavier.inertia, s.ts);
+        assert_eq!(kf.phi, reference.phi);
+        assert_eq!(kf.gamma, reference.gamma);
+        assert_eq!((kf.x, kf.p), (x, p), "the estimate and its covariance stay");
+    }
+
+    #[test]
     fn constant_disturbance_is_estimated_exactly_in_steady_state() {
         // A plate held by a known input against an unknown constant friction-like torque:
         // simulate the exact discrete model and check the estimate converges to the truth.
@@ -203,5 +236,19 @@ mod tests {
         }
         assert!(kf.is_steady(), "the covariance should reach its fixed point within 1 s");
         assert!(worst < 1e-12, "estimates differ by up to {worst:e}");
+    }
+
+    #[test]
+    fn a_new_inertia_ends_the_steady_state() {
+        let s = spec_settings();
+        let mut kf = AxisKalman::new(&s, 0.0);
+        for _ in 0..2000 {
+            kf.step(0.0, 0.0);
+        }
+        assert!(kf.is_steady());
+        kf.set_inertia(s.inertia, s.ts);
+        assert!(kf.is_steady(), "the same inertia keeps the steady gain");
+        kf.set_inertia(1.1 * s.inertia, s.ts);
+        assert!(!kf.is_steady(), "another inertia must recompute the covariance");
     }
 }

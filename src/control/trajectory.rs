@@ -145,6 +145,8 @@ pub struct Prefilter {
     gamma: Vector3<f64>,
     /// `[y, y', y'']` per axis.
     state: [Vector3<f64>; 2],
+    /// The pole `p`, for the jerk `y''' = p³(r − y) − 3p² y' − 3p y''`.
+    pole: f64,
 }
 
 impl Prefilter {
@@ -162,20 +164,24 @@ impl Prefilter {
             phi: e.fixed_view::<3, 3>(0, 0).into_owned(),
             gamma: e.fixed_view::<3, 1>(0, 3).into_owned(),
             state: initial.map(|y| Vector3::new(y, 0.0, 0.0)),
+            pole,
         }
     }
 
-    /// The filter's present output (after a sample: its value one period later).
+    /// The filter's present output (after a sample: its value one period later). The jerk
+    /// needs the input and is left 0 (only the desired angle is read from here).
     pub fn current(&self) -> [AxisReference; 2] {
         self.state.map(|x| AxisReference {
             phi: x[0],
             rate: x[1],
             acceleration: x[2],
+            jerk: 0.0,
         })
     }
 
     /// The smoothed reference at this sample; then advances by one period with `input` held.
     pub fn sample(&mut self, input: [f64; 2]) -> [AxisReference; 2] {
+        let p = self.pole;
         std::array::from_fn(|j| {
             let x = self.state[j];
             self.state[j] = self.phi * x + self.gamma * input[j];
@@ -183,6 +189,7 @@ impl Prefilter {
                 phi: x[0],
                 rate: x[1],
                 acceleration: x[2],
+                jerk: p * p * p * (input[j] - x[0]) - 3.0 * p * p * x[1] - 3.0 * p * x[2],
             }
         })
     }
@@ -236,6 +243,7 @@ fn clamp(mut refs: [AxisReference; 2], limit: f64) -> ([AxisReference; 2], bool)
                 phi: r.phi.clamp(-limit, limit),
                 rate: 0.0,
                 acceleration: 0.0,
+                jerk: 0.0,
             };
             clamped = true;
         }
@@ -259,6 +267,7 @@ fn analytic_reference(s: &TrajectorySettings, t: f64) -> Option<[AxisReference; 
                     phi: s.amplitude[j] * sn + s.offset[j],
                     rate: s.amplitude[j] * w * cs,
                     acceleration: -s.amplitude[j] * w * w * sn,
+                    jerk: -s.amplitude[j] * w * w * w * cs,
                 };
             }
             Some(r)
@@ -275,6 +284,7 @@ fn analytic_reference(s: &TrajectorySettings, t: f64) -> Option<[AxisReference; 
                 r.phi += a * sn;
                 r.rate += a * w * cs;
                 r.acceleration -= a * w * w * sn;
+                r.jerk -= a * w * w * w * cs;
             }
             r
         })),
@@ -289,13 +299,14 @@ fn waypoint_reference(s: &TrajectorySettings, t: f64) -> [AxisReference; 2] {
         let to = s.waypoints[k];
         if t < start + s.move_time {
             let tau = (t - start) / s.move_time;
-            let [pos, vel, acc, _] = smoothstep7(tau);
+            let [pos, vel, acc, jerk] = smoothstep7(tau);
             return std::array::from_fn(|j| {
                 let d = to[j] - from[j];
                 AxisReference {
                     phi: from[j] + d * pos,
                     rate: d * vel / s.move_time,
                     acceleration: d * acc / (s.move_time * s.move_time),
+                    jerk: d * jerk / (s.move_time * s.move_time * s.move_time),
                 }
             });
         }
@@ -306,6 +317,7 @@ fn waypoint_reference(s: &TrajectorySettings, t: f64) -> [AxisReference; 2] {
         phi,
         rate: 0.0,
         acceleration: 0.0,
+        jerk: 0.0,
     })
 }
 
@@ -356,6 +368,58 @@ mod tests {
         for j in 0..2 {
             assert!((r[j].rate - (rp[j].phi - rm[j].phi) / (2.0 * h)).abs() < 1e-6);
             assert!((r[j].acceleration - (rp[j].rate - rm[j].rate) / (2.0 * h)).abs() < 1e-4);
+            assert!((r[j].jerk - (rp[j].acceleration - rm[j].acceleration) / (2.0 * h)).abs() < 1e-3);
+        }
+    }
+
+    #[test]
+    fn the_jerk_is_the_derivative_of_the_acceleration_for_every_mode() {
+        // Multi-sine and waypoint moves, and the prefilter's samples (its states are exact
+        // samples of the continuous filter): central differences of the acceleration.
+        let h = 1e-6;
+        for mode in [TrajectoryMode::MultiSine, TrajectoryMode::Waypoints] {
+            let mut tr = Trajectory::new(
+                TrajectorySettings {
+                    mode,
+                    ..Default::default()
+                },
+                1e-4,
+                [0.0; 2],
+            );
+            for &t in &[0.3, 0.71, 1.37, 2.05] {
+                let r = tr.reference(t, [0.0; 2]).0;
+                let (rp, rm) = (tr.reference(t + h, [0.0; 2]).0, tr.reference(t - h, [0.0; 2]).0);
+                for j in 0..2 {
+                    let fd = (rp[j].acceleration - rm[j].acceleration) / (2.0 * h);
+                    assert!(
+                        (r[j].jerk - fd).abs() < 1e-4 * (1.0 + fd.abs()),
+                        "{mode:?} t = {t}: {} vs {fd}",
+                        r[j].jerk
+                    );
+                }
+            }
+        }
+        let ts = 1e-6;
+        let mut tr = Trajectory::new(
+            TrajectorySettings {
+                mode: TrajectoryMode::External,
+                ..Default::default()
+            },
+            ts,
+            [0.0; 2],
+        );
+        let samples: Vec<_> = (0..20000)
+            .map(|k| tr.reference(k as f64 * ts, [0.1, -0.05]).0)
+            .collect();
+        for (k, w) in samples.windows(3).enumerate() {
+            for ((before, now), after) in w[0].iter().zip(&w[1]).zip(&w[2]) {
+                let fd = (after.acceleration - before.acceleration) / (2.0 * ts);
+                let jerk = now.jerk;
+                assert!(
+                    (jerk - fd).abs() < 1e-5 * (1.0 + fd.abs()),
+                    "sample {k}: {jerk} vs {fd}"
+                );
+            }
         }
     }
 
