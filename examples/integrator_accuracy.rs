@@ -1,8 +1,7 @@
 //! The accuracy figures beside the cost (issue 14, SPEC §12), printed by `cargo xtask bench`:
 //! the closed loop on S1 (noise and delay off, 5 s) with its fixed step per controller sample
 //! against an rtol 1e-11 reference, and the plant alone at each tolerance against rtol 1e-11.
-use pneumatic_robot::control::controller::{Controller, ControllerSettings, Measurements};
-use pneumatic_robot::control::trajectory::TrajectorySettings;
+use pneumatic_robot::control::controller::ControllerSettings;
 use pneumatic_robot::physics::sensors::SensorParameters;
 use pneumatic_robot::physics::PlantParameters;
 use pneumatic_robot::simulation::closed_loop::ClosedLoopSimulation;
@@ -26,21 +25,14 @@ fn plant(integrator: Integrator, rtol: f64) -> PlantSimulation {
 }
 
 fn closed_loop_angles(integrator: Integrator, rtol: f64) -> Vec<[f64; 2]> {
-    let plant = plant(integrator, rtol);
-    let m = plant.sensors.measured(0.0);
-    let first = Measurements {
-        dx: m.dx,
-        p: m.p,
-        phi_ref: [0.0; 2],
+    let setup = PlantSetup {
+        rtol,
+        integrator,
+        ..Default::default()
     };
-    let ctrl = Controller::new(
-        PlantParameters::default(),
-        ControllerSettings::default(),
-        TrajectorySettings::default(),
-        &first,
-    )
-    .unwrap();
-    let mut sim = ClosedLoopSimulation::new(plant, ctrl);
+    let mut sim =
+        ClosedLoopSimulation::from_settings((PlantParameters::default(), quiet(), setup), Default::default(), 0.0)
+            .unwrap();
     (1..=5000)
         .map(|k| {
             sim.advance(k as f64 * 1e-3, [0.0; 2], |_, _| {}).unwrap();

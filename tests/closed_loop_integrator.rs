@@ -2,13 +2,12 @@
 //! stays within 1e-7 rad of an rtol 1e-11 reference over S1 (noise and delay off), far below
 //! the 1e-4 rad tracking error; and the compilation chosen for the processor (AVX or the
 //! baseline) gives bit-identical results.
-use pneumatic_robot::control::controller::{Controller, ControllerSettings, Measurements};
-use pneumatic_robot::control::trajectory::TrajectorySettings;
+use pneumatic_robot::control::controller::ControllerSettings;
 use pneumatic_robot::numerics::isa::Isa;
 use pneumatic_robot::physics::sensors::SensorParameters;
 use pneumatic_robot::physics::PlantParameters;
 use pneumatic_robot::simulation::closed_loop::ClosedLoopSimulation;
-use pneumatic_robot::simulation::plant::{Integrator, PlantSetup, PlantSimulation};
+use pneumatic_robot::simulation::plant::{Integrator, PlantSetup};
 
 fn closed_loop(integrator: Integrator, rtol: f64, noise: bool) -> ClosedLoopSimulation {
     let sensors = if noise {
@@ -25,21 +24,7 @@ fn closed_loop(integrator: Integrator, rtol: f64, noise: bool) -> ClosedLoopSimu
         integrator,
         ..Default::default()
     };
-    let plant = PlantSimulation::new(PlantParameters::default(), sensors, setup, 0.0).unwrap();
-    let m = plant.sensors.measured(0.0);
-    let first = Measurements {
-        dx: m.dx,
-        p: m.p,
-        phi_ref: [0.0; 2],
-    };
-    let ctrl = Controller::new(
-        PlantParameters::default(),
-        ControllerSettings::default(),
-        TrajectorySettings::default(),
-        &first,
-    )
-    .unwrap();
-    ClosedLoopSimulation::new(plant, ctrl)
+    ClosedLoopSimulation::from_settings((PlantParameters::default(), sensors, setup), Default::default(), 0.0).unwrap()
 }
 
 fn fixed_step() -> Integrator {

@@ -2,10 +2,13 @@
 //! the plant's sampled, noisy, delayed measurements and holds its mass flows until the next
 //! sample; the plant is integrated between samples. No FMI here.
 
-use super::plant::PlantSimulation;
-use crate::control::controller::{Controller, ControllerOutputs, Measurements};
+use super::plant::{PlantSetup, PlantSimulation};
+use crate::control::controller::{Controller, ControllerOutputs, ControllerSettings, Measurements};
+use crate::control::trajectory::TrajectorySettings;
 use crate::numerics::isa::{self, Isa};
 use crate::numerics::sample_grid::SampleGrid;
+use crate::physics::sensors::SensorParameters;
+use crate::physics::PlantParameters;
 use serde::{Deserialize, Serialize};
 
 /// Plant and controller coupled by sampling, with no FMI in sight (also used by native drivers
@@ -29,6 +32,28 @@ impl ClosedLoopSimulation {
             next_sample,
             mdot: [0.0; 3],
         }
+    }
+
+    /// A closed loop started at `start_time` from its parts' settings: the plant in its
+    /// initial state, the controller initialised on the plant's first measurement (with
+    /// `phi_ref = 0`). For native drivers, tests and tools; the FMU does the same from its
+    /// variables.
+    pub fn from_settings(
+        plant: (PlantParameters, SensorParameters, PlantSetup),
+        controller: (PlantParameters, ControllerSettings, TrajectorySettings),
+        start_time: f64,
+    ) -> Result<Self, String> {
+        let (params, sensors, setup) = plant;
+        let plant = PlantSimulation::new(params, sensors, setup, start_time)?;
+        let m = plant.measured_at(start_time);
+        let (model, settings, trajectory) = controller;
+        let first = Measurements {
+            dx: m.dx,
+            p: m.p,
+            phi_ref: [0.0; 2],
+        };
+        let controller = Controller::new(model, settings, trajectory, &first)?;
+        Ok(Self::new(plant, controller))
     }
 
     /// The controller's sampling instants (ctrl.Ts is tunable only before initialisation).
