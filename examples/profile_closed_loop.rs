@@ -1,9 +1,11 @@
 //! A closed-loop run for profilers: scenario S1 with noise and Kalman filter, native (no FMI).
 use pneumatic_robot::simulation::closed_loop::ClosedLoopSimulation;
+use pneumatic_robot::simulation::plant::PlantSetup;
 fn main() {
     let seconds: f64 = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(10.0);
     // S1 defaults: noise, delay and the Kalman filter on.
-    let mut sim = ClosedLoopSimulation::from_settings(Default::default(), Default::default(), 0.0).unwrap();
+    let plant = (Default::default(), Default::default(), PlantSetup::closed_loop());
+    let mut sim = ClosedLoopSimulation::from_settings(plant, Default::default(), 0.0).unwrap();
     let t0 = std::time::Instant::now();
     let steps = (seconds * 1000.0).round() as usize;
     for k in 1..=steps {

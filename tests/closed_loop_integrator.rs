@@ -2,7 +2,6 @@
 //! stays within 1e-7 rad of an rtol 1e-11 reference over S1 (noise and delay off), far below
 //! the 1e-4 rad tracking error; and the compilation chosen for the processor (AVX or the
 //! baseline) gives bit-identical results.
-use pneumatic_robot::control::controller::ControllerSettings;
 use pneumatic_robot::numerics::isa::Isa;
 use pneumatic_robot::physics::sensors::SensorParameters;
 use pneumatic_robot::physics::PlantParameters;
@@ -27,12 +26,9 @@ fn closed_loop(integrator: Integrator, rtol: f64, noise: bool) -> ClosedLoopSimu
     ClosedLoopSimulation::from_settings((PlantParameters::default(), sensors, setup), Default::default(), 0.0).unwrap()
 }
 
+/// The closed-loop FMU's integrator (`from_settings` makes its step one sample long).
 fn fixed_step() -> Integrator {
-    Integrator {
-        fixed_step: true,
-        max_step: ControllerSettings::default().ts,
-        ..Default::default()
-    }
+    PlantSetup::closed_loop().integrator
 }
 
 /// The angles at every 1 ms over `seconds`.

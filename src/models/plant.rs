@@ -92,13 +92,6 @@ static CLOSED_LOOP_SETUP_PARAMETERS: &[ParamSpec<PlantSetup>] = &[ParamSpec {
     access: Access::Boolean(|s| &mut s.integrator.fixed_step),
 }];
 
-/// The closed loop's plant setup defaults: the fixed step on.
-pub fn closed_loop_setup_default() -> PlantSetup {
-    let mut setup = PlantSetup::default();
-    setup.integrator.fixed_step = true;
-    setup
-}
-
 /// Value references of the plant's variables.
 pub struct PlantVariables {
     pub time: ValueReference,
@@ -277,7 +270,7 @@ pub fn declare_plant(b: &mut DeclarationBuilder, flows: FlowSource) -> PlantVari
             b,
             "plant.",
             SETUP_PARAMETERS.iter().chain(CLOSED_LOOP_SETUP_PARAMETERS),
-            &closed_loop_setup_default(),
+            &PlantSetup::closed_loop(),
         ),
     };
     PlantVariables {

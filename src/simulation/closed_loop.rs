@@ -35,18 +35,22 @@ impl ClosedLoopSimulation {
     }
 
     /// A closed loop started at `start_time` from its parts' settings: the plant in its
-    /// initial state, the controller initialised on the plant's first measurement (with
-    /// `phi_ref = 0`). For native drivers, tests and tools; the FMU does the same from its
+    /// initial state (with [`PlantSetup::closed_loop`], the FMU's one fixed step per sample),
+    /// the controller initialised on the plant's first measurement (with `phi_ref = 0`). For native drivers, tests and tools; the FMU does the same from its
     /// variables.
     pub fn from_settings(
         plant: (PlantParameters, SensorParameters, PlantSetup),
         controller: (PlantParameters, ControllerSettings, TrajectorySettings),
         start_time: f64,
     ) -> Result<Self, String> {
-        let (params, sensors, setup) = plant;
+        let (params, sensors, mut setup) = plant;
+        let (model, settings, trajectory) = controller;
+        // A fixed step is one controller sample long (as in the FMU), unless given.
+        if !setup.integrator.max_step.is_finite() {
+            setup.integrator.max_step = settings.ts;
+        }
         let plant = PlantSimulation::new(params, sensors, setup, start_time)?;
         let m = plant.measured_at(start_time);
-        let (model, settings, trajectory) = controller;
         let first = Measurements {
             dx: m.dx,
             p: m.p,

@@ -24,6 +24,16 @@ pub struct PlantSetup {
     pub integrator: Integrator,
 }
 
+impl PlantSetup {
+    /// The closed loop's defaults: as the plant's, with one fixed step per controller sample
+    /// (its length, `ctrl.Ts`, is set when the loop is put together).
+    pub fn closed_loop() -> Self {
+        let mut setup = Self::default();
+        setup.integrator.fixed_step = true;
+        setup
+    }
+}
+
 /// How [`PlantSimulation::advance`] integrates.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Integrator {
@@ -294,6 +304,7 @@ impl PlantSimulation {
             sensor_zero,
             last_evaluation,
             time,
+            solver,
             ..
         } = self;
         let sampled = !sensors.is_continuous();
@@ -327,6 +338,9 @@ impl PlantSimulation {
                     mdot,
                 };
                 *state = method.step(&mut f, state, h);
+                // The same counters as the adaptive integrator's, for benchmarks.
+                solver.statistics.rhs_evaluations += u64::from(method.stages());
+                solver.statistics.accepted_steps += 1;
             }
             t = t_next;
             if sampled && !sensors.grid().before(t, sensors.next_sample_time()) {
