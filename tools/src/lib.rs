@@ -4,6 +4,8 @@
 //! * [`identification`] — fitting a muscle's force and volume laws to bench data (paper §2.2,
 //!   SPEC §6): recursive least squares, the bench CSV reader, a synthetic bench.
 //! * [`workspace`] — the static workspace (paper §5.2, SPEC §6).
+//! * [`tuning`] — the SPEC §5 scenarios run natively with their metrics, the tuning cost and
+//!   the particle-swarm search of `cargo xtask tune` (SPEC §4.1), the native Monte Carlo study.
 //! * [`documentation`] — the variable tables of README.md and docs/variables.md, and each
 //!   FMU's `documentation/index.html`, generated from the declarations.
 //!
@@ -12,4 +14,5 @@
 
 pub mod documentation;
 pub mod identification;
+pub mod tuning;
 pub mod workspace;

@@ -5,6 +5,7 @@ mod check3;
 mod linearize;
 mod ssp;
 mod tools;
+mod tune;
 mod windows;
 
 /// Markdown files that carry generated variable tables.
@@ -94,6 +95,9 @@ enum Task {
     },
     /// Linearise the plant at a static equilibrium: print A, B, C, D and the eigenvalues of A, write CSVs.
     Linearize(linearize::LinearizeArgs),
+    /// Tune a control law's gains (particle swarm, native simulation): print gains and metrics before and after.
+    #[command(after_long_help = tune::COST_HELP)]
+    Tune(tune::TuneArgs),
 }
 
 type Result<T> = std::result::Result<T, String>;
@@ -113,6 +117,18 @@ fn run(cmd: &mut Command) -> Result<()> {
     } else {
         Err(format!("{cmd:?} failed with {status}"))
     }
+}
+
+/// `cargo xtask` builds the xtask without optimisation; the simulation-heavy commands (tune,
+/// compare) run about 30 times faster optimised, so a debug build hands them to the release
+/// build of itself (`Some` with its result); a release build returns `None` and does the work.
+fn rerun_optimised() -> Option<Result<()>> {
+    if !cfg!(debug_assertions) {
+        return None;
+    }
+    Some(run(cargo()
+        .args(["run", "--release", "--quiet", "--package", "xtask", "--"])
+        .args(std::env::args_os().skip(1))))
 }
 
 fn cargo() -> Command {
@@ -648,6 +664,7 @@ fn main() {
         Task::CAbi { official } => c_abi(official.as_deref()),
         Task::Bench => bench(),
         Task::Linearize(args) => linearize::linearize_command(&root(), &args).map(|_| ()),
+        Task::Tune(args) => rerun_optimised().unwrap_or_else(|| tune::tune_command(&args)),
         Task::Identify(args) => {
             tools::identify_command(&root(), &args).and_then(|files| plot("plot_identification.py", &args.out, files))
         }

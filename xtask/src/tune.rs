@@ -1,0 +1,188 @@
+//! `cargo xtask tune`: the particle-swarm search of a control law's gains (SPEC §4.1) with
+//! the cost of `pneumatic_robot_tools::tuning`, candidates evaluated in parallel (rayon), a
+//! progress bar, and the gains and scenario metrics before and after.
+
+use indicatif::{ProgressBar, ProgressStyle};
+use pneumatic_robot::control::controller::ControllerSettings;
+use pneumatic_robot_tools::tuning::{
+    evaluate, law_gains, run_case, settings_for_law, tune, Case, CostOptions, Gain, Metrics, Scenario, SwarmOptions,
+};
+use std::time::Instant;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ScenarioChoice {
+    S1,
+    S2,
+    Both,
+}
+
+#[derive(clap::Args)]
+pub struct TuneArgs {
+    /// Control law (`ctrl.law`): 0 flatness (the paper), 1 sliding mode, 2 backstepping.
+    #[arg(long, default_value_t = 0)]
+    pub law: i32,
+    /// Scenarios of the cost, noise and delay on: S1 over --horizon, S2 (4.5 s), or both.
+    #[arg(long, value_enum, default_value_t = ScenarioChoice::S1)]
+    pub scenario: ScenarioChoice,
+    /// Also run every scenario with the controller's model 10 % off (`ctrl.model.I1/I2` and
+    /// the force coefficients `ctrl.model.muscle.a*/b*` at 1.1× the plant's); the cost averages
+    /// the nominal and the wrong-model runs.
+    #[arg(long)]
+    pub model_error: bool,
+    /// Iterations of the particle swarm (after the initial swarm).
+    #[arg(long, default_value_t = 15)]
+    pub iterations: u64,
+    /// Particles of the swarm (the first starts at the current gains).
+    #[arg(long, default_value_t = 12)]
+    pub particles: usize,
+    /// Length of S1 in the cost, s (the metrics use [0.5 s, horizon]).
+    #[arg(long, default_value_t = 5.0)]
+    pub horizon: f64,
+    /// Seed of the swarm's initial positions and random pulls.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Starting value of a gain, e.g. `--start ctrl.lambda_phi=60` (repeatable; default: the
+    /// law's defaults).
+    #[arg(long, value_name = "NAME=VALUE")]
+    pub start: Vec<String>,
+}
+
+/// The cost of the tuner, for `--help`.
+pub const COST_HELP: &str = "\
+Cost: for each case c (noisy S1 over --horizon with the default noise seed, so the cost is
+deterministic; with --scenario also S2; with --model-error each scenario also with the
+controller's model +10 % in inertia and force coefficients):
+  J_c = e_rms / 2e-4 rad + 10 * (bar outside [1, 8] bar) + 100 * (fraction of 1 ms samples
+        after 0.1 s with a slack muscle, F < 0) + 10 * (fraction of the controller samples on
+        [0.5 s, end] with a flow at the valve limit)
+where e_rms is the angle error RMS of both axes on [0.5 s, end] (1 ms grid, SPEC §5). The
+cost is the mean of J_c over the cases; a failed run costs 1000. 1.0 is the S1 target on the
+angle alone. The search is argmin's particle swarm in the logarithms of the gains within
+each gain's bounds, the candidates of an iteration evaluated in parallel.";
+
+type Result<T> = std::result::Result<T, String>;
+
+fn scenarios(choice: ScenarioChoice) -> Vec<Scenario> {
+    match choice {
+        ScenarioChoice::S1 => vec![Scenario::S1],
+        ScenarioChoice::S2 => vec![Scenario::S2],
+        ScenarioChoice::Both => vec![Scenario::S1, Scenario::S2],
+    }
+}
+
+/// Applies `--start NAME=VALUE` to the settings.
+fn apply_starts(settings: &mut ControllerSettings, gains: &[Gain], starts: &[String]) -> Result<()> {
+    for start in starts {
+        let (name, value) = start
+            .split_once('=')
+            .ok_or_else(|| format!("--start {start}: expected NAME=VALUE"))?;
+        let value: f64 = value.trim().parse().map_err(|e| format!("--start {start}: {e}"))?;
+        let gain = gains.iter().find(|g| g.name == name.trim()).ok_or_else(|| {
+            let names: Vec<_> = gains.iter().map(|g| g.name).collect();
+            format!("--start {start}: not a gain of this law ({})", names.join(", "))
+        })?;
+        if !(value.is_finite() && value > 0.0) {
+            return Err(format!("--start {start}: a gain must be positive"));
+        }
+        (gain.set)(settings, value);
+    }
+    Ok(())
+}
+
+fn case_label(case: &Case) -> String {
+    let mut label = format!(
+        "{} {:.1} s{}",
+        case.scenario.name(),
+        case.stop_time,
+        if case.sensors.noise_enabled { " noisy" } else { " clean" }
+    );
+    if case.controller_model != case.plant {
+        label.push_str(", model +10 %");
+    }
+    label
+}
+
+fn metrics_line(m: &Metrics) -> String {
+    format!(
+        "angle RMS {:.3e} rad, force RMS {:.3e} N, friction {:.1} %, p [{:.2}, {:.2}] bar, slack {:.1} %, valve limit {:.2} %, chattering {:.3e} kg/s, cost {:.4}",
+        m.angle_rms,
+        m.force_rms,
+        100.0 * m.friction_ratio,
+        m.p_min / 1e5,
+        m.p_max / 1e5,
+        100.0 * m.slack_fraction,
+        100.0 * m.valve_limit_fraction,
+        m.chattering,
+        m.cost()
+    )
+}
+
+/// Prints the gains, the cost and the metrics of every cost case and of S1 without noise.
+fn report(title: &str, settings: &ControllerSettings, gains: &[Gain], options: &CostOptions) -> f64 {
+    println!("{title}:");
+    for g in gains {
+        println!("  {} = {:.6} {}", g.name, (g.get)(settings), g.unit);
+    }
+    let evaluation = evaluate(settings, options);
+    for (case, result) in &evaluation.cases {
+        match result {
+            Ok(m) => println!("  {:<28} {}", case_label(case), metrics_line(m)),
+            Err(e) => println!("  {:<28} failed: {e}", case_label(case)),
+        }
+    }
+    let clean = Case::nominal(Scenario::S1, false).with_stop_time(options.horizon);
+    match run_case(settings, &clean) {
+        Ok(m) => println!("  {:<28} {}", case_label(&clean), metrics_line(&m)),
+        Err(e) => println!("  {:<28} failed: {e}", case_label(&clean)),
+    }
+    println!("  cost {:.5}", evaluation.cost);
+    evaluation.cost
+}
+
+pub fn tune_command(args: &TuneArgs) -> Result<()> {
+    let gains = law_gains(args.law)?;
+    let mut start = settings_for_law(&ControllerSettings::default(), args.law)?;
+    apply_starts(&mut start, gains, &args.start)?;
+    if !(args.horizon.is_finite() && args.horizon > 0.5) {
+        return Err(format!(
+            "--horizon {} s must exceed the window start 0.5 s",
+            args.horizon
+        ));
+    }
+    let options = CostOptions {
+        scenarios: scenarios(args.scenario),
+        model_error: args.model_error,
+        horizon: args.horizon,
+    };
+    let swarm = SwarmOptions {
+        particles: args.particles,
+        iterations: args.iterations,
+        seed: args.seed,
+    };
+    let before = report("Before", &start, gains, &options);
+    let bar = ProgressBar::new(swarm.evaluations());
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} evaluations, {elapsed} elapsed, ETA {eta}")
+            .map_err(|e| e.to_string())?,
+    );
+    let started = Instant::now();
+    let tuned = tune(&start, gains, &options, &swarm, &|| bar.inc(1))?;
+    bar.finish();
+    let elapsed = started.elapsed();
+    let after = report("After", &tuned.settings, gains, &options);
+    println!(
+        "Tuning: {} evaluations of {} case(s) in {:.1} s on {} cores; cost {:.5} -> {:.5}",
+        tuned.evaluations,
+        options.cases().len(),
+        elapsed.as_secs_f64(),
+        std::thread::available_parallelism().map_or(1, |n| n.get()),
+        before,
+        after
+    );
+    let assignments: Vec<String> = gains
+        .iter()
+        .map(|g| format!("{}={:.4}", g.name, (g.get)(&tuned.settings)))
+        .collect();
+    println!("Tuned gains: {}", assignments.join(" "));
+    Ok(())
+}
