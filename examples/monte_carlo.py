@@ -12,7 +12,10 @@ numpy Generator, four independent scale factors ~ Normal(1, sigma), clipped to s
 * friction: plant.friction.b, plant.friction.tau_R
 
 and its own sensor-noise seed (plant.noise.seed, distinct across runs). The nominal values are
-the start values in the FMU's modelDescription.xml.
+the start values in the FMU's modelDescription.xml. `--law` selects the control law of every
+run (ctrl.law: 0 flatness, the paper's and the default; 1 sliding mode; 2 backstepping) and
+`--full-dynamics` sets ctrl.model.full_dynamics (the pose-dependent mass matrix, Coriolis and
+gravity terms in the angle law and the Kalman filter); both are written to the CSV's columns.
 
 The runs go to a Dask cluster: a LocalCluster (--workers processes, one thread each) or an
 existing one (--scheduler tcp://host:port). The FMU archive is sent to the cluster once; a
@@ -32,6 +35,7 @@ Run from the repository root with the test venv (see tests/python/requirements.t
 
     python examples/monte_carlo.py                       # 64 runs, 2 local workers, 5 % sigma
     python examples/monte_carlo.py --runs 256 --workers 8 --sigma 0.1
+    python examples/monte_carlo.py --law 1 --full-dynamics   # sliding mode, full model
     python examples/monte_carlo.py --scheduler tcp://10.0.0.5:8786 --runs 1000
 """
 import argparse
@@ -75,6 +79,9 @@ SIGNALS = (
     + [f"{name}[{i}]" for name in ("F", "F_des", "p") for i in MUSCLES]
 )
 SEED_VARIABLE = "plant.noise.seed"
+LAW_VARIABLE = "ctrl.law"
+FULL_DYNAMICS_VARIABLE = "ctrl.model.full_dynamics"
+LAWS = {0: "flatness", 1: "sliding mode", 2: "backstepping"}
 # scale factor -> the plant parameters it multiplies
 PERTURBED = {
     "scale_inertia": ("plant.I1", "plant.I2", "plant.I3"),
@@ -84,7 +91,7 @@ PERTURBED = {
 }
 STATS = ("angle_err_rms_rad", "angle_err_max_rad", "force_err_rms_N", "friction_ratio",
          "p_min_bar", "p_max_bar")
-COLUMNS = ("run", "noise_seed", *PERTURBED, *STATS, "status")
+COLUMNS = ("run", "law", "full_dynamics", "noise_seed", *PERTURBED, *STATS, "status")
 
 
 # --- parameters ------------------------------------------------------------------------------
@@ -100,19 +107,28 @@ def nominal_parameters(fmu_path):
     return found
 
 
-def draw_runs(runs, sigma, seed):
-    """One dict per run: run index, a distinct noise seed and the scale factors of PERTURBED."""
+def draw_runs(runs, sigma, seed, law=0, full_dynamics=False):
+    """One dict per run: run index, control law, a distinct noise seed and the scale factors
+    of PERTURBED. The draws depend on `seed` alone, so studies of different laws with the same
+    seed see the same plants and noise."""
     rng = np.random.default_rng(seed)
     scales = np.clip(1.0 + sigma * rng.standard_normal((runs, len(PERTURBED))), MIN_SCALE, None)
     noise_seeds = rng.choice(MAX_SEED, size=runs, replace=False) + 1  # distinct, in [1, MAX_SEED]
-    return [{"run": k, "noise_seed": int(noise_seeds[k]),
+    return [{"run": k, "law": int(law), "full_dynamics": int(bool(full_dynamics)),
+             "noise_seed": int(noise_seeds[k]),
              **{name: float(s) for name, s in zip(PERTURBED, scales[k])}}
             for k in range(runs)]
 
 
 def start_values(draw, nominal):
-    """FMU start values of one run: the scaled plant parameters and the run's noise seed."""
+    """FMU start values of one run: the scaled plant parameters, the run's noise seed and its
+    control law (ctrl.law and ctrl.model.full_dynamics only where they differ from the FMU's
+    defaults, so the study also runs on an FMU that predates them)."""
     values = {SEED_VARIABLE: draw["noise_seed"]}
+    if draw.get("law", 0) != 0:
+        values[LAW_VARIABLE] = draw["law"]
+    if draw.get("full_dynamics", False):
+        values[FULL_DYNAMICS_VARIABLE] = True
     for scale, names in PERTURBED.items():
         values.update({name: nominal[name] * draw[scale] for name in names})
     return values
@@ -247,7 +263,9 @@ def plot_histograms(rows, sigma, stop_time, path):
         ax.grid(True, alpha=0.4)
         ax.legend(fontsize="small")
     failed = sum(row["status"] != "ok" for row in rows)
-    fig.suptitle(f"S1 Monte Carlo: {len(rows)} runs ({failed} failed), plant parameters "
+    law = rows[0].get("law", 0) if rows else 0
+    model = ", full model" if rows and rows[0].get("full_dynamics") else ""
+    fig.suptitle(f"S1 Monte Carlo, {LAWS.get(law, law)}{model}: {len(rows)} runs ({failed} failed), plant parameters "
                  f"scaled by N(1, {sigma:g}), stop time {stop_time:g} s, t >= {EVAL_START} s")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -283,6 +301,12 @@ def parse_args(argv):
                         help="relative standard deviation of the scale factors")
     parser.add_argument("--stop-time", type=float, default=5.0, help="simulated time / s")
     parser.add_argument("--seed", type=int, default=0, help="seed of the parameter draws")
+    parser.add_argument("--law", type=int, choices=sorted(LAWS), default=0,
+                        help="control law ctrl.law: 0 flatness (the paper), 1 sliding mode, "
+                             "2 backstepping")
+    parser.add_argument("--full-dynamics", action="store_true",
+                        help="set ctrl.model.full_dynamics (pose-dependent mass matrix, Coriolis "
+                             "and gravity in the angle law and the Kalman filter)")
     parser.add_argument("--scheduler", default=None,
                         help="address of an existing Dask scheduler, e.g. tcp://host:8786")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
@@ -304,9 +328,11 @@ def main(argv=None):
     """Run the study; returns one dict per run (the rows of the CSV, in run order)."""
     args = parse_args(argv)
     nominal = nominal_parameters(args.fmu)
-    draws = draw_runs(args.runs, args.sigma, args.seed)
+    draws = draw_runs(args.runs, args.sigma, args.seed, args.law, args.full_dynamics)
     with dask_client(args.scheduler, args.workers) as client:
-        print(f"{args.runs} runs of {args.fmu.name} ({args.stop_time:g} s, sigma {args.sigma:g}, "
+        print(f"{args.runs} runs of {args.fmu.name} with {LAWS[args.law]}"
+              f"{' and the full model' if args.full_dynamics else ''} "
+              f"({args.stop_time:g} s, sigma {args.sigma:g}, "
               f"seed {args.seed}) on {client.scheduler.address}, "
               f"{len(client.scheduler_info()['workers'])} workers")
         rows = run_on_cluster(client, args.fmu, draws, nominal, args.stop_time)

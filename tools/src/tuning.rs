@@ -450,10 +450,28 @@ pub fn law_gains(law: i32) -> Result<&'static [Gain], String> {
     }
 }
 
-/// The controller settings that run `law` (`ctrl.law`), otherwise `base`.
-pub fn settings_for_law(base: &ControllerSettings, law: i32) -> Result<ControllerSettings, String> {
+/// The names of the `ctrl.law` codes.
+pub fn law_name(law: i32) -> &'static str {
+    match law {
+        0 => "flatness",
+        1 => "sliding mode",
+        2 => "backstepping",
+        _ => "unknown law",
+    }
+}
+
+/// `base` switched to `law` (`ctrl.law`) with `ctrl.model.full_dynamics = full_dynamics`.
+pub fn configured(base: &ControllerSettings, law: i32, full_dynamics: bool) -> Result<ControllerSettings, String> {
     law_gains(law)?;
+    if full_dynamics {
+        return Err("ctrl.model.full_dynamics is not in this build".into());
+    }
     Ok(base.clone())
+}
+
+/// The controller settings that run `law` (`ctrl.law`) with the paper's fixed inertia model.
+pub fn settings_for_law(base: &ControllerSettings, law: i32) -> Result<ControllerSettings, String> {
+    configured(base, law, false)
 }
 
 /// The evaluation of one set of gains: per case its result and cost, and the mean cost.

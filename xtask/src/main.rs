@@ -98,6 +98,8 @@ enum Task {
     /// Tune a control law's gains (particle swarm, native simulation): print gains and metrics before and after.
     #[command(after_long_help = tune::COST_HELP)]
     Tune(tune::TuneArgs),
+    /// Compare the control laws (with and without the full model) on S1, S2, S3, model errors and a Monte Carlo study; write README's table.
+    Compare(tune::CompareArgs),
 }
 
 type Result<T> = std::result::Result<T, String>;
@@ -665,6 +667,7 @@ fn main() {
         Task::Bench => bench(),
         Task::Linearize(args) => linearize::linearize_command(&root(), &args).map(|_| ()),
         Task::Tune(args) => rerun_optimised().unwrap_or_else(|| tune::tune_command(&args)),
+        Task::Compare(args) => rerun_optimised().unwrap_or_else(|| tune::compare_command(&root(), &args)),
         Task::Identify(args) => {
             tools::identify_command(&root(), &args).and_then(|files| plot("plot_identification.py", &args.out, files))
         }

@@ -186,3 +186,41 @@ pub fn tune_command(args: &TuneArgs) -> Result<()> {
     println!("Tuned gains: {}", assignments.join(" "));
     Ok(())
 }
+
+#[derive(clap::Args)]
+pub struct CompareArgs {
+    /// Print the table only; leave README.md as it is.
+    #[arg(long)]
+    pub no_write: bool,
+}
+
+/// `cargo xtask compare`: every law with and without the full model on the comparison's rows,
+/// natively; prints the table and writes it into README.md between its markers.
+pub fn compare_command(root: &std::path::Path, args: &CompareArgs) -> Result<()> {
+    use pneumatic_robot_tools::comparison::{measure, replace_table, table, CONFIGURATIONS, TABLE_BEGIN, TABLE_END};
+    let started = Instant::now();
+    let bar = ProgressBar::new(CONFIGURATIONS.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} configurations, {elapsed} elapsed")
+            .map_err(|e| e.to_string())?,
+    );
+    let mut measured = Vec::new();
+    for configuration in CONFIGURATIONS {
+        measured.extend(measure(configuration));
+        bar.inc(1);
+    }
+    bar.finish();
+    let text = table(&measured);
+    println!("{text}");
+    println!("Measured in {:.1} s", started.elapsed().as_secs_f64());
+    if args.no_write {
+        return Ok(());
+    }
+    let readme = root.join("README.md");
+    let old = std::fs::read_to_string(&readme).map_err(|e| format!("cannot read {}: {e}", readme.display()))?;
+    let new = replace_table(&old, &text)
+        .ok_or_else(|| format!("{} has no lines {TABLE_BEGIN} … {TABLE_END}", readme.display()))?;
+    std::fs::write(&readme, new).map_err(|e| format!("cannot write {}: {e}", readme.display()))?;
+    println!("Wrote the table into {}", readme.display());
+    Ok(())
+}
