@@ -15,10 +15,17 @@ Error, force and friction panels are scaled to t >= 0.5 s (the start-up interval
 shaded grey and its transient may be clipped). It prints a short error summary per scenario
 evaluated on t in [0.5 s, end].
 
+With `--laws` it runs S1 instead with each control law at its default gains (ctrl.law = 0
+flatness, 1 sliding mode, 2 backstepping) and writes results/s1_laws.png: the three laws side
+by side, tracking error per axis above and the valve commands mdot below, with each law's
+summary in its panel title (the README's docs/images/s1_laws.png).
+
 Run from the repository root (`cargo xtask demo` does this with the repo's venv):
 
     python examples/reference_scenario.py
+    python examples/reference_scenario.py --laws
 """
+import argparse
 from pathlib import Path
 from typing import NamedTuple
 
@@ -230,8 +237,68 @@ def run_scenario(scenario):
     return paths
 
 
+LAWS = ((0, "flatness (paper)"), (1, "sliding mode"), (2, "backstepping"))
+
+
+def plot_laws(results, path):
+    """S1 with each law: tracking error (mrad, top) and mdot (g/s, bottom), one column per
+    law, shared axes so the columns compare directly."""
+    fig, axes = plt.subplots(2, len(results), figsize=(5 * len(results), 6.5), sharex=True,
+                             sharey="row", squeeze=False)
+    for col, ((law, name), result) in enumerate(results):
+        t = result["time"]
+        stats = summarize(result)
+        top, bottom = axes[0][col], axes[1][col]
+        for j, (c_act, _) in zip(AXES, COLORS):
+            err = 1e3 * (result[f"phi[{j}]"] - result[f"phi_des[{j}]"])
+            top.plot(t, err, color=c_act, lw=0.7, label=f"$\\varphi_{j} - \\varphi_{{{j},d}}$")
+        for i, (c_act, _) in zip(MUSCLES, COLORS):
+            bottom.plot(t, 1e3 * result[f"mdot[{i}]"], color=c_act, lw=0.5, alpha=0.8,
+                        label=f"$\\dot m_{i}$")
+        top.set_title(f"ctrl.law = {law}: {name}\n"
+                      f"angle RMS {stats['angle_rms']:.2e} rad, force RMS {stats['force_rms']:.3f} N",
+                      fontsize="medium")
+        for ax in (top, bottom):
+            shade_startup(ax)
+            ax.grid(True, alpha=0.5)
+            ax.legend(loc="upper right", fontsize="x-small", ncol=2)
+        bottom.set_xlabel("time t / s")
+    zoom_to_window(axes[0][0], results[0][1]["time"],
+                   [1e3 * (r[f"phi[{j}]"] - r[f"phi_des[{j}]"]) for _, r in results for j in AXES])
+    zoom_to_window(axes[1][0], results[0][1]["time"],
+                   [1e3 * r[f"mdot[{i}]"] for _, r in results for i in MUSCLES])
+    axes[0][0].set_ylabel("tracking error / mrad")
+    axes[1][0].set_ylabel("mass flow / (g/s)")
+    fig.suptitle("S1 (defaults, noise and delay on): the three control laws at their default gains")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def compare_laws():
+    """S1 with every law; writes results/s1_laws.png and prints each law's summary."""
+    s1 = SCENARIOS[0]
+    results = []
+    for law, name in LAWS:
+        scenario = Scenario(s1.name, f"{s1.title}, {name}", s1.stop_time,
+                            dict(s1.start_values, **{"ctrl.law": law}))
+        result = simulate(scenario)
+        print_summary(scenario, summarize(result))
+        results.append(((law, name), result))
+    path = OUT / "s1_laws.png"
+    plot_laws(results, path)
+    print(f"wrote {path.relative_to(ROOT)}")
+
+
 def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--laws", action="store_true",
+                        help="S1 with each control law side by side (results/s1_laws.png)")
+    args = parser.parse_args()
     OUT.mkdir(exist_ok=True)
+    if args.laws:
+        compare_laws()
+        return
     written = [path for scenario in SCENARIOS for path in run_scenario(scenario)]
     names = ", ".join(p.name for p in written)
     print(f"wrote {len(written)} files to {OUT.relative_to(ROOT)}/: {names}")
