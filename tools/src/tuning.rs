@@ -259,7 +259,7 @@ struct Accumulator {
 // Axis and muscle indices run over several parallel arrays at once.
 #[allow(clippy::needless_range_loop)]
 pub fn run_case(settings: &ControllerSettings, case: &Case) -> Result<Metrics, String> {
-    if !(case.stop_time > WINDOW_START) {
+    if case.stop_time.is_nan() || case.stop_time <= WINDOW_START {
         return Err(format!(
             "the run must last longer than the window start {WINDOW_START} s, not {} s",
             case.stop_time
