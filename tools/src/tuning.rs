@@ -26,7 +26,7 @@
 
 use argmin::core::{CostFunction, Executor, PopulationState, State};
 use argmin::solver::particleswarm::{Particle, ParticleSwarm};
-use pneumatic_robot::control::controller::{Controller, ControllerSettings, Measurements};
+use pneumatic_robot::control::controller::{ControlLaw, Controller, ControllerSettings, Measurements};
 use pneumatic_robot::control::trajectory::{TrajectoryMode, TrajectorySettings};
 use pneumatic_robot::physics::sensors::SensorParameters;
 use pneumatic_robot::physics::PlantParameters;
@@ -440,13 +440,90 @@ pub const FLATNESS_GAINS: [Gain; 2] = [
     },
 ];
 
+/// The sliding-mode law's gains (SPEC §4.1, `ctrl.smc.*`). Inside the boundary layers the
+/// laws are linear with the poles `c` and `k/Φ` (angle) and `k_F/Φ_F` (force), so the bounds
+/// span the flatness law's range of poles; the layers' lower bounds lie above the noise the
+/// surfaces carry (rate estimate noise of order 0.01 rad/s, force estimate noise of order
+/// 0.05 N from the 500 Pa pressure noise), below which the `sat` would switch on noise and
+/// the valves chatter.
+pub const SLIDING_MODE_GAINS: [Gain; 5] = [
+    Gain {
+        name: "ctrl.smc.c",
+        unit: "1/s",
+        lower: 20.0,
+        upper: 2000.0,
+        get: |s| s.smc.c,
+        set: |s, v| s.smc.c = v,
+    },
+    Gain {
+        name: "ctrl.smc.k",
+        unit: "rad/s2",
+        lower: 10.0,
+        upper: 1e5,
+        get: |s| s.smc.k,
+        set: |s, v| s.smc.k = v,
+    },
+    Gain {
+        name: "ctrl.smc.boundary",
+        unit: "rad/s",
+        lower: 0.05,
+        upper: 50.0,
+        get: |s| s.smc.boundary,
+        set: |s, v| s.smc.boundary = v,
+    },
+    Gain {
+        name: "ctrl.smc.k_F",
+        unit: "N/s",
+        lower: 100.0,
+        upper: 1e6,
+        get: |s| s.smc.k_f,
+        set: |s, v| s.smc.k_f = v,
+    },
+    Gain {
+        name: "ctrl.smc.boundary_F",
+        unit: "N",
+        lower: 0.1,
+        upper: 50.0,
+        get: |s| s.smc.boundary_f,
+        set: |s, v| s.smc.boundary_f = v,
+    },
+];
+
+/// The backstepping law's gains (SPEC §4.1, `ctrl.bs.*`): the same range as the flatness
+/// law's poles, which they generalise.
+pub const BACKSTEPPING_GAINS: [Gain; 3] = [
+    Gain {
+        name: "ctrl.bs.k1",
+        unit: "1/s",
+        lower: 20.0,
+        upper: 2000.0,
+        get: |s| s.bs.k1,
+        set: |s, v| s.bs.k1 = v,
+    },
+    Gain {
+        name: "ctrl.bs.k2",
+        unit: "1/s",
+        lower: 20.0,
+        upper: 2000.0,
+        get: |s| s.bs.k2,
+        set: |s, v| s.bs.k2 = v,
+    },
+    Gain {
+        name: "ctrl.bs.k3",
+        unit: "1/s",
+        lower: 100.0,
+        upper: 5000.0,
+        get: |s| s.bs.k3,
+        set: |s, v| s.bs.k3 = v,
+    },
+];
+
 /// The gains `cargo xtask tune --law <law>` searches over; the law codes of `ctrl.law`.
 pub fn law_gains(law: i32) -> Result<&'static [Gain], String> {
-    match law {
-        0 => Ok(&FLATNESS_GAINS),
-        _ => Err(format!(
-            "ctrl.law = {law}: only 0 (flatness) can be tuned in this build"
-        )),
+    match ControlLaw::try_from(law)? {
+        ControlLaw::Flatness => Ok(&FLATNESS_GAINS),
+        ControlLaw::SlidingMode => Ok(&SLIDING_MODE_GAINS),
+        ControlLaw::Backstepping => Ok(&BACKSTEPPING_GAINS),
     }
 }
 
@@ -462,11 +539,11 @@ pub fn law_name(law: i32) -> &'static str {
 
 /// `base` switched to `law` (`ctrl.law`) with `ctrl.model.full_dynamics = full_dynamics`.
 pub fn configured(base: &ControllerSettings, law: i32, full_dynamics: bool) -> Result<ControllerSettings, String> {
-    law_gains(law)?;
-    if full_dynamics {
-        return Err("ctrl.model.full_dynamics is not in this build".into());
-    }
-    Ok(base.clone())
+    Ok(ControllerSettings {
+        law: ControlLaw::try_from(law)?,
+        full_dynamics,
+        ..base.clone()
+    })
 }
 
 /// The controller settings that run `law` (`ctrl.law`) with the paper's fixed inertia model.
