@@ -22,7 +22,10 @@
 //! a slack muscle or 10 % of the window at the valve limit each cost as much as that target.
 //! A run that fails (the simulation stops, a value is not finite) costs [`FAILED_COST`]. The
 //! cost is the mean of `J_c` over the cases. The noise seed is fixed (the S1 default), so the
-//! cost is a deterministic function of the gains.
+//! cost is a deterministic function of the gains. With a chattering limit `r` (`cargo xtask
+//! tune --chattering-limit r`) each case also pays `10 · max(0, χ − r·χ_0) / χ_0`, `χ` the
+//! chattering measure and `χ_0` that of the paper's law (flatness, 225 and 1100 1/s) on the
+//! same case: a budget for the valves' activity, which the angle error alone would spend.
 
 use argmin::core::{CostFunction, Executor, PopulationState, State};
 use argmin::solver::particleswarm::{Particle, ParticleSwarm};
@@ -370,6 +373,9 @@ pub struct CostOptions {
     pub model_error: bool,
     /// Length of S1, s.
     pub horizon: f64,
+    /// With `Some(r)`: penalise a chattering measure above `r` times that of the paper's law
+    /// (flatness at 225 and 1100 1/s) on the same case (see [`CostCase::cost`]).
+    pub chattering_limit: Option<f64>,
 }
 
 impl Default for CostOptions {
@@ -378,6 +384,7 @@ impl Default for CostOptions {
             scenarios: vec![Scenario::S1],
             model_error: false,
             horizon: Scenario::S1.duration(),
+            chattering_limit: None,
         }
     }
 }
@@ -397,6 +404,50 @@ impl CostOptions {
             cases.push(case);
         }
         cases
+    }
+
+    /// The cases with what the cost compares their chattering with: the paper's law on each
+    /// case, run once here (in parallel) when a chattering limit is set.
+    pub fn cost_cases(&self) -> Vec<CostCase> {
+        self.cases()
+            .into_par_iter()
+            .map(|case| {
+                let reference = self.chattering_limit.map(|limit| {
+                    let paper = run_case(&ControllerSettings::default(), &case).map_or(f64::NAN, |m| m.chattering);
+                    (paper, limit)
+                });
+                CostCase { case, reference }
+            })
+            .collect()
+    }
+}
+
+/// Cost weight per unit of the paper law's chattering measure above the limit.
+pub const CHATTERING_WEIGHT: f64 = 10.0;
+
+/// A case of the cost and, with a chattering limit, the paper law's chattering measure on it
+/// and the limit as a multiple of that.
+#[derive(Clone, Debug)]
+pub struct CostCase {
+    pub case: Case,
+    pub reference: Option<(f64, f64)>,
+}
+
+impl CostCase {
+    /// [`case_cost`], plus with a chattering limit `r` and the paper law's measure `χ_0`:
+    /// `10 · max(0, χ − r·χ_0) / χ_0` (exceeding the limit by a tenth of `χ_0` costs as much
+    /// as the S1 target).
+    pub fn cost(&self, result: &Result<Metrics, String>) -> f64 {
+        let base = case_cost(result);
+        match (self.reference, result) {
+            (Some((paper, limit)), Ok(m)) if base < FAILED_COST => {
+                if !(paper.is_finite() && paper > 0.0) {
+                    return FAILED_COST;
+                }
+                (base + CHATTERING_WEIGHT * (m.chattering - limit * paper).max(0.0) / paper).min(FAILED_COST)
+            }
+            _ => base,
+        }
     }
 }
 
@@ -558,14 +609,13 @@ pub struct Evaluation {
     pub cases: Vec<(Case, Result<Metrics, String>)>,
 }
 
-/// Runs every case of `options` with `settings` (the cases in parallel) and returns the cost.
-pub fn evaluate(settings: &ControllerSettings, options: &CostOptions) -> Evaluation {
-    let cases = options.cases();
-    let results: Vec<_> = cases.par_iter().map(|case| run_case(settings, case)).collect();
-    let cost = results.iter().map(case_cost).sum::<f64>() / results.len().max(1) as f64;
+/// Runs every case with `settings` (the cases in parallel) and returns the cost.
+pub fn evaluate(settings: &ControllerSettings, cases: &[CostCase]) -> Evaluation {
+    let results: Vec<_> = cases.par_iter().map(|c| run_case(settings, &c.case)).collect();
+    let cost = cases.iter().zip(&results).map(|(c, r)| c.cost(r)).sum::<f64>() / results.len().max(1) as f64;
     Evaluation {
         cost,
-        cases: cases.into_iter().zip(results).collect(),
+        cases: cases.iter().map(|c| c.case.clone()).zip(results).collect(),
     }
 }
 
@@ -582,7 +632,7 @@ pub fn settings_at(base: &ControllerSettings, gains: &[Gain], log_position: &[f6
 struct TuningProblem<'a> {
     base: &'a ControllerSettings,
     gains: &'a [Gain],
-    options: &'a CostOptions,
+    cases: &'a [CostCase],
     on_evaluation: &'a (dyn Fn() + Sync),
 }
 
@@ -594,8 +644,12 @@ impl CostFunction for TuningProblem<'_> {
         let settings = settings_at(self.base, self.gains, log_position);
         // The cases of one candidate run one after the other: argmin's bulk_cost (the rayon
         // feature) already spreads the swarm's candidates over the cores.
-        let cases = self.options.cases();
-        let cost = cases.iter().map(|c| case_cost(&run_case(&settings, c))).sum::<f64>() / cases.len().max(1) as f64;
+        let cost = self
+            .cases
+            .iter()
+            .map(|c| c.cost(&run_case(&settings, &c.case)))
+            .sum::<f64>()
+            / self.cases.len().max(1) as f64;
         (self.on_evaluation)();
         Ok(cost)
     }
@@ -658,10 +712,11 @@ pub fn tune(
     }
     let lower: Vec<f64> = gains.iter().map(|g| g.lower.ln()).collect();
     let upper: Vec<f64> = gains.iter().map(|g| g.upper.ln()).collect();
+    let cases = options.cost_cases();
     let problem = TuningProblem {
         base: start,
         gains,
-        options,
+        cases: &cases,
         on_evaluation,
     };
     // Initial swarm: the starting point, then uniform draws in the box; velocities uniform

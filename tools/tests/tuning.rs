@@ -22,6 +22,7 @@ fn tuning_repairs_bad_flatness_poles_on_a_short_horizon() {
         scenarios: vec![Scenario::S1],
         model_error: false,
         horizon: 1.5,
+        chattering_limit: None,
     };
     let swarm = SwarmOptions {
         particles: 6,

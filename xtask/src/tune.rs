@@ -5,7 +5,8 @@
 use indicatif::{ProgressBar, ProgressStyle};
 use pneumatic_robot::control::controller::ControllerSettings;
 use pneumatic_robot_tools::tuning::{
-    evaluate, law_gains, run_case, settings_for_law, tune, Case, CostOptions, Gain, Metrics, Scenario, SwarmOptions,
+    evaluate, law_gains, run_case, settings_for_law, tune, Case, CostCase, CostOptions, Gain, Metrics, Scenario,
+    SwarmOptions,
 };
 use std::time::Instant;
 
@@ -41,6 +42,10 @@ pub struct TuneArgs {
     /// Seed of the swarm's initial positions and random pulls.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Penalise a chattering measure (RMS of the change of mdot per sample) above this multiple
+    /// of the paper's law's on the same case (see the cost below).
+    #[arg(long, value_name = "RATIO")]
+    pub chattering_limit: Option<f64>,
     /// Starting value of a gain, e.g. `--start ctrl.lambda_phi=60` (repeatable; default: the
     /// law's defaults).
     #[arg(long, value_name = "NAME=VALUE")]
@@ -55,8 +60,10 @@ controller's model +10 % in inertia and force coefficients):
   J_c = e_rms / 2e-4 rad + 10 * (bar outside [1, 8] bar) + 100 * (fraction of 1 ms samples
         after 0.1 s with a slack muscle, F < 0) + 10 * (fraction of the controller samples on
         [0.5 s, end] with a flow at the valve limit)
-where e_rms is the angle error RMS of both axes on [0.5 s, end] (1 ms grid, SPEC §5). The
-cost is the mean of J_c over the cases; a failed run costs 1000. 1.0 is the S1 target on the
+where e_rms is the angle error RMS of both axes on [0.5 s, end] (1 ms grid, SPEC §5); with
+--chattering-limit r also + 10 * max(0, chi - r chi0) / chi0, chi the RMS of the change of mdot
+per controller sample on [0.5 s, end] and chi0 that of the paper's flatness law (225, 1100 1/s)
+on the same case. The cost is the mean of J_c over the cases; a failed run costs 1000. 1.0 is the S1 target on the
 angle alone. The search is argmin's particle swarm in the logarithms of the gains within
 each gain's bounds, the candidates of an iteration evaluated in parallel.";
 
@@ -118,12 +125,18 @@ fn metrics_line(m: &Metrics) -> String {
 }
 
 /// Prints the gains, the cost and the metrics of every cost case and of S1 without noise.
-fn report(title: &str, settings: &ControllerSettings, gains: &[Gain], options: &CostOptions) -> f64 {
+fn report(
+    title: &str,
+    settings: &ControllerSettings,
+    gains: &[Gain],
+    options: &CostOptions,
+    cases: &[CostCase],
+) -> f64 {
     println!("{title}:");
     for g in gains {
         println!("  {} = {:.6} {}", g.name, (g.get)(settings), g.unit);
     }
-    let evaluation = evaluate(settings, options);
+    let evaluation = evaluate(settings, cases);
     for (case, result) in &evaluation.cases {
         match result {
             Ok(m) => println!("  {:<28} {}", case_label(case), metrics_line(m)),
@@ -153,13 +166,28 @@ pub fn tune_command(args: &TuneArgs) -> Result<()> {
         scenarios: scenarios(args.scenario),
         model_error: args.model_error,
         horizon: args.horizon,
+        chattering_limit: args.chattering_limit,
     };
+    if let Some(r) = args.chattering_limit {
+        if !(r.is_finite() && r > 0.0) {
+            return Err(format!("--chattering-limit {r} must be positive"));
+        }
+    }
+    let cases = options.cost_cases();
+    for c in &cases {
+        if let Some((paper, limit)) = c.reference {
+            println!(
+                "{}: chattering limit {limit} x {paper:.4e} kg/s (the paper's law)",
+                case_label(&c.case)
+            );
+        }
+    }
     let swarm = SwarmOptions {
         particles: args.particles,
         iterations: args.iterations,
         seed: args.seed,
     };
-    let before = report("Before", &start, gains, &options);
+    let before = report("Before", &start, gains, &options, &cases);
     let bar = ProgressBar::new(swarm.evaluations());
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} evaluations, {elapsed} elapsed, ETA {eta}")
@@ -169,7 +197,7 @@ pub fn tune_command(args: &TuneArgs) -> Result<()> {
     let tuned = tune(&start, gains, &options, &swarm, &|| bar.inc(1))?;
     bar.finish();
     let elapsed = started.elapsed();
-    let after = report("After", &tuned.settings, gains, &options);
+    let after = report("After", &tuned.settings, gains, &options, &cases);
     println!(
         "Tuning: {} evaluations of {} case(s) in {:.1} s on {} cores; cost {:.5} -> {:.5}",
         tuned.evaluations,
