@@ -36,16 +36,20 @@ pub struct BacksteppingGains {
 }
 
 impl Default for BacksteppingGains {
-    /// Provisional: `e1' = −k1 e1 + e2`, `e2' = −e1 − k2 e2` has the poles of
-    /// `s² + (k1 + k2) s + k1 k2 + 1`, a double pole at 300 1/s for `k1 = k2 = 300`, a little
-    /// faster than the paper's 225 1/s (eq. 43), and `k3` a little faster than its force pole
-    /// 1100 1/s: with the paper's poles this law misses the S1 noisy target (2.06e-4 rad).
+    /// `e1' = −k1 e1 + e2`, `e2' = −e1 − k2 e2` has the poles of `s² + (k1 + k2) s + k1 k2 + 1`;
+    /// the tuner (README, "Control laws, their tuning and comparison") puts `k1` at its bound
+    /// 1000 1/s, `k2` at 449 1/s (the paper's double pole is 225 1/s, eq. 43) and the torque
+    /// gain `k3` at 2049 1/s, with the chattering measure within 1.15 times the paper's law's
+    /// and the loop stable on a frictionless plate (the bounds and that check keep the margin
+    /// the noisy-S1 cost alone would spend; see `BACKSTEPPING_GAINS` in tools/src/tuning.rs).
     fn default() -> Self {
-        // tuned by cargo xtask tune
+        // tuned by cargo xtask tune --law 2 --model-error --chattering-limit 1.15
+        // --stability-check --particles 16 --iterations 25 (noisy S1, 5 s, exact and +10 %
+        // model; cost 0.655 -> 0.559)
         Self {
-            k1: 300.0,
-            k2: 300.0,
-            k3: 1500.0,
+            k1: 1000.0,
+            k2: 449.0,
+            k3: 2049.0,
         }
     }
 }

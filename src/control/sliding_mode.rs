@@ -22,19 +22,21 @@ pub struct SlidingModeGains {
 }
 
 impl Default for SlidingModeGains {
-    /// Provisional: inside the boundary layers the laws are linear with the poles `c` and
-    /// `k/Φ` (angle) and `k_F/Φ_F` (force); these put them at the paper's 225 1/s and 1100 1/s
-    /// (eq. 43), and the switching gains well above the disturbances S1 brings (friction
-    /// estimate and +10 % inertia errors of a few rad/s²) so the layer is reached within
-    /// 0.1 s of S1's initial step.
+    /// Inside the boundary layers the laws are linear with the poles `c` and `k/Φ` (angle)
+    /// and `k_F/Φ_F` (force). These come from the tuner (README, "Control laws, their tuning
+    /// and comparison"): `c` stays at the paper's 225 1/s (eq. 43), the layer pole `k/Φ` = 349
+    /// 1/s is faster, the force pole `k_F/Φ_F` = 104 1/s slower than the paper's 1100 1/s
+    /// (less pressure noise reaches the valves), with the chattering measure held within 1.15
+    /// times the paper's law's.
     fn default() -> Self {
-        // tuned by cargo xtask tune
+        // tuned by cargo xtask tune --law 1 --model-error --chattering-limit 1.15 --particles 20
+        // --iterations 25 (noisy S1, 5 s, exact and +10 % model; cost 0.692 -> 0.527)
         Self {
-            c: 225.0,
-            k: 450.0,
-            boundary: 2.0,
-            k_f: 2200.0,
-            boundary_f: 2.0,
+            c: 222.2,
+            k: 786.5,
+            boundary: 2.251,
+            k_f: 2536.0,
+            boundary_f: 24.47,
         }
     }
 }

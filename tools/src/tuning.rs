@@ -26,6 +26,9 @@
 //! tune --chattering-limit r`) each case also pays `10 · max(0, χ − r·χ_0) / χ_0`, `χ` the
 //! chattering measure and `χ_0` that of the paper's law (flatness, 225 and 1100 1/s) on the
 //! same case: a budget for the valves' activity, which the angle error alone would spend.
+//! With the stability check (`--stability-check`) the cost also adds, without counting it as a
+//! case, `J_c` of clean S1 over 2 s on a frictionless plate: the angle error alone rewards
+//! gains up to the edge of instability, and an undamped plate is where that edge shows.
 
 use argmin::core::{CostFunction, Executor, PopulationState, State};
 use argmin::solver::particleswarm::{Particle, ParticleSwarm};
@@ -376,6 +379,10 @@ pub struct CostOptions {
     /// With `Some(r)`: penalise a chattering measure above `r` times that of the paper's law
     /// (flatness at 225 and 1100 1/s) on the same case (see [`CostCase::cost`]).
     pub chattering_limit: Option<f64>,
+    /// Add the stability check: clean S1 over 2 s on a frictionless plate (no joint damping),
+    /// whose `J_c` is added to the cost without counting as a case (a stable loop tracks it to
+    /// about 1e-7 rad, so it costs next to nothing; a loop without margin diverges there).
+    pub stability_check: bool,
 }
 
 impl Default for CostOptions {
@@ -385,6 +392,7 @@ impl Default for CostOptions {
             model_error: false,
             horizon: Scenario::S1.duration(),
             chattering_limit: None,
+            stability_check: false,
         }
     }
 }
@@ -409,14 +417,28 @@ impl CostOptions {
     /// The cases with what the cost compares their chattering with: the paper's law on each
     /// case, run once here (in parallel) when a chattering limit is set.
     pub fn cost_cases(&self) -> Vec<CostCase> {
-        self.cases()
+        let mut cases = self.cases();
+        let counted = cases.len();
+        if self.stability_check {
+            let mut undamped = Case::nominal(Scenario::S1, false).with_stop_time(2.0);
+            undamped.plant.friction.viscous = 0.0;
+            undamped.plant.friction.coulomb = 0.0;
+            cases.push(undamped);
+        }
+        cases
             .into_par_iter()
-            .map(|case| {
-                let reference = self.chattering_limit.map(|limit| {
+            .enumerate()
+            .map(|(k, case)| {
+                let counts = k < counted;
+                let reference = self.chattering_limit.filter(|_| counts).map(|limit| {
                     let paper = run_case(&ControllerSettings::default(), &case).map_or(f64::NAN, |m| m.chattering);
                     (paper, limit)
                 });
-                CostCase { case, reference }
+                CostCase {
+                    case,
+                    reference,
+                    counts,
+                }
             })
             .collect()
     }
@@ -431,6 +453,15 @@ pub const CHATTERING_WEIGHT: f64 = 10.0;
 pub struct CostCase {
     pub case: Case,
     pub reference: Option<(f64, f64)>,
+    /// Whether the case counts in the mean (the stability check does not).
+    pub counts: bool,
+}
+
+/// The cost of `results` on `cases`: the sum of the case costs over the number of cases that
+/// count.
+pub fn total_cost(cases: &[CostCase], results: &[Result<Metrics, String>]) -> f64 {
+    let counted = cases.iter().filter(|c| c.counts).count().max(1) as f64;
+    cases.iter().zip(results).map(|(c, r)| c.cost(r)).sum::<f64>() / counted
 }
 
 impl CostCase {
@@ -540,14 +571,20 @@ pub const SLIDING_MODE_GAINS: [Gain; 5] = [
     },
 ];
 
-/// The backstepping law's gains (SPEC §4.1, `ctrl.bs.*`): the same range as the flatness
-/// law's poles, which they generalise.
+/// The backstepping law's gains (SPEC §4.1, `ctrl.bs.*`): the range of the flatness law's
+/// poles, which they generalise, with `k1 ≤ 1000 1/s` and `k2 ≤ 500 1/s`. The noisy S1 cost
+/// keeps falling (slightly) towards larger `k1`, `k2`, but there the loop has no margin left:
+/// searches with the bounds at 2000 1/s found (1558, 402, 1544) and (1000, 2000, 503) 1/s,
+/// which hold the plate on S1 with the cost's +10 % model, yet let a frictionless plate (no
+/// joint damping) diverge on clean S1 (0.08–0.12 rad, 8.7–9.4 bar), and (1000, 2000, 503) and
+/// (1000, 1000, 1500) also S1 with +10 % inertia alone; (1000, 400, 1000) and (700, 400, 1500)
+/// track both to 8e-8 and 1.15e-4 rad.
 pub const BACKSTEPPING_GAINS: [Gain; 3] = [
     Gain {
         name: "ctrl.bs.k1",
         unit: "1/s",
         lower: 20.0,
-        upper: 2000.0,
+        upper: 1000.0,
         get: |s| s.bs.k1,
         set: |s, v| s.bs.k1 = v,
     },
@@ -555,7 +592,7 @@ pub const BACKSTEPPING_GAINS: [Gain; 3] = [
         name: "ctrl.bs.k2",
         unit: "1/s",
         lower: 20.0,
-        upper: 2000.0,
+        upper: 500.0,
         get: |s| s.bs.k2,
         set: |s, v| s.bs.k2 = v,
     },
@@ -612,7 +649,7 @@ pub struct Evaluation {
 /// Runs every case with `settings` (the cases in parallel) and returns the cost.
 pub fn evaluate(settings: &ControllerSettings, cases: &[CostCase]) -> Evaluation {
     let results: Vec<_> = cases.par_iter().map(|c| run_case(settings, &c.case)).collect();
-    let cost = cases.iter().zip(&results).map(|(c, r)| c.cost(r)).sum::<f64>() / results.len().max(1) as f64;
+    let cost = total_cost(cases, &results);
     Evaluation {
         cost,
         cases: cases.iter().map(|c| c.case.clone()).zip(results).collect(),
@@ -644,12 +681,8 @@ impl CostFunction for TuningProblem<'_> {
         let settings = settings_at(self.base, self.gains, log_position);
         // The cases of one candidate run one after the other: argmin's bulk_cost (the rayon
         // feature) already spreads the swarm's candidates over the cores.
-        let cost = self
-            .cases
-            .iter()
-            .map(|c| c.cost(&run_case(&settings, &c.case)))
-            .sum::<f64>()
-            / self.cases.len().max(1) as f64;
+        let results: Vec<_> = self.cases.iter().map(|c| run_case(&settings, &c.case)).collect();
+        let cost = total_cost(self.cases, &results);
         (self.on_evaluation)();
         Ok(cost)
     }

@@ -23,6 +23,7 @@ fn tuning_repairs_bad_flatness_poles_on_a_short_horizon() {
         model_error: false,
         horizon: 1.5,
         chattering_limit: None,
+        stability_check: false,
     };
     let swarm = SwarmOptions {
         particles: 6,

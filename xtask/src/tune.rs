@@ -46,6 +46,10 @@ pub struct TuneArgs {
     /// of the paper's law's on the same case (see the cost below).
     #[arg(long, value_name = "RATIO")]
     pub chattering_limit: Option<f64>,
+    /// Add the stability check to the cost: clean S1 over 2 s on a frictionless plate (no
+    /// joint damping), added without counting as a case.
+    #[arg(long)]
+    pub stability_check: bool,
     /// Starting value of a gain, e.g. `--start ctrl.lambda_phi=60` (repeatable; default: the
     /// law's defaults).
     #[arg(long, value_name = "NAME=VALUE")]
@@ -63,7 +67,9 @@ controller's model +10 % in inertia and force coefficients):
 where e_rms is the angle error RMS of both axes on [0.5 s, end] (1 ms grid, SPEC §5); with
 --chattering-limit r also + 10 * max(0, chi - r chi0) / chi0, chi the RMS of the change of mdot
 per controller sample on [0.5 s, end] and chi0 that of the paper's flatness law (225, 1100 1/s)
-on the same case. The cost is the mean of J_c over the cases; a failed run costs 1000. 1.0 is the S1 target on the
+on the same case. The cost is the mean of J_c over the cases; a failed run costs 1000. With
+--stability-check the J_c of clean S1 over 2 s on a frictionless plate is added (not counted
+as a case): a loop without stability margin diverges there. 1.0 is the S1 target on the
 angle alone. The search is argmin's particle swarm in the logarithms of the gains within
 each gain's bounds, the candidates of an iteration evaluated in parallel.";
 
@@ -103,8 +109,11 @@ fn case_label(case: &Case) -> String {
         case.stop_time,
         if case.sensors.noise_enabled { " noisy" } else { " clean" }
     );
-    if case.controller_model != case.plant {
+    if case.controller_model.body.inertia != case.plant.body.inertia {
         label.push_str(", model +10 %");
+    }
+    if case.plant.friction.viscous == 0.0 && case.plant.friction.coulomb == 0.0 {
+        label.push_str(", frictionless");
     }
     label
 }
@@ -167,6 +176,7 @@ pub fn tune_command(args: &TuneArgs) -> Result<()> {
         model_error: args.model_error,
         horizon: args.horizon,
         chattering_limit: args.chattering_limit,
+        stability_check: args.stability_check,
     };
     if let Some(r) = args.chattering_limit {
         if !(r.is_finite() && r > 0.0) {
