@@ -3,7 +3,7 @@
 
 use super::allocation::allocate;
 use super::backstepping::BacksteppingGains;
-use super::body_model::body_terms;
+use super::body_model::{body_terms, BodyTerms};
 use super::flatness::AxisReference;
 use super::inverse_kinematics::InverseKinematics;
 use super::kalman::{AxisKalman, KalmanSettings};
@@ -268,14 +268,22 @@ impl Controller {
         };
         // 3.–4. Angle law (SPEC §4.1) and desired torques.
         let (reference, reference_clamped) = self.trajectory.reference(t, m.phi_ref);
-        let terms = body_terms(&model.body, s.full_dynamics, &rot, omega_est);
+        let terms = if s.full_dynamics {
+            body_terms(&model.body, true, &rot, omega_est)
+        } else {
+            BodyTerms::fixed(&model.body, tau_g)
+        };
         let estimates = Estimates {
             phi: phi_est,
             omega: omega_est,
             friction: tau_f_est,
-            // The filter's update of its friction state this sample (0 at the first sample
-            // and without the filter, where the estimate stays 0).
-            friction_rate: std::array::from_fn(|j| (tau_f_est[j] - self.last.tau_f_est[j]) / s.ts),
+            // The filter's update of its friction state this sample (0 at the first sample and
+            // without the filter, where the estimate stays 0); only backstepping uses it.
+            friction_rate: if s.law == ControlLaw::Backstepping && self.previous_f_des.is_some() {
+                std::array::from_fn(|j| (tau_f_est[j] - self.last.tau_f_est[j]) / s.ts)
+            } else {
+                [0.0; 2]
+            },
             muscle_torque: tau_m,
         };
         let angle = angle_stage(s, plant, &reference, &estimates, phi_ik, &terms);
@@ -296,7 +304,9 @@ impl Controller {
         let desired = DesiredForces {
             forces: f_des,
             difference_rate: f_des_rate,
-            floor_muscle: floor_active.then(|| (0..3).fold(0, |m, i| if f_des[i] < f_des[m] { i } else { m })),
+            // The muscle at the floor is the weakest (only backstepping needs to know).
+            floor_muscle: (floor_active && s.law == ControlLaw::Backstepping)
+                .then(|| (0..3).fold(0, |m, i| if f_des[i] < f_des[m] { i } else { m })),
         };
         let v_f = force_stage(s, &angle, &k, &desired, f_est);
         // 7. Mass-flow law and valve saturation.

@@ -403,9 +403,9 @@ mod tests {
             .map(|k| tr.reference(k as f64 * ts, [0.1, -0.05]).0)
             .collect();
         for (k, w) in samples.windows(3).enumerate() {
-            for j in 0..2 {
-                let fd = (w[2][j].acceleration - w[0][j].acceleration) / (2.0 * ts);
-                let jerk = w[1][j].jerk;
+            for ((before, now), after) in w[0].iter().zip(&w[1]).zip(&w[2]) {
+                let fd = (after.acceleration - before.acceleration) / (2.0 * ts);
+                let jerk = now.jerk;
                 assert!(
                     (jerk - fd).abs() < 1e-5 * (1.0 + fd.abs()),
                     "sample {k}: {jerk} vs {fd}"
