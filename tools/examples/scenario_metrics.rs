@@ -20,7 +20,7 @@ fn main() {
         match run_case(&settings, &case) {
             Ok(m) => println!(
                 "{name}: angle RMS {:.3e} rad, force RMS {:.3e} N, friction ratio {:.2} %, p in [{:.3}, {:.3}] bar, \
-                 min F after 0.1 s {:.2} N, valve limit {:.2} %, chattering {:.3e} kg/s, wall {:?}",
+                 min F (S3: after 0.1 s) {:.2} N, valve limit {:.2} %, chattering {:.3e} kg/s, wall {:?}",
                 m.angle_rms,
                 m.force_rms,
                 100.0 * m.friction_ratio,

@@ -9,8 +9,8 @@
 //! Outputs sampled every 1 ms; on the window `[0.5 s, end]`: the angle error `phi − phi_des`
 //! pooled over both axes, the force error `F − F_des` pooled over the three muscles and the
 //! friction ratio `RMS(tau_f_est − tau_f) / RMS(tau_f)`. Over the whole run: the pressure range.
-//! After 0.1 s: the fraction of 1 ms samples with a slack muscle (`F < 0`, the characteristic
-//! asks for a push). On the controller's own samples in the window: the fraction at the valve
+//! From the start (S3: after its 0.1 s start-up, SPEC §5): the fraction of 1 ms samples with a
+//! slack muscle (`F < 0`, the characteristic asks for a push). On the controller's own samples in the window: the fraction at the valve
 //! limit (`|mdot| = mdot_max` for some muscle) and the chattering measure, the RMS of
 //! `mdot_k − mdot_{k−1}` pooled over the three muscles.
 //!
@@ -45,8 +45,8 @@ use rayon::prelude::*;
 
 /// Start of the evaluation window of SPEC §5, s.
 pub const WINDOW_START: f64 = 0.5;
-/// After the start-up of S3 no muscle may go slack (SPEC §5), s.
-pub const SLACK_FREE_AFTER: f64 = 0.1;
+/// After the start-up of S3 no muscle may go slack (SPEC §5), s; in S1 and S2 from the start.
+pub const S3_START_UP: f64 = 0.1;
 /// Output grid of the metrics, s.
 pub const OUTPUT_INTERVAL: f64 = 1e-3;
 /// The S1 target of the angle error RMS with noise and delay on (SPEC §5), rad: the unit of
@@ -56,7 +56,7 @@ pub const ANGLE_TARGET: f64 = 2e-4;
 pub const PRESSURE_RANGE: (f64, f64) = (1e5, 8e5);
 /// Cost weight per bar outside [`PRESSURE_RANGE`].
 pub const PRESSURE_WEIGHT: f64 = 10.0;
-/// Cost weight per unit fraction of 1 ms samples with a slack muscle after 0.1 s.
+/// Cost weight per unit fraction of 1 ms samples with a slack muscle (S3: after 0.1 s).
 pub const SLACK_WEIGHT: f64 = 100.0;
 /// Cost weight per unit fraction of the window's controller samples at the valve limit.
 pub const VALVE_LIMIT_WEIGHT: f64 = 10.0;
@@ -105,6 +105,15 @@ impl Scenario {
                 amplitude: [0.0; 2],
                 ..Default::default()
             },
+        }
+    }
+
+    /// From when no muscle may go slack (SPEC §5): S3 after its start-up, the others from the
+    /// start.
+    pub fn slack_free_after(self) -> f64 {
+        match self {
+            Scenario::S3 => S3_START_UP,
+            _ => 0.0,
         }
     }
 
@@ -197,9 +206,9 @@ pub struct Metrics {
     /// Lowest and highest absolute pressure of the run, Pa.
     pub p_min: f64,
     pub p_max: f64,
-    /// Lowest characteristic force after 0.1 s, N (negative: a slack muscle).
+    /// Lowest characteristic force (S3: after its 0.1 s start-up), N (negative: a slack muscle).
     pub force_min: f64,
-    /// Fraction of 1 ms samples after 0.1 s with a slack muscle.
+    /// Fraction of 1 ms samples with a slack muscle (S3: after its 0.1 s start-up).
     pub slack_fraction: f64,
     /// Fraction of the window's controller samples with a flow at the valve limit.
     pub valve_limit_fraction: f64,
@@ -319,7 +328,7 @@ pub fn run_case(settings: &ControllerSettings, case: &Case) -> Result<Metrics, S
             acc.p_min = acc.p_min.min(x[4 + i]);
             acc.p_max = acc.p_max.max(x[4 + i]);
         }
-        if t >= SLACK_FREE_AFTER - 1e-12 {
+        if t >= case.scenario.slack_free_after() - 1e-12 {
             acc.late_outputs += 1;
             acc.force_min = outputs.force.iter().fold(acc.force_min, |m, &f| m.min(f));
             if outputs.force.iter().any(|&f| f < 0.0) {
