@@ -37,19 +37,20 @@ pub struct BacksteppingGains {
 
 impl Default for BacksteppingGains {
     /// `e1' = −k1 e1 + e2`, `e2' = −e1 − k2 e2` has the poles of `s² + (k1 + k2) s + k1 k2 + 1`;
-    /// the tuner (README, "Control laws, their tuning and comparison") puts `k1` at its bound
-    /// 1000 1/s, `k2` at 449 1/s (the paper's double pole is 225 1/s, eq. 43) and the torque
-    /// gain `k3` at 2049 1/s, with the chattering measure within 1.15 times the paper's law's
-    /// and the loop stable on a frictionless plate (the bounds and that check keep the margin
-    /// the noisy-S1 cost alone would spend; see `BACKSTEPPING_GAINS` in tools/src/tuning.rs).
+    /// the tuner (README, "Control laws, their tuning and comparison") puts `k1` and `k2` at
+    /// their bounds 1000 and 500 1/s (the paper's double pole is 225 1/s, eq. 43) and the
+    /// torque gain `k3` at 697 1/s, with the chattering measure within 1.15 times the paper's
+    /// law's, no muscle within 5 N of slack in S1's start-up step beyond a few samples, and the
+    /// loop stable on a frictionless plate (the bounds and that check keep the margin the
+    /// noisy-S1 cost alone would spend; see `BACKSTEPPING_GAINS` in tools/src/tuning.rs).
     fn default() -> Self {
         // tuned by cargo xtask tune --law 2 --model-error --chattering-limit 1.15
         // --stability-check --particles 16 --iterations 25 (noisy S1, 5 s, exact and +10 %
-        // model; cost 0.655 -> 0.559)
+        // model; cost 0.699 -> 0.592)
         Self {
             k1: 1000.0,
-            k2: 449.0,
-            k3: 2049.0,
+            k2: 500.0,
+            k3: 696.8,
         }
     }
 }

@@ -10,7 +10,8 @@
 //! pooled over both axes, the force error `F − F_des` pooled over the three muscles and the
 //! friction ratio `RMS(tau_f_est − tau_f) / RMS(tau_f)`. Over the whole run: the pressure range.
 //! From the start (S3: after its 0.1 s start-up, SPEC §5): the fraction of 1 ms samples with a
-//! slack muscle (`F < 0`, the characteristic asks for a push). On the controller's own samples in the window: the fraction at the valve
+//! muscle slack or nearly so (`F < 5 N`, [`SLACK_MARGIN`]; `F < 0`: the characteristic asks for
+//! a push). On the controller's own samples in the window: the fraction at the valve
 //! limit (`|mdot| = mdot_max` for some muscle) and the chattering measure, the RMS of
 //! `mdot_k − mdot_{k−1}` pooled over the three muscles.
 //!
@@ -47,6 +48,11 @@ use rayon::prelude::*;
 pub const WINDOW_START: f64 = 0.5;
 /// After the start-up of S3 no muscle may go slack (SPEC §5), s; in S1 and S2 from the start.
 pub const S3_START_UP: f64 = 0.1;
+/// A muscle counts as (nearly) slack below this force, N: SPEC §5 asks for `F > 0`; the margin
+/// of a fifth of the paper law's lowest force on S1 (24.9 N, in S1's start-up step) keeps the
+/// tuned gains off the `F = 0` edge, where the search would otherwise settle (backstepping
+/// did, at 0.01 N).
+pub const SLACK_MARGIN: f64 = 5.0;
 /// Output grid of the metrics, s.
 pub const OUTPUT_INTERVAL: f64 = 1e-3;
 /// The S1 target of the angle error RMS with noise and delay on (SPEC §5), rad: the unit of
@@ -208,7 +214,8 @@ pub struct Metrics {
     pub p_max: f64,
     /// Lowest characteristic force (S3: after its 0.1 s start-up), N (negative: a slack muscle).
     pub force_min: f64,
-    /// Fraction of 1 ms samples with a slack muscle (S3: after its 0.1 s start-up).
+    /// Fraction of 1 ms samples with a muscle below [`SLACK_MARGIN`] (S3: after its 0.1 s
+    /// start-up).
     pub slack_fraction: f64,
     /// Fraction of the window's controller samples with a flow at the valve limit.
     pub valve_limit_fraction: f64,
@@ -331,7 +338,7 @@ pub fn run_case(settings: &ControllerSettings, case: &Case) -> Result<Metrics, S
         if t >= case.scenario.slack_free_after() - 1e-12 {
             acc.late_outputs += 1;
             acc.force_min = outputs.force.iter().fold(acc.force_min, |m, &f| m.min(f));
-            if outputs.force.iter().any(|&f| f < 0.0) {
+            if outputs.force.iter().any(|&f| f < SLACK_MARGIN) {
                 acc.slack_outputs += 1;
             }
         }

@@ -62,7 +62,7 @@ Cost: for each case c (noisy S1 over --horizon with the default noise seed, so t
 deterministic; with --scenario also S2; with --model-error each scenario also with the
 controller's model +10 % in inertia and force coefficients):
   J_c = e_rms / 2e-4 rad + 10 * (bar outside [1, 8] bar) + 100 * (fraction of 1 ms samples
-        with a slack muscle, F < 0; S3 after its 0.1 s start-up) + 10 * (fraction of the controller samples on
+        with a muscle slack or within 5 N of it, F < 5 N; S3 after its 0.1 s start-up) + 10 * (fraction of the controller samples on
         [0.5 s, end] with a flow at the valve limit)
 where e_rms is the angle error RMS of both axes on [0.5 s, end] (1 ms grid, SPEC §5); with
 --chattering-limit r also + 10 * max(0, chi - r chi0) / chi0, chi the RMS of the change of mdot
