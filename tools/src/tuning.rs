@@ -856,3 +856,88 @@ pub fn monte_carlo(
         .collect();
     cases.par_iter().map(|case| run_case(settings, case)).collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn clean_metrics() -> Metrics {
+        Metrics {
+            angle_rms: 2e-4,
+            angle_max: 5e-4,
+            force_rms: 0.1,
+            friction_ratio: 0.08,
+            p_min: 3e5,
+            p_max: 5e5,
+            force_min: 40.0,
+            slack_fraction: 0.0,
+            valve_limit_fraction: 0.0,
+            chattering: 1e-3,
+        }
+    }
+
+    #[test]
+    fn the_cost_adds_the_documented_penalties() {
+        // On the S1 target alone the cost is 1.
+        assert!((clean_metrics().cost() - 1.0).abs() < 1e-12);
+        // 0.1 bar above 8 bar, 1 % of the time slack, 10 % at the valve limit: each as much as
+        // the target, so 1 + 1 + 1 + 1.
+        let m = Metrics {
+            p_max: 8.1e5,
+            slack_fraction: 0.01,
+            valve_limit_fraction: 0.1,
+            ..clean_metrics()
+        };
+        assert!((m.cost() - 4.0).abs() < 1e-9, "{}", m.cost());
+        // 0.1 bar below 1 bar costs the same as above 8.
+        let low = Metrics {
+            p_min: 0.9e5,
+            ..clean_metrics()
+        };
+        assert!((low.cost() - 2.0).abs() < 1e-9, "{}", low.cost());
+        // A non-finite metric is a failed run.
+        let broken = Metrics {
+            angle_rms: f64::NAN,
+            ..clean_metrics()
+        };
+        assert_eq!(broken.cost(), FAILED_COST);
+        assert_eq!(case_cost(&Err("stopped".into())), FAILED_COST);
+    }
+
+    #[test]
+    fn the_chattering_limit_charges_ten_per_paper_measure_above_it() {
+        let case = CostCase {
+            case: Case::nominal(Scenario::S1, true),
+            reference: Some((1e-3, 1.15)),
+            counts: true,
+        };
+        // 1.3 times the paper's measure against a limit of 1.15: 10 · 0.15 on top of the 1.0.
+        let over = Ok(Metrics {
+            chattering: 1.3e-3,
+            ..clean_metrics()
+        });
+        assert!((case.cost(&over) - 2.5).abs() < 1e-9, "{}", case.cost(&over));
+        // Below the limit nothing is added.
+        let under = Ok(Metrics {
+            chattering: 1.1e-3,
+            ..clean_metrics()
+        });
+        assert!((case.cost(&under) - 1.0).abs() < 1e-12);
+        // A check case adds its cost without counting in the mean: (1 + 1 + 0.5) / 2.
+        let check = CostCase {
+            counts: false,
+            reference: None,
+            ..case.clone()
+        };
+        let plain = CostCase {
+            reference: None,
+            ..case.clone()
+        };
+        let half = Ok(Metrics {
+            angle_rms: 1e-4,
+            ..clean_metrics()
+        });
+        let total = total_cost(&[plain.clone(), plain, check], &[under.clone(), under, half]);
+        assert!((total - 1.25).abs() < 1e-9, "{total}");
+    }
+}
