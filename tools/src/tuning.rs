@@ -125,11 +125,12 @@ impl Scenario {
 
     pub fn setup(self) -> PlantSetup {
         match self {
+            // The closed-loop FMU's defaults: one fixed step per controller sample.
             Scenario::S3 => PlantSetup {
                 equilibrium_start: false,
-                ..Default::default()
+                ..PlantSetup::closed_loop()
             },
-            _ => PlantSetup::default(),
+            _ => PlantSetup::closed_loop(),
         }
     }
 }
@@ -287,20 +288,12 @@ pub fn run_case(settings: &ControllerSettings, case: &Case) -> Result<Metrics, S
             case.stop_time
         ));
     }
-    let plant = PlantSimulation::new(case.plant.clone(), case.sensors.clone(), case.scenario.setup(), 0.0)?;
-    let first = plant.sensors.measured(0.0);
-    let controller = Controller::new(
-        case.controller_model.clone(),
-        settings.clone(),
-        case.scenario.trajectory(),
-        &Measurements {
-            dx: first.dx,
-            p: first.p,
-            phi_ref: [0.0; 2],
-        },
+    let mut sim = ClosedLoopSimulation::from_settings(
+        (case.plant.clone(), case.sensors.clone(), case.scenario.setup()),
+        (case.controller_model.clone(), settings.clone(), case.scenario.trajectory()),
+        0.0,
     )?;
     let mdot_max = case.plant.valve.mdot_max;
-    let mut sim = ClosedLoopSimulation::new(plant, controller);
     let mut acc = Accumulator {
         p_min: f64::INFINITY,
         p_max: f64::NEG_INFINITY,
