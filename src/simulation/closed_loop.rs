@@ -135,7 +135,7 @@ impl ClosedLoopSimulation {
             // SAFETY: the processor has AVX, checked just above.
             return unsafe { self.advance_avx(t_end, phi_ref, &mut on_sample) };
         }
-        self.advance_inline(t_end, phi_ref, &mut on_sample)
+        self.advance_inline(t_end, phi_ref, &mut on_sample, false)
     }
 
     /// The loop compiled for AVX (see [`crate::numerics::isa`]).
@@ -147,15 +147,18 @@ impl ClosedLoopSimulation {
         phi_ref: [f64; 2],
         on_sample: &mut dyn FnMut(f64, &ControllerOutputs),
     ) -> Result<(), String> {
-        self.advance_inline(t_end, phi_ref, on_sample)
+        self.advance_inline(t_end, phi_ref, on_sample, true)
     }
 
+    /// The loop; `avx`: whether this is the AVX compilation (the plant's evaluation is then
+    /// called in its AVX form).
     #[inline(always)]
     fn advance_inline(
         &mut self,
         t_end: f64,
         phi_ref: [f64; 2],
         mut on_sample: impl FnMut(f64, &ControllerOutputs),
+        avx: bool,
     ) -> Result<(), String> {
         let ts = self.controller.settings.ts;
         if ts.is_nan() || ts < 1e-6 {
@@ -166,10 +169,10 @@ impl ClosedLoopSimulation {
         while grid.before(self.plant.time, t_end) {
             self.sample_if_due(phi_ref, &mut on_sample);
             let target = self.sample_time().min(t_end);
-            self.plant.advance_inline(target, self.mdot)?;
+            self.plant.advance_inline(target, self.mdot, avx)?;
         }
         // The loop stops within the grid's tolerance of t_end; what is left is integrated (or,
         // below rounding, just reached), so the plant ends exactly at t_end.
-        self.plant.advance_inline(t_end, self.mdot)
+        self.plant.advance_inline(t_end, self.mdot, avx)
     }
 }

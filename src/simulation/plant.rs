@@ -217,18 +217,19 @@ impl PlantSimulation {
             // SAFETY: the processor has AVX, checked just above.
             return unsafe { self.advance_avx(t_end, mdot) };
         }
-        self.advance_inline(t_end, mdot)
+        self.advance_inline(t_end, mdot, false)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
     unsafe fn advance_avx(&mut self, t_end: f64, mdot: [f64; 3]) -> Result<(), String> {
-        self.advance_inline(t_end, mdot)
+        self.advance_inline(t_end, mdot, true)
     }
 
-    /// [`Self::advance`] compiled into its caller (the closed loop's AVX compilation).
+    /// [`Self::advance`] compiled into its caller (the closed loop's AVX compilation); `avx`:
+    /// whether the caller runs the AVX compilation, whose model evaluation it then calls.
     #[inline(always)]
-    pub(crate) fn advance_inline(&mut self, t_end: f64, mdot: [f64; 3]) -> Result<(), String> {
+    pub(crate) fn advance_inline(&mut self, t_end: f64, mdot: [f64; 3], avx: bool) -> Result<(), String> {
         // An interval below rounding of the time itself (sample instants k·Ts against the
         // master's sums of steps) is already reached. (Not the sample grid's "same instant":
         // this asks whether there is an interval to integrate at all.)
@@ -238,7 +239,7 @@ impl PlantSimulation {
         }
         let integrator = self.setup.integrator;
         if integrator.fixed_step {
-            self.advance_fixed_step(t_end, mdot, integrator.method, integrator.max_step);
+            self.advance_fixed_step(t_end, mdot, integrator.method, integrator.max_step, avx);
             return Ok(());
         }
         let Self {
@@ -265,6 +266,7 @@ impl PlantSimulation {
         let mut rhs = RecordingRhs {
             model,
             mdot,
+            avx,
             latest_x: None,
             latest: Evaluation::default(),
         };
@@ -296,7 +298,7 @@ impl PlantSimulation {
     /// [`Self::advance`] with a fixed-step method: each interval between sensor samples (or
     /// to `t_end`) in the fewest equal steps of at most `max_step`.
     #[inline(always)]
-    fn advance_fixed_step(&mut self, t_end: f64, mdot: [f64; 3], method: FixedStepMethod, max_step: f64) {
+    fn advance_fixed_step(&mut self, t_end: f64, mdot: [f64; 3], method: FixedStepMethod, max_step: f64, avx: bool) {
         let Self {
             model,
             sensors,
@@ -332,6 +334,7 @@ impl PlantSimulation {
                     base_rotation = Rotation::new(base);
                 }
                 let mut f = Stage {
+                    avx,
                     model,
                     base,
                     base_rotation,
@@ -419,6 +422,7 @@ impl PlantSimulation {
 /// The adaptive integrator's right-hand side: the model with the flows held, keeping its
 /// latest evaluation (at the end of the last step: first same as last).
 struct RecordingRhs<'a> {
+    avx: bool,
     model: &'a Plant,
     mdot: [f64; 3],
     /// The latest evaluation and its state (written in place: a copy of the evaluation per
@@ -430,10 +434,68 @@ struct RecordingRhs<'a> {
 impl RightHandSide<STATE_DIM> for &mut RecordingRhs<'_> {
     #[inline(always)]
     fn derivative(&mut self, _t: f64, x: &StateVector) -> StateVector {
-        self.latest = self.model.evaluate_at(&Rotation::new([x[0], x[1]]), x, &self.mdot);
+        evaluation(
+            &mut self.latest,
+            self.avx,
+            self.model,
+            &Rotation::new([x[0], x[1]]),
+            x,
+            &self.mdot,
+        );
         self.latest_x = Some(*x);
         self.latest.derivative
     }
+}
+
+// The model evaluation, compiled once per instruction set and called from every stage: inlined
+// into each of an integrator step's stages it made the library 1 MB larger.
+
+/// The full evaluation (outputs included), for the adaptive integrator's cache.
+#[inline(always)]
+fn evaluation(out: &mut Evaluation, avx: bool, model: &Plant, rotation: &Rotation, x: &StateVector, mdot: &[f64; 3]) {
+    #[cfg(target_arch = "x86_64")]
+    if avx {
+        // SAFETY: `avx` is true only inside the AVX compilation, entered after detection.
+        return unsafe { evaluation_avx(out, model, rotation, x, mdot) };
+    }
+    let _ = avx;
+    evaluation_baseline(out, model, rotation, x, mdot)
+}
+
+#[inline(never)]
+fn evaluation_baseline(out: &mut Evaluation, model: &Plant, rotation: &Rotation, x: &StateVector, mdot: &[f64; 3]) {
+    *out = model.evaluate_at(rotation, x, mdot);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline(never)]
+unsafe fn evaluation_avx(out: &mut Evaluation, model: &Plant, rotation: &Rotation, x: &StateVector, mdot: &[f64; 3]) {
+    *out = model.evaluate_at(rotation, x, mdot);
+}
+
+/// The derivative alone (the outputs it does not need are not computed), for fixed steps.
+#[inline(always)]
+fn derivative(avx: bool, model: &Plant, rotation: &Rotation, x: &StateVector, mdot: &[f64; 3]) -> StateVector {
+    #[cfg(target_arch = "x86_64")]
+    if avx {
+        // SAFETY: as for `evaluation`.
+        return unsafe { derivative_avx(model, rotation, x, mdot) };
+    }
+    let _ = avx;
+    derivative_baseline(model, rotation, x, mdot)
+}
+
+#[inline(never)]
+fn derivative_baseline(model: &Plant, rotation: &Rotation, x: &StateVector, mdot: &[f64; 3]) -> StateVector {
+    model.evaluate_at(rotation, x, mdot).derivative
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline(never)]
+unsafe fn derivative_avx(model: &Plant, rotation: &Rotation, x: &StateVector, mdot: &[f64; 3]) -> StateVector {
+    model.evaluate_at(rotation, x, mdot).derivative
 }
 
 /// Takes the sensor samples that fall inside an accepted step (the same instant as its end
@@ -468,6 +530,7 @@ impl StepObserver<STATE_DIM> for SensorSampler<'_> {
 /// lie within h·|omega| of the step's start, so their rotations come from the start's by the
 /// addition theorems ([`Rotation::near`]).
 struct Stage<'a> {
+    avx: bool,
     model: &'a Plant,
     base: [f64; 2],
     base_rotation: Rotation,
@@ -478,7 +541,7 @@ impl StageFunction<STATE_DIM> for Stage<'_> {
     #[inline(always)]
     fn derivative(&mut self, x: &StateVector) -> StateVector {
         let rotation = self.base_rotation.near(self.base, [x[0], x[1]]);
-        self.model.evaluate_at(&rotation, x, &self.mdot).derivative
+        derivative(self.avx, self.model, &rotation, x, &self.mdot)
     }
 }
 

@@ -290,7 +290,11 @@ pub fn run_case(settings: &ControllerSettings, case: &Case) -> Result<Metrics, S
     }
     let mut sim = ClosedLoopSimulation::from_settings(
         (case.plant.clone(), case.sensors.clone(), case.scenario.setup()),
-        (case.controller_model.clone(), settings.clone(), case.scenario.trajectory()),
+        (
+            case.controller_model.clone(),
+            settings.clone(),
+            case.scenario.trajectory(),
+        ),
         0.0,
     )?;
     let mdot_max = case.plant.valve.mdot_max;
