@@ -361,7 +361,14 @@ mod allocation_rate_tests {
     #[test]
     fn the_desired_force_rate_is_the_derivative_of_the_allocation_with_and_without_the_floor() {
         let (body, geometry) = (Body::default(), Geometry::default());
-        let g = BacksteppingGains::default();
+        // Gains of their own, not the tuned defaults: at this motion the defaults' larger
+        // virtual torque already puts a muscle on the 0 N floor, and the test needs one case
+        // without the floor.
+        let g = BacksteppingGains {
+            k1: 300.0,
+            k2: 300.0,
+            k3: 1500.0,
+        };
         let (phi0, omega, omega_dot) = ([0.1, -0.12], [0.8, -0.6], [-5.0, 7.0]);
         let reference = [0, 1].map(|j| AxisReference {
             phi: [0.12, -0.1][j],

@@ -33,12 +33,12 @@
 
 use argmin::core::{CostFunction, Executor, PopulationState, State};
 use argmin::solver::particleswarm::{Particle, ParticleSwarm};
-use pneumatic_robot::control::controller::{ControlLaw, Controller, ControllerSettings, Measurements};
+use pneumatic_robot::control::controller::{ControlLaw, ControllerSettings};
 use pneumatic_robot::control::trajectory::{TrajectoryMode, TrajectorySettings};
 use pneumatic_robot::physics::sensors::SensorParameters;
 use pneumatic_robot::physics::PlantParameters;
 use pneumatic_robot::simulation::closed_loop::ClosedLoopSimulation;
-use pneumatic_robot::simulation::plant::{PlantSetup, PlantSimulation};
+use pneumatic_robot::simulation::plant::PlantSetup;
 use rand_core::{RngCore, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
