@@ -26,15 +26,7 @@ struct Metrics {
 // Axis and muscle indices run over several parallel arrays at once.
 #[allow(clippy::needless_range_loop)]
 fn run(settings: ControllerSettings, model: PlantParameters, noise: bool, stop: f64) -> Metrics {
-    let sensors = if noise {
-        SensorParameters::default()
-    } else {
-        SensorParameters {
-            noise_enabled: false,
-            delay: 0.0,
-            ..Default::default()
-        }
-    };
+    let sensors = SensorParameters::noise_and_delay(noise);
     let plant = PlantSimulation::new(PlantParameters::default(), sensors, PlantSetup::default(), 0.0).unwrap();
     let first = plant.sensors.measured(0.0);
     let measurements = Measurements {

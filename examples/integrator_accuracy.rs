@@ -8,11 +8,7 @@ use pneumatic_robot::simulation::closed_loop::ClosedLoopSimulation;
 use pneumatic_robot::simulation::plant::{Integrator, PlantSetup, PlantSimulation};
 
 fn quiet() -> SensorParameters {
-    SensorParameters {
-        noise_enabled: false,
-        delay: 0.0,
-        ..Default::default()
-    }
+    SensorParameters::noise_and_delay(false)
 }
 
 fn plant(integrator: Integrator, rtol: f64) -> PlantSimulation {

@@ -9,15 +9,7 @@ use pneumatic_robot::simulation::closed_loop::ClosedLoopSimulation;
 use pneumatic_robot::simulation::plant::{Integrator, PlantSetup};
 
 fn closed_loop(integrator: Integrator, rtol: f64, noise: bool) -> ClosedLoopSimulation {
-    let sensors = if noise {
-        SensorParameters::default()
-    } else {
-        SensorParameters {
-            noise_enabled: false,
-            delay: 0.0,
-            ..Default::default()
-        }
-    };
+    let sensors = SensorParameters::noise_and_delay(noise);
     let setup = PlantSetup {
         rtol,
         integrator,

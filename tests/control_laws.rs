@@ -54,15 +54,7 @@ fn s1(
     noise: bool,
     stop: f64,
 ) -> Run {
-    let sensors = if noise {
-        SensorParameters::default()
-    } else {
-        SensorParameters {
-            noise_enabled: false,
-            delay: 0.0,
-            ..Default::default()
-        }
-    };
+    let sensors = SensorParameters::noise_and_delay(noise);
     let mut params = PlantParameters::default();
     plant(&mut params);
     let plant = PlantSimulation::new(params, sensors, PlantSetup::default(), 0.0).unwrap();

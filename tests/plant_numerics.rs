@@ -8,11 +8,7 @@ use pneumatic_robot::physics::PlantParameters;
 use pneumatic_robot::simulation::plant::{PlantSetup, PlantSimulation};
 
 fn quiet_sensors() -> SensorParameters {
-    SensorParameters {
-        noise_enabled: false,
-        delay: 0.0,
-        ..Default::default()
-    }
+    SensorParameters::noise_and_delay(false)
 }
 
 fn plant(rtol: f64) -> PlantSimulation {

@@ -81,6 +81,20 @@ fn mix(mut z: u64) -> u64 {
 }
 
 impl SensorParameters {
+    /// The default sensors with noise and delay on (SPEC §5, "noise and delay on"), or with
+    /// both off (`plant.noise.enabled = false`, `plant.sensor.delay = 0`).
+    pub fn noise_and_delay(on: bool) -> Self {
+        if on {
+            Self::default()
+        } else {
+            Self {
+                noise_enabled: false,
+                delay: 0.0,
+                ..Self::default()
+            }
+        }
+    }
+
     /// `values` (the true sample number `index`) with the sensor noise of that sample added:
     /// five draws in the order X10, X11, p1, p2, p3 from a generator seeded by `(seed, index)`
     /// alone, so the noise of a sample does not depend on which other samples were taken.

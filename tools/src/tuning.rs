@@ -174,15 +174,7 @@ impl Case {
 
 /// The default sensors with noise and delay on, or both off.
 pub fn sensors(noise: bool) -> SensorParameters {
-    if noise {
-        SensorParameters::default()
-    } else {
-        SensorParameters {
-            noise_enabled: false,
-            delay: 0.0,
-            ..Default::default()
-        }
-    }
+    SensorParameters::noise_and_delay(noise)
 }
 
 /// `model` with the axis inertias `I1, I2` and the force coefficients `a_m, b_n` scaled by
