@@ -169,15 +169,8 @@ pub(super) fn format_value(v: &Variable, x: f64) -> String {
 /// The first variable the FMU computes (output, calculated parameter, local, time) whose value
 /// is not finite.
 pub(super) fn first_non_finite(decl: &'static ModelDeclaration, values: &Values) -> Option<&'static Variable> {
-    // Fast path, run after every step: `v·0` is 0 for finite `v` and NaN otherwise, so the
-    // sum is NaN exactly when some value is not finite (and it cannot overflow).
-    let any_non_finite = decl
-        .computed_reals
-        .iter()
-        .map(|&vr| values.real(vr) * 0.0)
-        .sum::<f64>()
-        .is_nan();
-    if !any_non_finite {
+    // Fast path, run after every step; the search only when it finds something.
+    if !values.any_non_finite(&decl.computed_real_runs) {
         return None;
     }
     decl.computed_reals

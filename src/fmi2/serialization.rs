@@ -18,9 +18,10 @@ use serde::{de::DeserializeOwned, Serialize};
 const MAGIC: &[u8; 8] = b"PNEUROB\0";
 /// Version 3: the payload is postcard (versions 1 and 2 were bincode 1.x, which is no longer
 /// maintained); version 4 adds the interface (Model Exchange) and its states; version 5 the
-/// fixed-step integrator of the closed loop and the steady Kalman gain. States of older
-/// versions are refused with a message naming both versions.
-pub const FORMAT_VERSION: u32 = 5;
+/// fixed-step integrator of the closed loop and the steady Kalman gain; version 6 the rotation
+/// of the plant's kept evaluation. States of older versions are refused with a message naming
+/// both versions.
+pub const FORMAT_VERSION: u32 = 6;
 
 pub fn serialize<T: Serialize>(decl: &ModelDeclaration, value: &T) -> Result<Vec<u8>, String> {
     let payload = postcard::to_allocvec(value).map_err(|e| format!("cannot serialise the FMU state: {e}"))?;

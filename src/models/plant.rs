@@ -337,29 +337,31 @@ impl PlantModel {
 /// `mdot` are read from there).
 pub fn write_plant_outputs(plant: &mut PlantSimulation, v: &PlantVariables, values: &mut Values) {
     let mdot = values.reals(&v.mdot);
-    let evaluation = plant.evaluation(&mdot);
-    let out = &evaluation.outputs;
-    let x = &plant.state;
+    let x = plant.state;
     values.set_real(v.time, plant.time);
     values.set_reals(&v.phi, &[x[0], x[1]]);
     values.set_reals(&v.omega, &[x[2], x[3]]);
-    values.set_reals(&v.force, &out.force);
     values.set_reals(&v.pressure, &[x[4], x[5], x[6]]);
-    values.set_reals(&v.contraction, &out.kinematics.contraction);
-    let dx = plant.true_sensor_values(x);
-    values.set_real(v.dx10, dx[0]);
-    values.set_real(v.dx11, dx[1]);
     let measured = plant.measured_at(plant.time);
     values.set_real(v.dx10_meas, measured.dx[0]);
     values.set_real(v.dx11_meas, measured.dx[1]);
     values.set_reals(&v.p_meas, &measured.p);
+    values.set_real(v.joint_height, plant.params().geometry.joint_height());
+    let evaluation = plant.evaluation(&mdot);
+    let out = &evaluation.outputs;
+    values.set_reals(&v.force, &out.force);
+    values.set_reals(&v.contraction, &out.kinematics.contraction);
     values.set_reals(&v.tau, &out.muscle_torque);
     values.set_reals(&v.tau_f, &out.friction_torque);
     values.set_reals(&v.mdot_eff, &out.mdot_effective);
     values.set_reals(&v.derivatives, &evaluation.derivative);
-    let indicators = switching_functions(plant.params(), &plant.state, &mdot, &out.force);
+    let force = out.force;
+    // After the evaluation: it leaves the rotation at the current state for the sensors.
+    let dx = plant.current_sensor_values();
+    values.set_real(v.dx10, dx[0]);
+    values.set_real(v.dx11, dx[1]);
+    let indicators = switching_functions(plant.params(), &plant.state, &mdot, &force);
     values.set_reals(&v.event_indicators, &indicators);
-    values.set_real(v.joint_height, plant.params().geometry.joint_height());
 }
 
 /// The plant's event indicators at its current state for the flows `mdot`.

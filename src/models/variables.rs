@@ -143,6 +143,8 @@ pub struct ModelDeclaration {
     /// Value references of the Real variables the model computes (everything but parameters
     /// and inputs): what must stay finite. Derived from `variables` by the builder.
     pub computed_reals: Vec<ValueReference>,
+    /// The same as runs of consecutive value references, for the check after every step.
+    pub computed_real_runs: Vec<std::ops::Range<usize>>,
     /// The continuous states in the order of the Model Exchange state vector.
     pub states: Vec<ContinuousState>,
     /// Number of event indicators (the non-smooth switches the model exposes to an ME solver).
@@ -474,10 +476,19 @@ impl DeclarationBuilder {
             .iter()
             .filter(|v| v.var_type == VarType::Real && !matches!(v.causality, Causality::Parameter | Causality::Input))
             .map(|v| v.value_reference)
-            .collect();
+            .collect::<Vec<_>>();
+        let mut computed_real_runs: Vec<std::ops::Range<usize>> = Vec::new();
+        for &vr in &computed_reals {
+            let vr = vr as usize;
+            match computed_real_runs.last_mut() {
+                Some(run) if run.end == vr => run.end += 1,
+                _ => computed_real_runs.push(vr..vr + 1),
+            }
+        }
         ModelDeclaration {
             info,
             computed_reals,
+            computed_real_runs,
             variables: self.variables,
             states: self.states,
             event_indicators: self.event_indicator_variables.len(),
@@ -547,7 +558,54 @@ impl Values {
         self.values.len()
     }
 
+    /// Whether a value in `runs` (ranges of value references) is infinite or NaN: `v·0` is 0
+    /// for finite `v` and NaN otherwise, so a sum of them is NaN exactly when some value is
+    /// not finite (and cannot overflow). Four sums, over blocks of four.
+    pub fn any_non_finite(&self, runs: &[std::ops::Range<usize>]) -> bool {
+        let mut sums = [0.0f64; 4];
+        for run in runs {
+            let (blocks, rest) = self.values[run.clone()].as_chunks::<4>();
+            for block in blocks {
+                for i in 0..4 {
+                    sums[i] += block[i] * 0.0;
+                }
+            }
+            for v in rest {
+                sums[0] += v * 0.0;
+            }
+        }
+        (sums[0] + sums[1] + sums[2] + sums[3]).is_nan()
+    }
+
     pub fn is_empty(&self) -> bool {
         self.values.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Values;
+
+    #[test]
+    fn a_non_finite_value_is_found_in_any_run_at_any_position() {
+        let runs = [0..1, 3..14, 20..29];
+        let finite = Values {
+            values: (0..32).map(|i| 1e308 * if i % 2 == 0 { 1.0 } else { -1.0 }).collect(),
+        };
+        assert!(!finite.any_non_finite(&runs));
+        for run in &runs {
+            for i in run.clone() {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let mut values = finite.clone();
+                    values.values[i] = bad;
+                    assert!(values.any_non_finite(&runs), "{bad} at {i}");
+                }
+            }
+        }
+        // Outside the runs it is not looked at.
+        let mut outside = finite.clone();
+        outside.values[2] = f64::NAN;
+        outside.values[31] = f64::INFINITY;
+        assert!(!outside.any_non_finite(&runs));
     }
 }

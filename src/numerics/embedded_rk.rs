@@ -79,6 +79,14 @@ impl<const N: usize> AcceptedStep<'_, N> {
 /// [`super::isa`]) compiles the evaluation too.
 pub trait RightHandSide<const N: usize> {
     fn derivative(&mut self, t: f64, x: &[f64; N]) -> [f64; N];
+
+    /// The derivative at a step's end, which becomes the next step's start if the step is
+    /// accepted (first same as last): a right-hand side that keeps the evaluation at the
+    /// current point for its outputs keeps this one, and need not keep the stages'.
+    #[inline(always)]
+    fn end_derivative(&mut self, t: f64, x: &[f64; N]) -> [f64; N] {
+        self.derivative(t, x)
+    }
 }
 
 impl<F: FnMut(f64, &[f64; N]) -> [f64; N], const N: usize> RightHandSide<N> for F {
@@ -223,7 +231,7 @@ impl<const N: usize> EmbeddedRk<N> {
             &combine(x, h, &[(A61, &k1), (A62, &k2), (A63, &k3), (A64, &k4), (A65, &k5)]),
         );
         let x1 = combine(x, h, &[(A71, &k1), (A73, &k3), (A74, &k4), (A75, &k5), (A76, &k6)]);
-        let k7 = f.derivative(t + h, &x1);
+        let k7 = f.end_derivative(t + h, &x1);
         self.statistics.rhs_evaluations += 6;
         let err =
             std::array::from_fn(|i| h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]));

@@ -10,7 +10,7 @@ use nalgebra::{Matrix3, Vector3};
 /// out in closed form ([`Self::rotate_with_partials`]) rather than built as matrices: the
 /// muscle and sensor kinematics run in every derivative evaluation, and the closed form costs
 /// a fifth of the matrix products. Generic over the [`Scalar`] (`f64` unless said otherwise).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Rotation<T: Scalar = f64> {
     /// `sin phi_j` and `cos phi_j`.
     pub sin: [T; 2],
@@ -125,9 +125,16 @@ impl Rotation<f64> {
     /// sample lie within 1e-3 rad of each other. Farther away, [`Rotation::new`].
     #[inline(always)]
     pub fn near(&self, base: [f64; 2], phi: [f64; 2]) -> Self {
+        self.try_near(base, phi).unwrap_or_else(|| Self::new(phi))
+    }
+
+    /// [`Self::near`] where it applies (within 0.01 rad of `base` in both angles), else `None`:
+    /// for a caller that then moves its base to `phi`.
+    #[inline(always)]
+    pub fn try_near(&self, base: [f64; 2], phi: [f64; 2]) -> Option<Self> {
         let delta = [phi[0] - base[0], phi[1] - base[1]];
         if !(delta[0].abs() <= 0.01 && delta[1].abs() <= 0.01) {
-            return Self::new(phi);
+            return None;
         }
         let mut sin = [0.0; 2];
         let mut cos = [0.0; 2];
@@ -138,7 +145,7 @@ impl Rotation<f64> {
             sin[j] = self.sin[j] * cos_d + self.cos[j] * sin_d;
             cos[j] = self.cos[j] * cos_d - self.sin[j] * sin_d;
         }
-        Self { sin, cos }
+        Some(Self { sin, cos })
     }
 
     /// The matrix `R` (for tests and one-off use; the model code uses the closed forms).

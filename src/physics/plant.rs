@@ -166,18 +166,17 @@ impl Plant {
         }
     }
 
-    /// The evaluation at the same state for other flows: only the valve flows and with them
-    /// the pressure rates change, by `gain · R T · Δmdot_eff` (eq. 34 is affine in the flow).
-    pub fn with_flows(&self, e: &Evaluation, x: &StateVector, mdot: &[f64; 3]) -> Evaluation {
+    /// Brings an evaluation at `x` to other flows `mdot`, in place: only the valve flows and
+    /// with them the pressure rates change, by `gain · R T · Δmdot_eff` (eq. 34 is affine in
+    /// the flow). The result agrees with a new evaluation to rounding.
+    pub fn update_flows(&self, e: &mut Evaluation, x: &StateVector, mdot: &[f64; 3]) {
         let params = &self.params;
         let rt = params.gas.r * params.gas.temperature;
-        let mut next = *e;
         for i in 0..3 {
             let flow = effective_flow(&params.valve, &params.gas, x[4 + i], mdot[i]);
-            next.derivative[4 + i] += e.pressure_gain[i] * rt * (flow - e.outputs.mdot_effective[i]);
-            next.outputs.mdot_effective[i] = flow;
+            e.derivative[4 + i] += e.pressure_gain[i] * rt * (flow - e.outputs.mdot_effective[i]);
+            e.outputs.mdot_effective[i] = flow;
         }
-        next
     }
 }
 
@@ -230,5 +229,28 @@ mod tests {
         let v = av * (p - 1e5) + bv;
         let expected = 1.26 * 287.0 * 294.0 * mdot / (v + 1.26 * p * av);
         assert!((dx[4] - expected).abs() < 1e-9 * expected, "{} vs {expected}", dx[4]);
+    }
+
+    #[test]
+    fn flows_updated_in_place_agree_with_a_new_evaluation() {
+        // A moving plate, one muscle filling within the valve range, one saturated at the
+        // valve limit, one exhausting near the atmosphere.
+        let plant = Plant::new(PlantParameters::default());
+        let x = [0.12, -0.07, 0.8, -1.3, 3.2e5, 6.5e5, 1.05e5];
+        let mut e = plant.evaluate(&x, &[0.0; 3]);
+        for mdot in [[0.002, 1.0, -0.004], [-0.001, 0.0005, 0.003]] {
+            plant.update_flows(&mut e, &x, &mdot);
+            let fresh = plant.evaluate(&x, &mdot);
+            assert_eq!(e.outputs.mdot_effective, fresh.outputs.mdot_effective);
+            assert_eq!(e.derivative[..4], fresh.derivative[..4]);
+            for i in 4..7 {
+                let scale = fresh.derivative[i].abs().max(1.0);
+                assert!(
+                    (e.derivative[i] - fresh.derivative[i]).abs() <= 1e-12 * scale,
+                    "{i}: {e:?} vs {fresh:?}"
+                );
+            }
+            assert_ne!(e.derivative[4], 0.0);
+        }
     }
 }

@@ -55,8 +55,8 @@ pub trait Scalar:
 /// `tanh x` to within two ulps of libm's, at a third of its instructions (the friction law
 /// calls it twice per derivative evaluation): Lambert's continued fraction
 /// `x/(1 + x²/(3 + x²/(5 + …)))` below |x| = 1 (ten levels: truncation below 1e-19 there),
-/// `1 − 2/(e^{2|x|} + 1)` up to 20 (no cancellation, tanh > 0.76), and ±1 beyond (where
-/// `1 − tanh` is below half an ulp of 1).
+/// `1 − 2/(e^{2|x|} + 1)` up to 20 (no cancellation, tanh > 0.76; the exponential by
+/// [`exp_moderate`]), and ±1 beyond (where `1 − tanh` is below half an ulp of 1).
 #[inline]
 pub fn tanh(x: f64) -> f64 {
     let a = x.abs();
@@ -68,13 +68,44 @@ pub fn tanh(x: f64) -> f64 {
         }
         a / d
     } else if a < 20.0 {
-        1.0 - 2.0 / ((2.0 * a).exp() + 1.0)
+        1.0 - 2.0 / (exp_moderate(2.0 * a) + 1.0)
     } else if a >= 20.0 {
         1.0
     } else {
         return x; // NaN
     };
     t.copysign(x)
+}
+
+/// `e^x` for |x| ≤ 700 (no overflow, underflow or NaN handling: the callers' arguments lie
+/// well inside), within one ulp, by fdlibm's `__ieee754_exp` algorithm (Sun Microsystems 1993,
+/// freely distributable): `x = k ln2 + r` with |r| ≤ ln2/2 and ln2 in two parts (Cody–Waite),
+/// `e^r` from a degree-5 Remez polynomial `R(r²)` as `1 + r + r·c/(2 − c)` with
+/// `c = r − r² R(r²)`, and `2^k` put into the exponent bits. Inline, it costs a third of
+/// libm's call in the friction law's `tanh`, which the plant's slow motions reach at every
+/// evaluation.
+#[inline(always)]
+#[allow(clippy::excessive_precision)]
+pub fn exp_moderate(x: f64) -> f64 {
+    debug_assert!(x.abs() <= 700.0, "{x}");
+    const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+    const INV_LN2: f64 = std::f64::consts::LOG2_E;
+    const P1: f64 = 1.666_666_666_666_660_190_37e-1;
+    const P2: f64 = -2.777_777_777_701_559_338_42e-3;
+    const P3: f64 = 6.613_756_321_437_934_361_17e-5;
+    const P4: f64 = -1.653_390_220_546_525_153_90e-6;
+    const P5: f64 = 4.138_136_797_057_238_460_39e-8;
+    // Nearest integer by the 1.5·2^52 shift (exact for |x/ln2| < 2^51; no libm `round`).
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let k = (x * INV_LN2 + SHIFT) - SHIFT;
+    let hi = x - k * LN2_HI;
+    let lo = k * LN2_LO;
+    let r = hi - lo;
+    let t = r * r;
+    let c = r - t * (P1 + t * (P2 + t * (P3 + t * (P4 + t * P5))));
+    let y = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi);
+    y * f64::from_bits(((1023 + k as i64) as u64) << 52)
 }
 
 impl Scalar for f64 {
@@ -170,7 +201,22 @@ impl Scalar for Dual64 {
 
 #[cfg(test)]
 mod tanh_tests {
-    use super::tanh;
+    use super::{exp_moderate, tanh};
+
+    #[test]
+    fn exponential_agrees_with_libm_to_one_ulp() {
+        let mut worst: f64 = 0.0;
+        for k in -69_999..=69_999 {
+            let x = k as f64 * 1e-2 + 3.7e-6;
+            let (ours, libm) = (exp_moderate(x), x.exp());
+            // Relative to the spacing of the floating-point numbers at the value.
+            let ulp = f64::from_bits(libm.to_bits() + 1) - libm;
+            worst = worst.max((ours - libm).abs() / ulp);
+        }
+        assert!(worst <= 1.0, "worst difference {worst} ulps");
+        assert_eq!(exp_moderate(0.0), 1.0);
+        assert_eq!(exp_moderate(std::f64::consts::LN_2 * 10.0).round(), 1024.0);
+    }
 
     #[test]
     fn agrees_with_libm_to_two_ulps() {

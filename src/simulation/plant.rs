@@ -93,11 +93,14 @@ pub struct PlantSimulation {
     last_evaluation: Option<LastEvaluation>,
 }
 
-/// An evaluation and where it was made.
+/// An evaluation and where it was made (and with which rotation at the state's angles: the
+/// integrator's comes from a nearby one, see [`Rotation::near`], and the next step and the
+/// sensor outputs start from it).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 struct LastEvaluation {
     x: StateVector,
     mdot: [f64; 3],
+    rotation: Rotation,
     evaluation: Evaluation,
 }
 
@@ -255,42 +258,55 @@ impl PlantSimulation {
         if sampled {
             sensors.skip_unobservable(t_end);
         }
-        // The derivative at the start: the last evaluation, updated for the new flows.
-        let start = last_evaluation.as_ref().filter(|c| c.x == *state).map(|c| {
-            if c.mdot == mdot {
-                c.evaluation
-            } else {
-                model.with_flows(&c.evaluation, state, &mdot)
-            }
+        // The derivative at the start: the last evaluation, brought to the new flows in place
+        // (no copy: an evaluation is 60 numbers), or a new one.
+        if !last_evaluation.as_ref().is_some_and(|c| c.x == *state) {
+            *last_evaluation = None;
+        }
+        let cache = last_evaluation.get_or_insert_with(|| {
+            let rotation = Rotation::new([state[0], state[1]]);
+            let mut fresh = LastEvaluation {
+                x: *state,
+                mdot,
+                rotation,
+                evaluation: Evaluation::default(),
+            };
+            evaluation(&mut fresh.evaluation, avx, model, &rotation, state, &mdot);
+            fresh
         });
+        if cache.mdot != mdot {
+            model.update_flows(&mut cache.evaluation, state, &mdot);
+            cache.mdot = mdot;
+        }
+        let start_derivative = cache.evaluation.derivative;
+        let (base, base_rotation) = ([state[0], state[1]], cache.rotation);
         let mut rhs = RecordingRhs {
             model,
             mdot,
             avx,
-            latest_x: None,
-            latest: Evaluation::default(),
+            base,
+            base_rotation,
+            latest: cache,
         };
         solver
             .integrate_from(
                 self.time,
                 t_end,
                 state,
-                start.map(|e| e.derivative),
+                Some(start_derivative),
                 &mut rhs,
                 SensorSampler {
                     model,
                     sensors,
                     sensor_zero,
                     sampled,
+                    base,
+                    base_rotation,
                 },
             )
             .map_err(|e| format!("plant integration failed: {e}"))?;
-        // The integrator's last evaluation is the first-same-as-last one at the final state.
-        *last_evaluation = rhs.latest_x.filter(|x| x == state).map(|x| LastEvaluation {
-            x,
-            mdot,
-            evaluation: rhs.latest,
-        });
+        // The integrator's last evaluation is the first-same-as-last one at the final state
+        // (the cache says where it was made, so it is never taken for another state).
         self.time = t_end;
         Ok(())
     }
@@ -363,19 +379,43 @@ impl PlantSimulation {
     /// it was made there with these flows, otherwise a new one, kept for the next request
     /// (a Model Exchange solver asks for derivatives, event indicators and outputs at the
     /// same point).
-    pub fn evaluation(&mut self, mdot: &[f64; 3]) -> Evaluation {
-        match &self.last_evaluation {
-            Some(c) if c.x == self.state && c.mdot == *mdot => c.evaluation,
-            _ => {
-                let evaluation = self.model.evaluate(&self.state, mdot);
-                self.last_evaluation = Some(LastEvaluation {
-                    x: self.state,
-                    mdot: *mdot,
-                    evaluation,
-                });
-                evaluation
-            }
+    pub fn evaluation(&mut self, mdot: &[f64; 3]) -> &Evaluation {
+        let Self {
+            model,
+            state,
+            last_evaluation,
+            ..
+        } = self;
+        if !last_evaluation
+            .as_ref()
+            .is_some_and(|c| c.x == *state && c.mdot == *mdot)
+        {
+            *last_evaluation = None;
         }
+        &last_evaluation
+            .get_or_insert_with(|| {
+                let rotation = Rotation::new([state[0], state[1]]);
+                LastEvaluation {
+                    x: *state,
+                    mdot: *mdot,
+                    rotation,
+                    evaluation: model.evaluate_at(&rotation, state, mdot),
+                }
+            })
+            .evaluation
+    }
+
+    /// [`Self::true_sensor_values`] at the current state, from the rotation of the last
+    /// evaluation when it was made there.
+    #[inline(always)]
+    pub fn current_sensor_values(&self) -> [f64; 2] {
+        let x = &self.state;
+        let rotation = match &self.last_evaluation {
+            Some(c) if c.x == *x => c.rotation,
+            _ => Rotation::new([x[0], x[1]]),
+        };
+        let lengths = sensor_lengths(&self.model.params.geometry, &rotation);
+        [lengths[0] - self.sensor_zero[0], lengths[1] - self.sensor_zero[1]]
     }
 
     /// What the sensors show at `t` (the current time, or a sample instant within its
@@ -387,7 +427,7 @@ impl PlantSimulation {
             let x = &self.state;
             Sample {
                 time: self.time,
-                dx: self.true_sensor_values(x),
+                dx: self.current_sensor_values(),
                 p: [x[4], x[5], x[6]],
             }
         } else {
@@ -420,30 +460,52 @@ impl PlantSimulation {
 }
 
 /// The adaptive integrator's right-hand side: the model with the flows held, keeping its
-/// latest evaluation (at the end of the last step: first same as last).
+/// latest evaluation (at the end of the last step: first same as last). The stages' angles
+/// lie within h·|omega| of the advance's start, so their rotations come from the start's by
+/// the addition theorems ([`Rotation::near`]); farther than that allows, the base moves.
 struct RecordingRhs<'a> {
     avx: bool,
     model: &'a Plant,
     mdot: [f64; 3],
-    /// The latest evaluation and its state (written in place: a copy of the evaluation per
-    /// stage cost a tenth of the evaluation itself).
-    latest_x: Option<StateVector>,
-    latest: Evaluation,
+    base: [f64; 2],
+    base_rotation: Rotation,
+    /// The latest evaluation and where it was made (written in place: a copy of the
+    /// evaluation per stage cost a tenth of the evaluation itself).
+    latest: &'a mut LastEvaluation,
+}
+
+impl RecordingRhs<'_> {
+    #[inline(always)]
+    fn rotation(&mut self, phi: [f64; 2]) -> Rotation {
+        match self.base_rotation.try_near(self.base, phi) {
+            Some(rotation) => rotation,
+            None => {
+                self.base = phi;
+                self.base_rotation = Rotation::new(phi);
+                self.base_rotation
+            }
+        }
+    }
 }
 
 impl RightHandSide<STATE_DIM> for &mut RecordingRhs<'_> {
+    /// A stage: the derivative alone (writing out a whole evaluation per stage cost 50
+    /// instructions, a tenth of it).
     #[inline(always)]
     fn derivative(&mut self, _t: f64, x: &StateVector) -> StateVector {
-        evaluation(
-            &mut self.latest,
-            self.avx,
-            self.model,
-            &Rotation::new([x[0], x[1]]),
-            x,
-            &self.mdot,
-        );
-        self.latest_x = Some(*x);
-        self.latest.derivative
+        let rotation = self.rotation([x[0], x[1]]);
+        derivative(self.avx, self.model, &rotation, x, &self.mdot)
+    }
+
+    /// A step's end: the whole evaluation, kept.
+    #[inline(always)]
+    fn end_derivative(&mut self, _t: f64, x: &StateVector) -> StateVector {
+        let rotation = self.rotation([x[0], x[1]]);
+        let latest = &mut *self.latest;
+        evaluation(&mut latest.evaluation, self.avx, self.model, &rotation, x, &self.mdot);
+        latest.x = *x;
+        latest.rotation = rotation;
+        latest.evaluation.derivative
     }
 }
 
@@ -499,12 +561,15 @@ unsafe fn derivative_avx(model: &Plant, rotation: &Rotation, x: &StateVector, md
 }
 
 /// Takes the sensor samples that fall inside an accepted step (the same instant as its end
-/// included), interpolated between the step's ends.
+/// included), interpolated between the step's ends; their rotations come from the advance's
+/// start, as the stages' do.
 struct SensorSampler<'a> {
     model: &'a Plant,
     sensors: &'a mut SensorChain,
     sensor_zero: &'a [f64; 2],
     sampled: bool,
+    base: [f64; 2],
+    base_rotation: Rotation,
 }
 
 impl StepObserver<STATE_DIM> for SensorSampler<'_> {
@@ -518,10 +583,10 @@ impl StepObserver<STATE_DIM> for SensorSampler<'_> {
             } else {
                 step.interpolate(t_k)
             };
-            sensors.take_sample(
-                sensor_changes(&self.model.params, self.sensor_zero, &x),
-                [x[4], x[5], x[6]],
-            );
+            let rotation = self.base_rotation.near(self.base, [x[0], x[1]]);
+            let lengths = sensor_lengths(&self.model.params.geometry, &rotation);
+            let dx = [lengths[0] - self.sensor_zero[0], lengths[1] - self.sensor_zero[1]];
+            sensors.take_sample(dx, [x[4], x[5], x[6]]);
         }
     }
 }
