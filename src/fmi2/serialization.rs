@@ -118,15 +118,16 @@ mod tests {
         let bytes = serialize(decl, &sample()).unwrap();
         assert_eq!(deserialize::<Payload>(decl, &bytes).unwrap(), sample());
         // A state written by an FMU of an older format version (1, 2: bincode payload; 3: no
-        // interface; 4: no fixed-step integrator or steady Kalman gain): same header, older
-        // version number. It must be refused by its version, before its payload is looked at.
-        for old in [1u32, 2, 3, 4] {
+        // interface; 4: no fixed-step integrator or steady Kalman gain; 5: no rotation in the
+        // plant's kept evaluation): same header, older version number. It must be refused by
+        // its version, before its payload is looked at.
+        for old in [1u32, 2, 3, 4, 5] {
             let mut legacy = bytes.clone();
             legacy[8..12].copy_from_slice(&old.to_le_bytes());
             let e = deserialize::<Payload>(decl, &legacy).unwrap_err();
             assert_eq!(
                 e,
-                format!("serialised FMU state has format version {old}, this FMU reads 5")
+                format!("serialised FMU state has format version {old}, this FMU reads 6")
             );
         }
     }
