@@ -615,3 +615,72 @@ fn sensor_changes(params: &PlantParameters, zero: &[f64; 2], x: &StateVector) ->
     let lengths = sensor_lengths(&params.geometry, &Rotation::new([x[0], x[1]]));
     [lengths[0] - zero[0], lengths[1] - zero[1]]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// After every advance, what the plant reports is the model evaluated at the final state:
+    /// bit for bit with the kept rotation (so the kept evaluation is the end-of-step one, not
+    /// a stage's, which would be off by O(h)), and that rotation is the angles' own to a few
+    /// ulp, so against `Rotation::new` the outputs agree to rounding amplified by the model's
+    /// conditioning (the force characteristic's slope, 1/inertia), far below O(h).
+    #[test]
+    fn the_kept_evaluation_is_the_model_at_the_final_state() {
+        let mut plant = PlantSimulation::new(
+            PlantParameters::default(),
+            SensorParameters::default(),
+            PlantSetup::default(),
+            0.0,
+        )
+        .unwrap();
+        let mut saturated = 0;
+        for k in 0..200 {
+            let t = k as f64 * 1e-3;
+            // Filling and exhausting in turn, so the plate swings and the valves saturate.
+            let phase = [0.0, 2.1, 4.2].map(|p: f64| (12.0 * t + p).sin());
+            let mdot = phase.map(|s| 4e-3 * s);
+            let mut baseline = plant.clone();
+            baseline.advance_with(Isa::Baseline, t + 1e-3, mdot).unwrap();
+            plant.advance_with(Isa::Detected, t + 1e-3, mdot).unwrap();
+            assert_eq!(baseline.state, plant.state, "AVX and baseline at step {k}");
+            let x = plant.state;
+            let kept = *plant.evaluation(&mdot);
+            let Some(cache) = &plant.last_evaluation else {
+                panic!("no kept evaluation after step {k}");
+            };
+            assert_eq!(cache.x, x);
+            let exact = plant.model.evaluate_at(&cache.rotation, &x, &mdot);
+            assert_eq!(kept, exact, "step {k}");
+            let new = Rotation::new([x[0], x[1]]);
+            for j in 0..2 {
+                assert!((cache.rotation.sin[j] - new.sin[j]).abs() <= 4.0 * f64::EPSILON);
+                assert!((cache.rotation.cos[j] - new.cos[j]).abs() <= 4.0 * f64::EPSILON);
+            }
+            let fresh = plant.model.evaluate(&x, &mdot);
+            for group in [0..2, 2..4, 4..7] {
+                let scale = fresh.derivative[group.clone()]
+                    .iter()
+                    .fold(0.0f64, |m, v| m.max(v.abs()));
+                for i in group {
+                    let error = (kept.derivative[i] - fresh.derivative[i]).abs();
+                    assert!(error <= 1e-9 * scale, "step {k}, der {i}: {error:e} of {scale:e}");
+                }
+            }
+            let sensors = plant.current_sensor_values();
+            let fresh_sensors = plant.true_sensor_values(&x);
+            for j in 0..2 {
+                assert!((sensors[j] - fresh_sensors[j]).abs() <= 1e-15, "step {k}, sensor {j}");
+            }
+            saturated += kept
+                .outputs
+                .mdot_effective
+                .iter()
+                .zip(&mdot)
+                .filter(|(e, m)| e != m)
+                .count();
+        }
+        // The test saw a valve limit (or the supply) cut a commanded flow.
+        assert!(saturated > 0);
+    }
+}
