@@ -104,6 +104,22 @@ struct LastEvaluation {
     evaluation: Evaluation,
 }
 
+impl LastEvaluation {
+    /// A new evaluation at `x` for the flows `mdot` (`avx`: as for [`evaluation`]).
+    #[inline(always)]
+    fn new(avx: bool, model: &Plant, x: &StateVector, mdot: [f64; 3]) -> Self {
+        let rotation = Rotation::new([x[0], x[1]]);
+        let mut fresh = Self {
+            x: *x,
+            mdot,
+            rotation,
+            evaluation: Evaluation::default(),
+        };
+        evaluation(&mut fresh.evaluation, avx, model, &rotation, x, &mdot);
+        fresh
+    }
+}
+
 impl PlantSimulation {
     /// A plant at `start_time` in the initial state of SPEC §3.5.
     pub fn new(
@@ -263,17 +279,7 @@ impl PlantSimulation {
         if !last_evaluation.as_ref().is_some_and(|c| c.x == *state) {
             *last_evaluation = None;
         }
-        let cache = last_evaluation.get_or_insert_with(|| {
-            let rotation = Rotation::new([state[0], state[1]]);
-            let mut fresh = LastEvaluation {
-                x: *state,
-                mdot,
-                rotation,
-                evaluation: Evaluation::default(),
-            };
-            evaluation(&mut fresh.evaluation, avx, model, &rotation, state, &mdot);
-            fresh
-        });
+        let cache = last_evaluation.get_or_insert_with(|| LastEvaluation::new(avx, model, state, mdot));
         if cache.mdot != mdot {
             model.update_flows(&mut cache.evaluation, state, &mdot);
             cache.mdot = mdot;
@@ -393,15 +399,7 @@ impl PlantSimulation {
             *last_evaluation = None;
         }
         &last_evaluation
-            .get_or_insert_with(|| {
-                let rotation = Rotation::new([state[0], state[1]]);
-                LastEvaluation {
-                    x: *state,
-                    mdot: *mdot,
-                    rotation,
-                    evaluation: model.evaluate_at(&rotation, state, mdot),
-                }
-            })
+            .get_or_insert_with(|| LastEvaluation::new(false, model, state, *mdot))
             .evaluation
     }
 

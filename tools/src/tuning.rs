@@ -35,6 +35,8 @@ use argmin::core::{CostFunction, Executor, PopulationState, State};
 use argmin::solver::particleswarm::{Particle, ParticleSwarm};
 use pneumatic_robot::control::controller::{ControlLaw, ControllerSettings};
 use pneumatic_robot::control::trajectory::{TrajectoryMode, TrajectorySettings};
+use pneumatic_robot::models::closed_loop::ClosedLoopModel;
+use pneumatic_robot::models::CoSimModel;
 use pneumatic_robot::physics::sensors::SensorParameters;
 use pneumatic_robot::physics::PlantParameters;
 use pneumatic_robot::simulation::closed_loop::ClosedLoopSimulation;
@@ -487,21 +489,30 @@ impl CostCase {
     }
 }
 
-/// One tunable gain: its FMI parameter name, where it lives in [`ControllerSettings`], its
-/// search bounds and unit.
+/// One tunable gain: its FMI parameter name, where it lives in [`ControllerSettings`], and its
+/// search bounds (its unit is the FMU's declaration of that parameter: [`Gain::unit`]).
 #[derive(Clone, Copy)]
 pub struct Gain {
     pub name: &'static str,
-    pub unit: &'static str,
     pub lower: f64,
     pub upper: f64,
     pub get: fn(&ControllerSettings) -> f64,
     pub set: fn(&mut ControllerSettings, f64),
 }
 
+impl Gain {
+    /// The unit the closed-loop FMU declares for this parameter ("" if it declares none).
+    pub fn unit(&self) -> &'static str {
+        ClosedLoopModel::declaration()
+            .by_name(self.name)
+            .and_then(|v| v.unit)
+            .unwrap_or("")
+    }
+}
+
 impl std::fmt::Debug for Gain {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} in [{}, {}] {}", self.name, self.lower, self.upper, self.unit)
+        write!(f, "{} in [{}, {}] {}", self.name, self.lower, self.upper, self.unit())
     }
 }
 
@@ -511,7 +522,6 @@ impl std::fmt::Debug for Gain {
 pub const FLATNESS_GAINS: [Gain; 2] = [
     Gain {
         name: "ctrl.lambda_phi",
-        unit: "1/s",
         lower: 20.0,
         upper: 2000.0,
         get: |s| s.lambda_phi,
@@ -519,7 +529,6 @@ pub const FLATNESS_GAINS: [Gain; 2] = [
     },
     Gain {
         name: "ctrl.lambda_F",
-        unit: "1/s",
         lower: 100.0,
         upper: 5000.0,
         get: |s| s.lambda_f,
@@ -536,7 +545,6 @@ pub const FLATNESS_GAINS: [Gain; 2] = [
 pub const SLIDING_MODE_GAINS: [Gain; 5] = [
     Gain {
         name: "ctrl.smc.c",
-        unit: "1/s",
         lower: 20.0,
         upper: 2000.0,
         get: |s| s.smc.c,
@@ -544,7 +552,6 @@ pub const SLIDING_MODE_GAINS: [Gain; 5] = [
     },
     Gain {
         name: "ctrl.smc.k",
-        unit: "rad/s2",
         lower: 10.0,
         upper: 1e5,
         get: |s| s.smc.k,
@@ -552,7 +559,6 @@ pub const SLIDING_MODE_GAINS: [Gain; 5] = [
     },
     Gain {
         name: "ctrl.smc.boundary",
-        unit: "rad/s",
         lower: 0.05,
         upper: 50.0,
         get: |s| s.smc.boundary,
@@ -560,7 +566,6 @@ pub const SLIDING_MODE_GAINS: [Gain; 5] = [
     },
     Gain {
         name: "ctrl.smc.k_F",
-        unit: "N/s",
         lower: 100.0,
         upper: 1e6,
         get: |s| s.smc.k_f,
@@ -568,7 +573,6 @@ pub const SLIDING_MODE_GAINS: [Gain; 5] = [
     },
     Gain {
         name: "ctrl.smc.boundary_F",
-        unit: "N",
         lower: 0.1,
         upper: 50.0,
         get: |s| s.smc.boundary_f,
@@ -587,7 +591,6 @@ pub const SLIDING_MODE_GAINS: [Gain; 5] = [
 pub const BACKSTEPPING_GAINS: [Gain; 3] = [
     Gain {
         name: "ctrl.bs.k1",
-        unit: "1/s",
         lower: 20.0,
         upper: 1000.0,
         get: |s| s.bs.k1,
@@ -595,7 +598,6 @@ pub const BACKSTEPPING_GAINS: [Gain; 3] = [
     },
     Gain {
         name: "ctrl.bs.k2",
-        unit: "1/s",
         lower: 20.0,
         upper: 500.0,
         get: |s| s.bs.k2,
@@ -603,7 +605,6 @@ pub const BACKSTEPPING_GAINS: [Gain; 3] = [
     },
     Gain {
         name: "ctrl.bs.k3",
-        unit: "1/s",
         lower: 100.0,
         upper: 5000.0,
         get: |s| s.bs.k3,

@@ -61,3 +61,38 @@ fn tuning_repairs_bad_flatness_poles_on_a_short_horizon() {
         );
     }
 }
+
+/// Every gain the tuner searches names a tunable parameter of the closed-loop FMU, whose
+/// declared unit is the gain's unit in SPEC §4/§4.1 (the tuner prints the declaration's).
+#[test]
+fn the_tuned_gains_are_tunable_parameters_of_the_fmu_with_their_units() {
+    use pneumatic_robot::models::closed_loop::ClosedLoopModel;
+    use pneumatic_robot::models::variables::{Causality, Variability};
+    use pneumatic_robot::models::CoSimModel;
+    let expected = [
+        ("ctrl.lambda_phi", "1/s"),
+        ("ctrl.lambda_F", "1/s"),
+        ("ctrl.smc.c", "1/s"),
+        ("ctrl.smc.k", "rad/s2"),
+        ("ctrl.smc.boundary", "rad/s"),
+        ("ctrl.smc.k_F", "N/s"),
+        ("ctrl.smc.boundary_F", "N"),
+        ("ctrl.bs.k1", "1/s"),
+        ("ctrl.bs.k2", "1/s"),
+        ("ctrl.bs.k3", "1/s"),
+    ];
+    let gains: Vec<_> = (0..3).flat_map(|law| law_gains(law).unwrap().iter()).collect();
+    assert_eq!(gains.len(), expected.len());
+    let decl = ClosedLoopModel::declaration();
+    for (gain, (name, unit)) in gains.iter().zip(expected) {
+        assert_eq!(gain.name, name);
+        let v = decl.by_name(name).unwrap_or_else(|| panic!("{name} is not declared"));
+        assert_eq!(
+            (v.causality, v.variability),
+            (Causality::Parameter, Variability::Tunable),
+            "{name}"
+        );
+        assert_eq!(gain.unit(), unit, "{name}");
+    }
+    assert!(law_gains(3).is_err());
+}

@@ -143,7 +143,7 @@ fn report(
 ) -> f64 {
     println!("{title}:");
     for g in gains {
-        println!("  {} = {:.6} {}", g.name, (g.get)(settings), g.unit);
+        println!("  {} = {:.6} {}", g.name, (g.get)(settings), g.unit());
     }
     let evaluation = evaluate(settings, cases);
     for (case, result) in &evaluation.cases {
