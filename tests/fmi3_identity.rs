@@ -203,8 +203,9 @@ trait MeCalls {
     fn set_states(&self, x: &[f64]);
     fn derivatives(&self, n: usize) -> Vec<f64>;
     fn indicators(&self, n: usize) -> Vec<f64>;
-    /// Enters event mode (if not in it), updates, enters continuous-time mode; the next event.
-    fn event(&self, first: bool) -> Option<f64>;
+    /// Enters event mode (if not in it), updates, enters continuous-time mode; the next event
+    /// and whether the continuous states' values changed (the solver must restart).
+    fn event(&self, first: bool) -> (Option<f64>, bool);
 }
 
 impl MeCalls for Fmu {
@@ -220,14 +221,17 @@ impl MeCalls for Fmu {
     fn indicators(&self, _n: usize) -> Vec<f64> {
         Fmu::indicators(self)
     }
-    fn event(&self, first: bool) -> Option<f64> {
+    fn event(&self, first: bool) -> (Option<f64>, bool) {
         if !first {
             assert_eq!(self.enter_event_mode(), fmi2Status::fmi2OK);
         }
         let (status, info) = self.new_discrete_states();
         assert_eq!(status, fmi2Status::fmi2OK);
         assert_eq!(self.enter_continuous_time_mode(), fmi2Status::fmi2OK);
-        (info.nextEventTimeDefined != 0).then_some(info.nextEventTime)
+        (
+            (info.nextEventTimeDefined != 0).then_some(info.nextEventTime),
+            info.valuesOfContinuousStatesChanged != 0,
+        )
     }
 }
 
@@ -255,7 +259,7 @@ impl MeCalls for Fmu3 {
         assert_eq!(unsafe { fmi3GetEventIndicators(self.c, z.as_mut_ptr(), n) }, fmi3OK);
         z
     }
-    fn event(&self, first: bool) -> Option<f64> {
+    fn event(&self, first: bool) -> (Option<f64>, bool) {
         // SAFETY: a live instance and pointers to locals.
         unsafe {
             if !first {
@@ -266,9 +270,9 @@ impl MeCalls for Fmu3 {
                 fmi3UpdateDiscreteStates(self.c, &mut a, &mut b, &mut c, &mut d, &mut defined, &mut next),
                 fmi3OK
             );
-            assert_eq!((a, b, c, d), (0, 0, 0, 0));
+            assert_eq!((a, b, c), (0, 0, 0));
             assert_eq!(fmi3EnterContinuousTimeMode(self.c), fmi3OK);
-            (defined != 0).then_some(next)
+            ((defined != 0).then_some(next), d != 0)
         }
     }
 }
@@ -279,7 +283,8 @@ fn run_me(fmu: &dyn MeCalls, x0: Vec<f64>, ni: usize, t_end: f64) -> Vec<f64> {
     let mut x = x0;
     let mut t = 0.0;
     let mut trace = Vec::new();
-    let mut next = fmu.event(true);
+    let (mut next, mut restart) = fmu.event(true);
+    let mut restarts = usize::from(restart);
     while t < t_end {
         let mut step = h;
         if let Some(te) = next {
@@ -297,10 +302,13 @@ fn run_me(fmu: &dyn MeCalls, x0: Vec<f64>, ni: usize, t_end: f64) -> Vec<f64> {
         if next.is_some_and(|te| t >= te - 1e-15) {
             fmu.set_time(t);
             fmu.set_states(&x);
-            next = fmu.event(false);
+            (next, restart) = fmu.event(false);
+            restarts += usize::from(restart);
         }
     }
     trace.extend(&x);
+    // Both standards ask the solver to restart at the same events (the closed loop's samples).
+    trace.push(restarts as f64);
     trace
 }
 

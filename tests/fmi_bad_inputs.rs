@@ -17,7 +17,7 @@
 //! | communication step size 0, negative, NaN, ±inf | Error "communication step size ... must be positive and finite" |
 //! | step size above 1000 s | Error "exceeds the largest supported step" (each ctrl.Ts sample runs inside a step: 1000 s are 1e7 samples) |
 //! | step size too small to change the time (1e-300 at t = 1) | Error "too small to advance the time" |
-//! | controller: step not a whole multiple of ctrl.Ts | Error (README: controller FMU timing) |
+//! | controller: step not a whole multiple of ctrl.Ts | accepted: the samples `k·ctrl.Ts` inside it run (README: controller FMU timing; tests/python/test_controller_steps.py) |
 //! | communication point ≠ instance time by more than 1e-9 · max(\|t\|, 1) | Error "does not match the instance's time"; within that (a master's rounding) accepted, and the master's value is adopted |
 //! | a step past the stop time given to fmi2SetupExperiment (beyond the same tolerance) | Error "goes past the stop time" (the standard requires it) |
 //! | value-reference array NULL (with nvr > 0), value array NULL | Error "vr is NULL but n elements were announced"; nvr = 0 with NULL arrays is fmi2OK |

@@ -8,11 +8,14 @@
 //! - the controller's time events are exactly at k·ctrl.Ts and its outputs equal those of the
 //!   CS controller fed the same inputs;
 //! - the event indicators of the end stop and of a slack muscle change sign where the
-//!   behaviour switches.
+//!   behaviour switches;
+//! - a solver that restarts only when the FMU says the continuous states changed (fmusim's
+//!   rule) integrates the closed loop as correctly as one that restarts at every event: each
+//!   controller sample reports it; the plant's sensor samples, which change outputs only, not.
 
 mod common;
 
-use common::me::{EventKind, MeDriver};
+use common::me::{EventKind, MeDriver, Restart};
 use common::Fmu;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
@@ -114,6 +117,71 @@ fn closed_loop_me_matches_closed_loop_cs() {
     );
     assert!(moved > 1e-3, "the plate moved ({moved} rad)");
     assert!(max_diff <= 1e-6, "max |dphi| = {max_diff:e} rad");
+}
+
+fn pressures(fmu: &Fmu) -> [f64; 3] {
+    [fmu.get("p[1]"), fmu.get("p[2]"), fmu.get("p[3]")]
+}
+
+/// The closed loop (noise off, no sensor delay) in ME with a driver restarting as `restart`
+/// says, against the CS run with the adaptive integrator at a tight tolerance, over 20 ms of
+/// S1 (its start-up, with the flows changing most from sample to sample): the largest pressure
+/// and angle differences at the 0.1 ms communication points, and the restarts the FMU asked for.
+fn closed_loop_me_error(restart: Restart) -> (f64, f64, usize) {
+    let decl = ClosedLoopModel::declaration();
+    let start = [
+        ("plant.noise.enabled", 0.0),
+        ("plant.sensor.delay", 0.0),
+        ("plant.solver.rtol", 1e-10),
+        ("plant.solver.fixed_step", 0.0),
+    ];
+    let (h, n) = (1e-4, 200);
+    let cs = Fmu::new(decl);
+    cs.init(&start);
+    let me = Fmu::new_me(decl);
+    let mut d = MeDriver::start_with(&me, 0.0, &start, 1e-8, restart);
+    let (mut dp, mut dphi): (f64, f64) = (0.0, 0.0);
+    for k in 0..n {
+        assert_eq!(cs.step(k as f64 * h, h), fmi2OK, "{:?}", cs.errors());
+        d.advance_to((k + 1) as f64 * h);
+        let (a, b) = (pressures(&cs), pressures(&me));
+        dp = (0..3).map(|i| (a[i] - b[i]).abs()).fold(dp, f64::max);
+        let (a, b) = (phi(&cs), phi(&me));
+        dphi = (0..2).map(|j| (a[j] - b[j]).abs()).fold(dphi, f64::max);
+    }
+    println!(
+        "closed loop ME ({restart:?}) vs CS, 20 ms, noise and delay off: max |dp| = {dp:.3e} Pa, max |dphi| = {dphi:.3e} rad; {} restarts requested",
+        d.restarts_requested
+    );
+    (dp, dphi, d.restarts_requested)
+}
+
+#[test]
+fn a_solver_restarted_only_when_told_integrates_the_closed_loop_as_the_cs_reference() {
+    let (dp, dphi, requested) = closed_loop_me_error(Restart::OnlyWhenTold);
+    // Every controller sample in (0, 20 ms] asks for the restart (and the first, at t = 0).
+    assert!((200..=201).contains(&requested), "{requested} restarts requested");
+    let (dp_fresh, dphi_fresh, _) = closed_loop_me_error(Restart::EveryStep);
+    assert!(dp <= 1.0 && dphi <= 1e-8, "{dp} Pa, {dphi} rad");
+    assert!(dp <= 2.0 * dp_fresh.max(1e-3) && dphi <= 2.0 * dphi_fresh.max(1e-12));
+    // Without the restarts, a step begun before a sample carries the old flows' derivative
+    // past it: the error the flag removes (fmusim measured 136 Pa without it).
+    let (dp_stale, _, _) = closed_loop_me_error(Restart::Never);
+    assert!(dp_stale > 20.0 * dp.max(0.05), "{dp_stale} Pa without restarts against {dp} Pa");
+}
+
+#[test]
+fn the_plant_asks_no_restart_at_its_sensor_samples() {
+    let decl = PlantModel::declaration();
+    let start = [("plant.noise.enabled", 0.0), ("plant.solver.rtol", RTOL)];
+    let me = Fmu::new_me(decl);
+    assert_eq!(me.setup_experiment(None, 0.0, None), fmi2OK);
+    set_flows(&me, FLOWS);
+    let mut d = MeDriver::start_with(&me, 0.0, &start, 1e-8, Restart::OnlyWhenTold);
+    d.advance_to(0.02);
+    let sensor_samples = d.events.iter().filter(|e| e.kind == EventKind::Time).count();
+    assert!(sensor_samples >= 199, "{sensor_samples} sensor samples");
+    assert_eq!(d.restarts_requested, 0);
 }
 
 #[test]

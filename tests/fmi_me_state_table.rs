@@ -456,7 +456,8 @@ fn functions() -> Vec<Func> {
                 if status == fmi2OK {
                     assert_eq!(info.newDiscreteStatesNeeded, fmi2False);
                     assert_eq!(info.terminateSimulation, fmi2False);
-                    assert_eq!(info.valuesOfContinuousStatesChanged, fmi2False);
+                    // True at the closed loop's controller samples (tests/fmi_me_driver.rs).
+                    assert!([fmi2False, fmi2True].contains(&info.valuesOfContinuousStatesChanged), "written");
                     assert_eq!(info.nominalsOfContinuousStatesChanged, fmi2False);
                     assert_ne!(info.nextEventTimeDefined, -1, "written");
                 }

@@ -813,15 +813,17 @@ pub unsafe extern "C" fn fmi2NewDiscreteStates(c: fmi2Component, eventInfo: *mut
         if eventInfo.is_null() {
             return Err("eventInfo is NULL".into());
         }
-        let next = inst.new_discrete_states()?;
-        // The sampled parts settle in one iteration and never change the continuous states.
+        let update = inst.new_discrete_states()?;
+        // The sampled parts settle in one iteration. They never set the continuous states, but
+        // a controller sample changes their derivatives discontinuously: "values changed" makes
+        // every importer restart its solver there (fmusim, for one, restarts only when told).
         eventInfo.write(fmi2EventInfo {
             newDiscreteStatesNeeded: fmi2False,
             terminateSimulation: fmi2False,
             nominalsOfContinuousStatesChanged: fmi2False,
-            valuesOfContinuousStatesChanged: fmi2False,
-            nextEventTimeDefined: if next.is_some() { fmi2True } else { fmi2False },
-            nextEventTime: next.unwrap_or(0.0),
+            valuesOfContinuousStatesChanged: if update.dynamics_changed { fmi2True } else { fmi2False },
+            nextEventTimeDefined: if update.next_event_time.is_some() { fmi2True } else { fmi2False },
+            nextEventTime: update.next_event_time.unwrap_or(0.0),
         });
         OK
     })
@@ -851,10 +853,11 @@ pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
         c,
         Function::CompletedIntegratorStep,
         "fmi2CompletedIntegratorStep",
-        |_| {
+        |inst| {
             if enterEventMode.is_null() || terminateSimulation.is_null() {
                 return Err("enterEventMode or terminateSimulation is NULL".into());
             }
+            inst.completed_integrator_step();
             // No step events: every switch has an event indicator, every sample a time event.
             enterEventMode.write(fmi2False);
             terminateSimulation.write(fmi2False);

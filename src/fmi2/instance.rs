@@ -12,7 +12,7 @@ use super::logging::Logger;
 use super::state_machine::{FmiState, Function, Interface};
 use super::state_pool::StatePool;
 use crate::models::variables::{ModelDeclaration, ValueReference, Values, VarType, Variable};
-use crate::models::CoSimModel;
+use crate::models::{CoSimModel, EventUpdate};
 use serde::{Deserialize, Serialize};
 use std::ffi::c_void;
 
@@ -85,7 +85,10 @@ pub trait Component: Send {
     /// Number of continuous states and of event indicators.
     fn me_counts(&self) -> (usize, usize);
     fn enter_event_mode(&mut self) -> Result<(), String>;
-    fn new_discrete_states(&mut self) -> Result<Option<f64>, String>;
+    /// `fmi2CompletedIntegratorStep`: the time before the one just completed can no longer
+    /// be set.
+    fn completed_integrator_step(&mut self);
+    fn new_discrete_states(&mut self) -> Result<EventUpdate, String>;
     fn enter_continuous_time_mode(&mut self) -> Result<(), String>;
     fn set_time(&mut self, t: f64) -> Result<(), String>;
     fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String>;
@@ -119,6 +122,13 @@ pub struct Simulation<M: CoSimModel> {
     /// Model Exchange: the time or the continuous states were set since the outputs were
     /// computed.
     pub(super) states_changed: bool,
+    /// Model Exchange: the earliest time the importer may set (FMI 3.0 §3.2.1, and FMI 2.0
+    /// §3.2.3 "as soon as an event occurred, going back in time is forbidden"): the start time,
+    /// the time of the last event, the time of the second last completed integrator step.
+    pub(super) earliest_settable_time: f64,
+    /// Model Exchange: the time at the last completed integrator step (or the last event); the
+    /// solver may still interpolate back to it until the next step completes.
+    pub(super) last_completed_step_time: f64,
 }
 
 impl<M: CoSimModel> Simulation<M> {
@@ -132,6 +142,8 @@ impl<M: CoSimModel> Simulation<M> {
             needs_initialization: true,
             inputs_changed: false,
             states_changed: false,
+            earliest_settable_time: 0.0,
+            last_completed_step_time: 0.0,
         }
     }
 }
@@ -260,7 +272,10 @@ impl<M: CoSimModel> Component for Instance<M> {
         self.state = match self.interface {
             Interface::CoSimulation => FmiState::StepComplete,
             // FMI 2.0 §3.2.3: the first event iteration follows initialisation.
-            Interface::ModelExchange => FmiState::EventMode,
+            Interface::ModelExchange => {
+                self.mark_event();
+                FmiState::EventMode
+            }
         };
         Ok(())
     }
@@ -331,11 +346,18 @@ impl<M: CoSimModel> Component for Instance<M> {
     }
 
     fn enter_event_mode(&mut self) -> Result<(), String> {
+        self.mark_event();
         self.state = FmiState::EventMode;
         Ok(())
     }
 
-    fn new_discrete_states(&mut self) -> Result<Option<f64>, String> {
+    fn completed_integrator_step(&mut self) {
+        let sim = &mut self.simulation;
+        sim.earliest_settable_time = sim.earliest_settable_time.max(sim.last_completed_step_time);
+        sim.last_completed_step_time = sim.time;
+    }
+
+    fn new_discrete_states(&mut self) -> Result<EventUpdate, String> {
         self.update_discrete_states()
     }
 

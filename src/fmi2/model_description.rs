@@ -36,7 +36,22 @@ pub fn format_real(v: f64) -> String {
     format!("{v:?}")
 }
 
-pub(crate) fn unit_definitions(decl: &ModelDeclaration) -> Result<String, String> {
+/// Which units get a `<BaseUnit>` element (it is optional in both standards).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BaseUnits {
+    /// Every unit (FMI 2.0).
+    All,
+    /// Every unit without kelvin in it (FMI 3.0): rust-fmi's FMI 3 schema (fmi-schema, as of
+    /// fmi-sim 0.7.0) spells the base-unit attributes `K` and `A` in lower case and refuses
+    /// the whole model description at a `K=`; the temperature units keep their names and
+    /// display units, which is what importers show.
+    WithoutKelvin,
+}
+
+/// Kelvin's place in a unit's exponents (kg, m, s, K, rad).
+const KELVIN: usize = 3;
+
+pub(crate) fn unit_definitions(decl: &ModelDeclaration, base_units: BaseUnits) -> Result<String, String> {
     let used: BTreeSet<&str> = decl.variables.iter().filter_map(|v| v.unit).collect();
     let mut out = String::new();
     // Keep the order of the unit table so the output is stable and grouped sensibly.
@@ -49,7 +64,9 @@ pub(crate) fn unit_definitions(decl: &ModelDeclaration) -> Result<String, String
             }
         }
         let _ = writeln!(out, "    <Unit name=\"{}\">", xml_escape(unit.name));
-        let _ = writeln!(out, "      <BaseUnit{base}/>");
+        if base_units == BaseUnits::All || unit.exponents[KELVIN] == 0 {
+            let _ = writeln!(out, "      <BaseUnit{base}/>");
+        }
         for (display, factor) in unit.display {
             let offset = display_offset(display);
             let offset_attr = if offset != 0.0 {
@@ -184,7 +201,7 @@ fn render_without_guid(decl: &ModelDeclaration) -> Result<String, String> {
         .replace("{{stopTime}}", &format_real(info.stop_time))
         .replace("{{tolerance}}", &format_real(info.tolerance))
         .replace("{{stepSize}}", &format_real(info.step_size))
-        .replace("{{UnitDefinitions}}", &unit_definitions(decl)?)
+        .replace("{{UnitDefinitions}}", &unit_definitions(decl, BaseUnits::All)?)
         .replace("{{LogCategories}}", &categories.join("\n"))
         .replace("{{ModelVariables}}", &variables.join("\n"))
         .replace("{{Outputs}}", outputs.trim_end())

@@ -4,8 +4,9 @@
 //! arrays, what may be set when) are the model-exchange counterpart of [`super::stepping`].
 
 use super::instance::{first_non_finite, fmt_real, Instance};
+use super::stepping::TIME_TOLERANCE;
 use super::logging::ModelLogAdapter;
-use crate::models::CoSimModel;
+use crate::models::{CoSimModel, EventUpdate};
 
 impl<M: CoSimModel> Instance<M> {
     fn model_mut(&mut self) -> Result<&mut M, String> {
@@ -18,10 +19,26 @@ impl<M: CoSimModel> Instance<M> {
             .ok_or_else(|| "the model is not initialised".into())
     }
 
-    /// `fmi2SetTime`.
+    /// An event happens at the current time: no time before it may be set any more.
+    pub(super) fn mark_event(&mut self) {
+        let sim = &mut self.simulation;
+        sim.earliest_settable_time = sim.earliest_settable_time.max(sim.time);
+        sim.last_completed_step_time = sim.time;
+    }
+
+    /// `fmi2SetTime`: forward, or back as far as the solver may still interpolate (to the
+    /// step before the last completed one), never before the start or the last event.
     pub(super) fn set_model_time(&mut self, t: f64) -> Result<(), String> {
         if !t.is_finite() {
             return Err(format!("time {t} is not finite"));
+        }
+        let earliest = self.simulation.earliest_settable_time;
+        if t < earliest - TIME_TOLERANCE * earliest.abs().max(1.0) {
+            return Err(format!(
+                "time {} is before {}, the earliest time that may be set now (the start time, the last event or the second last completed integrator step): going back in time is forbidden",
+                fmt_real(t),
+                fmt_real(earliest)
+            ));
         }
         self.model_mut()?.set_time(t);
         self.simulation.time = t;
@@ -84,7 +101,7 @@ impl<M: CoSimModel> Instance<M> {
     }
 
     /// `fmi2NewDiscreteStates`: the sampled parts due now run; returns the next time event.
-    pub(super) fn update_discrete_states(&mut self) -> Result<Option<f64>, String> {
+    pub(super) fn update_discrete_states(&mut self) -> Result<EventUpdate, String> {
         self.refresh()?;
         let sim = &mut self.simulation;
         let model = sim.model.as_mut().ok_or("the model is not initialised")?;

@@ -19,9 +19,9 @@ const MAGIC: &[u8; 8] = b"PNEUROB\0";
 /// Version 3: the payload is postcard (versions 1 and 2 were bincode 1.x, which is no longer
 /// maintained); version 4 adds the interface (Model Exchange) and its states; version 5 the
 /// fixed-step integrator of the closed loop and the steady Kalman gain; version 6 the rotation
-/// of the plant's kept evaluation. States of older versions are refused with a message naming
-/// both versions.
-pub const FORMAT_VERSION: u32 = 6;
+/// of the plant's kept evaluation; version 7 the earliest time a Model Exchange importer may set.
+/// States of older versions are refused with a message naming both versions.
+pub const FORMAT_VERSION: u32 = 7;
 
 pub fn serialize<T: Serialize>(decl: &ModelDeclaration, value: &T) -> Result<Vec<u8>, String> {
     let payload = postcard::to_allocvec(value).map_err(|e| format!("cannot serialise the FMU state: {e}"))?;
@@ -119,15 +119,15 @@ mod tests {
         assert_eq!(deserialize::<Payload>(decl, &bytes).unwrap(), sample());
         // A state written by an FMU of an older format version (1, 2: bincode payload; 3: no
         // interface; 4: no fixed-step integrator or steady Kalman gain; 5: no rotation in the
-        // plant's kept evaluation): same header, older version number. It must be refused by
-        // its version, before its payload is looked at.
-        for old in [1u32, 2, 3, 4, 5] {
+        // plant's kept evaluation; 6: no earliest settable time): same header, older version
+        // number. It must be refused by its version, before its payload is looked at.
+        for old in [1u32, 2, 3, 4, 5, 6] {
             let mut legacy = bytes.clone();
             legacy[8..12].copy_from_slice(&old.to_le_bytes());
             let e = deserialize::<Payload>(decl, &legacy).unwrap_err();
             assert_eq!(
                 e,
-                format!("serialised FMU state has format version {old}, this FMU reads 6")
+                format!("serialised FMU state has format version {old}, this FMU reads 7")
             );
         }
     }

@@ -72,6 +72,8 @@ impl<M: CoSimModel> Instance<M> {
         sim.start_time = start_time;
         sim.stop_time = stop_time;
         sim.time = start_time;
+        sim.earliest_settable_time = start_time;
+        sim.last_completed_step_time = start_time;
         sim.needs_initialization = true;
         Ok(())
     }

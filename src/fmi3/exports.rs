@@ -25,6 +25,7 @@ use crate::fmi2::logging::Logger;
 use crate::fmi2::registry;
 use crate::fmi2::state_machine::{FmiState, Interface};
 use crate::models::variables::VarType;
+use crate::models::EventUpdate;
 use libc::c_char;
 use std::ffi::CStr;
 use std::io::Write;
@@ -992,10 +993,14 @@ pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
             }
             // Model Exchange: the sampled parts due now run. Co-Simulation with event mode: the
             // samples run inside fmi3DoStep, so there is nothing to update here.
-            let next = match inst.interface() {
+            let update = match inst.interface() {
                 Interface::ModelExchange => inst.new_discrete_states()?,
-                Interface::CoSimulation => None,
+                Interface::CoSimulation => EventUpdate {
+                    next_event_time: None,
+                    dynamics_changed: false,
+                },
             };
+            let next = update.next_event_time;
             put(discreteStatesNeedUpdate, fmi3False, "discreteStatesNeedUpdate")?;
             put(terminateSimulation, fmi3False, "terminateSimulation")?;
             put(
@@ -1003,9 +1008,11 @@ pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
                 fmi3False,
                 "nominalsOfContinuousStatesChanged",
             )?;
+            // A controller sample changes the state derivatives discontinuously: "values
+            // changed" makes every importer restart its solver there.
             put(
                 valuesOfContinuousStatesChanged,
-                fmi3False,
+                if update.dynamics_changed { fmi3True } else { fmi3False },
                 "valuesOfContinuousStatesChanged",
             )?;
             put(
@@ -1050,10 +1057,11 @@ pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
         sm::CONTINUOUS_TIME,
         ME,
         "fmi3CompletedIntegratorStep",
-        |_, _| {
+        |inst, _| {
             if enterEventMode.is_null() || terminateSimulation.is_null() {
                 return Err("enterEventMode or terminateSimulation is NULL".into());
             }
+            inst.completed_integrator_step();
             put(enterEventMode, fmi3False, "enterEventMode")?;
             put(terminateSimulation, fmi3False, "terminateSimulation")?;
             OK

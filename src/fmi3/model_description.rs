@@ -5,7 +5,7 @@
 
 use super::variables::{ArrayVariable, Fmi3View};
 use crate::fmi2::logging::LOG_CATEGORIES;
-use crate::fmi2::model_description::{format_real, guid_of, unit_definitions, xml_escape, FMU_VERSION};
+use crate::fmi2::model_description::{format_real, guid_of, unit_definitions, xml_escape, BaseUnits, FMU_VERSION};
 use crate::models::variables::{Causality, Initial, ModelDeclaration, VarType};
 use std::fmt::Write;
 
@@ -151,7 +151,7 @@ fn render_without_token(decl: &ModelDeclaration) -> Result<String, String> {
         .replace("{{stopTime}}", &format_real(info.stop_time))
         .replace("{{tolerance}}", &format_real(info.tolerance))
         .replace("{{stepSize}}", &format_real(info.step_size))
-        .replace("{{UnitDefinitions}}", &unit_definitions(decl)?)
+        .replace("{{UnitDefinitions}}", &unit_definitions(decl, BaseUnits::WithoutKelvin)?)
         .replace("{{LogCategories}}", &categories.join("\n"))
         .replace("{{ModelVariables}}", &variables.join("\n"))
         .replace("{{ModelStructure}}", &model_structure(decl, &view))

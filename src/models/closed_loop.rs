@@ -10,7 +10,7 @@ use super::plant::{
     declare_plant, plant_event_indicators, read_plant_parameters, write_plant_outputs, FlowSource, PlantVariables,
 };
 use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
-use super::{CoSimModel, ModelError, ModelLog};
+use super::{CoSimModel, EventUpdate, ModelError, ModelLog};
 use crate::control::controller::{Controller, Measurements};
 use crate::simulation::closed_loop::ClosedLoopSimulation;
 use crate::simulation::plant::PlantSimulation;
@@ -159,18 +159,22 @@ impl CoSimModel for ClosedLoopModel {
         plant_event_indicators(&mut self.sim.plant, &mdot, z);
     }
 
-    fn update_discrete_states(
-        &mut self,
-        values: &mut Values,
-        log: &mut dyn ModelLog,
-    ) -> Result<Option<f64>, ModelError> {
+    /// The sensor samples and controller samples due now. A controller sample holds new flows,
+    /// so the pressure derivatives jump there: the importer's solver must restart.
+    fn update_discrete_states(&mut self, values: &mut Values, log: &mut dyn ModelLog) -> Result<EventUpdate, ModelError> {
         let v = &closed_loop_declaration().1;
         let phi_ref = values.reals(&v.phi_ref);
         let conditions = &mut self.conditions;
-        self.sim
-            .update_discrete_states(phi_ref, |t_k, out| conditions.report(t_k, out, log));
+        let mut controller_sampled = false;
+        self.sim.update_discrete_states(phi_ref, |t_k, out| {
+            controller_sampled = true;
+            conditions.report(t_k, out, log)
+        });
         self.write_outputs(values);
-        Ok(Some(self.sim.next_event_time()))
+        Ok(EventUpdate {
+            next_event_time: Some(self.sim.next_event_time()),
+            dynamics_changed: controller_sampled,
+        })
     }
 
     fn update_outputs(&mut self, values: &mut Values) {

@@ -1,11 +1,13 @@
 //! `PneumaticRobotController`: the paper's controller and Kalman observer for someone else's
 //! plant (SPEC §2, §4). Inputs are the measured sensor signals and the external reference;
-//! `fmi2DoStep` runs the controller every `ctrl.Ts` on the inputs held at the communication
-//! point, so with a communication step of `ctrl.Ts` it is exactly the sampled controller.
+//! a communication step runs the controller samples of the grid `k·ctrl.Ts` that fall in it, on
+//! the inputs held from the step's start, so with a communication step of `ctrl.Ts` it is
+//! exactly the sampled controller, and any other step (a master's own period, the remainder of
+//! a sum of steps) is legal too.
 
 use super::parameters::{controller_model_parameters, real, Access, DeclaredParameters, ParamSpec};
 use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
-use super::{CoSimModel, ModelError, ModelLog};
+use super::{CoSimModel, EventUpdate, ModelError, ModelLog};
 use crate::control::controller::{ControlLaw, Controller, ControllerOutputs, ControllerSettings, Measurements};
 use crate::control::trajectory::{TrajectoryMode, TrajectorySettings};
 use crate::numerics::sample_grid::SampleGrid;
@@ -17,7 +19,7 @@ static CONTROLLER_PARAMETERS: &[ParamSpec<ControllerSettings>] = &[
     real!(
         "Ts",
         "s",
-        "Controller sample period; the controller FMU's communication step must be a whole multiple of it",
+        "Controller sample period: the controller samples at k*Ts; a communication step runs the samples that fall in it",
         |c| c.ts
     ),
     real!(
@@ -476,11 +478,14 @@ impl CoSimModel for ControllerModel {
         let v = &controller_declaration().1;
         let (model, settings, trajectory) = v.ctrl.read(values);
         let first = measurements(values, &v.inputs);
-        let controller = Controller::new(model, settings, trajectory, &first).map_err(ModelError::InvalidParameters)?;
+        let mut controller =
+            Controller::new(model, settings, trajectory, &first).map_err(ModelError::InvalidParameters)?;
         // The outputs at the start show what the first sample will command from the current
-        // inputs (computed on a copy: the sample itself runs in the first fmi2DoStep).
-        let preview = controller.clone().sample(start_time, &first);
-        v.ctrl.write(values, &preview, controller.desired_angles(start_time));
+        // inputs (computed on a copy: the sample itself runs in the first step that holds it),
+        // and stay so until that sample runs (a step with no sample in it changes no output).
+        controller.last = controller.clone().sample(start_time, &first);
+        v.ctrl
+            .write(values, &controller.last, controller.desired_angles(start_time));
         values.set_real(v.time, start_time);
         Ok(Self {
             next_sample: SampleGrid::new(controller.settings.ts).first_at_or_after(start_time),
@@ -490,27 +495,31 @@ impl CoSimModel for ControllerModel {
         })
     }
 
+    /// Any communication step is legal: the samples of the grid `k·ctrl.Ts` in `[t, t + h)`
+    /// run, in order, on the inputs held from the step's start (a grid point within rounding of
+    /// `t + h` belongs to the next step, as in the closed loop and in Model Exchange); a step
+    /// with no sample in it changes nothing but the time (and `phi_des`, the trajectory at the
+    /// output time).
     fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &mut dyn ModelLog) -> Result<(), ModelError> {
         let v = &controller_declaration().1;
         let ts = self.controller.settings.ts;
-        let Some(samples) = SampleGrid::new(ts).whole_periods(h) else {
-            return Err(ModelError::UnsupportedStep(format!(
-                "the communication step {h} s is not a whole multiple of ctrl.Ts = {ts} s (the controller runs one sample per ctrl.Ts on the held inputs)"
-            )));
-        };
+        let grid = SampleGrid::new(ts);
+        let end = t + h;
+        let first_after_step = grid.first_at_or_after(end);
+        let samples = first_after_step.saturating_sub(self.next_sample);
         if samples as f64 > MAX_SAMPLES_PER_STEP {
             return Err(ModelError::UnsupportedStep(format!(
                 "the communication step {h} s holds {samples:e} samples of ctrl.Ts = {ts} s, more than {MAX_SAMPLES_PER_STEP:e} per call"
             )));
         }
         let m = measurements(values, &v.inputs);
-        for k in 0..samples {
-            let t_k = t + k as f64 * ts;
+        while self.next_sample < first_after_step {
+            let t_k = grid.time(self.next_sample);
             let out = self.controller.sample(t_k, &m);
             self.conditions.report(t_k, &out, log);
+            self.next_sample += 1;
         }
-        self.time = t + h;
-        self.next_sample = SampleGrid::new(ts).first_at_or_after(self.time);
+        self.time = end;
         v.ctrl
             .write(values, &self.controller.last, self.controller.desired_angles(self.time));
         values.set_real(v.time, self.time);
@@ -545,11 +554,7 @@ impl CoSimModel for ControllerModel {
 
     /// Every sample due at the current time runs on the inputs as they are now (SPEC §9: a
     /// time event at each `k·ctrl.Ts`).
-    fn update_discrete_states(
-        &mut self,
-        values: &mut Values,
-        log: &mut dyn ModelLog,
-    ) -> Result<Option<f64>, ModelError> {
+    fn update_discrete_states(&mut self, values: &mut Values, log: &mut dyn ModelLog) -> Result<EventUpdate, ModelError> {
         let v = &controller_declaration().1;
         let grid = SampleGrid::new(self.controller.settings.ts);
         let m = measurements(values, &v.inputs);
@@ -560,7 +565,11 @@ impl CoSimModel for ControllerModel {
             self.next_sample += 1;
         }
         self.update_outputs(values);
-        Ok(Some(grid.time(self.next_sample)))
+        // No continuous states: nothing for a solver to restart.
+        Ok(EventUpdate {
+            next_event_time: Some(grid.time(self.next_sample)),
+            dynamics_changed: false,
+        })
     }
 
     fn update_outputs(&mut self, values: &mut Values) {

@@ -54,6 +54,19 @@ impl std::fmt::Display for ModelError {
     }
 }
 
+/// What a model's event update tells the importer's solver.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EventUpdate {
+    /// The time of the next time event, if any.
+    pub next_event_time: Option<f64>,
+    /// Whether the right-hand side of the continuous states changed discontinuously at this
+    /// event (the closed loop's controller sample holds new flows): the importer must restart
+    /// its solver here instead of continuing a step begun with the old derivatives. Reported
+    /// to the importer as "the values of the continuous states changed" (FMI 2
+    /// `valuesOfContinuousStatesChanged`, FMI 3 likewise), the one flag every importer acts on.
+    pub dynamics_changed: bool,
+}
+
 /// What the FMI layer needs from a model. The model keeps its own state (serialisable, so FMU
 /// states can be saved); the variable values live in [`Values`], owned by the instance.
 pub trait CoSimModel: Clone + Serialize + DeserializeOwned + Send + 'static {
@@ -96,12 +109,9 @@ pub trait CoSimModel: Clone + Serialize + DeserializeOwned + Send + 'static {
     fn event_indicators(&mut self, values: &Values, z: &mut [f64]);
 
     /// Runs the sampled parts due at the current time (sensor samples, controller samples),
-    /// writes the outputs, and returns the time of the next time event, if any.
-    fn update_discrete_states(
-        &mut self,
-        values: &mut Values,
-        log: &mut dyn ModelLog,
-    ) -> Result<Option<f64>, ModelError>;
+    /// writes the outputs, and says when the next time event is and whether the continuous
+    /// dynamics changed.
+    fn update_discrete_states(&mut self, values: &mut Values, log: &mut dyn ModelLog) -> Result<EventUpdate, ModelError>;
 
     /// Recomputes the outputs at the current time and states (after the importer changed them).
     fn update_outputs(&mut self, values: &mut Values);

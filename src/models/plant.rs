@@ -3,7 +3,7 @@
 
 use super::parameters::{real, Access, DeclaredParameters, ParamSpec, PHYSICAL_PARAMETERS};
 use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
-use super::{CoSimModel, ModelError, ModelLog};
+use super::{CoSimModel, EventUpdate, ModelError, ModelLog};
 use crate::physics::plant::STATE_DIM;
 use crate::physics::sensors::SensorParameters;
 use crate::physics::switches::{switching_functions, SWITCH_COUNT};
@@ -439,14 +439,14 @@ impl CoSimModel for PlantModel {
         plant_event_indicators(&mut self.plant, &mdot, z);
     }
 
-    fn update_discrete_states(
-        &mut self,
-        values: &mut Values,
-        _log: &mut dyn ModelLog,
-    ) -> Result<Option<f64>, ModelError> {
+    /// The sensor samples due now: they change outputs only, never the state derivatives.
+    fn update_discrete_states(&mut self, values: &mut Values, _log: &mut dyn ModelLog) -> Result<EventUpdate, ModelError> {
         self.plant.take_due_samples();
         self.write_outputs(values);
-        Ok(self.plant.next_sensor_event())
+        Ok(EventUpdate {
+            next_event_time: self.plant.next_sensor_event(),
+            dynamics_changed: false,
+        })
     }
 
     fn update_outputs(&mut self, values: &mut Values) {

@@ -64,14 +64,6 @@ impl SampleGrid {
         (k >= 0.0).then_some(k as u64)
     }
 
-    /// The number of whole periods in `duration`, if it is one: within a billionth of the
-    /// duration (a master's step, computed as a difference of late times, carries their
-    /// rounding; a step is a length, not an instant, so the instants' tolerance does not apply).
-    pub fn whole_periods(&self, duration: f64) -> Option<u64> {
-        let n = (duration / self.period).round();
-        let tolerance = 1e-9 * duration.abs().max(self.period);
-        (n >= 1.0 && (n * self.period - duration).abs() <= tolerance).then_some(n as u64)
-    }
 }
 
 #[cfg(test)]
@@ -107,14 +99,20 @@ mod tests {
     }
 
     #[test]
-    fn whole_periods_accepts_multiples_only() {
+    fn a_step_holds_the_points_from_its_start_to_before_its_end() {
+        // The samples a step [t, t + h) runs are first_at_or_after(t) .. first_at_or_after(t + h):
+        // steps that tile the time run every point once, whatever their lengths.
         let grid = SampleGrid::new(1e-4);
-        assert_eq!(grid.whole_periods(1e-3), Some(10));
-        assert_eq!(grid.whole_periods(0.1 + 0.2 - 0.3 + 1e-4), Some(1));
-        assert_eq!(grid.whole_periods(1.5e-4), None);
-        assert_eq!(grid.whole_periods(0.4e-4), None);
-        // 1 ms computed as a difference of two times near 512 s (rounding 1e-13 s) is 10 samples.
-        assert_eq!(grid.whole_periods((512.001 - 512.0) * (1.0 + 1e-11)), Some(10));
-        assert_eq!(grid.whole_periods(1e-3 * (1.0 + 1e-8)), None);
+        let mut t = 0.0;
+        let mut next = grid.first_at_or_after(t);
+        for h in [0.3e-4, 1.7e-4, 1e-14, 4.55e-5, 1e-4, 1e-4, 1e-14, 0.3e-4] {
+            let after = grid.first_at_or_after(t + h);
+            for k in next..after {
+                assert!(grid.time(k) >= t - grid.tolerance(t) && grid.before(grid.time(k), t + h));
+            }
+            next = after;
+            t += h;
+        }
+        assert_eq!(next, 5, "points 0..=4 lie in [0, {t})");
     }
 }

@@ -7,6 +7,12 @@
 //! - runs the event iteration of FMI 2.0 §3.2.3 at each event (fmi2EnterEventMode, then
 //!   fmi2NewDiscreteStates until no new discrete states are needed, then
 //!   fmi2EnterContinuousTimeMode), and calls fmi2CompletedIntegratorStep after every step.
+//!
+//! By default every step starts from a fresh derivative at its start. With
+//! [`Restart::OnlyWhenTold`] it reuses the last stage of the previous step (Dormand–Prince is
+//! "first same as last") across an event unless the FMU reports
+//! `valuesOfContinuousStatesChanged`, as importers do that restart their solver only when told
+//! (the reference FMUs' fmusim resets CVODE only then).
 
 use super::Fmu;
 use pneumatic_robot::fmi2::types::fmi2Status::fmi2OK;
@@ -33,6 +39,18 @@ pub struct Event {
     pub z_after: Vec<f64>,
 }
 
+/// When the driver takes a fresh derivative instead of the previous step's last stage.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Restart {
+    /// At every step (as if the solver were restarted at every event and step).
+    EveryStep,
+    /// Only at an event that reports `valuesOfContinuousStatesChanged` (fmusim's rule).
+    OnlyWhenTold,
+    /// Never (an importer that ignores the flag: what [`Restart::OnlyWhenTold`] would do with
+    /// an FMU that never reports it).
+    Never,
+}
+
 /// The state of an ME simulation of one instance in continuous-time mode.
 #[derive(Clone)]
 pub struct MeDriver<'a> {
@@ -53,6 +71,11 @@ pub struct MeDriver<'a> {
     pub event_tolerance: f64,
     /// The `nextEventTime` values the FMU announced, in order (with the time they were given at).
     pub announced: Vec<(f64, f64)>,
+    pub restart: Restart,
+    /// The derivative at (t, x) kept from the last stage of the previous step, if it may be reused.
+    kept_derivative: Option<Vec<f64>>,
+    /// How many events reported `valuesOfContinuousStatesChanged`.
+    pub restarts_requested: usize,
 }
 
 // Dormand–Prince 5(4) tableau.
@@ -137,8 +160,18 @@ impl<'a> MeDriver<'a> {
             rejected: 0,
             event_tolerance: 1e-10,
             announced: Vec::new(),
+            restart: Restart::EveryStep,
+            kept_derivative: None,
+            restarts_requested: 0,
         };
         d.event(EventKind::Initial, Vec::new(), false);
+        d
+    }
+
+    /// [`Self::start`] with the restart rule `restart`.
+    pub fn start_with(fmu: &'a Fmu, t0: f64, start_values: &[(&str, f64)], rtol: f64, restart: Restart) -> Self {
+        let mut d = Self::start(fmu, t0, start_values, rtol);
+        d.restart = restart;
         d
     }
 
@@ -158,6 +191,9 @@ impl<'a> MeDriver<'a> {
             rejected: self.rejected,
             event_tolerance: self.event_tolerance,
             announced: self.announced.clone(),
+            restart: self.restart,
+            kept_derivative: self.kept_derivative.clone(),
+            restarts_requested: self.restarts_requested,
         }
     }
 
@@ -174,6 +210,12 @@ impl<'a> MeDriver<'a> {
             assert_eq!(info.terminateSimulation, fmi2False);
             assert_eq!(info.nominalsOfContinuousStatesChanged, fmi2False);
             self.next_time_event = (info.nextEventTimeDefined != fmi2False).then_some(info.nextEventTime);
+            if info.valuesOfContinuousStatesChanged != fmi2False {
+                self.restarts_requested += 1;
+                if self.restart == Restart::OnlyWhenTold {
+                    self.kept_derivative = None;
+                }
+            }
             if let Some(te) = self.next_time_event {
                 assert!(te > self.t, "the next time event {te} is not after t = {}", self.t);
                 self.announced.push((self.t, te));
@@ -205,8 +247,8 @@ impl<'a> MeDriver<'a> {
     }
 
     /// One Dormand–Prince step of size h from (t, x) with k1 = f(t, x): the 5th-order
-    /// solution and the error estimate (5th minus 4th order).
-    fn rk45(&self, t: f64, x: &[f64], h: f64, k1: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    /// solution, the error estimate (5th minus 4th order) and the last stage, f(t + h, x5).
+    fn rk45(&self, t: f64, x: &[f64], h: f64, k1: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let n = x.len();
         let mut k: Vec<Vec<f64>> = vec![k1.to_vec()];
         for s in 1..7 {
@@ -221,7 +263,9 @@ impl<'a> MeDriver<'a> {
         let err: Vec<f64> = (0..n)
             .map(|i| h * (0..7).map(|j| (B5[j] - B4[j]) * k[j][i]).sum::<f64>())
             .collect();
-        (x5, err)
+        // The last row of A is B5: the seventh stage is the derivative at the step's end.
+        let last = k.pop().unwrap_or_default();
+        (x5, err, last)
     }
 
     /// The event indicators at (t, x).
@@ -277,9 +321,12 @@ impl<'a> MeDriver<'a> {
         let remaining = t_stop - self.t;
         let reaches = self.h >= remaining;
         let h = if reaches { remaining } else { self.h };
-        let k1 = self.f(self.t, &self.x);
-        let (x1, err) = if n == 0 {
-            (Vec::new(), Vec::new())
+        let k1 = match (&self.kept_derivative, self.restart) {
+            (Some(k), Restart::OnlyWhenTold | Restart::Never) => k.clone(),
+            _ => self.f(self.t, &self.x),
+        };
+        let (x1, err, last) = if n == 0 {
+            (Vec::new(), Vec::new(), Vec::new())
         } else {
             self.rk45(self.t, &self.x, h, &k1)
         };
@@ -311,7 +358,7 @@ impl<'a> MeDriver<'a> {
             let (mut x_hi, mut z_hi) = (x1, z1);
             while hi - lo > self.event_tolerance {
                 let mid = 0.5 * (lo + hi);
-                let (xm, _) = self.rk45(self.t, &self.x, mid, &k1);
+                let (xm, _, _) = self.rk45(self.t, &self.x, mid, &k1);
                 let zm = self.indicators_at(self.t + mid, &xm);
                 if crossings(&self.z, &zm).is_empty() {
                     (lo, z_lo) = (mid, zm);
@@ -322,6 +369,8 @@ impl<'a> MeDriver<'a> {
             let which = crossings(&self.z, &z_hi);
             self.t += hi;
             self.x = x_hi;
+            // A located state event always restarts (the step was cut).
+            self.kept_derivative = None;
             self.sync();
             let (status, enter, terminate) = self.fmu.completed_integrator_step();
             assert_eq!((status, terminate), (fmi2OK, fmi2False));
@@ -332,6 +381,7 @@ impl<'a> MeDriver<'a> {
         self.t = t1;
         self.x = x1;
         self.z = z1;
+        self.kept_derivative = (n > 0).then_some(last);
         self.sync();
         let (status, enter, terminate) = self.fmu.completed_integrator_step();
         assert_eq!((status, enter, terminate), (fmi2OK, fmi2False, fmi2False));

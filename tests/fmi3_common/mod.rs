@@ -185,11 +185,18 @@ impl Fmu3 {
 
     /// fmi3UpdateDiscreteStates: status, discreteStatesNeedUpdate, next event time.
     pub fn update_discrete_states(&self) -> (fmi3Status, bool, Option<f64>) {
+        let (status, need, next, _) = self.update_discrete_states_with_flags();
+        (status, need, next)
+    }
+
+    /// fmi3UpdateDiscreteStates: status, discreteStatesNeedUpdate, next event time,
+    /// valuesOfContinuousStatesChanged.
+    pub fn update_discrete_states_with_flags(&self) -> (fmi3Status, bool, Option<f64>, bool) {
         let (mut need, mut term, mut nom, mut val, mut def, mut next) = (9u8, 9u8, 9u8, 9u8, 9u8, f64::NAN);
         // SAFETY: a live instance and pointers to locals.
         let status =
             unsafe { fmi3UpdateDiscreteStates(self.c, &mut need, &mut term, &mut nom, &mut val, &mut def, &mut next) };
-        (status, need == fmi3True, (def == fmi3True).then_some(next))
+        (status, need == fmi3True, (def == fmi3True).then_some(next), val == fmi3True)
     }
 
     /// The event iteration, then Continuous-Time Mode; the next time event.

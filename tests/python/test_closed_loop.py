@@ -10,8 +10,6 @@ import pytest
 from conftest import (CLOSED_LOOP, CONTROLLER, FLOWS, MEASURED, NOISE_AND_DELAY_OFF, PLANT, S1_TARGETS, Slave,
                       assert_physical, metrics, run_closed_loop)
 from fmpy import simulate_fmu
-from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import fmi2Error
 from fmpy.validation import validate_fmu
 
 S2 = {"ctrl.traj.mode": 3}
@@ -139,17 +137,3 @@ def test_plant_and_controller_fmus_reproduce_the_closed_loop(start_values):
     assert np.max(np.abs(fixed - reference)) <= 1e-7
 
 
-def test_controller_refuses_steps_that_are_not_multiples_of_its_sample_period():
-    log = []
-    controller = Slave(CONTROLLER, "controller", {}, log=log)
-    controller.fmu.exitInitializationMode()
-    with pytest.raises(FMICallException) as refused:
-        controller.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=1.5e-4)
-    # exactly this call, with fmi2Error, and the message says why
-    assert refused.value.function == "fmi2DoStep"
-    assert refused.value.status == fmi2Error
-    errors = [message for status, category, message in log if status == fmi2Error]
-    assert errors == ["fmi2DoStep: the communication step 0.00015 s is not a whole multiple of ctrl.Ts = 0.0001 s "
-                      "(the controller runs one sample per ctrl.Ts on the held inputs)"], log
-    assert all(category == "logStatusError" for status, category, _ in log if status == fmi2Error)
-    controller.fmu.freeInstance()

@@ -6,8 +6,10 @@ FMI 3 vectors are arrays: fmpy returns an array variable as one column of shape 
 its start value as a list, where FMI 2 has the scalars phi[1], phi[2], ...
 """
 
+import os
 import shutil
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -89,10 +91,17 @@ def test_fmi3_plant_in_model_exchange_equals_fmi2_with_cvode():
 
 
 def fmi_sim():
-    return shutil.which("fmi-sim")
+    """rust-fmi's fmi-sim: on PATH or in cargo's bin folder. Missing, the test skips, unless
+    REQUIRE_FMI_SIM=1 (set by .ci/run, which installs it): then it fails."""
+    found = shutil.which("fmi-sim") or shutil.which("fmi-sim", path=str(Path.home() / ".cargo" / "bin"))
+    if found is None:
+        message = "rust-fmi's fmi-sim is not installed (cargo install --locked fmi-sim)"
+        if os.environ.get("REQUIRE_FMI_SIM") == "1":
+            pytest.fail(message + "; REQUIRE_FMI_SIM=1", pytrace=False)
+        pytest.skip(message)
+    return found
 
 
-@pytest.mark.skipif(fmi_sim() is None, reason="rust-fmi's fmi-sim is not installed (cargo install fmi-sim --locked)")
 @pytest.mark.parametrize("path", ALL3, ids=lambda p: p.stem)
 def test_rust_fmi_sim_simulates_the_fmi3_fmus(path, tmp_path):
     out = tmp_path / "out.csv"

@@ -30,6 +30,9 @@ SSP = FMU_DIR / "PneumaticRobotSystem.ssp"
 TS = 1e-4  # ctrl.Ts, the controller's sample period and the SSP's default step
 NS = 1_000_000_000  # libcosim counts time in nanoseconds
 OUTPUT_INTERVAL = 1e-3
+# The plant's instance name in the SSD. Not "plant": OMSimulator reads a parameter `plant.x` of the
+# set bound to a component `plant` as that component's variable `x` and skips the set.
+PLANT_COMPONENT = "wrist"
 _, S1_ANGLE_TARGET, S1_FORCE_TARGET, S1_FRICTION_TARGET = S1_TARGETS["noise on"]
 
 # libcosim's bundled FMI Library reports the FMUs' independent variable `time` (which FMI 2.0 forbids a
@@ -126,17 +129,30 @@ def s1_in_libcosim():
 # ---- the package ------------------------------------------------------------------------------------
 
 
+def test_no_parameter_of_any_set_begins_with_a_component_name_and_a_dot():
+    ssd = read_ssd(str(SSP))
+    names = [c.name for c in ssd.system.elements]
+    with zipfile.ZipFile(SSP) as archive:
+        for component in ssd.system.elements:
+            (binding,) = component.parameterBindings
+            root = etree.fromstring(archive.read(binding.source))
+            parameters = [q.get("name") for q in root.iter("{*}Parameter")]
+            assert len(parameters) > 10, binding.source
+            clashes = [(q, n) for q in parameters for n in names if q.lower().startswith(n.lower() + ".")]
+            assert clashes == [], f"{binding.source}: {clashes[:3]}"
+
+
 def test_the_ssp_passes_fmpy_schema_validation_and_describes_the_closed_loop():
     ssd = read_ssd(str(SSP), validate=True)  # raises on any SSP 1.0 schema violation
     components = {c.name: c for c in ssd.system.elements}
     assert {name: c.source for name, c in components.items()} == {
-        "plant": "resources/PneumaticRobotPlant.fmu", "controller": "resources/PneumaticRobotController.fmu"}
+        PLANT_COMPONENT: "resources/PneumaticRobotPlant.fmu", "controller": "resources/PneumaticRobotController.fmu"}
     connections = {(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections}
-    assert connections == ({("plant", n, "controller", n) for n in MEASURED}
-                           | {("controller", n, "plant", n) for n in FLOWS})
+    assert connections == ({(PLANT_COMPONENT, n, "controller", n) for n in MEASURED}
+                           | {("controller", n, PLANT_COMPONENT, n) for n in FLOWS})
     with zipfile.ZipFile(SSP) as archive:
         ssd_root = etree.fromstring(archive.read("SystemStructure.ssd"))
-    for name, fmu in [("plant", PLANT), ("controller", CONTROLLER)]:
+    for name, fmu in [(PLANT_COMPONENT, PLANT), ("controller", CONTROLLER)]:
         # Each connector's kind and unit agree with the packed FMU's own model description.
         md = read_model_description(str(fmu))
         by_name = {v.name: v for v in md.modelVariables}
@@ -297,7 +313,7 @@ def fmpy_ssp_result(result, step):
     rows = slice(every - 1, None, every)
     out = {"time": times[rows]}
     for name in SIGNALS:
-        sources = [c for c in ("plant", "controller") if f"{c}.{name}" in result.dtype.names]
+        sources = [c for c in (PLANT_COMPONENT, "controller") if f"{c}.{name}" in result.dtype.names]
         assert len(sources) == 1, (name, sources)
         component = sources[0]
         out[name] = result[f"{component}.{name}"][rows]

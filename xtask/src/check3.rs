@@ -7,6 +7,7 @@
 use crate::check::token_is_the_hash_of;
 use pneumatic_robot::fmi3::model_description::{instantiation_token, type_element, TOKEN_PLACEHOLDER};
 use pneumatic_robot::fmi3::variables::{ArrayVariable, Fmi3View};
+use pneumatic_robot::models::units::lookup;
 use pneumatic_robot::models::variables::{Causality, Initial, ModelDeclaration, VarType, Variable};
 use serde::Deserialize;
 use std::collections::{BTreeSet, HashMap};
@@ -522,12 +523,19 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
             )
         })
         .collect();
+    // Every unit has its BaseUnit but those with kelvin in them, which have none: rust-fmi's
+    // FMI 3 reader refuses the attributes `K` and `A` (it expects them in lower case).
+    for u in md.unit_definitions.iter().flat_map(|u| &u.units) {
+        let has_kelvin = lookup(&u.name).is_some_and(|d| d.exponents[3] != 0);
+        ensure(
+            u.base_unit.is_some() != has_kelvin,
+            || format!("unit {}: BaseUnit {}", u.name, if has_kelvin { "given (rust-fmi refuses K=)" } else { "missing" }),
+            &mut p,
+        );
+    }
     ensure(
-        md.unit_definitions
-            .iter()
-            .flat_map(|u| &u.units)
-            .all(|u| u.base_unit.is_some()),
-        || "a Unit without BaseUnit".into(),
+        !xml.contains(" K=\"") && !xml.contains(" A=\""),
+        || "an attribute K= or A= (rust-fmi's FMI 3 reader refuses it)".into(),
         &mut p,
     );
 

@@ -21,23 +21,31 @@ pub const SSP_FILE: &str = "PneumaticRobotSystem.ssp";
 const SYSTEM_NAME: &str = "PneumaticRobotSystem";
 const PLANT_ID: &str = "PneumaticRobotPlant";
 const CONTROLLER_ID: &str = "PneumaticRobotController";
-/// The controller parameter whose default is the system's communication step: the controller
-/// FMU refuses steps that are not whole multiples of it.
+/// The controller parameter whose default is the system's communication step: one controller
+/// sample per step, as the closed-loop FMU samples.
 const SAMPLE_PERIOD: &str = "ctrl.Ts";
 const PARAMETER_SET_NAME: &str = "defaults";
+
+/// The components' instance names. No parameter name may begin with a component's name and a
+/// dot: OMSimulator reads `plant.noise.enabled` in the parameter set bound to a component named
+/// `plant` as "component `plant`, variable `noise.enabled`", finds no such variable and skips
+/// the rest of the set. The plant's parameters are `plant.*` and the controller's `ctrl.*`, so
+/// the plant instance is the `wrist` (checked for every parameter set by [`check`]).
+pub const PLANT_COMPONENT: &str = "wrist";
+pub const CONTROLLER_COMPONENT: &str = "controller";
 
 /// The closed loop as the issue and the specification (§11) state it, written out by hand on
 /// purpose: the generator derives the connections from the declarations, and the check compares
 /// them with this independent list. (start element, start connector, end element, end connector)
 const EXPECTED_CONNECTIONS: [(&str, &str, &str, &str); 8] = [
-    ("plant", "dX10_meas", "controller", "dX10_meas"),
-    ("plant", "dX11_meas", "controller", "dX11_meas"),
-    ("plant", "p_meas[1]", "controller", "p_meas[1]"),
-    ("plant", "p_meas[2]", "controller", "p_meas[2]"),
-    ("plant", "p_meas[3]", "controller", "p_meas[3]"),
-    ("controller", "mdot[1]", "plant", "mdot[1]"),
-    ("controller", "mdot[2]", "plant", "mdot[2]"),
-    ("controller", "mdot[3]", "plant", "mdot[3]"),
+    ("wrist", "dX10_meas", "controller", "dX10_meas"),
+    ("wrist", "dX11_meas", "controller", "dX11_meas"),
+    ("wrist", "p_meas[1]", "controller", "p_meas[1]"),
+    ("wrist", "p_meas[2]", "controller", "p_meas[2]"),
+    ("wrist", "p_meas[3]", "controller", "p_meas[3]"),
+    ("controller", "mdot[1]", "wrist", "mdot[1]"),
+    ("controller", "mdot[2]", "wrist", "mdot[2]"),
+    ("controller", "mdot[3]", "wrist", "mdot[3]"),
 ];
 
 type Result<T> = std::result::Result<T, String>;
@@ -71,11 +79,11 @@ pub fn components() -> Result<[Component; 2]> {
     };
     Ok([
         Component {
-            name: "plant",
+            name: PLANT_COMPONENT,
             decl: find(PLANT_ID)?,
         },
         Component {
-            name: "controller",
+            name: CONTROLLER_COMPONENT,
             decl: find(CONTROLLER_ID)?,
         },
     ])
@@ -701,7 +709,11 @@ pub fn check(ssd: &str, parameter_sets: &BTreeMap<&str, String>, components: &[C
         );
         match parameter_sets.get(c.name) {
             None => p.push(format!("{}: no parameter set", c.name)),
-            Some(ssv) => p.extend(check_parameter_set(ssv, c)?),
+            Some(ssv) => p.extend(check_parameter_set(
+                ssv,
+                c,
+                &components.iter().map(|c| c.name).collect::<Vec<_>>(),
+            )?),
         }
     }
     let connections: Vec<(&str, &str, &str, &str)> = parsed
@@ -783,7 +795,17 @@ pub fn check(ssd: &str, parameter_sets: &BTreeMap<&str, String>, components: &[C
     Ok(p)
 }
 
-fn check_parameter_set(ssv: &str, c: &Component) -> Result<Vec<String>> {
+/// The component of `components` whose name, followed by a dot, begins the parameter name `name` (compared
+/// without regard to case, as a tool might), if any: such a name is ambiguous in an SSP.
+fn misread_as_component<'a>(name: &str, components: &[&'a str]) -> Option<&'a str> {
+    components.iter().copied().find(|component| {
+        name.len() > component.len()
+            && name.as_bytes()[component.len()] == b'.'
+            && name[..component.len()].eq_ignore_ascii_case(component)
+    })
+}
+
+fn check_parameter_set(ssv: &str, c: &Component, component_names: &[&str]) -> Result<Vec<String>> {
     let parsed: Ssv =
         quick_xml::de::from_str(ssv).map_err(|e| format!("{} does not parse: {e}", c.parameter_set_source()))?;
     let mut p = Vec::new();
@@ -804,6 +826,19 @@ fn check_parameter_set(ssv: &str, c: &Component) -> Result<Vec<String>> {
         },
         &mut p,
     );
+    for name in &names {
+        ensure(
+            misread_as_component(name, component_names).is_none(),
+            || {
+                format!(
+                    "{}: parameter {name} begins with the component name {:?} and a dot (OMSimulator would look for it in that component and skip the set)",
+                    c.name,
+                    misread_as_component(name, component_names).unwrap_or_default()
+                )
+            },
+            &mut p,
+        );
+    }
     for (q, v) in parsed.parameters.parameters.iter().zip(&declared) {
         let what = |field: &str| format!("{} parameter {}: {field} differs from the declaration", c.name, v.name);
         let (value, unit) = match v.var_type {
@@ -880,9 +915,35 @@ mod tests {
             assert!(!check(&text, &sets, &components).unwrap().is_empty());
         }
         let mut wrong_default = sets.clone();
-        let plant = wrong_default.get_mut("plant").unwrap();
+        let plant = wrong_default.get_mut(PLANT_COMPONENT).unwrap();
         *plant = plant.replacen("<ssv:Boolean value=\"true\"/>", "<ssv:Boolean value=\"false\"/>", 1);
-        assert_ne!(plant, &sets["plant"]);
+        assert_ne!(plant, &sets[PLANT_COMPONENT]);
         assert!(!check(&ssd, &wrong_default, &components).unwrap().is_empty());
+    }
+
+    #[test]
+    fn no_parameter_name_begins_with_a_component_name_and_a_dot() {
+        // The rule the check enforces, on names that break it and names that do not.
+        let names = [PLANT_COMPONENT, CONTROLLER_COMPONENT];
+        assert_eq!(misread_as_component("wrist.noise.enabled", &names), Some(PLANT_COMPONENT));
+        assert_eq!(misread_as_component("Controller.Ts", &names), Some(CONTROLLER_COMPONENT));
+        assert_eq!(misread_as_component("plant.noise.enabled", &names), None);
+        assert_eq!(misread_as_component("wristband.x", &names), None);
+        assert_eq!(misread_as_component("ctrl.Ts", &names), None);
+        // Every parameter set of the system passes it.
+        let (_, sets, components) = generated();
+        for c in &components {
+            assert_eq!(check_parameter_set(&sets[c.name], c, &names).unwrap(), Vec::<String>::new());
+        }
+        // The plant's set bound to a component named `plant` (the name OMSimulator misread) fails.
+        let plant = Component {
+            name: "plant",
+            decl: components[0].decl,
+        };
+        let problems = check_parameter_set(&sets[PLANT_COMPONENT], &plant, &["plant", CONTROLLER_COMPONENT]).unwrap();
+        assert!(
+            !problems.is_empty() && problems.iter().all(|m| m.contains("begins with the component name \"plant\"")),
+            "{problems:?}"
+        );
     }
 }
