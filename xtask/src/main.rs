@@ -9,7 +9,7 @@ mod tune;
 mod windows;
 
 /// Markdown files that carry generated variable tables.
-const DOCUMENTS_WITH_TABLES: [&str; 2] = ["README.md", "docs/variables.md"];
+const DOCUMENTS_WITH_TABLES: [&str; 1] = ["docs/variables.md"];
 
 /// The documents with every table they carry regenerated: (path, old text, new text).
 fn regenerated_documents() -> Result<Vec<(PathBuf, String, String)>> {

@@ -254,7 +254,7 @@ pub fn compare_command(root: &std::path::Path, args: &CompareArgs) -> Result<()>
     if args.no_write {
         return Ok(());
     }
-    let readme = root.join("README.md");
+    let readme = root.join("docs/control_laws.md");
     let old = std::fs::read_to_string(&readme).map_err(|e| format!("cannot read {}: {e}", readme.display()))?;
     let new = replace_table(&old, &text)
         .ok_or_else(|| format!("{} has no lines {TABLE_BEGIN} … {TABLE_END}", readme.display()))?;
