@@ -1,27 +1,32 @@
-//! FMI 2.0 co-simulation FMUs of a pneumatic-muscle robot wrist.
+//! FMI 2.0 and 3.0 FMUs (Co-Simulation and Model Exchange) of a pneumatic-muscle robot wrist:
+//! the plant, the paper's flatness-based controller with its Kalman friction observer, and the
+//! closed loop, all from this one library.
 //!
 //! The crate is layered like the FMI reference FMUs, and data flows one way:
 //!
-//! * [`fmi2`] — the C boundary: exported functions, the instance and its state machine,
-//!   logging, FMU-state serialisation. It knows variables only by value reference.
-//! * [`fmi3`] — the FMI 3.0 view of the same declarations (vectors as arrays) and its model
-//!   description.
-//! * [`models`] — one thin description per FMU (variable declaration + the step that wires
-//!   physics to variables), and the generator of `modelDescription.xml`.
+//! * [`fmi2`], [`fmi3`] — the two thin C boundaries: each standard's types, its table of
+//!   allowed states per function, the exported functions and its model description. Neither
+//!   imports the other.
+//! * [`fmi`] — the FMI core both boundaries call: the instance over a model, the call-sequence
+//!   states, initialisation, setting rules, stepping, Model Exchange, FMU states, the model
+//!   registry, logging, the guarded C-boundary helpers and the XML helpers. It knows variables
+//!   only by value reference and models only through [`fmi::FmuModel`].
+//! * [`models`] — one thin description per FMU (its variable declaration and the step that
+//!   wires physics and control to those variables).
 //! * [`simulation`] — the plant integrated between communication points or samples, and the
 //!   sampled closed loop. No FMI.
 //! * [`physics`], [`control`] and [`numerics`] — kinematics, muscle, pneumatics, rigid-body
-//!   dynamics, sensors; the controller and observer; the integrator. Pure Rust, no FMI.
+//!   dynamics, sensors; the controller and observer; the integrators. Pure Rust, no FMI.
 //!
 //! This crate is the FMU binary and holds only what the FMUs run. The engineer's tools —
-//! muscle identification, the workspace analysis and the generator of the README tables and
-//! of each FMU's `documentation/index.html` — are the workspace crate `pneumatic_robot_tools`
-//! (`tools/`), which `cargo xtask` uses and which computes with this crate's physics.
+//! identification, workspace, tuning, the documentation generators — are the workspace crate
+//! `pneumatic_robot_tools` (`tools/`), which computes with this crate's physics.
 //!
-//! Equation numbers "SPEC §x" refer to the project specification (summarised in the README and
-//! in each FMU's documentation); "eq. N" refers to the paper the model comes from.
+//! "docs/model.md §x" refers to the model's specification in the repository; "eq. N" to the
+//! paper the model comes from. docs/architecture.md describes the layers and the call flow.
 
 pub mod control;
+pub mod fmi;
 pub mod fmi2;
 pub mod fmi3;
 pub mod models;

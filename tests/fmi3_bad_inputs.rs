@@ -12,7 +12,7 @@ mod common;
 mod fmi3_common;
 
 use fmi3_common::{Fmu3, Kind};
-use pneumatic_robot::fmi2::state_machine::FmiState;
+use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi3::exports::*;
 use pneumatic_robot::fmi3::types::fmi3Status::*;
 use pneumatic_robot::fmi3::types::*;

@@ -5,7 +5,7 @@
 //! eventModeUsed = false and Co-Simulation with eventModeUsed = true.
 //!
 //! Reachable states: instantiated, initializationMode, eventMode (ME; CS with eventModeUsed),
-//! continuousTimeMode (ME), stepMode (CS; `FmiState::StepComplete`), terminated, error, fatal
+//! continuousTimeMode (ME), stepMode (CS; `FmiState::StepMode`), terminated, error, fatal
 //! (through the `fmi3::testing` panic hook). Configuration, reconfiguration, clock activation
 //! and intermediate update are never entered: no structural parameters, clocks or intermediate
 //! updates.
@@ -45,7 +45,7 @@ mod common;
 mod fmi3_common;
 
 use fmi3_common::{Fmu3, Kind};
-use pneumatic_robot::fmi2::state_machine::FmiState;
+use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi3::exports::*;
 use pneumatic_robot::fmi3::types::fmi3Status::{self, *};
 use pneumatic_robot::fmi3::types::*;
@@ -77,7 +77,7 @@ impl S {
             Init => FmiState::InitializationMode,
             EM => FmiState::EventMode,
             CT => FmiState::ContinuousTimeMode,
-            SM => FmiState::StepComplete,
+            SM => FmiState::StepMode,
             T => FmiState::Terminated,
             E => FmiState::Error,
             F => FmiState::Fatal,

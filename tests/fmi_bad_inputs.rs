@@ -43,7 +43,7 @@ mod common;
 use common::{Fmu, Instantiation};
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::model_description::guid;
-use pneumatic_robot::fmi2::state_machine::FmiState;
+use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::all_declarations;
@@ -604,7 +604,7 @@ fn null_pointers_in_the_other_functions() {
         let mut r = 0.0;
         let status = unsafe { fmi2GetRealStatus(fmu.c(), 99, &mut r) };
         assert_eq!(status, fmi2Discard);
-        assert_eq!(fmu.fmi_state(), Some(FmiState::StepComplete));
+        assert_eq!(fmu.fmi_state(), Some(FmiState::StepMode));
         assert!(fmu.errors().is_empty(), "{:?}", fmu.errors());
     }
     // a NULL instance: fmi2Error from everything, nothing else happens

@@ -17,7 +17,7 @@
 mod common;
 
 use common::{Fmu, Instantiation};
-use pneumatic_robot::fmi2::logging::LOG_CATEGORIES;
+use pneumatic_robot::fmi::logging::LOG_CATEGORIES;
 use pneumatic_robot::fmi2::model_description::{generate, guid};
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;

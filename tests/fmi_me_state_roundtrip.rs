@@ -9,7 +9,7 @@ mod common;
 
 use common::me::{EventKind, MeDriver};
 use common::Fmu;
-use pneumatic_robot::fmi2::state_machine::FmiState;
+use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::models::all_declarations;
 use pneumatic_robot::models::variables::{Causality, ModelDeclaration};

@@ -25,7 +25,7 @@ mod common;
 
 use common::{Fmu, Rng};
 use pneumatic_robot::fmi2::exports::*;
-use pneumatic_robot::fmi2::state_machine::FmiState;
+use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::all_declarations;
@@ -196,7 +196,7 @@ impl Run<'_> {
             }
             Some(FmiState::Instantiated) if rng.chance(0.5) => 1,
             Some(FmiState::InitializationMode) if rng.chance(0.5) => 3,
-            Some(FmiState::StepComplete) if rng.chance(0.3) => 100, // a plain step
+            Some(FmiState::StepMode) if rng.chance(0.3) => 100, // a plain step
             _ => rng.below(30),
         };
         let (name, status): (&'static str, fmi2Status) = match choice {

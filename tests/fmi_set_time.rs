@@ -17,14 +17,14 @@ mod fmi3_common;
 
 use common::Fmu;
 use fmi3_common::{Fmu3, Kind};
-use pneumatic_robot::fmi2::state_machine::FmiState;
+use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::types::fmi2Status;
 use pneumatic_robot::fmi3::types::fmi3Status;
 use pneumatic_robot::models::all_declarations;
 use pneumatic_robot::models::closed_loop::ClosedLoopModel;
 use pneumatic_robot::models::plant::PlantModel;
 use pneumatic_robot::models::variables::ModelDeclaration;
-use pneumatic_robot::models::CoSimModel;
+use pneumatic_robot::fmi::FmuModel;
 
 /// The Model Exchange calls this test makes, in either standard.
 trait ModelExchange {

@@ -1,7 +1,7 @@
 //! FMU states of all three FMUs, with sensor noise on (the default): get/set/free and
 //! serialize/deserialize continue bit-identically (every Real, Integer and Boolean over several
 //! steps, including the noise generator and the delay line); the serialized form carries the
-//! format version, the model's GUID and a CRC-32; truncated, corrupted, random or foreign data
+//! format version, the model's fingerprint (the same in both standards) and a CRC-32; truncated, corrupted, random or foreign data
 //! is refused with fmi2Error and a message; fmi2Reset gives exactly a fresh instance.
 
 mod common;
@@ -9,7 +9,7 @@ mod common;
 use common::{Fmu, Rng};
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::model_description::guid;
-use pneumatic_robot::fmi2::serialization::FORMAT_VERSION;
+use pneumatic_robot::fmi::serialization::{fingerprint, FORMAT_VERSION};
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::all_declarations;
@@ -137,15 +137,17 @@ fn restored_and_deserialized_states_continue_bit_identically() {
 }
 
 #[test]
-fn the_serialized_form_carries_version_guid_and_checksum() {
+fn the_serialized_form_carries_version_fingerprint_and_checksum() {
     for decl in all_declarations() {
         let fmu = prepared(decl);
         let bytes = fmu.serialize(fmu.get_state());
         assert_eq!(&bytes[0..8], b"PNEUROB\0");
         assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), FORMAT_VERSION);
         let glen = u16::from_le_bytes(bytes[12..14].try_into().unwrap()) as usize;
-        let g = guid(decl);
+        // The model's fingerprint, the same for both standards (not the FMI 2 GUID).
+        let g = fingerprint(decl);
         assert_eq!(&bytes[14..14 + glen], g.as_bytes());
+        assert_ne!(g, guid(decl));
         let at = 14 + glen;
         let len = u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap()) as usize;
         let crc = u32::from_le_bytes(bytes[at + 8..at + 12].try_into().unwrap());

@@ -22,7 +22,7 @@ mod common;
 
 use common::Fmu;
 use pneumatic_robot::fmi2::exports::*;
-use pneumatic_robot::fmi2::state_machine::FmiState;
+use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::testing;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
@@ -57,7 +57,7 @@ impl S {
         match self {
             S::Instantiated => FmiState::Instantiated,
             S::InitializationMode => FmiState::InitializationMode,
-            S::StepComplete => FmiState::StepComplete,
+            S::StepComplete => FmiState::StepMode,
             S::Terminated => FmiState::Terminated,
             S::Error => FmiState::Error,
             S::Fatal => FmiState::Fatal,

@@ -12,7 +12,7 @@ use pneumatic_robot::models::closed_loop::ClosedLoopModel;
 use pneumatic_robot::models::controller::ControllerModel;
 use pneumatic_robot::models::plant::PlantModel;
 use pneumatic_robot::models::variables::Causality;
-use pneumatic_robot::models::CoSimModel;
+use pneumatic_robot::fmi::FmuModel;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 

@@ -1,145 +1,142 @@
-//! Model Exchange (FMI 2.0 §3, SPEC §9): the importer's solver sets the time and the
-//! continuous states, reads derivatives and event indicators, and at time events lets the
-//! model run its sampled parts. The checks here (finite time and states, the lengths of the
-//! arrays, what may be set when) are the model-exchange counterpart of [`super::stepping`].
+//! FMI 2.0 Model Exchange (§3.2): the event iteration, the importer's solver setting time and
+//! states and reading derivatives, event indicators and nominals.
+#![allow(non_snake_case, clippy::missing_safety_doc)]
 
-use super::instance::{first_non_finite, fmt_real, Instance};
-use super::stepping::TIME_TOLERANCE;
-use super::logging::ModelLogAdapter;
-use crate::models::{CoSimModel, EventUpdate};
+use super::call::{call, OK};
+use super::state_table as rules;
+use super::types::*;
+use crate::fmi::c_boundary::{check_count, fill_array, slice};
 
-impl<M: CoSimModel> Instance<M> {
-    fn model_mut(&mut self) -> Result<&mut M, String> {
-        if self.simulation.needs_initialization {
-            self.initialize()?;
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
+    call(c, rules::ENTER_EVENT_MODE, "fmi2EnterEventMode", |inst| {
+        inst.enter_event_mode()?;
+        OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2NewDiscreteStates(c: fmi2Component, eventInfo: *mut fmi2EventInfo) -> fmi2Status {
+    call(c, rules::NEW_DISCRETE_STATES, "fmi2NewDiscreteStates", |inst| {
+        if eventInfo.is_null() {
+            return Err("eventInfo is NULL".into());
         }
-        self.simulation
-            .model
-            .as_mut()
-            .ok_or_else(|| "the model is not initialised".into())
-    }
+        let update = inst.new_discrete_states()?;
+        // The sampled parts settle in one iteration. They never set the continuous states, but
+        // a controller sample changes their derivatives discontinuously: "values changed" makes
+        // every importer restart its solver there (fmusim, for one, restarts only when told).
+        eventInfo.write(fmi2EventInfo {
+            newDiscreteStatesNeeded: fmi2False,
+            terminateSimulation: fmi2False,
+            nominalsOfContinuousStatesChanged: fmi2False,
+            valuesOfContinuousStatesChanged: if update.dynamics_changed { fmi2True } else { fmi2False },
+            nextEventTimeDefined: if update.next_event_time.is_some() { fmi2True } else { fmi2False },
+            nextEventTime: update.next_event_time.unwrap_or(0.0),
+        });
+        OK
+    })
+}
 
-    /// An event happens at the current time: no time before it may be set any more.
-    pub(super) fn mark_event(&mut self) {
-        let sim = &mut self.simulation;
-        sim.earliest_settable_time = sim.earliest_settable_time.max(sim.time);
-        sim.last_completed_step_time = sim.time;
-    }
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
+    call(
+        c,
+        rules::ENTER_CONTINUOUS_TIME_MODE,
+        "fmi2EnterContinuousTimeMode",
+        |inst| {
+            inst.enter_continuous_time_mode()?;
+            OK
+        },
+    )
+}
 
-    /// `fmi2SetTime`: forward, or back as far as the solver may still interpolate (to the
-    /// step before the last completed one), never before the start or the last event.
-    pub(super) fn set_model_time(&mut self, t: f64) -> Result<(), String> {
-        if !t.is_finite() {
-            return Err(format!("time {t} is not finite"));
-        }
-        let earliest = self.simulation.earliest_settable_time;
-        if t < earliest - TIME_TOLERANCE * earliest.abs().max(1.0) {
-            return Err(format!(
-                "time {} is before {}, the earliest time that may be set now (the start time, the last event or the second last completed integrator step): going back in time is forbidden",
-                fmt_real(t),
-                fmt_real(earliest)
-            ));
-        }
-        self.model_mut()?.set_time(t);
-        self.simulation.time = t;
-        self.simulation.states_changed = true;
-        Ok(())
-    }
-
-    /// `fmi2SetContinuousStates`: all states at once, all finite, or nothing is set.
-    pub(super) fn set_states(&mut self, x: &[f64]) -> Result<(), String> {
-        let decl = M::declaration();
-        if let Some(k) = x.iter().position(|v| !v.is_finite()) {
-            return Err(format!(
-                "x[{k}] ({}) = {} is not finite; no state was set",
-                decl.variables[decl.states[k].state as usize].name, x[k]
-            ));
-        }
-        self.model_mut()?.set_continuous_states(x);
-        self.simulation.states_changed = true;
-        Ok(())
-    }
-
-    /// `fmi2GetContinuousStates`.
-    pub(super) fn states(&mut self, x: &mut [f64]) -> Result<(), String> {
-        x.copy_from_slice(self.model_mut()?.continuous_states());
-        Ok(())
-    }
-
-    /// `fmi2GetDerivatives`: never a non-finite value (the states are outside the model's range).
-    pub(super) fn derivatives(&mut self, dx: &mut [f64]) -> Result<(), String> {
-        self.model_mut()?;
-        let sim = &mut self.simulation;
-        let model = sim.model.as_mut().ok_or("the model is not initialised")?;
-        model.derivatives(&sim.values, dx);
-        let decl = M::declaration();
-        if let Some(k) = dx.iter().position(|v| !v.is_finite()) {
-            return Err(format!(
-                "{} = {} at t = {} is not finite: the states are outside the model's range",
-                decl.variables[decl.states[k].derivative as usize].name,
-                dx[k],
-                fmt_real(sim.time)
-            ));
-        }
-        Ok(())
-    }
-
-    /// `fmi2GetEventIndicators`.
-    pub(super) fn event_indicators(&mut self, z: &mut [f64]) -> Result<(), String> {
-        self.model_mut()?;
-        let sim = &mut self.simulation;
-        let model = sim.model.as_mut().ok_or("the model is not initialised")?;
-        model.event_indicators(&sim.values, z);
-        if let Some(k) = z.iter().position(|v| !v.is_finite()) {
-            return Err(format!(
-                "event indicator {k} = {} at t = {} is not finite: the states are outside the model's range",
-                z[k],
-                fmt_real(sim.time)
-            ));
-        }
-        Ok(())
-    }
-
-    /// `fmi2NewDiscreteStates`: the sampled parts due now run; returns the next time event.
-    pub(super) fn update_discrete_states(&mut self) -> Result<EventUpdate, String> {
-        self.refresh()?;
-        let sim = &mut self.simulation;
-        let model = sim.model.as_mut().ok_or("the model is not initialised")?;
-        let next = model
-            .update_discrete_states(&mut sim.values, &mut ModelLogAdapter(&self.logger))
-            .map_err(|e| e.to_string())?;
-        sim.states_changed = false;
-        if let Some(v) = first_non_finite(M::declaration(), &sim.values) {
-            return Err(format!("{} became non-finite at t = {}", v.name, sim.time));
-        }
-        Ok(next)
-    }
-
-    /// `fmi2GetDirectionalDerivative` (model exchange and co-simulation alike).
-    pub(super) fn directional_derivative(
-        &mut self,
-        unknown: &[u32],
-        known: &[u32],
-        seed: &[f64],
-        out: &mut [f64],
-    ) -> Result<(), String> {
-        let decl = M::declaration();
-        for &vr in unknown.iter().chain(known) {
-            if decl.variable(vr).is_none() {
-                return Err(format!(
-                    "unknown value reference {vr} (this model has value references 0 to {})",
-                    decl.variables.len() - 1
-                ));
+#[no_mangle]
+pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+    c: fmi2Component,
+    _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+    enterEventMode: *mut fmi2Boolean,
+    terminateSimulation: *mut fmi2Boolean,
+) -> fmi2Status {
+    call(
+        c,
+        rules::COMPLETED_INTEGRATOR_STEP,
+        "fmi2CompletedIntegratorStep",
+        |inst| {
+            if enterEventMode.is_null() || terminateSimulation.is_null() {
+                return Err("enterEventMode or terminateSimulation is NULL".into());
             }
-        }
-        if let Some(k) = seed.iter().position(|v| !v.is_finite()) {
-            return Err(format!("dvKnown[{k}] = {} is not finite", seed[k]));
-        }
-        self.refresh()?;
-        let sim = &self.simulation;
-        let model = sim.model.as_ref().ok_or("the model is not initialised")?;
-        model
-            .directional_derivative(&sim.values, known, seed, unknown, out)
-            .map_err(|e| e.to_string())
-    }
+            inst.completed_integrator_step();
+            // No step events: every switch has an event indicator, every sample a time event.
+            enterEventMode.write(fmi2False);
+            terminateSimulation.write(fmi2False);
+            OK
+        },
+    )
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status {
+    call(c, rules::SET_TIME, "fmi2SetTime", |inst| {
+        inst.set_time(time)?;
+        OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetContinuousStates(c: fmi2Component, x: *const fmi2Real, nx: size_t) -> fmi2Status {
+    call(c, rules::SET_CONTINUOUS_STATES, "fmi2SetContinuousStates", |inst| {
+        check_count(nx, inst.me_counts().0, "nx")?;
+        let states = slice(x, nx, "x")?;
+        inst.set_continuous_states(states)?;
+        OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetContinuousStates(c: fmi2Component, x: *mut fmi2Real, nx: size_t) -> fmi2Status {
+    call(c, rules::ME_INQUIRY, "fmi2GetContinuousStates", |inst| {
+        let n = inst.me_counts().0;
+        fill_array(inst, x, nx, n, "nx", |i, b| i.get_continuous_states(b))?;
+        OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetDerivatives(c: fmi2Component, derivatives: *mut fmi2Real, nx: size_t) -> fmi2Status {
+    call(c, rules::GET_DERIVATIVES, "fmi2GetDerivatives", |inst| {
+        let n = inst.me_counts().0;
+        fill_array(inst, derivatives, nx, n, "nx", |i, b| i.get_derivatives(b))?;
+        OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetEventIndicators(
+    c: fmi2Component,
+    eventIndicators: *mut fmi2Real,
+    ni: size_t,
+) -> fmi2Status {
+    call(c, rules::ME_INQUIRY, "fmi2GetEventIndicators", |inst| {
+        let n = inst.me_counts().1;
+        fill_array(inst, eventIndicators, ni, n, "ni", |i, b| i.get_event_indicators(b))?;
+        OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+    c: fmi2Component,
+    x_nominal: *mut fmi2Real,
+    nx: size_t,
+) -> fmi2Status {
+    call(
+        c,
+        rules::GET_NOMINALS_OF_CONTINUOUS_STATES,
+        "fmi2GetNominalsOfContinuousStates",
+        |inst| {
+            let n = inst.me_counts().0;
+            fill_array(inst, x_nominal, nx, n, "nx", |i, b| i.get_nominals(b))?;
+            OK
+        },
+    )
 }

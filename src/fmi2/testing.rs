@@ -6,9 +6,10 @@
 //! `fmi2Instantiate`, instead of unwinding into the importer or aborting the process.
 #![doc(hidden)]
 
-use super::exports::{self, injected_panic, ComponentBox};
-use super::state_machine::FmiState;
+use super::lifecycle;
 use super::types::*;
+use crate::fmi::c_boundary::{injected_panic, InstanceBox};
+use crate::fmi::FmiState;
 
 /// Makes the next FMI call on `c` panic inside its panic frame (for `fmi2FreeInstance`, after
 /// taking ownership, so the instance is still freed). Returns false for NULL.
@@ -16,7 +17,7 @@ use super::types::*;
 /// # Safety
 /// `c` must be NULL or a live instance returned by `fmi2Instantiate`, not in use elsewhere.
 pub unsafe fn panic_on_next_call(c: fmi2Component) -> bool {
-    match (c as *mut ComponentBox).as_mut() {
+    match (c as *mut InstanceBox).as_mut() {
         Some(instance) => {
             instance.inject_panic_on_next_call();
             true
@@ -30,7 +31,7 @@ pub unsafe fn panic_on_next_call(c: fmi2Component) -> bool {
 /// # Safety
 /// As for [`panic_on_next_call`].
 pub unsafe fn state(c: fmi2Component) -> Option<FmiState> {
-    (c as *const ComponentBox).as_ref().map(|i| i.fmi_state())
+    (c as *const InstanceBox).as_ref().map(|i| i.fmi_state())
 }
 
 /// `fmi2Instantiate` with a panic inside its panic frame, after the instance was built (so the
@@ -46,7 +47,7 @@ pub unsafe fn instantiate_with_panic(
     functions: *const fmi2CallbackFunctions,
     logging_on: fmi2Boolean,
 ) -> fmi2Component {
-    exports::instantiate(
+    lifecycle::instantiate(
         instance_name,
         fmu_type,
         guid,

@@ -4,8 +4,8 @@
 //! text with the token left out, as a braced UUID).
 
 use super::variables::{ArrayVariable, Fmi3View};
-use crate::fmi2::logging::LOG_CATEGORIES;
-use crate::fmi2::model_description::{format_real, guid_of, unit_definitions, xml_escape, BaseUnits, FMU_VERSION};
+use crate::fmi::logging::LOG_CATEGORIES;
+use crate::fmi::xml::{format_real, hash_id, unit_definitions, xml_escape, BaseUnits, FMU_VERSION};
 use crate::models::variables::{Causality, Initial, ModelDeclaration, VarType};
 use std::fmt::Write;
 
@@ -177,7 +177,7 @@ fn render_without_token(decl: &ModelDeclaration) -> Result<String, String> {
 /// The complete FMI 3.0 `modelDescription.xml` and its instantiation token.
 pub fn generate(decl: &ModelDeclaration) -> Result<(String, String), String> {
     let text = render_without_token(decl)?;
-    let token = guid_of(&text);
+    let token = hash_id(&text);
     Ok((text.replace(TOKEN_PLACEHOLDER, &token), token))
 }
 
@@ -195,13 +195,12 @@ mod tests {
     use std::collections::BTreeSet;
 
     #[test]
-    fn every_declaration_renders_with_a_distinct_token_unlike_its_fmi2_guid() {
+    fn every_declaration_renders_with_a_distinct_token() {
         let mut tokens = BTreeSet::new();
         for decl in all_declarations() {
             let (xml, t) = generate(decl).unwrap();
             assert!(xml.contains(&format!("instantiationToken=\"{t}\"")));
             assert_eq!(instantiation_token(decl), t, "deterministic");
-            assert_ne!(crate::fmi2::model_description::guid(decl), t);
             assert!(tokens.insert(t));
             assert!(!xml.contains("{{"));
             assert!(xml.contains("fmiVersion=\"3.0\""));

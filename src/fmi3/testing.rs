@@ -1,11 +1,11 @@
-//! Hooks for the crate's own tests, reachable from Rust only (no C symbol), as
-//! [`crate::fmi2::testing`] is for FMI 2 instances: an `fmi3Instance` points to an FMI 3 wrapper
-//! around the shared instance, so the FMI 2 hooks do not apply to it.
+//! Hooks for the crate's own tests, reachable from Rust only (no C symbol): an `fmi3Instance`
+//! points to an FMI 3 wrapper around the core's instance (the FMI 2.0 boundary has hooks of its
+//! own for `fmi2Component`s).
 #![doc(hidden)]
 
-use super::exports::Fmi3Instance;
+use super::call::Fmi3Instance;
 use super::types::fmi3Instance;
-use crate::fmi2::state_machine::FmiState;
+use crate::fmi::FmiState;
 
 /// Makes the next FMI 3 call on `c` panic inside its panic frame. Returns false for NULL.
 ///
@@ -14,7 +14,7 @@ use crate::fmi2::state_machine::FmiState;
 pub unsafe fn panic_on_next_call(c: fmi3Instance) -> bool {
     match (c as *mut Fmi3Instance).as_mut() {
         Some(instance) => {
-            instance.component.inject_panic_on_next_call();
+            instance.instance.inject_panic_on_next_call();
             true
         }
         None => false,
@@ -22,10 +22,10 @@ pub unsafe fn panic_on_next_call(c: fmi3Instance) -> bool {
 }
 
 /// The state-machine state of `c` (None for NULL); FMI 3's Step Mode is
-/// [`FmiState::StepComplete`].
+/// [`FmiState::StepMode`].
 ///
 /// # Safety
 /// As for [`panic_on_next_call`].
 pub unsafe fn state(c: fmi3Instance) -> Option<FmiState> {
-    (c as *const Fmi3Instance).as_ref().map(|i| i.component.fmi_state())
+    (c as *const Fmi3Instance).as_ref().map(|i| i.instance.fmi_state())
 }

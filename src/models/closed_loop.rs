@@ -10,7 +10,7 @@ use super::plant::{
     declare_plant, plant_event_indicators, read_plant_parameters, write_plant_outputs, FlowSource, PlantVariables,
 };
 use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
-use super::{CoSimModel, EventUpdate, ModelError, ModelLog};
+use crate::fmi::model::{EventUpdate, FmuModel, ModelError, ModelLog};
 use crate::control::controller::{Controller, Measurements};
 use crate::simulation::closed_loop::ClosedLoopSimulation;
 use crate::simulation::plant::PlantSimulation;
@@ -61,7 +61,7 @@ impl ClosedLoopModel {
     }
 }
 
-impl CoSimModel for ClosedLoopModel {
+impl FmuModel for ClosedLoopModel {
     fn declaration() -> &'static ModelDeclaration {
         &closed_loop_declaration().0
     }

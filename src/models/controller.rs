@@ -7,7 +7,7 @@
 
 use super::parameters::{controller_model_parameters, real, Access, DeclaredParameters, ParamSpec};
 use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
-use super::{CoSimModel, EventUpdate, ModelError, ModelLog};
+use crate::fmi::model::{EventUpdate, FmuModel, ModelError, ModelLog};
 use crate::control::controller::{ControlLaw, Controller, ControllerOutputs, ControllerSettings, Measurements};
 use crate::control::trajectory::{TrajectoryMode, TrajectorySettings};
 use crate::numerics::sample_grid::SampleGrid;
@@ -469,7 +469,7 @@ pub struct ControllerModel {
     next_sample: u64,
 }
 
-impl CoSimModel for ControllerModel {
+impl FmuModel for ControllerModel {
     fn declaration() -> &'static ModelDeclaration {
         &controller_declaration().0
     }

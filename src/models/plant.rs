@@ -3,7 +3,7 @@
 
 use super::parameters::{real, Access, DeclaredParameters, ParamSpec, PHYSICAL_PARAMETERS};
 use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
-use super::{CoSimModel, EventUpdate, ModelError, ModelLog};
+use crate::fmi::model::{EventUpdate, FmuModel, ModelError, ModelLog};
 use crate::physics::plant::STATE_DIM;
 use crate::physics::sensors::SensorParameters;
 use crate::physics::switches::{switching_functions, SWITCH_COUNT};
@@ -381,7 +381,7 @@ pub fn read_plant_parameters(values: &Values, v: &PlantVariables) -> (PlantParam
     (params, sensors, setup)
 }
 
-impl CoSimModel for PlantModel {
+impl FmuModel for PlantModel {
     fn declaration() -> &'static ModelDeclaration {
         &plant_declaration().0
     }

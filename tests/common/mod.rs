@@ -9,7 +9,7 @@
 use fmi_test_support::LogTarget;
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::model_description::guid;
-use pneumatic_robot::fmi2::state_machine::FmiState;
+use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::testing;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::variables::{ModelDeclaration, VarType};

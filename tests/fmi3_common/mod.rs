@@ -2,7 +2,7 @@
 //! the FMI 3 logger callback collects every message of the instance.
 #![allow(dead_code)]
 
-use pneumatic_robot::fmi2::state_machine::FmiState;
+use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi3::exports::*;
 use pneumatic_robot::fmi3::model_description::instantiation_token;
 use pneumatic_robot::fmi3::testing;

@@ -1,7 +1,7 @@
 //! Human-readable tables generated from the declarations (README, FMU documentation), so the
 //! documentation of a variable can never drift from its declaration.
 
-use pneumatic_robot::fmi2::model_description::{xml_escape, FMU_VERSION};
+use pneumatic_robot::fmi::xml::{xml_escape, FMU_VERSION};
 use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, Variable};
 
 fn start_text(v: &Variable) -> String {

@@ -36,7 +36,7 @@ use argmin::solver::particleswarm::{Particle, ParticleSwarm};
 use pneumatic_robot::control::controller::{ControlLaw, ControllerSettings};
 use pneumatic_robot::control::trajectory::{TrajectoryMode, TrajectorySettings};
 use pneumatic_robot::models::closed_loop::ClosedLoopModel;
-use pneumatic_robot::models::CoSimModel;
+use pneumatic_robot::fmi::FmuModel;
 use pneumatic_robot::physics::sensors::SensorParameters;
 use pneumatic_robot::physics::PlantParameters;
 use pneumatic_robot::simulation::closed_loop::ClosedLoopSimulation;

@@ -508,7 +508,7 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
         categories
             .iter()
             .copied()
-            .eq(pneumatic_robot::fmi2::logging::LOG_CATEGORIES.iter().map(|(n, _)| *n)),
+            .eq(pneumatic_robot::fmi::logging::LOG_CATEGORIES.iter().map(|(n, _)| *n)),
         || format!("LogCategories {categories:?}"),
         &mut p,
     );

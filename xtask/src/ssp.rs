@@ -6,7 +6,8 @@
 //! (`pneumatic_robot::models::all_declarations()`), and the written archive is read back and
 //! checked against them (as `check.rs` does for the model descriptions) before it is kept.
 
-use pneumatic_robot::fmi2::model_description::{format_real, guid, xml_escape};
+use pneumatic_robot::fmi::xml::{format_real, xml_escape};
+use pneumatic_robot::fmi2::model_description::guid;
 use pneumatic_robot::models::all_declarations;
 use pneumatic_robot::models::units::lookup;
 use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, Variable};

@@ -4,14 +4,14 @@
 //! |---|---|
 //! | 8 | magic `PNEUROB\0` |
 //! | 4 | format version, little endian |
-//! | 2 + n | length and bytes of the model's GUID |
+//! | 2 + n | length and bytes of the model's fingerprint (one for both standards) |
 //! | 8 | payload length |
 //! | 4 | CRC-32 of the payload |
 //! | … | payload: the snapshot in postcard 1.x (its wire format is documented and stable) |
 //!
 //! Truncated, corrupted or foreign data fails one of the checks and is refused with a message.
 
-use crate::fmi2::model_description::guid;
+use super::xml::hash_id;
 use crate::models::variables::ModelDeclaration;
 use serde::{de::DeserializeOwned, Serialize};
 
@@ -19,13 +19,21 @@ const MAGIC: &[u8; 8] = b"PNEUROB\0";
 /// Version 3: the payload is postcard (versions 1 and 2 were bincode 1.x, which is no longer
 /// maintained); version 4 adds the interface (Model Exchange) and its states; version 5 the
 /// fixed-step integrator of the closed loop and the steady Kalman gain; version 6 the rotation
-/// of the plant's kept evaluation; version 7 the earliest time a Model Exchange importer may set.
+/// of the plant's kept evaluation; version 7 the earliest time a Model Exchange importer may set,
+/// and the model fingerprint of both standards where the FMI 2.0 GUID was.
 /// States of older versions are refused with a message naming both versions.
 pub const FORMAT_VERSION: u32 = 7;
 
+/// The model a state belongs to, the same in both standards (a state saved through FMI 2.0
+/// restores through FMI 3.0): the hash of the model's declaration (identifier, every
+/// variable's name, type, causality, variability, start and bounds).
+pub fn fingerprint(decl: &ModelDeclaration) -> String {
+    hash_id(&format!("{}\n{:?}", decl.info.model_identifier, decl.variables))
+}
+
 pub fn serialize<T: Serialize>(decl: &ModelDeclaration, value: &T) -> Result<Vec<u8>, String> {
     let payload = postcard::to_allocvec(value).map_err(|e| format!("cannot serialise the FMU state: {e}"))?;
-    let g = guid(decl);
+    let g = fingerprint(decl);
     let mut out = Vec::with_capacity(payload.len() + 64);
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
@@ -64,8 +72,8 @@ pub fn deserialize<T: DeserializeOwned>(decl: &ModelDeclaration, bytes: &[u8]) -
         ));
     }
     let glen = u16::from_le_bytes(r.take(2, "header")?.try_into().unwrap_or_default()) as usize;
-    let their_guid = r.take(glen, "GUID")?;
-    let ours = guid(decl);
+    let their_guid = r.take(glen, "model fingerprint")?;
+    let ours = fingerprint(decl);
     if their_guid != ours.as_bytes() {
         return Err(format!(
             "serialised FMU state belongs to model {} but this instance is {} ({})",
@@ -139,7 +147,7 @@ mod tests {
         // Append a byte to the payload and fix up its length and checksum: only the decoder
         // can notice.
         bytes.push(0);
-        let header = 8 + 4 + 2 + guid(decl).len();
+        let header = 8 + 4 + 2 + fingerprint(decl).len();
         let payload_len = (bytes.len() - header - 12) as u64;
         bytes[header..header + 8].copy_from_slice(&payload_len.to_le_bytes());
         let crc = crc32fast::hash(&bytes[header + 12..]);

@@ -5,14 +5,14 @@
 use super::instance::{Instance, Simulation};
 use super::serialization;
 use super::state_machine::{FmiState, Interface};
-use crate::models::CoSimModel;
+use crate::fmi::model::FmuModel;
 use serde::{Deserialize, Serialize};
 use std::ffi::c_void;
 
 /// A saved FMU state: the state-machine state and the simulation data.
 #[derive(Clone, Serialize, Deserialize)]
-#[serde(bound = "M: CoSimModel")]
-pub struct Snapshot<M: CoSimModel> {
+#[serde(bound = "M: FmuModel")]
+pub struct Snapshot<M: FmuModel> {
     /// The interface of the instance that saved it: a state continues only in its own.
     interface: Interface,
     fmi_state: FmiState,
@@ -20,11 +20,11 @@ pub struct Snapshot<M: CoSimModel> {
 }
 
 /// The states an instance handed out.
-pub struct StatePool<M: CoSimModel> {
+pub struct StatePool<M: FmuModel> {
     saved: Vec<Box<Snapshot<M>>>,
 }
 
-impl<M: CoSimModel> Default for StatePool<M> {
+impl<M: FmuModel> Default for StatePool<M> {
     fn default() -> Self {
         Self { saved: Vec::new() }
     }
@@ -36,7 +36,7 @@ fn savable(state: FmiState) -> bool {
         state,
         FmiState::Instantiated
             | FmiState::InitializationMode
-            | FmiState::StepComplete
+            | FmiState::StepMode
             | FmiState::Terminated
             | FmiState::Error
             | FmiState::EventMode
@@ -44,7 +44,7 @@ fn savable(state: FmiState) -> bool {
     )
 }
 
-impl<M: CoSimModel> StatePool<M> {
+impl<M: FmuModel> StatePool<M> {
     fn position(&self, state: *mut c_void) -> Option<usize> {
         self.saved
             .iter()
@@ -123,7 +123,7 @@ impl<M: CoSimModel> StatePool<M> {
     }
 }
 
-impl<M: CoSimModel> Instance<M> {
+impl<M: FmuModel> Instance<M> {
     pub(super) fn snapshot(&self) -> Snapshot<M> {
         Snapshot {
             interface: self.interface,

@@ -1,47 +1,43 @@
-//! One FMU instance: the generic co-simulation machinery between the C functions and a model.
+//! One FMU instance, of either interface and either standard, between the exported
+//! functions and a model.
 //!
 //! [`Instance<M>`] is everything an instance of model `M` has: the importer's logger, the
-//! state-machine state, the variable values and the model, and the FMU states it handed out.
-//! The exported functions reach it through the object-safe [`Component`] trait (one set of C
-//! functions serves every model), which is what an `fmi2Component` points to. The work is split
-//! by job: [`super::setting`] (get/set rules), [`super::initialization`] (building the model and
-//! naming the culprit when it fails), [`super::stepping`] (communication-step checks),
-//! [`super::state_pool`] (FMU states).
+//! call-sequence state, the variable values and the model, and the FMU states it handed out.
+//! The exported functions reach it through the object-safe [`FmuInstance`] trait (one set of
+//! C functions serves every model), which is what an instance pointer of either standard leads
+//! to. The work is split by job: `setting` (get/set rules), `initialization` (building the
+//! model and naming the culprit when it fails), [`super::stepping`] (communication-step
+//! checks), `model_exchange` (the importer's solver), [`super::state_pool`] (FMU states).
 
 use super::logging::Logger;
-use super::state_machine::{FmiState, Function, Interface};
+use super::state_machine::{CallRule, FmiState, Interface};
 use super::state_pool::StatePool;
 use crate::models::variables::{ModelDeclaration, ValueReference, Values, VarType, Variable};
-use crate::models::{CoSimModel, EventUpdate};
+use super::model::{EventUpdate, FmuModel};
 use serde::{Deserialize, Serialize};
 use std::ffi::c_void;
 
-/// What the exported functions ask of an instance, whatever its model. Errors are messages
-/// without the function name, which the caller ([`super::exports`]) puts in front.
-pub trait Component: Send {
+/// What the exported functions of both standards ask of an instance, whatever its model.
+/// Errors are messages without the function name, which the call frame
+/// ([`super::c_boundary::guarded`]) puts in front.
+pub trait FmuInstance: Send {
     fn logger(&self) -> &Logger;
     fn logger_mut(&mut self) -> &mut Logger;
     fn fmi_state(&self) -> FmiState;
     fn set_fmi_state(&mut self, state: FmiState);
-    /// Test hook ([`super::testing`]): whether the next call should panic (and clear it).
+    /// Test hook (`fmi2::testing`, `fmi3::testing`): whether the next call should panic (and
+    /// clear it).
     fn take_injected_panic(&mut self) -> bool;
     fn inject_panic_on_next_call(&mut self);
     fn interface(&self) -> Interface;
     /// The declaration of the instance's model.
     fn declaration(&self) -> &'static ModelDeclaration;
 
-    /// Checks that `function` may be called now; if not, enters the error state (after
-    /// `fmi2Fatal`, stays fatal).
-    fn check_state(&mut self, function: Function) -> Result<(), String> {
-        self.check_allowed(function.allowed_states(), function.interface())
-    }
-
-    /// Checks that a function of `interface` (None: common) allowed in the states of the mask
-    /// `allowed` ([`FmiState::bit`]) may be called now; if not, enters the error state (after
-    /// `fmi2Fatal`, stays fatal). Serves the FMI 2 and FMI 3 tables alike.
-    fn check_allowed(&mut self, allowed: u16, interface: Option<Interface>) -> Result<(), String> {
+    /// Checks that a function with the call rule `rule` may be called now; if not, enters the
+    /// error state (a fatal instance stays fatal). Serves the FMI 2 and FMI 3 tables alike.
+    fn check_allowed(&mut self, rule: CallRule) -> Result<(), String> {
         let state = self.fmi_state();
-        if let Some(other) = interface.filter(|&i| i != self.interface()) {
+        if let Some(other) = rule.interface.filter(|&i| i != self.interface()) {
             if state != FmiState::Fatal {
                 self.set_fmi_state(FmiState::Error);
             }
@@ -50,7 +46,7 @@ pub trait Component: Send {
                 self.interface()
             ));
         }
-        if allowed & state.bit() != 0 {
+        if rule.allows(state) {
             Ok(())
         } else {
             if state != FmiState::Fatal {
@@ -69,8 +65,7 @@ pub trait Component: Send {
     fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<(), String>;
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), String>;
     fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), String>;
-    /// `values` are fmi2Boolean (`int`: 0 false, anything else true).
-    fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), String>;
+    fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), String>;
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String>;
     fn time(&self) -> f64;
     /// Saves the current state into `existing` (one of ours) or, for NULL, a new state.
@@ -81,12 +76,12 @@ pub trait Component: Send {
     /// Decodes `bytes` into a new state of this instance.
     fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<*mut c_void, String>;
 
-    // Model Exchange (FMI 2.0 §3.2). Array lengths are checked against the model's counts.
+    // Model Exchange (FMI 2.0 §3.2, FMI 3.0 §3.2). Array lengths are checked against the
+    // model's counts.
     /// Number of continuous states and of event indicators.
     fn me_counts(&self) -> (usize, usize);
     fn enter_event_mode(&mut self) -> Result<(), String>;
-    /// `fmi2CompletedIntegratorStep`: the time before the one just completed can no longer
-    /// be set.
+    /// CompletedIntegratorStep: the time before the one just completed can no longer be set.
     fn completed_integrator_step(&mut self);
     fn new_discrete_states(&mut self) -> Result<EventUpdate, String>;
     fn enter_continuous_time_mode(&mut self) -> Result<(), String>;
@@ -108,8 +103,8 @@ pub trait Component: Send {
 
 /// The simulation data of an instance: what an FMU state captures.
 #[derive(Clone, Serialize, Deserialize)]
-#[serde(bound = "M: CoSimModel")]
-pub struct Simulation<M: CoSimModel> {
+#[serde(bound = "M: FmuModel")]
+pub struct Simulation<M: FmuModel> {
     pub(super) values: Values,
     pub(super) model: Option<M>,
     pub(super) start_time: f64,
@@ -131,7 +126,7 @@ pub struct Simulation<M: CoSimModel> {
     pub(super) last_completed_step_time: f64,
 }
 
-impl<M: CoSimModel> Simulation<M> {
+impl<M: FmuModel> Simulation<M> {
     fn new() -> Self {
         Self {
             values: Values::from_declaration(M::declaration()),
@@ -149,7 +144,7 @@ impl<M: CoSimModel> Simulation<M> {
 }
 
 /// An instance of model `M`.
-pub struct Instance<M: CoSimModel> {
+pub struct Instance<M: FmuModel> {
     pub(super) logger: Logger,
     pub(super) interface: Interface,
     pub(super) state: FmiState,
@@ -191,7 +186,7 @@ pub(super) fn first_non_finite(decl: &'static ModelDeclaration, values: &Values)
         .map(|&vr| &decl.variables[vr as usize])
 }
 
-impl<M: CoSimModel> Instance<M> {
+impl<M: FmuModel> Instance<M> {
     pub fn new(logger: Logger, interface: Interface) -> Self {
         Self {
             logger,
@@ -224,7 +219,7 @@ impl<M: CoSimModel> Instance<M> {
     }
 }
 
-impl<M: CoSimModel> Component for Instance<M> {
+impl<M: FmuModel> FmuInstance for Instance<M> {
     fn logger(&self) -> &Logger {
         &self.logger
     }
@@ -270,7 +265,7 @@ impl<M: CoSimModel> Component for Instance<M> {
     fn exit_initialization_mode(&mut self) -> Result<(), String> {
         self.refresh()?;
         self.state = match self.interface {
-            Interface::CoSimulation => FmiState::StepComplete,
+            Interface::CoSimulation => FmiState::StepMode,
             // FMI 2.0 §3.2.3: the first event iteration follows initialisation.
             Interface::ModelExchange => {
                 self.mark_event();
@@ -305,8 +300,8 @@ impl<M: CoSimModel> Component for Instance<M> {
         self.set(vrs, values, VarType::Integer, |x| x as f64)
     }
 
-    fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), String> {
-        self.set(vrs, values, VarType::Boolean, |x| if x != 0 { 1.0 } else { 0.0 })
+    fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), String> {
+        self.set(vrs, values, VarType::Boolean, |x| if x { 1.0 } else { 0.0 })
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {

@@ -5,12 +5,12 @@
 use super::instance::{first_non_finite, fmt_real, format_value, Instance};
 use super::logging::ModelLogAdapter;
 use crate::models::variables::{Causality, Values, Variable};
-use crate::models::{CoSimModel, ModelError, ModelLog, NoLog};
+use crate::fmi::model::{FmuModel, ModelError, ModelLog, NoLog};
 
 /// At most this many single-parameter trials explain a failed initialisation.
 const MAX_BLAME_TRIALS: usize = 64;
 
-impl<M: CoSimModel> Instance<M> {
+impl<M: FmuModel> Instance<M> {
     /// Builds the model from `values` (written with the initial outputs) and checks that every
     /// computed value is finite.
     fn build(values: &mut Values, start_time: f64, log: &mut dyn ModelLog) -> Result<M, ModelError> {

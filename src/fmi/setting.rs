@@ -6,7 +6,7 @@ use super::instance::{first_non_finite, fmt_real, format_value, Instance};
 use super::logging::ModelLogAdapter;
 use super::state_machine::FmiState;
 use crate::models::variables::{Causality, Values, VarType, Variability};
-use crate::models::CoSimModel;
+use crate::fmi::model::FmuModel;
 
 /// Stores `values` (already checked) at `vrs`.
 fn write_values<T: Copy>(target: &mut Values, vrs: &[u32], values: &[T], as_real: &impl Fn(T) -> f64) {
@@ -15,7 +15,7 @@ fn write_values<T: Copy>(target: &mut Values, vrs: &[u32], values: &[T], as_real
     }
 }
 
-impl<M: CoSimModel> Instance<M> {
+impl<M: FmuModel> Instance<M> {
     /// Reads values. In the error state nothing is recomputed: the values are those at the
     /// time of the error (for diagnosis), which in Model Exchange are those at the time and
     /// states the solver set last (the outputs follow them as they do outside the error state,

@@ -3,7 +3,7 @@
 
 use super::instance::{first_non_finite, fmt_real, Instance};
 use super::logging::ModelLogAdapter;
-use crate::models::CoSimModel;
+use crate::fmi::model::FmuModel;
 
 /// Relative tolerance on the communication point: masters that add up step sizes carry
 /// rounding error, which is accepted; a real mismatch is refused.
@@ -55,7 +55,7 @@ fn checked_step_end(now: f64, t: f64, h: f64, stop_time: Option<f64>) -> Result<
     Ok(end)
 }
 
-impl<M: CoSimModel> Instance<M> {
+impl<M: FmuModel> Instance<M> {
     /// `fmi2SetupExperiment`: start and (optional) stop time.
     pub(super) fn setup(&mut self, start_time: f64, stop_time: Option<f64>) -> Result<(), String> {
         if !start_time.is_finite() {

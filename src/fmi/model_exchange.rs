@@ -1,0 +1,145 @@
+//! Model Exchange (FMI 2.0 §3, SPEC §9): the importer's solver sets the time and the
+//! continuous states, reads derivatives and event indicators, and at time events lets the
+//! model run its sampled parts. The checks here (finite time and states, the lengths of the
+//! arrays, what may be set when) are the model-exchange counterpart of [`super::stepping`].
+
+use super::instance::{first_non_finite, fmt_real, Instance};
+use super::stepping::TIME_TOLERANCE;
+use super::logging::ModelLogAdapter;
+use crate::fmi::model::{EventUpdate, FmuModel};
+
+impl<M: FmuModel> Instance<M> {
+    fn model_mut(&mut self) -> Result<&mut M, String> {
+        if self.simulation.needs_initialization {
+            self.initialize()?;
+        }
+        self.simulation
+            .model
+            .as_mut()
+            .ok_or_else(|| "the model is not initialised".into())
+    }
+
+    /// An event happens at the current time: no time before it may be set any more.
+    pub(super) fn mark_event(&mut self) {
+        let sim = &mut self.simulation;
+        sim.earliest_settable_time = sim.earliest_settable_time.max(sim.time);
+        sim.last_completed_step_time = sim.time;
+    }
+
+    /// `fmi2SetTime`: forward, or back as far as the solver may still interpolate (to the
+    /// step before the last completed one), never before the start or the last event.
+    pub(super) fn set_model_time(&mut self, t: f64) -> Result<(), String> {
+        if !t.is_finite() {
+            return Err(format!("time {t} is not finite"));
+        }
+        let earliest = self.simulation.earliest_settable_time;
+        if t < earliest - TIME_TOLERANCE * earliest.abs().max(1.0) {
+            return Err(format!(
+                "time {} is before {}, the earliest time that may be set now (the start time, the last event or the second last completed integrator step): going back in time is forbidden",
+                fmt_real(t),
+                fmt_real(earliest)
+            ));
+        }
+        self.model_mut()?.set_time(t);
+        self.simulation.time = t;
+        self.simulation.states_changed = true;
+        Ok(())
+    }
+
+    /// `fmi2SetContinuousStates`: all states at once, all finite, or nothing is set.
+    pub(super) fn set_states(&mut self, x: &[f64]) -> Result<(), String> {
+        let decl = M::declaration();
+        if let Some(k) = x.iter().position(|v| !v.is_finite()) {
+            return Err(format!(
+                "x[{k}] ({}) = {} is not finite; no state was set",
+                decl.variables[decl.states[k].state as usize].name, x[k]
+            ));
+        }
+        self.model_mut()?.set_continuous_states(x);
+        self.simulation.states_changed = true;
+        Ok(())
+    }
+
+    /// `fmi2GetContinuousStates`.
+    pub(super) fn states(&mut self, x: &mut [f64]) -> Result<(), String> {
+        x.copy_from_slice(self.model_mut()?.continuous_states());
+        Ok(())
+    }
+
+    /// `fmi2GetDerivatives`: never a non-finite value (the states are outside the model's range).
+    pub(super) fn derivatives(&mut self, dx: &mut [f64]) -> Result<(), String> {
+        self.model_mut()?;
+        let sim = &mut self.simulation;
+        let model = sim.model.as_mut().ok_or("the model is not initialised")?;
+        model.derivatives(&sim.values, dx);
+        let decl = M::declaration();
+        if let Some(k) = dx.iter().position(|v| !v.is_finite()) {
+            return Err(format!(
+                "{} = {} at t = {} is not finite: the states are outside the model's range",
+                decl.variables[decl.states[k].derivative as usize].name,
+                dx[k],
+                fmt_real(sim.time)
+            ));
+        }
+        Ok(())
+    }
+
+    /// `fmi2GetEventIndicators`.
+    pub(super) fn event_indicators(&mut self, z: &mut [f64]) -> Result<(), String> {
+        self.model_mut()?;
+        let sim = &mut self.simulation;
+        let model = sim.model.as_mut().ok_or("the model is not initialised")?;
+        model.event_indicators(&sim.values, z);
+        if let Some(k) = z.iter().position(|v| !v.is_finite()) {
+            return Err(format!(
+                "event indicator {k} = {} at t = {} is not finite: the states are outside the model's range",
+                z[k],
+                fmt_real(sim.time)
+            ));
+        }
+        Ok(())
+    }
+
+    /// `fmi2NewDiscreteStates`: the sampled parts due now run; returns the next time event.
+    pub(super) fn update_discrete_states(&mut self) -> Result<EventUpdate, String> {
+        self.refresh()?;
+        let sim = &mut self.simulation;
+        let model = sim.model.as_mut().ok_or("the model is not initialised")?;
+        let next = model
+            .update_discrete_states(&mut sim.values, &mut ModelLogAdapter(&self.logger))
+            .map_err(|e| e.to_string())?;
+        sim.states_changed = false;
+        if let Some(v) = first_non_finite(M::declaration(), &sim.values) {
+            return Err(format!("{} became non-finite at t = {}", v.name, sim.time));
+        }
+        Ok(next)
+    }
+
+    /// `fmi2GetDirectionalDerivative` (model exchange and co-simulation alike).
+    pub(super) fn directional_derivative(
+        &mut self,
+        unknown: &[u32],
+        known: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), String> {
+        let decl = M::declaration();
+        for &vr in unknown.iter().chain(known) {
+            if decl.variable(vr).is_none() {
+                return Err(format!(
+                    "unknown value reference {vr} (this model has value references 0 to {})",
+                    decl.variables.len() - 1
+                ));
+            }
+        }
+        if let Some(k) = seed.iter().position(|v| !v.is_finite()) {
+            return Err(format!("dvKnown[{k}] = {} is not finite", seed[k]));
+        }
+        self.refresh()?;
+        let sim = &self.simulation;
+        let model = sim.model.as_ref().ok_or("the model is not initialised")?;
+        model
+            .directional_derivative(&sim.values, known, seed, unknown, out)
+            .map_err(|e| e.to_string())
+    }
+}
