@@ -9,8 +9,8 @@
 // The page's coordinate system is the model's base frame (system 1): z up, metres.
 //
 // For scripted use (the browser test and the GIF maker) the page exposes
-// `window.animation = { ready, duration, seek(t), play(), pause() }`; `seek` draws the frame
-// at time t synchronously.
+// `window.animation = { ready, start, duration, seek(t), play(), pause(), plateCorners() }`;
+// `seek` draws the frame at time t synchronously.
 
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
@@ -33,11 +33,25 @@ scene.add(sun);
 const centre = new THREE.Vector3(...data.joint_centre);
 const camera = new THREE.PerspectiveCamera(35, 1, 0.01, 10);
 camera.up.set(0, 0, 1);
-camera.position.set(0.55, -0.75, 0.5);
+camera.position.set(0.36, -0.5, 0.42);
 const controls = new OrbitControls(camera, renderer.domElement);
-controls.target.set(centre.x, centre.y, 0.55 * centre.z);
+controls.target.set(centre.x, centre.y, 0.62 * centre.z);
 controls.update();
 controls.addEventListener('change', () => draw());
+
+// Scratch vectors, reused every frame.
+const va = new THREE.Vector3();
+const vb = new THREE.Vector3();
+const axisY = new THREE.Vector3(0, 1, 0);
+
+/** Puts a unit cylinder (along y, height 1) between points a and b with radius r. */
+function placeBetween(mesh, a, b, r) {
+  const d = vb.copy(b).sub(a);
+  const length = d.length();
+  mesh.position.copy(a).addScaledVector(d, 0.5);
+  mesh.quaternion.setFromUnitVectors(axisY, d.divideScalar(length));
+  mesh.scale.set(r, length, r);
+}
 
 // ---- Fixed parts: base plate, the post of the universal joint, the base points. ----
 const steel = new THREE.MeshStandardMaterial({ color: 0x9aa3ad, metalness: 0.3, roughness: 0.5 });
@@ -77,11 +91,11 @@ function trianglePlate(material) {
   return { geometry, group };
 }
 const plate = trianglePlate(
-  new THREE.MeshStandardMaterial({ color: 0xe0a040, side: THREE.DoubleSide, metalness: 0.1, roughness: 0.6 }),
+  new THREE.MeshStandardMaterial({ color: 0x5f86a8, side: THREE.DoubleSide, metalness: 0.1, roughness: 0.6 }),
 );
 const reference = data.ref_top
   ? trianglePlate(
-      new THREE.MeshBasicMaterial({ color: 0x2060c0, side: THREE.DoubleSide, transparent: true, opacity: 0.18, depthWrite: false }),
+      new THREE.MeshBasicMaterial({ color: 0x9b40c0, side: THREE.DoubleSide, transparent: true, opacity: 0.3, depthWrite: false }),
     )
   : null;
 const topBalls = [0, 1, 2].map(() => {
@@ -97,7 +111,7 @@ const muscles = [0, 1, 2].map(() => {
   scene.add(m);
   return m;
 });
-const sensorColours = [0x2a9d4a, 0x8a3ab9];
+const sensorColours = [0x22a04b, 0x7a4a12];
 const sensors = [0, 1].map((j) => {
   const material = new THREE.MeshStandardMaterial({ color: sensorColours[j], roughness: 0.4 });
   const rod = new THREE.Mesh(tube, material);
@@ -109,20 +123,6 @@ const sensors = [0, 1].map((j) => {
   scene.add(rod, foot, head);
   return { rod, head };
 });
-
-// Scratch vectors, reused every frame.
-const va = new THREE.Vector3();
-const vb = new THREE.Vector3();
-const axisY = new THREE.Vector3(0, 1, 0);
-
-/** Puts a unit cylinder (along y, height 1) between points a and b with radius r. */
-function placeBetween(mesh, a, b, r) {
-  const d = vb.copy(b).sub(a);
-  const length = d.length();
-  mesh.position.copy(a).addScaledVector(d, 0.5);
-  mesh.quaternion.setFromUnitVectors(axisY, d.divideScalar(length));
-  mesh.scale.set(r, length, r);
-}
 
 /** Component k of the `stride`-vector of `array` at time t, linearly between frames. */
 let frameIndex = 0;
@@ -170,8 +170,12 @@ function setPlate(target, array) {
   target.geometry.computeBoundingSphere();
 }
 
-const low = new THREE.Color(0x3b6fd8);
-const high = new THREE.Color(0xd8342b);
+// The pressure colour ramp: blue (vented) through yellow to red (supply pressure).
+const ramp = [new THREE.Color(0x3b6fd8), new THREE.Color(0xf0c030), new THREE.Color(0xd8342b)];
+function pressureColour(share, out) {
+  const x = 2 * share;
+  return x <= 1 ? out.lerpColors(ramp[0], ramp[1], x) : out.lerpColors(ramp[1], ramp[2], x - 1);
+}
 const readout = document.getElementById('readout');
 const deg = 180 / Math.PI;
 
@@ -188,7 +192,7 @@ function show(t) {
     placeBetween(muscles[i], a, d, data.muscle_radius * (1 + 3 * contraction));
     if (data.pressure_bar) {
       const share = Math.min(1, Math.max(0, value(data.pressure_bar, 3, i) / data.pressure_scale_bar));
-      muscles[i].material.color.lerpColors(low, high, share);
+      pressureColour(share, muscles[i].material.color);
     }
   }
   for (let j = 0; j < 2; j++) {
@@ -289,5 +293,14 @@ window.animation = {
     seek(t);
   },
   play: () => setPlaying(true),
+  // The plate's corners in page pixels (x right, y down) at the time shown, for the test.
+  plateCorners: () => {
+    const rect = renderer.domElement.getBoundingClientRect();
+    const position = plate.geometry.getAttribute('position');
+    return [0, 1, 2].map((p) => {
+      va.set(position.getX(p), position.getY(p), position.getZ(p)).project(camera);
+      return [rect.left + ((va.x + 1) / 2) * rect.width, rect.top + ((1 - va.y) / 2) * rect.height];
+    });
+  },
   pause: () => setPlaying(false),
 };

@@ -1,5 +1,6 @@
 //! Project tasks: `cargo xtask fmu` packs the FMUs, `cargo xtask test` runs every test.
 
+mod animation;
 mod check;
 mod check3;
 mod linearize;
@@ -86,6 +87,8 @@ enum Task {
     Bench,
     /// Regenerate the variable tables in README.md from the declarations.
     Readme,
+    /// Write the self-contained 3D animation page (three.js inlined) of a result CSV.
+    Animate(animation::AnimateArgs),
     /// Compile and run the C ABI checks (FMI 2.0 and 3.0, the project's headers, and the official
     /// ones given with --official) on the release library, which must be built.
     CAbi {
@@ -530,7 +533,8 @@ fn demo() -> Result<()> {
     let python = python_venv()?;
     run(Command::new(&python)
         .arg("examples/reference_scenario.py")
-        .current_dir(root()))
+        .current_dir(root()))?;
+    animation::demo_pages(&python)
 }
 
 /// Draws the plots of a tool's CSV output with the project's Python environment.
@@ -678,6 +682,7 @@ fn main() {
         Task::Test { no_python } => test(no_python),
         Task::Demo => demo(),
         Task::Readme => readme(),
+        Task::Animate(args) => animation::animate_command(&args),
         Task::CAbi { official } => c_abi(official.as_deref()),
         Task::Bench => bench(),
         Task::Linearize(args) => linearize::linearize_command(&root(), &args).map(|_| ()),

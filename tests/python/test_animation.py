@@ -1,0 +1,132 @@
+"""The animation page in a real browser: headless Chromium opens the page that
+examples/animate.py writes for the first waypoint move of S2, and
+
+* the page loads with no console error, no script error and no request but the page itself;
+* the numbers beside the view are the CSV's angles at the time shown;
+* screenshots at rest (t = 0.25 s, the plate level at (0, 0)) and at the first waypoint
+  (t = 1.25 s, (0.15, -0.1) rad) are not blank and differ where the plate is, while the base,
+  which does not move, is the same in both.
+
+Needs Chromium (Debian package `chromium`) and the playwright package; without them the test is
+skipped with a line saying what to install, except under REQUIRE_CHROMIUM=1 (`.ci/run`, which
+installs it), where it fails.
+"""
+import io
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+from fmpy.util import write_csv
+
+from conftest import CLOSED_LOOP, REPO_ROOT
+
+sys.path.insert(0, str(REPO_ROOT / "examples"))
+import animation_gif  # noqa: E402
+
+# S2's first move (examples/reference_scenario.py): hold (0, 0) until 0.5 s, move to
+# (0.15, -0.1) rad in 0.5 s, hold.
+S2_START = {"ctrl.traj.mode": 3}
+STOP_TIME = 1.5
+AT_REST = 0.25
+AT_WAYPOINT = 1.25
+
+
+def browser_or_skip():
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        sync_playwright = None
+    if sync_playwright is None or animation_gif.chromium_path() is None:
+        if os.environ.get("REQUIRE_CHROMIUM") == "1":
+            pytest.fail(f"{animation_gif.MISSING}; REQUIRE_CHROMIUM=1", pytrace=False)
+        pytest.skip(animation_gif.MISSING)
+    return sync_playwright
+
+
+@pytest.fixture(scope="module")
+def s2_page(tmp_path_factory):
+    """(page path, result array) of S2's first move, written by examples/animate.py."""
+    if not CLOSED_LOOP.is_file():
+        pytest.fail(f"{CLOSED_LOOP} not found: build it with `cargo xtask fmu`", pytrace=False)
+    out = tmp_path_factory.mktemp("animation")
+    result = simulate_fmu(str(CLOSED_LOOP), stop_time=STOP_TIME, output_interval=1e-3, start_values=S2_START,
+                          output=["phi[1]", "phi[2]", "phi_des[1]", "phi_des[2]", "p[1]", "p[2]", "p[3]"])
+    csv = out / "s2_first_move.csv"
+    write_csv(str(csv), result)
+    page = out / "s2_first_move.html"
+    subprocess.run([sys.executable, str(REPO_ROOT / "examples" / "animate.py"), str(csv), "--out", str(page),
+                    "--fmu", str(CLOSED_LOOP)], check=True)
+    return page, result
+
+
+def test_animate_refuses_a_missing_result_with_a_message():
+    done = subprocess.run([sys.executable, str(REPO_ROOT / "examples" / "animate.py"), "/nonexistent.csv"],
+                          capture_output=True, text=True)
+    assert done.returncode != 0
+    assert "no result file" in done.stderr
+
+
+def plate_box(corners, margin, shape):
+    xs = [c[0] for c in corners]
+    ys = [c[1] for c in corners]
+    x0, x1 = max(int(min(xs)) - margin, 0), min(int(max(xs)) + margin, shape[1])
+    y0, y1 = max(int(min(ys)) - margin, 0), min(int(max(ys)) + margin, shape[0])
+    return slice(y0, y1), slice(x0, x1)
+
+
+def test_page_in_headless_chromium(s2_page):
+    sync_playwright = browser_or_skip()
+    from PIL import Image
+
+    page_path, result = s2_page
+    errors, requests = [], []
+    with sync_playwright() as p, tempfile.TemporaryDirectory() as profile:
+        context = animation_gif.launch(p, profile)
+        context.on("request", lambda r: requests.append(r.url))
+        page = context.new_page()
+        page.on("console", lambda m: errors.append(f"console: {m.text}") if m.type == "error" else None)
+        page.on("pageerror", lambda e: errors.append(f"page error: {e}"))
+        page.goto(page_path.resolve().as_uri())
+        animation_gif.wait_until_ready(page)
+        shots, corners, readouts = {}, {}, {}
+        for t in (AT_REST, AT_WAYPOINT):
+            page.evaluate("t => window.animation.seek(t)", t)
+            corners[t] = page.evaluate("window.animation.plateCorners()")
+            readouts[t] = page.inner_text("#readout")
+            shots[t] = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"), dtype=float)
+        context.close()
+
+    assert errors == [], errors
+    assert requests == [page_path.resolve().as_uri()], f"requests beyond the page itself: {requests}"
+
+    # The readout shows the CSV's angles (degrees, two decimals) at the times shown.
+    for t, text in readouts.items():
+        k = int(np.argmin(np.abs(result["time"] - t)))
+        for j in (1, 2):
+            line = next(ln for ln in text.splitlines() if ln.startswith(f"phi{j}"))
+            shown = float(line.split()[1])
+            assert shown == pytest.approx(np.degrees(result[f"phi[{j}]"][k]), abs=0.011), (t, line)
+
+    rest, moved = shots[AT_REST], shots[AT_WAYPOINT]
+    for shot in (rest, moved):
+        # Not blank: the 3D view (left of the 300 px panel) holds many colours, not one fill.
+        view = shot[:, : shot.shape[1] - 300]
+        assert view.std(axis=(0, 1)).max() > 20
+        assert len(np.unique(view.reshape(-1, 3), axis=0)) > 200
+
+    difference = np.abs(moved - rest).sum(axis=2) > 30
+    box = plate_box(corners[AT_REST] + corners[AT_WAYPOINT], 6, difference.shape)
+    changed_at_plate = difference[box].mean()
+    # The plate tilted by 0.15 and -0.1 rad: a good share of the pixels around it changed.
+    assert changed_at_plate > 0.05, changed_at_plate
+    # The plate's projected corners moved by several pixels.
+    shift = max(np.hypot(a[0] - b[0], a[1] - b[1]) for a, b in zip(corners[AT_REST], corners[AT_WAYPOINT]))
+    assert shift > 3, corners
+    # The view's bottom strip (the base plate and the floor) does not move.
+    height = difference.shape[0]
+    assert difference[int(0.9 * height):, : difference.shape[1] - 300].mean() < 0.01
