@@ -3,8 +3,10 @@
 mod animation;
 mod check;
 mod check3;
+mod icons;
 mod linearize;
 mod ssp;
+mod terminals;
 mod tools;
 mod tune;
 mod windows;
@@ -227,6 +229,9 @@ fn pack_fmi3(decl: &ModelDeclaration, library: &[u8], windows_dll: Option<&[u8]>
         "documentation/index.html",
         pneumatic_robot_tools::documentation::html_page_fmi3(decl, &token).as_bytes(),
     )?;
+    for (name, bytes) in terminals::fmi3_entries(decl)? {
+        add(&name, &bytes)?;
+    }
     add(&format!("binaries/x86_64-linux/{id}.so"), library)?;
     if let Some(dll) = windows_dll {
         add(&format!("binaries/x86_64-windows/{id}.dll"), dll)?;
@@ -264,6 +269,7 @@ fn pack(decl: &ModelDeclaration, library: &[u8], windows_dll: Option<&[u8]>) -> 
         "documentation/index.html",
         pneumatic_robot_tools::documentation::html_page(decl, &guid).as_bytes(),
     )?;
+    add("model.png", &icons::icon(decl)?.1)?;
     add(&format!("binaries/linux64/{id}.so"), library)?;
     if let Some(dll) = windows_dll {
         add(&format!("binaries/win64/{id}.dll"), dll)?;
