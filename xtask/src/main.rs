@@ -3,6 +3,7 @@
 mod animation;
 mod check;
 mod check3;
+mod cross_check;
 mod icons;
 mod linearize;
 mod ssp;
@@ -91,6 +92,9 @@ enum Task {
     Readme,
     /// Write the self-contained 3D animation page (three.js inlined) of a result CSV.
     Animate(animation::AnimateArgs),
+    /// Write the FMI cross-check folders (FMU, reference result, inputs, options, ReadMe) of
+    /// every FMU, FMI version and interface to target/cross-check/fmus.
+    CrossCheck,
     /// Compile and run the C ABI checks (FMI 2.0 and 3.0, the project's headers, and the official
     /// ones given with --official) on the release library, which must be built.
     CAbi {
@@ -497,6 +501,8 @@ fn c_abi(official: Option<&Path>) -> Result<()> {
 
 fn test(no_python: bool) -> Result<()> {
     let fmus = build_fmus()?;
+    // The cross-check folders that tests/python/test_cross_check.py checks.
+    cross_check::write_folders()?;
     lint()?;
     run(cargo().args(["test", "--workspace", "--release"]))?;
     c_abi_check(&root().join("fmi-headers"), "own_headers")?;
@@ -689,6 +695,7 @@ fn main() {
         Task::Demo => demo(),
         Task::Readme => readme(),
         Task::Animate(args) => animation::animate_command(&args),
+        Task::CrossCheck => cross_check::cross_check_command().map(|_| ()),
         Task::CAbi { official } => c_abi(official.as_deref()),
         Task::Bench => bench(),
         Task::Linearize(args) => linearize::linearize_command(&root(), &args).map(|_| ()),
