@@ -84,8 +84,13 @@ def write_gif(shots, out):
     from PIL import Image
 
     images = [Image.open(io.BytesIO(s)).convert("RGB") for s in shots]
-    # One palette for every frame (from the first), so the colours do not flicker.
-    palette = images[0].quantize(colors=PALETTE_COLOURS, method=Image.Quantize.MEDIANCUT)
+    # One palette for every frame, so the colours do not flicker: from a strip of the first,
+    # middle and last frames, which between them hold the run's muscle colours.
+    samples = [images[0], images[len(images) // 2], images[-1]]
+    strip = Image.new("RGB", (samples[0].width, samples[0].height * len(samples)))
+    for k, im in enumerate(samples):
+        strip.paste(im, (0, k * im.height))
+    palette = strip.quantize(colors=PALETTE_COLOURS, method=Image.Quantize.MEDIANCUT)
     frames_p = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
     out.parent.mkdir(parents=True, exist_ok=True)
     frames_p[0].save(out, save_all=True, append_images=frames_p[1:], duration=int(1000 / GIF_FPS), loop=0,

@@ -131,3 +131,19 @@ def test_folder_passes_fmpys_validator_and_fmpys_simulation_matches_the_referenc
     # (the reference is not a constant that any result near it would match).
     moving = [n for n in reference.dtype.names[1:] if np.ptp(reference[n]) > 0]
     assert len(moving) >= 3, reference.dtype.names
+
+
+def test_a_result_off_the_reference_fails_the_same_check():
+    """The check has teeth on these signals: the plant's reference with phi[1] scaled by 1.3
+    (its peak off by 30 %) and with phi[2] delayed by 50 ms each fail validate_result."""
+    directory = folder("2.0", "cs", "linux64", "PneumaticRobotPlant")
+    reference = read_csv(str(directory / "PneumaticRobotPlant_ref.csv"))
+    options = read_ref_opt_file(str(directory / "PneumaticRobotPlant_ref.opt"))
+    assert validate_result(reference.copy(), reference, options["StartTime"], options["StopTime"]) is None
+    scaled = reference.copy()
+    scaled["phi[1]"] *= 1.3
+    assert "phi[1]" in validate_result(scaled, reference, options["StartTime"], options["StopTime"])
+    delayed = reference.copy()
+    shift = int(round(0.05 / options["StepSize"]))
+    delayed["phi[2]"][shift:] = reference["phi[2]"][:-shift]
+    assert "phi[2]" in validate_result(delayed, reference, options["StartTime"], options["StopTime"])

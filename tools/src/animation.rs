@@ -26,6 +26,9 @@ pub const FRAME_INTERVAL: f64 = 5e-3;
 /// Drawn radius of an uncontracted muscle, m (the DMSP-10 muscle has a 10 mm inner diameter).
 const MUSCLE_RADIUS: f64 = 0.006;
 
+/// Length of the needle drawn along the plate's axis, m.
+const PLATE_AXIS_LENGTH: f64 = 0.07;
+
 /// Positions are written to 10 µm, angles to 1e-6 rad, pressures to 1 mbar: far below what a
 /// screen shows, and it keeps the page small.
 const POSITION_DIGITS: f64 = 1e5;
@@ -199,14 +202,19 @@ pub struct Scene {
     pub ref_top: Option<Vec<f64>>,
     /// Per frame, the potentiometer top points `o + R t_j`, 2 × 3.
     pub sensor_top: Vec<f64>,
+    /// Per frame, the tip of the plate's axis `o + R (0, 0, PLATE_AXIS_LENGTH)`: a needle
+    /// that shows the tilt.
+    pub axis_tip: Vec<f64>,
     /// Per frame, the muscles' relative contraction `dl_i / L0` (eqs. 8–11).
     pub contraction: Vec<f64>,
     pub phi: Vec<f64>,
     pub phi_des: Option<Vec<f64>>,
     /// Per frame, gauge pressures `p_i − p_atm`, bar.
     pub pressure_bar: Option<Vec<f64>>,
-    /// The gauge supply pressure `p_max − p_atm`, bar: the top of the colour scale.
-    pub pressure_scale_bar: f64,
+    /// The colour scale of the muscles, gauge bar: the run's lowest and highest pressure,
+    /// rounded out to [`PRESSURE_SCALE_STEP`] and within 0 … `p_max − p_atm` (the supply), so
+    /// that the colours tell the muscles apart in a run that stays within a few bar.
+    pub pressure_range_bar: [f64; 2],
 }
 
 fn rounded(x: f64, digits: f64) -> f64 {
@@ -255,11 +263,12 @@ pub fn scene(rec: &Recording, params: &PlantParameters) -> Scene {
         top: Vec::with_capacity(9 * rows.len()),
         ref_top: rec.phi_des.as_ref().map(|_| Vec::with_capacity(9 * rows.len())),
         sensor_top: Vec::with_capacity(6 * rows.len()),
+        axis_tip: Vec::with_capacity(3 * rows.len()),
         contraction: Vec::with_capacity(3 * rows.len()),
         phi: Vec::with_capacity(2 * rows.len()),
         phi_des: rec.phi_des.as_ref().map(|_| Vec::with_capacity(2 * rows.len())),
         pressure_bar: rec.pressure.as_ref().map(|_| Vec::with_capacity(3 * rows.len())),
-        pressure_scale_bar: (params.valve.p_max - params.force.p_atm) / 1e5,
+        pressure_range_bar: [0.0, (params.valve.p_max - params.force.p_atm) / 1e5],
     };
     for p in &at.base {
         push_point(&mut s.base, p);
@@ -273,6 +282,10 @@ pub fn scene(rec: &Recording, params: &PlantParameters) -> Scene {
         for t in &g.sensor_top {
             push_point(&mut s.sensor_top, &(at.joint_centre + rot.rotate(&Vector3::from(*t))));
         }
+        push_point(
+            &mut s.axis_tip,
+            &(at.joint_centre + rot.rotate(&Vector3::new(0.0, 0.0, PLATE_AXIS_LENGTH))),
+        );
         let muscles = at.muscles(&rot);
         s.contraction
             .extend(muscles.contraction.map(|dl| rounded(dl / g.nominal_length, ANGLE_DIGITS)));
@@ -288,7 +301,27 @@ pub fn scene(rec: &Recording, params: &PlantParameters) -> Scene {
             out.extend((0..3).map(|i| rounded((p[i][k] - params.force.p_atm) / 1e5, PRESSURE_DIGITS)));
         }
     }
+    if let Some(p) = &s.pressure_bar {
+        s.pressure_range_bar = colour_range(p, s.pressure_range_bar[1]);
+    }
     s
+}
+
+/// Step the colour scale's ends are rounded to, bar.
+pub const PRESSURE_SCALE_STEP: f64 = 0.5;
+
+/// The colour scale for gauge pressures `p`: their range rounded out to
+/// [`PRESSURE_SCALE_STEP`], within 0 … `supply`, at least one step wide.
+fn colour_range(p: &[f64], supply: f64) -> [f64; 2] {
+    let lo = p.iter().cloned().fold(f64::INFINITY, f64::min);
+    let hi = p.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    if !(lo.is_finite() && hi.is_finite()) {
+        return [0.0, supply];
+    }
+    let step = PRESSURE_SCALE_STEP;
+    let lo = ((lo / step).floor() * step).clamp(0.0, supply);
+    let hi = ((hi / step).ceil() * step).clamp(0.0, supply).max(lo + step);
+    [lo, hi]
 }
 
 fn html_escape(text: &str) -> String {
@@ -306,7 +339,8 @@ pub fn html(scene: &Scene, title: &str, source: &str, script: &str) -> Result<St
     Ok(TEMPLATE
         .replace("{{title}}", &html_escape(title))
         .replace("{{source}}", &html_escape(source))
-        .replace("{{pressure_scale}}", &format!("{:.1}", scene.pressure_scale_bar))
+        .replace("{{pressure_low}}", &format!("{:.1}", scene.pressure_range_bar[0]))
+        .replace("{{pressure_high}}", &format!("{:.1}", scene.pressure_range_bar[1]))
         .replace("{{scene_data}}", &json)
         .replace("{{script}}", &script))
 }
@@ -421,6 +455,20 @@ mod tests {
         let p = s.pressure_bar.as_ref().unwrap();
         assert!((p[3] - (7e5 - 101_325.0) / 1e5).abs() < 1e-3, "{p:?}");
         assert_eq!(s.joint_centre, [0.0, 0.0, h]);
+        // The needle is the rotated z axis: R e_z = (sin phi2, −sin phi1 cos phi2, cos phi1 cos phi2).
+        let tip = Vector3::from_column_slice(&s.axis_tip[3..6]);
+        let axis = Vector3::new(s2, -s1 * c2, c1 * c2);
+        assert!((tip - (Vector3::new(0.0, 0.0, h) + 0.07 * axis)).norm() <= 1e-5, "{tip}");
+        // Gauge pressures 0 … 5.99 bar: the colour scale 0 … 6 bar.
+        assert_eq!(s.pressure_range_bar, [0.0, 6.0]);
+    }
+
+    #[test]
+    fn colour_scale_is_the_runs_pressure_range_rounded_out_within_the_supply() {
+        assert_eq!(colour_range(&[2.61, 4.09, 3.4], 7.0), [2.5, 4.5]);
+        assert_eq!(colour_range(&[-0.2, 7.3], 7.0), [0.0, 7.0]);
+        assert_eq!(colour_range(&[3.0, 3.0], 7.0), [3.0, 3.5]);
+        assert_eq!(colour_range(&[], 7.0), [0.0, 7.0]);
     }
 
     #[test]

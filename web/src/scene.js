@@ -33,9 +33,9 @@ scene.add(sun);
 const centre = new THREE.Vector3(...data.joint_centre);
 const camera = new THREE.PerspectiveCamera(35, 1, 0.01, 10);
 camera.up.set(0, 0, 1);
-camera.position.set(0.36, -0.5, 0.42);
+camera.position.set(0.38, -0.53, 0.44);
 const controls = new OrbitControls(camera, renderer.domElement);
-controls.target.set(centre.x, centre.y, 0.62 * centre.z);
+controls.target.set(centre.x, centre.y, 0.68 * centre.z);
 controls.update();
 controls.addEventListener('change', () => draw());
 
@@ -98,6 +98,8 @@ const reference = data.ref_top
       new THREE.MeshBasicMaterial({ color: 0x9b40c0, side: THREE.DoubleSide, transparent: true, opacity: 0.3, depthWrite: false }),
     )
   : null;
+const needle = new THREE.Mesh(new THREE.CylinderGeometry(1, 1, 1, 12), dark);
+scene.add(needle);
 const topBalls = [0, 1, 2].map(() => {
   const m = new THREE.Mesh(ball, dark);
   m.scale.setScalar(0.005);
@@ -191,10 +193,12 @@ function show(t) {
     const contraction = Math.max(0, value(data.contraction, 3, i));
     placeBetween(muscles[i], a, d, data.muscle_radius * (1 + 3 * contraction));
     if (data.pressure_bar) {
-      const share = Math.min(1, Math.max(0, value(data.pressure_bar, 3, i) / data.pressure_scale_bar));
+      const [low, high] = data.pressure_range_bar;
+      const share = Math.min(1, Math.max(0, (value(data.pressure_bar, 3, i) - low) / (high - low)));
       pressureColour(share, muscles[i].material.color);
     }
   }
+  placeBetween(needle, centre, point(data.axis_tip, 3, 0, new THREE.Vector3()), 0.0025);
   for (let j = 0; j < 2; j++) {
     const b = new THREE.Vector3(...data.sensor_base.slice(3 * j, 3 * j + 3));
     const s = point(data.sensor_top, 6, j, new THREE.Vector3());
