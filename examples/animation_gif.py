@@ -21,7 +21,7 @@ GIF_FPS = 10
 # The page's size in the GIF, pixels (the 3D view and the 300 px panel with the numbers).
 VIEWPORT = {"width": 820, "height": 420}
 # Colours of the GIF palette: enough for the shaded plate and the pressure colours.
-PALETTE_COLOURS = 96
+PALETTE_COLOURS = 192
 
 # Headless, software WebGL (SwiftShader), and none of the background traffic Chromium starts on
 # its own (a closed network refuses it, and the test counts every request).
@@ -90,7 +90,7 @@ def write_gif(shots, out):
     strip = Image.new("RGB", (samples[0].width, samples[0].height * len(samples)))
     for k, im in enumerate(samples):
         strip.paste(im, (0, k * im.height))
-    palette = strip.quantize(colors=PALETTE_COLOURS, method=Image.Quantize.MEDIANCUT)
+    palette = strip.quantize(colors=PALETTE_COLOURS, method=Image.Quantize.MAXCOVERAGE)
     frames_p = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
     out.parent.mkdir(parents=True, exist_ok=True)
     frames_p[0].save(out, save_all=True, append_images=frames_p[1:], duration=int(1000 / GIF_FPS), loop=0,

@@ -172,11 +172,13 @@ function setPlate(target, array) {
   target.geometry.computeBoundingSphere();
 }
 
-// The pressure colour ramp: blue (vented) through yellow to red (supply pressure).
-const ramp = [new THREE.Color(0x3b6fd8), new THREE.Color(0xf0c030), new THREE.Color(0xd8342b)];
+// The pressure colour ramp: matplotlib's "plasma" (perceptually uniform, no grey midpoint),
+// dark blue at the scale's low end through purple and orange to yellow at its high end.
+const ramp = [0x0d0887, 0x7e03a8, 0xcc4778, 0xf89540, 0xf0f921].map((c) => new THREE.Color(c));
 function pressureColour(share, out) {
-  const x = 2 * share;
-  return x <= 1 ? out.lerpColors(ramp[0], ramp[1], x) : out.lerpColors(ramp[1], ramp[2], x - 1);
+  const x = share * (ramp.length - 1);
+  const k = Math.min(Math.floor(x), ramp.length - 2);
+  return out.lerpColors(ramp[k], ramp[k + 1], x - k);
 }
 const readout = document.getElementById('readout');
 const deg = 180 / Math.PI;
