@@ -12,6 +12,7 @@ skipped with a line saying what to install, except under REQUIRE_CHROMIUM=1 (`.c
 installs it), where it fails.
 """
 import io
+import json
 import os
 import subprocess
 import sys
@@ -69,6 +70,35 @@ def test_animate_refuses_a_missing_result_with_a_message():
                           capture_output=True, text=True)
     assert done.returncode != 0
     assert "no result file" in done.stderr
+
+
+def scene_data(page):
+    """The JSON block of an animation page."""
+    text = Path(page).read_text()
+    start = text.index('<script type="application/json" id="scene-data">') + len(
+        '<script type="application/json" id="scene-data">')
+    return json.loads(text[start:text.index("</script>", start)])
+
+
+def test_fmi3_result_and_fmu_give_the_page_of_the_same_run(tmp_path):
+    """An FMI 3 result (fmpy writes the arrays phi, p as space-separated cells) and the FMI 3
+    FMU's start values: the page holds the CSV's angles, and the same geometry as the model's
+    defaults (the first frame's plate points equal those of a page made without --fmu)."""
+    fmu3 = CLOSED_LOOP.parent / "fmi3" / CLOSED_LOOP.name
+    result = simulate_fmu(str(fmu3), stop_time=0.1, output_interval=1e-2, output=["phi", "p"])
+    csv = tmp_path / "fmi3.csv"
+    write_csv(str(csv), result)
+    assert '"phi"' in csv.read_text().splitlines()[0]
+    pages = {}
+    for name, extra in (("with_fmu", ["--fmu", str(fmu3)]), ("defaults", [])):
+        pages[name] = tmp_path / f"{name}.html"
+        subprocess.run([sys.executable, str(REPO_ROOT / "examples" / "animate.py"), str(csv), "--out",
+                        str(pages[name])] + extra, check=True)
+    data = scene_data(pages["with_fmu"])
+    assert data["t"] == pytest.approx(list(result["time"]))
+    assert np.allclose(np.reshape(data["phi"], (-1, 2)), result["phi"], atol=1e-6)
+    assert data["top"] == scene_data(pages["defaults"])["top"]
+    assert data["phi_des"] is None and data["pressure_bar"] is not None
 
 
 def plate_box(corners, margin, shape):
