@@ -8,10 +8,10 @@
 //! `plant.*` parameters. The page's script (`web/src/scene.js`, three.js bundled by esbuild)
 //! only places meshes at these points.
 
+use nalgebra::Vector3;
 use pneumatic_robot::models::parameters::{Access, PHYSICAL_PARAMETERS};
 use pneumatic_robot::physics::kinematics::{Attachments, Rotation};
 use pneumatic_robot::physics::PlantParameters;
-use nalgebra::Vector3;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -146,7 +146,11 @@ impl Recording {
         let with_path = |e: String| format!("{}: {e}", path.display());
         let time = columns.time().map_err(with_path)?;
         if time.len() < 2 {
-            return Err(format!("{}: a run needs at least two rows, it has {}", path.display(), time.len()));
+            return Err(format!(
+                "{}: a run needs at least two rows, it has {}",
+                path.display(),
+                time.len()
+            ));
         }
         if let Some(k) = time.windows(2).position(|w| w[1] < w[0]) {
             return Err(format!("{}: the time decreases at row {}", path.display(), k + 3));
@@ -287,8 +291,11 @@ pub fn scene(rec: &Recording, params: &PlantParameters) -> Scene {
             &(at.joint_centre + rot.rotate(&Vector3::new(0.0, 0.0, PLATE_AXIS_LENGTH))),
         );
         let muscles = at.muscles(&rot);
-        s.contraction
-            .extend(muscles.contraction.map(|dl| rounded(dl / g.nominal_length, ANGLE_DIGITS)));
+        s.contraction.extend(
+            muscles
+                .contraction
+                .map(|dl| rounded(dl / g.nominal_length, ANGLE_DIGITS)),
+        );
         s.phi.extend(phi.map(|x| rounded(x, ANGLE_DIGITS)));
         if let (Some(des), Some(out), Some(ref_top)) = (&rec.phi_des, &mut s.phi_des, &mut s.ref_top) {
             let phi_des = [des[0][k], des[1][k]];
@@ -325,7 +332,10 @@ fn colour_range(p: &[f64], supply: f64) -> [f64; 2] {
 }
 
 fn html_escape(text: &str) -> String {
-    text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 /// The self-contained page: the scene as JSON and `script` (the bundled `web/src/scene.js`)
@@ -450,7 +460,11 @@ mod tests {
         // At phi = 0 each muscle spans the radial offset r_t − r_b = 1 cm and the height h:
         // contraction (L0 − (l − l_c)) / L0 with l = √(0.01² + h²).
         let kappa = (0.3 - ((0.01f64).hypot(h) - 0.04)) / 0.3;
-        assert!(s.contraction[..3].iter().all(|&k| (k - kappa).abs() < 1e-6), "{:?}", s.contraction);
+        assert!(
+            s.contraction[..3].iter().all(|&k| (k - kappa).abs() < 1e-6),
+            "{:?}",
+            s.contraction
+        );
         // Gauge pressure in bar against the p_atm given.
         let p = s.pressure_bar.as_ref().unwrap();
         assert!((p[3] - (7e5 - 101_325.0) / 1e5).abs() < 1e-3, "{p:?}");
@@ -458,7 +472,10 @@ mod tests {
         // The needle is the rotated z axis: R e_z = (sin phi2, −sin phi1 cos phi2, cos phi1 cos phi2).
         let tip = Vector3::from_column_slice(&s.axis_tip[3..6]);
         let axis = Vector3::new(s2, -s1 * c2, c1 * c2);
-        assert!((tip - (Vector3::new(0.0, 0.0, h) + 0.07 * axis)).norm() <= 1e-5, "{tip}");
+        assert!(
+            (tip - (Vector3::new(0.0, 0.0, h) + 0.07 * axis)).norm() <= 1e-5,
+            "{tip}"
+        );
         // Gauge pressures 0 … 5.99 bar: the colour scale 0 … 6 bar.
         assert_eq!(s.pressure_range_bar, [0.0, 6.0]);
     }

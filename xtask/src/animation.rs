@@ -176,7 +176,11 @@ pub fn animate(args: &AnimateArgs, script: &str) -> Result<PathBuf> {
     let source = format!("Recorded run {file_name}, {} frames; {geometry}.", scene.t.len());
     let page = html(&scene, &title, &source, script)?;
     let out = args.out.clone().unwrap_or_else(|| {
-        let stem = args.result.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+        let stem = args
+            .result
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_default();
         args.result.with_file_name(format!("{stem}_animation.html"))
     });
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -222,7 +226,8 @@ pub fn demo_pages(python: &Path) -> Result<()> {
     let mut gif = Command::new(python);
     gif.arg(root().join("examples/animation_gif.py"));
     for (page, (name, _)) in pages.iter().zip(DEMO_SCENARIOS) {
-        gif.arg(page).arg(root().join(format!("docs/images/{name}_animation.gif")));
+        gif.arg(page)
+            .arg(root().join(format!("docs/images/{name}_animation.gif")));
     }
     run(&mut gif)
 }

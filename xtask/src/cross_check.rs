@@ -95,7 +95,11 @@ fn simulate<M: CoSimModel>(run: &Run, outputs: &[&'static str]) -> Result<Table>
     let mut values = Values::from_declaration(decl);
     let output_refs: Vec<Vec<ValueReference>> = outputs.iter().map(|o| elements(decl, o)).collect::<Result<_>>()?;
     let input_refs: Vec<Vec<ValueReference>> = match &run.inputs {
-        Some(i) => i.signals.iter().map(|(n, _)| elements(decl, n)).collect::<Result<_>>()?,
+        Some(i) => i
+            .signals
+            .iter()
+            .map(|(n, _)| elements(decl, n))
+            .collect::<Result<_>>()?,
         None => Vec::new(),
     };
     let apply = |values: &mut Values, t: f64| {
@@ -148,7 +152,11 @@ pub fn reference(run: &Run, outputs: &[&'static str]) -> Result<Table> {
             }
         }
     }
-    let mut find = Find { run, outputs, result: None };
+    let mut find = Find {
+        run,
+        outputs,
+        result: None,
+    };
     for_each_model(&mut find);
     find.result.unwrap_or_else(|| Err(format!("no model {}", run.model)))
 }
@@ -295,17 +303,32 @@ pub fn write_folders() -> Result<Vec<PathBuf>> {
         ] {
             let fmi3 = version == "3.0";
             for interface in ["cs", "me"] {
-                let dir = base.join(version).join(interface).join(platform).join(TOOL).join(FMU_VERSION).join(run.model);
+                let dir = base
+                    .join(version)
+                    .join(interface)
+                    .join(platform)
+                    .join(TOOL)
+                    .join(FMU_VERSION)
+                    .join(run.model);
                 fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
                 fs::copy(&fmu, dir.join(format!("{}.fmu", run.model)))
                     .map_err(|e| format!("cannot copy {}: {e}", fmu.display()))?;
-                write(&dir.join(format!("{}_ref.csv", run.model)), csv(decl, &table.time, &table.columns, fmi3)?)?;
+                write(
+                    &dir.join(format!("{}_ref.csv", run.model)),
+                    csv(decl, &table.time, &table.columns, fmi3)?,
+                )?;
                 if let Some(inputs) = &run.inputs {
-                    write(&dir.join(format!("{}_in.csv", run.model)), csv(decl, &inputs.time, &inputs.signals, fmi3)?)?;
+                    write(
+                        &dir.join(format!("{}_in.csv", run.model)),
+                        csv(decl, &inputs.time, &inputs.signals, fmi3)?,
+                    )?;
                 }
                 write(
                     &dir.join(format!("{}_ref.opt", run.model)),
-                    format!("StartTime,0.0\nStopTime,{}\nStepSize,{STEP}\nRelTol,{REL_TOL}\n", run.stop_time),
+                    format!(
+                        "StartTime,0.0\nStopTime,{}\nStepSize,{STEP}\nRelTol,{REL_TOL}\n",
+                        run.stop_time
+                    ),
                 )?;
                 write(&dir.join("ReadMe.md"), readme(&run, version, interface, fmi3))?;
                 eprintln!("wrote {}", dir.display());
@@ -318,14 +341,21 @@ pub fn write_folders() -> Result<Vec<PathBuf>> {
 }
 
 fn readme(run: &Run, version: &str, interface: &str, fmi3: bool) -> String {
-    let kind = if interface == "cs" { "Co-Simulation" } else { "Model Exchange" };
+    let kind = if interface == "cs" {
+        "Co-Simulation"
+    } else {
+        "Model Exchange"
+    };
     let columns = if fmi3 {
         "FMI 3.0 variable names; an array's elements are separated by spaces in one cell, as fmpy's `write_csv` writes arrays"
     } else {
         "FMI 2.0 scalar variable names"
     };
     let inputs = if run.inputs.is_some() {
-        format!("Inputs: `{0}_in.csv` (interpolate linearly between its rows).", run.model)
+        format!(
+            "Inputs: `{0}_in.csv` (interpolate linearly between its rows).",
+            run.model
+        )
     } else {
         "Inputs: none.".to_string()
     };
@@ -360,7 +390,10 @@ mod tests {
         let inputs = plant_inputs();
         assert_eq!(inputs.at(-1.0)[0], vec![0.0, 0.0, 0.0]);
         let mid = inputs.at(0.2)[0].clone();
-        assert!((mid[0] - 1.25e-3).abs() < 1e-12 && (mid[1] + 0.75e-3).abs() < 1e-12, "{mid:?}");
+        assert!(
+            (mid[0] - 1.25e-3).abs() < 1e-12 && (mid[1] + 0.75e-3).abs() < 1e-12,
+            "{mid:?}"
+        );
         assert_eq!(inputs.at(5.0)[0], vec![0.0, 0.0, 0.0]);
     }
 

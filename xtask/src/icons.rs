@@ -38,9 +38,7 @@ impl IconKind {
     /// From the declaration: the plant takes the valve commands `mdot[i]` as inputs, the
     /// closed loop computes them and shows the plate's angles, the controller has no angles.
     pub fn of(decl: &ModelDeclaration) -> Self {
-        let has = |name: &str, causality: Causality| {
-            decl.by_name(name).is_some_and(|v| v.causality == causality)
-        };
+        let has = |name: &str, causality: Causality| decl.by_name(name).is_some_and(|v| v.causality == causality);
         match (has("mdot[1]", Causality::Input), has("phi[1]", Causality::Output)) {
             (true, _) => Self::Plant,
             (false, true) => Self::ClosedLoop,
@@ -63,7 +61,10 @@ fn project(p: &Vector3<f64>, scale: f64, x0: f64, y0: f64) -> (f64, f64) {
     let (sa, ca) = 35f64.to_radians().sin_cos();
     let across = WIDTH_EXAGGERATION * (p.x * ca - p.y * sa);
     let depth = WIDTH_EXAGGERATION * (p.x * sa + p.y * ca);
-    (x0 + scale * across, y0 - scale * (p.z * ELEVATION.cos() + depth * ELEVATION.sin()))
+    (
+        x0 + scale * across,
+        y0 - scale * (p.z * ELEVATION.cos() + depth * ELEVATION.sin()),
+    )
 }
 
 /// The wrist at [`ICON_POSE`]: base disc, post, the three muscles, the potentiometers and the
@@ -85,12 +86,18 @@ fn wrist(params: &PlantParameters, scale: f64, x0: f64, y0: f64) -> String {
         scale * radius * WIDTH_EXAGGERATION * ELEVATION.sin()
     );
     let (jx, jy) = p(&at.joint_centre);
-    let _ = write!(s, r##"<line x1="{cx:.1}" y1="{cy:.1}" x2="{jx:.1}" y2="{jy:.1}" stroke="#4a515a" stroke-width="5"/>"##);
+    let _ = write!(
+        s,
+        r##"<line x1="{cx:.1}" y1="{cy:.1}" x2="{jx:.1}" y2="{jy:.1}" stroke="#4a515a" stroke-width="5"/>"##
+    );
     for (j, (base, t)) in g.sensor_base.iter().zip(&g.sensor_top).enumerate() {
         let (bx, by) = p(&Vector3::from(*base));
         let (tx, ty) = p(&(at.joint_centre + rot.rotate(&Vector3::from(*t))));
         let colour = ["#22a04b", "#7a4a12"][j];
-        let _ = write!(s, r##"<line x1="{bx:.1}" y1="{by:.1}" x2="{tx:.1}" y2="{ty:.1}" stroke="{colour}" stroke-width="2.5"/>"##);
+        let _ = write!(
+            s,
+            r##"<line x1="{bx:.1}" y1="{by:.1}" x2="{tx:.1}" y2="{ty:.1}" stroke="{colour}" stroke-width="2.5"/>"##
+        );
     }
     for (i, (a, d)) in at.base.iter().zip(&top).enumerate() {
         let (ax, ay) = p(a);
@@ -129,18 +136,30 @@ fn controller_block(x: f64, y: f64, w: f64) -> String {
     let mut wave = String::new();
     for k in 0..=24 {
         let u = k as f64 / 24.0;
-        let (px, py) = (x - 0.42 * w + 0.36 * w * u, y + 0.5 * h - 0.16 * h * (2.0 * std::f64::consts::PI * u).sin());
+        let (px, py) = (
+            x - 0.42 * w + 0.36 * w * u,
+            y + 0.5 * h - 0.16 * h * (2.0 * std::f64::consts::PI * u).sin(),
+        );
         let _ = write!(wave, "{}{px:.1},{py:.1}", if k == 0 { "M" } else { " L" });
     }
-    let _ = write!(s, r##"<path d="{wave}" fill="none" stroke="#27303a" stroke-width="3"/>"##);
+    let _ = write!(
+        s,
+        r##"<path d="{wave}" fill="none" stroke="#27303a" stroke-width="3"/>"##
+    );
     // Bell curve inside.
     let mut bell = String::new();
     for k in 0..=24 {
         let u = k as f64 / 24.0 * 2.0 - 1.0;
-        let (px, py) = (x + 0.5 * w + 0.32 * w * u, y + 0.78 * h - 0.52 * h * (-4.0 * u * u).exp());
+        let (px, py) = (
+            x + 0.5 * w + 0.32 * w * u,
+            y + 0.78 * h - 0.52 * h * (-4.0 * u * u).exp(),
+        );
         let _ = write!(bell, "{}{px:.1},{py:.1}", if k == 0 { "M" } else { " L" });
     }
-    let _ = write!(s, r##"<path d="{bell}" fill="none" stroke="#2f6b3a" stroke-width="3.5"/>"##);
+    let _ = write!(
+        s,
+        r##"<path d="{bell}" fill="none" stroke="#2f6b3a" stroke-width="3.5"/>"##
+    );
     for (i, colour) in MUSCLE_COLOURS.iter().enumerate() {
         let yy = y + h * (0.25 + 0.25 * i as f64);
         let _ = write!(
@@ -171,7 +190,11 @@ pub fn icon_svg(kind: IconKind, params: &PlantParameters) -> String {
         IconKind::ClosedLoop => {
             // The feedback arrow around the wrist (sensors to controller, commands back).
             let arrow = r##"<path d="M40,150 C8,110 8,60 52,36" fill="none" stroke="#7b3fa0" stroke-width="6"/><path d="M46,24 L66,33 L50,48 Z" fill="#7b3fa0"/>"##;
-            format!("{arrow}{}{}", controller_block(78.0, 14.0, 52.0), wrist(params, 320.0, 120.0, 165.0))
+            format!(
+                "{arrow}{}{}",
+                controller_block(78.0, 14.0, 52.0),
+                wrist(params, 320.0, 120.0, 165.0)
+            )
         }
     };
     format!(
@@ -181,11 +204,19 @@ pub fn icon_svg(kind: IconKind, params: &PlantParameters) -> String {
 
 /// `svg` rendered to a PNG of [`ICON_PIXELS`] square.
 pub fn render_png(svg: &str) -> Result<Vec<u8>> {
-    let tree = resvg::usvg::Tree::from_str(svg, &resvg::usvg::Options::default(), &resvg::usvg::Resolvers::default())
-        .map_err(|e| format!("the icon's SVG does not parse: {e}"))?;
+    let tree = resvg::usvg::Tree::from_str(
+        svg,
+        &resvg::usvg::Options::default(),
+        &resvg::usvg::Resolvers::default(),
+    )
+    .map_err(|e| format!("the icon's SVG does not parse: {e}"))?;
     let mut pixmap = resvg::tiny_skia::Pixmap::new(ICON_PIXELS, ICON_PIXELS).ok_or("cannot allocate the icon")?;
     let scale = ICON_PIXELS as f32 / SIZE as f32;
-    resvg::render(&tree, resvg::tiny_skia::Transform::from_scale(scale, scale), &mut pixmap.as_mut());
+    resvg::render(
+        &tree,
+        resvg::tiny_skia::Transform::from_scale(scale, scale),
+        &mut pixmap.as_mut(),
+    );
     pixmap.encode_png().map_err(|e| format!("cannot encode the icon: {e}"))
 }
 
@@ -229,7 +260,11 @@ mod tests {
             assert_eq!((p.width(), p.height()), (ICON_PIXELS, ICON_PIXELS));
             // The three muscles' colours (or the controller's three commands) are drawn.
             for rgb in [[0xd8, 0x34, 0x2b], [0xf0, 0xa0, 0x20], [0x3b, 0x6f, 0xd8]] {
-                assert!(count_colour(&p, rgb) > 100, "{}: colour {rgb:?}", decl.info.model_identifier);
+                assert!(
+                    count_colour(&p, rgb) > 100,
+                    "{}: colour {rgb:?}",
+                    decl.info.model_identifier
+                );
             }
             kinds.push(IconKind::of(decl));
             images.push(png);

@@ -68,7 +68,8 @@ const EXTENT: f64 = 100.0;
 /// terminal graphics of their own: the optional `TerminalGraphicalRepresentation` would
 /// need an icon file per terminal).
 pub fn terminals_and_icons_xml(decl: &ModelDeclaration) -> String {
-    let mut out = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiTerminalsAndIcons fmiVersion=\"3.0\">\n");
+    let mut out =
+        String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiTerminalsAndIcons fmiVersion=\"3.0\">\n");
     let _ = writeln!(
         out,
         "  <GraphicalRepresentation>\n    <CoordinateSystem x1=\"-{EXTENT}\" y1=\"-{EXTENT}\" x2=\"{EXTENT}\" y2=\"{EXTENT}\" suggestedScalingFactorTo_mm=\"0.1\"/>\n    <Icon x1=\"-{EXTENT}\" y1=\"-{EXTENT}\" x2=\"{EXTENT}\" y2=\"{EXTENT}\"/>\n  </GraphicalRepresentation>"
@@ -104,7 +105,10 @@ pub fn fmi3_entries(decl: &ModelDeclaration) -> Result<Vec<(String, Vec<u8>)>> {
     Ok(vec![
         ("terminalsAndIcons/icon.png".into(), png),
         ("terminalsAndIcons/icon.svg".into(), svg.into_bytes()),
-        ("terminalsAndIcons/terminalsAndIcons.xml".into(), terminals_and_icons_xml(decl).into_bytes()),
+        (
+            "terminalsAndIcons/terminalsAndIcons.xml".into(),
+            terminals_and_icons_xml(decl).into_bytes(),
+        ),
     ])
 }
 
@@ -115,7 +119,10 @@ mod tests {
     use pneumatic_robot::models::all_declarations;
 
     fn find(id: &str) -> &'static ModelDeclaration {
-        all_declarations().into_iter().find(|d| d.info.model_identifier == id).unwrap()
+        all_declarations()
+            .into_iter()
+            .find(|d| d.info.model_identifier == id)
+            .unwrap()
     }
 
     /// The plant's and the controller's terminals fit: same names, kinds and members, each
@@ -127,7 +134,10 @@ mod tests {
         let controller = find("PneumaticRobotController");
         let (tp, tc) = (terminals_of(plant), terminals_of(controller));
         assert_eq!(tp.len(), 2);
-        assert_eq!(tp.iter().map(|t| t.name).collect::<Vec<_>>(), tc.iter().map(|t| t.name).collect::<Vec<_>>());
+        assert_eq!(
+            tp.iter().map(|t| t.name).collect::<Vec<_>>(),
+            tc.iter().map(|t| t.name).collect::<Vec<_>>()
+        );
         let mut scalars = 0;
         for t in &tp {
             for m in t.members {
