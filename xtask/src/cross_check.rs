@@ -215,14 +215,14 @@ pub fn runs() -> Result<Vec<Run>> {
     };
     let controller = Run {
         model: "PneumaticRobotController",
-        description: "The controller at its defaults (sine reference of scenario S1) for 1 s, open loop: the measured pressures p_meas of <Model>_in.csv swing by 0.3 bar about 4.45 bar at 1 Hz, a third of a period apart; the potentiometer inputs stay at their start value 0 (the plate held level). The valve commands, the inverse kinematics and the Kalman filter's estimates respond.",
+        description: "The controller at its defaults (sine reference of scenario S1) for 1 s, open loop: the measured pressures p_meas of <Model>_in.csv swing by 0.3 bar about 4.45 bar at 1 Hz, a third of a period apart; the potentiometer inputs stay at their start value 0 (the plate held level). With the plate held while the reference moves, the valve commands switch between the valve limits of +-14.7 g/s and the Kalman filter's friction estimate winds up to about 1.6 N.m.",
         stop_time: 1.0,
         outputs: &["mdot", "phi_IK", "phi_est", "phi_des", "tau_f_est"],
         inputs: Some(controller_inputs()),
     };
     let plant = Run {
         model: "PneumaticRobotPlant",
-        description: "The plant at its defaults (equilibrium start at phi = 0, sensor noise and delay on) for 1 s, driven open loop by the valve commands mdot of <Model>_in.csv: at rest until 0.1 s, then each muscle filled and vented in turn (piecewise linear, at most 2.5 g/s), at rest again at 1 s.",
+        description: "The plant at its defaults (equilibrium start at phi = 0, sensor noise and delay on) for 1 s, driven open loop by the valve commands mdot of <Model>_in.csv: at rest until 0.1 s, then each muscle filled and vented in turn (piecewise linear, at most 2.5 g/s), at rest again at 1 s. The plate swings to phi1 = -0.357 rad, into the end stop at 0.35 rad, and muscle 1 reaches the supply pressure of 8 bar: an ME importer meets these switches as state events (the FMU's event indicators).",
         stop_time: 1.0,
         outputs: &["phi", "omega", "p", "dX10", "dX11"],
         inputs: Some(plant_inputs()),
@@ -326,7 +326,7 @@ pub fn write_folders() -> Result<Vec<PathBuf>> {
                 write(
                     &dir.join(format!("{}_ref.opt", run.model)),
                     format!(
-                        "StartTime,0.0\nStopTime,{}\nStepSize,{STEP}\nRelTol,{REL_TOL}\n",
+                        "StartTime,0.0\nStopTime,{}\nStepSize,{STEP}\nRelTol,{REL_TOL:e}\n",
                         run.stop_time
                     ),
                 )?;
@@ -363,8 +363,9 @@ fn readme(run: &Run, version: &str, interface: &str, fmi3: bool) -> String {
         format!("Co-simulate with a communication step of {STEP} s.")
     } else {
         format!(
-            "Integrate with your own solver at relative tolerance {REL_TOL} and output interval {STEP} s. \
-             The sampled sensors and the controller (every 1e-4 s) are time events the FMU announces: stop at each."
+            "Integrate with your own solver at relative tolerance {REL_TOL:e} and output interval {STEP} s. \
+             The sampled parts (the sensors, and the controller where there is one, every 1e-4 s) are time \
+             events the FMU announces: stop at each."
         )
     };
     format!(
@@ -377,7 +378,7 @@ fn readme(run: &Run, version: &str, interface: &str, fmi3: bool) -> String {
          draws (10 % of each signal's range, 21 of 1000 samples wide).\n\n\
          Made by `cargo xtask cross-check` ({TOOL} {FMU_VERSION}).\n",
         model = run.model,
-        description = run.description,
+        description = run.description.replace("<Model>", run.model),
     )
 }
 
