@@ -16,6 +16,7 @@ pub mod model_description;
 pub mod model_exchange;
 pub mod refusals;
 pub mod state_table;
+pub mod terminals_and_icons;
 pub mod testing;
 pub mod types;
 pub mod values;

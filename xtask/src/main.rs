@@ -1,9 +1,13 @@
 //! Project tasks: `cargo xtask fmu` packs the FMUs, `cargo xtask test` runs every test.
 
+mod animation;
 mod check;
 mod check3;
+mod cross_check;
+mod icons;
 mod linearize;
 mod ssp;
+mod terminals;
 mod tools;
 mod tune;
 mod windows;
@@ -86,6 +90,11 @@ enum Task {
     Bench,
     /// Regenerate the variable tables in README.md from the declarations.
     Readme,
+    /// Write the self-contained 3D animation page (three.js inlined) of a result CSV.
+    Animate(animation::AnimateArgs),
+    /// Write the FMI cross-check folders (FMU, reference result, inputs, options, ReadMe) of
+    /// every FMU, FMI version and interface to target/cross-check/fmus.
+    CrossCheck,
     /// Compile and run the C ABI checks (FMI 2.0 and 3.0, the project's headers, and the official
     /// ones given with --official) on the release library, which must be built.
     CAbi {
@@ -224,6 +233,9 @@ fn pack_fmi3(decl: &ModelDeclaration, library: &[u8], windows_dll: Option<&[u8]>
         "documentation/index.html",
         pneumatic_robot_tools::documentation::html_page_fmi3(decl, &token).as_bytes(),
     )?;
+    for (name, bytes) in terminals::fmi3_entries(decl)? {
+        add(&name, &bytes)?;
+    }
     add(&format!("binaries/x86_64-linux/{id}.so"), library)?;
     if let Some(dll) = windows_dll {
         add(&format!("binaries/x86_64-windows/{id}.dll"), dll)?;
@@ -261,6 +273,7 @@ fn pack(decl: &ModelDeclaration, library: &[u8], windows_dll: Option<&[u8]>) -> 
         "documentation/index.html",
         pneumatic_robot_tools::documentation::html_page(decl, &guid).as_bytes(),
     )?;
+    add("model.png", &icons::icon(decl)?.1)?;
     add(&format!("binaries/linux64/{id}.so"), library)?;
     if let Some(dll) = windows_dll {
         add(&format!("binaries/win64/{id}.dll"), dll)?;
@@ -488,6 +501,8 @@ fn c_abi(official: Option<&Path>) -> Result<()> {
 
 fn test(no_python: bool) -> Result<()> {
     let fmus = build_fmus()?;
+    // The cross-check folders that tests/python/test_cross_check.py checks.
+    cross_check::write_folders()?;
     lint()?;
     run(cargo().args(["test", "--workspace", "--release"]))?;
     c_abi_check(&root().join("fmi-headers"), "own_headers")?;
@@ -530,7 +545,8 @@ fn demo() -> Result<()> {
     let python = python_venv()?;
     run(Command::new(&python)
         .arg("examples/reference_scenario.py")
-        .current_dir(root()))
+        .current_dir(root()))?;
+    animation::demo_pages(&python)
 }
 
 /// Draws the plots of a tool's CSV output with the project's Python environment.
@@ -678,6 +694,8 @@ fn main() {
         Task::Test { no_python } => test(no_python),
         Task::Demo => demo(),
         Task::Readme => readme(),
+        Task::Animate(args) => animation::animate_command(&args),
+        Task::CrossCheck => cross_check::cross_check_command().map(|_| ()),
         Task::CAbi { official } => c_abi(official.as_deref()),
         Task::Bench => bench(),
         Task::Linearize(args) => linearize::linearize_command(&root(), &args).map(|_| ()),
