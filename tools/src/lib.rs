@@ -1,6 +1,8 @@
 //! The engineer's tools beside the FMUs, used by `cargo xtask` and kept out of the FMU binary
 //! (which carries only what an importer calls):
 //!
+//! * [`calibration`] — calibrating the plant from a recorded run (output-error
+//!   identification, `cargo xtask calibrate`).
 //! * [`identification`] — fitting a muscle's force and volume laws to bench data (paper §2.2,
 //!   SPEC §6): recursive least squares, the bench CSV reader, a synthetic bench.
 //! * [`workspace`] — the static workspace (paper §5.2, SPEC §6).
@@ -13,6 +15,7 @@
 //! Physics, control and the declarations come from [`pneumatic_robot`], so the tools compute
 //! with the same code the FMUs run.
 
+pub mod calibration;
 pub mod comparison;
 pub mod documentation;
 pub mod identification;

@@ -1,0 +1,257 @@
+//! A recording of a run: the time, the potentiometer lengths (or the angles), the measured
+//! pressures and the commanded mass flows, read from CSV under the FMU's output names.
+
+use pneumatic_robot::physics::kinematics::{sensor_length_changes, sensor_lengths_with_jacobian, Rotation};
+use pneumatic_robot::physics::params::Geometry;
+use std::fmt::Write as _;
+
+/// Shortest run the calibration accepts, s: the slowest plate mode (about 1 Hz with the
+/// default muscles) has to show a few periods.
+pub const MIN_DURATION: f64 = 2.0;
+/// Fewest rows the calibration accepts (the smoothing windows of the equation-error start
+/// need several hundred samples to have an interior).
+pub const MIN_ROWS: usize = 500;
+
+/// A recorded run, one row per sample; `dx` are the potentiometer length changes from their
+/// length at `phi = 0` (the FMU's `dX10_meas`, `dX11_meas`), `p` the absolute pressures
+/// (`p_meas[i]`), `mdot` the commanded flows (`mdot[i]`), held from each row to the next.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Recording {
+    pub time: Vec<f64>,
+    pub dx: Vec<[f64; 2]>,
+    pub p: Vec<[f64; 3]>,
+    pub mdot: Vec<[f64; 3]>,
+}
+
+/// Which columns carried the angles: the potentiometers or the angles themselves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AngleSource {
+    Potentiometers,
+    Angles,
+}
+
+/// The accepted spellings of element `i` (1-based) of array `base`: FMI 2 scalar names
+/// `base[i]`, and what CSV writers make of FMI 3 arrays (`base_i`, `base.i`, `base(i)`, `base i`).
+fn element_names(base: &str, i: usize) -> Vec<String> {
+    vec![
+        format!("{base}[{i}]"),
+        format!("{base}_{i}"),
+        format!("{base}.{i}"),
+        format!("{base}({i})"),
+        format!("{base} {i}"),
+    ]
+}
+
+fn find_column(header: &[String], names: &[String]) -> Option<usize> {
+    header.iter().position(|h| names.iter().any(|n| h == n))
+}
+
+impl Recording {
+    pub fn len(&self) -> usize {
+        self.time.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.time.is_empty()
+    }
+
+    pub fn duration(&self) -> f64 {
+        match (self.time.first(), self.time.last()) {
+            (Some(a), Some(b)) => b - a,
+            _ => 0.0,
+        }
+    }
+
+    /// Reads a recording from CSV text. `geometry` turns angle columns (`phi[1]`, `phi[2]`) into
+    /// potentiometer lengths where the file has no `dX10_meas`, `dX11_meas`.
+    pub fn from_csv(text: &str, geometry: &Geometry) -> Result<(Self, AngleSource), String> {
+        let mut reader = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .flexible(false)
+            .from_reader(text.as_bytes());
+        let header: Vec<String> = reader
+            .headers()
+            .map_err(|e| format!("cannot read the header line: {e}"))?
+            .iter()
+            .map(|h| h.trim_start_matches('#').trim().to_string())
+            .collect();
+        let mut missing = Vec::new();
+        let time = find_column(&header, &["time".into(), "Time".into(), "t".into()]);
+        if time.is_none() {
+            missing.push("time".to_string());
+        }
+        let dx_cols = [
+            find_column(&header, &["dX10_meas".into()]),
+            find_column(&header, &["dX11_meas".into()]),
+        ];
+        let phi_cols = [
+            find_column(&header, &element_names("phi", 1)),
+            find_column(&header, &element_names("phi", 2)),
+        ];
+        let source = if dx_cols.iter().all(Option::is_some) {
+            AngleSource::Potentiometers
+        } else if phi_cols.iter().all(Option::is_some) {
+            AngleSource::Angles
+        } else {
+            missing.push("dX10_meas and dX11_meas (or phi[1] and phi[2])".into());
+            AngleSource::Potentiometers
+        };
+        let p_cols: Vec<Option<usize>> = (1..=3)
+            .map(|i| find_column(&header, &element_names("p_meas", i)))
+            .collect();
+        let mdot_cols: Vec<Option<usize>> = (1..=3)
+            .map(|i| find_column(&header, &element_names("mdot", i)))
+            .collect();
+        for (i, c) in p_cols.iter().enumerate() {
+            if c.is_none() {
+                missing.push(format!("p_meas[{}]", i + 1));
+            }
+        }
+        for (i, c) in mdot_cols.iter().enumerate() {
+            if c.is_none() {
+                missing.push(format!("mdot[{}]", i + 1));
+            }
+        }
+        if !missing.is_empty() {
+            return Err(format!(
+                "the recording has no column {} (columns found: {})",
+                missing.join(", "),
+                header.join(", ")
+            ));
+        }
+        let unwrap_all = |cols: &[Option<usize>]| cols.iter().map(|c| c.unwrap_or(0)).collect::<Vec<_>>();
+        let time = time.unwrap_or(0);
+        let angle_cols = match source {
+            AngleSource::Potentiometers => unwrap_all(&dx_cols),
+            AngleSource::Angles => unwrap_all(&phi_cols),
+        };
+        let (p_cols, mdot_cols) = (unwrap_all(&p_cols), unwrap_all(&mdot_cols));
+        let mut rec = Recording::default();
+        for (k, row) in reader.records().enumerate() {
+            let line = k + 2;
+            let row = row.map_err(|e| format!("line {line}: {e}"))?;
+            let value = |c: usize| -> Result<f64, String> {
+                let name = &header[c];
+                let text = row.get(c).unwrap_or("");
+                let v: f64 = text
+                    .parse()
+                    .map_err(|_| format!("line {line}: {name} = \"{text}\" is not a number"))?;
+                if v.is_finite() {
+                    Ok(v)
+                } else {
+                    Err(format!("line {line}: {name} is {text} (the recording must be finite everywhere)"))
+                }
+            };
+            let t = value(time)?;
+            let angles = [value(angle_cols[0])?, value(angle_cols[1])?];
+            let dx = match source {
+                AngleSource::Potentiometers => angles,
+                AngleSource::Angles => sensor_length_changes(geometry, angles),
+            };
+            rec.time.push(t);
+            rec.dx.push(dx);
+            rec.p.push([value(p_cols[0])?, value(p_cols[1])?, value(p_cols[2])?]);
+            rec.mdot.push([value(mdot_cols[0])?, value(mdot_cols[1])?, value(mdot_cols[2])?]);
+        }
+        rec.check()?;
+        Ok((rec, source))
+    }
+
+    /// The checks every recording must pass before any fit: increasing time on a uniform grid
+    /// (the smoothing filters of the equation-error start assume one), finite values,
+    /// positive pressures, and a run long enough to calibrate from.
+    pub fn check(&self) -> Result<(), String> {
+        let n = self.len();
+        if self.dx.len() != n || self.p.len() != n || self.mdot.len() != n {
+            return Err("the recording's columns have different lengths".into());
+        }
+        for (k, w) in self.time.windows(2).enumerate() {
+            if w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater) {
+                return Err(format!(
+                    "time is not increasing at row {} (line {}): {} s after {} s",
+                    k + 2,
+                    k + 3,
+                    w[1],
+                    w[0]
+                ));
+            }
+        }
+        for k in 0..n {
+            let values = self.dx[k].iter().chain(&self.p[k]).chain(&self.mdot[k]);
+            if values.clone().any(|v| !v.is_finite()) || !self.time[k].is_finite() {
+                return Err(format!("row {} (t = {} s) has a value that is not finite", k + 1, self.time[k]));
+            }
+            if let Some(p) = self.p[k].iter().find(|p| **p <= 0.0) {
+                return Err(format!(
+                    "row {} (t = {} s): p_meas = {p} Pa is not an absolute pressure (the FMU's p_meas are absolute, in Pa)",
+                    k + 1,
+                    self.time[k]
+                ));
+            }
+        }
+        if n < MIN_ROWS || self.duration() < MIN_DURATION {
+            return Err(format!(
+                "the recording is too short: {n} rows over {:.3} s; at least {MIN_ROWS} rows over {MIN_DURATION} s are needed (record 20 s, see `cargo xtask calibrate --experiment`)",
+                self.duration()
+            ));
+        }
+        let step = self.duration() / (n - 1) as f64;
+        if let Some((k, w)) = self
+            .time
+            .windows(2)
+            .enumerate()
+            .find(|(_, w)| ((w[1] - w[0]) - step).abs() > 0.01 * step)
+        {
+            return Err(format!(
+                "the time steps are not uniform: {} s at row {} against the mean {step} s (resample the recording to a fixed interval)",
+                w[1] - w[0],
+                k + 2
+            ));
+        }
+        Ok(())
+    }
+
+    /// The sampling interval, s.
+    pub fn step(&self) -> f64 {
+        self.duration() / (self.len().max(2) - 1) as f64
+    }
+
+    /// The recording as CSV under the FMU's names (what [`Self::from_csv`] reads back).
+    pub fn to_csv(&self) -> String {
+        let mut out = String::from("time,dX10_meas,dX11_meas,p_meas[1],p_meas[2],p_meas[3],mdot[1],mdot[2],mdot[3]\n");
+        for k in 0..self.len() {
+            let (dx, p, m) = (self.dx[k], self.p[k], self.mdot[k]);
+            let _ = writeln!(
+                out,
+                "{},{:e},{:e},{},{},{},{:e},{:e},{:e}",
+                self.time[k], dx[0], dx[1], p[0], p[1], p[2], m[0], m[1], m[2]
+            );
+        }
+        out
+    }
+}
+
+/// The angles at which the potentiometers show `dx` (Newton's method on the sensor kinematics
+/// from `guess`); `None` if it does not converge (lengths no pose produces).
+pub fn angles_from_lengths(geometry: &Geometry, dx: [f64; 2], guess: [f64; 2]) -> Option<[f64; 2]> {
+    let base = pneumatic_robot::physics::kinematics::sensor_zero_lengths(geometry);
+    let mut phi = guess;
+    for _ in 0..30 {
+        let (lengths, jac) = sensor_lengths_with_jacobian(geometry, &Rotation::new(phi));
+        let r = [
+            lengths[0] - base[0] - dx[0],
+            lengths[1] - base[1] - dx[1],
+        ];
+        let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
+        if det.abs() < 1e-12 {
+            return None;
+        }
+        let d0 = (jac[1][1] * r[0] - jac[0][1] * r[1]) / det;
+        let d1 = (-jac[1][0] * r[0] + jac[0][0] * r[1]) / det;
+        phi = [phi[0] - d0, phi[1] - d1];
+        if d0.abs().max(d1.abs()) < 1e-13 {
+            return phi.iter().all(|v| v.is_finite()).then_some(phi);
+        }
+    }
+    None
+}

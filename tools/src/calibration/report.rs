@@ -1,0 +1,149 @@
+//! What a calibration writes: the FMU start values of the calibrated parameters for the plant
+//! and the controller's model, the text report, and the CSVs of the plots (recording against
+//! simulation before and after).
+
+use super::output_error::{Calibration, Simulated};
+use super::recording::Recording;
+use super::Parameter;
+use std::fmt::Write as _;
+
+/// Start values for the plant FMU (`plant.*`) and the controller's model (`ctrl.model.*`) of
+/// every calibrated parameter; friction only for the plant (the controller estimates the
+/// friction torque with its Kalman filter, SPEC §4, and has no friction law).
+pub fn start_values(cal: &Calibration) -> serde_json::Value {
+    let mut map = serde_json::Map::new();
+    for e in &cal.estimates {
+        let (names, in_controller) = e.parameter.fmu_names();
+        for name in names {
+            let value = if e.parameter == Parameter::GravityMoment {
+                cal.calibrated.body.com_height
+            } else {
+                e.value
+            };
+            map.insert(format!("plant.{name}"), serde_json::json!(value));
+            if in_controller {
+                map.insert(format!("ctrl.model.{name}"), serde_json::json!(value));
+            }
+        }
+    }
+    serde_json::Value::Object(map)
+}
+
+/// The calibration as text: parameters with standard errors, warnings, fit per signal.
+pub fn text(cal: &Calibration) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "groups fitted: {}",
+        cal.groups.iter().map(|g| g.name()).collect::<Vec<_>>().join(", ")
+    );
+    for (g, reason) in &cal.skipped {
+        let _ = writeln!(out, "group {} left at its start values: {reason}", g.name());
+    }
+    let _ = writeln!(
+        out,
+        "\n| parameter | unit | start | equation error | calibrated | std. error | change |"
+    );
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|");
+    for e in &cal.estimates {
+        let ee = e.equation_error.map_or("-".to_string(), |v| format!("{v:.5e}"));
+        let _ = writeln!(
+            out,
+            "| {} | {} | {:.5e} | {ee} | {:.5e} | {:.2e} ({:.2} %) | {:+.1} % |",
+            e.parameter.name(),
+            e.parameter.unit(),
+            e.start,
+            e.value,
+            e.std_error,
+            100.0 * e.std_error / e.value.abs(),
+            100.0 * (e.value / e.start - 1.0)
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\ninitial pressures fitted: {:.0} Pa, {:.0} Pa, {:.0} Pa",
+        cal.initial_pressures[0], cal.initial_pressures[1], cal.initial_pressures[2]
+    );
+    if cal.estimates.len() > 1 {
+        let _ = writeln!(out, "\ncorrelations:");
+        let _ = write!(out, "{:>16}", "");
+        for e in &cal.estimates {
+            let _ = write!(out, "{:>16}", e.parameter.name());
+        }
+        let _ = writeln!(out);
+        for (a, e) in cal.estimates.iter().enumerate() {
+            let _ = write!(out, "{:>16}", e.parameter.name());
+            for b in 0..cal.estimates.len() {
+                let _ = write!(out, "{:>16.3}", cal.correlations[a][b]);
+            }
+            let _ = writeln!(out);
+        }
+    }
+    for w in &cal.warnings {
+        let _ = writeln!(out, "warning: {w}");
+    }
+    let _ = writeln!(
+        out,
+        "\n| signal | RMS residual, start values | RMS residual, calibrated | noise level (from the recording) | calibrated / noise |"
+    );
+    let _ = writeln!(out, "|---|---|---|---|---|");
+    for f in &cal.fits {
+        let _ = writeln!(
+            out,
+            "| {} | {:.3e} {} | {:.3e} {} | {:.3e} {} | {:.3} |",
+            f.name,
+            f.rms_start,
+            f.unit,
+            f.rms_calibrated,
+            f.unit,
+            f.noise,
+            f.unit,
+            f.rms_calibrated / f.noise
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\n{} iterations, {} simulations, {:.1} s",
+        cal.iterations, cal.simulations, cal.seconds
+    );
+    out
+}
+
+/// Recording against simulation, one row per recorded sample from the first simulated one.
+pub fn traces_csv(rec: &Recording, before: &Simulated, after: &Simulated) -> String {
+    let mut out = String::from("time");
+    for s in ["dX10", "dX11", "p1", "p2", "p3"] {
+        let _ = write!(out, ",{s}_recorded,{s}_start,{s}_calibrated");
+    }
+    out.push('\n');
+    for k in 0..after.dx.len() {
+        let row = after.first_row + k;
+        let _ = write!(out, "{}", rec.time[row]);
+        for j in 0..2 {
+            let _ = write!(out, ",{:e},{:e},{:e}", rec.dx[row][j], before.dx[k][j], after.dx[k][j]);
+        }
+        for i in 0..3 {
+            let _ = write!(out, ",{},{},{}", rec.p[row][i], before.p[k][i], after.p[k][i]);
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// The parameters as CSV (name, unit, start, equation error, calibrated, standard error).
+pub fn parameters_csv(cal: &Calibration) -> String {
+    let mut out = String::from("parameter,unit,start,equation_error,calibrated,std_error\n");
+    for e in &cal.estimates {
+        let _ = writeln!(
+            out,
+            "{},{},{:e},{},{:e},{:e}",
+            e.parameter.name(),
+            e.parameter.unit(),
+            e.start,
+            e.equation_error.map_or(String::new(), |v| format!("{v:e}")),
+            e.value,
+            e.std_error
+        );
+    }
+    out
+}
