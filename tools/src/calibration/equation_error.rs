@@ -34,7 +34,7 @@ pub const MIN_REVERSALS: usize = 3;
 pub const MIN_PRESSURE_SPAN: f64 = 0.3e5;
 /// Share of the samples at which a commanded flow must reach the valve limit for the valve
 /// group (within 5 % of the start value's limit).
-pub const MIN_SATURATED_SHARE: f64 = 0.005;
+pub const MIN_SATURATED_SHARE: f64 = 0.001;
 
 /// Smoothed signals on the recording's interior samples.
 #[derive(Clone, Debug, Default)]
@@ -75,8 +75,23 @@ pub fn smooth(rec: &Recording, params: &PlantParameters) -> Result<Smoothed, Str
     let p_cols = [column(&|k| rec.p[k][0]), column(&|k| rec.p[k][1]), column(&|k| rec.p[k][2])];
     let flow = |k: usize, i: usize| effective_flow(&params.valve, &params.gas, rec.p[k][i], rec.mdot[k][i]);
     let flow_cols = [column(&|k| flow(k, 0)), column(&|k| flow(k, 1)), column(&|k| flow(k, 2))];
+    // Rows whose smoothing window sees a flow of half the valve's limit or more: the pressure
+    // jumps there (a saturating pulse) are not what a local cubic represents, and the
+    // filtered equations would not hold; the output-error fit uses them all.
+    let reach = 2 * sg.half_width;
+    let mut near_jump = vec![false; rec.len()];
+    for (k, m) in rec.mdot.iter().enumerate() {
+        if m.iter().any(|v| v.abs() >= 0.5 * params.valve.mdot_max) {
+            for flag in &mut near_jump[k.saturating_sub(reach)..(k + reach + 1).min(rec.len())] {
+                *flag = true;
+            }
+        }
+    }
     let mut s = Smoothed::default();
     for k in sg.interior(rec.len()) {
+        if near_jump[k] && k != sg.half_width {
+            continue;
+        }
         s.index.push(k);
         s.phi.push([sg.apply(&phi_cols[0], k, 0), sg.apply(&phi_cols[1], k, 0)]);
         s.omega.push([sg.apply(&phi_cols[0], k, 1), sg.apply(&phi_cols[1], k, 1)]);

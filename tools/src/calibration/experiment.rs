@@ -63,7 +63,7 @@ impl Default for FlowExcitation {
     fn default() -> Self {
         Self {
             frequencies: vec![0.35, 0.8, 1.7, 3.1],
-            pressure_amplitude: 0.25e5,
+            pressure_amplitude: 0.6e5,
             pulse_period: 1.0,
             pulse_factor: 1.5,
             seed: 1,
