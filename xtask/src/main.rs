@@ -1,5 +1,6 @@
 //! Project tasks: `cargo xtask fmu` packs the FMUs, `cargo xtask test` runs every test.
 
+mod calibrate;
 mod check;
 mod check3;
 mod linearize;
@@ -79,6 +80,8 @@ enum Task {
     Demo,
     /// Identify a muscle's force law from bench data (RLS), write FMU start values and plots.
     Identify(tools::IdentifyArgs),
+    /// Calibrate the plant from a recording (output-error identification): parameters with standard errors, start values, plots.
+    Calibrate(calibrate::CalibrateArgs),
     /// Map the angles the plate can be held at rest, write CSVs and maps.
     Workspace(tools::WorkspaceArgs),
     /// Run the benchmarks B1-B4 (native driver, then B3 through fmpy) and print their table,
@@ -686,6 +689,15 @@ fn main() {
         Task::Identify(args) => {
             tools::identify_command(&root(), &args).and_then(|files| plot("plot_identification.py", &args.out, files))
         }
+        Task::Calibrate(args) => rerun_optimised().unwrap_or_else(|| {
+            calibrate::calibrate_command(&root(), &args).and_then(|files| {
+                if files.is_empty() || args.no_plots {
+                    Ok(())
+                } else {
+                    plot("plot_calibration.py", &args.out, files)
+                }
+            })
+        }),
         Task::Workspace(args) => {
             tools::workspace_command(&root(), &args).and_then(|files| plot("plot_workspace.py", &args.out, files))
         }

@@ -22,8 +22,12 @@ const PRESSURE_SCALE: f64 = 1e4;
 /// Forward-difference step in the internal coordinates (relative for the parameters): large
 /// against the adaptive integrator's tolerance, small against the parameters' uncertainty.
 const DIFFERENCE_STEP: f64 = 1e-4;
-/// Correlation above which two parameters count as not separable by the recording.
+/// Correlation above which two parameters count as not separable by the recording, when one
+/// of them is also loosely determined (relative standard error above
+/// [`RELATIVE_ERROR_LIMIT`]): a strong correlation alone is harmless when the recording
+/// determines both well anyway.
 pub const CORRELATION_LIMIT: f64 = 0.95;
+pub const RELATIVE_ERROR_LIMIT: f64 = 0.05;
 
 /// Settings of a calibration.
 #[derive(Clone, Debug)]
@@ -336,13 +340,115 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
         .max(1.0);
     let before = simulate(start, &options.sensors, rec, &initial)
         .map_err(|e| CalibrationError::Fit(format!("the simulation at the start values failed: {e}")))?;
+    let from_equation_error = refine(rec, options, base, &parameters, initial, sigma_x, sigma_p)?;
+    // Output error is not convex: should the start from equation error end well above the
+    // noise (a local minimum), the start values themselves are tried, and the better kept.
+    let (problem, theta, r, cost, iterations, mut simulations) =
+        if (2.0 * from_equation_error.3 / from_equation_error.2.len() as f64).sqrt() > RESTART_ABOVE {
+            let again = refine(rec, options, start.clone(), &parameters, initial, sigma_x, sigma_p)?;
+            let (i, s) = (from_equation_error.4 + again.4, from_equation_error.5 + again.5);
+            let best = if again.3 < from_equation_error.3 {
+                warnings.push("the start from equation error ended in a worse minimum than the start values; kept the fit from the start values".into());
+                again
+            } else {
+                from_equation_error
+            };
+            (best.0, best.1, best.2, best.3, i, s)
+        } else {
+            from_equation_error
+        };
+    let n = problem.unknowns();
+    let fit_err = CalibrationError::Fit;
+    // Covariance from the Jacobian at the optimum: s² (JᵀJ)⁻¹ with s² the weighted residual
+    // variance (1 when the noise levels are right and the model fits).
+    let j = jacobian(&problem, &theta, &r).map_err(fit_err)?;
+    simulations += n;
+    let a = j.transpose() * &j;
+    let dof = (r.len().saturating_sub(n)).max(1) as f64;
+    let s2 = 2.0 * cost / dof;
+    let covariance = a
+        .clone()
+        .try_inverse()
+        .unwrap_or_else(|| DMatrix::from_element(n, n, f64::NAN))
+        * s2;
+    let (calibrated, initial_final) = problem.at(&theta);
+    let np = parameters.len();
+    let estimates: Vec<ParameterEstimate> = parameters
+        .iter()
+        .enumerate()
+        .map(|(q, p)| ParameterEstimate {
+            parameter: *p,
+            start: p.get(start),
+            equation_error: ee.get(p.name()).copied(),
+            value: p.get(&calibrated),
+            std_error: problem.reference[q].abs() * covariance[(q, q)].max(0.0).sqrt(),
+        })
+        .collect();
+    let correlations: Vec<Vec<f64>> = (0..np)
+        .map(|a| {
+            (0..np)
+                .map(|b| covariance[(a, b)] / (covariance[(a, a)] * covariance[(b, b)]).sqrt())
+                .collect()
+        })
+        .collect();
+    for a in 0..np {
+        for b in a + 1..np {
+            let c = correlations[a][b];
+            let loose = |q: usize| estimates[q].std_error > RELATIVE_ERROR_LIMIT * estimates[q].value.abs();
+            if !c.is_finite() || (c.abs() > CORRELATION_LIMIT && (loose(a) || loose(b))) {
+                warnings.push(format!(
+                    "{} and {} are correlated {c:+.3}: this recording does not separate them (their standard errors say how far each is determined)",
+                    parameters[a].name(),
+                    parameters[b].name()
+                ));
+            }
+        }
+    }
+    let after = simulate(&calibrated, &options.sensors, rec, &initial_final)
+        .map_err(|e| CalibrationError::Fit(format!("the simulation at the calibrated values failed: {e}")))?;
+    let fits = signal_fits(rec, &before, &after);
+    Ok(Calibration {
+        groups,
+        skipped,
+        estimates,
+        correlations,
+        warnings,
+        initial_pressures: initial_final.p,
+        fits,
+        calibrated,
+        before,
+        after,
+        iterations,
+        simulations,
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// Weighted RMS residual above which the fit from the equation-error start is repeated from
+/// the start values (1 at the noise level).
+const RESTART_ABOVE: f64 = 1.5;
+
+/// What one Levenberg–Marquardt run ends with: the problem, the internal coordinates, the
+/// weighted residuals, the cost, iterations and simulations.
+type Refined<'a> = (Problem<'a>, Vec<f64>, Vec<f64>, f64, usize, usize);
+
+/// Levenberg–Marquardt from `base` (the parameters' values at θ = 0).
+fn refine<'a>(
+    rec: &'a Recording,
+    options: &'a CalibrationOptions,
+    base: PlantParameters,
+    parameters: &[Parameter],
+    initial: InitialState,
+    sigma_x: f64,
+    sigma_p: f64,
+) -> Result<Refined<'a>, CalibrationError> {
     let reference: Vec<f64> = parameters.iter().map(|p| p.get(&base)).collect();
     let problem = Problem {
         rec,
         sensors: &options.sensors,
-        base: base.clone(),
-        parameters: parameters.clone(),
-        reference: reference.clone(),
+        base,
+        parameters: parameters.to_vec(),
+        reference,
         initial,
         sigma_x,
         sigma_p,
@@ -402,68 +508,7 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
             break;
         }
     }
-    // Covariance from the Jacobian at the optimum: s² (JᵀJ)⁻¹ with s² the weighted residual
-    // variance (1 when the noise levels are right and the model fits).
-    let j = jacobian(&problem, &theta, &r).map_err(fit_err)?;
-    simulations += n;
-    let a = j.transpose() * &j;
-    let dof = (r.len().saturating_sub(n)).max(1) as f64;
-    let s2 = 2.0 * cost / dof;
-    let covariance = a
-        .clone()
-        .try_inverse()
-        .unwrap_or_else(|| DMatrix::from_element(n, n, f64::NAN))
-        * s2;
-    let (calibrated, initial_final) = problem.at(&theta);
-    let np = parameters.len();
-    let estimates: Vec<ParameterEstimate> = parameters
-        .iter()
-        .enumerate()
-        .map(|(q, p)| ParameterEstimate {
-            parameter: *p,
-            start: p.get(start),
-            equation_error: ee.get(p.name()).copied(),
-            value: p.get(&calibrated),
-            std_error: reference[q].abs() * covariance[(q, q)].max(0.0).sqrt(),
-        })
-        .collect();
-    let correlations: Vec<Vec<f64>> = (0..np)
-        .map(|a| {
-            (0..np)
-                .map(|b| covariance[(a, b)] / (covariance[(a, a)] * covariance[(b, b)]).sqrt())
-                .collect()
-        })
-        .collect();
-    for a in 0..np {
-        for b in a + 1..np {
-            let c = correlations[a][b];
-            if c.abs() > CORRELATION_LIMIT || !c.is_finite() {
-                warnings.push(format!(
-                    "{} and {} are correlated {c:+.3}: this recording does not separate them (their standard errors say how far each is determined)",
-                    parameters[a].name(),
-                    parameters[b].name()
-                ));
-            }
-        }
-    }
-    let after = simulate(&calibrated, &options.sensors, rec, &initial_final)
-        .map_err(|e| CalibrationError::Fit(format!("the simulation at the calibrated values failed: {e}")))?;
-    let fits = signal_fits(rec, &before, &after);
-    Ok(Calibration {
-        groups,
-        skipped,
-        estimates,
-        correlations,
-        warnings,
-        initial_pressures: initial_final.p,
-        fits,
-        calibrated,
-        before,
-        after,
-        iterations,
-        simulations,
-        seconds: started.elapsed().as_secs_f64(),
-    })
+    Ok((problem, theta, r, cost, iterations, simulations))
 }
 
 /// RMS residual of each signal before and after, with its noise level.

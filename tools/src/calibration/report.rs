@@ -147,3 +147,50 @@ pub fn parameters_csv(cal: &Calibration) -> String {
     }
     out
 }
+
+/// Applies FMU start values (`plant.*` keys, as `cargo xtask identify` and `cargo xtask
+/// calibrate` write them) to the start parameters and the recording's sensor settings; other
+/// keys (`ctrl.*`) are ignored. Unknown `plant.` names and non-numbers are errors.
+pub fn apply_start_values(
+    json: &serde_json::Value,
+    params: &mut pneumatic_robot::physics::PlantParameters,
+    sensors: &mut pneumatic_robot::physics::sensors::SensorParameters,
+) -> Result<usize, String> {
+    use pneumatic_robot::models::parameters::{Access, PHYSICAL_PARAMETERS};
+    let map = json
+        .as_object()
+        .ok_or("the start values must be a JSON object of \"plant.NAME\": value")?;
+    let mut applied = 0;
+    for (key, value) in map {
+        let Some(name) = key.strip_prefix("plant.") else { continue };
+        let number = value
+            .as_f64()
+            .or_else(|| value.as_bool().map(|b| if b { 1.0 } else { 0.0 }))
+            .ok_or_else(|| format!("{key} = {value} is not a number"))?;
+        let sensor: Option<&mut f64> = match name {
+            "sensor.Ts" => Some(&mut sensors.sample_period),
+            "sensor.delay" => Some(&mut sensors.delay),
+            "noise.sigma_X" => Some(&mut sensors.sigma_x),
+            "noise.sigma_p" => Some(&mut sensors.sigma_p),
+            _ => None,
+        };
+        if let Some(field) = sensor {
+            *field = number;
+            applied += 1;
+            continue;
+        }
+        let spec = PHYSICAL_PARAMETERS
+            .iter()
+            .find(|s| s.name == name)
+            .ok_or_else(|| format!("{key} is not a physical parameter of the plant FMU"))?;
+        match &spec.access {
+            Access::Real(field) => *field(params) = number,
+            Access::Integer { set, .. } => set(params, number as i32),
+            Access::Boolean(field) => *field(params) = number != 0.0,
+        }
+        applied += 1;
+    }
+    params.validate().map_err(|e| format!("the start values: {e}"))?;
+    sensors.validate().map_err(|e| format!("the start values: {e}"))?;
+    Ok(applied)
+}

@@ -1,0 +1,173 @@
+//! `cargo xtask calibrate`: the plant's parameters from a recording of a run (output-error
+//! identification, docs/calibration.md), the excitation run to record (`--experiment`), and
+//! the recovery and controller tables of the guide (`--study`).
+
+use pneumatic_robot::physics::sensors::SensorParameters;
+use pneumatic_robot::physics::PlantParameters;
+use pneumatic_robot_tools::calibration::experiment::{
+    excitation_start_values, FlowExcitation, RECOMMENDED_DURATION,
+};
+use pneumatic_robot_tools::calibration::recording::Recording;
+use pneumatic_robot_tools::calibration::study::{
+    controller_study, controller_table, recover, recovery_table, study_plants, STUDY_DURATION,
+};
+use pneumatic_robot_tools::calibration::{calibrate, report, CalibrationOptions, Group};
+use std::fmt::Write as _;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args)]
+pub struct CalibrateArgs {
+    /// Recording CSV: time, dX10_meas and dX11_meas (or phi[1], phi[2]), p_meas[1..3], mdot[1..3]
+    /// (a result CSV of the plant or closed-loop FMU written by fmpy is one).
+    pub recording: Option<PathBuf>,
+    /// Groups to fit, comma-separated: inertia, friction, volume, valve, muscle (default: every
+    /// group but muscle that the recording excites).
+    #[arg(long)]
+    pub fit: Option<String>,
+    /// FMU start values (JSON of "plant.NAME": value) to start from instead of the defaults,
+    /// e.g. the start_values.json of `cargo xtask identify`; plant.sensor.Ts and
+    /// plant.sensor.delay set the recording's sensor timing.
+    #[arg(long)]
+    pub start_values: Option<PathBuf>,
+    /// Output directory.
+    #[arg(long, default_value = "results/calibration")]
+    pub out: PathBuf,
+    /// Write the excitation run to record instead (closed-loop multi-sine start values and
+    /// open-loop flows for the plant FMU).
+    #[arg(long)]
+    pub experiment: bool,
+    /// Regenerate the recovery and controller tables of docs/calibration.md.
+    #[arg(long)]
+    pub study: bool,
+    /// Do not draw the plots.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+type Result<T> = std::result::Result<T, String>;
+
+fn write(path: &Path, text: &str) -> Result<()> {
+    fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+/// The command; returns the files written (for the plots) when a recording was calibrated.
+pub fn calibrate_command(root: &Path, args: &CalibrateArgs) -> Result<Vec<PathBuf>> {
+    let out = root.join(&args.out);
+    if args.experiment {
+        return experiment(&out.join("experiment")).map(|_| Vec::new());
+    }
+    if args.study {
+        return study(root, &out).map(|_| Vec::new());
+    }
+    let path = args
+        .recording
+        .as_ref()
+        .ok_or("give a recording (CSV), or --experiment, or --study")?;
+    let mut start = PlantParameters::default();
+    let mut sensors = SensorParameters::default();
+    if let Some(json_path) = &args.start_values {
+        let text = fs::read_to_string(json_path).map_err(|e| format!("cannot read {}: {e}", json_path.display()))?;
+        let json: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| format!("{}: not JSON: {e}", json_path.display()))?;
+        let n = report::apply_start_values(&json, &mut start, &mut sensors)
+            .map_err(|e| format!("{}: {e}", json_path.display()))?;
+        eprintln!("{n} start values from {}", json_path.display());
+    }
+    let text = fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let (rec, source) =
+        Recording::from_csv(&text, &start.geometry).map_err(|e| format!("{}: {e}", path.display()))?;
+    eprintln!(
+        "read {} rows over {:.3} s ({:?}) from {}",
+        rec.len(),
+        rec.duration(),
+        source,
+        path.display()
+    );
+    let options = CalibrationOptions {
+        groups: args.fit.as_deref().map(Group::parse_list).transpose()?,
+        start,
+        sensors,
+        verbose: true,
+        ..CalibrationOptions::default()
+    };
+    let cal = calibrate(&rec, &options).map_err(|e| e.to_string())?;
+    let summary = report::text(&cal);
+    print!("{summary}");
+    fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let mut written = Vec::new();
+    let json = serde_json::to_string_pretty(&report::start_values(&cal)).map_err(|e| e.to_string())?;
+    for (name, content) in [
+        ("start_values.json", json),
+        ("parameters.csv", report::parameters_csv(&cal)),
+        ("traces.csv", report::traces_csv(&rec, &cal.before, &cal.after)),
+        ("report.md", summary),
+    ] {
+        let file = out.join(name);
+        write(&file, &content)?;
+        written.push(file);
+    }
+    eprintln!("wrote {}", out.display());
+    Ok(written)
+}
+
+fn experiment(dir: &Path) -> Result<()> {
+    fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let json = serde_json::to_string_pretty(&excitation_start_values()).map_err(|e| e.to_string())?;
+    write(&dir.join("closed_loop_start_values.json"), &json)?;
+    let step = 1e-3;
+    let rows = (RECOMMENDED_DURATION / step).round() as usize + 1;
+    let flows = FlowExcitation::default().flows(&PlantParameters::default(), step, rows);
+    let mut csv = String::from("time,mdot[1],mdot[2],mdot[3]\n");
+    for (k, m) in flows.iter().enumerate() {
+        let _ = writeln!(csv, "{},{:e},{:e},{:e}", k as f64 * step, m[0], m[1], m[2]);
+    }
+    write(&dir.join("open_loop_flows.csv"), &csv)?;
+    println!(
+        "wrote {}:\n  closed_loop_start_values.json: ctrl.traj.mode = 2 (multi-sine, 0.4 to 2.9 Hz, at most 0.19 rad) for the closed-loop FMU or the robot's controller\n  open_loop_flows.csv: mdot[1..3] for the plant FMU, 1 ms rows, sines with valve-saturating pulses\n\
+         Record at least {RECOMMENDED_DURATION} s (eight periods of the slowest component) at every controller sample (0.1 ms) or at 1 ms, starting at rest: time, dX10_meas, dX11_meas, p_meas[1..3] and the commanded mdot[1..3]; then `cargo xtask calibrate RECORDING.csv`.\n\
+         The valve group needs the flow limit to act: the closed-loop run rarely saturates, the open-loop pulses do.",
+        dir.display()
+    );
+    Ok(())
+}
+
+/// Markers around the generated tables in docs/calibration.md.
+const BEGIN: &str = "<!-- calibration-study: generated by `cargo xtask calibrate --study` -->";
+const END: &str = "<!-- end of calibration-study -->";
+
+fn study(root: &Path, out: &Path) -> Result<()> {
+    eprintln!("recovery study: {} plants, {STUDY_DURATION} s recordings", study_plants().len());
+    let mut results = Vec::new();
+    for plant in study_plants() {
+        let r = recover(&plant, STUDY_DURATION)?;
+        eprintln!("  {}: {:.1} s, passes: {}", plant.name, r.calibration.seconds, r.passes());
+        results.push(r);
+    }
+    let recovery = recovery_table(&results);
+    eprintln!("controller study");
+    let controller = controller_study(STUDY_DURATION)?;
+    let controller_text = controller_table(&controller);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let tables = format!(
+        "{BEGIN}\n\nRecovery (recordings of {STUDY_DURATION} s, sensor noise on, calibrated from the defaults; error against the truth, s.e. the standard error from the Jacobian; time on {cores} cores):\n\n{recovery}\nThe controller (plant moved {}; its closed-loop multi-sine of {STUDY_DURATION} s recorded with ctrl.model at the defaults, calibrated in {:.1} s):\n\n{controller_text}\n{END}",
+        controller_study_plant_name(),
+        controller.calibration.seconds
+    );
+    print!("{tables}\n");
+    fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    write(&out.join("study.md"), &tables)?;
+    let guide = root.join("docs/calibration.md");
+    let text = fs::read_to_string(&guide).map_err(|e| format!("cannot read {}: {e}", guide.display()))?;
+    let (Some(a), Some(b)) = (text.find(BEGIN), text.find(END)) else {
+        return Err(format!("{} has no calibration-study markers", guide.display()));
+    };
+    let updated = format!("{}{tables}{}", &text[..a], &text[b + END.len()..]);
+    write(&guide, &updated)?;
+    eprintln!("updated the tables in {}", guide.display());
+    Ok(())
+}
+
+fn controller_study_plant_name() -> &'static str {
+    pneumatic_robot_tools::calibration::study::controller_study_plant().name
+}
