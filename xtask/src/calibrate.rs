@@ -11,7 +11,7 @@ use pneumatic_robot_tools::calibration::recording::Recording;
 use pneumatic_robot_tools::calibration::study::{
     controller_study, controller_table, recover, recovery_table, study_plants, STUDY_DURATION,
 };
-use pneumatic_robot_tools::calibration::{calibrate, report, CalibrationOptions, Group};
+use pneumatic_robot_tools::calibration::{calibrate, report, CalibrationOptions, FlowTiming, Group};
 use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -30,6 +30,10 @@ pub struct CalibrateArgs {
     /// plant.sensor.delay set the recording's sensor timing.
     #[arg(long)]
     pub start_values: Option<PathBuf>,
+    /// The recording's flow in row k acts from row k to row k+1 (a controller log writing each
+    /// command with its measurement); default: it acted up to row k, as in fmpy's result CSV.
+    #[arg(long)]
+    pub flows_lead: bool,
     /// Output directory.
     #[arg(long, default_value = "results/calibration")]
     pub out: PathBuf,
@@ -86,6 +90,11 @@ pub fn calibrate_command(root: &Path, args: &CalibrateArgs) -> Result<Vec<PathBu
     );
     let options = CalibrationOptions {
         groups: args.fit.as_deref().map(Group::parse_list).transpose()?,
+        flow_timing: if args.flows_lead {
+            FlowTiming::ActsAfter
+        } else {
+            FlowTiming::ActedBefore
+        },
         start,
         sensors,
         verbose: true,

@@ -2,6 +2,8 @@
 //! the closed-loop multi-sine of `cargo xtask calibrate --experiment` (`ctrl.traj.mode` 2) and
 //! open-loop multi-sine flows with short valve-saturating pulses for the plant FMU.
 
+#[allow(unused_imports)] // named in the documentation
+use super::output_error::FlowTiming;
 use super::recording::Recording;
 use pneumatic_robot::control::controller::ControllerSettings;
 use pneumatic_robot::control::trajectory::{TrajectoryMode, TrajectorySettings};
@@ -117,10 +119,11 @@ impl FlowExcitation {
     }
 }
 
-/// A recording of the plant with parameters `truth` driven by `flows` (one row per `step`,
-/// held until the next), sensors `sensors`, from the plant FMU's default start (at rest at
-/// `phi = 0`, mean force 50 N): what the plant FMU gives an importer that sets `mdot` at each
-/// communication point and records the outputs there.
+/// A recording of the plant with parameters `truth` driven by `flows` (`flows[k]` held from
+/// `k·step` to `(k+1)·step`), sensors `sensors`, from the plant FMU's default start (at rest at
+/// `phi = 0`, mean force 50 N), written as fmpy writes the plant FMU's result: row `k` has the
+/// outputs at `k·step` and the input that acted up to them ([`FlowTiming::ActedBefore`];
+/// row 0 the first flow).
 pub fn open_loop_recording(
     truth: &PlantParameters,
     sensors: &SensorParameters,
@@ -129,22 +132,24 @@ pub fn open_loop_recording(
 ) -> Result<Recording, String> {
     let mut sim = PlantSimulation::new(truth.clone(), sensors.clone(), PlantSetup::default(), 0.0)?;
     let mut rec = Recording::default();
-    for (k, m) in flows.iter().enumerate() {
+    for k in 0..flows.len() {
         let t = k as f64 * step;
         let s = sim.measured_at(t);
         rec.time.push(t);
         rec.dx.push(s.dx);
         rec.p.push(s.p);
-        rec.mdot.push(*m);
-        sim.advance((k + 1) as f64 * step, *m)?;
+        rec.mdot.push(flows[k.saturating_sub(1)]);
+        sim.advance((k + 1) as f64 * step, flows[k])?;
     }
     Ok(rec)
 }
 
 /// A recording of the closed loop (the closed-loop FMU's simulation: the plant `truth`, the
 /// controller with its model `controller_model` and the default settings, following
-/// `trajectory`) over `duration`, one row per controller sample: the measurement the
-/// controller took at that sample and the flow it commanded from it until the next.
+/// `trajectory`) over `duration`, one row per controller sample, as the closed-loop FMU's
+/// outputs at communication points one sample apart: the measurement at the sample and the
+/// flow held up to it, commanded at the sample before ([`FlowTiming::ActedBefore`]; row 0
+/// the first command).
 pub fn closed_loop_recording(
     truth: &PlantParameters,
     controller_model: &PlantParameters,
@@ -161,17 +166,16 @@ pub fn closed_loop_recording(
     )?;
     let rows = (duration / ts).round() as usize;
     let mut rec = Recording::default();
+    let mut held = None;
     for k in 0..rows {
         let t = k as f64 * ts;
         let s = sim.plant.measured_at(t);
-        let mut commanded = None;
-        sim.advance((k + 1) as f64 * ts, [0.0; 2], |_, out| {
-            commanded.get_or_insert(out.mdot);
-        })?;
+        let previous = held;
+        sim.advance((k + 1) as f64 * ts, [0.0; 2], |_, out| held = Some(out.mdot))?;
         rec.time.push(t);
         rec.dx.push(s.dx);
         rec.p.push(s.p);
-        rec.mdot.push(commanded.unwrap_or(sim.mdot));
+        rec.mdot.push(previous.or(held).unwrap_or(sim.mdot));
     }
     Ok(rec)
 }

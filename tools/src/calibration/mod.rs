@@ -225,4 +225,4 @@ impl fmt::Display for CalibrationError {
 
 impl std::error::Error for CalibrationError {}
 
-pub use output_error::{calibrate, Calibration, CalibrationOptions, ParameterEstimate};
+pub use output_error::{calibrate, Calibration, CalibrationOptions, FlowTiming, ParameterEstimate};

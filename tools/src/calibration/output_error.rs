@@ -29,9 +29,35 @@ const DIFFERENCE_STEP: f64 = 1e-4;
 pub const CORRELATION_LIMIT: f64 = 0.95;
 pub const RELATIVE_ERROR_LIMIT: f64 = 0.05;
 
+/// Which row of a recording holds the flow commanded over the interval between two rows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FlowTiming {
+    /// Row `k` holds the flow that acted from row `k − 1` to row `k`: fmpy's result CSV
+    /// (it records after each step, with the input set at the step's start) and an FMU's
+    /// own held output (the closed-loop FMU's `mdot` at a communication point is the command
+    /// of the sample before).
+    #[default]
+    ActedBefore,
+    /// Row `k` holds the flow that acts from row `k` to row `k + 1`: a controller log that
+    /// writes each command with the measurement it was computed from.
+    ActsAfter,
+}
+
+impl FlowTiming {
+    /// The recording's row holding the flow over `[t_k, t_{k+1}]`.
+    pub fn row_for_interval(self, k: usize) -> usize {
+        match self {
+            FlowTiming::ActedBefore => k + 1,
+            FlowTiming::ActsAfter => k,
+        }
+    }
+}
+
 /// Settings of a calibration.
 #[derive(Clone, Debug)]
 pub struct CalibrationOptions {
+    /// Which row holds the flow of an interval.
+    pub flow_timing: FlowTiming,
     /// The groups to fit; `None`: every group the recording excites, except `muscle` (the
     /// force law and the inertias scale the equations of motion together; see
     /// docs/calibration.md).
@@ -49,6 +75,7 @@ impl Default for CalibrationOptions {
     fn default() -> Self {
         Self {
             groups: None,
+            flow_timing: FlowTiming::default(),
             start: PlantParameters::default(),
             sensors: SensorParameters::default(),
             max_iterations: 25,
@@ -137,11 +164,12 @@ impl InitialState {
     }
 }
 
-/// Simulates the recording's flows from `initial` with `params`; the sensors as in
-/// `sensors` without noise.
+/// Simulates the recording's flows (held over each interval, `timing` says from which row)
+/// from `initial` with `params`; the sensors as in `sensors` without noise.
 pub fn simulate(
     params: &PlantParameters,
     sensors: &SensorParameters,
+    timing: FlowTiming,
     rec: &Recording,
     initial: &InitialState,
 ) -> Result<Simulated, String> {
@@ -170,7 +198,7 @@ pub fn simulate(
         out.dx.push(m.dx);
         out.p.push(m.p);
         if k + 1 < rec.len() {
-            sim.advance(rec.time[k + 1], rec.mdot[k])?;
+            sim.advance(rec.time[k + 1], rec.mdot[timing.row_for_interval(k)])?;
         }
     }
     Ok(out)
@@ -198,6 +226,7 @@ pub fn noise_level(values: impl Iterator<Item = f64>) -> f64 {
 struct Problem<'a> {
     rec: &'a Recording,
     sensors: &'a SensorParameters,
+    timing: FlowTiming,
     base: PlantParameters,
     parameters: Vec<Parameter>,
     reference: Vec<f64>,
@@ -233,7 +262,7 @@ impl Problem<'_> {
         if params.validate().is_err() {
             return None;
         }
-        let sim = simulate(&params, self.sensors, self.rec, &initial).ok()?;
+        let sim = simulate(&params, self.sensors, self.timing, self.rec, &initial).ok()?;
         Some(weighted(&sim, self.rec, self.sigma_x, self.sigma_p))
     }
 }
@@ -338,7 +367,7 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
         .map(|i| noise_level(rows.clone().map(|k| rec.p[k][i])))
         .fold(0.0, f64::max)
         .max(1.0);
-    let before = simulate(start, &options.sensors, rec, &initial)
+    let before = simulate(start, &options.sensors, options.flow_timing, rec, &initial)
         .map_err(|e| CalibrationError::Fit(format!("the simulation at the start values failed: {e}")))?;
     let from_equation_error = refine(rec, options, base, &parameters, initial, sigma_x, sigma_p)?;
     // Output error is not convex: should the start from equation error end well above the
@@ -404,7 +433,7 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
             }
         }
     }
-    let after = simulate(&calibrated, &options.sensors, rec, &initial_final)
+    let after = simulate(&calibrated, &options.sensors, options.flow_timing, rec, &initial_final)
         .map_err(|e| CalibrationError::Fit(format!("the simulation at the calibrated values failed: {e}")))?;
     let fits = signal_fits(rec, &before, &after);
     Ok(Calibration {
@@ -446,6 +475,7 @@ fn refine<'a>(
     let problem = Problem {
         rec,
         sensors: &options.sensors,
+        timing: options.flow_timing,
         base,
         parameters: parameters.to_vec(),
         reference,

@@ -249,15 +249,17 @@ pub fn recovery_table(results: &[Recovery]) -> String {
     out
 }
 
-/// The controller study's moved plant: +20 % inertia, +30 % friction.
+/// The controller study's moved plant: +20 % inertia, +30 % friction, and +25 % zero-gauge
+/// volume `bV0` (longer hoses between valve and muscle add dead volume).
 pub fn controller_study_plant() -> MovedPlant {
     MovedPlant {
-        name: "+20 % I1, I2; +30 % b, tau_R",
+        name: "+20 % I1, I2; +30 % b, tau_R; +25 % bV0",
         factors: vec![
             (Parameter::I1, 1.2),
             (Parameter::I2, 1.2),
             (Parameter::Viscous, 1.3),
             (Parameter::Coulomb, 1.3),
+            (Parameter::VolumeB0, 1.25),
         ],
         closed_loop: true,
         seed: 21,

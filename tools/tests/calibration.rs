@@ -1,0 +1,264 @@
+//! Calibration of the plant from recordings: recovery of known parameters from a synthetic
+//! recording of the project's plant (the truth is known), the reader, the noise estimate and
+//! the errors for bad recordings.
+
+use pneumatic_robot::models::all_declarations;
+use pneumatic_robot::models::variables::Causality;
+use pneumatic_robot::physics::kinematics::sensor_length_changes;
+use pneumatic_robot::physics::sensors::SensorParameters;
+use pneumatic_robot::physics::PlantParameters;
+use pneumatic_robot_tools::calibration::output_error::noise_level;
+use pneumatic_robot_tools::calibration::recording::{angles_from_lengths, AngleSource, Recording};
+use pneumatic_robot_tools::calibration::study::{recover, study_plants};
+use pneumatic_robot_tools::calibration::{calibrate, report, CalibrationError, CalibrationOptions, Group, Parameter};
+use rand_core::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+use std::f64::consts::PI;
+
+/// The tolerances, written out here (not taken from the study module).
+fn tolerance(p: Parameter) -> Option<f64> {
+    match p {
+        Parameter::I1 | Parameter::I2 => Some(0.02),
+        Parameter::GravityMoment | Parameter::Viscous => Some(0.05),
+        Parameter::Coulomb => Some(0.10),
+        Parameter::VolumeB0 => Some(0.02),
+        _ => None,
+    }
+}
+
+#[test]
+fn a_plant_moved_by_minus_30_to_plus_40_percent_is_recovered_within_the_tolerances() {
+    // Plant B: every calibrated parameter moved, from −30 % (I1, m·d_c, tau_R) to +40 % (I2,
+    // b), the valve's limit −20 %; 20 s of open-loop flows at 1 ms, sensor noise on.
+    let plant = study_plants().into_iter().find(|p| p.name.starts_with('B')).unwrap();
+    let truth = plant.truth();
+    let result = recover(&plant, 20.0).unwrap();
+    let cal = &result.calibration;
+    let fitted: Vec<Parameter> = cal.estimates.iter().map(|e| e.parameter).collect();
+    for p in [
+        Parameter::I1,
+        Parameter::I2,
+        Parameter::GravityMoment,
+        Parameter::Viscous,
+        Parameter::Coulomb,
+        Parameter::VolumeB0,
+        Parameter::FlowLimit,
+    ] {
+        assert!(fitted.contains(&p), "{} not fitted: {fitted:?}", p.name());
+    }
+    for e in &cal.estimates {
+        let truth_value = e.parameter.get(&truth);
+        let error = e.value / truth_value - 1.0;
+        // The start (the defaults) was off by the plant's factor.
+        assert!((e.start / truth_value - 1.0).abs() > 0.1, "{}", e.parameter.name());
+        if let Some(t) = tolerance(e.parameter) {
+            assert!(
+                error.abs() <= t,
+                "{}: {:.5e} against the truth {truth_value:.5e} ({:+.2} %, tolerance {} %)",
+                e.parameter.name(),
+                e.value,
+                100.0 * error,
+                100.0 * t
+            );
+        }
+        // The standard error is the right size: the truth lies within 4 of them.
+        assert!(
+            (e.value - truth_value).abs() <= 4.0 * e.std_error + 1e-3 * truth_value.abs(),
+            "{}: error {:.3e}, standard error {:.3e}",
+            e.parameter.name(),
+            e.value - truth_value,
+            e.std_error
+        );
+    }
+    // The potentiometers' noise is 1e-5 m (the default sensor chain): the calibrated
+    // simulation is within 1.2 times of it, the default parameters far off.
+    let sigma = SensorParameters::default().sigma_x;
+    for f in &cal.fits[..2] {
+        assert!(f.rms_calibrated <= 1.2 * sigma, "{}: {:.3e} m", f.name, f.rms_calibrated);
+        assert!(f.rms_start > 5.0 * sigma, "{}: {:.3e} m", f.name, f.rms_start);
+    }
+    // The noise estimate from the recording finds the sensor chain's noise levels.
+    assert!((cal.fits[0].noise / sigma - 1.0).abs() < 0.05, "{}", cal.fits[0].noise);
+    assert!((cal.fits[2].noise / 500.0 - 1.0).abs() < 0.05, "{}", cal.fits[2].noise);
+    // Every start value is a parameter of the closed-loop FMU, and the plant's d_c is m·d_c
+    // over the plate's mass.
+    let json = report::start_values(cal);
+    let closed_loop = all_declarations()
+        .into_iter()
+        .find(|d| d.info.model_identifier == "PneumaticRobot")
+        .unwrap();
+    for (name, value) in json.as_object().unwrap() {
+        let v = closed_loop
+            .by_name(name)
+            .unwrap_or_else(|| panic!("{name} is not a variable of the closed loop"));
+        assert_eq!(v.causality, Causality::Parameter, "{name}");
+        assert!(value.as_f64().unwrap().is_finite());
+    }
+    let d_c = json["plant.d_c"].as_f64().unwrap();
+    let moment = cal.estimate(Parameter::GravityMoment).unwrap().value;
+    assert!((d_c * truth.body.mass - moment).abs() < 1e-12);
+    assert_eq!(json["ctrl.model.I1"], json["plant.I1"]);
+    assert!(json.get("ctrl.model.friction.b").is_none(), "the controller has no friction law");
+}
+
+/// A recording of made-up signals (not a simulation): the angles, pressures and flows given,
+/// the potentiometer lengths from the default geometry, on a 1 ms grid.
+fn synthetic(duration: f64, phi: impl Fn(f64) -> [f64; 2], p: impl Fn(f64) -> [f64; 3]) -> Recording {
+    let geometry = PlantParameters::default().geometry;
+    let mut rec = Recording::default();
+    let rows = (duration / 1e-3).round() as usize + 1;
+    for k in 0..rows {
+        let t = k as f64 * 1e-3;
+        rec.time.push(t);
+        rec.dx.push(sensor_length_changes(&geometry, phi(t)));
+        rec.p.push(p(t));
+        rec.mdot.push([1e-4 * (2.0 * PI * t).sin(), 0.0, -1e-4 * (2.0 * PI * t).sin()]);
+    }
+    rec
+}
+
+fn moving_pressures(t: f64) -> [f64; 3] {
+    [4e5 + 1e5 * (2.0 * PI * 0.5 * t).sin(), 4e5 + 0.8e5 * (2.0 * PI * 0.7 * t).cos(), 4e5 - 1e5 * (2.0 * PI * 0.3 * t).sin()]
+}
+
+fn not_excited(rec: &Recording, group: Group) -> String {
+    let options = CalibrationOptions {
+        groups: Some(vec![group]),
+        ..Default::default()
+    };
+    match calibrate(rec, &options) {
+        Err(CalibrationError::NotExcited { group: g, reason }) => {
+            assert_eq!(g, group);
+            let message = CalibrationError::NotExcited { group: g, reason: reason.clone() }.to_string();
+            assert!(message.starts_with(group.name()), "{message}");
+            reason
+        }
+        other => panic!("expected {group:?} not to be excited, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_group_the_recording_does_not_excite_is_named_with_the_reason() {
+    // Axis 2 creeps one way (0.03 rad over 3 s, at 0.01 rad/s) and never reverses; axis 1
+    // swings.
+    let rec = synthetic(3.0, |t| [0.1 * (2.0 * PI * t).sin(), 0.01 * t], moving_pressures);
+    let reason = not_excited(&rec, Group::Friction);
+    assert!(reason.contains("never reverses axis 2"), "{reason}");
+    // Axis 2 held still: no inertia about it.
+    let still = synthetic(3.0, |t| [0.1 * (2.0 * PI * t).sin(), 0.05], moving_pressures);
+    let reason = not_excited(&still, Group::Inertia);
+    assert!(reason.contains("axis 2") && reason.contains("over only"), "{reason}");
+    // Constant pressure in muscle 3: no volume law.
+    let flat = synthetic(3.0, |t| [0.1 * (2.0 * PI * t).sin(), 0.05 * (2.0 * PI * t).cos()], |t| {
+        let p = moving_pressures(t);
+        [p[0], p[1], 3e5]
+    });
+    let reason = not_excited(&flat, Group::Volume);
+    assert!(reason.contains("muscle 3"), "{reason}");
+    // Flows far below the valve's limit: no flow limit.
+    let reason = not_excited(&rec, Group::Valve);
+    assert!(reason.contains("never saturates the valve"), "{reason}");
+}
+
+fn csv_of(rec: &Recording) -> String {
+    rec.to_csv()
+}
+
+fn read(text: &str) -> Result<Recording, String> {
+    Recording::from_csv(text, &PlantParameters::default().geometry).map(|(r, _)| r)
+}
+
+#[test]
+fn bad_recordings_are_refused_with_what_is_wrong() {
+    let rec = synthetic(3.0, |t| [0.1 * (2.0 * PI * t).sin(), 0.05], moving_pressures);
+    let good = csv_of(&rec);
+    assert_eq!(read(&good).unwrap().len(), rec.len());
+
+    // A missing column is named, with the columns that were found.
+    let without_p3: String = good
+        .lines()
+        .map(|l| {
+            let mut cells: Vec<&str> = l.split(',').collect();
+            cells.remove(5);
+            cells.join(",") + "\n"
+        })
+        .collect();
+    let e = read(&without_p3).unwrap_err();
+    assert!(e.contains("no column p_meas[3]") && e.contains("columns found"), "{e}");
+
+    // Time going backwards: lines 102 and 103 of the file (header = line 1) swapped.
+    let mut lines: Vec<String> = good.lines().map(String::from).collect();
+    lines.swap(101, 102);
+    let e = read(&(lines.join("\n") + "\n")).unwrap_err();
+    assert!(e.contains("time is not increasing") && e.contains("line 103"), "{e}");
+
+    // A NaN.
+    let mut lines: Vec<String> = good.lines().map(String::from).collect();
+    let mut cells: Vec<String> = lines[50].split(',').map(String::from).collect();
+    cells[1] = "NaN".into();
+    lines[50] = cells.join(",");
+    let e = read(&(lines.join("\n") + "\n")).unwrap_err();
+    assert!(e.contains("line 51") && e.contains("dX10_meas is NaN"), "{e}");
+
+    // Too short: one second.
+    let short: String = good.lines().take(1001).map(|l| format!("{l}\n")).collect();
+    let e = read(&short).unwrap_err();
+    assert!(e.contains("too short"), "{e}");
+
+    // Gauge instead of absolute pressures somewhere.
+    let mut gauge = rec.clone();
+    gauge.p[10][1] = -2e4;
+    let e = calibrate(&gauge, &CalibrationOptions::default()).unwrap_err();
+    assert!(matches!(e, CalibrationError::Recording(_)) && e.to_string().contains("absolute"), "{e}");
+}
+
+#[test]
+fn angle_columns_and_fmi3_names_are_read_as_potentiometer_lengths() {
+    let geometry = PlantParameters::default().geometry;
+    let rec = synthetic(2.5, |t| [0.2 * (2.0 * PI * t).sin(), -0.1 * (2.0 * PI * t).cos()], moving_pressures);
+    // FMI 3 arrays as a CSV writer flattens them, the angles instead of the lengths, extra
+    // columns, quoted names.
+    let mut text = String::from("\"time\",\"phi_1\",\"phi_2\",\"omega_1\",\"p_meas_1\",\"p_meas_2\",\"p_meas_3\",\"mdot_1\",\"mdot_2\",\"mdot_3\"\n");
+    for k in 0..rec.len() {
+        let t = rec.time[k];
+        let phi = [0.2 * (2.0 * PI * t).sin(), -0.1 * (2.0 * PI * t).cos()];
+        let (p, m) = (rec.p[k], rec.mdot[k]);
+        text += &format!("{t},{},{},0,{},{},{},{},{},{}\n", phi[0], phi[1], p[0], p[1], p[2], m[0], m[1], m[2]);
+    }
+    let (read_back, source) = Recording::from_csv(&text, &geometry).unwrap();
+    assert_eq!(source, AngleSource::Angles);
+    for k in [0, 700, rec.len() - 1] {
+        for j in 0..2 {
+            assert!((read_back.dx[k][j] - rec.dx[k][j]).abs() < 1e-15);
+        }
+    }
+    // And back: the inverse kinematics of the potentiometers gives the angles.
+    let phi = angles_from_lengths(&geometry, rec.dx[700], [0.0, 0.0]).unwrap();
+    let t = rec.time[700];
+    assert!((phi[0] - 0.2 * (2.0 * PI * t).sin()).abs() < 1e-10);
+    assert!((phi[1] + 0.1 * (2.0 * PI * t).cos()).abs() < 1e-10);
+}
+
+#[test]
+fn the_noise_level_of_white_noise_on_a_slow_signal_is_its_deviation() {
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+    let sigma = 3e-5;
+    let values: Vec<f64> = (0..20000)
+        .map(|k| {
+            let z: f64 = StandardNormal.sample(&mut rng);
+            0.01 * (2.0 * PI * k as f64 * 1e-3).sin() + sigma * z
+        })
+        .collect();
+    let estimate = noise_level(values.into_iter());
+    assert!((estimate / sigma - 1.0).abs() < 0.03, "{estimate}");
+}
+
+#[test]
+fn fit_groups_parse_and_unknown_ones_are_refused() {
+    assert_eq!(
+        Group::parse_list("volume, inertia,volume").unwrap(),
+        vec![Group::Inertia, Group::Volume]
+    );
+    let e = Group::parse_list("inertia,mass").unwrap_err();
+    assert!(e.contains("mass") && e.contains("friction"), "{e}");
+}
