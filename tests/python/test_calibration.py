@@ -1,0 +1,118 @@
+"""`cargo xtask calibrate` on a recording it did not make: fmpy runs the plant FMU with the
+parameters moved from their defaults and flows designed here, writes its result CSV, and the
+calibration has to find the moved parameters from it (the truth is what this test set).
+
+The calibration runs as the user runs it, through the xtask binary (built in release by
+`cargo run --release -p xtask`, so the first run in a fresh clone compiles it).
+"""
+
+import json
+import os
+import subprocess
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+from fmpy.util import write_csv
+
+from conftest import REPO_ROOT
+
+# The plant FMU's defaults (README, SPEC's parameter table): plate inertias, mass and centre of
+# mass, friction, zero-gauge volume, the valve's limit.
+DEFAULTS = {"plant.I1": 5.6326e-4, "plant.I2": 5.6326e-4, "plant.d_c": 0.01, "plant.friction.b": 0.1,
+            "plant.friction.tau_R": 0.0015, "plant.volume.bV0": 2.457e-5}
+MOVED = {"plant.I1": 1.25, "plant.I2": 0.8, "plant.d_c": 1.3, "plant.friction.b": 0.75,
+         "plant.friction.tau_R": 1.3, "plant.volume.bV0": 1.15}
+# The issue's tolerances (the plate's mass is not calibrated, so d_c carries m*d_c's 5 %).
+TOLERANCE = {"plant.I1": 0.02, "plant.I2": 0.02, "plant.d_c": 0.05, "plant.friction.b": 0.05,
+             "plant.friction.tau_R": 0.10, "plant.volume.bV0": 0.02}
+MDOT_MAX = 0.0147
+STEP = 1e-3
+DURATION = 20.0
+OUTPUTS = ["dX10_meas", "dX11_meas", "p_meas[1]", "p_meas[2]", "p_meas[3]", "mdot[1]", "mdot[2]", "mdot[3]",
+           "phi[1]", "phi[2]"]
+
+
+def excitation_flows():
+    """Sines of 0.3 to 3.3 Hz per muscle with their own phases, the flow amplitude growing with the
+    frequency (about 0.5 bar per component in a 30 cm3 muscle), and every 0.8 s a one-step pulse of
+    twice the valve's limit into or out of one muscle, undone 50 ms later."""
+    t = np.arange(0.0, DURATION + STEP / 2, STEP)
+    rng = np.random.default_rng(7)
+    capacity = 30e-6 / (1.26 * 287.0 * 294.0)
+    mdot = np.zeros((len(t), 3))
+    for f in (0.3, 0.9, 1.9, 3.3):
+        amplitude = 0.5e5 * 2 * np.pi * f * capacity
+        mdot += amplitude * np.sin(2 * np.pi * f * t[:, None] + rng.uniform(0, 2 * np.pi, 3))
+    period, back = round(0.8 / STEP), round(0.05 / STEP)
+    for n, k in enumerate(range(period, len(t) - back, period)):
+        sign = 1.0 if (n // 3) % 2 == 0 else -1.0
+        mdot[k, n % 3] = sign * 2 * MDOT_MAX
+        mdot[k + back, n % 3] = -sign * 2 * MDOT_MAX
+    signal = np.zeros(len(t), dtype=[("time", np.float64)] + [(f"mdot[{i}]", np.float64) for i in (1, 2, 3)])
+    signal["time"] = t
+    for i in range(3):
+        signal[f"mdot[{i + 1}]"] = mdot[:, i]
+    return signal
+
+
+def calibrate(*args):
+    return subprocess.run(["cargo", "run", "--release", "--quiet", "-p", "xtask", "--", "calibrate", *args],
+                          cwd=REPO_ROOT, capture_output=True, text=True, timeout=900,
+                          env={**os.environ, "CARGO_TERM_COLOR": "never"})
+
+
+@pytest.fixture(scope="module")
+def recording(plant_unzipdir, plant_model_description, tmp_path_factory):
+    truth = {name: DEFAULTS[name] * factor for name, factor in MOVED.items()}
+    result = simulate_fmu(str(plant_unzipdir), model_description=plant_model_description, stop_time=DURATION,
+                          step_size=STEP, output_interval=STEP, start_values=truth, input=excitation_flows(),
+                          output=OUTPUTS, fmi_type="CoSimulation")
+    path = tmp_path_factory.mktemp("calibration") / "recording.csv"
+    write_csv(str(path), result)
+    return path, truth, result
+
+
+def test_the_calibration_finds_the_moved_parameters_of_an_fmpy_recording(recording, tmp_path):
+    path, truth, result = recording
+    # The plant stayed inside its end stops and the valve saturated (the pulses).
+    assert np.abs(result["phi[1]"]).max() < 0.3 and np.abs(result["phi[2]"]).max() < 0.3
+    out = tmp_path / "out"
+    run = calibrate(str(path), "--out", str(out), "--no-plots")
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert "groups fitted: inertia, friction, volume, valve" in run.stdout, run.stdout
+    values = json.loads((out / "start_values.json").read_text())
+    for name, expected in truth.items():
+        error = values[name] / expected - 1.0
+        assert abs(error) <= TOLERANCE[name], f"{name}: {values[name]:.5e} against {expected:.5e} ({100 * error:+.2f} %)"
+    # The valve's limit was not moved; the pulses show it.
+    assert abs(values["plant.valve.mdot_max"] / MDOT_MAX - 1.0) < 0.01, values["plant.valve.mdot_max"]
+    # The controller's model gets what it has (inertia, centre of mass, volume), not friction.
+    assert values["ctrl.model.I1"] == values["plant.I1"] and "ctrl.model.friction.b" not in values
+    # The re-simulated potentiometer lengths are within 1.2 times the sensor noise (1e-5 m, the
+    # plant FMU's default plant.noise.sigma_X).
+    traces = np.genfromtxt(out / "traces.csv", delimiter=",", names=True)
+    for sensor in ("dX10", "dX11"):
+        residual = traces[f"{sensor}_calibrated"] - traces[f"{sensor}_recorded"]
+        assert np.sqrt(np.mean(residual ** 2)) <= 1.2e-5, sensor
+
+
+def test_a_recording_without_the_flows_is_refused_with_the_missing_columns(recording, tmp_path):
+    path, _, result = recording
+    names = [n for n in result.dtype.names if not n.startswith("mdot")]
+    bad = tmp_path / "no_flows.csv"
+    write_csv(str(bad), result[names])
+    run = calibrate(str(bad), "--out", str(tmp_path / "out"), "--no-plots")
+    assert run.returncode != 0
+    assert "no column mdot[1], mdot[2], mdot[3]" in run.stderr, run.stderr[-2000:]
+
+
+def test_a_group_the_recording_cannot_determine_is_refused_with_the_reason(tmp_path):
+    # The plant at rest with its inputs at 0: nothing moves, nothing reverses.
+    result = simulate_fmu(str(REPO_ROOT / "target" / "fmu" / "PneumaticRobotPlant.fmu"), stop_time=3.0,
+                          output_interval=STEP, output=OUTPUTS)
+    path = tmp_path / "at_rest.csv"
+    write_csv(str(path), result)
+    run = calibrate(str(path), "--fit", "friction", "--out", str(tmp_path / "out"), "--no-plots")
+    assert run.returncode != 0
+    assert "friction: the recording never reverses axis 1" in run.stderr, run.stderr[-2000:]
