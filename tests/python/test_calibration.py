@@ -17,7 +17,7 @@ from fmpy.util import write_csv
 
 from conftest import REPO_ROOT
 
-# The plant FMU's defaults (README, SPEC's parameter table): plate inertias, mass and centre of
+# The plant FMU's defaults (README's parameter table): plate inertias, mass and centre of
 # mass, friction, zero-gauge volume, the valve's limit.
 DEFAULTS = {"plant.I1": 5.6326e-4, "plant.I2": 5.6326e-4, "plant.d_c": 0.01, "plant.friction.b": 0.1,
             "plant.friction.tau_R": 0.0015, "plant.volume.bV0": 2.457e-5}

@@ -74,7 +74,12 @@ fn a_plant_moved_by_minus_30_to_plus_40_percent_is_recovered_within_the_toleranc
     // simulation is within 1.2 times of it, the default parameters far off.
     let sigma = SensorParameters::default().sigma_x;
     for f in &cal.fits[..2] {
-        assert!(f.rms_calibrated <= 1.2 * sigma, "{}: {:.3e} m", f.name, f.rms_calibrated);
+        assert!(
+            f.rms_calibrated <= 1.2 * sigma,
+            "{}: {:.3e} m",
+            f.name,
+            f.rms_calibrated
+        );
         assert!(f.rms_start > 5.0 * sigma, "{}: {:.3e} m", f.name, f.rms_start);
     }
     // The noise estimate from the recording finds the sensor chain's noise levels.
@@ -98,7 +103,10 @@ fn a_plant_moved_by_minus_30_to_plus_40_percent_is_recovered_within_the_toleranc
     let moment = cal.estimate(Parameter::GravityMoment).unwrap().value;
     assert!((d_c * truth.body.mass - moment).abs() < 1e-12);
     assert_eq!(json["ctrl.model.I1"], json["plant.I1"]);
-    assert!(json.get("ctrl.model.friction.b").is_none(), "the controller has no friction law");
+    assert!(
+        json.get("ctrl.model.friction.b").is_none(),
+        "the controller has no friction law"
+    );
 }
 
 /// A recording of made-up signals (not a simulation): the angles, pressures and flows given,
@@ -112,13 +120,18 @@ fn synthetic(duration: f64, phi: impl Fn(f64) -> [f64; 2], p: impl Fn(f64) -> [f
         rec.time.push(t);
         rec.dx.push(sensor_length_changes(&geometry, phi(t)));
         rec.p.push(p(t));
-        rec.mdot.push([1e-4 * (2.0 * PI * t).sin(), 0.0, -1e-4 * (2.0 * PI * t).sin()]);
+        rec.mdot
+            .push([1e-4 * (2.0 * PI * t).sin(), 0.0, -1e-4 * (2.0 * PI * t).sin()]);
     }
     rec
 }
 
 fn moving_pressures(t: f64) -> [f64; 3] {
-    [4e5 + 1e5 * (2.0 * PI * 0.5 * t).sin(), 4e5 + 0.8e5 * (2.0 * PI * 0.7 * t).cos(), 4e5 - 1e5 * (2.0 * PI * 0.3 * t).sin()]
+    [
+        4e5 + 1e5 * (2.0 * PI * 0.5 * t).sin(),
+        4e5 + 0.8e5 * (2.0 * PI * 0.7 * t).cos(),
+        4e5 - 1e5 * (2.0 * PI * 0.3 * t).sin(),
+    ]
 }
 
 fn not_excited(rec: &Recording, group: Group) -> String {
@@ -129,7 +142,11 @@ fn not_excited(rec: &Recording, group: Group) -> String {
     match calibrate(rec, &options) {
         Err(CalibrationError::NotExcited { group: g, reason }) => {
             assert_eq!(g, group);
-            let message = CalibrationError::NotExcited { group: g, reason: reason.clone() }.to_string();
+            let message = CalibrationError::NotExcited {
+                group: g,
+                reason: reason.clone(),
+            }
+            .to_string();
             assert!(message.starts_with(group.name()), "{message}");
             reason
         }
@@ -149,10 +166,14 @@ fn a_group_the_recording_does_not_excite_is_named_with_the_reason() {
     let reason = not_excited(&still, Group::Inertia);
     assert!(reason.contains("axis 2") && reason.contains("over only"), "{reason}");
     // Constant pressure in muscle 3: no volume law.
-    let flat = synthetic(3.0, |t| [0.1 * (2.0 * PI * t).sin(), 0.05 * (2.0 * PI * t).cos()], |t| {
-        let p = moving_pressures(t);
-        [p[0], p[1], 3e5]
-    });
+    let flat = synthetic(
+        3.0,
+        |t| [0.1 * (2.0 * PI * t).sin(), 0.05 * (2.0 * PI * t).cos()],
+        |t| {
+            let p = moving_pressures(t);
+            [p[0], p[1], 3e5]
+        },
+    );
     let reason = not_excited(&flat, Group::Volume);
     assert!(reason.contains("muscle 3"), "{reason}");
     // Flows far below the valve's limit: no flow limit.
@@ -209,13 +230,20 @@ fn bad_recordings_are_refused_with_what_is_wrong() {
     let mut gauge = rec.clone();
     gauge.p[10][1] = -2e4;
     let e = calibrate(&gauge, &CalibrationOptions::default()).unwrap_err();
-    assert!(matches!(e, CalibrationError::Recording(_)) && e.to_string().contains("absolute"), "{e}");
+    assert!(
+        matches!(e, CalibrationError::Recording(_)) && e.to_string().contains("absolute"),
+        "{e}"
+    );
 }
 
 #[test]
 fn angle_columns_and_fmi3_names_are_read_as_potentiometer_lengths() {
     let geometry = PlantParameters::default().geometry;
-    let rec = synthetic(2.5, |t| [0.2 * (2.0 * PI * t).sin(), -0.1 * (2.0 * PI * t).cos()], moving_pressures);
+    let rec = synthetic(
+        2.5,
+        |t| [0.2 * (2.0 * PI * t).sin(), -0.1 * (2.0 * PI * t).cos()],
+        moving_pressures,
+    );
     // FMI 3 arrays as a CSV writer flattens them, the angles instead of the lengths, extra
     // columns, quoted names.
     let mut text = String::from("\"time\",\"phi_1\",\"phi_2\",\"omega_1\",\"p_meas_1\",\"p_meas_2\",\"p_meas_3\",\"mdot_1\",\"mdot_2\",\"mdot_3\"\n");
@@ -223,7 +251,10 @@ fn angle_columns_and_fmi3_names_are_read_as_potentiometer_lengths() {
         let t = rec.time[k];
         let phi = [0.2 * (2.0 * PI * t).sin(), -0.1 * (2.0 * PI * t).cos()];
         let (p, m) = (rec.p[k], rec.mdot[k]);
-        text += &format!("{t},{},{},0,{},{},{},{},{},{}\n", phi[0], phi[1], p[0], p[1], p[2], m[0], m[1], m[2]);
+        text += &format!(
+            "{t},{},{},0,{},{},{},{},{},{}\n",
+            phi[0], phi[1], p[0], p[1], p[2], m[0], m[1], m[2]
+        );
     }
     let (read_back, source) = Recording::from_csv(&text, &geometry).unwrap();
     assert_eq!(source, AngleSource::Angles);

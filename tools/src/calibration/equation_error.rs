@@ -1,5 +1,5 @@
-//! The equation-error start: the plate's equations of motion (SPEC §3.4 Lagrange equations,
-//! friction eq. 39) and the pressure dynamics (eqs. 34–35) are linear in the inertias, the
+//! The equation-error start: the plate's equations of motion (the Lagrange equations of
+//! `pneumatic_robot::physics::dynamics`, friction eq. 39) and the pressure dynamics (eqs. 34–35) are linear in the inertias, the
 //! gravity moment, the friction coefficients, the force law's coefficients and the volume law's
 //! coefficients once angles, rates, accelerations, pressures and pressure rates are known; with
 //! Savitzky–Golay estimates of those from the recording, linear least squares gives a start
@@ -72,9 +72,17 @@ pub fn smooth(rec: &Recording, params: &PlantParameters) -> Result<Smoothed, Str
     }
     let column = |f: &dyn Fn(usize) -> f64| (0..rec.len()).map(f).collect::<Vec<f64>>();
     let phi_cols = [column(&|k| phi_raw[k][0]), column(&|k| phi_raw[k][1])];
-    let p_cols = [column(&|k| rec.p[k][0]), column(&|k| rec.p[k][1]), column(&|k| rec.p[k][2])];
+    let p_cols = [
+        column(&|k| rec.p[k][0]),
+        column(&|k| rec.p[k][1]),
+        column(&|k| rec.p[k][2]),
+    ];
     let flow = |k: usize, i: usize| effective_flow(&params.valve, &params.gas, rec.p[k][i], rec.mdot[k][i]);
-    let flow_cols = [column(&|k| flow(k, 0)), column(&|k| flow(k, 1)), column(&|k| flow(k, 2))];
+    let flow_cols = [
+        column(&|k| flow(k, 0)),
+        column(&|k| flow(k, 1)),
+        column(&|k| flow(k, 2)),
+    ];
     // Rows whose smoothing window sees a flow of half the valve's limit or more: the pressure
     // jumps there (a saturating pulse) are not what a local cubic represents, and the
     // filtered equations would not hold; the output-error fit uses them all.
@@ -94,8 +102,10 @@ pub fn smooth(rec: &Recording, params: &PlantParameters) -> Result<Smoothed, Str
         }
         s.index.push(k);
         s.phi.push([sg.apply(&phi_cols[0], k, 0), sg.apply(&phi_cols[1], k, 0)]);
-        s.omega.push([sg.apply(&phi_cols[0], k, 1), sg.apply(&phi_cols[1], k, 1)]);
-        s.alpha.push([sg.apply(&phi_cols[0], k, 2), sg.apply(&phi_cols[1], k, 2)]);
+        s.omega
+            .push([sg.apply(&phi_cols[0], k, 1), sg.apply(&phi_cols[1], k, 1)]);
+        s.alpha
+            .push([sg.apply(&phi_cols[0], k, 2), sg.apply(&phi_cols[1], k, 2)]);
         s.p.push(std::array::from_fn(|i| sg.apply(&p_cols[i], k, 0)));
         s.dp.push(std::array::from_fn(|i| sg.apply(&p_cols[i], k, 1)));
         s.mdot_eff.push(std::array::from_fn(|i| sg.apply(&flow_cols[i], k, 0)));
@@ -111,7 +121,8 @@ pub fn excitation(group: Group, rec: &Recording, s: &Smoothed, start: &PlantPara
             let (lo, hi) = s.phi.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
                 (lo.min(p[j]), hi.max(p[j]))
             });
-            if !(hi - lo >= MIN_ANGLE_SPAN) {
+            // (A NaN span fails too.)
+            if (hi - lo).is_nan() || hi - lo < MIN_ANGLE_SPAN {
                 return Err(format!(
                     "the recording moves {} over only {:.4} rad (at least {MIN_ANGLE_SPAN} rad needed)",
                     axis[j],
@@ -126,7 +137,7 @@ pub fn excitation(group: Group, rec: &Recording, s: &Smoothed, start: &PlantPara
             let (lo, hi) = rec.p.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
                 (lo.min(p[i]), hi.max(p[i]))
             });
-            if !(hi - lo >= MIN_PRESSURE_SPAN) {
+            if (hi - lo).is_nan() || hi - lo < MIN_PRESSURE_SPAN {
                 return Err(format!(
                     "the pressure of muscle {} stays within {:.3} bar (at least {} bar of change needed)",
                     i + 1,
@@ -158,7 +169,10 @@ pub fn excitation(group: Group, rec: &Recording, s: &Smoothed, start: &PlantPara
                 }
                 if reversals < MIN_REVERSALS {
                     return Err(if reversals == 0 {
-                        format!("the recording never reverses {} (at more than {REVERSAL_SPEED} rad/s either way)", axis[j])
+                        format!(
+                            "the recording never reverses {} (at more than {REVERSAL_SPEED} rad/s either way)",
+                            axis[j]
+                        )
                     } else {
                         format!(
                             "the recording reverses {} only {reversals} time(s) (at more than {REVERSAL_SPEED} rad/s either way; {MIN_REVERSALS} needed)",
@@ -214,7 +228,9 @@ pub fn estimate(
                     out.insert(p.name(), value);
                 }
             }
-            Err(e) => notes.push(format!("equation error (mechanics): {e}; starting from the start values")),
+            Err(e) => notes.push(format!(
+                "equation error (mechanics): {e}; starting from the start values"
+            )),
         }
     }
     let volume: Vec<Parameter> = fitted.iter().copied().filter(|p| p.group() == Group::Volume).collect();
@@ -264,13 +280,13 @@ fn least_squares(rows: &[Vec<f64>], y: &[f64]) -> Result<Vec<f64>, String> {
             }
         })
         .collect();
-    for c in 0..n {
-        a.column_mut(c).scale_mut(1.0 / scale[c]);
+    for (c, s) in scale.iter().enumerate() {
+        a.column_mut(c).scale_mut(1.0 / s);
     }
     let b = DVector::from_column_slice(y);
     let svd = a.svd(true, true);
     let (largest, smallest) = (svd.singular_values.max(), svd.singular_values.min());
-    if !(smallest > 1e-8 * largest) {
+    if smallest.is_nan() || smallest <= 1e-8 * largest {
         return Err(format!(
             "the regressors are (nearly) collinear: singular-value ratio {:.1e}",
             smallest / largest
@@ -280,9 +296,9 @@ fn least_squares(rows: &[Vec<f64>], y: &[f64]) -> Result<Vec<f64>, String> {
     Ok((0..n).map(|c| x[c] / scale[c]).collect())
 }
 
-/// Eq. of motion per axis (SPEC §3.4), with `Q = tau_muscle − b omega − tau_R tanh(omega/eps)
-/// + m g d_c (s1 c2, c1 s2)`:
-/// axis 1: `I1 (c2² α1 − 2 s2 c2 ω1 ω2) + I3 (s2² α1 + 2 s2 c2 ω1 ω2) = Q1`,
+/// The Lagrange equations per axis (as in `pneumatic_robot::physics::dynamics`), with
+/// `Q = tau_muscle − b omega − tau_R tanh(omega/eps) + m g d_c (s1 c2, c1 s2)`:
+/// axis 1: `I1 (c2² α1 − 2 s2 c2 ω1 ω2) + I3 (s2² α1 + 2 s2 c2 ω1 ω2) = Q1`, and
 /// axis 2: `I2 α2 + (I1 − I3) s2 c2 ω1² = Q2`; each unknown's coefficient goes into the
 /// regressor, everything known to the right-hand side.
 fn mechanics(s: &Smoothed, start: &PlantParameters, unknowns: &[Parameter]) -> Result<Vec<f64>, String> {
@@ -374,8 +390,8 @@ fn pressure_dynamics(s: &Smoothed, start: &PlantParameters, unknowns: &[Paramete
     for k in 0..s.phi.len() {
         let kin = plant.kinematics_at(&Rotation::new(s.phi[k]));
         let rate = kin.contraction_rate(s.omega[k]);
-        for i in 0..3 {
-            let (p, dp, dl, ddl) = (s.p[k][i], s.dp[k][i], kin.contraction[i], rate[i]);
+        for (i, &ddl) in rate.iter().enumerate() {
+            let (p, dp, dl) = (s.p[k][i], s.dp[k][i], kin.contraction[i]);
             // Near the valve's pressure limits the flow fades over the taper band; the
             // smoothed flow there is least certain.
             if p > start.valve.p_max - 2.0 * start.valve.taper || p < start.valve.p_min + 2.0 * start.valve.taper {
@@ -388,7 +404,12 @@ fn pressure_dynamics(s: &Smoothed, start: &PlantParameters, unknowns: &[Paramete
             let mut row = Vec::new();
             for q in unknowns {
                 let l = powers(*q);
-                let c = dp * dl.powi(l) + if l == 0 { 0.0 } else { gas.n * p * ddl * l as f64 * dl.powi(l - 1) };
+                let c = dp * dl.powi(l)
+                    + if l == 0 {
+                        0.0
+                    } else {
+                        gas.n * p * ddl * l as f64 * dl.powi(l - 1)
+                    };
                 row.push(c);
                 known -= q.get(start) * c;
             }

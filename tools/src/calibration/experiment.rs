@@ -37,8 +37,14 @@ pub fn excitation_start_values() -> serde_json::Value {
     map.insert("ctrl.traj.mode".into(), serde_json::json!(2));
     for j in 0..2 {
         for k in 0..3 {
-            map.insert(format!("ctrl.traj.ms{}.A[{}]", j + 1, k + 1), serde_json::json!(t.ms_amplitude[j][k]));
-            map.insert(format!("ctrl.traj.ms{}.f[{}]", j + 1, k + 1), serde_json::json!(t.ms_frequency[j][k]));
+            map.insert(
+                format!("ctrl.traj.ms{}.A[{}]", j + 1, k + 1),
+                serde_json::json!(t.ms_amplitude[j][k]),
+            );
+            map.insert(
+                format!("ctrl.traj.ms{}.f[{}]", j + 1, k + 1),
+                serde_json::json!(t.ms_frequency[j][k]),
+            );
         }
         map.insert(format!("ctrl.traj.offset[{}]", j + 1), serde_json::json!(0.0));
     }

@@ -41,7 +41,13 @@ pub enum Group {
 }
 
 impl Group {
-    pub const ALL: [Group; 5] = [Group::Inertia, Group::Friction, Group::Volume, Group::Valve, Group::Muscle];
+    pub const ALL: [Group; 5] = [
+        Group::Inertia,
+        Group::Friction,
+        Group::Volume,
+        Group::Valve,
+        Group::Muscle,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -54,15 +60,12 @@ impl Group {
     }
 
     pub fn parse(text: &str) -> Result<Group, String> {
-        Group::ALL
-            .into_iter()
-            .find(|g| g.name() == text.trim())
-            .ok_or_else(|| {
-                format!(
-                    "unknown group \"{text}\": the groups are {}",
-                    Group::ALL.map(|g| g.name()).join(", ")
-                )
-            })
+        Group::ALL.into_iter().find(|g| g.name() == text.trim()).ok_or_else(|| {
+            format!(
+                "unknown group \"{text}\": the groups are {}",
+                Group::ALL.map(|g| g.name()).join(", ")
+            )
+        })
     }
 
     /// Parses a comma-separated list such as `inertia,friction`.

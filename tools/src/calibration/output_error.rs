@@ -271,11 +271,11 @@ fn weighted(sim: &Simulated, rec: &Recording, sigma_x: f64, sigma_p: f64) -> Vec
     let mut r = Vec::with_capacity(5 * sim.dx.len());
     for (k, (dx, p)) in sim.dx.iter().zip(&sim.p).enumerate() {
         let row = sim.first_row + k;
-        for j in 0..2 {
-            r.push((dx[j] - rec.dx[row][j]) / sigma_x);
+        for (simulated, recorded) in dx.iter().zip(&rec.dx[row]) {
+            r.push((simulated - recorded) / sigma_x);
         }
-        for i in 0..3 {
-            r.push((p[i] - rec.p[row][i]) / sigma_p);
+        for (simulated, recorded) in p.iter().zip(&rec.p[row]) {
+            r.push((simulated - recorded) / sigma_p);
         }
     }
     r
@@ -321,10 +321,8 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
     match &options.groups {
         Some(asked) => {
             for g in asked {
-                excitation(*g, rec, &smoothed, start).map_err(|reason| CalibrationError::NotExcited {
-                    group: *g,
-                    reason,
-                })?;
+                excitation(*g, rec, &smoothed, start)
+                    .map_err(|reason| CalibrationError::NotExcited { group: *g, reason })?;
                 groups.push(*g);
             }
         }
@@ -372,20 +370,23 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
     let from_equation_error = refine(rec, options, base, &parameters, initial, sigma_x, sigma_p)?;
     // Output error is not convex: should the start from equation error end well above the
     // noise (a local minimum), the start values themselves are tried, and the better kept.
-    let (problem, theta, r, cost, iterations, mut simulations) =
-        if (2.0 * from_equation_error.3 / from_equation_error.2.len() as f64).sqrt() > RESTART_ABOVE {
-            let again = refine(rec, options, start.clone(), &parameters, initial, sigma_x, sigma_p)?;
-            let (i, s) = (from_equation_error.4 + again.4, from_equation_error.5 + again.5);
-            let best = if again.3 < from_equation_error.3 {
-                warnings.push("the start from equation error ended in a worse minimum than the start values; kept the fit from the start values".into());
-                again
-            } else {
-                from_equation_error
-            };
-            (best.0, best.1, best.2, best.3, i, s)
+    let (problem, theta, r, cost, iterations, mut simulations) = if (2.0 * from_equation_error.3
+        / from_equation_error.2.len() as f64)
+        .sqrt()
+        > RESTART_ABOVE
+    {
+        let again = refine(rec, options, start.clone(), &parameters, initial, sigma_x, sigma_p)?;
+        let (i, s) = (from_equation_error.4 + again.4, from_equation_error.5 + again.5);
+        let best = if again.3 < from_equation_error.3 {
+            warnings.push("the start from equation error ended in a worse minimum than the start values; kept the fit from the start values".into());
+            again
         } else {
             from_equation_error
         };
+        (best.0, best.1, best.2, best.3, i, s)
+    } else {
+        from_equation_error
+    };
     let n = problem.unknowns();
     let fit_err = CalibrationError::Fit;
     // Covariance from the Jacobian at the optimum: s² (JᵀJ)⁻¹ with s² the weighted residual
@@ -522,7 +523,9 @@ fn refine<'a>(
             }
             lambda *= 4.0;
         }
-        let Some((trial, rt, ct, largest_step)) = improved else { break };
+        let Some((trial, rt, ct, largest_step)) = improved else {
+            break;
+        };
         let gain = (cost - ct) / cost;
         theta = trial;
         r = rt;

@@ -139,7 +139,9 @@ impl Recording {
                 if v.is_finite() {
                     Ok(v)
                 } else {
-                    Err(format!("line {line}: {name} is {text} (the recording must be finite everywhere)"))
+                    Err(format!(
+                        "line {line}: {name} is {text} (the recording must be finite everywhere)"
+                    ))
                 }
             };
             let t = value(time)?;
@@ -151,7 +153,8 @@ impl Recording {
             rec.time.push(t);
             rec.dx.push(dx);
             rec.p.push([value(p_cols[0])?, value(p_cols[1])?, value(p_cols[2])?]);
-            rec.mdot.push([value(mdot_cols[0])?, value(mdot_cols[1])?, value(mdot_cols[2])?]);
+            rec.mdot
+                .push([value(mdot_cols[0])?, value(mdot_cols[1])?, value(mdot_cols[2])?]);
         }
         rec.check()?;
         Ok((rec, source))
@@ -179,7 +182,11 @@ impl Recording {
         for k in 0..n {
             let values = self.dx[k].iter().chain(&self.p[k]).chain(&self.mdot[k]);
             if values.clone().any(|v| !v.is_finite()) || !self.time[k].is_finite() {
-                return Err(format!("row {} (t = {} s) has a value that is not finite", k + 1, self.time[k]));
+                return Err(format!(
+                    "row {} (t = {} s) has a value that is not finite",
+                    k + 1,
+                    self.time[k]
+                ));
             }
             if let Some(p) = self.p[k].iter().find(|p| **p <= 0.0) {
                 return Err(format!(
@@ -238,10 +245,7 @@ pub fn angles_from_lengths(geometry: &Geometry, dx: [f64; 2], guess: [f64; 2]) -
     let mut phi = guess;
     for _ in 0..30 {
         let (lengths, jac) = sensor_lengths_with_jacobian(geometry, &Rotation::new(phi));
-        let r = [
-            lengths[0] - base[0] - dx[0],
-            lengths[1] - base[1] - dx[1],
-        ];
+        let r = [lengths[0] - base[0] - dx[0], lengths[1] - base[1] - dx[1]];
         let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
         if det.abs() < 1e-12 {
             return None;

@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 
 /// Start values for the plant FMU (`plant.*`) and the controller's model (`ctrl.model.*`) of
 /// every calibrated parameter; friction only for the plant (the controller estimates the
-/// friction torque with its Kalman filter, SPEC §4, and has no friction law).
+/// friction torque with its Kalman filter, paper eqs. 40–42, and has no friction law).
 pub fn start_values(cal: &Calibration) -> serde_json::Value {
     let mut map = serde_json::Map::new();
     for e in &cal.estimates {
@@ -162,7 +162,9 @@ pub fn apply_start_values(
         .ok_or("the start values must be a JSON object of \"plant.NAME\": value")?;
     let mut applied = 0;
     for (key, value) in map {
-        let Some(name) = key.strip_prefix("plant.") else { continue };
+        let Some(name) = key.strip_prefix("plant.") else {
+            continue;
+        };
         let number = value
             .as_f64()
             .or_else(|| value.as_bool().map(|b| if b { 1.0 } else { 0.0 }))

@@ -23,7 +23,9 @@ impl SavitzkyGolay {
         let degree = degree.clamp(2, n - 1);
         // Vandermonde matrix in the scaled abscissa u = (k − centre)/half_width.
         let h = half_width.max(1) as f64;
-        let v = DMatrix::from_fn(n, degree + 1, |r, c| ((r as f64 - half_width as f64) / h).powi(c as i32));
+        let v = DMatrix::from_fn(n, degree + 1, |r, c| {
+            ((r as f64 - half_width as f64) / h).powi(c as i32)
+        });
         // Rows of the pseudo-inverse give the polynomial's coefficients as weights of the
         // samples; coefficient c is the c-th derivative at u = 0 divided by c!.
         let vt = v.transpose();
@@ -34,7 +36,11 @@ impl SavitzkyGolay {
         let row = |c: usize, factor: f64| (0..n).map(|k| pinv[(c, k)] * factor).collect::<Vec<f64>>();
         Self {
             half_width,
-            weights: [row(0, 1.0), row(1, 1.0 / (h * step)), row(2, 2.0 / (h * h * step * step))],
+            weights: [
+                row(0, 1.0),
+                row(1, 1.0 / (h * step)),
+                row(2, 2.0 / (h * h * step * step)),
+            ],
             step,
         }
     }

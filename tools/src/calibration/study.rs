@@ -161,7 +161,13 @@ impl Recovery {
         self.calibration
             .estimates
             .iter()
-            .map(|e| (e.parameter, e.value / e.parameter.get(&truth) - 1.0, e.std_error / e.value.abs()))
+            .map(|e| {
+                (
+                    e.parameter,
+                    e.value / e.parameter.get(&truth) - 1.0,
+                    e.std_error / e.value.abs(),
+                )
+            })
             .collect()
     }
 
@@ -313,7 +319,10 @@ pub fn controller_table(s: &ControllerStudy) -> String {
     for (name, m) in [
         ("nominal plant, ctrl.model at the defaults", &s.nominal),
         ("moved plant, ctrl.model at the defaults", &s.moved_default_model),
-        ("moved plant, ctrl.model from the calibration", &s.moved_calibrated_model),
+        (
+            "moved plant, ctrl.model from the calibration",
+            &s.moved_calibrated_model,
+        ),
     ] {
         let _ = writeln!(
             out,
