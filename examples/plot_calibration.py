@@ -2,7 +2,8 @@
 at the calibrated values, and the residuals of the calibrated simulation.
 
 Usage: python examples/plot_calibration.py <dir written by `cargo xtask calibrate`>
-Reads traces.csv, writes traces.png (whole run) and residuals.png (calibrated minus recorded).
+Reads traces.csv, writes traces.png (whole run), traces_zoom.png (its first second, where the
+start values' simulation has not yet drifted far) and residuals.png (calibrated minus recorded).
 """
 import sys
 from pathlib import Path
@@ -16,9 +17,11 @@ import numpy as np
 SIGNALS = [("dX10", 1e3, "mm"), ("dX11", 1e3, "mm"), ("p1", 1e-5, "bar"), ("p2", 1e-5, "bar"), ("p3", 1e-5, "bar")]
 
 
-def main(out: Path):
-    data = np.genfromtxt(out / "traces.csv", delimiter=",", names=True)
+def traces(data, out, name, window=None):
     t = data["time"]
+    if window is not None:
+        keep = (t >= t[0] + window[0]) & (t <= t[0] + window[1])
+        data, t = data[keep], t[keep]
     fig, axes = plt.subplots(len(SIGNALS), 1, figsize=(10, 11), sharex=True)
     for ax, (name, scale, unit) in zip(axes, SIGNALS):
         ax.plot(t, scale * data[f"{name}_recorded"], ".", ms=1, color="0.6", label="recorded")
@@ -30,7 +33,15 @@ def main(out: Path):
     axes[-1].set_xlabel("time / s")
     fig.suptitle("Recording against the plant simulated with the recorded flows")
     fig.tight_layout()
-    fig.savefig(out / "traces.png", dpi=110)
+    fig.savefig(out / name, dpi=110)
+    plt.close(fig)
+
+
+def main(out: Path):
+    data = np.genfromtxt(out / "traces.csv", delimiter=",", names=True)
+    t = data["time"]
+    traces(data, out, "traces.png")
+    traces(data, out, "traces_zoom.png", window=(0.0, 1.0))
 
     fig, axes = plt.subplots(len(SIGNALS), 1, figsize=(10, 11), sharex=True)
     for ax, (name, scale, unit) in zip(axes, SIGNALS):

@@ -35,12 +35,14 @@ OUTPUTS = ["dX10_meas", "dX11_meas", "p_meas[1]", "p_meas[2]", "p_meas[3]", "mdo
 
 def excitation_flows():
     """Sines of 0.3 to 3.3 Hz per muscle with their own phases, the flow amplitude growing with the
-    frequency (about 0.5 bar per component in a 30 cm3 muscle), and every 0.8 s a one-step pulse of
-    twice the valve's limit into or out of one muscle, undone 50 ms later."""
+    frequency (about 0.5 bar per component in a 30 cm3 muscle), a 0.1 Hz sine of 1 bar common to
+    the three (soft muscles at low pressure let gravity and Coulomb friction show), and every 0.8 s
+    a one-step pulse of twice the valve's limit into or out of one muscle, undone 50 ms later."""
     t = np.arange(0.0, DURATION + STEP / 2, STEP)
     rng = np.random.default_rng(7)
     capacity = 30e-6 / (1.26 * 287.0 * 294.0)
-    mdot = np.zeros((len(t), 3))
+    w = 2 * np.pi * 0.1
+    mdot = np.repeat((-1e5 * w * capacity * np.cos(w * t))[:, None], 3, axis=1)
     for f in (0.3, 0.9, 1.9, 3.3):
         amplitude = 0.5e5 * 2 * np.pi * f * capacity
         mdot += amplitude * np.sin(2 * np.pi * f * t[:, None] + rng.uniform(0, 2 * np.pi, 3))
@@ -116,3 +118,27 @@ def test_a_group_the_recording_cannot_determine_is_refused_with_the_reason(tmp_p
     run = calibrate(str(path), "--fit", "friction", "--out", str(tmp_path / "out"), "--no-plots")
     assert run.returncode != 0
     assert "friction: the recording never reverses axis 1" in run.stderr, run.stderr[-2000:]
+
+
+def test_a_recording_of_the_closed_loop_fmu_calibrates_too(tmp_path):
+    """The closed-loop FMU following the excitation of `cargo xtask calibrate --experiment` (its
+    multi-sine, set here by name), recorded by fmpy at every controller sample: the flows are the
+    controller's commands, computed from the noisy measurements."""
+    multisine = {"ctrl.traj.mode": 2, "ctrl.traj.ms1.A[1]": 0.1, "ctrl.traj.ms1.A[2]": 0.06, "ctrl.traj.ms1.A[3]": 0.03,
+                 "ctrl.traj.ms1.f[1]": 0.4, "ctrl.traj.ms1.f[2]": 1.1, "ctrl.traj.ms1.f[3]": 2.3,
+                 "ctrl.traj.ms2.A[1]": 0.08, "ctrl.traj.ms2.A[2]": 0.05, "ctrl.traj.ms2.A[3]": 0.03,
+                 "ctrl.traj.ms2.f[1]": 0.5, "ctrl.traj.ms2.f[2]": 1.3, "ctrl.traj.ms2.f[3]": 2.9}
+    truth = {name: DEFAULTS[name] * factor for name, factor in MOVED.items()}
+    result = simulate_fmu(str(REPO_ROOT / "target" / "fmu" / "PneumaticRobot.fmu"), stop_time=10.0, step_size=1e-4,
+                          output_interval=1e-4, start_values={**multisine, **truth}, output=OUTPUTS)
+    path = tmp_path / "closed_loop.csv"
+    write_csv(str(path), result)
+    out = tmp_path / "out"
+    run = calibrate(str(path), "--out", str(out), "--no-plots")
+    assert run.returncode == 0, run.stderr[-3000:]
+    # The controller keeps the flows well inside the valve's limit: no valve group.
+    assert "group valve left at its start values" in run.stdout, run.stdout
+    values = json.loads((out / "start_values.json").read_text())
+    for name, expected in truth.items():
+        error = values[name] / expected - 1.0
+        assert abs(error) <= TOLERANCE[name], f"{name}: {values[name]:.5e} against {expected:.5e} ({100 * error:+.2f} %)"

@@ -63,6 +63,11 @@ pub struct FlowExcitation {
     /// then the opposite 40 ms later: the valve saturates, and the steps excite the plate.
     pub pulse_period: f64,
     pub pulse_factor: f64,
+    /// A slow sine common to the three muscles that lowers and raises every pressure by this
+    /// much, Pa: at low pressure the muscles are soft, and the small torques (gravity,
+    /// Coulomb friction) move the plate measurably.
+    pub common_amplitude: f64,
+    pub common_frequency: f64,
     /// Phases of the sines differ per muscle; `seed` chooses them.
     pub seed: u64,
 }
@@ -74,6 +79,8 @@ impl Default for FlowExcitation {
             pressure_amplitude: 0.6e5,
             pulse_period: 1.0,
             pulse_factor: 1.5,
+            common_amplitude: 1.2e5,
+            common_frequency: 0.125,
             seed: 1,
         }
     }
@@ -101,7 +108,10 @@ impl FlowExcitation {
         (0..rows)
             .map(|k| {
                 let t = k as f64 * step;
-                let mut m = [0.0; 3];
+                // Pressure p0 − A sin(w t) in every muscle: the flow A w cos(w t) out of each.
+                let w = 2.0 * PI * self.common_frequency;
+                let common = -self.common_amplitude * w * capacity * (w * t).cos();
+                let mut m = [common; 3];
                 for (c, f) in self.frequencies.iter().enumerate() {
                     let amplitude = self.pressure_amplitude * 2.0 * PI * f * capacity;
                     for (i, v) in m.iter_mut().enumerate() {

@@ -21,7 +21,7 @@ use std::time::Instant;
 const PRESSURE_SCALE: f64 = 1e4;
 /// Forward-difference step in the internal coordinates (relative for the parameters): large
 /// against the adaptive integrator's tolerance, small against the parameters' uncertainty.
-const DIFFERENCE_STEP: f64 = 1e-4;
+const DIFFERENCE_STEP: f64 = 1e-3;
 /// Correlation above which two parameters count as not separable by the recording, when one
 /// of them is also loosely determined (relative standard error above
 /// [`RELATIVE_ERROR_LIMIT`]): a strong correlation alone is harmless when the recording

@@ -255,6 +255,56 @@ pub fn recovery_table(results: &[Recovery]) -> String {
     out
 }
 
+/// The README's summary of the recovery table: the largest error per parameter over the
+/// open-loop recordings and over the closed-loop ones.
+pub fn recovery_summary(results: &[Recovery]) -> String {
+    let columns = [
+        (&[Parameter::I1, Parameter::I2][..], "inertia (±2 %)"),
+        (&[Parameter::GravityMoment][..], "m·d_c (±5 %)"),
+        (&[Parameter::Viscous][..], "b (±5 %)"),
+        (&[Parameter::Coulomb][..], "tau_R (±10 %)"),
+        (&[Parameter::VolumeB0][..], "bV0 (±2 %)"),
+    ];
+    let mut out = String::from("| recordings of 20 s, largest error |");
+    for (_, name) in columns {
+        let _ = write!(out, " {name} |");
+    }
+    let _ = writeln!(out, " dX RMS / noise (≤ {LENGTH_RESIDUAL_LIMIT}) |");
+    let _ = writeln!(out, "|{}", "---|".repeat(columns.len() + 2));
+    for closed in [false, true] {
+        let rows: Vec<&Recovery> = results.iter().filter(|r| r.plant.closed_loop == closed).collect();
+        if rows.is_empty() {
+            continue;
+        }
+        let names: Vec<&str> = rows
+            .iter()
+            .map(|r| r.plant.name.split(' ').next().unwrap_or(""))
+            .collect();
+        let kind = if closed {
+            "closed loop at 0.1 ms"
+        } else {
+            "open-loop flows at 1 ms"
+        };
+        let _ = write!(
+            out,
+            "| plant{} {}, {kind} |",
+            if names.len() > 1 { "s" } else { "" },
+            names.join(", ")
+        );
+        for (params, _) in columns {
+            let worst = rows
+                .iter()
+                .flat_map(|r| r.errors())
+                .filter(|(p, _, _)| params.contains(p))
+                .fold(0.0f64, |m, (_, e, _)| m.max(e.abs()));
+            let _ = write!(out, " {:.2} % |", 100.0 * worst);
+        }
+        let residual = rows.iter().flat_map(|r| r.length_residuals()).fold(0.0f64, f64::max);
+        let _ = writeln!(out, " {residual:.3} |");
+    }
+    out
+}
+
 /// The controller study's moved plant: +20 % inertia, +30 % friction, and +25 % zero-gauge
 /// volume `bV0` (longer hoses between valve and muscle add dead volume).
 pub fn controller_study_plant() -> MovedPlant {
