@@ -293,3 +293,34 @@ fn fit_groups_parse_and_unknown_ones_are_refused() {
     let e = Group::parse_list("inertia,mass").unwrap_err();
     assert!(e.contains("mass") && e.contains("friction"), "{e}");
 }
+
+#[test]
+fn with_the_inertias_known_the_muscle_group_finds_a_changed_force_law() {
+    use pneumatic_robot_tools::calibration::experiment::{open_loop_recording, FlowExcitation};
+    // The force law moved: effective area a0 +5 %, elastic stiffness b1 −10 %; everything else
+    // at the defaults. 20 s of the open-loop excitation at 1 ms.
+    let mut truth = PlantParameters::default();
+    truth.force.a[0] *= 1.05;
+    truth.force.b[1] *= 0.9;
+    let flows = FlowExcitation::default().flows(&truth, 1e-3, 20_001);
+    let rec = open_loop_recording(&truth, &SensorParameters::default(), &flows, 1e-3).unwrap();
+    let options = CalibrationOptions {
+        groups: Some(vec![Group::Friction, Group::Volume, Group::Muscle]),
+        ..Default::default()
+    };
+    let cal = calibrate(&rec, &options).unwrap();
+    let a0 = cal.estimate(Parameter::ForceA0).unwrap().value;
+    let b1 = cal.estimate(Parameter::ForceB1).unwrap().value;
+    assert!(
+        (a0 / truth.force.a[0] - 1.0).abs() < 0.01,
+        "a0 = {a0:e}, truth {:e}",
+        truth.force.a[0]
+    );
+    assert!(
+        (b1 / truth.force.b[1] - 1.0).abs() < 0.02,
+        "b1 = {b1:e}, truth {:e}",
+        truth.force.b[1]
+    );
+    let json = report::start_values(&cal);
+    assert_eq!(json["plant.muscle.a0"], json["ctrl.model.muscle.a0"]);
+}

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
 pub struct CalibrateArgs {
-    /// Recording CSV: time, dX10_meas and dX11_meas (or phi[1], phi[2]), p_meas[1..3], mdot[1..3]
+    /// Recording CSV (a relative path from the repository root): time, dX10_meas and dX11_meas (or phi[1], phi[2]), p_meas[1..3], mdot[1..3]
     /// (a result CSV of the plant or closed-loop FMU written by fmpy is one).
     pub recording: Option<PathBuf>,
     /// Groups to fit, comma-separated: inertia, friction, volume, valve, muscle (default: every
@@ -62,13 +62,16 @@ pub fn calibrate_command(root: &Path, args: &CalibrateArgs) -> Result<Vec<PathBu
     if args.study {
         return study(root, &out).map(|_| Vec::new());
     }
-    let path = args
-        .recording
-        .as_ref()
-        .ok_or("give a recording (CSV), or --experiment, or --study")?;
+    // Relative paths are taken from the repository root, as by `cargo xtask identify` (the
+    // optimised re-run works there).
+    let path = &root.join(
+        args.recording
+            .as_ref()
+            .ok_or("give a recording (CSV), or --experiment, or --study")?,
+    );
     let mut start = PlantParameters::default();
     let mut sensors = SensorParameters::default();
-    if let Some(json_path) = &args.start_values {
+    if let Some(json_path) = &args.start_values.as_ref().map(|p| root.join(p)) {
         let text = fs::read_to_string(json_path).map_err(|e| format!("cannot read {}: {e}", json_path.display()))?;
         let json: serde_json::Value =
             serde_json::from_str(&text).map_err(|e| format!("{}: not JSON: {e}", json_path.display()))?;

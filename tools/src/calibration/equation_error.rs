@@ -336,7 +336,8 @@ fn mechanics(s: &Smoothed, start: &PlantParameters, unknowns: &[Parameter]) -> R
             let coupling = s2 * c2 * w[0] * w[0];
             let gravity = body.g * if j == 0 { s1 * c2 } else { c1 * s2 };
             let pressure_term: f64 = (0..3).map(|i| levers[i][j] * (p[i] - force.p_atm)).sum();
-            let offset_term: f64 = (0..3).map(|i| -levers[i][j]).sum();
+            // ∂tau_j/∂b1 = Σ_i lever_ij · (−dl_i).
+            let stiffness_term: f64 = (0..3).map(|i| -levers[i][j] * kin.contraction[i]).sum();
             let coefficient = |q: Parameter| -> f64 {
                 match (q, j) {
                     (Parameter::I1, 0) => g1,
@@ -347,7 +348,7 @@ fn mechanics(s: &Smoothed, start: &PlantParameters, unknowns: &[Parameter]) -> R
                     (Parameter::Viscous, _) => w[j],
                     (Parameter::Coulomb, _) => (w[j] / friction.eps).tanh(),
                     (Parameter::ForceA0, _) => -pressure_term,
-                    (Parameter::ForceB0, _) => -offset_term,
+                    (Parameter::ForceB1, _) => -stiffness_term,
                     _ => 0.0,
                 }
             };

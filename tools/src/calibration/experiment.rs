@@ -2,8 +2,6 @@
 //! the closed-loop multi-sine of `cargo xtask calibrate --experiment` (`ctrl.traj.mode` 2) and
 //! open-loop multi-sine flows with short valve-saturating pulses for the plant FMU.
 
-#[allow(unused_imports)] // named in the documentation
-use super::output_error::FlowTiming;
 use super::recording::Recording;
 use pneumatic_robot::control::controller::ControllerSettings;
 use pneumatic_robot::control::trajectory::{TrajectoryMode, TrajectorySettings};
@@ -138,7 +136,7 @@ impl FlowExcitation {
 /// A recording of the plant with parameters `truth` driven by `flows` (`flows[k]` held from
 /// `k·step` to `(k+1)·step`), sensors `sensors`, from the plant FMU's default start (at rest at
 /// `phi = 0`, mean force 50 N), written as fmpy writes the plant FMU's result: row `k` has the
-/// outputs at `k·step` and the input that acted up to them ([`FlowTiming::ActedBefore`];
+/// outputs at `k·step` and the input that acted up to them ([`FlowTiming::ActedBefore`](super::FlowTiming::ActedBefore);
 /// row 0 the first flow).
 pub fn open_loop_recording(
     truth: &PlantParameters,
@@ -164,7 +162,7 @@ pub fn open_loop_recording(
 /// controller with its model `controller_model` and the default settings, following
 /// `trajectory`) over `duration`, one row per controller sample, as the closed-loop FMU's
 /// outputs at communication points one sample apart: the measurement at the sample and the
-/// flow held up to it, commanded at the sample before ([`FlowTiming::ActedBefore`]; row 0
+/// flow held up to it, commanded at the sample before ([`FlowTiming::ActedBefore`](super::FlowTiming::ActedBefore); row 0
 /// the first command).
 pub fn closed_loop_recording(
     truth: &PlantParameters,

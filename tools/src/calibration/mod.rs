@@ -36,7 +36,8 @@ pub enum Group {
     Volume,
     /// The valve's flow limit `mdot_max`.
     Valve,
-    /// The force law's `a0` and `b0` (eqs. 3–6), a cross-check of bench identification.
+    /// The force law's effective area `a0` and elastic stiffness `b1` (eqs. 3–6), a cross-check of
+    /// bench identification (`b0`, the same force in every muscle, nearly cancels in the torques).
     Muscle,
 }
 
@@ -90,7 +91,7 @@ impl Group {
             Group::Friction => &[Parameter::Viscous, Parameter::Coulomb],
             Group::Volume => &[Parameter::VolumeB0, Parameter::VolumeB1],
             Group::Valve => &[Parameter::FlowLimit],
-            Group::Muscle => &[Parameter::ForceA0, Parameter::ForceB0],
+            Group::Muscle => &[Parameter::ForceA0, Parameter::ForceB1],
         }
     }
 }
@@ -109,7 +110,7 @@ pub enum Parameter {
     VolumeB1,
     FlowLimit,
     ForceA0,
-    ForceB0,
+    ForceB1,
 }
 
 impl Parameter {
@@ -124,7 +125,7 @@ impl Parameter {
             Parameter::VolumeB1 => "volume.bV1",
             Parameter::FlowLimit => "valve.mdot_max",
             Parameter::ForceA0 => "muscle.a0",
-            Parameter::ForceB0 => "muscle.b0",
+            Parameter::ForceB1 => "muscle.b1",
         }
     }
 
@@ -138,7 +139,7 @@ impl Parameter {
             Parameter::VolumeB1 => "m2",
             Parameter::FlowLimit => "kg/s",
             Parameter::ForceA0 => "m2",
-            Parameter::ForceB0 => "N",
+            Parameter::ForceB1 => "N/m",
         }
     }
 
@@ -148,7 +149,7 @@ impl Parameter {
             Parameter::Viscous | Parameter::Coulomb => Group::Friction,
             Parameter::VolumeB0 | Parameter::VolumeB1 => Group::Volume,
             Parameter::FlowLimit => Group::Valve,
-            Parameter::ForceA0 | Parameter::ForceB0 => Group::Muscle,
+            Parameter::ForceA0 | Parameter::ForceB1 => Group::Muscle,
         }
     }
 
@@ -163,7 +164,7 @@ impl Parameter {
             Parameter::VolumeB1 => p.volume.b_v[1],
             Parameter::FlowLimit => p.valve.mdot_max,
             Parameter::ForceA0 => p.force.a[0],
-            Parameter::ForceB0 => p.force.b[0],
+            Parameter::ForceB1 => p.force.b[1],
         }
     }
 
@@ -178,7 +179,7 @@ impl Parameter {
             Parameter::VolumeB1 => p.volume.b_v[1] = value,
             Parameter::FlowLimit => p.valve.mdot_max = value,
             Parameter::ForceA0 => p.force.a[0] = value,
-            Parameter::ForceB0 => p.force.b[0] = value,
+            Parameter::ForceB1 => p.force.b[1] = value,
         }
     }
 
@@ -196,7 +197,7 @@ impl Parameter {
             Parameter::VolumeB1 => (&["volume.bV1"], true),
             Parameter::FlowLimit => (&["valve.mdot_max"], true),
             Parameter::ForceA0 => (&["muscle.a0"], true),
-            Parameter::ForceB0 => (&["muscle.b0"], true),
+            Parameter::ForceB1 => (&["muscle.b1"], true),
         }
     }
 }
