@@ -133,8 +133,8 @@ fn experiment(dir: &Path) -> Result<()> {
     }
     write(&dir.join("open_loop_flows.csv"), &csv)?;
     println!(
-        "wrote {}:\n  closed_loop_start_values.json: ctrl.traj.mode = 2 (multi-sine, 0.4 to 2.9 Hz, at most 0.19 rad) for the closed-loop FMU or the robot's controller\n  open_loop_flows.csv: mdot[1..3] for the plant FMU, 1 ms rows, sines with valve-saturating pulses\n\
-         Record at least {RECOMMENDED_DURATION} s (eight periods of the slowest component) at every controller sample (0.1 ms) or at 1 ms, starting at rest: time, dX10_meas, dX11_meas, p_meas[1..3] and the commanded mdot[1..3]; then `cargo xtask calibrate RECORDING.csv`.\n\
+        "wrote {}:\n  closed_loop_start_values.json: ctrl.traj.mode = 2 (multi-sine, 0.4 to 2.9 Hz, at most 0.19 rad) for the closed-loop FMU or the robot's controller\n  open_loop_flows.csv: mdot[1..3] for the plant FMU, 1 ms rows, sines, a slow common pressure swing and valve-saturating pulses\n\
+         Record at least {RECOMMENDED_DURATION} s (eight periods of the closed-loop run's slowest sine) at every controller sample (0.1 ms) or at 1 ms, starting at rest: time, dX10_meas, dX11_meas, p_meas[1..3] and the commanded mdot[1..3]; then `cargo xtask calibrate RECORDING.csv`.\n\
          The valve group needs the flow limit to act: the closed-loop run rarely saturates, the open-loop pulses do.",
         dir.display()
     );
