@@ -3,6 +3,8 @@
 //!
 //! * [`animation`] — the 3D animation page of a result CSV (`cargo xtask animate`), its points
 //!   computed by the model's kinematics.
+//! * [`calibration`] — calibrating the plant from a recorded run (output-error
+//!   identification, `cargo xtask calibrate`).
 //! * [`identification`] — fitting a muscle's force and volume laws to bench data (paper §2.2,
 //!   SPEC §6): recursive least squares, the bench CSV reader, a synthetic bench.
 //! * [`workspace`] — the static workspace (paper §5.2, SPEC §6).
@@ -16,6 +18,7 @@
 //! with the same code the FMUs run.
 
 pub mod animation;
+pub mod calibration;
 pub mod comparison;
 pub mod documentation;
 pub mod identification;

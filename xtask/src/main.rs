@@ -1,6 +1,7 @@
 //! Project tasks: `cargo xtask fmu` packs the FMUs, `cargo xtask test` runs every test.
 
 mod animation;
+mod calibrate;
 mod check;
 mod check3;
 mod cross_check;
@@ -83,6 +84,8 @@ enum Task {
     Demo,
     /// Identify a muscle's force law from bench data (RLS), write FMU start values and plots.
     Identify(tools::IdentifyArgs),
+    /// Calibrate the plant from a recording (output-error identification): parameters with standard errors, start values, plots.
+    Calibrate(calibrate::CalibrateArgs),
     /// Map the angles the plate can be held at rest, write CSVs and maps.
     Workspace(tools::WorkspaceArgs),
     /// Run the benchmarks B1-B4 (native driver, then B3 through fmpy) and print their table,
@@ -519,6 +522,9 @@ fn test(no_python: bool) -> Result<()> {
         return Ok(());
     }
     let python = python_venv()?;
+    // tests/python/test_calibration.py runs `cargo run --release -p xtask`: built here, so the
+    // test does not compile it.
+    run(cargo().args(["build", "--release", "--quiet", "-p", "xtask"]))?;
     let out = Command::new(&python)
         .args([
             "-c",
@@ -704,6 +710,15 @@ fn main() {
         Task::Identify(args) => {
             tools::identify_command(&root(), &args).and_then(|files| plot("plot_identification.py", &args.out, files))
         }
+        Task::Calibrate(args) => rerun_optimised().unwrap_or_else(|| {
+            calibrate::calibrate_command(&root(), &args).and_then(|files| {
+                if files.is_empty() || args.no_plots {
+                    Ok(())
+                } else {
+                    plot("plot_calibration.py", &args.out, files)
+                }
+            })
+        }),
         Task::Workspace(args) => {
             tools::workspace_command(&root(), &args).and_then(|files| plot("plot_workspace.py", &args.out, files))
         }
