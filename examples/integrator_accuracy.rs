@@ -1,4 +1,4 @@
-//! The accuracy figures beside the cost (issue 14, SPEC §12), printed by `cargo xtask bench`:
+//! The accuracy figures beside the cost (docs/model.md §12), printed by `cargo xtask bench`:
 //! the closed loop on S1 (noise and delay off, 5 s) with its fixed step per controller sample
 //! against an rtol 1e-11 reference, and the plant alone at each tolerance against rtol 1e-11.
 use pneumatic_robot::control::controller::ControllerSettings;

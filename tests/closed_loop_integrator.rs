@@ -1,4 +1,4 @@
-//! The closed loop's fixed step per controller sample (issue 14, SPEC §12): its trajectory
+//! The closed loop's fixed step per controller sample (docs/model.md §12): its trajectory
 //! stays within 1e-7 rad of an rtol 1e-11 reference over S1 (noise and delay off), far below
 //! the 1e-4 rad tracking error; and the compilation chosen for the processor (AVX or the
 //! baseline) gives bit-identical results.

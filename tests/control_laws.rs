@@ -1,8 +1,8 @@
-//! The control laws of SPEC §4.1 (`ctrl.law`) and the controller's full rigid-body model
+//! The control laws of docs/model.md §4.1 (`ctrl.law`) and the controller's full rigid-body model
 //! (`ctrl.model.full_dynamics`) on the native closed loop (no FMI, so each run is ~0.1 s), and
 //! the FMU refusing an unknown law (FMI 2 and FMI 3).
 //!
-//! Expectations come from SPEC §5 (the S1 noisy angle target of 2e-4 rad, pressures in
+//! Expectations come from docs/model.md §5 (the S1 noisy angle target of 2e-4 rad, pressures in
 //! [1, 8] bar), from the physics (what the inertia mismatch of a fixed `J` puts into the friction
 //! estimate, computed from the reference trajectory alone), and from the flatness law as the
 //! yardstick of a switching-free law (the chattering measure).
@@ -26,7 +26,7 @@ use std::f64::consts::PI;
 
 const LAWS: [ControlLaw; 3] = [ControlLaw::Flatness, ControlLaw::SlidingMode, ControlLaw::Backstepping];
 
-/// SPEC §5 metrics of one S1 run, outputs sampled every 1 ms on [0.5 s, stop].
+/// docs/model.md §5 metrics of one S1 run, outputs sampled every 1 ms on [0.5 s, stop].
 #[derive(Debug)]
 struct Run {
     /// Pooled RMS of the true `phi − phi_des`, rad.
@@ -93,7 +93,7 @@ fn s1(
         }
         if t >= 0.5 - 1e-12 {
             let c = &sim.controller.last;
-            // phi_des as the FMUs output it: the trajectory at the output time (SPEC §5).
+            // phi_des as the FMUs output it: the trajectory at the output time (docs/model.md §5).
             let phi_des = sim.controller.desired_angles(t);
             for j in 0..2 {
                 angle += (x[j] - phi_des[j]).powi(2);
@@ -129,7 +129,7 @@ fn heavier_model() -> PlantParameters {
 
 #[test]
 fn every_law_meets_the_s1_noisy_angle_target_within_the_pressure_range_also_with_10_percent_inertia_error() {
-    // SPEC §5: angle error RMS ≤ 2e-4 rad on noisy S1 (5 s, the full scenario: the noise makes
+    // docs/model.md §5: angle error RMS ≤ 2e-4 rad on noisy S1 (5 s, the full scenario: the noise makes
     // shorter windows a different statistic), pressures within [1, 8] bar, no slack muscle.
     for law in LAWS {
         for (what, model) in [
@@ -192,7 +192,7 @@ fn the_sliding_mode_boundary_layers_keep_mdot_as_free_of_chattering_as_the_linea
 }
 
 /// RMS over [0.5 s, stop] of what a fixed `J = diag(I1, I2)` misses of the plate's dynamics
-/// on the S1 reference (SPEC §3.4): `(M(phi) − J) phi'' + C(phi, phi')`, computed from the
+/// on the S1 reference (docs/model.md §3.4): `(M(phi) − J) phi'' + C(phi, phi')`, computed from the
 /// reference trajectory alone.
 fn inertia_mismatch_rms(stop: f64) -> f64 {
     let [i1, _, i3] = PlantParameters::default().body.inertia;

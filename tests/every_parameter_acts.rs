@@ -1,4 +1,4 @@
-//! No dead parameters (issue 10, point 4): for every FMU and every parameter it declares
+//! No dead parameters (a parameter that changes nothing misleads its user): for every FMU and every parameter it declares
 //! (Real, Integer, Boolean), setting a different legal value changes at least one output or
 //! calculated parameter, in a scenario where the parameter matters, against the same scenario
 //! with the default value. The parameters are enumerated from the declarations, so a parameter
@@ -29,10 +29,10 @@ const RELATIVE_EFFECT: f64 = 1e-9;
 fn base_context(model_identifier: &str) -> &'static [(&'static str, f64)] {
     match model_identifier {
         // Muscle 1 fills and muscle 2 vents at 1 g/s: the plate moves (inertia, friction,
-        // gravity act) and the pressures cross 6 and 3 bar within the run (SPEC §3.3 limits).
+        // gravity act) and the pressures cross 6 and 3 bar within the run (docs/model.md §3.3 limits).
         PLANT => &[("mdot[1]", 1e-3), ("mdot[2]", -1e-3)],
         // Pressures near the equilibrium of 50 N and a tilted plate (phi ≈ (0.06, −0.03) rad,
-        // so gravity acts, SPEC §3.4): the flows stay below the valve limit.
+        // so gravity acts, docs/model.md §3.4): the flows stay below the valve limit.
         CONTROLLER => &[
             ("p_meas[1]", 4.4e5),
             ("p_meas[2]", 4.5e5),
@@ -40,7 +40,7 @@ fn base_context(model_identifier: &str) -> &'static [(&'static str, f64)] {
             ("dX10_meas", -2e-3),
             ("dX11_meas", 1e-3),
         ],
-        // Scenario S1 (SPEC §5): the closed-loop defaults.
+        // Scenario S1 (docs/model.md §5): the closed-loop defaults.
         _ => &[],
     }
 }
@@ -130,7 +130,7 @@ const WAYPOINT_RUN: &[(&str, f64)] = &[
 const MULTI_SINE: &[(&str, f64)] = &[("ctrl.traj.mode", 2.0)];
 /// Plant FMU: commands close to the valve limit of 14.7 g/s; the plate is driven to an end stop.
 const LARGE_FLOWS: &[(&str, f64)] = &[("mdot[1]", 0.0145), ("mdot[2]", -0.0145)];
-/// The ISO 6358 valve (SPEC §3.3) with commands beyond what it passes: filling from 8 bar into
+/// The ISO 6358 valve (docs/model.md §3.3) with commands beyond what it passes: filling from 8 bar into
 /// 4.45 bar passes 13.6 g/s, venting from 4.45 bar is choked at 8.3 g/s. In the closed loop
 /// S1's initial step commands the saturated 14.7 g/s.
 const ISO_VALVE: &[(&str, f64)] = &[("plant.valve.model", 1.0)];
@@ -140,7 +140,7 @@ const ISO_VALVE_PLANT: &[(&str, f64)] = &[("plant.valve.model", 1.0), ("mdot[1]"
 /// loop, where S1 asks for 0.12 rad within the run).
 const IN_END_STOP_PLANT: &[(&str, f64)] = &[("plant.stop.phi", 0.1), ("mdot[1]", 0.0145), ("mdot[2]", -0.0145)];
 const IN_END_STOP_LOOP: &[(&str, f64)] = &[("plant.stop.phi", 0.05)];
-/// The other control laws of SPEC §4.1, and the controller's full rigid-body model (where
+/// The other control laws of docs/model.md §4.1, and the controller's full rigid-body model (where
 /// I3 enters, through the mass matrix and the Coriolis terms).
 const SLIDING_MODE: &[(&str, f64)] = &[("ctrl.law", 1.0)];
 const BACKSTEPPING: &[(&str, f64)] = &[("ctrl.law", 2.0)];
@@ -196,14 +196,14 @@ fn cases() -> Vec<Case> {
             None,
             &[("p_meas[1]", 1e5), ("p_meas[2]", 1e5)],
         ),
-        // End stops (SPEC §3.4).
+        // End stops (docs/model.md §3.4).
         only_in(PLANT, "plant.stop.phi", Some(0.1), LARGE_FLOWS),
         only_in(PLANT, "plant.stop.k", None, IN_END_STOP_PLANT),
         only_in(PLANT, "plant.stop.d", None, IN_END_STOP_PLANT),
         only_in(CLOSED_LOOP, "plant.stop.phi", Some(0.05), &[]),
         only_in(CLOSED_LOOP, "plant.stop.k", None, IN_END_STOP_LOOP),
         only_in(CLOSED_LOOP, "plant.stop.d", None, IN_END_STOP_LOOP),
-        // The inverse kinematics' range check (SPEC §4 step 1) with the plate beyond 0.1 rad.
+        // The inverse kinematics' range check (docs/model.md §4 step 1) with the plate beyond 0.1 rad.
         case("ctrl.model.stop.phi", 0.1),
         // Controller settings.
         case("ctrl.Ts", 2e-4),
@@ -211,7 +211,7 @@ fn cases() -> Vec<Case> {
         in_context("ctrl.F_min", Some(200.0), &[("ctrl.F_mean", 10.0)]),
         case("ctrl.F_floor", 30.0),
         case("ctrl.kf.q[1]", 1e-6),
-        // Control laws (SPEC §4.1).
+        // Control laws (docs/model.md §4.1).
         in_context("ctrl.smc.c", None, SLIDING_MODE),
         in_context("ctrl.smc.k", None, SLIDING_MODE),
         in_context("ctrl.smc.boundary", None, SLIDING_MODE),
@@ -222,7 +222,7 @@ fn cases() -> Vec<Case> {
         in_context("ctrl.bs.k3", None, BACKSTEPPING),
         in_context("ctrl.model.I3", None, FULL_DYNAMICS),
         in_context("ctrl.kf.off_tau", None, &[("ctrl.kf.enabled", 0.0)]),
-        // Trajectories (SPEC §4).
+        // Trajectories (docs/model.md §4).
         in_context("ctrl.traj.prefilter_pole", None, &[("ctrl.traj.mode", 0.0)]),
         case("ctrl.traj.phase[1]", 0.3),
         case("ctrl.traj.offset[1]", 0.05),

@@ -52,7 +52,7 @@ fn wrong_guid_and_model_exchange_give_no_instance_and_a_message() {
 
 #[test]
 fn any_resource_location_gives_a_working_instance() {
-    // The FMUs need no resources (SPEC §7): forms importers pass are all accepted.
+    // The FMUs need no resources (docs/model.md §7): forms importers pass are all accepted.
     let guid = pneumatic_robot::fmi2::model_description::guid(decl());
     for location in [
         "",

@@ -1,4 +1,4 @@
-//! Bad inputs to the FMI 3.0 functions (SPEC §7, §10): NULL arrays with counts, nValues that do
+//! Bad inputs to the FMI 3.0 functions (docs/model.md §7, §10): NULL arrays with counts, nValues that do
 //! not match the value references, unknown value references, the wrong type, NaN and infinite
 //! values, non-finite time and states, wrong nContinuousStates / nEventIndicators and NULL out
 //! pointers of fmi3DoStep, fmi3UpdateDiscreteStates and fmi3CompletedIntegratorStep. Each is

@@ -1,4 +1,4 @@
-//! FMI 3.0 and FMI 2.0 give bit-identical results (SPEC §10): the same models behind both
+//! FMI 3.0 and FMI 2.0 give bit-identical results (docs/model.md §10): the same models behind both
 //! standards' functions, driven with the same inputs and start values, co-simulation and model
 //! exchange; array variables get and set in the FMI 3 flattening order; what FMI 3 adds is
 //! refused with messages.

@@ -187,7 +187,7 @@ fn absurd_controller_inputs_give_saturated_finite_outputs() {
 }
 
 /// Every Real parameter at ±1e300: refused at initialisation with its name, or accepted (the
-/// SPEC allows both); then steps either succeed with finite values or are refused by fmi2DoStep
+/// bad-input table of docs/fmi_behaviour.md allows both); then steps either succeed with finite values or are refused by fmi2DoStep
 /// with the documented message. Each of the three outcomes is checked exactly: fmi2Error (never
 /// fmi2Fatal or a silent fmi2OK with a NaN) and a message naming the function and the cause.
 #[test]
@@ -692,7 +692,7 @@ fn instantiate_refuses_bad_names_guids_and_types_with_a_message() {
                 "{text}: {messages:?}"
             );
         }
-        // both interfaces are offered (SPEC §9)
+        // both interfaces are offered (docs/model.md §9)
         for fmu_type in [fmi2ModelExchange, fmi2CoSimulation] {
             let (fmu, messages) = instantiate(decl, Some("x"), Some(&g), ok_uri, fmu_type);
             assert!(fmu.is_some(), "fmuType {fmu_type}: {messages:?}");
@@ -752,7 +752,7 @@ fn instantiate_without_callbacks_or_logger() {
 
 #[test]
 fn every_resource_location_is_accepted() {
-    // The FMUs need no resources, and importers pass every form (SPEC §7): none is refused,
+    // The FMUs need no resources, and importers pass every form (docs/model.md §7): none is refused,
     // none is logged as a problem, and the instance works.
     for decl in all_declarations() {
         let g = guid(decl);

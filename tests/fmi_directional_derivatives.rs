@@ -1,4 +1,4 @@
-//! `fmi2GetDirectionalDerivative` of the plant (SPEC §9) through the C functions, against
+//! `fmi2GetDirectionalDerivative` of the plant (docs/model.md §9) through the C functions, against
 //! central finite differences of what the same FMU computes through its other functions:
 //! the state derivatives (`fmi2SetContinuousStates` + `fmi2GetDerivatives`) and the outputs
 //! (`fmi2GetReal`), with respect to every state and every input, at several points away from
@@ -154,13 +154,13 @@ fn a_seed_combines_linearly_and_outputs_in_co_simulation_too() {
     assert_eq!(cs.exit_initialization_mode(), fmi2OK);
     let (status, slope) = directional(&cs, &[d("F[2]")], &[d("p[2]")], &[1.0]);
     assert_eq!(status, fmi2OK, "{:?}", cs.errors());
-    // f1(dl) = a0 + a1 dl + a2 dl² + a3 dl³ with the SPEC defaults, at the contraction shown.
+    // f1(dl) = a0 + a1 dl + a2 dl² + a3 dl³ with the defaults of docs/model.md §3.2, at the contraction shown.
     let dl = cs.get("dl[2]");
     let a = [8.8348e-4, -7.2522e-3, -1.9101e-1, 2.4065e0];
     let f1: f64 = a.iter().enumerate().map(|(k, c)| c * dl.powi(k as i32)).sum();
     assert!(
         (slope[0] - f1).abs() < 1e-3 * f1.abs(),
-        "dF/dp = {} vs f1(dl = {dl}) = {f1} from the SPEC's coefficients",
+        "dF/dp = {} vs f1(dl = {dl}) = {f1} from the coefficients of docs/model.md §3.2",
         slope[0]
     );
 }

@@ -183,7 +183,7 @@ fn each_category_can_be_switched_off_alone() {
 fn logging_off_reports_errors_only() {
     for decl in all_declarations() {
         // loggingOn = false at instantiation: warnings, events and calls are silent, but the
-        // errors arrive (SPEC §7), each under logStatusError with status fmi2Error.
+        // errors arrive (docs/model.md §7), each under logStatusError with status fmi2Error.
         let fmu = Fmu::with_logging(decl, false);
         provoke(&fmu);
         assert_eq!(fmu.step(99.0, H), fmi2Error);

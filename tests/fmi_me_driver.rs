@@ -1,6 +1,6 @@
 //! The three FMUs in Model Exchange, integrated by the native ME importer of
 //! tests/common/me.rs (adaptive Dormand–Prince 5(4), time events, state events located by
-//! bisection), against the same FMUs in co-simulation (SPEC §9):
+//! bisection), against the same FMUs in co-simulation (docs/model.md §9):
 //! - the plant with constant flows, noise off, matches its CS trajectory to 1e-6 rad;
 //! - the closed loop (noise off, no sensor delay) matches its CS trajectory to 1e-6 rad;
 //! - with `plant.sensor.continuous` the plant announces no time event and `*_meas` are the

@@ -486,7 +486,7 @@ fn random_call_sequences_never_crash_panic_or_read_nan() {
             decl,
             states: Vec::new(),
             blobs: &mut blobs,
-            // errors reach the logger whatever loggingOn says (SPEC §7)
+            // errors reach the logger whatever loggingOn says (docs/model.md §7)
             error_logging: true,
             call_trace: true,
             stats: &mut stats,

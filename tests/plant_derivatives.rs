@@ -1,7 +1,7 @@
 //! Exact derivatives of the plant (forward-mode AD through the one generic model code) against
 //! central finite differences of the f64 model, the dependency pattern the Model-Exchange
 //! plant declares, and the linearisation at a static equilibrium against finite differences
-//! and against expectations derived here from the SPEC's formulas (SPEC §3, §9).
+//! and against expectations derived here from the formulas of docs/model.md §3.3 (docs/model.md §3, §9).
 
 // Rows and columns of several matrices (AD, FD, the patterns) run together.
 #![allow(clippy::needless_range_loop)]
@@ -368,7 +368,7 @@ fn jacobian_sparsity_is_the_declared_dependency_pattern() {
             }
         }
     }
-    // The pattern in words (SPEC §9's exact dependencies).
+    // The pattern in words (docs/model.md §9's exact dependencies).
     for j in 0..STATE_DIM {
         assert_eq!(DERIVATIVE_DEPENDS_ON_STATE[0][j], j == 2);
         assert_eq!(DERIVATIVE_DEPENDS_ON_STATE[1][j], j == 3);
@@ -384,7 +384,7 @@ fn jacobian_sparsity_is_the_declared_dependency_pattern() {
     }
 }
 
-/// SPEC §3.3 written out: `n R T / (V + n p ∂V/∂p)` with `V = aV0 (p − p_atm) + Σ bV_l dl^l`
+/// docs/model.md §3.3 written out: `n R T / (V + n p ∂V/∂p)` with `V = aV0 (p − p_atm) + Σ bV_l dl^l`
 /// (the default `aV` has only `aV0`), `∂V/∂p = aV0`.
 fn gas_law_gain(p: f64, dl: f64) -> f64 {
     let (n, r, t, p_atm) = (1.26, 287.0, 294.0, 1.0e5);
@@ -394,7 +394,7 @@ fn gas_law_gain(p: f64, dl: f64) -> f64 {
     n * r * t / (v + n * p * av0)
 }
 
-/// Contractions at pose `phi` from SPEC §3.1 written out: `R = Rx(phi1) Ry(phi2)`, base and top
+/// Contractions at pose `phi` from docs/model.md §3.1 written out: `R = Rx(phi1) Ry(phi2)`, base and top
 /// points at radius 0.05 m and angles 90°, 210°, 330°, joint centre at h = 0.2725 m, chain
 /// 0.04 m, L0 = 0.25 m.
 fn spec_contractions(phi: [f64; 2]) -> [f64; 3] {
@@ -466,7 +466,7 @@ fn linearization_at_static_equilibrium() {
                 assert_eq!(lin.a[i][j], 0.0, "{phi:?}: dp{}/dp{}", i - 3, j - 3);
             }
         }
-        // B[p_i][mdot_i] = n R T / (V_i + n p_i ∂V/∂p), from the SPEC's formulas.
+        // B[p_i][mdot_i] = n R T / (V_i + n p_i ∂V/∂p), from the formulas of docs/model.md §3.3.
         let dl = spec_contractions(phi);
         for i in 0..3 {
             let expected = gas_law_gain(x0[4 + i], dl[i]);

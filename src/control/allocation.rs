@@ -1,6 +1,6 @@
 //! Force allocation (paper eqs. 27–30): the three muscle forces that produce the desired
 //! torques with a given mean force, raised where needed so no muscle is asked for less than a
-//! floor (SPEC §4 step 5).
+//! floor (docs/model.md §4 step 5).
 
 use crate::physics::kinematics::MuscleKinematics;
 use nalgebra::{Matrix3, Vector3};

@@ -1,4 +1,4 @@
-//! Backstepping through the actuator dynamics (SPEC §4.1, `ctrl.law = 2`). The chain
+//! Backstepping through the actuator dynamics (docs/model.md §4.1, `ctrl.law = 2`). The chain
 //! `phi' = omega`, `M omega' + C = tau_M + tau_g − tau_f`, `tau_M = A_tau(phi) F`, `F' = v_F`
 //! (the last by the mass-flow law, eq. 36) is stabilised step by step:
 //!

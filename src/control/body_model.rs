@@ -1,7 +1,7 @@
 //! The controller's model of the plate's rigid-body dynamics, `M omega' + C = tau_M + tau_g − tau_f`:
-//! with `J` fixed (the paper, SPEC §4 steps 2 and 4) `M = J = diag(I1, I2)` and `C = 0`; with
-//! `ctrl.model.full_dynamics` (SPEC §4.1) the pose-dependent mass matrix and the Coriolis and
-//! centrifugal terms of SPEC §3.4, evaluated by the plant's own functions
+//! with `J` fixed (the paper, docs/model.md §4 steps 2 and 4) `M = J = diag(I1, I2)` and `C = 0`; with
+//! `ctrl.model.full_dynamics` (docs/model.md §4.1) the pose-dependent mass matrix and the Coriolis and
+//! centrifugal terms of docs/model.md §3.4, evaluated by the plant's own functions
 //! ([`crate::physics::dynamics`]). The gravity torque is pose-dependent in both.
 
 use crate::physics::dynamics::{gravity_torque, mass_matrix, velocity_terms};
@@ -11,7 +11,7 @@ use crate::physics::scalar::Scalar;
 use num_dual::Dual64;
 
 /// The terms of `M omega' + C = tau_M + tau_g − tau_f` at one state (per axis; `M` is diagonal
-/// for this joint, SPEC §3.4).
+/// for this joint, docs/model.md §3.4).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BodyTerms<T = f64> {
     /// Diagonal of the mass matrix, kg m².
@@ -22,7 +22,7 @@ pub struct BodyTerms<T = f64> {
     pub gravity: [T; 2],
 }
 
-/// The terms at the pose `rot` and rate `omega`; `full` selects the model of SPEC §4.1.
+/// The terms at the pose `rot` and rate `omega`; `full` selects the model of docs/model.md §4.1.
 #[inline]
 pub fn body_terms<T: Scalar>(body: &Body, full: bool, rot: &Rotation<T>, omega: [T; 2]) -> BodyTerms<T> {
     let gravity = gravity_torque(body, rot);
@@ -84,7 +84,7 @@ mod tests {
         assert_eq!(fixed.mass, [body.inertia[0], body.inertia[1]]);
         assert_eq!(fixed.velocity, [0.0; 2]);
         let full = body_terms(&body, true, &rot, [1.0, -2.0]);
-        // I1 cos²(0.15) + I3 sin²(0.15): 1.68 % above I1 with the defaults (issue 15's 1.7 %).
+        // I1 cos²(0.15) + I3 sin²(0.15): 1.68 % above I1 with the defaults (the 1.7 % quoted in docs/control_laws.md).
         let [i1, i2, i3] = body.inertia;
         let expected = i1 * 0.15f64.cos().powi(2) + i3 * 0.15f64.sin().powi(2);
         assert!((full.mass[0] - expected).abs() < 1e-15, "{}", full.mass[0]);

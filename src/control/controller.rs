@@ -1,4 +1,4 @@
-//! The sampled cascade of SPEC §4: inverse kinematics → Kalman filter → angle controller →
+//! The sampled cascade of docs/model.md §4: inverse kinematics → Kalman filter → angle controller →
 //! desired torques → force allocation → force controller → mass-flow law → saturation.
 
 use super::allocation::allocate;
@@ -39,10 +39,10 @@ pub struct ControllerSettings {
     pub kf_p0: [f64; 3],
     /// Time constant of the rate filter used when the Kalman filter is off, s.
     pub kf_off_tau: f64,
-    /// The control law (`ctrl.law`, SPEC §4.1).
+    /// The control law (`ctrl.law`, docs/model.md §4.1).
     pub law: ControlLaw,
     /// Angle laws and Kalman filter with the pose-dependent mass matrix, Coriolis and gravity
-    /// terms instead of `J = diag(I1, I2)` (`ctrl.model.full_dynamics`, SPEC §4.1).
+    /// terms instead of `J = diag(I1, I2)` (`ctrl.model.full_dynamics`, docs/model.md §4.1).
     pub full_dynamics: bool,
     /// Gains of the sliding-mode law (`ctrl.smc.*`).
     pub smc: SlidingModeGains,
@@ -247,7 +247,7 @@ impl Controller {
         // 2. State and friction estimate.
         let (phi_est, omega_est, tau_f_est) = if s.kf_enabled {
             if s.full_dynamics {
-                // SPEC §4.1: M(phi_IK) as the axis inertia and C(phi_IK, omega) at the rate
+                // docs/model.md §4.1: M(phi_IK) as the axis inertia and C(phi_IK, omega) at the rate
                 // estimate the prediction starts from, moved to the input side.
                 let prior = self.kalman.each_ref().map(|k| k.rate());
                 let terms = body_terms(&model.body, true, &rot, prior);
@@ -274,7 +274,7 @@ impl Controller {
             }
             (phi_ik, self.filtered_rate, [0.0; 2])
         };
-        // 3.–4. Angle law (SPEC §4.1) and desired torques.
+        // 3.–4. Angle law (docs/model.md §4.1) and desired torques.
         let (reference, reference_clamped) = self.trajectory.reference(t, m.phi_ref);
         let terms = if s.full_dynamics {
             body_terms(&model.body, true, &rot, omega_est)

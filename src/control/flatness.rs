@@ -2,7 +2,7 @@
 //! (eq. 33), and the muscle force controller (eq. 37).
 
 /// Reference of one axis: angle and its first three derivatives (the jerk is what the
-/// backstepping law's analytic virtual-control derivatives need, SPEC §4.1).
+/// backstepping law's analytic virtual-control derivatives need, docs/model.md §4.1).
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct AxisReference {
     pub phi: f64,

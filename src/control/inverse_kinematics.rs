@@ -1,4 +1,4 @@
-//! Angles from the potentiometer lengths by Newton's method (SPEC §4 step 1; the paper used a
+//! Angles from the potentiometer lengths by Newton's method (docs/model.md §4 step 1; the paper used a
 //! lookup table, Newton with the analytic Jacobian is exact).
 
 use crate::physics::kinematics::{sensor_lengths_with_jacobian, sensor_zero_lengths, Rotation};

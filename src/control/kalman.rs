@@ -1,5 +1,5 @@
 //! Kalman filter per joint axis with the friction torque as augmented random-walk state
-//! (SPEC §4 step 2, paper eqs. 40–42), discretised exactly for a zero-order-hold input.
+//! (docs/model.md §4 step 2, paper eqs. 40–42), discretised exactly for a zero-order-hold input.
 
 use nalgebra::{Matrix3, RowVector3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -56,7 +56,7 @@ impl AxisKalman {
         }
     }
 
-    /// Takes a new inertia for the next predictions (`ctrl.model.full_dynamics`, SPEC §4.1: the
+    /// Takes a new inertia for the next predictions (`ctrl.model.full_dynamics`, docs/model.md §4.1: the
     /// axis' entry of the pose-dependent mass matrix): the same exact discretisation as
     /// [`Self::new`] with `J` replaced; the state and covariance stay (so does nothing else:
     /// a gain or covariance fixed point found for another inertia no longer applies).
@@ -91,7 +91,7 @@ impl AxisKalman {
         self.p = i_kh * self.p * i_kh.transpose() + k * self.r * k.transpose();
         // A covariance that maps onto itself bit for bit stays there (the recursion does not
         // depend on the data): the steady state, reached after about 600 samples with the
-        // SPEC's defaults. The estimates are unchanged by skipping it.
+        // defaults of docs/model.md §4. The estimates are unchanged by skipping it.
         if self.p == previous {
             self.steady_gain = Some(k.into_owned());
         }
@@ -117,7 +117,7 @@ impl AxisKalman {
 mod tests {
     use super::*;
 
-    /// The defaults of SPEC §4 step 2.
+    /// The defaults of docs/model.md §4 step 2.
     fn spec_settings() -> KalmanSettings {
         KalmanSettings {
             inertia: 5.63e-4,

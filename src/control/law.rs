@@ -1,5 +1,5 @@
-//! The choice of control law (`ctrl.law`, SPEC §4.1) and the two places where the laws differ:
-//! how the errors become desired torques (angle loop, SPEC §4 steps 3–4) and how the force
+//! The choice of control law (`ctrl.law`, docs/model.md §4.1) and the two places where the laws differ:
+//! how the errors become desired torques (angle loop, docs/model.md §4 steps 3–4) and how the force
 //! errors become the force rates `v_F` the mass-flow law realises (step 6). Inverse kinematics,
 //! the Kalman filter, the allocation and the mass-flow law are shared.
 
@@ -83,7 +83,8 @@ pub fn angle_stage(
 ) -> AngleStage {
     match s.law {
         ControlLaw::Flatness | ControlLaw::SlidingMode => {
-            // Plain loops: this runs every sample (issue 14 counts its instructions).
+            // Plain loops: this runs every sample, and its instructions count in the cost per sample
+            // (docs/performance.md).
             let mut torque = [0.0; 2];
             for j in 0..2 {
                 let v = if s.law == ControlLaw::Flatness {
@@ -132,7 +133,7 @@ pub fn angle_stage(
 #[derive(Clone, Copy, Debug)]
 pub struct DesiredForces {
     pub forces: [f64; 3],
-    /// `(F_d,k − F_d,k−1)/Ts` (SPEC §4 step 6), used by the flatness and sliding-mode laws.
+    /// `(F_d,k − F_d,k−1)/Ts` (docs/model.md §4 step 6), used by the flatness and sliding-mode laws.
     pub difference_rate: [f64; 3],
     /// The muscle held at `ctrl.F_floor` while the floor is active.
     pub floor_muscle: Option<usize>,

@@ -1,4 +1,4 @@
-//! Mass-flow law (paper eq. 36 in the gauge form of SPEC §4 step 7): the flow that makes the
+//! Mass-flow law (paper eq. 36 in the gauge form of docs/model.md §4 step 7): the flow that makes the
 //! muscle force follow `F' = v_F` according to the force and pressure models.
 
 use crate::physics::params::{ForceCharacteristic, Gas, VolumeCharacteristic};

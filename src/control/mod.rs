@@ -1,6 +1,6 @@
-//! The paper's controller and observer (SPEC §4, paper §3.2, §4, §6): inverse kinematics,
+//! The paper's controller and observer (docs/model.md §4, paper §3.2, §4, §6): inverse kinematics,
 //! Kalman friction observer, flatness-based angle and force control, force allocation,
-//! mass-flow law and trajectories; and the other laws of SPEC §4.1 (sliding mode,
+//! mass-flow law and trajectories; and the other laws of docs/model.md §4.1 (sliding mode,
 //! backstepping) with the controller's full rigid-body model. Nothing in here knows about FMI.
 
 pub mod allocation;

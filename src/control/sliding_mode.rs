@@ -1,4 +1,4 @@
-//! Sliding-mode control with boundary layers (SPEC §4.1, `ctrl.law = 1`): the angle loop's
+//! Sliding-mode control with boundary layers (docs/model.md §4.1, `ctrl.law = 1`): the angle loop's
 //! `v` and the force loop's `v_F`, in place of the flatness law's eqs. 32 and 37. Everything
 //! else (inverse kinematics, Kalman filter, the desired torques of eq. 33, allocation and the
 //! mass-flow law of eq. 36) is shared. Derivation and stability argument: `docs/control_laws.md`.

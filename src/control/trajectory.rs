@@ -59,7 +59,7 @@ pub struct TrajectorySettings {
 impl Default for TrajectorySettings {
     fn default() -> Self {
         let mut waypoints = [[0.0; 2]; MAX_WAYPOINTS];
-        // Scenario S2 (SPEC §5).
+        // Scenario S2 (docs/model.md §5).
         waypoints[..4].copy_from_slice(&[[0.15, -0.1], [-0.1, 0.12], [0.05, 0.05], [0.0, 0.0]]);
         Self {
             mode: TrajectoryMode::Sine,

@@ -53,7 +53,7 @@ pub enum Category {
 /// `nCategories = 0`).
 const ENABLED_WITH_LOGGING_ON: [bool; LOG_CATEGORIES.len()] = [true, true, true, false];
 
-/// With `loggingOn = false` errors still reach the logger (SPEC §7, as the FMI reference
+/// With `loggingOn = false` errors still reach the logger (docs/model.md §7, as the FMI reference
 /// FMUs and the FMU SDK do): a user whose call failed must be able to read why without knowing
 /// about debug logging. Only `SetDebugLogging` switching `logStatusError` off silences them.
 const ENABLED_WITH_LOGGING_OFF: [bool; LOG_CATEGORIES.len()] = [true, false, false, false];

@@ -82,7 +82,7 @@ pub trait FmuModel: Clone + Serialize + DeserializeOwned + Send + 'static {
     /// Takes over tunable parameters set between steps.
     fn tunable_parameters_changed(&mut self, values: &mut Values, log: &mut dyn ModelLog) -> Result<(), ModelError>;
 
-    // Model Exchange (SPEC §9): the importer's solver integrates the continuous states
+    // Model Exchange (docs/model.md §9): the importer's solver integrates the continuous states
     // (`declaration().states`) and stops at the time events the model announces. The
     // derivatives are the same function the co-simulation integrator calls.
 

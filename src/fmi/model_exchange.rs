@@ -1,4 +1,4 @@
-//! Model Exchange (FMI 2.0 §3, SPEC §9): the importer's solver sets the time and the
+//! Model Exchange (FMI 2.0 §3, docs/model.md §9): the importer's solver sets the time and the
 //! continuous states, reads derivatives and event indicators, and at time events lets the
 //! model run its sampled parts. The checks here (finite time and states, the lengths of the
 //! arrays, what may be set when) are the model-exchange counterpart of [`super::stepping`].

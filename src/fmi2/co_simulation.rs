@@ -61,7 +61,7 @@ pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
 
 /// Status queries: only the kinds that mean something for a synchronous FMU answer fmi2OK;
 /// the others answer fmi2Discard ("not available"), which does not change the state. A NULL
-/// value pointer is an error like every other NULL argument (SPEC §7).
+/// value pointer is an error like every other NULL argument (docs/model.md §7).
 unsafe fn status_query<T>(
     c: fmi2Component,
     name: &str,

@@ -72,7 +72,7 @@ unsafe fn instantiate(
     })
 }
 
-/// The resource path is not looked at: the FMUs need no resources (SPEC §7).
+/// The resource path is not looked at: the FMUs need no resources (docs/model.md §7).
 #[no_mangle]
 pub unsafe extern "C" fn fmi3InstantiateModelExchange(
     instanceName: fmi3String,

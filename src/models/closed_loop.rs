@@ -1,4 +1,4 @@
-//! `PneumaticRobot`: the closed loop of plant and controller in one FMU (SPEC §2). The
+//! `PneumaticRobot`: the closed loop of plant and controller in one FMU (docs/model.md §2). The
 //! controller samples at `t_k = k·ctrl.Ts` with the plant's delayed, noisy measurements and
 //! holds its mass flows until the next sample; the plant is integrated between samples. The
 //! communication step is free: the loop runs every sample inside it.

@@ -1,5 +1,5 @@
 //! `PneumaticRobotController`: the paper's controller and Kalman observer for someone else's
-//! plant (SPEC §2, §4). Inputs are the measured sensor signals and the external reference;
+//! plant (docs/model.md §2, §4). Inputs are the measured sensor signals and the external reference;
 //! a communication step runs the controller samples of the grid `k·ctrl.Ts` that fall in it, on
 //! the inputs held from the step's start, so with a communication step of `ctrl.Ts` it is
 //! exactly the sampled controller, and any other step (a master's own period, the remainder of
@@ -115,7 +115,7 @@ static CONTROLLER_PARAMETERS: &[ParamSpec<ControllerSettings>] = &[
     ParamSpec {
         name: "law",
         unit: "",
-        description: "Control law (SPEC 4.1): 0 = the paper's flatness-based cascade, 1 = sliding mode with boundary layers (ctrl.smc.*), 2 = backstepping through the actuator dynamics (ctrl.bs.*)",
+        description: "Control law: 0 = the paper's flatness-based cascade, 1 = sliding mode with boundary layers (ctrl.smc.*), 2 = backstepping through the actuator dynamics (ctrl.bs.*)",
         tunable: false,
         access: Access::Integer {
             get: |c| c.law as i32,
@@ -442,7 +442,7 @@ fn controller_declaration() -> &'static (ModelDeclaration, ControllerFmuVariable
             description: "Flatness-based cascade controller (or sliding mode or backstepping, ctrl.law) with Kalman friction observer for the pneumatic robot hand axis: inputs the measured sensor lengths and pressures, outputs the muscle mass flows",
             stop_time: 5.0,
             // A master that takes the default step then runs one sample per step, as designed
-            // (SPEC §7): the step is the default of ctrl.Ts itself, not a copy of its value.
+            // (docs/model.md §7): the step is the default of ctrl.Ts itself, not a copy of its value.
             step_size: ControllerSettings::default().ts,
             tolerance: 1e-6,
             provides_directional_derivative: false,
@@ -552,7 +552,7 @@ impl FmuModel for ControllerModel {
 
     fn event_indicators(&mut self, _values: &Values, _z: &mut [f64]) {}
 
-    /// Every sample due at the current time runs on the inputs as they are now (SPEC §9: a
+    /// Every sample due at the current time runs on the inputs as they are now (docs/model.md §9: a
     /// time event at each `k·ctrl.Ts`).
     fn update_discrete_states(&mut self, values: &mut Values, log: &mut dyn ModelLog) -> Result<EventUpdate, ModelError> {
         let v = &controller_declaration().1;

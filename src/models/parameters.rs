@@ -113,7 +113,7 @@ macro_rules! real {
 }
 pub(crate) use real;
 
-/// The physical parameters of SPEC §3.1–§3.4. The plant declares them all as `plant.*`; the
+/// The physical parameters of docs/model.md §3.1–§3.4. The plant declares them all as `plant.*`; the
 /// controller's own model declares those it uses as `ctrl.model.*` (see
 /// [`controller_model_parameters`]).
 pub static PHYSICAL_PARAMETERS: &[ParamSpec<PlantParameters>] = &[
@@ -191,13 +191,13 @@ pub static PHYSICAL_PARAMETERS: &[ParamSpec<PlantParameters>] = &[
     real!("stop.d", "N.m.s/rad", "End-stop damping while in contact", |p| p.stop.damping),
 ];
 
-/// Physical parameters only the plant uses. The controller's model (SPEC §2: `ctrl.model.*`)
+/// Physical parameters only the plant uses. The controller's model (docs/model.md §2: `ctrl.model.*`)
 /// leaves them out, so that no declared parameter is without effect; the controller runs with
 /// the defaults of these fields, which it never reads.
 pub const PLANT_ONLY_PARAMETERS: &[&str] = &[
-    // The controller saturates its command at valve.mdot_max (SPEC §4 step 7); what the valve
+    // The controller saturates its command at valve.mdot_max (docs/model.md §4 step 7); what the valve
     // then passes — the supply and exhaust limits, their taper and the ISO 6358 capacity
-    // (SPEC §3.3) — is the plant's, and shows in the plant's output mdot_eff.
+    // (docs/model.md §3.3) — is the plant's, and shows in the plant's output mdot_eff.
     "valve.model",
     "p_max",
     "p_min",
@@ -206,12 +206,12 @@ pub const PLANT_ONLY_PARAMETERS: &[&str] = &[
     "valve.b_cr",
     "valve.rho0",
     "valve.T0",
-    // The Kalman filter estimates the friction torque as a random walk (SPEC §4 step 2, paper
+    // The Kalman filter estimates the friction torque as a random walk (docs/model.md §4 step 2, paper
     // eqs. 40–42) instead of using a friction law.
     "friction.b",
     "friction.tau_R",
     "friction.eps",
-    // The controller's inverse kinematics stops at stop.phi (SPEC §4 step 1); the contact
+    // The controller's inverse kinematics stops at stop.phi (docs/model.md §4 step 1); the contact
     // spring and damper beyond it are plant physics the controller never models.
     "stop.k",
     "stop.d",
@@ -220,7 +220,7 @@ pub const PLANT_ONLY_PARAMETERS: &[&str] = &[
 /// The physical parameters the controller's model uses: geometry (inverse kinematics,
 /// allocation, contractions), force and volume laws, gas, p_atm and valve.mdot_max (mass-flow
 /// law and saturation), I1, I2 (J), I3 (with I1 the mass matrix and Coriolis terms of
-/// `ctrl.model.full_dynamics`, SPEC §4.1), m, d_c, g (gravity torque) and stop.phi (IK range
+/// `ctrl.model.full_dynamics`, docs/model.md §4.1), m, d_c, g (gravity torque) and stop.phi (IK range
 /// check).
 pub fn controller_model_parameters() -> impl Iterator<Item = &'static ParamSpec<PlantParameters>> {
     PHYSICAL_PARAMETERS

@@ -1,5 +1,5 @@
 //! `PneumaticRobotPlant`: inputs the three muscle mass flows, outputs the plate's motion, the
-//! muscles' forces and pressures, and the sensor signals (SPEC §2, §3).
+//! muscles' forces and pressures, and the sensor signals (docs/model.md §2, §3).
 
 use super::parameters::{real, Access, DeclaredParameters, ParamSpec, PHYSICAL_PARAMETERS};
 use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
@@ -79,15 +79,16 @@ static SETUP_PARAMETERS: &[ParamSpec<PlantSetup>] = &[
     real!("p_start[1]", "Pa", "Initial absolute pressure of muscle 1 when init.equilibrium = false", |s| s.p_start[0]),
     real!("p_start[2]", "Pa", "Initial absolute pressure of muscle 2 when init.equilibrium = false", |s| s.p_start[1]),
     real!("p_start[3]", "Pa", "Initial absolute pressure of muscle 3 when init.equilibrium = false", |s| s.p_start[2]),
-    real!("solver.rtol", "", "Relative error tolerance of the Dormand-Prince 5(4) integrator inside fmi2DoStep (absolute tolerances: rtol x 0.01 rad, 1 rad/s, 1e5 Pa)", |s| s.rtol),
+    real!("solver.rtol", "", "Relative error tolerance of the Dormand-Prince 5(4) integrator inside each communication step (absolute tolerances: rtol x 0.01 rad, 1 rad/s, 1e5 Pa)", |s| s.rtol),
 ];
 
 /// Setup parameters only the closed loop has: its plant input changes at every controller
-/// sample, so a fixed step per sample is an option there (issue 14).
+/// sample, so a fixed step per sample is an option there (its cost and accuracy:
+/// docs/performance.md).
 static CLOSED_LOOP_SETUP_PARAMETERS: &[ParamSpec<PlantSetup>] = &[ParamSpec {
     name: "solver.fixed_step",
     unit: "",
-    description: "Integrate the plant with one step of Ralston's third-order method per controller sample (error below 1e-7 rad on S1, see README); false: the Dormand-Prince 5(4) integrator with solver.rtol",
+    description: "Integrate the plant with one step of Ralston's third-order method per controller sample (error below 1e-7 rad on S1); false: the Dormand-Prince 5(4) integrator with solver.rtol",
     tunable: false,
     access: Access::Boolean(|s| &mut s.integrator.fixed_step),
 }];
@@ -194,7 +195,7 @@ pub fn declare_plant(b: &mut DeclarationBuilder, flows: FlowSource) -> PlantVari
         "kg/s",
         "Mass flow actually entering muscle {i} after the valve and supply-pressure limits",
     );
-    // Model Exchange: the continuous states phi, omega, p (SPEC §9), in the order of the
+    // Model Exchange: the continuous states phi, omega, p (docs/model.md §9), in the order of the
     // physics' state vector, with their derivatives and nominals.
     let states = [
         phi[0],
@@ -453,7 +454,7 @@ impl FmuModel for PlantModel {
         self.write_outputs(values);
     }
 
-    /// Exact partial derivatives (forward-mode AD through the same equations, SPEC §9) of the
+    /// Exact partial derivatives (forward-mode AD through the same equations, docs/model.md §9) of the
     /// state derivatives and outputs with respect to the continuous states and the inputs.
     fn directional_derivative(
         &self,

@@ -441,7 +441,7 @@ impl DeclarationBuilder {
     /// so they are variables; FMI 2.0 counts them in `numberOfEventIndicators`). The model's
     /// `event_indicators` computes their values; returns their value references.
     pub fn event_indicator_variables(&mut self, n: usize) -> Vec<ValueReference> {
-        const DESCRIPTION: &str = "Event indicator {i} of the switches of SPEC §3 (sign change = a switch)";
+        const DESCRIPTION: &str = "Event indicator {i} of the plant's non-smooth switches (sign change = a switch)";
         let first = self.event_indicator_variables.len();
         let vrs: Vec<ValueReference> = (first + 1..=first + n)
             .map(|i| {

@@ -1,4 +1,4 @@
-//! Rigid-body dynamics of the top plate on the universal joint (SPEC §3.4).
+//! Rigid-body dynamics of the top plate on the universal joint (docs/model.md §3.4).
 
 use super::kinematics::Rotation;
 use super::params::{Body, EndStop, Friction};
@@ -33,7 +33,7 @@ pub fn end_stop_torque<T: Scalar>(stop: &EndStop, phi: T, omega: T) -> T {
     excess * -stop.stiffness - omega * stop.damping
 }
 
-/// The diagonal of the mass matrix of the Lagrange equations of SPEC §3.4,
+/// The diagonal of the mass matrix of the Lagrange equations of docs/model.md §3.4,
 /// `M(phi) = diag(I1 cos²phi2 + I3 sin²phi2, I2)` (the plate's inertia seen by each axis).
 #[inline]
 pub fn mass_matrix<T: Scalar>(body: &Body, rot: &Rotation<T>) -> [T; 2] {
@@ -42,7 +42,7 @@ pub fn mass_matrix<T: Scalar>(body: &Body, rot: &Rotation<T>) -> [T; 2] {
     [c2 * i1 * c2 + s2 * i3 * s2, T::from(i2)]
 }
 
-/// The velocity terms of the Lagrange equations of SPEC §3.4 (Coriolis and centrifugal),
+/// The velocity terms of the Lagrange equations of docs/model.md §3.4 (Coriolis and centrifugal),
 /// `C(phi, omega) = (2 (I3 − I1) sin phi2 cos phi2 phi1' phi2', −(I3 − I1) sin phi2 cos phi2 phi1'²)`,
 /// so that `M(phi) omega' + C(phi, omega) = Q`.
 #[inline]
@@ -54,7 +54,7 @@ pub fn velocity_terms<T: Scalar>(body: &Body, rot: &Rotation<T>, omega: [T; 2]) 
 }
 
 /// Angular accelerations from the generalised forces `q` (muscle torque minus friction plus
-/// gravity and end stops) by the Lagrange equations of SPEC §3.4,
+/// gravity and end stops) by the Lagrange equations of docs/model.md §3.4,
 /// `omega' = M(phi)⁻¹ (Q − C(phi, omega))`:
 /// `(I1 cos²phi2 + I3 sin²phi2) phi1'' + 2 (I3 − I1) sin phi2 cos phi2 phi1' phi2' = Q1`,
 /// `I2 phi2'' − (I3 − I1) sin phi2 cos phi2 phi1'² = Q2`.

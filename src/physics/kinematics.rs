@@ -1,4 +1,4 @@
-//! Kinematics of the universal joint, the muscles and the potentiometers (SPEC §3.1, eqs. 1, 8–11,
+//! Kinematics of the universal joint, the muscles and the potentiometers (docs/model.md §3.1, eqs. 1, 8–11,
 //! 21–26).
 
 use super::params::Geometry;
@@ -180,7 +180,7 @@ impl<T: Scalar> MuscleKinematics<T> {
         std::array::from_fn(|i| -(self.dlength_dphi[i][0] * omega[0] + self.dlength_dphi[i][1] * omega[1]))
     }
 
-    /// Generalised muscle torques by virtual work, `tau_j = −Σ_i F_i ∂l_i/∂phi_j` (SPEC §3.4).
+    /// Generalised muscle torques by virtual work, `tau_j = −Σ_i F_i ∂l_i/∂phi_j` (docs/model.md §3.4).
     /// `forces` are the forces acting on the plate (already clipped at zero for slack muscles).
     pub fn torques(&self, forces: [T; 3]) -> [T; 2] {
         // Written out: the f64 `Iterator::sum` it replaces starts at −0.0, and −0.0 + a = a.

@@ -1,4 +1,4 @@
-//! Physics of the robot hand axis (SPEC §3). Nothing in here knows about FMI: every function
+//! Physics of the robot hand axis (docs/model.md §3). Nothing in here knows about FMI: every function
 //! is a pure function of parameters and state.
 
 pub mod dynamics;

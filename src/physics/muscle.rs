@@ -1,4 +1,4 @@
-//! Static force characteristic of a pneumatic muscle (SPEC §3.2, paper eqs. 3–6).
+//! Static force characteristic of a pneumatic muscle (docs/model.md §3.2, paper eqs. 3–6).
 
 use super::params::ForceCharacteristic;
 use super::polynomial::{eval, eval_with_derivative};
@@ -24,7 +24,7 @@ impl ForceCharacteristic {
         eval(&self.a, dl) * (p - self.p_atm) - eval(&self.b, dl)
     }
 
-    /// Force acting on the plate: a muscle cannot push, so a slack muscle gives 0 (SPEC §3.2).
+    /// Force acting on the plate: a muscle cannot push, so a slack muscle gives 0 (docs/model.md §3.2).
     #[inline]
     pub fn tension<T: Scalar>(&self, dl: T, p: T) -> T {
         self.force(dl, p).max(T::zero())
@@ -72,7 +72,7 @@ mod tests {
         assert_eq!(f.tension(0.03, f.p_atm), 0.0);
         let p = f.pressure_for_force(0.0175, 50.0);
         assert!((f.force(0.0175, p) - 50.0).abs() < 1e-9);
-        // SPEC §3.5: about 4.45 bar absolute holds 50 N at phi = 0.
+        // docs/model.md §3.5: about 4.45 bar absolute holds 50 N at phi = 0.
         assert!((p - 4.45e5).abs() < 0.01e5, "{p}");
     }
 }

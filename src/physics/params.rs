@@ -1,8 +1,8 @@
-//! Physical parameters of the plant with the defaults of SPEC §3.
+//! Physical parameters of the plant with the defaults of docs/model.md §3.
 
 use serde::{Deserialize, Serialize};
 
-/// Geometry of base, top plate, muscles and potentiometers (SPEC §3.1).
+/// Geometry of base, top plate, muscles and potentiometers (docs/model.md §3.1).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Geometry {
     /// Radius of the muscle attachment circle on the base plate, m.
@@ -26,7 +26,7 @@ pub struct Geometry {
 }
 
 impl Geometry {
-    /// Height of the joint centre above the base, `h = L0 (1 − kappa0) + l_c` (SPEC §3.1).
+    /// Height of the joint centre above the base, `h = L0 (1 − kappa0) + l_c` (docs/model.md §3.1).
     pub fn joint_height(&self) -> f64 {
         self.nominal_length * (1.0 - self.pre_contraction) + self.connector_length
     }
@@ -49,7 +49,7 @@ impl Default for Geometry {
     }
 }
 
-/// Static force characteristic `F = f1(dl)(p − p_atm) − f2(dl)` (SPEC §3.2, eqs. 3–6).
+/// Static force characteristic `F = f1(dl)(p − p_atm) − f2(dl)` (docs/model.md §3.2, eqs. 3–6).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ForceCharacteristic {
     /// `a_m` of `f1(dl) = Σ a_m dl^m`, unit m^(2−m).
@@ -63,7 +63,7 @@ pub struct ForceCharacteristic {
 impl Default for ForceCharacteristic {
     fn default() -> Self {
         Self {
-            // Cubic least-squares fit to the measured DMSP-10-250 map (SPEC §3.2).
+            // Cubic least-squares fit to the measured DMSP-10-250 map (docs/model.md §3.2).
             a: [8.8348e-4, -7.2522e-3, -1.9101e-1, 2.4065e0],
             b: [3.2773e1, 1.8073e4, -6.1778e5, 6.6146e6],
             p_atm: 1.0e5,
@@ -71,7 +71,7 @@ impl Default for ForceCharacteristic {
     }
 }
 
-/// Volume characteristic `V = Σ aV_k dl^k (p − p_atm) + Σ bV_l dl^l` (SPEC §3.3, eq. 35).
+/// Volume characteristic `V = Σ aV_k dl^k (p − p_atm) + Σ bV_l dl^l` (docs/model.md §3.3, eq. 35).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct VolumeCharacteristic {
     /// Pressure compliance coefficients, unit m^(3−k)/Pa.
@@ -89,7 +89,7 @@ impl Default for VolumeCharacteristic {
     }
 }
 
-/// Air as a polytropic ideal gas (SPEC §3.3).
+/// Air as a polytropic ideal gas (docs/model.md §3.3).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Gas {
     /// Specific gas constant `R_L`, J/(kg K).
@@ -110,7 +110,7 @@ impl Default for Gas {
     }
 }
 
-/// How the valve limits the commanded mass flow (SPEC §3.3).
+/// How the valve limits the commanded mass flow (docs/model.md §3.3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum ValveModel {
     /// `|mdot| ≤ mdot_max`, no inflow at or above `p_max`, no outflow at or below `p_min`.
@@ -119,7 +119,7 @@ pub enum ValveModel {
     Iso6358 = 1,
 }
 
-/// Valve and supply (SPEC §3.3).
+/// Valve and supply (docs/model.md §3.3).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Valve {
     pub model: ValveModel,
@@ -159,7 +159,7 @@ impl Default for Valve {
     }
 }
 
-/// Rigid top plate on the universal joint (SPEC §3.4).
+/// Rigid top plate on the universal joint (docs/model.md §3.4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Body {
     /// Mass, kg.
@@ -175,7 +175,7 @@ pub struct Body {
 impl Default for Body {
     fn default() -> Self {
         // Aluminium equilateral triangular prism, side a = 0.15 m, thickness t = 0.02 m:
-        // I1 = I2 = m a²/24 + m t²/12 + m d_c², I3 = m a²/12 (SPEC §3.4).
+        // I1 = I2 = m a²/24 + m t²/12 + m d_c², I3 = m a²/12 (docs/model.md §3.4).
         let (m, a, t, d_c) = (0.526, 0.15, 0.02, 0.01);
         let i12 = m * a * a / 24.0 + m * t * t / 12.0 + m * d_c * d_c;
         Self {
@@ -208,7 +208,7 @@ impl Default for Friction {
     }
 }
 
-/// End stops: spring–damper on the excess beyond `phi_stop` (SPEC §3.4).
+/// End stops: spring–damper on the excess beyond `phi_stop` (docs/model.md §3.4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EndStop {
     pub phi_stop: f64,

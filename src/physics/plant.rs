@@ -1,5 +1,5 @@
 //! The plant's state equations: kinematics, muscles, pneumatics and dynamics put together
-//! (SPEC §3.1–§3.4).
+//! (docs/model.md §3.1–§3.4).
 //!
 //! [`Plant::evaluate`] is generic over the [`Scalar`]: with `f64` it is the simulation's
 //! right-hand side, with dual numbers it gives exact directional derivatives
@@ -115,7 +115,7 @@ impl Plant {
         }
     }
 
-    /// State derivative `dx/dt` (SPEC §3.3, §3.4).
+    /// State derivative `dx/dt` (docs/model.md §3.3, §3.4).
     pub fn derivatives<T: Scalar>(&self, x: &[T; STATE_DIM], mdot: &[T; 3]) -> [T; STATE_DIM] {
         self.evaluate(x, mdot).derivative
     }

@@ -1,4 +1,4 @@
-//! Muscle volume, pressure dynamics and valve limits (SPEC §3.3, paper eqs. 34–35).
+//! Muscle volume, pressure dynamics and valve limits (docs/model.md §3.3, paper eqs. 34–35).
 
 use super::params::{Gas, Valve, ValveModel, VolumeCharacteristic};
 use super::polynomial::eval_with_derivative;
@@ -16,7 +16,7 @@ pub struct VolumeState<T = f64> {
 }
 
 impl VolumeCharacteristic {
-    /// `V(dl, p) = Σ aV_k dl^k (p − p_atm) + Σ bV_l dl^l` with gauge pressure (SPEC §3.3).
+    /// `V(dl, p) = Σ aV_k dl^k (p − p_atm) + Σ bV_l dl^l` with gauge pressure (docs/model.md §3.3).
     #[inline]
     pub fn evaluate<T: Scalar>(&self, dl: T, p: T, p_atm: f64) -> VolumeState<T> {
         let gauge = p - p_atm;
@@ -30,8 +30,8 @@ impl VolumeCharacteristic {
     }
 }
 
-/// `dp/dt = n / (V + n p ∂V/∂p) · [R T mdot − ∂V/∂dl · d(dl)/dt · p]` (eq. 34 with the SPEC's
-/// corrected denominator), absolute `p`.
+/// `dp/dt = n / (V + n p ∂V/∂p) · [R T mdot − ∂V/∂dl · d(dl)/dt · p]` (eq. 34 with the corrected
+/// denominator of docs/model.md §3.3), absolute `p`.
 #[inline]
 pub fn pressure_rate<T: Scalar>(gas: &Gas, vol: &VolumeState<T>, p: T, mdot: T, contraction_rate: T) -> T {
     pressure_gain(gas, vol, p) * (mdot * (gas.r * gas.temperature) - vol.dv_ddl * contraction_rate * p)
@@ -44,7 +44,7 @@ pub fn pressure_gain<T: Scalar>(gas: &Gas, vol: &VolumeState<T>, p: T) -> T {
     T::from(gas.n) / (vol.volume + p * gas.n * vol.dv_dp)
 }
 
-/// ISO 6358 mass-flow capacity from `p_up` to `p_down` (SPEC §3.3), kg/s.
+/// ISO 6358 mass-flow capacity from `p_up` to `p_down` (docs/model.md §3.3), kg/s.
 /// Generic over the [`Scalar`]: at the choked/subsonic switch the derivative is the choked
 /// branch's (the f64 code's `ratio <= b_cr`).
 pub fn iso6358_capacity<T: Scalar>(valve: &Valve, gas: &Gas, p_up: T, p_down: T) -> T {
@@ -77,7 +77,7 @@ fn taper_factor<T: Scalar>(margin: T, taper: f64) -> T {
 /// The mass flow actually entering a muscle at absolute pressure `p` when `commanded` is asked
 /// for: limited to `±mdot_max`, no inflow at or above the supply pressure, no outflow at or
 /// below the exhaust pressure (both faded in over `taper`), and, for the ISO 6358 model, no
-/// more than the valve passes in that direction (SPEC §3.3). A non-finite command gives no flow.
+/// more than the valve passes in that direction (docs/model.md §3.3). A non-finite command gives no flow.
 ///
 /// Generic over the [`Scalar`]; at the kinks (the `±mdot_max` clamp, the ends of the taper
 /// bands, the valve capacity taking over) the derivative is that of the branch the f64 code

@@ -1,4 +1,4 @@
-//! The sensors' parameters and noise model (SPEC §3.5): what a sample of the potentiometers
+//! The sensors' parameters and noise model (docs/model.md §3.5): what a sample of the potentiometers
 //! and pressure sensors is, and the seeded Gaussian noise added to sample `k`. The sampler and
 //! delay line that hold samples over time are in `crate::simulation::sensors`.
 
@@ -22,7 +22,7 @@ pub struct SensorParameters {
     /// Transport delay, s (0 allowed).
     pub delay: f64,
     /// Continuous sensors: the measured outputs are the true values at every instant (no
-    /// sampling, noise or delay), so a Model Exchange plant has no time events (SPEC §9).
+    /// sampling, noise or delay), so a Model Exchange plant has no time events (docs/model.md §9).
     pub continuous: bool,
 }
 
@@ -81,7 +81,7 @@ fn mix(mut z: u64) -> u64 {
 }
 
 impl SensorParameters {
-    /// The default sensors with noise and delay on (SPEC §5, "noise and delay on"), or with
+    /// The default sensors with noise and delay on (docs/model.md §5, "noise and delay on"), or with
     /// both off (`plant.noise.enabled = false`, `plant.sensor.delay = 0`).
     pub fn noise_and_delay(on: bool) -> Self {
         if on {

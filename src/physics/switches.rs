@@ -1,5 +1,5 @@
-//! The non-smooth switches of the plant (SPEC §3) as event indicators for a Model Exchange
-//! solver (SPEC §9): functions of the state and the commanded flows that change sign exactly
+//! The non-smooth switches of the plant (docs/model.md §3) as event indicators for a Model Exchange
+//! solver (docs/model.md §9): functions of the state and the commanded flows that change sign exactly
 //! where the equations switch branch, so the importer's solver stops there instead of
 //! stepping across a kink.
 

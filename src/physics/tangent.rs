@@ -1,4 +1,4 @@
-//! Exact derivatives of the plant (SPEC §9, directional derivatives) by forward-mode automatic
+//! Exact derivatives of the plant (docs/model.md §9, directional derivatives) by forward-mode automatic
 //! differentiation: [`Plant::evaluate`] run with dual numbers (`num_dual::Dual64`), the same
 //! generic function that the simulation runs with `f64`.
 //!
@@ -32,7 +32,7 @@ pub struct PlantTangent {
     pub friction_torque: [f64; 2],
     /// `d mdot_eff`.
     pub mdot_effective: [f64; 3],
-    /// `d dX10`, `d dX11`: the true potentiometer length changes of SPEC §3.1 (no noise, no delay).
+    /// `d dX10`, `d dX11`: the true potentiometer length changes of docs/model.md §3.1 (no noise, no delay).
     pub sensor_change: [f64; 2],
 }
 

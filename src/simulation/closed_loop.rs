@@ -93,7 +93,7 @@ impl ClosedLoopSimulation {
         }
     }
 
-    /// Model Exchange (SPEC §9): at a time event, the sensor samples due now, then the
+    /// Model Exchange (docs/model.md §9): at a time event, the sensor samples due now, then the
     /// controller samples due now (the order of the co-simulation loop, so both interfaces
     /// sample at the same instants on the same values).
     pub fn update_discrete_states(&mut self, phi_ref: [f64; 2], mut on_sample: impl FnMut(f64, &ControllerOutputs)) {

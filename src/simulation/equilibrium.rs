@@ -1,4 +1,4 @@
-//! The equilibrium start of the plant (SPEC §3.5): the pressures that hold a pose at rest.
+//! The equilibrium start of the plant (docs/model.md §3.5): the pressures that hold a pose at rest.
 //! It solves the force allocation of the controller (eqs. 27–30) for the static torques, so it
 //! sits here, above both the physics and the control modules.
 
@@ -8,7 +8,7 @@ use crate::physics::kinematics::{muscles, Rotation};
 use crate::physics::PlantParameters;
 
 /// Absolute pressures that hold the plate at rest at `phi` with mean muscle force `mean_force`
-/// (SPEC §3.5): the muscle torques cancel gravity, friction is zero at rest.
+/// (docs/model.md §3.5): the muscle torques cancel gravity, friction is zero at rest.
 pub fn equilibrium_pressures(params: &PlantParameters, phi: [f64; 2], mean_force: f64) -> Result<[f64; 3], String> {
     let rot = Rotation::new(phi);
     let k = muscles(&params.geometry, &rot);

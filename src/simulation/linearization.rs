@@ -1,4 +1,4 @@
-//! Linearisation of the plant at a static equilibrium (SPEC §9): `A = ∂f/∂x`, `B = ∂f/∂mdot`
+//! Linearisation of the plant at a static equilibrium (docs/model.md §9): `A = ∂f/∂x`, `B = ∂f/∂mdot`
 //! exact by forward-mode AD ([`Plant::jacobians`]), outputs `phi[1..2]`, `p[1..3]` (`C` a
 //! selection, `D = 0`), and the eigenvalues of `A`. `cargo xtask linearize` prints and writes
 //! them.
@@ -36,7 +36,7 @@ pub struct Linearization {
 }
 
 /// Linearises the plant at the static equilibrium of pose `phi` with mean muscle force
-/// `mean_force` (SPEC §3.5): `omega = 0`, the pressures of
+/// `mean_force` (docs/model.md §3.5): `omega = 0`, the pressures of
 /// [`equilibrium_pressures`], `mdot = 0`. `B` is the slope for increasing flow (the same as
 /// for decreasing flow while the pressures lie inside the valve's limits).
 pub fn linearize(params: &PlantParameters, phi: [f64; 2], mean_force: f64) -> Result<Linearization, String> {

@@ -1,5 +1,5 @@
 //! The simulated plant: parameters, continuous state, integrator and sensors, advanced
-//! between communication points or controller samples (SPEC §3.3–§3.5). No FMI here: the FMUs
+//! between communication points or controller samples (docs/model.md §3.3–§3.5). No FMI here: the FMUs
 //! in `crate::models` wire this to their variables.
 
 use super::equilibrium::equilibrium_pressures;
@@ -121,7 +121,7 @@ impl LastEvaluation {
 }
 
 impl PlantSimulation {
-    /// A plant at `start_time` in the initial state of SPEC §3.5.
+    /// A plant at `start_time` in the initial state of docs/model.md §3.5.
     pub fn new(
         params: PlantParameters,
         sensor_params: SensorParameters,
@@ -433,7 +433,7 @@ impl PlantSimulation {
         }
     }
 
-    /// Model Exchange (SPEC §9): takes the sensor samples due at the current time from the
+    /// Model Exchange (docs/model.md §9): takes the sensor samples due at the current time from the
     /// current state, which the importer's solver has brought to this time event.
     pub fn take_due_samples(&mut self) {
         if self.sensors.is_continuous() {

@@ -1,4 +1,4 @@
-//! The sensors over time (SPEC §3.5): sampling at `t_k = k·plant.sensor.Ts`, the transport
+//! The sensors over time (docs/model.md §3.5): sampling at `t_k = k·plant.sensor.Ts`, the transport
 //! delay line, and the readings a query at time `t` sees. The noise model itself is
 //! `crate::physics::sensors`.
 

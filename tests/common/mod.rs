@@ -690,7 +690,7 @@ impl Drop for Fmu {
     }
 }
 
-// SAFETY: the instance shares nothing with other instances (SPEC §7, checked by
+// SAFETY: the instance shares nothing with other instances (docs/model.md §7, checked by
 // fmi_threads.rs) and the Fmu is used by one thread at a time; the log is behind mutexes.
 unsafe impl Send for Fmu {}
 

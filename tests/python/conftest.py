@@ -79,7 +79,7 @@ def simulate_plant(plant_unzipdir, plant_model_description):
 
 NOISE_AND_DELAY_OFF = {"plant.noise.enabled": False, "plant.sensor.delay": 0.0}
 
-# SPEC §5 targets of S1: (start values, angle RMS rad, force RMS N, friction ratio).
+# docs/model.md §5 targets of S1: (start values, angle RMS rad, force RMS N, friction ratio).
 S1_TARGETS = {"noise off": (NOISE_AND_DELAY_OFF, 1.5e-4, 0.01, 0.03), "noise on": ({}, 2e-4, 0.25, 0.10)}
 
 # Every signal the S1 metrics and the physical checks need.
@@ -103,7 +103,7 @@ def rms(parts):
 
 
 def metrics(result, t_from=0.5):
-    """S1 metrics of SPEC §5 (angle error RMS rad, force error RMS N, friction ratio) on [t_from, end] of
+    """S1 metrics of docs/model.md §5 (angle error RMS rad, force error RMS N, friction ratio) on [t_from, end] of
     `result`: anything indexable by "time" and the names in SIGNALS (fmpy's array or a dict of arrays)."""
     m = result["time"] >= t_from - 1e-9
     angle = rms([(result[f"phi[{j}]"] - result[f"phi_des[{j}]"])[m] for j in (1, 2)])

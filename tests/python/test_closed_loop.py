@@ -79,8 +79,8 @@ def test_s1_is_robust_to_ten_percent_model_errors():
 @pytest.mark.parametrize("law, full_dynamics", [(1, False), (2, True)],
                          ids=["sliding mode", "backstepping with the full model"])
 def test_other_control_laws_meet_the_s1_noisy_angle_target_through_the_fmu(law, full_dynamics):
-    """SPEC 4.1 through the closed-loop FMU's parameters: noisy S1 (the defaults) with ctrl.law and
-    ctrl.model.full_dynamics set, against SPEC 5's angle target and the pressure range."""
+    """docs/model.md §4.1 through the closed-loop FMU's parameters: noisy S1 (the defaults) with ctrl.law and
+    ctrl.model.full_dynamics set, against docs/model.md §5's angle target and the pressure range."""
     result = run_closed_loop(5.0, {"ctrl.law": law, "ctrl.model.full_dynamics": full_dynamics})
     angle, force, friction = metrics(result)
     print(f"S1, ctrl.law = {law}, full dynamics {full_dynamics}: angle {angle:.3e} rad, force {force:.3e} N, "

@@ -1,4 +1,4 @@
-"""The FMI 3.0 FMUs (SPEC section 10) through fmpy: target/fmu/fmi3/<modelIdentifier>.fmu validate
+"""The FMI 3.0 FMUs (docs/model.md §10) through fmpy: target/fmu/fmi3/<modelIdentifier>.fmu validate
 cleanly, simulate in Co-Simulation (all three) and Model Exchange with CVode (plant, closed loop),
 and give bit-identical results to their FMI 2.0 twins for the same inputs and start values.
 

@@ -1,4 +1,4 @@
-"""The FMI 3.0 FMUs' model descriptions (SPEC §10), read by fmpy: schema and consistency
+"""The FMI 3.0 FMUs' model descriptions (docs/model.md §10), read by fmpy: schema and consistency
 validation, vectors as arrays with <Dimension>, the continuous states and the event indicators.
 
 The FMUs are built by `cargo xtask fmu` into target/fmu/fmi3/. fmpy's validate_fmu reads only

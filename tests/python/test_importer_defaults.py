@@ -1,4 +1,4 @@
-"""What a new user meets with fmpy's defaults (SPEC §7): a refused call explains itself even
+"""What a new user meets with fmpy's defaults (docs/model.md §7): a refused call explains itself even
 with debug logging off, and the controller's default experiment runs one sample per step.
 
 fmpy's default logger prints every message the FMU sends as "[STATUS] text"; with

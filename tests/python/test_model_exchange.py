@@ -1,4 +1,4 @@
-"""Model Exchange through fmpy (SPEC section 9): the importer's own solvers (CVode, Euler)
+"""Model Exchange through fmpy (docs/model.md §9): the importer's own solvers (CVode, Euler)
 integrate the FMUs' continuous states and stop at their time and state events. Compared with
 co-simulation of the same FMU, which integrates with its internal Dormand-Prince solver.
 

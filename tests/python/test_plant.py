@@ -10,7 +10,7 @@ import fmpy.validation
 import numpy as np
 import pytest
 
-# --- Physics constants: SPEC §3.3 defaults --------------------------------------------------
+# --- Physics constants: docs/model.md §3.3 defaults --------------------------------------------------
 N_POLY = 1.26  # plant.gas.n, polytropic exponent
 R_AIR = 287.0  # plant.gas.R, J/(kg K)
 T_AIR = 294.0  # plant.gas.T, K

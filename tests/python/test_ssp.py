@@ -1,4 +1,4 @@
-"""The plant and controller as one system: target/fmu/PneumaticRobotSystem.ssp (SPEC §11) in libcosim
+"""The plant and controller as one system: target/fmu/PneumaticRobotSystem.ssp (docs/model.md §11) in libcosim
 (the Open Simulation Platform's co-simulation engine, through libcosimpy) and in fmpy's SSP support.
 
 libcosim moves values between the slaves only between steps (a Jacobi master): the controller samples
@@ -6,7 +6,7 @@ at t_k with the plant's measurement of t_k, as in the closed-loop FMU, but the p
 flows of that sample one communication step later. These tests measure what that costs against the
 closed-loop FMU, which applies each sample's flows at once.
 
-Every metric is computed from outputs every 1 ms on [0.5 s, end] (SPEC §5), as in test_closed_loop.py.
+Every metric is computed from outputs every 1 ms on [0.5 s, end] (docs/model.md §5), as in test_closed_loop.py.
 """
 
 import shutil

@@ -1,6 +1,6 @@
-//! The three control laws of SPEC §4.1 (`ctrl.law`), each with `J` fixed and with the full
+//! The three control laws of docs/model.md §4.1 (`ctrl.law`), each with `J` fixed and with the full
 //! model (`ctrl.model.full_dynamics`), on scenario S1 natively (no FMI): clean, noisy, and
-//! noisy with +10 % inertia error in the controller's model. Prints the SPEC §5 metrics and
+//! noisy with +10 % inertia error in the controller's model. Prints the docs/model.md §5 metrics and
 //! the chattering measure of `mdot` (RMS of its sample-to-sample change), measured by the
 //! tuner's runner (`pneumatic_robot_tools::tuning::run_case`).
 //!

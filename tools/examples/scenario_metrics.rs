@@ -1,4 +1,4 @@
-//! Runs the SPEC §5 scenarios natively (no FMI) with the default controller and prints the
+//! Runs the docs/model.md §5 scenarios natively (no FMI) with the default controller and prints the
 //! target metrics; a quick check while tuning. The runner and the metrics are those of
 //! `cargo xtask tune` (`pneumatic_robot_tools::tuning`); the authoritative numbers come from the
 //! fmpy tests on the closed-loop FMU.

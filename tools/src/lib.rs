@@ -6,11 +6,11 @@
 //! * [`calibration`] — calibrating the plant from a recorded run (output-error
 //!   identification, `cargo xtask calibrate`).
 //! * [`identification`] — fitting a muscle's force and volume laws to bench data (paper §2.2,
-//!   SPEC §6): recursive least squares, the bench CSV reader, a synthetic bench.
-//! * [`workspace`] — the static workspace (paper §5.2, SPEC §6).
+//!   docs/model.md §6): recursive least squares, the bench CSV reader, a synthetic bench.
+//! * [`workspace`] — the static workspace (paper §5.2, docs/model.md §6).
 //! * [`comparison`] — the README's comparison table of the control laws (`cargo xtask compare`).
-//! * [`tuning`] — the SPEC §5 scenarios run natively with their metrics, the tuning cost and
-//!   the particle-swarm search of `cargo xtask tune` (SPEC §4.1), the native Monte Carlo study.
+//! * [`tuning`] — the docs/model.md §5 scenarios run natively with their metrics, the tuning cost and
+//!   the particle-swarm search of `cargo xtask tune` (docs/model.md §4.1), the native Monte Carlo study.
 //! * [`documentation`] — the variable tables of README.md and docs/variables.md, and each
 //!   FMU's `documentation/index.html`, generated from the declarations.
 //!

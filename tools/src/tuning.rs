@@ -1,15 +1,15 @@
-//! Tuning the controller's gains (SPEC §4.1; the paper chose its poles "through multiple rounds
-//! of trial and error"): the SPEC §5 scenarios run natively (no FMI), their metrics, a
+//! Tuning the controller's gains (docs/model.md §4.1; the paper chose its poles "through multiple rounds
+//! of trial and error"): the docs/model.md §5 scenarios run natively (no FMI), their metrics, a
 //! documented cost, and a particle-swarm search over one control law's gains.
 //!
 //! Used by `cargo xtask tune` and `cargo xtask compare`, by `examples/scenario_metrics.rs` and
 //! by the tests, so every number the README quotes comes from this one runner.
 //!
-//! # Metrics (SPEC §5)
+//! # Metrics (docs/model.md §5)
 //! Outputs sampled every 1 ms; on the window `[0.5 s, end]`: the angle error `phi − phi_des`
 //! pooled over both axes, the force error `F − F_des` pooled over the three muscles and the
 //! friction ratio `RMS(tau_f_est − tau_f) / RMS(tau_f)`. Over the whole run: the pressure range.
-//! From the start (S3: after its 0.1 s start-up, SPEC §5): the fraction of 1 ms samples with a
+//! From the start (S3: after its 0.1 s start-up, docs/model.md §5): the fraction of 1 ms samples with a
 //! muscle slack or nearly so (`F < 5 N`, [`SLACK_MARGIN`]; `F < 0`: the characteristic asks for
 //! a push). On the controller's own samples in the window: the fraction at the valve
 //! limit (`|mdot| = mdot_max` for some muscle) and the chattering measure, the RMS of
@@ -46,21 +46,21 @@ use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
 use rayon::prelude::*;
 
-/// Start of the evaluation window of SPEC §5, s.
+/// Start of the evaluation window of docs/model.md §5, s.
 pub const WINDOW_START: f64 = 0.5;
-/// After the start-up of S3 no muscle may go slack (SPEC §5), s; in S1 and S2 from the start.
+/// After the start-up of S3 no muscle may go slack (docs/model.md §5), s; in S1 and S2 from the start.
 pub const S3_START_UP: f64 = 0.1;
-/// A muscle counts as (nearly) slack below this force, N: SPEC §5 asks for `F > 0`; the margin
+/// A muscle counts as (nearly) slack below this force, N: docs/model.md §5 asks for `F > 0`; the margin
 /// of a fifth of the paper law's lowest force on S1 (24.9 N, in S1's start-up step) keeps the
 /// tuned gains off the `F = 0` edge, where the search would otherwise settle (backstepping
 /// did, at 0.01 N).
 pub const SLACK_MARGIN: f64 = 5.0;
 /// Output grid of the metrics, s.
 pub const OUTPUT_INTERVAL: f64 = 1e-3;
-/// The S1 target of the angle error RMS with noise and delay on (SPEC §5), rad: the unit of
+/// The S1 target of the angle error RMS with noise and delay on (docs/model.md §5), rad: the unit of
 /// the cost.
 pub const ANGLE_TARGET: f64 = 2e-4;
-/// Admissible pressure range (SPEC §5), Pa.
+/// Admissible pressure range (docs/model.md §5), Pa.
 pub const PRESSURE_RANGE: (f64, f64) = (1e5, 8e5);
 /// Cost weight per bar outside [`PRESSURE_RANGE`].
 pub const PRESSURE_WEIGHT: f64 = 10.0;
@@ -73,7 +73,7 @@ pub const FAILED_COST: f64 = 1e3;
 /// The model error of the robustness cases: inertia and force coefficients +10 %.
 pub const MODEL_ERROR: f64 = 1.1;
 
-/// The reference scenarios of SPEC §5.
+/// The reference scenarios of docs/model.md §5.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Scenario {
     /// Sine, the closed-loop defaults, 5 s.
@@ -116,7 +116,7 @@ impl Scenario {
         }
     }
 
-    /// From when no muscle may go slack (SPEC §5): S3 after its start-up, the others from the
+    /// From when no muscle may go slack (docs/model.md §5): S3 after its start-up, the others from the
     /// start.
     pub fn slack_free_after(self) -> f64 {
         match self {
@@ -150,7 +150,7 @@ pub struct Case {
 
 impl Case {
     /// `scenario` over its full length with the nominal plant and model; `noise`: sensor noise
-    /// and delay on (the defaults, seed 1) or both off (SPEC §5's "noise and delay off").
+    /// and delay on (the defaults, seed 1) or both off (docs/model.md §5's "noise and delay off").
     pub fn nominal(scenario: Scenario, noise: bool) -> Self {
         Self {
             scenario,
@@ -180,7 +180,7 @@ pub fn sensors(noise: bool) -> SensorParameters {
 }
 
 /// `model` with the axis inertias `I1, I2` and the force coefficients `a_m, b_n` scaled by
-/// `factor` (the robustness case of SPEC §4.1 and tests/python/test_closed_loop.py).
+/// `factor` (the robustness case of docs/model.md §4.1 and tests/python/test_closed_loop.py).
 pub fn model_with_error(model: &PlantParameters, factor: f64) -> PlantParameters {
     let mut wrong = model.clone();
     for j in 0..2 {
@@ -516,7 +516,7 @@ impl std::fmt::Debug for Gain {
     }
 }
 
-/// The flatness law's gains (SPEC §4 steps 3 and 6). Bounds: a decade either side of the
+/// The flatness law's gains (docs/model.md §4 steps 3 and 6). Bounds: a decade either side of the
 /// paper's poles 225 and 1100 1/s, cut at what the 1e-4 s sample period allows
 /// (`lambda · Ts` well below 1).
 pub const FLATNESS_GAINS: [Gain; 2] = [
@@ -536,7 +536,7 @@ pub const FLATNESS_GAINS: [Gain; 2] = [
     },
 ];
 
-/// The sliding-mode law's gains (SPEC §4.1, `ctrl.smc.*`). Inside the boundary layers the
+/// The sliding-mode law's gains (docs/model.md §4.1, `ctrl.smc.*`). Inside the boundary layers the
 /// laws are linear with the poles `c` and `k/Φ` (angle) and `k_F/Φ_F` (force), so the bounds
 /// span the flatness law's range of poles; the layers' lower bounds lie above the noise the
 /// surfaces carry (rate estimate noise of order 0.01 rad/s, force estimate noise of order
@@ -580,7 +580,7 @@ pub const SLIDING_MODE_GAINS: [Gain; 5] = [
     },
 ];
 
-/// The backstepping law's gains (SPEC §4.1, `ctrl.bs.*`): the range of the flatness law's
+/// The backstepping law's gains (docs/model.md §4.1, `ctrl.bs.*`): the range of the flatness law's
 /// poles, which they generalise, with `k1 ≤ 1000 1/s` and `k2 ≤ 500 1/s`. The noisy S1 cost
 /// keeps falling (slightly) towards larger `k1`, `k2`, but there the loop has no margin left:
 /// searches with the bounds at 2000 1/s found (1558, 402, 1544) and (1000, 2000, 503) 1/s,

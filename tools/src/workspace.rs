@@ -1,4 +1,4 @@
-//! The feasible workspace (paper §5.2, figs. 9–10, SPEC §6): the angles at which the plate can
+//! The feasible workspace (paper §5.2, figs. 9–10, docs/model.md §6): the angles at which the plate can
 //! be held at rest with a given mean muscle force, within the pressure range, the fitted
 //! contraction range and above a force floor. Nothing in here knows about FMI.
 

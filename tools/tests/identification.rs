@@ -1,4 +1,4 @@
-//! Muscle identification (SPEC §6): against the published DMSP-10-250 map, batch least
+//! Muscle identification (docs/model.md §6): against the published DMSP-10-250 map, batch least
 //! squares, synthetic benches with known truth, and bad input files.
 
 use pneumatic_robot::physics::params::{ForceCharacteristic, VolumeCharacteristic};
@@ -28,9 +28,9 @@ fn the_published_map_reproduces_the_default_force_law() {
         "DMSP-10-250: a = {:?}, b = {:?}, residual RMS {:.3} N, max {:.3} N, {} points; worst difference to the defaults {worst:.2e} N",
         id.pressure_coefficients, id.offset_coefficients, id.residual_rms, id.residual_max, id.points_used
     );
-    // SPEC: within 0.1 N; the fit reaches 0.02 N (the defaults are rounded to five digits).
+    // docs/model.md §6 asks for 0.1 N; the fit reaches 0.02 N (the defaults are rounded to five digits).
     assert!(worst < 0.03, "{worst}");
-    // The SPEC quotes RMS 1.1 N and max 4.2 N for this fit.
+    // docs/model.md §3.2 quotes RMS 1.1 N and max 4.2 N for this fit.
     assert!((id.residual_rms - 1.1).abs() < 0.05 && (id.residual_max - 4.2).abs() < 0.05);
 }
 

@@ -39,7 +39,7 @@ fn tuning_repairs_bad_flatness_poles_on_a_short_horizon() {
     let before = run_case(&bad, &window).unwrap();
     let after = run_case(&tuned.settings, &window).unwrap();
     println!("before {before:?}\nafter {after:?}\ntuned {:?}", tuned.settings);
-    // The starting point misses the SPEC §5 target; the tuned gains meet it, with pressures in
+    // The starting point misses the docs/model.md §5 target; the tuned gains meet it, with pressures in
     // [1, 8] bar and no slack muscle.
     assert!(before.angle_rms > 2.0 * ANGLE_TARGET, "{before:?}");
     assert!(after.angle_rms <= ANGLE_TARGET, "{after:?}");
@@ -63,7 +63,7 @@ fn tuning_repairs_bad_flatness_poles_on_a_short_horizon() {
 }
 
 /// Every gain the tuner searches names a tunable parameter of the closed-loop FMU, whose
-/// declared unit is the gain's unit in SPEC §4/§4.1 (the tuner prints the declaration's).
+/// declared unit is the gain's unit in docs/model.md §4/§4.1 (the tuner prints the declaration's).
 #[test]
 fn the_tuned_gains_are_tunable_parameters_of_the_fmu_with_their_units() {
     use pneumatic_robot::models::closed_loop::ClosedLoopModel;

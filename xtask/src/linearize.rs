@@ -1,4 +1,4 @@
-//! `cargo xtask linearize`: the plant linearised at a static equilibrium (SPEC §9): prints
+//! `cargo xtask linearize`: the plant linearised at a static equilibrium (docs/model.md §9): prints
 //! `A`, `B`, `C`, `D` and the eigenvalues of `A`, writes them as CSV.
 
 use pneumatic_robot::physics::PlantParameters;
@@ -17,7 +17,7 @@ pub struct LinearizeArgs {
     /// Pose phi2 of the equilibrium, rad.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub phi2: f64,
-    /// Mean muscle force of the equilibrium, N (SPEC §3.5, plant.init.F_mean).
+    /// Mean muscle force of the equilibrium, N (docs/model.md §3.5, plant.init.F_mean).
     #[arg(long = "F-mean", default_value_t = 50.0)]
     pub f_mean: f64,
     /// Output directory.

@@ -159,7 +159,8 @@ fn fmu_dir() -> PathBuf {
     root().join("target/fmu")
 }
 
-/// The largest FMU binary (`.so` or `.dll`) we ship, bytes (issue 10: ≤ 3 MB; the release
+/// The largest FMU binary (`.so` or `.dll`) we ship, bytes (an FMU's binary should stay ≤ 3 MB, what importers expect to
+/// unpack quickly; the release
 /// profile without debug info gives about 1.1 MB).
 const MAX_BINARY_BYTES: usize = 3_000_000;
 
@@ -205,7 +206,7 @@ fn build_fmus() -> Result<Vec<PathBuf>> {
     Ok(written)
 }
 
-/// Where the FMI 3.0 FMUs go (SPEC §10).
+/// Where the FMI 3.0 FMUs go (docs/model.md §10).
 fn fmu3_dir() -> PathBuf {
     fmu_dir().join("fmi3")
 }
@@ -583,7 +584,7 @@ fn bench() -> Result<()> {
     let table = String::from_utf8_lossy(&out.stdout).to_string();
     print!("{table}");
     instruction_counts()?;
-    // The accuracy the cost is bought at (issue 14): fixed step of the closed loop and the
+    // The accuracy the cost is bought at: fixed step of the closed loop and the
     // plant's adaptive integrator against tight references.
     let accuracy = cargo()
         .args(["run", "--release", "--quiet", "--example", "integrator_accuracy"])
@@ -624,7 +625,7 @@ const CALLGRIND_STEPS: u64 = 1000;
 /// Controller samples in one 1 ms communication step at the default ctrl.Ts = 1e-4 s.
 const CONTROLLER_SAMPLES_PER_STEP: u64 = 10;
 
-/// The cost unit of SPEC §12: instructions counted by callgrind inside `fmi2DoStep`, per
+/// The cost unit of docs/model.md §12: instructions counted by callgrind inside `fmi2DoStep`, per
 /// controller sample of the closed loop and per 1 ms step of the plant, as two more rows of
 /// the benchmark table. Instruction counts, unlike wall time, compare across machines.
 ///

@@ -1,4 +1,4 @@
-//! `cargo xtask tune`: the particle-swarm search of a control law's gains (SPEC §4.1) with
+//! `cargo xtask tune`: the particle-swarm search of a control law's gains (docs/model.md §4.1) with
 //! the cost of `pneumatic_robot_tools::tuning`, candidates evaluated in parallel (rayon), a
 //! progress bar, and the gains and scenario metrics before and after.
 
@@ -64,7 +64,7 @@ controller's model +10 % in inertia and force coefficients):
   J_c = e_rms / 2e-4 rad + 10 * (bar outside [1, 8] bar) + 100 * (fraction of 1 ms samples
         with a muscle slack or within 5 N of it, F < 5 N; S3 after its 0.1 s start-up) + 10 * (fraction of the controller samples on
         [0.5 s, end] with a flow at the valve limit)
-where e_rms is the angle error RMS of both axes on [0.5 s, end] (1 ms grid, SPEC §5); with
+where e_rms is the angle error RMS of both axes on [0.5 s, end] (1 ms grid, docs/model.md §5); with
 --chattering-limit r also + 10 * max(0, chi - r chi0) / chi0, chi the RMS of the change of mdot
 per controller sample on [0.5 s, end] and chi0 that of the paper's flatness law (225, 1100 1/s)
 on the same case. The cost is the mean of J_c over the cases; a failed run costs 1000. With

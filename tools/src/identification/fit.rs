@@ -1,4 +1,4 @@
-//! Fitting the force and volume characteristics (SPEC §3.2, §3.3) by RLS.
+//! Fitting the force and volume characteristics (docs/model.md §3.2, §3.3) by RLS.
 
 use super::bench::BenchPoint;
 use super::rls::{batch_least_squares, RecursiveLeastSquares};
