@@ -197,7 +197,9 @@ fn reach(decl: &'static ModelDeclaration, kind: Kind, state: S, x0: &[f64]) -> S
     }
     assert_eq!(fmu.fmi_state(), Some(state.fmi()), "reaching {state:?} ({kind:?})");
     fmu.clear_log();
-    let output_vr = first(decl, |v| v.var_type == VarType::Real && v.causality == Causality::Output);
+    let output_vr = first(decl, |v| {
+        v.var_type == VarType::Real && v.causality == Causality::Output
+    });
     let (unknown_vr, known_vr) = match (kind, decl.states.first()) {
         (Kind::ModelExchange, Some(s)) => (s.derivative, s.state),
         _ => (output_vr, input.value_reference),
@@ -609,7 +611,10 @@ fn functions() -> Vec<Func> {
                     assert_eq!(info.newDiscreteStatesNeeded, fmi2False);
                     assert_eq!(info.terminateSimulation, fmi2False);
                     // True at the closed loop's controller samples (tests/fmi_me_driver.rs).
-                    assert!([fmi2False, fmi2True].contains(&info.valuesOfContinuousStatesChanged), "written");
+                    assert!(
+                        [fmi2False, fmi2True].contains(&info.valuesOfContinuousStatesChanged),
+                        "written"
+                    );
                     assert_eq!(info.nominalsOfContinuousStatesChanged, fmi2False);
                     assert_ne!(info.nextEventTimeDefined, -1, "written");
                 }
