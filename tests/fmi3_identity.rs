@@ -4,159 +4,18 @@
 //! refused with messages.
 
 mod common;
+mod fmi3_common;
 
 use common::Fmu;
+use fmi3_common::{log_message, Fmu3, Kind, Sink};
 use pneumatic_robot::fmi2::types::fmi2Status;
 use pneumatic_robot::fmi3::exports::*;
 use pneumatic_robot::fmi3::model_description::instantiation_token;
-use pneumatic_robot::fmi3::types::fmi3Status::{self, *};
-use pneumatic_robot::fmi3::types::*;
+use pneumatic_robot::fmi3::types::fmi3Status::*;
 use pneumatic_robot::fmi3::variables::view;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::models::variables::{ModelDeclaration, VarType};
-use std::ffi::{CStr, CString};
+use std::ffi::CString;
 use std::sync::Mutex;
-
-/// The messages an FMI 3 instance logged (the environment pointer points at one of these).
-struct Sink(Mutex<Vec<(fmi3Status, String)>>);
-
-unsafe extern "C" fn log_message(
-    env: fmi3InstanceEnvironment,
-    status: fmi3Status,
-    _category: fmi3String,
-    message: fmi3String,
-) {
-    // SAFETY: env is the address of a live Sink (set by `Fmu3::new`); message is a C string.
-    let sink = &*(env as *const Sink);
-    let text = CStr::from_ptr(message).to_string_lossy().into_owned();
-    if let Ok(mut m) = sink.0.lock() {
-        m.push((status, text));
-    }
-}
-
-/// An FMI 3 instance through the exported functions.
-struct Fmu3 {
-    c: fmi3Instance,
-    decl: &'static ModelDeclaration,
-    sink: Box<Sink>,
-}
-
-impl Fmu3 {
-    fn new(decl: &'static ModelDeclaration, model_exchange: bool) -> Self {
-        let sink = Box::new(Sink(Mutex::new(Vec::new())));
-        let name = CString::new("fmi3 test").unwrap();
-        let token = CString::new(instantiation_token(decl)).unwrap();
-        let env = &*sink as *const Sink as fmi3InstanceEnvironment;
-        // SAFETY: valid C strings; the sink outlives the instance (freed in Drop first).
-        let c = unsafe {
-            if model_exchange {
-                fmi3InstantiateModelExchange(
-                    name.as_ptr(),
-                    token.as_ptr(),
-                    std::ptr::null(),
-                    fmi3False,
-                    fmi3False,
-                    env,
-                    Some(log_message),
-                )
-            } else {
-                fmi3InstantiateCoSimulation(
-                    name.as_ptr(),
-                    token.as_ptr(),
-                    std::ptr::null(),
-                    fmi3False,
-                    fmi3False,
-                    fmi3False,
-                    fmi3False,
-                    std::ptr::null(),
-                    0,
-                    env,
-                    Some(log_message),
-                    None,
-                )
-            }
-        };
-        assert!(!c.is_null(), "instantiate: {:?}", sink.0.lock().unwrap());
-        Self { c, decl, sink }
-    }
-
-    fn errors(&self) -> Vec<String> {
-        self.sink.0.lock().unwrap().iter().map(|(_, m)| m.clone()).collect()
-    }
-
-    fn init(&self) {
-        // SAFETY: a live instance.
-        unsafe {
-            assert_eq!(
-                fmi3EnterInitializationMode(self.c, fmi3False, 0.0, 0.0, fmi3False, 0.0),
-                fmi3OK
-            );
-            assert_eq!(fmi3ExitInitializationMode(self.c), fmi3OK, "{:?}", self.errors());
-        }
-    }
-
-    fn vr(&self, name: &str) -> u32 {
-        view(self.decl)
-            .by_name(name)
-            .unwrap_or_else(|| panic!("no FMI 3 variable {name}"))
-            .value_reference
-    }
-
-    /// Every Float64 variable, flattened, and the declaration scalars they hold (same order).
-    fn all_float64(&self) -> (Vec<f64>, Vec<u32>) {
-        let v = view(self.decl);
-        let vrs: Vec<u32> = v
-            .variables
-            .iter()
-            .filter(|a| a.var_type == VarType::Real)
-            .map(|a| a.value_reference)
-            .collect();
-        let scalars: Vec<u32> = v
-            .variables
-            .iter()
-            .filter(|a| a.var_type == VarType::Real)
-            .flat_map(|a| a.elements.clone())
-            .collect();
-        let mut values = vec![f64::NAN; scalars.len()];
-        // SAFETY: arrays of the announced lengths.
-        let status = unsafe { fmi3GetFloat64(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr(), values.len()) };
-        assert_eq!(status, fmi3OK, "{:?}", self.errors());
-        (values, scalars)
-    }
-
-    fn set_float64(&self, name: &str, values: &[f64]) -> fmi3Status {
-        let vr = self.vr(name);
-        // SAFETY: arrays of the announced lengths.
-        unsafe { fmi3SetFloat64(self.c, &vr, 1, values.as_ptr(), values.len()) }
-    }
-
-    fn step(&self, t: f64, h: f64) {
-        let (mut event, mut terminate, mut early, mut last) = (9u8, 9u8, 9u8, f64::NAN);
-        // SAFETY: a live instance and pointers to locals.
-        let status = unsafe {
-            fmi3DoStep(
-                self.c,
-                t,
-                h,
-                fmi3True,
-                &mut event,
-                &mut terminate,
-                &mut early,
-                &mut last,
-            )
-        };
-        assert_eq!(status, fmi3OK, "{:?}", self.errors());
-        assert_eq!((event, terminate, early), (fmi3False, fmi3False, fmi3False));
-        assert_eq!(last, t + h);
-    }
-}
-
-impl Drop for Fmu3 {
-    fn drop(&mut self) {
-        // SAFETY: freed once, before the sink.
-        unsafe { fmi3FreeInstance(self.c) };
-    }
-}
 
 fn fmi2_all_reals(fmu: &Fmu, scalars: &[u32]) -> Vec<f64> {
     let mut out = vec![f64::NAN; scalars.len()];
@@ -173,18 +32,16 @@ fn assert_bits_equal(a: &[f64], b: &[f64], what: &str) {
 #[test]
 fn co_simulation_is_bit_identical_to_fmi2_for_every_model() {
     for decl in all_declarations() {
-        let fmi3 = Fmu3::new(decl, false);
+        let fmi3 = Fmu3::new(decl, Kind::CoSimulation);
         fmi3.init();
         let fmi2 = Fmu::new(decl);
-        assert_eq!(fmi2.setup_experiment(None, 0.0, None), fmi2Status::fmi2OK);
-        assert_eq!(fmi2.enter_initialization_mode(), fmi2Status::fmi2OK);
-        assert_eq!(fmi2.exit_initialization_mode(), fmi2Status::fmi2OK);
+        fmi2.init_default();
         let h = 1e-3;
         for k in 0..100 {
             let t = k as f64 * h;
             if decl.info.model_identifier == "PneumaticRobotPlant" {
                 let flows = [2e-3 * (t * 20.0).sin(), -1e-3, 1e-3 * (t * 7.0).cos()];
-                assert_eq!(fmi3.set_float64("mdot", &flows), fmi3OK);
+                assert_eq!(fmi3.set_f64(&[fmi3.vr("mdot")], &flows), fmi3OK);
                 let mdot: Vec<u32> = view(decl).by_name("mdot").unwrap().elements.clone();
                 assert_eq!(fmi2.set_reals(&mdot, &flows), fmi2Status::fmi2OK);
             }
@@ -237,43 +94,33 @@ impl MeCalls for Fmu {
 
 impl MeCalls for Fmu3 {
     fn set_time(&self, t: f64) {
-        // SAFETY: a live instance.
-        assert_eq!(unsafe { fmi3SetTime(self.c, t) }, fmi3OK);
+        assert_eq!(Fmu3::set_time(self, t), fmi3OK);
     }
     fn set_states(&self, x: &[f64]) {
-        // SAFETY: x.len() values.
-        assert_eq!(unsafe { fmi3SetContinuousStates(self.c, x.as_ptr(), x.len()) }, fmi3OK);
+        assert_eq!(Fmu3::set_states(self, x), fmi3OK);
     }
     fn derivatives(&self, n: usize) -> Vec<f64> {
         let mut dx = vec![f64::NAN; n];
-        // SAFETY: n values.
-        assert_eq!(
-            unsafe { fmi3GetContinuousStateDerivatives(self.c, dx.as_mut_ptr(), n) },
-            fmi3OK
-        );
+        assert_eq!(Fmu3::derivatives(self, &mut dx), fmi3OK);
         dx
     }
     fn indicators(&self, n: usize) -> Vec<f64> {
         let mut z = vec![f64::NAN; n];
-        // SAFETY: n values.
-        assert_eq!(unsafe { fmi3GetEventIndicators(self.c, z.as_mut_ptr(), n) }, fmi3OK);
+        assert_eq!(self.event_indicators(&mut z), fmi3OK);
         z
     }
     fn event(&self, first: bool) -> (Option<f64>, bool) {
-        // SAFETY: a live instance and pointers to locals.
-        unsafe {
-            if !first {
-                assert_eq!(fmi3EnterEventMode(self.c), fmi3OK);
-            }
-            let (mut a, mut b, mut c, mut d, mut defined, mut next) = (9u8, 9u8, 9u8, 9u8, 9u8, f64::NAN);
-            assert_eq!(
-                fmi3UpdateDiscreteStates(self.c, &mut a, &mut b, &mut c, &mut d, &mut defined, &mut next),
-                fmi3OK
-            );
-            assert_eq!((a, b, c), (0, 0, 0));
-            assert_eq!(fmi3EnterContinuousTimeMode(self.c), fmi3OK);
-            ((defined != 0).then_some(next), d != 0)
+        if !first {
+            assert_eq!(self.enter_event_mode(), fmi3OK);
         }
+        let (status, u) = self.update_discrete_states_raw();
+        assert_eq!(status, fmi3OK);
+        assert_eq!((u.need_update, u.terminate, u.nominals_changed), (0, 0, 0));
+        assert_eq!(self.enter_continuous_time_mode(), fmi3OK);
+        (
+            (u.next_event_defined != 0).then_some(u.next_event),
+            u.values_changed != 0,
+        )
     }
 }
 
@@ -315,12 +162,10 @@ fn run_me(fmu: &dyn MeCalls, x0: Vec<f64>, ni: usize, t_end: f64) -> Vec<f64> {
 #[test]
 fn model_exchange_is_bit_identical_to_fmi2_for_plant_and_closed_loop() {
     for decl in [all_declarations()[0], all_declarations()[2]] {
-        let fmi3 = Fmu3::new(decl, true);
+        let fmi3 = Fmu3::new(decl, Kind::ModelExchange);
         fmi3.init();
         let fmi2 = Fmu::new_me(decl);
-        assert_eq!(fmi2.setup_experiment(None, 0.0, None), fmi2Status::fmi2OK);
-        assert_eq!(fmi2.enter_initialization_mode(), fmi2Status::fmi2OK);
-        assert_eq!(fmi2.exit_initialization_mode(), fmi2Status::fmi2OK);
+        fmi2.init_default();
         let x0 = fmi2.states();
         let ni = decl.event_indicators;
         let a = run_me(&fmi3, x0.clone(), ni, 0.003);
@@ -335,11 +180,11 @@ fn model_exchange_is_bit_identical_to_fmi2_for_plant_and_closed_loop() {
 #[test]
 fn arrays_flatten_in_order_and_wrong_counts_types_and_missing_features_are_errors() {
     let decl = all_declarations()[0];
-    let fmu = Fmu3::new(decl, false);
+    let fmu = Fmu3::new(decl, Kind::CoSimulation);
     fmu.init();
     // Two arrays in one call: mdot (3 values) then phi_start? (a parameter, not settable now);
     // set mdot and read back mdot and p in one get.
-    assert_eq!(fmu.set_float64("mdot", &[1e-3, 2e-3, 3e-3]), fmi3OK);
+    assert_eq!(fmu.set_f64(&[fmu.vr("mdot")], &[1e-3, 2e-3, 3e-3]), fmi3OK);
     let vrs = [fmu.vr("mdot"), fmu.vr("p")];
     let mut out = [f64::NAN; 6];
     // SAFETY: arrays of the announced lengths.
@@ -360,7 +205,7 @@ fn arrays_flatten_in_order_and_wrong_counts_types_and_missing_features_are_error
         "{:?}",
         fmu.errors()
     );
-    let fmu = Fmu3::new(decl, false);
+    let fmu = Fmu3::new(decl, Kind::CoSimulation);
     fmu.init();
     // A Float64 variable through the Int32 getter.
     let mut i = [0i32; 3];
@@ -373,7 +218,7 @@ fn arrays_flatten_in_order_and_wrong_counts_types_and_missing_features_are_error
         fmu.errors()
     );
     // No structural parameters: configuration mode is refused.
-    let fresh = Fmu3::new(decl, false);
+    let fresh = Fmu3::new(decl, Kind::CoSimulation);
     // SAFETY: a live instance.
     assert_eq!(unsafe { fmi3EnterConfigurationMode(fresh.c) }, fmi3Error);
     assert!(
@@ -422,62 +267,35 @@ fn arrays_flatten_in_order_and_wrong_counts_types_and_missing_features_are_error
 #[test]
 fn the_fmi3_state_machine_refuses_calls_out_of_order() {
     let decl = all_declarations()[0];
-    let fmu = Fmu3::new(decl, false);
+    let fmu = Fmu3::new(decl, Kind::CoSimulation);
     // DoStep before initialisation; an ME function on a CS instance.
-    let (mut a, mut b, mut c, mut t) = (0u8, 0u8, 0u8, 0.0);
-    // SAFETY: a live instance, pointers to locals.
-    assert_eq!(
-        unsafe { fmi3DoStep(fmu.c, 0.0, 1e-3, 0, &mut a, &mut b, &mut c, &mut t) },
-        fmi3Error
-    );
+    assert_eq!(fmu.do_step(0.0, 1e-3).0, fmi3Error);
     assert!(fmu.errors().last().unwrap().contains("illegal call sequence"));
-    let fmu = Fmu3::new(decl, false);
+    let fmu = Fmu3::new(decl, Kind::CoSimulation);
     fmu.init();
-    // SAFETY: as above.
-    assert_eq!(unsafe { fmi3SetTime(fmu.c, 0.0) }, fmi3Error);
+    assert_eq!(fmu.set_time(0.0), fmi3Error);
     assert!(fmu.errors().last().unwrap().contains("ModelExchange function"));
-    let fmu = Fmu3::new(decl, true);
+    let fmu = Fmu3::new(decl, Kind::ModelExchange);
     fmu.init();
-    // SAFETY: as above.
-    assert_eq!(
-        unsafe { fmi3DoStep(fmu.c, 0.0, 1e-3, 0, &mut a, &mut b, &mut c, &mut t) },
-        fmi3Error
-    );
+    assert_eq!(fmu.do_step(0.0, 1e-3).0, fmi3Error);
     assert!(fmu.errors().last().unwrap().contains("CoSimulation function"));
 }
 
 #[test]
 fn fmu_states_round_trip_through_fmi3() {
     let decl = all_declarations()[2];
-    let fmu = Fmu3::new(decl, false);
+    let fmu = Fmu3::new(decl, Kind::CoSimulation);
     fmu.init();
     fmu.step(0.0, 1e-3);
-    let mut state: fmi3FMUState = std::ptr::null_mut();
-    // SAFETY: a live instance, pointer to a local.
-    assert_eq!(unsafe { fmi3GetFMUState(fmu.c, &mut state) }, fmi3OK);
-    let mut size = 0;
-    assert_eq!(unsafe { fmi3SerializedFMUStateSize(fmu.c, state, &mut size) }, fmi3OK);
-    let mut bytes = vec![0u8; size];
-    assert_eq!(
-        unsafe { fmi3SerializeFMUState(fmu.c, state, bytes.as_mut_ptr(), size) },
-        fmi3OK
-    );
+    let mut state = fmu.get_state();
+    let bytes = fmu.serialize(state);
     fmu.step(1e-3, 1e-3);
     let (after, _) = fmu.all_float64();
-    let other = Fmu3::new(decl, false);
-    let mut restored: fmi3FMUState = std::ptr::null_mut();
-    assert_eq!(
-        unsafe { fmi3DeserializeFMUState(other.c, bytes.as_ptr(), size, &mut restored) },
-        fmi3OK
-    );
-    assert_eq!(
-        unsafe { fmi3SetFMUState(other.c, restored) },
-        fmi3OK,
-        "{:?}",
-        other.errors()
-    );
+    let other = Fmu3::new(decl, Kind::CoSimulation);
+    let (status, restored) = other.deserialize(&bytes);
+    assert_eq!(status, fmi3OK, "{:?}", other.errors());
+    assert_eq!(other.set_state(restored), fmi3OK, "{:?}", other.errors());
     other.step(1e-3, 1e-3);
     assert_bits_equal(&other.all_float64().0, &after, "restored continuation");
-    assert_eq!(unsafe { fmi3FreeFMUState(fmu.c, &mut state) }, fmi3OK);
-    let _: fmi3Status = fmi3OK;
+    assert_eq!(fmu.free_state(&mut state), fmi3OK);
 }

@@ -117,16 +117,8 @@ struct Setup {
 fn reach(decl: &'static ModelDeclaration, kind: Kind, state: S) -> Setup {
     common::quiet_injected_panics();
     let fmu = Fmu3::new(decl, kind);
-    let mut saved: fmi3FMUState = null_mut();
-    let mut size = 0usize;
-    // SAFETY: a live instance and pointers to locals; the buffer has the announced size.
-    let bytes = unsafe {
-        assert_eq!(fmi3GetFMUState(fmu.c, &mut saved), fmi3OK);
-        assert_eq!(fmi3SerializedFMUStateSize(fmu.c, saved, &mut size), fmi3OK);
-        let mut b = vec![0u8; size];
-        assert_eq!(fmi3SerializeFMUState(fmu.c, saved, b.as_mut_ptr(), size), fmi3OK);
-        b
-    };
+    let saved = fmu.get_state();
+    let bytes = fmu.serialize(saved);
     let me = kind == Kind::ModelExchange;
     let mut time = 0.0;
     let fail = |fmu: &Fmu3, time: f64| {

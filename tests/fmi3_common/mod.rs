@@ -9,7 +9,7 @@ use pneumatic_robot::fmi3::testing;
 use pneumatic_robot::fmi3::types::fmi3Status::{self, *};
 use pneumatic_robot::fmi3::types::*;
 use pneumatic_robot::fmi3::variables::view;
-use pneumatic_robot::models::variables::ModelDeclaration;
+use pneumatic_robot::models::variables::{ModelDeclaration, VarType};
 use std::ffi::{CStr, CString};
 use std::sync::Mutex;
 
@@ -49,6 +49,17 @@ pub struct Fmu3 {
 }
 
 pub type Flags = (fmi3Boolean, fmi3Boolean, fmi3Boolean, fmi3Float64);
+
+/// The outputs of fmi3UpdateDiscreteStates, as written by the FMU.
+#[derive(Clone, Copy, Debug)]
+pub struct DiscreteUpdate {
+    pub need_update: fmi3Boolean,
+    pub terminate: fmi3Boolean,
+    pub nominals_changed: fmi3Boolean,
+    pub values_changed: fmi3Boolean,
+    pub next_event_defined: fmi3Boolean,
+    pub next_event: f64,
+}
 
 impl Fmu3 {
     pub fn new(decl: &'static ModelDeclaration, kind: Kind) -> Self {
@@ -183,6 +194,79 @@ impl Fmu3 {
         (status, (e, term, early, last))
     }
 
+    /// fmi3DoStep from `t` by `h`, asserting fmi3OK, no event, no request to terminate, no
+    /// early return and the step's end as lastSuccessfulTime.
+    pub fn step(&self, t: f64, h: f64) {
+        let (status, flags) = self.do_step(t, h);
+        assert_eq!(status, fmi3OK, "step at {t}: {:?}", self.errors());
+        assert_eq!(flags, (fmi3False, fmi3False, fmi3False, t + h), "step at {t}");
+    }
+
+    /// Every Float64 variable, flattened, and the declaration scalars they hold (same order).
+    pub fn all_float64(&self) -> (Vec<f64>, Vec<u32>) {
+        let reals = || view(self.decl).variables.iter().filter(|a| a.var_type == VarType::Real);
+        let vrs: Vec<u32> = reals().map(|a| a.value_reference).collect();
+        let scalars: Vec<u32> = reals().flat_map(|a| a.elements.iter().copied()).collect();
+        let mut values = vec![f64::NAN; scalars.len()];
+        assert_eq!(self.get_f64(&vrs, &mut values), fmi3OK, "{:?}", self.errors());
+        (values, scalars)
+    }
+
+    /// fmi3GetFMUState into a new state (asserting fmi3OK).
+    pub fn get_state(&self) -> fmi3FMUState {
+        let mut state: fmi3FMUState = std::ptr::null_mut();
+        // SAFETY: a live instance and a pointer to a local handle (NULL: make a new state).
+        assert_eq!(
+            unsafe { fmi3GetFMUState(self.c, &mut state) },
+            fmi3OK,
+            "{:?}",
+            self.errors()
+        );
+        state
+    }
+
+    /// The serialization of a state of this instance (asserting fmi3OK).
+    pub fn serialize(&self, state: fmi3FMUState) -> Vec<u8> {
+        let mut size = 0usize;
+        // SAFETY: a live instance, a handle (the FMU checks it) and a pointer to a local; then a
+        // buffer of the announced size.
+        unsafe {
+            assert_eq!(
+                fmi3SerializedFMUStateSize(self.c, state, &mut size),
+                fmi3OK,
+                "{:?}",
+                self.errors()
+            );
+            let mut bytes = vec![0u8; size];
+            assert_eq!(
+                fmi3SerializeFMUState(self.c, state, bytes.as_mut_ptr(), size),
+                fmi3OK,
+                "{:?}",
+                self.errors()
+            );
+            bytes
+        }
+    }
+
+    /// fmi3DeserializeFMUState into a new state: the status and the state.
+    pub fn deserialize(&self, bytes: &[u8]) -> (fmi3Status, fmi3FMUState) {
+        let mut state: fmi3FMUState = std::ptr::null_mut();
+        // SAFETY: a live instance, `bytes.len()` readable bytes and a pointer to a local handle.
+        let status = unsafe { fmi3DeserializeFMUState(self.c, bytes.as_ptr(), bytes.len(), &mut state) };
+        (status, state)
+    }
+
+    pub fn set_state(&self, state: fmi3FMUState) -> fmi3Status {
+        // SAFETY: a live instance and a handle, which the FMU checks.
+        unsafe { fmi3SetFMUState(self.c, state) }
+    }
+
+    /// fmi3FreeFMUState: on success `*state` becomes NULL.
+    pub fn free_state(&self, state: &mut fmi3FMUState) -> fmi3Status {
+        // SAFETY: a live instance and a pointer to the caller's handle.
+        unsafe { fmi3FreeFMUState(self.c, state) }
+    }
+
     /// fmi3UpdateDiscreteStates: status, discreteStatesNeedUpdate, next event time.
     pub fn update_discrete_states(&self) -> (fmi3Status, bool, Option<f64>) {
         let (status, need, next, _) = self.update_discrete_states_with_flags();
@@ -192,11 +276,39 @@ impl Fmu3 {
     /// fmi3UpdateDiscreteStates: status, discreteStatesNeedUpdate, next event time,
     /// valuesOfContinuousStatesChanged.
     pub fn update_discrete_states_with_flags(&self) -> (fmi3Status, bool, Option<f64>, bool) {
-        let (mut need, mut term, mut nom, mut val, mut def, mut next) = (9u8, 9u8, 9u8, 9u8, 9u8, f64::NAN);
-        // SAFETY: a live instance and pointers to locals.
-        let status =
-            unsafe { fmi3UpdateDiscreteStates(self.c, &mut need, &mut term, &mut nom, &mut val, &mut def, &mut next) };
-        (status, need == fmi3True, (def == fmi3True).then_some(next), val == fmi3True)
+        let (status, u) = self.update_discrete_states_raw();
+        (
+            status,
+            u.need_update == fmi3True,
+            (u.next_event_defined == fmi3True).then_some(u.next_event),
+            u.values_changed == fmi3True,
+        )
+    }
+
+    /// fmi3UpdateDiscreteStates: the status and every output as the FMU wrote it (each flag
+    /// starts as 9, neither fmi3True nor fmi3False, so an unwritten one shows).
+    pub fn update_discrete_states_raw(&self) -> (fmi3Status, DiscreteUpdate) {
+        let mut u = DiscreteUpdate {
+            need_update: 9,
+            terminate: 9,
+            nominals_changed: 9,
+            values_changed: 9,
+            next_event_defined: 9,
+            next_event: f64::NAN,
+        };
+        // SAFETY: a live instance and pointers to the fields of a local.
+        let status = unsafe {
+            fmi3UpdateDiscreteStates(
+                self.c,
+                &mut u.need_update,
+                &mut u.terminate,
+                &mut u.nominals_changed,
+                &mut u.values_changed,
+                &mut u.next_event_defined,
+                &mut u.next_event,
+            )
+        };
+        (status, u)
     }
 
     /// The event iteration, then Continuous-Time Mode; the next time event.
@@ -205,16 +317,15 @@ impl Fmu3 {
             let (status, need, next) = self.update_discrete_states();
             assert_eq!(status, fmi3OK, "{:?}", self.errors());
             if !need {
-                // SAFETY: a live instance.
-                assert_eq!(
-                    unsafe { fmi3EnterContinuousTimeMode(self.c) },
-                    fmi3OK,
-                    "{:?}",
-                    self.errors()
-                );
+                assert_eq!(self.enter_continuous_time_mode(), fmi3OK, "{:?}", self.errors());
                 return next;
             }
         }
+    }
+
+    pub fn enter_continuous_time_mode(&self) -> fmi3Status {
+        // SAFETY: a live instance.
+        unsafe { fmi3EnterContinuousTimeMode(self.c) }
     }
 
     pub fn enter_event_mode(&self) -> fmi3Status {
