@@ -8,28 +8,14 @@
 mod common;
 
 use common::me::{EventKind, MeDriver};
-use common::Fmu;
+use common::{drive_inputs, Fmu};
 use pneumatic_robot::fmi2::state_machine::FmiState;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::models::variables::{Causality, ModelDeclaration};
+use pneumatic_robot::models::variables::ModelDeclaration;
 
 const H: f64 = 1e-3;
 const RTOL: f64 = 1e-8;
-
-/// Inputs as a function of the output point index (the same on every rerun).
-fn drive(fmu: &Fmu, k: usize) {
-    let x = k as f64 * 0.1;
-    for v in fmu.decl.variables.iter().filter(|v| v.causality == Causality::Input) {
-        let value = match v.name.as_str() {
-            n if n.starts_with("mdot") => 0.002 * (x + v.value_reference as f64).sin(),
-            n if n.starts_with("p_meas") => 3e5 + 2e4 * (x + v.value_reference as f64).sin(),
-            n if n.starts_with("dX1") => 1e-4 * x.sin(),
-            _ => 0.05 * x.cos(), // phi_ref
-        };
-        assert_eq!(fmu.set(&v.name, value), fmi2OK);
-    }
-}
 
 /// Runs output points k0 .. k0 + n: inputs set in event mode at each point (as a master with
 /// discrete-time inputs does), then integrated to the next point; all values as bits.
@@ -37,7 +23,7 @@ fn record(d: &mut MeDriver, k0: usize, n: usize) -> Vec<Vec<u64>> {
     (k0..k0 + n)
         .map(|k| {
             assert_eq!(d.fmu.enter_event_mode(), fmi2OK);
-            drive(d.fmu, k);
+            drive_inputs(d.fmu, k);
             d.event(EventKind::Time, d.z.clone(), false);
             d.advance_to((k + 1) as f64 * H);
             let mut v = d.fmu.try_all_values().expect("values");
@@ -49,9 +35,7 @@ fn record(d: &mut MeDriver, k0: usize, n: usize) -> Vec<Vec<u64>> {
 
 fn started(decl: &'static ModelDeclaration) -> Fmu {
     let fmu = Fmu::new_me(decl);
-    if let Some(v) = decl.by_name("plant.noise.enabled") {
-        assert_eq!(v.start, Some(1.0), "noise is on by default");
-    }
+    common::assert_noise_on_by_default(decl);
     fmu
 }
 
@@ -94,7 +78,7 @@ fn states_saved_in_event_mode_continue_bit_identically() {
         // In event mode at t = 20 H, with the inputs of point 20 set but the event iteration
         // not yet run.
         assert_eq!(fmu.enter_event_mode(), fmi2OK);
-        drive(&fmu, 20);
+        drive_inputs(&fmu, 20);
         let state = fmu.get_state();
         let bytes = fmu.serialize(state);
         let saved_driver = d.clone();

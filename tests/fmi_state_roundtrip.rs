@@ -6,36 +6,22 @@
 
 mod common;
 
-use common::{Fmu, Rng};
+use common::{drive_inputs, Fmu, Rng};
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::model_description::guid;
 use pneumatic_robot::fmi2::serialization::FORMAT_VERSION;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::models::variables::{Causality, ModelDeclaration};
+use pneumatic_robot::models::variables::ModelDeclaration;
 
 const H: f64 = 1e-3;
-
-/// Drives the inputs deterministically from the step index, so every rerun sees the same.
-fn drive(fmu: &Fmu, k: usize) {
-    let x = k as f64 * 0.1;
-    for v in fmu.decl.variables.iter().filter(|v| v.causality == Causality::Input) {
-        let value = match v.name.as_str() {
-            n if n.starts_with("mdot") => 0.002 * (x + v.value_reference as f64).sin(),
-            n if n.starts_with("p_meas") => 3e5 + 2e4 * (x + v.value_reference as f64).sin(),
-            n if n.starts_with("dX1") => 1e-4 * x.sin(),
-            _ => 0.05 * x.cos(), // phi_ref
-        };
-        assert_eq!(fmu.set(&v.name, value), fmi2OK);
-    }
-}
 
 /// Runs `n` steps from step index `k0`, recording all values (as bits) after each.
 fn record(fmu: &Fmu, k0: usize, n: usize) -> Vec<Vec<u64>> {
     (k0..k0 + n)
         .map(|k| {
-            drive(fmu, k);
+            drive_inputs(fmu, k);
             assert_eq!(fmu.step(k as f64 * H, H), fmi2OK, "{:?}", fmu.errors());
             fmu.try_all_values()
                 .expect("values")
@@ -49,9 +35,7 @@ fn record(fmu: &Fmu, k0: usize, n: usize) -> Vec<Vec<u64>> {
 fn prepared(decl: &'static ModelDeclaration) -> Fmu {
     let fmu = Fmu::new(decl);
     fmu.init_default();
-    if let Some(v) = decl.by_name("plant.noise.enabled") {
-        assert_eq!(v.start, Some(1.0), "noise is on by default");
-    }
+    common::assert_noise_on_by_default(decl);
     record(&fmu, 0, 30);
     fmu
 }

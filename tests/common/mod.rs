@@ -12,7 +12,7 @@ use pneumatic_robot::fmi2::model_description::guid;
 use pneumatic_robot::fmi2::state_machine::FmiState;
 use pneumatic_robot::fmi2::testing;
 use pneumatic_robot::fmi2::types::*;
-use pneumatic_robot::models::variables::{ModelDeclaration, VarType};
+use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType};
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::sync::{Mutex, PoisonError};
 
@@ -670,6 +670,29 @@ impl Fmu {
     /// The status of the last message logged (None if nothing was).
     pub fn last_status(&self) -> Option<i32> {
         self.sink.messages.lock().unwrap().last().map(|m| m.0)
+    }
+}
+
+/// Sets every input from the step (or output point) index `k`, the same on every rerun: mass
+/// flows and pressures that differ by input, a displacement and a reference angle.
+pub fn drive_inputs(fmu: &Fmu, k: usize) {
+    let x = k as f64 * 0.1;
+    for v in fmu.decl.variables.iter().filter(|v| v.causality == Causality::Input) {
+        let value = match v.name.as_str() {
+            n if n.starts_with("mdot") => 0.002 * (x + v.value_reference as f64).sin(),
+            n if n.starts_with("p_meas") => 3e5 + 2e4 * (x + v.value_reference as f64).sin(),
+            n if n.starts_with("dX1") => 1e-4 * x.sin(),
+            _ => 0.05 * x.cos(), // phi_ref
+        };
+        assert_eq!(fmu.set(&v.name, value), fmi2Status::fmi2OK);
+    }
+}
+
+/// The models with a plant start with the sensor noise on, so that FMU states must carry the
+/// noise generator.
+pub fn assert_noise_on_by_default(decl: &ModelDeclaration) {
+    if let Some(v) = decl.by_name("plant.noise.enabled") {
+        assert_eq!(v.start, Some(1.0), "noise is on by default");
     }
 }
 
