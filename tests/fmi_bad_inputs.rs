@@ -66,13 +66,7 @@ fn in_error_state(fmu: &Fmu) -> bool {
 /// A refusal: `fmi2Error`, logged as an error that starts with the function's name and names
 /// the problem (`text`); then the instance is put back into `saved`.
 fn assert_refused_and_restore(fmu: &Fmu, saved: fmi2FMUstate, status: fmi2Status, function: &str, text: &str) {
-    assert_eq!(status, fmi2Error, "{function}: {text}");
-    assert_eq!(fmu.last_status(), Some(fmi2Error as i32), "{function}: {text}");
-    let m = fmu.last_error();
-    assert!(
-        m.starts_with(&format!("{function}: ")) && m.contains(text),
-        "{text}: {m}"
-    );
+    fmu.assert_refused(status, function, text);
     assert_eq!(fmu.set_state(saved), fmi2OK);
 }
 

@@ -53,39 +53,43 @@ fn everything(fmu: &Fmu) -> Vec<u64> {
     v.iter().map(|x| x.to_bits()).collect()
 }
 
-/// A refusal: fmi2Error, an error message `<function>: ...<text>...`, nothing changed; then
-/// the instance is put back into `saved` (which restores its mode).
-fn assert_refused(fmu: &Fmu, saved: fmi2FMUstate, before: &[u64], status: fmi2Status, function: &str, text: &str) {
-    assert_eq!(status, fmi2Error, "{function}: {text}");
-    assert_eq!(fmu.last_status(), Some(fmi2Error as i32), "{function}: {text}");
-    let m = fmu.last_error();
-    assert!(
-        m.starts_with(&format!("{function}: ")) && m.contains(text),
-        "{text}: {m}"
-    );
-    assert_eq!(fmu.fmi_state(), Some(FmiState::Error));
-    assert_eq!(everything(fmu), before, "{function}: {text}: values changed");
-    assert_eq!(fmu.set_state(saved), fmi2OK);
-    fmu.clear_log();
+/// An instance of [`me_instance`] with what a refusal is checked against: its state and
+/// everything it let read, both from before the refused call.
+struct Prepared {
+    fmu: Fmu,
+    saved: fmi2FMUstate,
+    before: Vec<u64>,
+}
+
+fn prepared(decl: &'static ModelDeclaration, continuous: bool) -> Prepared {
+    let fmu = me_instance(decl, continuous);
+    let saved = fmu.get_state();
+    let before = everything(&fmu);
+    Prepared { fmu, saved, before }
+}
+
+impl Prepared {
+    /// A refusal: fmi2Error, an error message `<function>: ...<text>...`, nothing changed;
+    /// then the instance is put back into `saved` (which restores its mode).
+    fn refused(&self, status: fmi2Status, function: &str, text: &str) {
+        let fmu = &self.fmu;
+        fmu.assert_refused(status, function, text);
+        assert_eq!(fmu.fmi_state(), Some(FmiState::Error));
+        assert_eq!(everything(fmu), self.before, "{function}: {text}: values changed");
+        assert_eq!(fmu.set_state(self.saved), fmi2OK);
+        fmu.clear_log();
+    }
 }
 
 #[test]
 fn non_finite_time_is_refused() {
     for decl in all_declarations() {
         for continuous in [false, true] {
-            let fmu = me_instance(decl, continuous);
-            let saved = fmu.get_state();
-            let before = everything(&fmu);
+            let p = prepared(decl, continuous);
+            let fmu = &p.fmu;
             for t in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
                 let status = fmu.set_time(t);
-                assert_refused(
-                    &fmu,
-                    saved,
-                    &before,
-                    status,
-                    "fmi2SetTime",
-                    &format!("time {t} is not finite"),
-                );
+                p.refused(status, "fmi2SetTime", &format!("time {t} is not finite"));
             }
             assert_eq!(fmu.set_time(2e-5), fmi2OK, "a finite time is taken");
             assert_eq!(fmu.get("time"), 2e-5);
@@ -97,9 +101,8 @@ fn non_finite_time_is_refused() {
 fn non_finite_states_are_refused_and_nothing_is_set() {
     let mut n = 0;
     for decl in all_declarations() {
-        let fmu = me_instance(decl, true);
-        let saved = fmu.get_state();
-        let before = everything(&fmu);
+        let p = prepared(decl, true);
+        let fmu = &p.fmu;
         let x = fmu.states();
         for k in 0..x.len() {
             for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
@@ -108,10 +111,7 @@ fn non_finite_states_are_refused_and_nothing_is_set() {
                 y[k] = bad;
                 let status = fmu.set_continuous_states(&y);
                 let name = &decl.variables[decl.states[k].state as usize].name;
-                assert_refused(
-                    &fmu,
-                    saved,
-                    &before,
+                p.refused(
                     status,
                     "fmi2SetContinuousStates",
                     &format!("x[{k}] ({name}) = {bad} is not finite; no state was set"),
@@ -149,9 +149,8 @@ fn call_array(fmu: &Fmu, function: &str, values: &mut [f64]) -> fmi2Status {
 fn wrong_array_lengths_are_refused() {
     let mut n = 0;
     for decl in all_declarations() {
-        let fmu = me_instance(decl, true);
-        let saved = fmu.get_state();
-        let before = everything(&fmu);
+        let p = prepared(decl, true);
+        let fmu = &p.fmu;
         let x = fmu.states();
         for function in ARRAY_FUNCTIONS {
             let (what, expected) = if function == "fmi2GetEventIndicators" {
@@ -168,12 +167,9 @@ fn wrong_array_lengths_are_refused() {
                 // An output array must not be written; an input array holds valid states.
                 let mut values: Vec<f64> = (0..len).map(|k| x.get(k).copied().unwrap_or(0.5)).collect();
                 let sentinel = values.clone();
-                let status = call_array(&fmu, function, &mut values);
+                let status = call_array(fmu, function, &mut values);
                 assert_eq!(values, sentinel, "{function} wrote into a refused array");
-                assert_refused(
-                    &fmu,
-                    saved,
-                    &before,
+                p.refused(
                     status,
                     function,
                     &format!("{what} = {len}, but this model has {expected}"),
@@ -187,7 +183,7 @@ fn wrong_array_lengths_are_refused() {
                 vec![f64::NAN; expected]
             };
             assert_eq!(
-                call_array(&fmu, function, &mut values),
+                call_array(fmu, function, &mut values),
                 fmi2OK,
                 "{function}: {:?}",
                 fmu.errors()
@@ -201,9 +197,8 @@ fn wrong_array_lengths_are_refused() {
 #[test]
 fn null_arrays_are_refused_unless_empty() {
     for decl in all_declarations() {
-        let fmu = me_instance(decl, true);
-        let saved = fmu.get_state();
-        let before = everything(&fmu);
+        let p = prepared(decl, true);
+        let fmu = &p.fmu;
         let (nx, ni) = (fmu.nx(), fmu.ni());
         let null = std::ptr::null_mut::<f64>();
         let replay = |function: &str| -> fmi2Status {
@@ -229,10 +224,7 @@ fn null_arrays_are_refused_unless_empty() {
             if n == 0 {
                 assert_eq!(status, fmi2OK, "{function}(NULL, 0): {:?}", fmu.errors());
             } else {
-                assert_refused(
-                    &fmu,
-                    saved,
-                    &before,
+                p.refused(
                     status,
                     function,
                     &format!("{what} is NULL but {n} elements were announced"),
@@ -245,23 +237,14 @@ fn null_arrays_are_refused_unless_empty() {
 #[test]
 fn null_event_info_and_step_flags_are_refused() {
     for decl in all_declarations() {
-        let fmu = me_instance(decl, false);
-        let saved = fmu.get_state();
-        let before = everything(&fmu);
+        let p = prepared(decl, false);
+        let fmu = &p.fmu;
         // SAFETY: a live instance; the NULL event info is what is tested.
         let status = unsafe { fmi2NewDiscreteStates(fmu.c(), std::ptr::null_mut()) };
-        assert_refused(
-            &fmu,
-            saved,
-            &before,
-            status,
-            "fmi2NewDiscreteStates",
-            ": eventInfo is NULL",
-        );
+        p.refused(status, "fmi2NewDiscreteStates", ": eventInfo is NULL");
 
-        let fmu = me_instance(decl, true);
-        let saved = fmu.get_state();
-        let before = everything(&fmu);
+        let p = prepared(decl, true);
+        let fmu = &p.fmu;
         let mut flag = -1;
         for (enter, terminate) in [
             (std::ptr::null_mut(), &mut flag as *mut fmi2Boolean),
@@ -270,10 +253,7 @@ fn null_event_info_and_step_flags_are_refused() {
         ] {
             // SAFETY: a live instance, NULL or a pointer to a local boolean.
             let status = unsafe { fmi2CompletedIntegratorStep(fmu.c(), fmi2True, enter, terminate) };
-            assert_refused(
-                &fmu,
-                saved,
-                &before,
+            p.refused(
                 status,
                 "fmi2CompletedIntegratorStep",
                 "enterEventMode or terminateSimulation is NULL",
@@ -307,15 +287,11 @@ fn tunable_parameters_wait_for_event_mode() {
     for decl in all_declarations() {
         let tunables = parameters(decl, Variability::Tunable);
         for v in tunables.iter().take(5) {
-            let fmu = me_instance(decl, true);
-            let saved = fmu.get_state();
-            let before = everything(&fmu);
+            let p = prepared(decl, true);
+            let fmu = &p.fmu;
             let x = nearby(v);
             let status = fmu.set_reals(&[v.value_reference], &[x]);
-            assert_refused(
-                &fmu,
-                saved,
-                &before,
+            p.refused(
                 status,
                 "fmi2SetReal",
                 &format!(
@@ -354,15 +330,11 @@ fn fixed_parameters_are_refused_after_initialisation() {
         let fixed = parameters(decl, Variability::Fixed);
         assert!(!fixed.is_empty(), "{}", decl.info.model_identifier);
         for continuous in [false, true] {
-            let fmu = me_instance(decl, continuous);
-            let saved = fmu.get_state();
-            let before = everything(&fmu);
+            let p = prepared(decl, continuous);
+            let fmu = &p.fmu;
             for v in fixed.iter().take(5) {
                 let status = fmu.set_reals(&[v.value_reference], &[nearby(v)]);
-                assert_refused(
-                    &fmu,
-                    saved,
-                    &before,
+                p.refused(
                     status,
                     "fmi2SetReal",
                     &format!(

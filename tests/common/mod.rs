@@ -667,6 +667,22 @@ impl Fmu {
         self.errors().last().cloned().unwrap_or_default()
     }
 
+    /// A refusal: `status` is fmi2Error, and the last message was logged as an error that
+    /// starts with the function's name and contains `text` (what was wrong).
+    pub fn assert_refused(&self, status: fmi2Status, function: &str, text: &str) {
+        assert_eq!(status, fmi2Status::fmi2Error, "{function}: {text}");
+        assert_eq!(
+            self.last_status(),
+            Some(fmi2Status::fmi2Error as i32),
+            "{function}: {text}"
+        );
+        let m = self.last_error();
+        assert!(
+            m.starts_with(&format!("{function}: ")) && m.contains(text),
+            "{text}: {m}"
+        );
+    }
+
     /// The status of the last message logged (None if nothing was).
     pub fn last_status(&self) -> Option<i32> {
         self.sink.messages.lock().unwrap().last().map(|m| m.0)
