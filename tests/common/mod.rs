@@ -6,22 +6,21 @@
 //! raw functions themselves, through [`Fmu::c`], in `unsafe` blocks.
 #![allow(dead_code)]
 
-use fmi_test_support::LogTarget;
+pub use fmi_test_support::LogSink;
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::model_description::guid;
 use pneumatic_robot::fmi2::state_machine::FmiState;
 use pneumatic_robot::fmi2::testing;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType};
-use std::ffi::{c_char, c_int, c_void, CStr, CString};
-use std::sync::{Mutex, PoisonError};
+use std::ffi::{c_char, c_void, CString};
 
 pub mod me;
 
 extern "C" {
     /// The variadic logger of tests/c/test_logger.c (linked from `fmi_test_support`): formats
     /// the message with vsnprintf, as an importer does, and hands the text to the
-    /// [`LogTarget`] at the start of the componentEnvironment.
+    /// [`LogSink`] the componentEnvironment points to.
     fn fmi_test_logger(
         componentEnvironment: fmi2ComponentEnvironment,
         instanceName: fmi2String,
@@ -30,66 +29,6 @@ extern "C" {
         message: fmi2String,
         ...
     );
-}
-
-/// Messages the logger received. `#[repr(C)]` with the [`LogTarget`] first: the C logger gets
-/// a pointer to this struct as componentEnvironment and reads the sink from there.
-#[repr(C)]
-pub struct LogSink {
-    target: LogTarget,
-    /// (status, category, message as formatted by the logger, i.e. what a user reads).
-    pub messages: Mutex<Vec<(i32, String, String)>>,
-    /// The message of each entry of `messages` as the FMU passed it: a printf format.
-    pub formats: Mutex<Vec<String>>,
-    /// The instance name passed with each message.
-    pub names: Mutex<Vec<String>>,
-}
-
-impl Default for LogSink {
-    fn default() -> Self {
-        LogSink {
-            target: LogTarget { sink: record },
-            messages: Mutex::default(),
-            formats: Mutex::default(),
-            names: Mutex::default(),
-        }
-    }
-}
-
-/// The sink [`fmi_test_logger`] calls (non-variadic, so Rust can define it).
-///
-/// # Safety
-/// `environment` must point to a live [`LogSink`]; the strings must be NUL-terminated (NULL is
-/// tolerated and recorded as empty).
-unsafe extern "C" fn record(
-    environment: *mut c_void,
-    instance_name: *const c_char,
-    status: c_int,
-    category: *const c_char,
-    format: *const c_char,
-    formatted: *const c_char,
-) {
-    // SAFETY: the environment is the LogSink given to `callbacks`, which outlives its instances
-    // (the Fmu owns both; other users keep the sink alive while the instance logs).
-    let sink = unsafe { &*(environment as *const LogSink) };
-    let text = |p: *const c_char| {
-        if p.is_null() {
-            String::new()
-        } else {
-            // SAFETY: a non-NULL string from the logger is NUL-terminated and valid during
-            // this call (the FMU's own strings, or the logger's formatted buffer).
-            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
-        }
-    };
-    // Called from C: a mutex poisoned by a failed assertion elsewhere must not panic here
-    // (that would abort the process instead of reporting the first failure).
-    let push = |list: &Mutex<Vec<String>>, x: String| list.lock().unwrap_or_else(PoisonError::into_inner).push(x);
-    sink.messages
-        .lock()
-        .unwrap_or_else(PoisonError::into_inner)
-        .push((status, text(category), text(formatted)));
-    push(&sink.formats, text(format));
-    push(&sink.names, text(instance_name));
 }
 
 /// Callbacks that log into `sink` through the C logger. The struct holds a pointer to `sink`:
