@@ -33,32 +33,12 @@
 #include <string.h>
 
 #include "fmi3Functions.h"
+#include "check.h"
+#include "fmi3_api.h"
 
 /* ------------------------------------------------------------------------
  * Check bookkeeping
  * --------------------------------------------------------------------- */
-
-static int g_passed = 0;
-static int g_failed = 0;
-
-/* Records one check and prints "PASS: ..." or "FAIL: ...". Returns cond. */
-static int check(int cond, const char *fmt, ...)
-{
-    va_list args;
-
-    printf("%s: ", cond ? "PASS" : "FAIL");
-    va_start(args, fmt);
-    vprintf(fmt, args);
-    va_end(args);
-    printf("\n");
-    fflush(stdout);
-    if (cond) {
-        g_passed++;
-    } else {
-        g_failed++;
-    }
-    return cond;
-}
 
 static const char *status_name(fmi3Status s)
 {
@@ -108,66 +88,6 @@ static void log_message(fmi3InstanceEnvironment instanceEnvironment, fmi3Status 
 }
 
 /* ------------------------------------------------------------------------
- * Function table, resolved with dlsym. Member names omit the "fmi3"
- * prefix so the name macros of fmi3Functions.h never touch them.
- * --------------------------------------------------------------------- */
-
-#define FMI3_ALL_FUNCTIONS(X)                                                  \
-    X(GetVersion) X(SetDebugLogging) X(InstantiateModelExchange)               \
-    X(InstantiateCoSimulation) X(InstantiateScheduledExecution) X(FreeInstance) \
-    X(EnterInitializationMode) X(ExitInitializationMode) X(EnterEventMode)     \
-    X(Terminate) X(Reset)                                                      \
-    X(GetFloat32) X(GetFloat64) X(GetInt8) X(GetUInt8) X(GetInt16)             \
-    X(GetUInt16) X(GetInt32) X(GetUInt32) X(GetInt64) X(GetUInt64)             \
-    X(GetBoolean) X(GetString) X(GetBinary) X(GetClock)                        \
-    X(SetFloat32) X(SetFloat64) X(SetInt8) X(SetUInt8) X(SetInt16)             \
-    X(SetUInt16) X(SetInt32) X(SetUInt32) X(SetInt64) X(SetUInt64)             \
-    X(SetBoolean) X(SetString) X(SetBinary) X(SetClock)                        \
-    X(GetNumberOfVariableDependencies) X(GetVariableDependencies)              \
-    X(GetFMUState) X(SetFMUState) X(FreeFMUState) X(SerializedFMUStateSize)    \
-    X(SerializeFMUState) X(DeserializeFMUState) X(GetDirectionalDerivative)    \
-    X(GetAdjointDerivative) X(EnterConfigurationMode) X(ExitConfigurationMode) \
-    X(GetIntervalDecimal) X(GetIntervalFraction) X(GetShiftDecimal)            \
-    X(GetShiftFraction) X(SetIntervalDecimal) X(SetIntervalFraction)           \
-    X(SetShiftDecimal) X(SetShiftFraction) X(EvaluateDiscreteStates)           \
-    X(UpdateDiscreteStates) X(EnterContinuousTimeMode)                         \
-    X(CompletedIntegratorStep) X(SetTime) X(SetContinuousStates)               \
-    X(GetContinuousStateDerivatives) X(GetEventIndicators)                     \
-    X(GetContinuousStates) X(GetNominalsOfContinuousStates)                    \
-    X(GetNumberOfEventIndicators) X(GetNumberOfContinuousStates)               \
-    X(EnterStepMode) X(GetOutputDerivatives) X(DoStep)                         \
-    X(ActivateModelPartition)
-
-#define FMI3_MEMBER(name) fmi3##name##TYPE *name;
-typedef struct {
-    FMI3_ALL_FUNCTIONS(FMI3_MEMBER)
-} Fmu;
-#undef FMI3_MEMBER
-
-/* Fills the table; returns the number of symbols found and counts the
- * missing ones. A data pointer from dlsym is converted to a function
- * pointer through memcpy (ISO C has no direct conversion). */
-static int load_functions(void *lib, Fmu *f, int *missing)
-{
-    int found = 0;
-    void *symbol;
-
-#define FMI3_LOAD(name)                                                        \
-    symbol = dlsym(lib, "fmi3" #name);                                         \
-    if (symbol == NULL) {                                                      \
-        fprintf(stderr, "missing symbol: fmi3" #name "\n");                    \
-        (*missing)++;                                                          \
-        f->name = NULL;                                                        \
-    } else {                                                                   \
-        memcpy(&f->name, &symbol, sizeof symbol);                              \
-        found++;                                                               \
-    }
-    FMI3_ALL_FUNCTIONS(FMI3_LOAD)
-#undef FMI3_LOAD
-    return found;
-}
-
-/* ------------------------------------------------------------------------
  * Helpers
  * --------------------------------------------------------------------- */
 
@@ -193,7 +113,7 @@ static const char *g_token;
 static fmi3ValueReference g_in_vr, g_out_vr;
 static size_t g_in_n, g_out_n, g_nx, g_ni;
 
-static fmi3Instance instantiate_cs(const Fmu *f, const char *token, fmi3Boolean event_mode_used)
+static fmi3Instance instantiate_cs(const Fmi3Api *f, const char *token, fmi3Boolean event_mode_used)
 {
     return f->InstantiateCoSimulation("abi3 cs", token, NULL, fmi3False, fmi3False,
                                       event_mode_used, fmi3False, NULL, 0,
@@ -201,7 +121,7 @@ static fmi3Instance instantiate_cs(const Fmu *f, const char *token, fmi3Boolean 
                                       log_message, NULL);
 }
 
-static fmi3Instance instantiate_me(const Fmu *f, const char *token)
+static fmi3Instance instantiate_me(const Fmi3Api *f, const char *token)
 {
     return f->InstantiateModelExchange("abi3 me", token, NULL, fmi3False, fmi3False,
                                        (fmi3InstanceEnvironment)&g_environment_token,
@@ -223,7 +143,7 @@ static void input_values(fmi3Float64 *u)
 
 /* Ten steps of h from t0, writing the outputs after each into y (g_out_n
  * values per step). Returns 1 if every step was fmi3OK. */
-static int ten_steps(const Fmu *f, fmi3Instance c, double t0, double h, fmi3Float64 *y)
+static int ten_steps(const Fmi3Api *f, fmi3Instance c, double t0, double h, fmi3Float64 *y)
 {
     int k, ok = 1;
     fmi3Boolean event_needed, terminate, early;
@@ -239,7 +159,7 @@ static int ten_steps(const Fmu *f, fmi3Instance c, double t0, double h, fmi3Floa
     return ok;
 }
 
-static void co_simulation(const Fmu *f)
+static void co_simulation(const Fmi3Api *f)
 {
     fmi3Instance c;
     fmi3Float64 u[MAX_N], u_back[MAX_N], y_first[10 * MAX_N], y_again[10 * MAX_N];
@@ -349,7 +269,7 @@ static void co_simulation(const Fmu *f)
 
 /* The event iteration (the instance is in Event Mode), then Continuous-Time
  * Mode. Returns the next time event or -1. */
-static double event_iteration(const Fmu *f, fmi3Instance c, const char *when)
+static double event_iteration(const Fmi3Api *f, fmi3Instance c, const char *when)
 {
     fmi3Boolean need = fmi3True, term = fmi3True, nom = fmi3True, val = fmi3True;
     fmi3Boolean defined = fmi3False;
@@ -373,7 +293,7 @@ static double event_iteration(const Fmu *f, fmi3Instance c, const char *when)
     return defined ? next : -1.0;
 }
 
-static void model_exchange(const Fmu *f)
+static void model_exchange(const Fmi3Api *f)
 {
     fmi3Instance c;
     fmi3Float64 u[MAX_N], x[MAX_N], dx[MAX_N], z[MAX_N], nominal[MAX_N], y[MAX_N];
@@ -463,7 +383,7 @@ static void model_exchange(const Fmu *f)
  * Refusals: instantiation and what these models do not provide
  * --------------------------------------------------------------------- */
 
-static void refusals(const Fmu *f)
+static void refusals(const Fmi3Api *f)
 {
     fmi3Instance c;
     fmi3Float32 f32 = 0.0f;
@@ -607,8 +527,8 @@ static void refusals(const Fmu *f)
 int main(int argc, char **argv)
 {
     void *lib;
-    Fmu f;
-    int missing = 0, found;
+    Fmi3Api f;
+    int missing, found;
     unsigned long v[6];
     int i;
 
@@ -643,7 +563,8 @@ int main(int argc, char **argv)
         fprintf(stderr, "dlopen(%s): %s\n", argv[1], dlerror());
         return 2;
     }
-    found = load_functions(lib, &f, &missing);
+    missing = fmi3_load(lib, &f);
+    found = FMI3_FUNCTION_COUNT - missing;
     if (!check(missing == 0 && found == 75, "all 75 FMI 3.0 functions resolved (%d found)",
                found)) {
         return 2;

@@ -34,23 +34,14 @@
 #include <string.h>
 
 #include "fmi3Functions.h"
+#include "expect.h"
+#include "fmi3_api.h"
 
-static int g_failures = 0;
 static long g_messages = 0;
 static long g_steps = 0;
 static long g_me_steps = 0;
 static long g_serialized = 0;
 static int g_environment_token = 0;
-
-#define EXPECT(cond, ...)                                                      \
-    do {                                                                       \
-        if (!(cond)) {                                                         \
-            g_failures++;                                                      \
-            fprintf(stderr, "FAIL %s:%d: ", __FILE__, __LINE__);               \
-            fprintf(stderr, __VA_ARGS__);                                      \
-            fprintf(stderr, "\n");                                             \
-        }                                                                      \
-    } while (0)
 
 /* Reads every message (so valgrind sees uninitialised bytes in it); prints nothing, counts. */
 static void log_message(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category,
@@ -67,39 +58,6 @@ static void log_message(fmi3InstanceEnvironment env, fmi3Status status, fmi3Stri
     g_messages++;
 }
 
-#define ALL(X)                                                                 \
-    X(InstantiateModelExchange) X(InstantiateCoSimulation)                     \
-    X(InstantiateScheduledExecution) X(FreeInstance) X(EnterInitializationMode) \
-    X(ExitInitializationMode) X(EnterEventMode) X(Terminate) X(Reset)          \
-    X(GetFloat64) X(SetFloat64) X(GetFMUState) X(SetFMUState) X(FreeFMUState)  \
-    X(SerializedFMUStateSize) X(SerializeFMUState) X(DeserializeFMUState)      \
-    X(UpdateDiscreteStates) X(EnterContinuousTimeMode) X(CompletedIntegratorStep) \
-    X(SetTime) X(SetContinuousStates) X(GetContinuousStateDerivatives)         \
-    X(GetEventIndicators) X(GetContinuousStates) X(GetNumberOfEventIndicators) \
-    X(GetNumberOfContinuousStates) X(EnterStepMode) X(DoStep)
-
-#define MEMBER(name) fmi3##name##TYPE *name;
-typedef struct {
-    ALL(MEMBER)
-} Api;
-#undef MEMBER
-
-static int load(void *lib, Api *api)
-{
-    int missing = 0;
-    void *symbol;
-#define LOAD(name)                                                             \
-    symbol = dlsym(lib, "fmi3" #name);                                         \
-    if (symbol == NULL) {                                                      \
-        fprintf(stderr, "missing symbol fmi3" #name "\n");                     \
-        missing++;                                                             \
-    }                                                                          \
-    memcpy(&api->name, &symbol, sizeof symbol);
-    ALL(LOAD)
-#undef LOAD
-    return missing;
-}
-
 typedef struct {
     const char *token;
     fmi3ValueReference in_vr, out_vr;
@@ -109,7 +67,7 @@ typedef struct {
 #define MAX_N 64
 static const double H = 1e-3;
 
-static fmi3Instance instantiate_cs(const Api *f, const Model *m, fmi3Boolean events)
+static fmi3Instance instantiate_cs(const Fmi3Api *f, const Model *m, fmi3Boolean events)
 {
     return f->InstantiateCoSimulation("mem3", m->token, NULL, fmi3False, fmi3False, events,
                                       fmi3False, NULL, 0,
@@ -117,14 +75,14 @@ static fmi3Instance instantiate_cs(const Api *f, const Model *m, fmi3Boolean eve
                                       log_message, NULL);
 }
 
-static fmi3Instance instantiate_me(const Api *f, const Model *m)
+static fmi3Instance instantiate_me(const Fmi3Api *f, const Model *m)
 {
     return f->InstantiateModelExchange("mem3", m->token, NULL, fmi3False, fmi3False,
                                        (fmi3InstanceEnvironment)&g_environment_token,
                                        log_message);
 }
 
-static void init(const Api *f, fmi3Instance c, const Model *m)
+static void init(const Fmi3Api *f, fmi3Instance c, const Model *m)
 {
     fmi3Float64 u[MAX_N];
     size_t i;
@@ -138,7 +96,7 @@ static void init(const Api *f, fmi3Instance c, const Model *m)
 }
 
 /* n CS steps from t; returns the time reached. */
-static double run(const Api *f, fmi3Instance c, const Model *m, double t, int n)
+static double run(const Fmi3Api *f, fmi3Instance c, const Model *m, double t, int n)
 {
     fmi3Boolean e, term, early;
     fmi3Float64 last = t, y[MAX_N];
@@ -152,7 +110,7 @@ static double run(const Api *f, fmi3Instance c, const Model *m, double t, int n)
     return t;
 }
 
-static fmi3Byte *serialize(const Api *f, fmi3Instance c, fmi3FMUState s, size_t *size)
+static fmi3Byte *serialize(const Fmi3Api *f, fmi3Instance c, fmi3FMUState s, size_t *size)
 {
     fmi3Byte *bytes;
     *size = 0;
@@ -169,7 +127,7 @@ static fmi3Byte *serialize(const Api *f, fmi3Instance c, fmi3FMUState s, size_t 
 
 /* FMU states: get, serialize, deserialize (new and into an existing state), restore; freed
  * here or left for fmi3FreeInstance. */
-static void with_states(const Api *f, fmi3Instance c, const Model *m, double t, int free_states)
+static void with_states(const Fmi3Api *f, fmi3Instance c, const Model *m, double t, int free_states)
 {
     fmi3FMUState s = NULL, d = NULL;
     fmi3Byte *bytes;
@@ -191,7 +149,7 @@ static void with_states(const Api *f, fmi3Instance c, const Model *m, double t, 
 }
 
 /* Failing calls, each followed by fmi3Reset and a new initialisation. */
-static void with_errors(const Api *f, fmi3Instance c, const Model *m)
+static void with_errors(const Fmi3Api *f, fmi3Instance c, const Model *m)
 {
     fmi3Boolean e, term, early;
     fmi3Float64 last, u[MAX_N];
@@ -227,7 +185,7 @@ static void with_errors(const Api *f, fmi3Instance c, const Model *m)
     /* s is left for fmi3FreeInstance, freed in the error state */
 }
 
-static void co_simulation(const Api *f, const Model *m, int k)
+static void co_simulation(const Fmi3Api *f, const Model *m, int k)
 {
     fmi3Instance c = instantiate_cs(f, m, (fmi3Boolean)(k % 5 == 4));
     double t;
@@ -272,7 +230,7 @@ static void co_simulation(const Api *f, const Model *m, int k)
 }
 
 /* Model Exchange: the event iteration, then Continuous-Time Mode; the next time event. */
-static double event_iteration(const Api *f, fmi3Instance c)
+static double event_iteration(const Fmi3Api *f, fmi3Instance c)
 {
     fmi3Boolean need = fmi3True, term, nom, val, def = fmi3False;
     fmi3Float64 next = -1.0;
@@ -285,7 +243,7 @@ static double event_iteration(const Api *f, fmi3Instance c)
     return def ? next : -1.0;
 }
 
-static double me_run(const Api *f, fmi3Instance c, size_t nx, size_t ni, double t, int n,
+static double me_run(const Fmi3Api *f, fmi3Instance c, size_t nx, size_t ni, double t, int n,
                      double *next)
 {
     fmi3Float64 x[MAX_N], dx[MAX_N], z[MAX_N];
@@ -314,7 +272,7 @@ static double me_run(const Api *f, fmi3Instance c, size_t nx, size_t ni, double 
     return t;
 }
 
-static void model_exchange(const Api *f, const Model *m, int k)
+static void model_exchange(const Fmi3Api *f, const Model *m, int k)
 {
     fmi3Instance c = instantiate_me(f, m);
     size_t nx = 0, ni = 0;
@@ -376,7 +334,7 @@ static void model_exchange(const Api *f, const Model *m, int k)
 int main(int argc, char **argv)
 {
     void *lib;
-    Api f;
+    Fmi3Api f;
     Model models[3];
     int i, n = 300;
 
@@ -406,7 +364,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "dlopen: %s\n", dlerror());
         return 2;
     }
-    if (load(lib, &f) != 0) {
+    if (fmi3_load(lib, &f) != 0) {
         return 2;
     }
     for (i = 0; i < n; i++) {

@@ -33,34 +33,12 @@
 #include <string.h>
 
 #include "fmi2Functions.h"
-#include "fmi_load.h"
+#include "check.h"
+#include "fmi2_api.h"
 
 /* ------------------------------------------------------------------------
  * Check bookkeeping
  * --------------------------------------------------------------------- */
-
-static int g_passed = 0;
-static int g_failed = 0;
-
-/* Records one check and prints "PASS: ..." or "FAIL: ...". Returns cond. */
-static int check(int cond, const char *fmt, ...)
-{
-    va_list args;
-
-    printf("%s: ", cond ? "PASS" : "FAIL");
-    va_start(args, fmt);
-    vprintf(fmt, args);
-    va_end(args);
-    printf("\n");
-    fflush(stdout);
-
-    if (cond) {
-        g_passed++;
-    } else {
-        g_failed++;
-    }
-    return cond;
-}
 
 static const char *status_name(fmi2Status s)
 {
@@ -133,112 +111,6 @@ static const fmi2CallbackFunctions g_callbacks = {
 };
 
 /* ------------------------------------------------------------------------
- * Function table, resolved with dlsym
- * --------------------------------------------------------------------- */
-
-typedef struct {
-    fmi2GetTypesPlatformTYPE         *GetTypesPlatform;
-    fmi2GetVersionTYPE               *GetVersion;
-    fmi2SetDebugLoggingTYPE          *SetDebugLogging;
-    fmi2InstantiateTYPE              *Instantiate;
-    fmi2FreeInstanceTYPE             *FreeInstance;
-    fmi2SetupExperimentTYPE          *SetupExperiment;
-    fmi2EnterInitializationModeTYPE  *EnterInitializationMode;
-    fmi2ExitInitializationModeTYPE   *ExitInitializationMode;
-    fmi2TerminateTYPE                *Terminate;
-    fmi2ResetTYPE                    *Reset;
-    fmi2GetRealTYPE                  *GetReal;
-    fmi2GetIntegerTYPE               *GetInteger;
-    fmi2GetBooleanTYPE               *GetBoolean;
-    fmi2GetStringTYPE                *GetString;
-    fmi2SetRealTYPE                  *SetReal;
-    fmi2SetIntegerTYPE               *SetInteger;
-    fmi2SetBooleanTYPE               *SetBoolean;
-    fmi2SetStringTYPE                *SetString;
-    fmi2GetFMUstateTYPE              *GetFMUstate;
-    fmi2SetFMUstateTYPE              *SetFMUstate;
-    fmi2FreeFMUstateTYPE             *FreeFMUstate;
-    fmi2SerializedFMUstateSizeTYPE   *SerializedFMUstateSize;
-    fmi2SerializeFMUstateTYPE        *SerializeFMUstate;
-    fmi2DeSerializeFMUstateTYPE      *DeSerializeFMUstate;
-    fmi2GetDirectionalDerivativeTYPE *GetDirectionalDerivative;
-    fmi2SetRealInputDerivativesTYPE  *SetRealInputDerivatives;
-    fmi2GetRealOutputDerivativesTYPE *GetRealOutputDerivatives;
-    fmi2DoStepTYPE                   *DoStep;
-    fmi2CancelStepTYPE               *CancelStep;
-    fmi2GetStatusTYPE                *GetStatus;
-    fmi2GetRealStatusTYPE            *GetRealStatus;
-    fmi2GetIntegerStatusTYPE         *GetIntegerStatus;
-    fmi2GetBooleanStatusTYPE         *GetBooleanStatus;
-    fmi2GetStringStatusTYPE          *GetStringStatus;
-    /* Model Exchange */
-    fmi2EnterEventModeTYPE                *EnterEventMode;
-    fmi2NewDiscreteStatesTYPE             *NewDiscreteStates;
-    fmi2EnterContinuousTimeModeTYPE       *EnterContinuousTimeMode;
-    fmi2CompletedIntegratorStepTYPE       *CompletedIntegratorStep;
-    fmi2SetTimeTYPE                       *SetTime;
-    fmi2SetContinuousStatesTYPE           *SetContinuousStates;
-    fmi2GetDerivativesTYPE                *GetDerivatives;
-    fmi2GetEventIndicatorsTYPE            *GetEventIndicators;
-    fmi2GetContinuousStatesTYPE           *GetContinuousStates;
-    fmi2GetNominalsOfContinuousStatesTYPE *GetNominalsOfContinuousStates;
-} Fmu;
-
-
-/* Fills the table; returns the number of symbols that could not be found. */
-static int load_functions(void *lib, Fmu *f)
-{
-    int missing = 0;
-
-    FMI_LOAD(f, lib, missing, GetTypesPlatform);
-    FMI_LOAD(f, lib, missing, GetVersion);
-    FMI_LOAD(f, lib, missing, SetDebugLogging);
-    FMI_LOAD(f, lib, missing, Instantiate);
-    FMI_LOAD(f, lib, missing, FreeInstance);
-    FMI_LOAD(f, lib, missing, SetupExperiment);
-    FMI_LOAD(f, lib, missing, EnterInitializationMode);
-    FMI_LOAD(f, lib, missing, ExitInitializationMode);
-    FMI_LOAD(f, lib, missing, Terminate);
-    FMI_LOAD(f, lib, missing, Reset);
-    FMI_LOAD(f, lib, missing, GetReal);
-    FMI_LOAD(f, lib, missing, GetInteger);
-    FMI_LOAD(f, lib, missing, GetBoolean);
-    FMI_LOAD(f, lib, missing, GetString);
-    FMI_LOAD(f, lib, missing, SetReal);
-    FMI_LOAD(f, lib, missing, SetInteger);
-    FMI_LOAD(f, lib, missing, SetBoolean);
-    FMI_LOAD(f, lib, missing, SetString);
-    FMI_LOAD(f, lib, missing, GetFMUstate);
-    FMI_LOAD(f, lib, missing, SetFMUstate);
-    FMI_LOAD(f, lib, missing, FreeFMUstate);
-    FMI_LOAD(f, lib, missing, SerializedFMUstateSize);
-    FMI_LOAD(f, lib, missing, SerializeFMUstate);
-    FMI_LOAD(f, lib, missing, DeSerializeFMUstate);
-    FMI_LOAD(f, lib, missing, GetDirectionalDerivative);
-    FMI_LOAD(f, lib, missing, SetRealInputDerivatives);
-    FMI_LOAD(f, lib, missing, GetRealOutputDerivatives);
-    FMI_LOAD(f, lib, missing, DoStep);
-    FMI_LOAD(f, lib, missing, CancelStep);
-    FMI_LOAD(f, lib, missing, GetStatus);
-    FMI_LOAD(f, lib, missing, GetRealStatus);
-    FMI_LOAD(f, lib, missing, GetIntegerStatus);
-    FMI_LOAD(f, lib, missing, GetBooleanStatus);
-    FMI_LOAD(f, lib, missing, GetStringStatus);
-    FMI_LOAD(f, lib, missing, EnterEventMode);
-    FMI_LOAD(f, lib, missing, NewDiscreteStates);
-    FMI_LOAD(f, lib, missing, EnterContinuousTimeMode);
-    FMI_LOAD(f, lib, missing, CompletedIntegratorStep);
-    FMI_LOAD(f, lib, missing, SetTime);
-    FMI_LOAD(f, lib, missing, SetContinuousStates);
-    FMI_LOAD(f, lib, missing, GetDerivatives);
-    FMI_LOAD(f, lib, missing, GetEventIndicators);
-    FMI_LOAD(f, lib, missing, GetContinuousStates);
-    FMI_LOAD(f, lib, missing, GetNominalsOfContinuousStates);
-
-    return missing;
-}
-
-/* ------------------------------------------------------------------------
  * Helpers
  * --------------------------------------------------------------------- */
 
@@ -260,7 +132,7 @@ static int parse_vr(const char *text, fmi2ValueReference *vr)
 
 /* Step-mode setup used at start and after every Reset: SetupExperiment
  * (no tolerance, start 0, stop 1), Enter- and ExitInitializationMode. */
-static void initialize(const Fmu *f, fmi2Component c)
+static void initialize(const Fmi2Api *f, fmi2Component c)
 {
     check_status(f->SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2True, 1.0), fmi2OK,
                  "fmi2SetupExperiment(tol=no, start=0, stop=1)");
@@ -271,7 +143,7 @@ static void initialize(const Fmu *f, fmi2Component c)
 /* After a call that is expected to fail with fmi2Error the instance is in
  * the error state: fmi2Reset returns it to "instantiated", then it is set
  * up again so that the following checks start from step mode. */
-static void reset_and_reinitialize(const Fmu *f, fmi2Component c, const char *after)
+static void reset_and_reinitialize(const Fmi2Api *f, fmi2Component c, const char *after)
 {
     char what[160];
 
@@ -291,7 +163,7 @@ static int same_string(const char *got, const char *expected)
 
 /* The event iteration of FMI 2.0 section 3.2.3 (the instance is in event
  * mode), then continuous-time mode. Returns the next time event or -1. */
-static double event_iteration(const Fmu *f, fmi2Component c, const char *when)
+static double event_iteration(const Fmi2Api *f, fmi2Component c, const char *when)
 {
     fmi2EventInfo info;
     char what[160];
@@ -319,7 +191,7 @@ static double event_iteration(const Fmu *f, fmi2Component c, const char *when)
  * iteration, explicit Euler steps over fmi2SetTime / fmi2SetContinuousStates /
  * fmi2GetDerivatives with the time events it announces, the inquiries, the
  * refusals (wrong nx, a co-simulation function), an FMU state, and shutdown. */
-static void model_exchange(const Fmu *f, const char *guid, const char *resource_uri,
+static void model_exchange(const Fmi2Api *f, const char *guid, const char *resource_uri,
                            fmi2ValueReference vr_state, size_t nx, size_t ni)
 {
     fmi2Component c;
@@ -429,7 +301,7 @@ int main(int argc, char **argv)
     const double h = 1e-3;       /* communication step size */
     int steps = 0;               /* steps taken: current time = steps * h */
     void *lib;
-    Fmu f;
+    Fmi2Api f;
     fmi2Component c;
     int log_calls_before, i;
     size_t nx = 7, ni = 14;
@@ -462,14 +334,14 @@ int main(int argc, char **argv)
     }
     memset(&f, 0, sizeof f);
     {
-        int missing = load_functions(lib, &f);
+        int missing = fmi2_load(lib, &f);
         if (missing > 0) {
             fprintf(stderr, "%d of 44 FMI 2.0 symbols missing in %s\n", missing, lib_path);
             dlclose(lib);
             return 2;
         }
     }
-    check(1, "all 44 FMI 2.0 symbols (Co-Simulation and Model Exchange) resolved");
+    check(FMI2_FUNCTION_COUNT == 44, "all 44 FMI 2.0 symbols (Co-Simulation and Model Exchange) resolved");
 
     /* --- Inquiry functions ------------------------------------------- */
     {

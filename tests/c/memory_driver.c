@@ -39,23 +39,13 @@
 #include <string.h>
 
 #include "fmi2Functions.h"
-#include "fmi_load.h"
+#include "expect.h"
+#include "fmi2_api.h"
 
-static int g_failures = 0;
 static long g_messages = 0;
 static long g_steps = 0;
 static long g_serialized = 0;
 static int g_environment_token = 0;
-
-#define EXPECT(cond, ...)                                                      \
-    do {                                                                       \
-        if (!(cond)) {                                                         \
-            g_failures++;                                                      \
-            fprintf(stderr, "FAIL %s:%d: ", __FILE__, __LINE__);               \
-            fprintf(stderr, __VA_ARGS__);                                      \
-            fprintf(stderr, "\n");                                             \
-        }                                                                      \
-    } while (0)
 
 /* Formats every message like a real importer (the message is a printf format with no
  * arguments here); prints nothing, counts. */
@@ -81,76 +71,10 @@ static const fmi2CallbackFunctions g_callbacks = {
     logger, calloc, free, NULL, (fmi2ComponentEnvironment)&g_environment_token
 };
 
-typedef struct {
-    fmi2InstantiateTYPE *Instantiate;
-    fmi2FreeInstanceTYPE *FreeInstance;
-    fmi2SetDebugLoggingTYPE *SetDebugLogging;
-    fmi2SetupExperimentTYPE *SetupExperiment;
-    fmi2EnterInitializationModeTYPE *EnterInitializationMode;
-    fmi2ExitInitializationModeTYPE *ExitInitializationMode;
-    fmi2TerminateTYPE *Terminate;
-    fmi2ResetTYPE *Reset;
-    fmi2GetRealTYPE *GetReal;
-    fmi2SetRealTYPE *SetReal;
-    fmi2GetFMUstateTYPE *GetFMUstate;
-    fmi2SetFMUstateTYPE *SetFMUstate;
-    fmi2FreeFMUstateTYPE *FreeFMUstate;
-    fmi2SerializedFMUstateSizeTYPE *SerializedFMUstateSize;
-    fmi2SerializeFMUstateTYPE *SerializeFMUstate;
-    fmi2DeSerializeFMUstateTYPE *DeSerializeFMUstate;
-    fmi2DoStepTYPE *DoStep;
-    fmi2GetRealStatusTYPE *GetRealStatus;
-    fmi2EnterEventModeTYPE *EnterEventMode;
-    fmi2NewDiscreteStatesTYPE *NewDiscreteStates;
-    fmi2EnterContinuousTimeModeTYPE *EnterContinuousTimeMode;
-    fmi2CompletedIntegratorStepTYPE *CompletedIntegratorStep;
-    fmi2SetTimeTYPE *SetTime;
-    fmi2SetContinuousStatesTYPE *SetContinuousStates;
-    fmi2GetDerivativesTYPE *GetDerivatives;
-    fmi2GetEventIndicatorsTYPE *GetEventIndicators;
-    fmi2GetContinuousStatesTYPE *GetContinuousStates;
-    fmi2GetNominalsOfContinuousStatesTYPE *GetNominalsOfContinuousStates;
-} Api;
-
-
-static int load(void *lib, Api *api)
-{
-    int missing = 0;
-    FMI_LOAD(api, lib, missing, Instantiate);
-    FMI_LOAD(api, lib, missing, FreeInstance);
-    FMI_LOAD(api, lib, missing, SetDebugLogging);
-    FMI_LOAD(api, lib, missing, SetupExperiment);
-    FMI_LOAD(api, lib, missing, EnterInitializationMode);
-    FMI_LOAD(api, lib, missing, ExitInitializationMode);
-    FMI_LOAD(api, lib, missing, Terminate);
-    FMI_LOAD(api, lib, missing, Reset);
-    FMI_LOAD(api, lib, missing, GetReal);
-    FMI_LOAD(api, lib, missing, SetReal);
-    FMI_LOAD(api, lib, missing, GetFMUstate);
-    FMI_LOAD(api, lib, missing, SetFMUstate);
-    FMI_LOAD(api, lib, missing, FreeFMUstate);
-    FMI_LOAD(api, lib, missing, SerializedFMUstateSize);
-    FMI_LOAD(api, lib, missing, SerializeFMUstate);
-    FMI_LOAD(api, lib, missing, DeSerializeFMUstate);
-    FMI_LOAD(api, lib, missing, DoStep);
-    FMI_LOAD(api, lib, missing, GetRealStatus);
-    FMI_LOAD(api, lib, missing, EnterEventMode);
-    FMI_LOAD(api, lib, missing, NewDiscreteStates);
-    FMI_LOAD(api, lib, missing, EnterContinuousTimeMode);
-    FMI_LOAD(api, lib, missing, CompletedIntegratorStep);
-    FMI_LOAD(api, lib, missing, SetTime);
-    FMI_LOAD(api, lib, missing, SetContinuousStates);
-    FMI_LOAD(api, lib, missing, GetDerivatives);
-    FMI_LOAD(api, lib, missing, GetEventIndicators);
-    FMI_LOAD(api, lib, missing, GetContinuousStates);
-    FMI_LOAD(api, lib, missing, GetNominalsOfContinuousStates);
-    return missing;
-}
-
 static const char *RESOURCES = "file:///tmp/pneumatic_robot/resources";
 #define H 1e-3 /* a whole multiple of the controller's ctrl.Ts */
 
-static fmi2Component instantiate_as(const Api *f, const char *guid, int k, fmi2Type type)
+static fmi2Component instantiate_as(const Fmi2Api *f, const char *guid, int k, fmi2Type type)
 {
     char name[32];
     snprintf(name, sizeof name, "mem%d", k);
@@ -158,7 +82,7 @@ static fmi2Component instantiate_as(const Api *f, const char *guid, int k, fmi2T
 }
 
 
-static void init(const Api *f, fmi2Component c)
+static void init(const Fmi2Api *f, fmi2Component c)
 {
     EXPECT(f->SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) == fmi2OK, "setup");
     EXPECT(f->EnterInitializationMode(c) == fmi2OK, "enter initialization mode");
@@ -166,7 +90,7 @@ static void init(const Api *f, fmi2Component c)
 }
 
 /* Steps n times from the instance's current time; reads the first 20 Reals after each. */
-static void run(const Api *f, fmi2Component c, int n)
+static void run(const Fmi2Api *f, fmi2Component c, int n)
 {
     fmi2ValueReference vr[20];
     fmi2Real value[20];
@@ -188,7 +112,7 @@ static void run(const Api *f, fmi2Component c, int n)
 }
 
 /* Serializes s into a freshly allocated buffer (the caller frees it). */
-static fmi2Byte *serialize(const Api *f, fmi2Component c, fmi2FMUstate s, size_t *size)
+static fmi2Byte *serialize(const Fmi2Api *f, fmi2Component c, fmi2FMUstate s, size_t *size)
 {
     fmi2Byte *bytes;
     *size = 0;
@@ -205,7 +129,7 @@ static fmi2Byte *serialize(const Api *f, fmi2Component c, fmi2FMUstate s, size_t
 
 /* Simulates with FMU states: get, serialize, deserialize (new and into an existing state),
  * restore; frees them all if free_states, else leaves them to fmi2FreeInstance. */
-static void with_states(const Api *f, fmi2Component c, int free_states)
+static void with_states(const Fmi2Api *f, fmi2Component c, int free_states)
 {
     fmi2FMUstate s = NULL, d = NULL;
     fmi2Byte *bytes;
@@ -229,7 +153,7 @@ static void with_states(const Api *f, fmi2Component c, int free_states)
 }
 
 /* Failing calls, then recovery by fmi2Reset and a new run. */
-static void with_errors(const Api *f, fmi2Component c)
+static void with_errors(const Fmi2Api *f, fmi2Component c)
 {
     fmi2FMUstate s = NULL, bad = NULL;
     fmi2Byte *bytes;
@@ -264,7 +188,7 @@ static long g_me_steps = 0;
 static long g_me_events = 0;
 
 /* The event iteration (in event mode), then continuous-time mode; the next time event or -1. */
-static double event_iteration(const Api *f, fmi2Component c)
+static double event_iteration(const Fmi2Api *f, fmi2Component c)
 {
     fmi2EventInfo info;
     int n = 0;
@@ -279,7 +203,7 @@ static double event_iteration(const Api *f, fmi2Component c)
 
 /* The numbers of continuous states and event indicators of a model, by asking: a wrong count
  * is refused with fmi2Error (the instance is reset and tried with the next count). */
-static void me_counts(const Api *f, const char *guid, size_t *nx, size_t *ni)
+static void me_counts(const Fmi2Api *f, const char *guid, size_t *nx, size_t *ni)
 {
     fmi2Real buffer[ME_MAX];
     fmi2Component c = instantiate_as(f, guid, -1, fmi2ModelExchange);
@@ -308,7 +232,7 @@ static void me_counts(const Api *f, const char *guid, size_t *nx, size_t *ni)
 }
 
 /* n Euler steps from t with the time events on the way; returns the new time. */
-static double me_run(const Api *f, fmi2Component c, size_t nx, size_t ni, double t, int n,
+static double me_run(const Fmi2Api *f, fmi2Component c, size_t nx, size_t ni, double t, int n,
                      double *next_event)
 {
     fmi2Real x[ME_MAX], dx[ME_MAX], z[ME_MAX];
@@ -341,7 +265,7 @@ static double me_run(const Api *f, fmi2Component c, size_t nx, size_t ni, double
 }
 
 /* Initialisation, the first event iteration, and continuous-time mode. */
-static double me_init(const Api *f, fmi2Component c, size_t nx, double *next_event)
+static double me_init(const Fmi2Api *f, fmi2Component c, size_t nx, double *next_event)
 {
     fmi2Real nominal[ME_MAX];
     EXPECT(f->GetNominalsOfContinuousStates(c, nominal, nx) == fmi2OK, "nominals");
@@ -351,7 +275,7 @@ static double me_init(const Api *f, fmi2Component c, size_t nx, double *next_eve
 }
 
 /* A Model Exchange life cycle with FMU states in continuous-time and in event mode. */
-static void me_with_states(const Api *f, fmi2Component c, size_t nx, size_t ni, int free_states)
+static void me_with_states(const Fmi2Api *f, fmi2Component c, size_t nx, size_t ni, int free_states)
 {
     fmi2FMUstate s = NULL, e = NULL, d = NULL;
     fmi2Byte *bytes;
@@ -382,7 +306,7 @@ static void me_with_states(const Api *f, fmi2Component c, size_t nx, size_t ni, 
 }
 
 /* Failing Model Exchange calls, fmi2Reset, a new run, and a last failure (freed in error). */
-static void me_with_errors(const Api *f, fmi2Component c, size_t nx, size_t ni)
+static void me_with_errors(const Fmi2Api *f, fmi2Component c, size_t nx, size_t ni)
 {
     fmi2Real x[ME_MAX + 1];
     fmi2EventInfo info;
@@ -413,7 +337,7 @@ static void me_with_errors(const Api *f, fmi2Component c, size_t nx, size_t ni)
 int main(int argc, char **argv)
 {
     void *lib;
-    Api f;
+    Fmi2Api f;
     const char *guids[3];
     int instances = 1000, k;
     size_t nx[3], ni[3];
@@ -434,7 +358,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "dlopen %s: %s\n", argv[1], dlerror());
         return 2;
     }
-    if (load(lib, &f) != 0) {
+    if (fmi2_load(lib, &f) != 0) {
         return 2;
     }
 

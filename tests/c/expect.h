@@ -1,0 +1,21 @@
+/* The failure bookkeeping of the C memory drivers: EXPECT(cond, printf format, ...) counts a
+ * failed expectation in g_failures and reports it with its place on stderr; silent otherwise
+ * (the drivers run thousands of calls under valgrind). */
+#ifndef EXPECT_H
+#define EXPECT_H
+
+#include <stdio.h>
+
+static int g_failures = 0;
+
+#define EXPECT(cond, ...)                                                      \
+    do {                                                                       \
+        if (!(cond)) {                                                         \
+            g_failures++;                                                      \
+            fprintf(stderr, "FAIL %s:%d: ", __FILE__, __LINE__);               \
+            fprintf(stderr, __VA_ARGS__);                                      \
+            fprintf(stderr, "\n");                                             \
+        }                                                                      \
+    } while (0)
+
+#endif
