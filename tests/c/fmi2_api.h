@@ -5,9 +5,7 @@
 #ifndef FMI2_API_H
 #define FMI2_API_H
 
-#include <dlfcn.h>
-#include <stdio.h>
-#include <string.h>
+#include "fmi_api.h"
 
 #define FMI2_ALL_FUNCTIONS(X)                                                  \
     X(GetTypesPlatform) X(GetVersion) X(SetDebugLogging) X(Instantiate)        \
@@ -26,36 +24,13 @@
     X(GetDerivatives) X(GetEventIndicators) X(GetContinuousStates)             \
     X(GetNominalsOfContinuousStates)
 
+/* The table Fmi2Api, FMI2_FUNCTION_COUNT (44), and fmi2_load(lib, api), which fills the
+ * table and returns the number of functions that could not be found (each named on stderr,
+ * its member NULL). */
 #define FMI2_MEMBER(name) fmi2##name##TYPE *name;
-typedef struct {
-    FMI2_ALL_FUNCTIONS(FMI2_MEMBER)
-} Fmi2Api;
+#define FMI2_LOAD(name) missing += fmi_resolve(lib, "fmi2" #name, &api->name);
+FMI_DEFINE_API(Fmi2Api, FMI2_FUNCTION_COUNT, fmi2_load, FMI2_ALL_FUNCTIONS, FMI2_MEMBER, FMI2_LOAD)
 #undef FMI2_MEMBER
-
-#define FMI2_COUNT(name) +1
-/* The number of functions in the table (44). */
-enum { FMI2_FUNCTION_COUNT = 0 FMI2_ALL_FUNCTIONS(FMI2_COUNT) };
-#undef FMI2_COUNT
-
-/* Fills the table; returns the number of symbols that could not be found (each named on
- * stderr, its member NULL). A data pointer from dlsym is converted to a function pointer
- * through memcpy (ISO C has no direct conversion). */
-static int fmi2_load(void *lib, Fmi2Api *api)
-{
-    int missing = 0;
-    void *symbol;
-#define FMI2_LOAD(name)                                                        \
-    symbol = dlsym(lib, "fmi2" #name);                                         \
-    if (symbol == NULL) {                                                      \
-        fprintf(stderr, "missing symbol: fmi2" #name "\n");                    \
-        missing++;                                                             \
-        api->name = NULL;                                                      \
-    } else {                                                                   \
-        memcpy(&api->name, &symbol, sizeof symbol);                            \
-    }
-    FMI2_ALL_FUNCTIONS(FMI2_LOAD)
 #undef FMI2_LOAD
-    return missing;
-}
 
 #endif

@@ -5,9 +5,7 @@
 #ifndef FMI3_API_H
 #define FMI3_API_H
 
-#include <dlfcn.h>
-#include <stdio.h>
-#include <string.h>
+#include "fmi_api.h"
 
 #define FMI3_ALL_FUNCTIONS(X)                                                  \
     X(GetVersion) X(SetDebugLogging) X(InstantiateModelExchange)               \
@@ -35,36 +33,13 @@
     X(EnterStepMode) X(GetOutputDerivatives) X(DoStep)                         \
     X(ActivateModelPartition)
 
+/* The table Fmi3Api, FMI3_FUNCTION_COUNT (75), and fmi3_load(lib, api), which fills the
+ * table and returns the number of functions that could not be found (each named on stderr,
+ * its member NULL). */
 #define FMI3_MEMBER(name) fmi3##name##TYPE *name;
-typedef struct {
-    FMI3_ALL_FUNCTIONS(FMI3_MEMBER)
-} Fmi3Api;
+#define FMI3_LOAD(name) missing += fmi_resolve(lib, "fmi3" #name, &api->name);
+FMI_DEFINE_API(Fmi3Api, FMI3_FUNCTION_COUNT, fmi3_load, FMI3_ALL_FUNCTIONS, FMI3_MEMBER, FMI3_LOAD)
 #undef FMI3_MEMBER
-
-#define FMI3_COUNT(name) +1
-/* The number of functions in the table (75). */
-enum { FMI3_FUNCTION_COUNT = 0 FMI3_ALL_FUNCTIONS(FMI3_COUNT) };
-#undef FMI3_COUNT
-
-/* Fills the table; returns the number of symbols that could not be found (each named on
- * stderr, its member NULL). A data pointer from dlsym is converted to a function pointer
- * through memcpy (ISO C has no direct conversion). */
-static int fmi3_load(void *lib, Fmi3Api *api)
-{
-    int missing = 0;
-    void *symbol;
-#define FMI3_LOAD(name)                                                        \
-    symbol = dlsym(lib, "fmi3" #name);                                         \
-    if (symbol == NULL) {                                                      \
-        fprintf(stderr, "missing symbol: fmi3" #name "\n");                    \
-        missing++;                                                             \
-        api->name = NULL;                                                      \
-    } else {                                                                   \
-        memcpy(&api->name, &symbol, sizeof symbol);                            \
-    }
-    FMI3_ALL_FUNCTIONS(FMI3_LOAD)
 #undef FMI3_LOAD
-    return missing;
-}
 
 #endif
