@@ -55,19 +55,10 @@ fn directional_derivatives_match_central_differences_at_several_points() {
     let fmu = plant_me();
     let states: Vec<u32> = decl.states.iter().map(|s| s.state).collect();
     let derivatives: Vec<u32> = decl.states.iter().map(|s| s.derivative).collect();
-    let inputs: Vec<u32> = decl
-        .variables
-        .iter()
-        .filter(|v| v.causality == Causality::Input)
-        .map(|v| v.value_reference)
-        .collect();
+    let inputs = fmu.vrs_where(|v| v.causality == Causality::Input);
     // The Real outputs that are not sampled (the sampled *_meas are piecewise constant).
-    let outputs: Vec<u32> = decl
-        .variables
-        .iter()
-        .filter(|v| v.causality == Causality::Output && v.var_type == VarType::Real && !v.name.contains("_meas"))
-        .map(|v| v.value_reference)
-        .collect();
+    let outputs =
+        fmu.vrs_where(|v| v.causality == Causality::Output && v.var_type == VarType::Real && !v.name.contains("_meas"));
     let unknown: Vec<u32> = derivatives.iter().chain(&outputs).copied().collect();
     // Off-equilibrium points inside the switches' smooth regions (no end stop, no slack
     // muscle, pressures outside the taper bands): [phi, omega, p] and mdot.

@@ -36,8 +36,25 @@ fn phi(fmu: &Fmu) -> [f64; 2] {
     [fmu.get("phi[1]"), fmu.get("phi[2]")]
 }
 
-/// Runs the plant in CS (communication step `h`, `n` steps) and in ME, comparing phi at every
-/// communication point; returns the largest difference.
+/// Steps `cs` (communication step `h`, `n` steps) and integrates the ME instance of `d` to the
+/// same communication points, comparing phi there: the largest difference and the largest
+/// |phi| of the CS instance, rad.
+fn cs_against_me(cs: &Fmu, d: &mut MeDriver, h: f64, n: usize) -> (f64, f64) {
+    let mut max_diff: f64 = 0.0;
+    let mut moved: f64 = 0.0;
+    for k in 0..n {
+        assert_eq!(cs.step(k as f64 * h, h), fmi2OK, "{:?}", cs.errors());
+        d.advance_to((k + 1) as f64 * h);
+        let (a, b) = (phi(cs), phi(d.fmu));
+        for j in 0..2 {
+            max_diff = max_diff.max((a[j] - b[j]).abs());
+            moved = moved.max(a[j].abs());
+        }
+    }
+    (max_diff, moved)
+}
+
+/// Runs the plant in CS and in ME, comparing phi at every communication point.
 #[test]
 fn plant_me_matches_plant_cs() {
     let decl = PlantModel::declaration();
@@ -56,18 +73,7 @@ fn plant_me_matches_plant_cs() {
     set_flows(&me, FLOWS);
     let mut d = MeDriver::start(&me, 0.0, &start, RTOL);
     assert_eq!(phi(&cs), phi(&me), "the same start");
-    let mut max_diff: f64 = 0.0;
-    let mut moved: f64 = 0.0;
-    for k in 0..n {
-        assert_eq!(cs.step(k as f64 * h, h), fmi2OK, "{:?}", cs.errors());
-        let t = (k + 1) as f64 * h;
-        d.advance_to(t);
-        let (a, b) = (phi(&cs), phi(&me));
-        for j in 0..2 {
-            max_diff = max_diff.max((a[j] - b[j]).abs());
-            moved = moved.max(a[j].abs());
-        }
-    }
+    let (max_diff, moved) = cs_against_me(&cs, &mut d, h, n);
     println!(
         "plant ME vs CS over {} s (mdot = {FLOWS:?} kg/s, rtol {RTOL:e}): max |dphi| = {max_diff:.3e} rad (|phi| up to {moved:.3} rad); ME: {} steps, {} rejected, {} events",
         n as f64 * h,
@@ -97,17 +103,7 @@ fn closed_loop_me_matches_closed_loop_cs() {
     cs.init(&start);
     let me = Fmu::new_me(decl);
     let mut d = MeDriver::start(&me, 0.0, &start, RTOL);
-    let mut max_diff: f64 = 0.0;
-    let mut moved: f64 = 0.0;
-    for k in 0..n {
-        assert_eq!(cs.step(k as f64 * h, h), fmi2OK, "{:?}", cs.errors());
-        d.advance_to((k + 1) as f64 * h);
-        let (a, b) = (phi(&cs), phi(&me));
-        for j in 0..2 {
-            max_diff = max_diff.max((a[j] - b[j]).abs());
-            moved = moved.max(a[j].abs());
-        }
-    }
+    let (max_diff, moved) = cs_against_me(&cs, &mut d, h, n);
     println!(
         "closed loop ME vs CS over {} s (noise off, no sensor delay, rtol {RTOL:e}): max |dphi| = {max_diff:.3e} rad (|phi| up to {moved:.3} rad); ME: {} steps, {} rejected, {} events",
         n as f64 * h,
@@ -167,7 +163,10 @@ fn a_solver_restarted_only_when_told_integrates_the_closed_loop_as_the_cs_refere
     // Without the restarts, a step begun before a sample carries the old flows' derivative
     // past it: the error the flag removes (fmusim measured 136 Pa without it).
     let (dp_stale, _, _) = closed_loop_me_error(Restart::Never);
-    assert!(dp_stale > 20.0 * dp.max(0.05), "{dp_stale} Pa without restarts against {dp} Pa");
+    assert!(
+        dp_stale > 20.0 * dp.max(0.05),
+        "{dp_stale} Pa without restarts against {dp} Pa"
+    );
 }
 
 #[test]

@@ -47,22 +47,10 @@ fn allocations_in(f: impl FnOnce()) -> usize {
     ALLOCATIONS.with(|a| a.replace(None)).unwrap_or(0)
 }
 
-fn steady_state_calls(fmu: &Fmu, inputs: &[u32], step: f64, warm_up: usize, counted: usize) -> usize {
-    let outputs: Vec<u32> = fmu
-        .decl
-        .variables
-        .iter()
-        .filter(|v| v.causality == Causality::Output)
-        .map(|v| v.value_reference)
-        .collect();
-    let values = std::cell::RefCell::new(vec![0.0; outputs.len()]);
-    let input_values = vec![1e-4; inputs.len()];
-    let cycle = |k: usize| {
-        assert_eq!(fmu.set_reals(inputs, &input_values), fmi2OK);
-        assert_eq!(fmu.step(k as f64 * step, step), fmi2OK);
-        assert_eq!(fmu.get_reals(&outputs, &mut values.borrow_mut()), fmi2OK);
-    };
-    // Past the start, where conditions (saturation, force floor) start and end and are logged.
+/// Allocations in `counted` calls of `cycle` (with the call index) after `warm_up` uncounted
+/// ones: past the start, where conditions (saturation, force floor) start and end and are
+/// logged.
+fn allocations_after_warm_up(cycle: impl Fn(usize), warm_up: usize, counted: usize) -> usize {
     for k in 0..warm_up {
         cycle(k);
     }
@@ -71,6 +59,18 @@ fn steady_state_calls(fmu: &Fmu, inputs: &[u32], step: f64, warm_up: usize, coun
             cycle(k);
         }
     })
+}
+
+fn steady_state_calls(fmu: &Fmu, inputs: &[u32], step: f64, warm_up: usize, counted: usize) -> usize {
+    let outputs = fmu.vrs_where(|v| v.causality == Causality::Output);
+    let values = std::cell::RefCell::new(vec![0.0; outputs.len()]);
+    let input_values = vec![1e-4; inputs.len()];
+    let cycle = |k: usize| {
+        assert_eq!(fmu.set_reals(inputs, &input_values), fmi2OK);
+        assert_eq!(fmu.step(k as f64 * step, step), fmi2OK);
+        assert_eq!(fmu.get_reals(&outputs, &mut values.borrow_mut()), fmi2OK);
+    };
+    allocations_after_warm_up(cycle, warm_up, counted)
 }
 
 #[test]
@@ -114,13 +114,7 @@ fn me_steady_state_calls(fmu: &Fmu, inputs: &[u32], h: f64, warm_up: usize, coun
     let x = std::cell::RefCell::new(vec![0.0; nx]);
     let dx = std::cell::RefCell::new(vec![0.0; nx]);
     let z = std::cell::RefCell::new(vec![0.0; ni]);
-    let outputs: Vec<u32> = fmu
-        .decl
-        .variables
-        .iter()
-        .filter(|v| v.causality == Causality::Output)
-        .map(|v| v.value_reference)
-        .collect();
+    let outputs = fmu.vrs_where(|v| v.causality == Causality::Output);
     let values = std::cell::RefCell::new(vec![0.0; outputs.len()]);
     let input_values = vec![1e-4; inputs.len()];
     assert_eq!(fmu.get_continuous_states(&mut x.borrow_mut()), fmi2OK);
@@ -146,14 +140,7 @@ fn me_steady_state_calls(fmu: &Fmu, inputs: &[u32], h: f64, warm_up: usize, coun
         assert_eq!(fmu.enter_continuous_time_mode(), fmi2OK);
         assert_eq!(fmu.get_reals(&outputs, &mut values.borrow_mut()), fmi2OK);
     };
-    for k in 0..warm_up {
-        cycle(k);
-    }
-    allocations_in(|| {
-        for k in warm_up..warm_up + counted {
-            cycle(k);
-        }
-    })
+    allocations_after_warm_up(cycle, warm_up, counted)
 }
 
 fn me_instance(decl: &'static pneumatic_robot::models::variables::ModelDeclaration) -> Fmu {

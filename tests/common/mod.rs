@@ -12,7 +12,7 @@ use pneumatic_robot::fmi2::model_description::guid;
 use pneumatic_robot::fmi2::state_machine::FmiState;
 use pneumatic_robot::fmi2::testing;
 use pneumatic_robot::fmi2::types::*;
-use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType};
+use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, Variable};
 use std::ffi::{c_char, c_void, CString};
 
 pub mod me;
@@ -188,10 +188,15 @@ impl Fmu {
 
     /// Value references of all variables of a type.
     pub fn vrs_of(&self, ty: VarType) -> Vec<u32> {
+        self.vrs_where(|v| v.var_type == ty)
+    }
+
+    /// Value references of the variables `keep` accepts, in declaration order.
+    pub fn vrs_where(&self, keep: impl Fn(&Variable) -> bool) -> Vec<u32> {
         self.decl
             .variables
             .iter()
-            .filter(|v| v.var_type == ty)
+            .filter(|v| keep(v))
             .map(|v| v.value_reference)
             .collect()
     }
