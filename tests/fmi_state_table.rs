@@ -78,30 +78,31 @@ impl Kind {
     }
 }
 
+/// The reachable states, named as in the table above (F fatal).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum S {
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    EventMode,
-    ContinuousTimeMode,
-    Terminated,
-    Error,
-    Fatal,
+    I,
+    Init,
+    SC,
+    EM,
+    CT,
+    T,
+    E,
+    F,
 }
 use S::*;
 
 impl S {
     fn fmi(self) -> FmiState {
         match self {
-            Instantiated => FmiState::Instantiated,
-            InitializationMode => FmiState::InitializationMode,
-            StepComplete => FmiState::StepComplete,
-            EventMode => FmiState::EventMode,
-            ContinuousTimeMode => FmiState::ContinuousTimeMode,
-            Terminated => FmiState::Terminated,
-            Error => FmiState::Error,
-            Fatal => FmiState::Fatal,
+            I => FmiState::Instantiated,
+            Init => FmiState::InitializationMode,
+            SC => FmiState::StepComplete,
+            EM => FmiState::EventMode,
+            CT => FmiState::ContinuousTimeMode,
+            T => FmiState::Terminated,
+            E => FmiState::Error,
+            F => FmiState::Fatal,
         }
     }
 }
@@ -109,16 +110,8 @@ impl S {
 /// The reachable states of an instance of `kind`.
 fn states(kind: Kind) -> &'static [S] {
     match kind {
-        Kind::CoSimulation => &[Instantiated, InitializationMode, StepComplete, Terminated, Error, Fatal],
-        Kind::ModelExchange => &[
-            Instantiated,
-            InitializationMode,
-            EventMode,
-            ContinuousTimeMode,
-            Terminated,
-            Error,
-            Fatal,
-        ],
+        Kind::CoSimulation => &[I, Init, SC, T, E, F],
+        Kind::ModelExchange => &[I, Init, EM, CT, T, E, F],
     }
 }
 
@@ -165,8 +158,8 @@ fn reach(decl: &'static ModelDeclaration, kind: Kind, state: S, x0: &[f64]) -> S
         .expect("every FMU has an input");
     let mut time = 0.0;
     match state {
-        Instantiated => {}
-        InitializationMode => {
+        I => {}
+        Init => {
             assert_eq!(fmu.setup_experiment(None, 0.0, None), fmi2OK);
             assert_eq!(fmu.enter_initialization_mode(), fmi2OK);
         }
@@ -177,21 +170,21 @@ fn reach(decl: &'static ModelDeclaration, kind: Kind, state: S, x0: &[f64]) -> S
                 Kind::ModelExchange => assert_eq!(fmu.fmi_state(), Some(FmiState::EventMode)),
             }
             match state {
-                StepComplete | EventMode => {}
-                ContinuousTimeMode => {
+                SC | EM => {}
+                CT => {
                     assert_eq!(fmu.new_discrete_states().0, fmi2OK);
                     assert_eq!(fmu.enter_continuous_time_mode(), fmi2OK);
                 }
-                Terminated => assert_eq!(fmu.terminate(), fmi2OK),
+                T => assert_eq!(fmu.terminate(), fmi2OK),
                 // A real failure, not an illegal call: CS a communication point that does not
                 // match, ME a non-finite time.
-                Error if kind == Kind::CoSimulation => assert_eq!(fmu.step(time + 0.5, H), fmi2Error),
-                Error => assert_eq!(fmu.set_time(f64::NAN), fmi2Error),
-                Fatal => {
+                E if kind == Kind::CoSimulation => assert_eq!(fmu.step(time + 0.5, H), fmi2Error),
+                E => assert_eq!(fmu.set_time(f64::NAN), fmi2Error),
+                F => {
                     assert!(fmu.panic_on_next_call());
                     assert_eq!(fmu.get_reals(&[0], &mut [0.0]), fmi2Fatal);
                 }
-                Instantiated | InitializationMode => unreachable!(),
+                I | Init => unreachable!(),
             }
         }
     }
@@ -253,43 +246,13 @@ struct Func {
     call: fn(&mut Setup) -> Option<fmi2Status>,
 }
 
-const ALIVE: &[S] = &[
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    EventMode,
-    ContinuousTimeMode,
-    Terminated,
-    Error,
-];
-const ALL: &[S] = &[
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    EventMode,
-    ContinuousTimeMode,
-    Terminated,
-    Error,
-    Fatal,
-];
-const GETTABLE: &[S] = &[
-    InitializationMode,
-    StepComplete,
-    EventMode,
-    ContinuousTimeMode,
-    Terminated,
-    Error,
-];
-const SETTABLE: &[S] = &[
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    EventMode,
-    ContinuousTimeMode,
-];
-const STATUS: &[S] = &[StepComplete, Terminated];
-const EVENT_OR_CONT: &[S] = &[EventMode, ContinuousTimeMode];
-const ME_GETTABLE: &[S] = &[InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error];
+const ALIVE: &[S] = &[I, Init, SC, EM, CT, T, E];
+const ALL: &[S] = &[I, Init, SC, EM, CT, T, E, F];
+const GETTABLE: &[S] = &[Init, SC, EM, CT, T, E];
+const SETTABLE: &[S] = &[I, Init, SC, EM, CT];
+const STATUS: &[S] = &[SC, T];
+const EVENT_OR_CONT: &[S] = &[EM, CT];
+const ME_GETTABLE: &[S] = &[Init, EM, CT, T, E];
 
 /// Whether `f` is allowed in `state` of an instance of `kind`.
 fn allowed(f: &Func, kind: Kind, state: S) -> bool {
@@ -341,37 +304,37 @@ fn functions() -> Vec<Func> {
         Func {
             name: "fmi2SetupExperiment",
             iface: Iface::Both,
-            allowed: &[Instantiated],
+            allowed: &[I],
             outcome: ok,
             call: |s| Some(s.fmu.setup_experiment(Some(1e-6), 0.0, Some(1.0))),
         },
         Func {
             name: "fmi2EnterInitializationMode",
             iface: Iface::Both,
-            allowed: &[Instantiated],
-            outcome: Status(fmi2OK, Some(InitializationMode)),
+            allowed: &[I],
+            outcome: Status(fmi2OK, Some(Init)),
             call: |s| Some(s.fmu.enter_initialization_mode()),
         },
         Func {
             name: "fmi2ExitInitializationMode",
             iface: Iface::Both,
-            allowed: &[InitializationMode],
-            outcome: ByKind(StepComplete, EventMode),
+            allowed: &[Init],
+            outcome: ByKind(SC, EM),
             call: |s| Some(s.fmu.exit_initialization_mode()),
         },
         Func {
             name: "fmi2Terminate",
             iface: Iface::Both,
             // SC is reachable by CS instances only, EM and CT by ME instances only
-            allowed: &[StepComplete, EventMode, ContinuousTimeMode],
-            outcome: Status(fmi2OK, Some(Terminated)),
+            allowed: &[SC, EM, CT],
+            outcome: Status(fmi2OK, Some(T)),
             call: |s| Some(s.fmu.terminate()),
         },
         Func {
             name: "fmi2Reset",
             iface: Iface::Both,
             allowed: ALIVE,
-            outcome: Status(fmi2OK, Some(Instantiated)),
+            outcome: Status(fmi2OK, Some(I)),
             call: |s| Some(s.fmu.reset()),
         },
         Func {
@@ -451,7 +414,7 @@ fn functions() -> Vec<Func> {
             iface: Iface::Both,
             allowed: ALIVE,
             // the saved state was taken while instantiated
-            outcome: Status(fmi2OK, Some(Instantiated)),
+            outcome: Status(fmi2OK, Some(I)),
             call: |s| Some(s.fmu.set_state(s.saved)),
         },
         Func {
@@ -508,7 +471,7 @@ fn functions() -> Vec<Func> {
         Func {
             name: "fmi2GetRealOutputDerivatives",
             iface: Iface::Cs,
-            allowed: &[StepComplete, Terminated, Error],
+            allowed: &[SC, T, E],
             outcome: Unsupported("maxOutputDerivativeOrder = 0"),
             call: |s| {
                 let mut v = 0.0;
@@ -518,7 +481,7 @@ fn functions() -> Vec<Func> {
         Func {
             name: "fmi2DoStep",
             iface: Iface::Cs,
-            allowed: &[StepComplete],
+            allowed: &[SC],
             outcome: ok,
             call: |s| Some(s.fmu.step(s.time, H)),
         },
@@ -597,13 +560,13 @@ fn functions() -> Vec<Func> {
             name: "fmi2EnterEventMode",
             iface: Iface::Me,
             allowed: EVENT_OR_CONT,
-            outcome: Status(fmi2OK, Some(EventMode)),
+            outcome: Status(fmi2OK, Some(EM)),
             call: |s| Some(s.fmu.enter_event_mode()),
         },
         Func {
             name: "fmi2NewDiscreteStates",
             iface: Iface::Me,
-            allowed: &[EventMode],
+            allowed: &[EM],
             outcome: ok,
             call: |s| {
                 let (status, info) = s.fmu.new_discrete_states();
@@ -624,14 +587,14 @@ fn functions() -> Vec<Func> {
         Func {
             name: "fmi2EnterContinuousTimeMode",
             iface: Iface::Me,
-            allowed: &[EventMode],
-            outcome: Status(fmi2OK, Some(ContinuousTimeMode)),
+            allowed: &[EM],
+            outcome: Status(fmi2OK, Some(CT)),
             call: |s| Some(s.fmu.enter_continuous_time_mode()),
         },
         Func {
             name: "fmi2CompletedIntegratorStep",
             iface: Iface::Me,
-            allowed: &[ContinuousTimeMode],
+            allowed: &[CT],
             outcome: ok,
             call: |s| {
                 let (status, enter, terminate) = s.fmu.completed_integrator_step();
@@ -651,7 +614,7 @@ fn functions() -> Vec<Func> {
         Func {
             name: "fmi2SetContinuousStates",
             iface: Iface::Me,
-            allowed: &[ContinuousTimeMode],
+            allowed: &[CT],
             outcome: ok,
             call: |s| Some(s.fmu.set_continuous_states(&s.x0)),
         },
@@ -672,7 +635,7 @@ fn functions() -> Vec<Func> {
         Func {
             name: "fmi2GetDerivatives",
             iface: Iface::Me,
-            allowed: &[EventMode, ContinuousTimeMode, Terminated, Error],
+            allowed: &[EM, CT, T, E],
             outcome: ok,
             call: |s| {
                 let mut dx = vec![f64::NAN; s.fmu.nx()];
@@ -700,7 +663,7 @@ fn functions() -> Vec<Func> {
         Func {
             name: "fmi2GetNominalsOfContinuousStates",
             iface: Iface::Me,
-            allowed: &[Instantiated, EventMode, ContinuousTimeMode, Terminated, Error],
+            allowed: &[I, EM, CT, T, E],
             outcome: ok,
             call: |s| {
                 let mut n = vec![f64::NAN; s.fmu.nx()];
@@ -776,11 +739,7 @@ fn every_function_in_every_reachable_state() {
                             last.starts_with(&format!("{}: ", f.name)) && last.contains(refusal(f, kind)),
                             "{ctx}: {last}"
                         );
-                        let after = if state == Fatal {
-                            FmiState::Fatal
-                        } else {
-                            FmiState::Error
-                        };
+                        let after = if state == F { FmiState::Fatal } else { FmiState::Error };
                         assert_eq!(s.fmu.fmi_state(), Some(after), "{ctx}");
                     }
                 }
@@ -801,7 +760,7 @@ fn every_function_in_every_reachable_state() {
 #[test]
 fn an_illegal_call_leads_to_the_error_state_and_reset_recovers() {
     for decl in all_declarations() {
-        let s = reach(decl, Kind::CoSimulation, StepComplete, &[]);
+        let s = reach(decl, Kind::CoSimulation, SC, &[]);
         assert_eq!(s.fmu.enter_initialization_mode(), fmi2Error);
         assert_eq!(s.fmu.step(s.time, H), fmi2Error, "no step after an error");
         assert!(s.fmu.last_error().contains("illegal call sequence"));
@@ -822,7 +781,7 @@ fn an_illegal_call_leads_to_the_error_state_and_reset_recovers() {
 fn event_and_continuous_time_mode_alternate_and_reset_recovers() {
     for decl in all_declarations() {
         let x0 = initial_states(decl);
-        let s = reach(decl, Kind::ModelExchange, ContinuousTimeMode, &x0);
+        let s = reach(decl, Kind::ModelExchange, CT, &x0);
         for k in 1..=3 {
             assert_eq!(s.fmu.set_time(k as f64 * 1e-5), fmi2OK);
             assert_eq!(s.fmu.enter_event_mode(), fmi2OK);
@@ -858,10 +817,10 @@ fn a_panic_inside_any_function_is_answered_with_fatal() {
                 let state = states(kind)
                     .iter()
                     .copied()
-                    .find(|&st| st != Fatal && allowed(f, kind, st))
+                    .find(|&st| st != F && allowed(f, kind, st))
                     .unwrap_or(match kind {
-                        Kind::CoSimulation => StepComplete,
-                        Kind::ModelExchange => EventMode,
+                        Kind::CoSimulation => SC,
+                        Kind::ModelExchange => EM,
                     });
                 let mut s = reach(decl, kind, state, &x0);
                 assert!(s.fmu.panic_on_next_call());
@@ -935,7 +894,7 @@ fn a_panic_inside_instantiate_gives_null() {
 #[test]
 fn steps_never_pend_and_failures_are_errors_not_discards() {
     for decl in all_declarations() {
-        let s = reach(decl, Kind::CoSimulation, StepComplete, &[]);
+        let s = reach(decl, Kind::CoSimulation, SC, &[]);
         let status = s.fmu.step(s.time, -1.0);
         assert_eq!(status, fmi2Error);
         assert_eq!(s.fmu.fmi_state(), Some(FmiState::Error));
