@@ -45,14 +45,11 @@ fn run(seed: u64, start: Option<&Barrier>) -> Vec<u64> {
     out
 }
 
-#[test]
-fn eight_instances_in_eight_threads_match_the_sequential_runs() {
-    let started = std::time::Instant::now();
-    let sequential: Vec<Vec<u64>> = (1..=RUNS).map(|seed| run(seed, None)).collect();
-    let t_seq = started.elapsed();
+/// Runs seeds 1..=RUNS, each in its own thread, all starting together at a barrier: the
+/// results by seed.
+fn in_threads(run: fn(u64, Option<&Barrier>) -> Vec<u64>) -> Vec<Vec<u64>> {
     let barrier = Barrier::new(RUNS as usize);
-    let started = std::time::Instant::now();
-    let parallel: Vec<Vec<u64>> = std::thread::scope(|s| {
+    std::thread::scope(|s| {
         let handles: Vec<_> = (1..=RUNS)
             .map(|seed| {
                 s.spawn({
@@ -62,7 +59,16 @@ fn eight_instances_in_eight_threads_match_the_sequential_runs() {
             })
             .collect();
         handles.into_iter().map(|h| h.join().expect("thread")).collect()
-    });
+    })
+}
+
+#[test]
+fn eight_instances_in_eight_threads_match_the_sequential_runs() {
+    let started = std::time::Instant::now();
+    let sequential: Vec<Vec<u64>> = (1..=RUNS).map(|seed| run(seed, None)).collect();
+    let t_seq = started.elapsed();
+    let started = std::time::Instant::now();
+    let parallel = in_threads(run);
     let t_par = started.elapsed();
     for (k, (a, b)) in sequential.iter().zip(&parallel).enumerate() {
         assert!(
@@ -108,18 +114,7 @@ const ME_POINTS: usize = 100;
 #[test]
 fn eight_me_instances_in_eight_threads_match_the_sequential_runs() {
     let sequential: Vec<Vec<u64>> = (1..=RUNS).map(|seed| run_me(seed, None)).collect();
-    let barrier = Barrier::new(RUNS as usize);
-    let parallel: Vec<Vec<u64>> = std::thread::scope(|s| {
-        let handles: Vec<_> = (1..=RUNS)
-            .map(|seed| {
-                s.spawn({
-                    let barrier = &barrier;
-                    move || run_me(seed, Some(barrier))
-                })
-            })
-            .collect();
-        handles.into_iter().map(|h| h.join().expect("thread")).collect()
-    });
+    let parallel = in_threads(run_me);
     for (k, (a, b)) in sequential.iter().zip(&parallel).enumerate() {
         assert!(
             a == b,
