@@ -6,22 +6,21 @@
 //! raw functions themselves, through [`Fmu::c`], in `unsafe` blocks.
 #![allow(dead_code)]
 
-use fmi_test_support::LogTarget;
+pub use fmi_test_support::LogSink;
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::model_description::guid;
 use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::testing;
 use pneumatic_robot::fmi2::types::*;
-use pneumatic_robot::models::variables::{ModelDeclaration, VarType};
-use std::ffi::{c_char, c_int, c_void, CStr, CString};
-use std::sync::{Mutex, PoisonError};
+use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, Variable};
+use std::ffi::{c_char, c_void, CString};
 
 pub mod me;
 
 extern "C" {
     /// The variadic logger of tests/c/test_logger.c (linked from `fmi_test_support`): formats
     /// the message with vsnprintf, as an importer does, and hands the text to the
-    /// [`LogTarget`] at the start of the componentEnvironment.
+    /// [`LogSink`] the componentEnvironment points to.
     fn fmi_test_logger(
         componentEnvironment: fmi2ComponentEnvironment,
         instanceName: fmi2String,
@@ -30,66 +29,6 @@ extern "C" {
         message: fmi2String,
         ...
     );
-}
-
-/// Messages the logger received. `#[repr(C)]` with the [`LogTarget`] first: the C logger gets
-/// a pointer to this struct as componentEnvironment and reads the sink from there.
-#[repr(C)]
-pub struct LogSink {
-    target: LogTarget,
-    /// (status, category, message as formatted by the logger, i.e. what a user reads).
-    pub messages: Mutex<Vec<(i32, String, String)>>,
-    /// The message of each entry of `messages` as the FMU passed it: a printf format.
-    pub formats: Mutex<Vec<String>>,
-    /// The instance name passed with each message.
-    pub names: Mutex<Vec<String>>,
-}
-
-impl Default for LogSink {
-    fn default() -> Self {
-        LogSink {
-            target: LogTarget { sink: record },
-            messages: Mutex::default(),
-            formats: Mutex::default(),
-            names: Mutex::default(),
-        }
-    }
-}
-
-/// The sink [`fmi_test_logger`] calls (non-variadic, so Rust can define it).
-///
-/// # Safety
-/// `environment` must point to a live [`LogSink`]; the strings must be NUL-terminated (NULL is
-/// tolerated and recorded as empty).
-unsafe extern "C" fn record(
-    environment: *mut c_void,
-    instance_name: *const c_char,
-    status: c_int,
-    category: *const c_char,
-    format: *const c_char,
-    formatted: *const c_char,
-) {
-    // SAFETY: the environment is the LogSink given to `callbacks`, which outlives its instances
-    // (the Fmu owns both; other users keep the sink alive while the instance logs).
-    let sink = unsafe { &*(environment as *const LogSink) };
-    let text = |p: *const c_char| {
-        if p.is_null() {
-            String::new()
-        } else {
-            // SAFETY: a non-NULL string from the logger is NUL-terminated and valid during
-            // this call (the FMU's own strings, or the logger's formatted buffer).
-            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
-        }
-    };
-    // Called from C: a mutex poisoned by a failed assertion elsewhere must not panic here
-    // (that would abort the process instead of reporting the first failure).
-    let push = |list: &Mutex<Vec<String>>, x: String| list.lock().unwrap_or_else(PoisonError::into_inner).push(x);
-    sink.messages
-        .lock()
-        .unwrap_or_else(PoisonError::into_inner)
-        .push((status, text(category), text(formatted)));
-    push(&sink.formats, text(format));
-    push(&sink.names, text(instance_name));
 }
 
 /// Callbacks that log into `sink` through the C logger. The struct holds a pointer to `sink`:
@@ -249,10 +188,15 @@ impl Fmu {
 
     /// Value references of all variables of a type.
     pub fn vrs_of(&self, ty: VarType) -> Vec<u32> {
+        self.vrs_where(|v| v.var_type == ty)
+    }
+
+    /// Value references of the variables `keep` accepts, in declaration order.
+    pub fn vrs_where(&self, keep: impl Fn(&Variable) -> bool) -> Vec<u32> {
         self.decl
             .variables
             .iter()
-            .filter(|v| v.var_type == ty)
+            .filter(|v| keep(v))
             .map(|v| v.value_reference)
             .collect()
     }
@@ -667,9 +611,48 @@ impl Fmu {
         self.errors().last().cloned().unwrap_or_default()
     }
 
+    /// A refusal: `status` is fmi2Error, and the last message was logged as an error that
+    /// starts with the function's name and contains `text` (what was wrong).
+    pub fn assert_refused(&self, status: fmi2Status, function: &str, text: &str) {
+        assert_eq!(status, fmi2Status::fmi2Error, "{function}: {text}");
+        assert_eq!(
+            self.last_status(),
+            Some(fmi2Status::fmi2Error as i32),
+            "{function}: {text}"
+        );
+        let m = self.last_error();
+        assert!(
+            m.starts_with(&format!("{function}: ")) && m.contains(text),
+            "{text}: {m}"
+        );
+    }
+
     /// The status of the last message logged (None if nothing was).
     pub fn last_status(&self) -> Option<i32> {
         self.sink.messages.lock().unwrap().last().map(|m| m.0)
+    }
+}
+
+/// Sets every input from the step (or output point) index `k`, the same on every rerun: mass
+/// flows and pressures that differ by input, a displacement and a reference angle.
+pub fn drive_inputs(fmu: &Fmu, k: usize) {
+    let x = k as f64 * 0.1;
+    for v in fmu.decl.variables.iter().filter(|v| v.causality == Causality::Input) {
+        let value = match v.name.as_str() {
+            n if n.starts_with("mdot") => 0.002 * (x + v.value_reference as f64).sin(),
+            n if n.starts_with("p_meas") => 3e5 + 2e4 * (x + v.value_reference as f64).sin(),
+            n if n.starts_with("dX1") => 1e-4 * x.sin(),
+            _ => 0.05 * x.cos(), // phi_ref
+        };
+        assert_eq!(fmu.set(&v.name, value), fmi2Status::fmi2OK);
+    }
+}
+
+/// The models with a plant start with the sensor noise on, so that FMU states must carry the
+/// noise generator.
+pub fn assert_noise_on_by_default(decl: &ModelDeclaration) {
+    if let Some(v) = decl.by_name("plant.noise.enabled") {
+        assert_eq!(v.start, Some(1.0), "noise is on by default");
     }
 }
 
