@@ -1,8 +1,9 @@
 //! Project tasks: `cargo xtask fmu` packs the FMUs, `cargo xtask test` runs every test.
 
-mod check;
-mod check3;
+mod c_abi;
+mod conformance;
 mod linearize;
+mod packer;
 mod ssp;
 mod tools;
 mod tune;
@@ -49,11 +50,11 @@ mod readme_tests {
 }
 
 use clap::{Parser, Subcommand};
+use packer::FmiVersion;
 use pneumatic_robot::fmi2::model_description::generate;
 use pneumatic_robot::models::all_declarations;
 use pneumatic_robot::models::variables::ModelDeclaration;
 use std::fs;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -180,99 +181,21 @@ fn build_fmus() -> Result<Vec<PathBuf>> {
         }
         None => None,
     };
-    fs::create_dir_all(fmu_dir()).map_err(|e| e.to_string())?;
     let mut written = Vec::new();
-    for decl in all_declarations() {
-        written.push(pack(decl, &library, windows_dll.as_deref())?);
-    }
-    ssp::pack(&fmu_dir())?;
-    fs::create_dir_all(fmu3_dir()).map_err(|e| e.to_string())?;
-    for decl in all_declarations() {
-        pack_fmi3(decl, &library, windows_dll.as_deref())?;
+    for version in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
+        fs::create_dir_all(version.directory(&fmu_dir())).map_err(|e| e.to_string())?;
+        for decl in all_declarations() {
+            let fmu = packer::pack(version, &fmu_dir(), decl, &library, windows_dll.as_deref())?;
+            if version == FmiVersion::Fmi2 {
+                written.push(fmu);
+            }
+        }
+        // The SSP holds the FMI 2.0 FMUs.
+        if version == FmiVersion::Fmi2 {
+            ssp::pack(&fmu_dir())?;
+        }
     }
     Ok(written)
-}
-
-/// Where the FMI 3.0 FMUs go (SPEC §10).
-fn fmu3_dir() -> PathBuf {
-    fmu_dir().join("fmi3")
-}
-
-/// Packs `target/fmu/fmi3/<modelIdentifier>.fmu`: the FMI 3.0 description (checked against
-/// the declaration first), the same cdylib under the FMI 3 platform names, and the
-/// documentation page.
-fn pack_fmi3(decl: &ModelDeclaration, library: &[u8], windows_dll: Option<&[u8]>) -> Result<PathBuf> {
-    let id = decl.info.model_identifier;
-    let (xml, token) = pneumatic_robot::fmi3::model_description::generate(decl)?;
-    let problems = check3::check(decl, &xml)?;
-    if !problems.is_empty() {
-        return Err(format!(
-            "{id}: the generated FMI 3.0 modelDescription.xml disagrees with the declaration:\n  {}",
-            problems.join("\n  ")
-        ));
-    }
-    let path = fmu3_dir().join(format!("{id}.fmu"));
-    let file = fs::File::create(&path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
-    let mut zip = zip::ZipWriter::new(file);
-    let options = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
-    let mut add = |name: &str, bytes: &[u8]| -> Result<()> {
-        zip.start_file(name, options).map_err(|e| e.to_string())?;
-        zip.write_all(bytes).map_err(|e| e.to_string())
-    };
-    add("modelDescription.xml", xml.as_bytes())?;
-    add(
-        "documentation/index.html",
-        pneumatic_robot_tools::documentation::html_page_fmi3(decl, &token).as_bytes(),
-    )?;
-    add(&format!("binaries/x86_64-linux/{id}.so"), library)?;
-    if let Some(dll) = windows_dll {
-        add(&format!("binaries/x86_64-windows/{id}.dll"), dll)?;
-    }
-    zip.finish().map_err(|e| e.to_string())?;
-    eprintln!(
-        "packed {} (FMI 3.0, {} variables for {} scalars, instantiation token {token})",
-        path.display(),
-        pneumatic_robot::fmi3::variables::Fmi3View::new(decl).variables.len(),
-        decl.variables.len()
-    );
-    Ok(path)
-}
-
-fn pack(decl: &ModelDeclaration, library: &[u8], windows_dll: Option<&[u8]>) -> Result<PathBuf> {
-    let id = decl.info.model_identifier;
-    let (xml, guid) = generate(decl)?;
-    let problems = check::check(decl, &xml)?;
-    if !problems.is_empty() {
-        return Err(format!(
-            "{id}: the generated modelDescription.xml disagrees with the declaration:\n  {}",
-            problems.join("\n  ")
-        ));
-    }
-    let path = fmu_dir().join(format!("{id}.fmu"));
-    let file = fs::File::create(&path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
-    let mut zip = zip::ZipWriter::new(file);
-    let options = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
-    let mut add = |name: &str, bytes: &[u8]| -> Result<()> {
-        zip.start_file(name, options).map_err(|e| e.to_string())?;
-        zip.write_all(bytes).map_err(|e| e.to_string())
-    };
-    add("modelDescription.xml", xml.as_bytes())?;
-    add(
-        "documentation/index.html",
-        pneumatic_robot_tools::documentation::html_page(decl, &guid).as_bytes(),
-    )?;
-    add(&format!("binaries/linux64/{id}.so"), library)?;
-    if let Some(dll) = windows_dll {
-        add(&format!("binaries/win64/{id}.dll"), dll)?;
-    }
-    zip.add_directory("resources/", options).map_err(|e| e.to_string())?;
-    zip.finish().map_err(|e| e.to_string())?;
-    eprintln!(
-        "packed {} ({} variables, GUID {guid})",
-        path.display(),
-        decl.variables.len()
-    );
-    Ok(path)
 }
 
 /// Creates (or reuses) .venv with the pinned requirements; returns its python.
@@ -295,75 +218,6 @@ fn python_venv() -> Result<PathBuf> {
     Ok(python)
 }
 
-/// Compiles the C ABI check against a header directory and runs it on the library.
-fn c_abi_check(headers: &Path, label: &str) -> Result<()> {
-    let decl = all_declarations()[0];
-    let exe = root().join(format!("target/fmi_abi_check_{label}"));
-    run(Command::new("cc")
-        .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-I"])
-        .arg(headers)
-        .arg(root().join("tests/c/fmi_abi_check.c"))
-        .arg("-o")
-        .arg(&exe)
-        .arg("-ldl"))?;
-    let vr = |name: &str| -> Result<String> {
-        decl.by_name(name)
-            .map(|v| v.value_reference.to_string())
-            .ok_or_else(|| format!("no variable {name}"))
-    };
-    let (_, guid) = generate(decl)?;
-    let resources = format!("file://{}/", root().join("target/fmu").display());
-    run(Command::new(&exe)
-        .arg(library_path())
-        .arg(guid)
-        .arg(resources)
-        .arg(vr("mdot[1]")?)
-        .arg(vr("phi[1]")?)
-        .arg(vr("plant.noise.seed")?)
-        .arg(vr("plant.noise.enabled")?)
-        .arg(decl.states.len().to_string())
-        .arg(decl.event_indicators.to_string()))
-}
-
-/// The FMI 3.0 C ABI check (tests/c/fmi3_abi_check.c) compiled against a header directory and
-/// run on the library with the plant's instantiation token, the FMI 3 value references and
-/// lengths of the arrays `mdot` (input) and `phi` (output, the first continuous state) and the
-/// numbers of continuous states and event indicators.
-fn c_abi_check3(headers: &Path, label: &str) -> Result<()> {
-    let decl = all_declarations()[0];
-    let exe = root().join(format!("target/fmi3_abi_check_{label}"));
-    run(Command::new("cc")
-        .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-I"])
-        .arg(headers)
-        .arg(root().join("tests/c/fmi3_abi_check.c"))
-        .arg("-o")
-        .arg(&exe)
-        .args(["-ldl", "-lm"]))?;
-    run(Command::new(&exe).arg(library_path()).args(fmi3_abi_args(decl)?))
-}
-
-/// The arguments of fmi3_abi_check after the library: token, input array VR and length,
-/// output array VR and length, nx, ni.
-fn fmi3_abi_args(decl: &'static ModelDeclaration) -> Result<Vec<String>> {
-    let view = pneumatic_robot::fmi3::variables::view(decl);
-    let array = |name: &str| {
-        view.by_name(name)
-            .map(|a| (a.value_reference, a.len()))
-            .ok_or_else(|| format!("no FMI 3 variable {name}"))
-    };
-    let (mdot, n_in) = array("mdot")?;
-    let (phi, n_out) = array("phi")?;
-    Ok(vec![
-        pneumatic_robot::fmi3::model_description::instantiation_token(decl),
-        mdot.to_string(),
-        n_in.to_string(),
-        phi.to_string(),
-        n_out.to_string(),
-        decl.states.len().to_string(),
-        decl.event_indicators.to_string(),
-    ])
-}
-
 /// 1,000 instances created, simulated, serialised and freed by a C driver under valgrind: no
 /// memory errors, nothing definitely or indirectly lost.
 ///
@@ -379,14 +233,12 @@ fn memory_check() -> Result<()> {
         eprintln!("SKIP: {message}");
         return Ok(());
     }
-    let exe = root().join("target/memory_driver");
-    run(Command::new("cc")
-        .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-I"])
-        .arg(root().join("fmi-headers"))
-        .arg(root().join("tests/c/memory_driver.c"))
-        .arg("-o")
-        .arg(&exe)
-        .arg("-ldl"))?;
+    let exe = c_abi::compile_c(
+        "memory_driver.c",
+        &root().join("fmi-headers"),
+        "memory_driver",
+        &["-ldl"],
+    )?;
     let mut cmd = Command::new("valgrind");
     cmd.args([
         "--error-exitcode=1",
@@ -400,14 +252,12 @@ fn memory_check() -> Result<()> {
     }
     run(&mut cmd)?;
     // The FMI 3.0 life cycles (tests/c/fmi3_memory_driver.c), under valgrind the same way.
-    let exe3 = root().join("target/fmi3_memory_driver");
-    run(Command::new("cc")
-        .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-I"])
-        .arg(root().join("fmi-headers"))
-        .arg(root().join("tests/c/fmi3_memory_driver.c"))
-        .arg("-o")
-        .arg(&exe3)
-        .args(["-ldl", "-lm"]))?;
+    let exe3 = c_abi::compile_c(
+        "fmi3_memory_driver.c",
+        &root().join("fmi-headers"),
+        "fmi3_memory_driver",
+        &["-ldl", "-lm"],
+    )?;
     let mut cmd = Command::new("valgrind");
     cmd.args([
         "--error-exitcode=1",
@@ -477,11 +327,11 @@ fn lint() -> Result<()> {
 
 fn c_abi(official: Option<&Path>) -> Result<()> {
     let own = root().join("fmi-headers");
-    c_abi_check(&own, "own_headers")?;
-    c_abi_check3(&own, "own_headers")?;
-    if let Some(official) = official {
-        c_abi_check(official, "official_headers")?;
-        c_abi_check3(official, "official_headers")?;
+    for version in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
+        c_abi::check(version, &own, "own_headers")?;
+        if let Some(official) = official {
+            c_abi::check(version, official, "official_headers")?;
+        }
     }
     Ok(())
 }
@@ -490,14 +340,15 @@ fn test(no_python: bool) -> Result<()> {
     let fmus = build_fmus()?;
     lint()?;
     run(cargo().args(["test", "--workspace", "--release"]))?;
-    c_abi_check(&root().join("fmi-headers"), "own_headers")?;
-    c_abi_check3(&root().join("fmi-headers"), "own_headers")?;
+    for version in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
+        c_abi::check(version, &root().join("fmi-headers"), "own_headers")?;
+    }
     // The Windows DLLs' exports (and a run under Wine where it is installed); skips with a
     // message when the FMUs carry no win64 binary.
     run(Command::new("bash")
         .arg(root().join("tests/windows_exports.sh"))
         .args(&fmus)
-        .env("FMI3_ABI_ARGS", fmi3_abi_args(all_declarations()[0])?.join(" ")))?;
+        .env("FMI3_ABI_ARGS", c_abi::fmi3_abi_args(all_declarations()[0])?.join(" ")))?;
     memory_check()?;
     if no_python {
         eprintln!("skipping the Python tests (--no-python)");
@@ -512,8 +363,9 @@ fn test(no_python: bool) -> Result<()> {
         .output()
         .map_err(|e| e.to_string())?;
     let official = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
-    c_abi_check(&official, "official_headers")?;
-    c_abi_check3(&official, "official_headers")?;
+    for version in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
+        c_abi::check(version, &official, "official_headers")?;
+    }
     for fmu in &fmus {
         // fmpy's console script; it exits non-zero when the validation finds problems.
         run(Command::new(python.with_file_name("fmpy")).arg("validate").arg(fmu))?;

@@ -1,11 +1,10 @@
-//! Reads a generated modelDescription.xml back with quick-xml + serde and checks it against the
-//! Rust declaration it came from, so a generator bug can never ship.
+//! The FMI 2.0 modelDescription.xml read back and checked against its declaration.
 
+use super::{check_unit, defined_units, ensure, token_is_the_hash_of, DefaultExperiment, UnitDefinitions};
 use pneumatic_robot::fmi2::model_description::guid;
 use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, Variable};
 use serde::Deserialize;
-use sha2::{Digest, Sha256};
-use std::collections::{BTreeSet, HashMap};
+use std::collections::BTreeSet;
 
 /// Whether `guid` is what a GUID is defined as (src/models/model_description.rs): the first 16
 /// bytes of the SHA-256 of the description text with the GUID left out (the placeholder
@@ -14,21 +13,6 @@ use std::collections::{BTreeSet, HashMap};
 /// whatever the generator does.
 fn guid_is_the_hash_of(xml: &str, guid: &str) -> bool {
     token_is_the_hash_of(xml, guid, "{{guid}}")
-}
-
-/// Whether `token` is the first 16 bytes of the SHA-256 of `xml` with `placeholder` in the
-/// token's place, as a braced UUID (the FMI 2 GUID, and the FMI 3 instantiation token with
-/// its own placeholder).
-pub(crate) fn token_is_the_hash_of(xml: &str, token: &str, placeholder: &str) -> bool {
-    let guid = token;
-    let digest = Sha256::digest(xml.replace(guid, placeholder).as_bytes());
-    let hex: String = digest[..16].iter().map(|b| format!("{b:02x}")).collect();
-    let groups: Vec<&str> = guid
-        .strip_prefix('{')
-        .and_then(|g| g.strip_suffix('}'))
-        .map(|g| g.split('-').collect())
-        .unwrap_or_default();
-    groups.iter().map(|g| g.len()).eq([8, 4, 4, 4, 12]) && groups.concat() == hex
 }
 
 #[derive(Debug, Deserialize)]
@@ -75,26 +59,6 @@ struct CoSimulation {
     can_serialize_fmu_state: bool,
     #[serde(rename = "@canHandleVariableCommunicationStepSize")]
     variable_step: bool,
-}
-
-#[derive(Debug, Deserialize)]
-struct UnitDefinitions {
-    #[serde(rename = "Unit", default)]
-    units: Vec<Unit>,
-}
-
-#[derive(Debug, Deserialize)]
-struct Unit {
-    #[serde(rename = "@name")]
-    name: String,
-    #[serde(rename = "DisplayUnit", default)]
-    display_units: Vec<NamedElement>,
-}
-
-#[derive(Debug, Deserialize)]
-struct NamedElement {
-    #[serde(rename = "@name")]
-    name: String,
 }
 
 #[derive(Debug, Deserialize)]
@@ -159,20 +123,6 @@ struct Unknown {
     index: usize,
     #[serde(rename = "@dependencies")]
     dependencies: Option<String>,
-}
-
-#[derive(Debug, Deserialize)]
-struct DefaultExperiment {
-    #[serde(rename = "@stopTime")]
-    stop_time: f64,
-    #[serde(rename = "@stepSize")]
-    step_size: f64,
-}
-
-fn ensure(ok: bool, message: impl FnOnce() -> String, problems: &mut Vec<String>) {
-    if !ok {
-        problems.push(message());
-    }
 }
 
 /// The dependency indices of `u` in the description and those declared for `v`.
@@ -247,17 +197,7 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
         || "DefaultExperiment".into(),
         &mut p,
     );
-    let units: HashMap<&str, BTreeSet<&str>> = md
-        .unit_definitions
-        .iter()
-        .flat_map(|u| &u.units)
-        .map(|u| {
-            (
-                u.name.as_str(),
-                u.display_units.iter().map(|d| d.name.as_str()).collect(),
-            )
-        })
-        .collect();
+    let units = defined_units(&md.unit_definitions);
     ensure(
         md.model_variables.variables.len() == decl.variables.len(),
         || {
@@ -315,20 +255,7 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
             || what("displayUnit"),
             &mut p,
         );
-        if let Some(unit) = v.unit {
-            match units.get(unit) {
-                None => p.push(format!("{}: unit {unit} missing from UnitDefinitions", v.name)),
-                Some(displays) => {
-                    if let Some(d) = v.display_unit {
-                        ensure(
-                            displays.contains(d),
-                            || format!("{}: display unit {d} not defined for {unit}", v.name),
-                            &mut p,
-                        );
-                    }
-                }
-            }
-        }
+        check_unit(&v.name, v.unit, v.display_unit, &units, &mut p);
         if v.causality == Causality::Parameter || v.causality == Causality::Input {
             ensure(
                 element.start.is_some(),

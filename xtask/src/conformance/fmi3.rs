@@ -2,9 +2,11 @@
 //! against the Rust declaration and its FMI 3 view (`pneumatic_robot::fmi3::variables`): every
 //! variable with its dimension, start values, derivative link and attributes, the
 //! ModelStructure lists with their dependencies, and the instantiation token as the hash of the
-//! shipped text. As check.rs does for FMI 2.0, so that a generator bug never ships.
+//! shipped text.
 
-use crate::check::token_is_the_hash_of;
+use super::{
+    check_unit, defined_units, ensure, token_is_the_hash_of, DefaultExperiment, NamedElement, UnitDefinitions,
+};
 use pneumatic_robot::fmi3::model_description::{instantiation_token, type_element, TOKEN_PLACEHOLDER};
 use pneumatic_robot::fmi3::variables::{ArrayVariable, Fmi3View};
 use pneumatic_robot::models::units::lookup;
@@ -65,46 +67,9 @@ struct Interface {
 }
 
 #[derive(Debug, Deserialize)]
-struct UnitDefinitions {
-    #[serde(rename = "Unit", default)]
-    units: Vec<Unit>,
-}
-
-#[derive(Debug, Deserialize)]
-struct Unit {
-    #[serde(rename = "@name")]
-    name: String,
-    #[serde(rename = "BaseUnit")]
-    base_unit: Option<Empty>,
-    #[serde(rename = "DisplayUnit", default)]
-    display_units: Vec<NamedElement>,
-}
-
-#[derive(Debug, Deserialize)]
-struct Empty {}
-
-#[derive(Debug, Deserialize)]
 struct LogCategories {
     #[serde(rename = "Category", default)]
     categories: Vec<NamedElement>,
-}
-
-#[derive(Debug, Deserialize)]
-struct NamedElement {
-    #[serde(rename = "@name")]
-    name: String,
-}
-
-#[derive(Debug, Deserialize)]
-struct DefaultExperiment {
-    #[serde(rename = "@startTime")]
-    start_time: Option<f64>,
-    #[serde(rename = "@stopTime")]
-    stop_time: f64,
-    #[serde(rename = "@stepSize")]
-    step_size: f64,
-    #[serde(rename = "@tolerance")]
-    tolerance: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -216,12 +181,6 @@ struct Unknown {
     dependencies: Option<String>,
 }
 
-fn ensure(ok: bool, message: impl FnOnce() -> String, problems: &mut Vec<String>) {
-    if !ok {
-        problems.push(message());
-    }
-}
-
 /// The declaration name of element `i` (0-based) of the FMI 3 variable `name`: `x[i+1]`, or
 /// `der(x[i+1])` for `der(x)`.
 fn element_name(name: &str, i: usize) -> String {
@@ -306,20 +265,7 @@ fn check_variable(
     ensure(e.display_unit.as_deref() == v.display_unit, || what("displayUnit"), p);
     ensure(e.nominal == v.nominal, || what("nominal"), p);
     ensure(e.min == v.min && e.max == v.max, || what("min/max"), p);
-    if let Some(unit) = v.unit {
-        match units.get(unit) {
-            None => p.push(format!("{}: unit {unit} missing from UnitDefinitions", a.name)),
-            Some(displays) => {
-                if let Some(d) = v.display_unit {
-                    ensure(
-                        displays.contains(d),
-                        || format!("{}: display unit {d} not defined for {unit}", a.name),
-                        p,
-                    );
-                }
-            }
-        }
-    }
+    check_unit(&a.name, v.unit, v.display_unit, units, p);
     // The dimension, and every element being the declaration scalar of its name with the
     // attributes the FMI 3 variable states once.
     match a.dimension {
@@ -512,24 +458,24 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
         || format!("LogCategories {categories:?}"),
         &mut p,
     );
-    let units: HashMap<&str, BTreeSet<&str>> = md
-        .unit_definitions
-        .iter()
-        .flat_map(|u| &u.units)
-        .map(|u| {
-            (
-                u.name.as_str(),
-                u.display_units.iter().map(|d| d.name.as_str()).collect(),
-            )
-        })
-        .collect();
+    let units = defined_units(&md.unit_definitions);
     // Every unit has its BaseUnit but those with kelvin in them, which have none: rust-fmi's
     // FMI 3 reader refuses the attributes `K` and `A` (it expects them in lower case).
     for u in md.unit_definitions.iter().flat_map(|u| &u.units) {
         let has_kelvin = lookup(&u.name).is_some_and(|d| d.exponents[3] != 0);
         ensure(
             u.base_unit.is_some() != has_kelvin,
-            || format!("unit {}: BaseUnit {}", u.name, if has_kelvin { "given (rust-fmi refuses K=)" } else { "missing" }),
+            || {
+                format!(
+                    "unit {}: BaseUnit {}",
+                    u.name,
+                    if has_kelvin {
+                        "given (rust-fmi refuses K=)"
+                    } else {
+                        "missing"
+                    }
+                )
+            },
             &mut p,
         );
     }
