@@ -1,9 +1,9 @@
 //! `cargo xtask tune`'s search (`pneumatic_robot_tools::tuning::tune`): from deliberately bad
 //! poles it finds gains that meet the S1 target, on a short horizon with a small swarm.
 
-use pneumatic_robot::control::controller::ControllerSettings;
+use pneumatic_robot::control::controller::{ControlLaw, ControllerSettings};
 use pneumatic_robot_tools::tuning::{
-    law_gains, run_case, tune, Case, CostOptions, Scenario, SwarmOptions, ANGLE_TARGET,
+    law_gains, run_case, tune, Case, CostOptions, Scenario, SwarmOptions, ANGLE_TARGET, LAWS,
 };
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -31,7 +31,7 @@ fn tuning_repairs_bad_flatness_poles_on_a_short_horizon() {
         seed: 3,
     };
     let evaluations = AtomicU64::new(0);
-    let tuned = tune(&bad, law_gains(0).unwrap(), &options, &swarm, &|| {
+    let tuned = tune(&bad, law_gains(ControlLaw::Flatness), &options, &swarm, &|| {
         evaluations.fetch_add(1, Ordering::Relaxed);
     })
     .unwrap();
@@ -53,7 +53,7 @@ fn tuning_repairs_bad_flatness_poles_on_a_short_horizon() {
     assert_eq!(evaluations.load(Ordering::Relaxed), 6 * (5 + 1));
     assert_eq!(tuned.evaluations, 36);
     // The tuned gains stay within their bounds.
-    for g in law_gains(0).unwrap() {
+    for g in law_gains(ControlLaw::Flatness) {
         let v = (g.get)(&tuned.settings);
         assert!(
             (g.lower * (1.0 - 1e-12)..=g.upper * (1.0 + 1e-12)).contains(&v),
@@ -81,7 +81,7 @@ fn the_tuned_gains_are_tunable_parameters_of_the_fmu_with_their_units() {
         ("ctrl.bs.k2", "1/s"),
         ("ctrl.bs.k3", "1/s"),
     ];
-    let gains: Vec<_> = (0..3).flat_map(|law| law_gains(law).unwrap().iter()).collect();
+    let gains: Vec<_> = LAWS.iter().flat_map(|&law| law_gains(law).iter()).collect();
     assert_eq!(gains.len(), expected.len());
     let decl = ClosedLoopModel::declaration();
     for (gain, (name, unit)) in gains.iter().zip(expected) {
@@ -94,5 +94,6 @@ fn the_tuned_gains_are_tunable_parameters_of_the_fmu_with_their_units() {
         );
         assert_eq!(gain.unit(), unit, "{name}");
     }
-    assert!(law_gains(3).is_err());
+    // `--law` takes the `ctrl.law` codes: one past the last is refused.
+    assert!(ControlLaw::try_from(LAWS.len() as i32).is_err());
 }

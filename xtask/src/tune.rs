@@ -3,7 +3,7 @@
 //! progress bar, and the gains and scenario metrics before and after.
 
 use indicatif::{ProgressBar, ProgressStyle};
-use pneumatic_robot::control::controller::ControllerSettings;
+use pneumatic_robot::control::controller::{ControlLaw, ControllerSettings};
 use pneumatic_robot_tools::tuning::{
     evaluate, law_gains, run_case, settings_for_law, tune, Case, CostCase, CostOptions, Gain, Metrics, Scenario,
     SwarmOptions,
@@ -162,8 +162,9 @@ fn report(
 }
 
 pub fn tune_command(args: &TuneArgs) -> Result<()> {
-    let gains = law_gains(args.law)?;
-    let mut start = settings_for_law(&ControllerSettings::default(), args.law)?;
+    let law = ControlLaw::try_from(args.law)?;
+    let gains = law_gains(law);
+    let mut start = settings_for_law(&ControllerSettings::default(), law);
     apply_starts(&mut start, gains, &args.start)?;
     if !(args.horizon.is_finite() && args.horizon > 0.5) {
         return Err(format!(
