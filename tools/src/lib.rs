@@ -1,6 +1,8 @@
 //! The engineer's tools beside the FMUs, used by `cargo xtask` and kept out of the FMU binary
 //! (which carries only what an importer calls):
 //!
+//! * [`commands`] — the engineer's `cargo xtask` commands (identify, workspace, linearize,
+//!   tune, compare): their arguments and what they print and write.
 //! * [`identification`] — fitting a muscle's force and volume laws to bench data (paper §2.2,
 //!   SPEC §6): recursive least squares, the bench CSV reader, a synthetic bench.
 //! * [`workspace`] — the static workspace (paper §5.2, SPEC §6).
@@ -13,6 +15,7 @@
 //! Physics, control and the declarations come from [`pneumatic_robot`], so the tools compute
 //! with the same code the FMUs run.
 
+pub mod commands;
 pub mod comparison;
 pub mod documentation;
 pub mod identification;

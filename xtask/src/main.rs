@@ -2,11 +2,8 @@
 
 mod c_abi;
 mod conformance;
-mod linearize;
 mod packer;
 mod ssp;
-mod tools;
-mod tune;
 mod windows;
 
 /// Markdown files that carry generated variable tables.
@@ -51,6 +48,7 @@ mod readme_tests {
 
 use clap::{Parser, Subcommand};
 use packer::FmiVersion;
+use pneumatic_robot_tools::commands::{identify, linearize, tune, workspace};
 use pneumatic_robot::fmi2::model_description::generate;
 use pneumatic_robot::models::all_declarations;
 use pneumatic_robot::models::variables::ModelDeclaration;
@@ -79,9 +77,9 @@ enum Task {
     /// Build the FMUs and simulate the reference scenario, writing results and plots to results/.
     Demo,
     /// Identify a muscle's force law from bench data (RLS), write FMU start values and plots.
-    Identify(tools::IdentifyArgs),
+    Identify(identify::IdentifyArgs),
     /// Map the angles the plate can be held at rest, write CSVs and maps.
-    Workspace(tools::WorkspaceArgs),
+    Workspace(workspace::WorkspaceArgs),
     /// Run the benchmarks B1-B4 (native driver, then B3 through fmpy) and print their table,
     /// with the instructions per controller sample and per plant step (callgrind).
     Bench,
@@ -536,10 +534,10 @@ fn main() {
         Task::Tune(args) => rerun_optimised().unwrap_or_else(|| tune::tune_command(&args)),
         Task::Compare(args) => rerun_optimised().unwrap_or_else(|| tune::compare_command(&root(), &args)),
         Task::Identify(args) => {
-            tools::identify_command(&root(), &args).and_then(|files| plot("plot_identification.py", &args.out, files))
+            identify::identify_command(&root(), &args).and_then(|files| plot("plot_identification.py", &args.out, files))
         }
         Task::Workspace(args) => {
-            tools::workspace_command(&root(), &args).and_then(|files| plot("plot_workspace.py", &args.out, files))
+            workspace::workspace_command(&root(), &args).and_then(|files| plot("plot_workspace.py", &args.out, files))
         }
     };
     if let Err(e) = result {

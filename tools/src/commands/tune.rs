@@ -1,13 +1,14 @@
 //! `cargo xtask tune`: the particle-swarm search of a control law's gains (SPEC §4.1) with
-//! the cost of `pneumatic_robot_tools::tuning`, candidates evaluated in parallel (rayon), a
+//! the cost of [`crate::tuning`], candidates evaluated in parallel (rayon), a
 //! progress bar, and the gains and scenario metrics before and after.
 
 use indicatif::{ProgressBar, ProgressStyle};
 use pneumatic_robot::control::controller::{ControlLaw, ControllerSettings};
-use pneumatic_robot_tools::tuning::{
+use crate::tuning::{
     evaluate, law_gains, run_case, settings_for_law, tune, Case, CostCase, CostOptions, Gain, Metrics, Scenario,
     SwarmOptions,
 };
+use super::Result;
 use std::time::Instant;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -72,8 +73,6 @@ on the same case. The cost is the mean of J_c over the cases; a failed run costs
 as a case): a loop without stability margin diverges there. 1.0 is the S1 target on the
 angle alone. The search is argmin's particle swarm in the logarithms of the gains within
 each gain's bounds, the candidates of an iteration evaluated in parallel.";
-
-type Result<T> = std::result::Result<T, String>;
 
 fn scenarios(choice: ScenarioChoice) -> Vec<Scenario> {
     match choice {
@@ -236,7 +235,7 @@ pub struct CompareArgs {
 /// `cargo xtask compare`: every law with and without the full model on the comparison's rows,
 /// natively; prints the table and writes it into README.md between its markers.
 pub fn compare_command(root: &std::path::Path, args: &CompareArgs) -> Result<()> {
-    use pneumatic_robot_tools::comparison::{measure, replace_table, table, CONFIGURATIONS, TABLE_BEGIN, TABLE_END};
+    use crate::comparison::{measure, replace_table, table, CONFIGURATIONS, TABLE_BEGIN, TABLE_END};
     let started = Instant::now();
     let bar = ProgressBar::new(CONFIGURATIONS.len() as u64);
     bar.set_style(

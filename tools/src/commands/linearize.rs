@@ -5,6 +5,7 @@ use pneumatic_robot::physics::PlantParameters;
 use pneumatic_robot::simulation::linearization::{
     frequency_and_damping, linearize, Linearization, INPUT_NAMES, OUTPUT_NAMES, STATE_NAMES,
 };
+use super::Result;
 use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -24,8 +25,6 @@ pub struct LinearizeArgs {
     #[arg(long, default_value = "results/linearization")]
     pub out: PathBuf,
 }
-
-type Result<T> = std::result::Result<T, String>;
 
 /// `printf("%.6e")`: Rust's `{:.6e}` with a signed, two-digit exponent.
 fn sci(v: f64) -> String {
