@@ -120,18 +120,6 @@ fn run(cmd: &mut Command) -> Result<()> {
     }
 }
 
-/// `cargo xtask` builds the xtask without optimisation; the simulation-heavy commands (tune,
-/// compare) run about 30 times faster optimised, so a debug build hands them to the release
-/// build of itself (`Some` with its result); a release build returns `None` and does the work.
-fn rerun_optimised() -> Option<Result<()>> {
-    if !cfg!(debug_assertions) {
-        return None;
-    }
-    Some(run(cargo()
-        .args(["run", "--release", "--quiet", "--package", "xtask", "--"])
-        .args(std::env::args_os().skip(1))))
-}
-
 fn cargo() -> Command {
     let mut c = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
     c.current_dir(root());
@@ -531,8 +519,8 @@ fn main() {
         Task::CAbi { official } => c_abi(official.as_deref()),
         Task::Bench => bench(),
         Task::Linearize(args) => linearize::linearize_command(&root(), &args).map(|_| ()),
-        Task::Tune(args) => rerun_optimised().unwrap_or_else(|| tune::tune_command(&args)),
-        Task::Compare(args) => rerun_optimised().unwrap_or_else(|| tune::compare_command(&root(), &args)),
+        Task::Tune(args) => tune::tune_command(&args),
+        Task::Compare(args) => tune::compare_command(&root(), &args),
         Task::Identify(args) => {
             identify::identify_command(&root(), &args).and_then(|files| plot("plot_identification.py", &args.out, files))
         }
