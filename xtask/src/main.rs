@@ -48,10 +48,9 @@ mod readme_tests {
 
 use clap::{Parser, Subcommand};
 use packer::FmiVersion;
-use pneumatic_robot_tools::commands::{identify, linearize, tune, workspace};
-use pneumatic_robot::fmi2::model_description::generate;
 use pneumatic_robot::models::all_declarations;
 use pneumatic_robot::models::variables::ModelDeclaration;
+use pneumatic_robot_tools::commands::{identify, linearize, tune, workspace};
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -219,43 +218,39 @@ fn memory_check() -> Result<()> {
         eprintln!("SKIP: {message}");
         return Ok(());
     }
-    let exe = c_abi::compile_c(
-        "memory_driver.c",
-        &root().join("fmi-headers"),
-        "memory_driver",
-        &["-ldl"],
-    )?;
-    let mut cmd = Command::new("valgrind");
-    cmd.args([
-        "--error-exitcode=1",
-        "--leak-check=full",
-        "--errors-for-leak-kinds=definite,indirect",
-    ])
-    .arg(&exe)
-    .arg(library_path());
-    for decl in all_declarations() {
-        cmd.arg(generate(decl)?.1);
+    // The FMI 2.0 and FMI 3.0 life cycles (tests/c/memory_driver.c, fmi3_memory_driver.c).
+    for version in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
+        let exe = match version {
+            FmiVersion::Fmi2 => c_abi::compile_c(
+                "memory_driver.c",
+                &root().join("fmi-headers"),
+                "memory_driver",
+                &["-ldl"],
+            )?,
+            FmiVersion::Fmi3 => c_abi::compile_c(
+                "fmi3_memory_driver.c",
+                &root().join("fmi-headers"),
+                "fmi3_memory_driver",
+                &["-ldl", "-lm"],
+            )?,
+        };
+        let mut cmd = Command::new("valgrind");
+        cmd.args([
+            "--error-exitcode=1",
+            "--leak-check=full",
+            "--errors-for-leak-kinds=definite,indirect",
+        ])
+        .arg(&exe)
+        .arg(library_path());
+        for decl in all_declarations() {
+            match version {
+                FmiVersion::Fmi2 => cmd.arg(version.model_description(decl)?.1),
+                FmiVersion::Fmi3 => cmd.args(fmi3_memory_args(decl)?),
+            };
+        }
+        run(&mut cmd)?;
     }
-    run(&mut cmd)?;
-    // The FMI 3.0 life cycles (tests/c/fmi3_memory_driver.c), under valgrind the same way.
-    let exe3 = c_abi::compile_c(
-        "fmi3_memory_driver.c",
-        &root().join("fmi-headers"),
-        "fmi3_memory_driver",
-        &["-ldl", "-lm"],
-    )?;
-    let mut cmd = Command::new("valgrind");
-    cmd.args([
-        "--error-exitcode=1",
-        "--leak-check=full",
-        "--errors-for-leak-kinds=definite,indirect",
-    ])
-    .arg(&exe3)
-    .arg(library_path());
-    for decl in all_declarations() {
-        cmd.args(fmi3_memory_args(decl)?);
-    }
-    run(&mut cmd)
+    Ok(())
 }
 
 /// The per-model arguments of fmi3_memory_driver: the instantiation token, a continuous
@@ -521,9 +516,8 @@ fn main() {
         Task::Linearize(args) => linearize::linearize_command(&root(), &args).map(|_| ()),
         Task::Tune(args) => tune::tune_command(&args),
         Task::Compare(args) => tune::compare_command(&root(), &args),
-        Task::Identify(args) => {
-            identify::identify_command(&root(), &args).and_then(|files| plot("plot_identification.py", &args.out, files))
-        }
+        Task::Identify(args) => identify::identify_command(&root(), &args)
+            .and_then(|files| plot("plot_identification.py", &args.out, files)),
         Task::Workspace(args) => {
             workspace::workspace_command(&root(), &args).and_then(|files| plot("plot_workspace.py", &args.out, files))
         }
