@@ -5,6 +5,8 @@
 //!   computed by the model's kinematics.
 //! * [`calibration`] — calibrating the plant from a recorded run (output-error
 //!   identification, `cargo xtask calibrate`).
+//! * [`commands`] — the engineer's `cargo xtask` commands (identify, workspace, linearize,
+//!   tune, compare): their arguments and what they print and write.
 //! * [`identification`] — fitting a muscle's force and volume laws to bench data (paper §2.2,
 //!   docs/model.md §6): recursive least squares, the bench CSV reader, a synthetic bench.
 //! * [`workspace`] — the static workspace (paper §5.2, docs/model.md §6).
@@ -19,6 +21,7 @@
 
 pub mod animation;
 pub mod calibration;
+pub mod commands;
 pub mod comparison;
 pub mod documentation;
 pub mod identification;
