@@ -102,11 +102,39 @@ def fmi_sim():
     return found
 
 
+def run_fmi_sim(path, out):
+    run = subprocess.run([fmi_sim(), "--model", str(path), "--output-file", str(out), "co-simulation"],
+                         capture_output=True, text=True, timeout=300)
+    return run.returncode, run.stdout + run.stderr
+
+
+@pytest.mark.parametrize("path", [PLANT, FMU_DIR / "PneumaticRobotController.fmu", CLOSED_LOOP], ids=lambda p: p.stem)
+def test_rust_fmi_sim_simulates_the_fmi2_fmus_as_fmpy_does(path, tmp_path):
+    out = tmp_path / "out.csv"
+    code, log = run_fmi_sim(require(path), out)
+    assert code == 0, log
+    ours = np.genfromtxt(out, delimiter=",", names=True, deletechars="")
+    assert len(ours) > 1000 and all(np.isfinite(ours[n]).all() for n in ours.dtype.names)
+    if path == CLOSED_LOOP:
+        # The same default experiment (5 s, 1 ms steps) as fmpy: the same closed loop.
+        reference = simulate_fmu(str(path), stop_time=5.0, output_interval=1e-3, output=["phi[1]", "phi[2]"])
+        n = min(len(ours), len(reference))
+        assert np.allclose(ours["time"][:n], reference["time"][:n], rtol=0, atol=1e-9)
+        for name in ("phi[1]", "phi[2]"):
+            assert np.max(np.abs(ours[name][:n] - reference[name][:n])) <= 1e-9, name
+
+
+# rust-fmi 0.7 (fmi-schema 0.8) reads the FMI 3 descriptions only up to the units: its reader
+# spelled the base-unit attributes `k` and `a` (fixed here by leaving out the kelvin base units),
+# refuses `unit`, `displayUnit` and `nominal` on a variable (it knows units through declaredType
+# only), and reads every variable as one value (fmi3GetFloat64 with nValues = 1 for the array
+# `phi`), so no FMU with array variables runs in it. Strict: when rust-fmi can, this fails and
+# the mark must go.
+@pytest.mark.xfail(strict=True, reason="rust-fmi 0.7 reads no FMI 3 array variable (nor unit on a variable)")
 @pytest.mark.parametrize("path", ALL3, ids=lambda p: p.stem)
 def test_rust_fmi_sim_simulates_the_fmi3_fmus(path, tmp_path):
     out = tmp_path / "out.csv"
-    run = subprocess.run([fmi_sim(), "--model", require(path), "--output-file", str(out), "co-simulation"],
-                         capture_output=True, text=True, timeout=300)
-    assert run.returncode == 0, run.stdout + run.stderr
+    code, log = run_fmi_sim(require(path), out)
+    assert code == 0, log
     text = out.read_text()
     assert len(text.splitlines()) > 2 and "nan" not in text.lower()
