@@ -42,7 +42,7 @@ impl Default for BacksteppingGains {
     /// torque gain `k3` at 697 1/s, with the chattering measure within 1.15 times the paper's
     /// law's, no muscle within 5 N of slack in S1's start-up step beyond a few samples, and the
     /// loop stable on a frictionless plate (the bounds and that check keep the margin the
-    /// noisy-S1 cost alone would spend; see `BACKSTEPPING_GAINS` in tools/src/tuning.rs).
+    /// noisy-S1 cost alone would spend; see `BACKSTEPPING_GAINS` in tools/src/tuning/gains.rs).
     fn default() -> Self {
         // tuned by cargo xtask tune --law 2 --model-error --chattering-limit 1.15
         // --stability-check --particles 16 --iterations 25 (noisy S1, 5 s, exact and +10 %
