@@ -338,7 +338,7 @@ fn fixed_parameters_are_refused_after_initialisation() {
                     status,
                     "fmi2SetReal",
                     &format!(
-                        "{} is a fixed parameter: it can only be set before fmi2ExitInitializationMode",
+                        "{} is a fixed parameter: it can only be set before initialisation mode is left",
                         v.name
                     ),
                 );

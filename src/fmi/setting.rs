@@ -73,7 +73,7 @@ impl<M: FmuModel> Instance<M> {
                 // tunable parameters wait for Event Mode.
                 (Causality::Parameter, Variability::Tunable) if self.state == FmiState::ContinuousTimeMode => {
                     return Err(format!(
-                        "{} is a tunable parameter: in Continuous-Time Mode only inputs can be set (call fmi2EnterEventMode first)",
+                        "{} is a tunable parameter: in Continuous-Time Mode only inputs can be set (enter Event Mode first)",
                         v.name
                     ));
                 }
@@ -81,7 +81,7 @@ impl<M: FmuModel> Instance<M> {
                 (Causality::Parameter, _) => {
                     if !before_initialization {
                         return Err(format!(
-                            "{} is a fixed parameter: it can only be set before fmi2ExitInitializationMode",
+                            "{} is a fixed parameter: it can only be set before initialisation mode is left",
                             v.name
                         ));
                     }
@@ -108,7 +108,7 @@ impl<M: FmuModel> Instance<M> {
             }
         }
         if before_initialization {
-            // Checked together at fmi2Enter/ExitInitializationMode (a consistent set of
+            // Checked together on entering and leaving initialisation mode (a consistent set of
             // parameters may pass through inconsistent combinations while being set).
             write_values(&mut self.simulation.values, vrs, values, &as_real);
             self.simulation.needs_initialization = true;

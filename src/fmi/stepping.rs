@@ -32,7 +32,7 @@ fn checked_step_end(now: f64, t: f64, h: f64, stop_time: Option<f64>) -> Result<
     }
     if !t.is_finite() || (t - now).abs() > TIME_TOLERANCE * now.abs().max(1.0) {
         return Err(format!(
-            "communication point {} does not match the instance's time {} (the FMU cannot go back or skip time without fmi2SetFMUstate)",
+            "communication point {} does not match the instance's time {} (the FMU cannot go back or skip time without restoring an FMU state)",
             fmt_real(t),
             fmt_real(now)
         ));
@@ -48,7 +48,7 @@ fn checked_step_end(now: f64, t: f64, h: f64, stop_time: Option<f64>) -> Result<
     if let Some(stop) = stop_time {
         if end > stop + TIME_TOLERANCE * stop.abs().max(end.abs()).max(1.0) {
             return Err(format!(
-                "the step to t = {end} goes past the stop time {stop} given to fmi2SetupExperiment"
+                "the step to t = {end} goes past the stop time {stop} of the experiment"
             ));
         }
     }
