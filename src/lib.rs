@@ -33,3 +33,4 @@ pub mod models;
 pub mod numerics;
 pub mod physics;
 pub mod simulation;
+pub mod ssp;
