@@ -2,8 +2,8 @@
 parameters moved from their defaults and flows designed here, writes its result CSV, and the
 calibration has to find the moved parameters from it (the truth is what this test set).
 
-The calibration runs as the user runs it, through the xtask binary (built in release by
-`cargo run --release -p xtask`, so the first run in a fresh clone compiles it).
+The calibration runs as the user runs it, `cargo xtask calibrate` (the xtask that runs the
+tests is already built; its heavy crates are optimised in the dev profile too).
 """
 
 import json
@@ -59,7 +59,7 @@ def excitation_flows():
 
 
 def calibrate(*args):
-    return subprocess.run(["cargo", "run", "--release", "--quiet", "-p", "xtask", "--", "calibrate", *args],
+    return subprocess.run(["cargo", "xtask", "calibrate", *args],
                           cwd=REPO_ROOT, capture_output=True, text=True, timeout=900,
                           env={**os.environ, "CARGO_TERM_COLOR": "never"})
 

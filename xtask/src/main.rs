@@ -351,9 +351,6 @@ fn test(no_python: bool) -> Result<()> {
         return Ok(());
     }
     let python = python_venv()?;
-    // tests/python/test_calibration.py runs `cargo run --release -p xtask`: built here, so the
-    // test does not compile it.
-    run(cargo().args(["build", "--release", "--quiet", "-p", "xtask"]))?;
     let out = Command::new(&python)
         .args([
             "-c",
