@@ -11,10 +11,10 @@
 mod common;
 
 use common::{sinusoidal_flows, Fmu};
+use pneumatic_robot::fmi::FmuModel;
 use pneumatic_robot::fmi2::types::fmi2Status;
 use pneumatic_robot::models::closed_loop::ClosedLoopModel;
 use pneumatic_robot::models::plant::PlantModel;
-use pneumatic_robot::fmi::FmuModel;
 
 const COMMUNICATION_STEP: f64 = 1e-3;
 

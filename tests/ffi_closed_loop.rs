@@ -5,9 +5,9 @@
 mod common;
 
 use common::Fmu;
+use pneumatic_robot::fmi::FmuModel;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::models::closed_loop::ClosedLoopModel;
-use pneumatic_robot::fmi::FmuModel;
 
 fn run(fmu: &Fmu, t0: f64, steps: usize, h: f64) -> f64 {
     let mut t = t0;

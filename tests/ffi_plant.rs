@@ -3,10 +3,10 @@
 mod common;
 
 use common::Fmu;
+use pneumatic_robot::fmi::FmuModel;
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::models::plant::PlantModel;
-use pneumatic_robot::fmi::FmuModel;
 use std::ffi::CStr;
 
 fn decl() -> &'static pneumatic_robot::models::variables::ModelDeclaration {

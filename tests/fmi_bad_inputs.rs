@@ -41,9 +41,9 @@
 mod common;
 
 use common::{Fmu, Instantiation};
+use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::model_description::guid;
-use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::all_declarations;

@@ -17,12 +17,12 @@ mod common;
 
 use common::me::{EventKind, MeDriver, Restart};
 use common::Fmu;
+use pneumatic_robot::fmi::FmuModel;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::closed_loop::ClosedLoopModel;
 use pneumatic_robot::models::controller::ControllerModel;
 use pneumatic_robot::models::plant::PlantModel;
-use pneumatic_robot::fmi::FmuModel;
 
 const FLOWS: [f64; 3] = [1e-3, -5e-4, 0.0];
 const RTOL: f64 = 1e-10;

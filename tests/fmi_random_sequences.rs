@@ -24,8 +24,8 @@
 mod common;
 
 use common::{Fmu, Rng};
-use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi::FmiState;
+use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::all_declarations;

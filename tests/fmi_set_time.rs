@@ -18,13 +18,13 @@ mod fmi3_common;
 use common::Fmu;
 use fmi3_common::{Fmu3, Kind};
 use pneumatic_robot::fmi::FmiState;
+use pneumatic_robot::fmi::FmuModel;
 use pneumatic_robot::fmi2::types::fmi2Status;
 use pneumatic_robot::fmi3::types::fmi3Status;
 use pneumatic_robot::models::all_declarations;
 use pneumatic_robot::models::closed_loop::ClosedLoopModel;
 use pneumatic_robot::models::plant::PlantModel;
 use pneumatic_robot::models::variables::ModelDeclaration;
-use pneumatic_robot::fmi::FmuModel;
 
 /// The Model Exchange calls this test makes, in either standard.
 trait ModelExchange {
@@ -102,7 +102,9 @@ fn assert_refused(fmu: &impl ModelExchange, t: f64, earliest: &str, what: &str) 
     assert!(!fmu.set_time(t), "{what}: SetTime({t}) accepted");
     let message = fmu.last_error();
     assert!(
-        message.contains("SetTime") && message.contains(&format!("is before {earliest}")) && message.contains("back in time"),
+        message.contains("SetTime")
+            && message.contains(&format!("is before {earliest}"))
+            && message.contains("back in time"),
         "{what}: {message}"
     );
     assert_eq!(fmu.state(), Some(FmiState::Error), "{what}");
@@ -122,7 +124,10 @@ fn check_time_limits<F: ModelExchange>(decl: &'static ModelDeclaration, start: f
         fmu.completed_integrator_step();
     }
     assert!(fmu.set_time(start + 1.5e-3), "{name}: {}", fmu.last_error());
-    assert!(fmu.set_time(start + 1e-3), "{name}: back to the second last completed step");
+    assert!(
+        fmu.set_time(start + 1e-3),
+        "{name}: back to the second last completed step"
+    );
     assert_refused(&fmu, start + 0.5e-3, &format!("{}", start + 1e-3), name);
 
     // After an event at t1, nothing before t1.

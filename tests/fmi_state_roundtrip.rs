@@ -7,9 +7,9 @@
 mod common;
 
 use common::{drive_inputs, Fmu, Rng};
+use pneumatic_robot::fmi::serialization::{fingerprint, FORMAT_VERSION};
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::model_description::guid;
-use pneumatic_robot::fmi::serialization::{fingerprint, FORMAT_VERSION};
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::all_declarations;

@@ -175,4 +175,3 @@ pub unsafe fn fill_array(
     }
     Ok(())
 }
-

@@ -10,10 +10,10 @@
 //! checks), `model_exchange` (the importer's solver), [`super::state_pool`] (FMU states).
 
 use super::logging::Logger;
+use super::model::{EventUpdate, FmuModel};
 use super::state_machine::{CallRule, FmiState, Interface};
 use super::state_pool::StatePool;
 use crate::models::variables::{ModelDeclaration, ValueReference, Values, VarType, Variable};
-use super::model::{EventUpdate, FmuModel};
 use serde::{Deserialize, Serialize};
 use std::ffi::c_void;
 

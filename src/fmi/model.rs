@@ -105,7 +105,11 @@ pub trait FmuModel: Clone + Serialize + DeserializeOwned + Send + 'static {
     /// Runs the sampled parts due at the current time (sensor samples, controller samples),
     /// writes the outputs, and says when the next time event is and whether the continuous
     /// dynamics changed.
-    fn update_discrete_states(&mut self, values: &mut Values, log: &mut dyn ModelLog) -> Result<EventUpdate, ModelError>;
+    fn update_discrete_states(
+        &mut self,
+        values: &mut Values,
+        log: &mut dyn ModelLog,
+    ) -> Result<EventUpdate, ModelError>;
 
     /// Recomputes the outputs at the current time and states (after the importer changed them).
     fn update_outputs(&mut self, values: &mut Values);
@@ -127,4 +131,3 @@ pub trait FmuModel: Clone + Serialize + DeserializeOwned + Send + 'static {
         ))
     }
 }
-

@@ -4,8 +4,8 @@
 //! arrays, what may be set when) are the model-exchange counterpart of [`super::stepping`].
 
 use super::instance::{first_non_finite, fmt_real, Instance};
-use super::stepping::TIME_TOLERANCE;
 use super::logging::ModelLogAdapter;
+use super::stepping::TIME_TOLERANCE;
 use crate::fmi::model::{EventUpdate, FmuModel};
 
 impl<M: FmuModel> Instance<M> {

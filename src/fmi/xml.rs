@@ -103,7 +103,6 @@ pub fn hash_id(text: &str) -> String {
     )
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -30,7 +30,11 @@ pub unsafe extern "C" fn fmi2NewDiscreteStates(c: fmi2Component, eventInfo: *mut
             terminateSimulation: fmi2False,
             nominalsOfContinuousStatesChanged: fmi2False,
             valuesOfContinuousStatesChanged: if update.dynamics_changed { fmi2True } else { fmi2False },
-            nextEventTimeDefined: if update.next_event_time.is_some() { fmi2True } else { fmi2False },
+            nextEventTimeDefined: if update.next_event_time.is_some() {
+                fmi2True
+            } else {
+                fmi2False
+            },
             nextEventTime: update.next_event_time.unwrap_or(0.0),
         });
         OK

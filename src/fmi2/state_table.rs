@@ -16,15 +16,20 @@ const AFTER_INITIALIZATION: &[crate::fmi::FmiState] = &[
 ];
 /// Where variables may be set (which ones, by causality and variability, is the setting
 /// rules' job).
-const SETTABLE: &[crate::fmi::FmiState] = &[Instantiated, InitializationMode, StepMode, EventMode, ContinuousTimeMode];
+const SETTABLE: &[crate::fmi::FmiState] = &[
+    Instantiated,
+    InitializationMode,
+    StepMode,
+    EventMode,
+    ContinuousTimeMode,
+];
 
 pub const SET_DEBUG_LOGGING: CallRule = CallRule::common(ALIVE);
 pub const FREE_INSTANCE: CallRule = CallRule::common(ALIVE).or_in(&[Fatal]);
 pub const SETUP_EXPERIMENT: CallRule = CallRule::common(&[Instantiated]);
 pub const ENTER_INITIALIZATION_MODE: CallRule = CallRule::common(&[Instantiated]);
 pub const EXIT_INITIALIZATION_MODE: CallRule = CallRule::common(&[InitializationMode]);
-pub const TERMINATE: CallRule =
-    CallRule::common(&[StepMode, StepFailed, StepCanceled, EventMode, ContinuousTimeMode]);
+pub const TERMINATE: CallRule = CallRule::common(&[StepMode, StepFailed, StepCanceled, EventMode, ContinuousTimeMode]);
 pub const RESET: CallRule = CallRule::common(AFTER_INITIALIZATION).or_in(&[Instantiated]);
 pub const GET_VALUES: CallRule = CallRule::common(AFTER_INITIALIZATION);
 pub const SET_VALUES: CallRule = CallRule::common(SETTABLE);
@@ -83,6 +88,9 @@ mod tests {
             ("DoStep", DO_STEP),
         ];
         let allowed: Vec<_> = rules.iter().filter(|(_, r)| r.allows(Error)).map(|(n, _)| *n).collect();
-        assert_eq!(allowed, ["SetDebugLogging", "FreeInstance", "Reset", "GetValues", "FmuState"]);
+        assert_eq!(
+            allowed,
+            ["SetDebugLogging", "FreeInstance", "Reset", "GetValues", "FmuState"]
+        );
     }
 }

@@ -37,9 +37,7 @@ pub(super) unsafe fn call(
     // SAFETY: `c` came from an fmi3Instantiate* and is not freed; one thread at a time.
     let instance = &mut *(c as *mut Fmi3Instance);
     let event_mode_used = &mut instance.event_mode_used;
-    match guarded(&mut *instance.instance, name, rule, |inst| {
-        body(inst, event_mode_used)
-    }) {
+    match guarded(&mut *instance.instance, name, rule, |inst| body(inst, event_mode_used)) {
         Outcome::Done(status) => status,
         Outcome::Failed => fmi3Status::fmi3Error,
         Outcome::Panicked => fmi3Status::fmi3Fatal,
@@ -73,7 +71,10 @@ unsafe impl Send for Fmi3Log {}
 
 impl Fmi3Log {
     /// The sink for `callback` (None when the importer gave a NULL logger).
-    pub(super) fn sink(callback: fmi3LogMessageCallback, environment: fmi3InstanceEnvironment) -> Option<Box<dyn LogSink>> {
+    pub(super) fn sink(
+        callback: fmi3LogMessageCallback,
+        environment: fmi3InstanceEnvironment,
+    ) -> Option<Box<dyn LogSink>> {
         callback?;
         Some(Box::new(Self { callback, environment }))
     }

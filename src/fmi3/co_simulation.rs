@@ -26,7 +26,10 @@ pub unsafe extern "C" fn fmi3GetOutputDerivatives(
     _values: *mut fmi3Float64,
     _nValues: size_t,
 ) -> fmi3Status {
-    call(instance, rules::GET_OUTPUT_DERIVATIVES, "fmi3GetOutputDerivatives",
+    call(
+        instance,
+        rules::GET_OUTPUT_DERIVATIVES,
+        "fmi3GetOutputDerivatives",
         |_, _| Err("not provided (maxOutputDerivativeOrder = 0)".into()),
     )
 }

@@ -52,15 +52,13 @@ pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
     FMUState: fmi3FMUState,
     size: *mut size_t,
 ) -> fmi3Status {
-    call(instance, rules::FMU_STATE, "fmi3SerializedFMUStateSize",
-        |inst, _| {
-            if size.is_null() {
-                return Err("size is NULL".into());
-            }
-            *size = inst.serialize_fmu_state(FMUState)?.len();
-            OK
-        },
-    )
+    call(instance, rules::FMU_STATE, "fmi3SerializedFMUStateSize", |inst, _| {
+        if size.is_null() {
+            return Err("size is NULL".into());
+        }
+        *size = inst.serialize_fmu_state(FMUState)?.len();
+        OK
+    })
 }
 
 #[no_mangle]
@@ -70,21 +68,19 @@ pub unsafe extern "C" fn fmi3SerializeFMUState(
     serializedState: *mut fmi3Byte,
     size: size_t,
 ) -> fmi3Status {
-    call(instance, rules::FMU_STATE, "fmi3SerializeFMUState",
-        |inst, _| {
-            let bytes = inst.serialize_fmu_state(FMUState)?;
-            if size < bytes.len() {
-                return Err(format!(
-                    "the buffer holds {size} bytes but the state needs {}",
-                    bytes.len()
-                ));
-            }
-            check_array(serializedState.cast_const(), bytes.len(), "serializedState")?;
-            // SAFETY: the importer's buffer holds at least bytes.len() bytes; ours cannot overlap it.
-            std::ptr::copy_nonoverlapping(bytes.as_ptr(), serializedState, bytes.len());
-            OK
-        },
-    )
+    call(instance, rules::FMU_STATE, "fmi3SerializeFMUState", |inst, _| {
+        let bytes = inst.serialize_fmu_state(FMUState)?;
+        if size < bytes.len() {
+            return Err(format!(
+                "the buffer holds {size} bytes but the state needs {}",
+                bytes.len()
+            ));
+        }
+        check_array(serializedState.cast_const(), bytes.len(), "serializedState")?;
+        // SAFETY: the importer's buffer holds at least bytes.len() bytes; ours cannot overlap it.
+        std::ptr::copy_nonoverlapping(bytes.as_ptr(), serializedState, bytes.len());
+        OK
+    })
 }
 
 #[no_mangle]
@@ -94,15 +90,13 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(
     size: size_t,
     FMUState: *mut fmi3FMUState,
 ) -> fmi3Status {
-    call(instance, rules::FMU_STATE, "fmi3DeserializeFMUState",
-        |inst, _| {
-            if FMUState.is_null() {
-                return Err("FMUState is NULL".into());
-            }
-            let bytes = slice(serializedState, size, "serializedState")?;
-            let state = inst.deserialize_fmu_state(bytes)?;
-            FMUState.write(state);
-            OK
-        },
-    )
+    call(instance, rules::FMU_STATE, "fmi3DeserializeFMUState", |inst, _| {
+        if FMUState.is_null() {
+            return Err("FMUState is NULL".into());
+        }
+        let bytes = slice(serializedState, size, "serializedState")?;
+        let state = inst.deserialize_fmu_state(bytes)?;
+        FMUState.write(state);
+        OK
+    })
 }

@@ -52,10 +52,11 @@ unsafe fn instantiate(
             Ok(_) => return refuse(&logger, "instanceName is empty".into()),
             Err(e) => return refuse(&logger, e),
         }
-        let create = match c_str(instantiationToken, "instantiationToken").and_then(|t| models_by_token().constructor(t)) {
-            Ok(create) => create,
-            Err(e) => return refuse(&logger, e),
-        };
+        let create =
+            match c_str(instantiationToken, "instantiationToken").and_then(|t| models_by_token().constructor(t)) {
+                Ok(create) => create,
+                Err(e) => return refuse(&logger, e),
+            };
         let instance = Box::new(Fmi3Instance {
             instance: create(logger, interface),
             event_mode_used,
@@ -184,7 +185,10 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
     stopTimeDefined: fmi3Boolean,
     stopTime: fmi3Float64,
 ) -> fmi3Status {
-    call(instance, rules::ENTER_INITIALIZATION_MODE, "fmi3EnterInitializationMode",
+    call(
+        instance,
+        rules::ENTER_INITIALIZATION_MODE,
+        "fmi3EnterInitializationMode",
         |inst, _| {
             // As in FMI 2: the tolerance is the parameter plant.solver.rtol, not the master's.
             let stop = (stopTimeDefined != fmi3False).then_some(stopTime);
@@ -197,7 +201,10 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3ExitInitializationMode(instance: fmi3Instance) -> fmi3Status {
-    call(instance, rules::EXIT_INITIALIZATION_MODE, "fmi3ExitInitializationMode",
+    call(
+        instance,
+        rules::EXIT_INITIALIZATION_MODE,
+        "fmi3ExitInitializationMode",
         |inst, event_mode_used| {
             inst.exit_initialization_mode()?;
             if *event_mode_used && inst.interface() == Interface::CoSimulation {
@@ -210,7 +217,10 @@ pub unsafe extern "C" fn fmi3ExitInitializationMode(instance: fmi3Instance) -> f
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3EnterEventMode(instance: fmi3Instance) -> fmi3Status {
-    call(instance, rules::ENTER_EVENT_MODE, "fmi3EnterEventMode",
+    call(
+        instance,
+        rules::ENTER_EVENT_MODE,
+        "fmi3EnterEventMode",
         |inst, event_mode_used| {
             if inst.interface() == Interface::CoSimulation && !*event_mode_used {
                 return Err("the instance was created with eventModeUsed = false".into());

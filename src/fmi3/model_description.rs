@@ -151,7 +151,10 @@ fn render_without_token(decl: &ModelDeclaration) -> Result<String, String> {
         .replace("{{stopTime}}", &format_real(info.stop_time))
         .replace("{{tolerance}}", &format_real(info.tolerance))
         .replace("{{stepSize}}", &format_real(info.step_size))
-        .replace("{{UnitDefinitions}}", &unit_definitions(decl, BaseUnits::WithoutKelvin)?)
+        .replace(
+            "{{UnitDefinitions}}",
+            &unit_definitions(decl, BaseUnits::WithoutKelvin)?,
+        )
         .replace("{{LogCategories}}", &categories.join("\n"))
         .replace("{{ModelVariables}}", &variables.join("\n"))
         .replace("{{ModelStructure}}", &model_structure(decl, &view))

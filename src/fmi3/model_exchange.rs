@@ -14,7 +14,10 @@ use crate::fmi::Interface;
 #[no_mangle]
 pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(instance: fmi3Instance) -> fmi3Status {
     // No clocked partitions: nothing to evaluate.
-    call(instance, rules::UPDATE_DISCRETE_STATES, "fmi3EvaluateDiscreteStates",
+    call(
+        instance,
+        rules::UPDATE_DISCRETE_STATES,
+        "fmi3EvaluateDiscreteStates",
         |_, _| OK,
     )
 }
@@ -29,7 +32,10 @@ pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
     nextEventTimeDefined: *mut fmi3Boolean,
     nextEventTime: *mut fmi3Float64,
 ) -> fmi3Status {
-    call(instance, rules::UPDATE_DISCRETE_STATES, "fmi3UpdateDiscreteStates",
+    call(
+        instance,
+        rules::UPDATE_DISCRETE_STATES,
+        "fmi3UpdateDiscreteStates",
         |inst, _| {
             for (p, what) in [
                 (discreteStatesNeedUpdate, "discreteStatesNeedUpdate"),
@@ -84,7 +90,10 @@ pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(instance: fmi3Instance) -> fmi3Status {
-    call(instance, rules::ENTER_CONTINUOUS_TIME_MODE, "fmi3EnterContinuousTimeMode",
+    call(
+        instance,
+        rules::ENTER_CONTINUOUS_TIME_MODE,
+        "fmi3EnterContinuousTimeMode",
         |inst, _| {
             inst.enter_continuous_time_mode()?;
             OK
@@ -99,7 +108,10 @@ pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
     enterEventMode: *mut fmi3Boolean,
     terminateSimulation: *mut fmi3Boolean,
 ) -> fmi3Status {
-    call(instance, rules::CONTINUOUS_TIME, "fmi3CompletedIntegratorStep",
+    call(
+        instance,
+        rules::CONTINUOUS_TIME,
+        "fmi3CompletedIntegratorStep",
         |inst, _| {
             if enterEventMode.is_null() || terminateSimulation.is_null() {
                 return Err("enterEventMode or terminateSimulation is NULL".into());
@@ -140,7 +152,10 @@ pub unsafe extern "C" fn fmi3SetContinuousStates(
     continuousStates: *const fmi3Float64,
     nContinuousStates: size_t,
 ) -> fmi3Status {
-    call(instance, rules::CONTINUOUS_TIME, "fmi3SetContinuousStates",
+    call(
+        instance,
+        rules::CONTINUOUS_TIME,
+        "fmi3SetContinuousStates",
         |inst, _| {
             check_count(nContinuousStates, inst.me_counts().0, "nContinuousStates")?;
             inst.set_continuous_states(slice(continuousStates, nContinuousStates, "continuousStates")?)?;
@@ -155,7 +170,10 @@ pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(
     derivatives: *mut fmi3Float64,
     nContinuousStates: size_t,
 ) -> fmi3Status {
-    call(instance, rules::ME_INQUIRY, "fmi3GetContinuousStateDerivatives",
+    call(
+        instance,
+        rules::ME_INQUIRY,
+        "fmi3GetContinuousStateDerivatives",
         |inst, _| {
             let n = inst.me_counts().0;
             fill(inst, derivatives, nContinuousStates, n, "nContinuousStates", |i, b| {
@@ -227,7 +245,10 @@ pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(
     instance: fmi3Instance,
     nEventIndicators: *mut size_t,
 ) -> fmi3Status {
-    call(instance, rules::GET_NUMBER_OF, "fmi3GetNumberOfEventIndicators",
+    call(
+        instance,
+        rules::GET_NUMBER_OF,
+        "fmi3GetNumberOfEventIndicators",
         |inst, _| {
             put(nEventIndicators, inst.me_counts().1, "nEventIndicators")?;
             OK
@@ -240,7 +261,10 @@ pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(
     instance: fmi3Instance,
     nContinuousStates: *mut size_t,
 ) -> fmi3Status {
-    call(instance, rules::GET_NUMBER_OF, "fmi3GetNumberOfContinuousStates",
+    call(
+        instance,
+        rules::GET_NUMBER_OF,
+        "fmi3GetNumberOfContinuousStates",
         |inst, _| {
             put(nContinuousStates, inst.me_counts().0, "nContinuousStates")?;
             OK

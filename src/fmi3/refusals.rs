@@ -67,45 +67,15 @@ unsafe fn absent<C>(
     }
 }
 
-absent_type!(
-    fmi3GetFloat32,
-    fmi3SetFloat32,
-    fmi3Float32,
-    "Float32",
-    rules::SET_FLOAT
-);
+absent_type!(fmi3GetFloat32, fmi3SetFloat32, fmi3Float32, "Float32", rules::SET_FLOAT);
 absent_type!(fmi3GetInt8, fmi3SetInt8, fmi3Int8, "Int8", rules::SET_DISCRETE);
 absent_type!(fmi3GetUInt8, fmi3SetUInt8, fmi3UInt8, "UInt8", rules::SET_DISCRETE);
 absent_type!(fmi3GetInt16, fmi3SetInt16, fmi3Int16, "Int16", rules::SET_DISCRETE);
-absent_type!(
-    fmi3GetUInt16,
-    fmi3SetUInt16,
-    fmi3UInt16,
-    "UInt16",
-    rules::SET_DISCRETE
-);
-absent_type!(
-    fmi3GetUInt32,
-    fmi3SetUInt32,
-    fmi3UInt32,
-    "UInt32",
-    rules::SET_DISCRETE
-);
+absent_type!(fmi3GetUInt16, fmi3SetUInt16, fmi3UInt16, "UInt16", rules::SET_DISCRETE);
+absent_type!(fmi3GetUInt32, fmi3SetUInt32, fmi3UInt32, "UInt32", rules::SET_DISCRETE);
 absent_type!(fmi3GetInt64, fmi3SetInt64, fmi3Int64, "Int64", rules::SET_DISCRETE);
-absent_type!(
-    fmi3GetUInt64,
-    fmi3SetUInt64,
-    fmi3UInt64,
-    "UInt64",
-    rules::SET_DISCRETE
-);
-absent_type!(
-    fmi3GetString,
-    fmi3SetString,
-    fmi3String,
-    "String",
-    rules::SET_DISCRETE
-);
+absent_type!(fmi3GetUInt64, fmi3SetUInt64, fmi3UInt64, "UInt64", rules::SET_DISCRETE);
+absent_type!(fmi3GetString, fmi3SetString, fmi3String, "String", rules::SET_DISCRETE);
 absent_type!(fmi3GetClock, fmi3SetClock, fmi3Clock, "Clock", rules::SET_DISCRETE);
 
 #[no_mangle]

@@ -17,7 +17,14 @@ const ALIVE: &[FmiState] = &[
     Error,
 ];
 /// Where values may be read (the error state for diagnosis, as in FMI 2.0).
-const GETTABLE: &[FmiState] = &[InitializationMode, EventMode, ContinuousTimeMode, StepMode, Terminated, Error];
+const GETTABLE: &[FmiState] = &[
+    InitializationMode,
+    EventMode,
+    ContinuousTimeMode,
+    StepMode,
+    Terminated,
+    Error,
+];
 
 pub const SET_DEBUG_LOGGING: CallRule = CallRule::common(ALIVE);
 pub const ENTER_INITIALIZATION_MODE: CallRule = CallRule::common(&[Instantiated]);
@@ -28,8 +35,13 @@ pub const TERMINATE: CallRule = CallRule::common(&[EventMode, ContinuousTimeMode
 pub const RESET: CallRule = CallRule::common(ALIVE);
 pub const GET_VALUES: CallRule = CallRule::common(GETTABLE);
 /// Float64 variables (which ones, by causality and variability, is the setting rules' job).
-pub const SET_FLOAT: CallRule =
-    CallRule::common(&[Instantiated, InitializationMode, EventMode, ContinuousTimeMode, StepMode]);
+pub const SET_FLOAT: CallRule = CallRule::common(&[
+    Instantiated,
+    InitializationMode,
+    EventMode,
+    ContinuousTimeMode,
+    StepMode,
+]);
 /// Int32, Boolean and the other discrete types: not in Continuous-Time Mode (they are never
 /// continuous).
 pub const SET_DISCRETE: CallRule = CallRule::common(&[Instantiated, InitializationMode, EventMode, StepMode]);

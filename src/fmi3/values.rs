@@ -284,7 +284,10 @@ pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
     sensitivity: *mut fmi3Float64,
     nSensitivity: size_t,
 ) -> fmi3Status {
-    call(instance, rules::GET_DIRECTIONAL_DERIVATIVE, "fmi3GetDirectionalDerivative",
+    call(
+        instance,
+        rules::GET_DIRECTIONAL_DERIVATIVE,
+        "fmi3GetDirectionalDerivative",
         |inst, _| {
             let unknown = scalars_of(inst, slice(unknowns, nUnknowns, "unknowns")?, "unknowns")?;
             let known = scalars_of(inst, slice(knowns, nKnowns, "knowns")?, "knowns")?;

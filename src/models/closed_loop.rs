@@ -10,8 +10,8 @@ use super::plant::{
     declare_plant, plant_event_indicators, read_plant_parameters, write_plant_outputs, FlowSource, PlantVariables,
 };
 use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
-use crate::fmi::model::{EventUpdate, FmuModel, ModelError, ModelLog};
 use crate::control::controller::{Controller, Measurements};
+use crate::fmi::model::{EventUpdate, FmuModel, ModelError, ModelLog};
 use crate::simulation::closed_loop::ClosedLoopSimulation;
 use crate::simulation::plant::PlantSimulation;
 use serde::{Deserialize, Serialize};
@@ -161,7 +161,11 @@ impl FmuModel for ClosedLoopModel {
 
     /// The sensor samples and controller samples due now. A controller sample holds new flows,
     /// so the pressure derivatives jump there: the importer's solver must restart.
-    fn update_discrete_states(&mut self, values: &mut Values, log: &mut dyn ModelLog) -> Result<EventUpdate, ModelError> {
+    fn update_discrete_states(
+        &mut self,
+        values: &mut Values,
+        log: &mut dyn ModelLog,
+    ) -> Result<EventUpdate, ModelError> {
         let v = &closed_loop_declaration().1;
         let phi_ref = values.reals(&v.phi_ref);
         let conditions = &mut self.conditions;

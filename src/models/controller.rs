@@ -7,9 +7,9 @@
 
 use super::parameters::{controller_model_parameters, real, Access, DeclaredParameters, ParamSpec};
 use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
-use crate::fmi::model::{EventUpdate, FmuModel, ModelError, ModelLog};
 use crate::control::controller::{ControlLaw, Controller, ControllerOutputs, ControllerSettings, Measurements};
 use crate::control::trajectory::{TrajectoryMode, TrajectorySettings};
+use crate::fmi::model::{EventUpdate, FmuModel, ModelError, ModelLog};
 use crate::numerics::sample_grid::SampleGrid;
 use crate::physics::PlantParameters;
 use serde::{Deserialize, Serialize};
@@ -554,7 +554,11 @@ impl FmuModel for ControllerModel {
 
     /// Every sample due at the current time runs on the inputs as they are now (docs/model.md §9: a
     /// time event at each `k·ctrl.Ts`).
-    fn update_discrete_states(&mut self, values: &mut Values, log: &mut dyn ModelLog) -> Result<EventUpdate, ModelError> {
+    fn update_discrete_states(
+        &mut self,
+        values: &mut Values,
+        log: &mut dyn ModelLog,
+    ) -> Result<EventUpdate, ModelError> {
         let v = &controller_declaration().1;
         let grid = SampleGrid::new(self.controller.settings.ts);
         let m = measurements(values, &v.inputs);

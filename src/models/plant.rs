@@ -441,7 +441,11 @@ impl FmuModel for PlantModel {
     }
 
     /// The sensor samples due now: they change outputs only, never the state derivatives.
-    fn update_discrete_states(&mut self, values: &mut Values, _log: &mut dyn ModelLog) -> Result<EventUpdate, ModelError> {
+    fn update_discrete_states(
+        &mut self,
+        values: &mut Values,
+        _log: &mut dyn ModelLog,
+    ) -> Result<EventUpdate, ModelError> {
         self.plant.take_due_samples();
         self.write_outputs(values);
         Ok(EventUpdate {

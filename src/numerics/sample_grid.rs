@@ -63,7 +63,6 @@ impl SampleGrid {
         let k = ((t + self.tolerance(t)) / self.period).floor();
         (k >= 0.0).then_some(k as u64)
     }
-
 }
 
 #[cfg(test)]

@@ -7,9 +7,9 @@
 #![allow(dead_code)]
 
 pub use fmi_test_support::LogSink;
+use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::model_description::guid;
-use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::testing;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, Variable};

@@ -18,10 +18,10 @@
 //! cross-check has no rule of its own for arrays).
 
 use super::{fmu_dir, root, Result};
+use pneumatic_robot::fmi::model::{FmuModel, NoLog};
 use pneumatic_robot::fmi::xml::FMU_VERSION;
 use pneumatic_robot::fmi3::variables::Fmi3View;
 use pneumatic_robot::models::variables::{ModelDeclaration, ValueReference, Values};
-use pneumatic_robot::fmi::model::{FmuModel, NoLog};
 use pneumatic_robot::models::{for_each_model, ModelVisitor};
 use std::fmt::Write as _;
 use std::fs;
@@ -300,7 +300,11 @@ pub fn write_folders() -> Result<Vec<PathBuf>> {
         let table = reference(&run, run.outputs)?;
         for (version, platform, fmu) in [
             ("2.0", "linux64", fmu_dir().join(format!("{}.fmu", run.model))),
-            ("3.0", "x86_64-linux", fmu_dir().join("fmi3").join(format!("{}.fmu", run.model))),
+            (
+                "3.0",
+                "x86_64-linux",
+                fmu_dir().join("fmi3").join(format!("{}.fmu", run.model)),
+            ),
         ] {
             let fmi3 = version == "3.0";
             for interface in ["cs", "me"] {

@@ -3,10 +3,10 @@
 //! back and checks it against the declarations (as `conformance` does for the model
 //! descriptions) before it is kept.
 
-use pneumatic_robot::fmi2::model_description::guid;
 use pneumatic_robot::fmi::xml::format_real;
-use pneumatic_robot::ssp::*;
+use pneumatic_robot::fmi2::model_description::guid;
 use pneumatic_robot::models::variables::{Causality, VarType, Variable};
+use pneumatic_robot::ssp::*;
 use serde::Deserialize;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
@@ -622,15 +622,24 @@ mod tests {
     fn no_parameter_name_begins_with_a_component_name_and_a_dot() {
         // The rule the check enforces, on names that break it and names that do not.
         let names = [PLANT_COMPONENT, CONTROLLER_COMPONENT];
-        assert_eq!(misread_as_component("wrist.noise.enabled", &names), Some(PLANT_COMPONENT));
-        assert_eq!(misread_as_component("Controller.Ts", &names), Some(CONTROLLER_COMPONENT));
+        assert_eq!(
+            misread_as_component("wrist.noise.enabled", &names),
+            Some(PLANT_COMPONENT)
+        );
+        assert_eq!(
+            misread_as_component("Controller.Ts", &names),
+            Some(CONTROLLER_COMPONENT)
+        );
         assert_eq!(misread_as_component("plant.noise.enabled", &names), None);
         assert_eq!(misread_as_component("wristband.x", &names), None);
         assert_eq!(misread_as_component("ctrl.Ts", &names), None);
         // Every parameter set of the system passes it.
         let (_, sets, components) = generated();
         for c in &components {
-            assert_eq!(check_parameter_set(&sets[c.name], c, &names).unwrap(), Vec::<String>::new());
+            assert_eq!(
+                check_parameter_set(&sets[c.name], c, &names).unwrap(),
+                Vec::<String>::new()
+            );
         }
         // The plant's set bound to a component named `plant` (the name OMSimulator misread) fails.
         let plant = Component {
@@ -639,7 +648,10 @@ mod tests {
         };
         let problems = check_parameter_set(&sets[PLANT_COMPONENT], &plant, &["plant", CONTROLLER_COMPONENT]).unwrap();
         assert!(
-            !problems.is_empty() && problems.iter().all(|m| m.contains("begins with the component name \"plant\"")),
+            !problems.is_empty()
+                && problems
+                    .iter()
+                    .all(|m| m.contains("begins with the component name \"plant\"")),
             "{problems:?}"
         );
     }

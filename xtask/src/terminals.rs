@@ -18,4 +18,3 @@ pub fn fmi3_entries(decl: &ModelDeclaration) -> Result<Vec<(String, Vec<u8>)>> {
         ),
     ])
 }
-

@@ -1,11 +1,11 @@
 //! `cargo xtask identify`: a muscle's force law identified from bench data (or a synthetic
 //! bench), with FMU start values and the data for the plots.
 
-use pneumatic_robot::physics::params::ForceCharacteristic;
+use super::{write, Result};
 use crate::identification::bench::{read_csv, ReadOptions, SyntheticBench};
 use crate::identification::fit::{identify, FitOptions, Identification};
+use pneumatic_robot::physics::params::ForceCharacteristic;
 use std::fmt::Write as _;
-use super::{write, Result};
 use std::fs;
 use std::path::{Path, PathBuf};
 

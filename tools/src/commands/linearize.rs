@@ -1,11 +1,11 @@
 //! `cargo xtask linearize`: the plant linearised at a static equilibrium (docs/model.md §9): prints
 //! `A`, `B`, `C`, `D` and the eigenvalues of `A`, writes them as CSV.
 
+use super::Result;
 use pneumatic_robot::physics::PlantParameters;
 use pneumatic_robot::simulation::linearization::{
     frequency_and_damping, linearize, Linearization, INPUT_NAMES, OUTPUT_NAMES, STATE_NAMES,
 };
-use super::Result;
 use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};

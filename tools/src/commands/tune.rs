@@ -2,13 +2,13 @@
 //! the cost of [`crate::tuning`], candidates evaluated in parallel (rayon), a
 //! progress bar, and the gains and scenario metrics before and after.
 
-use indicatif::{ProgressBar, ProgressStyle};
-use pneumatic_robot::control::controller::{ControlLaw, ControllerSettings};
+use super::Result;
 use crate::tuning::{
     evaluate, law_gains, run_case, settings_for_law, tune, Case, CostCase, CostOptions, Gain, Metrics, Scenario,
     SwarmOptions,
 };
-use super::Result;
+use indicatif::{ProgressBar, ProgressStyle};
+use pneumatic_robot::control::controller::{ControlLaw, ControllerSettings};
 use std::time::Instant;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]

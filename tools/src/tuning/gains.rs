@@ -2,8 +2,8 @@
 //! settings that run a law.
 
 use pneumatic_robot::control::controller::{ControlLaw, ControllerSettings};
-use pneumatic_robot::models::closed_loop::ClosedLoopModel;
 use pneumatic_robot::fmi::FmuModel;
+use pneumatic_robot::models::closed_loop::ClosedLoopModel;
 
 /// One tunable gain: its FMI parameter name, where it lives in [`ControllerSettings`], and its
 /// search bounds (its unit is the FMU's declaration of that parameter: [`Gain::unit`]).
