@@ -1,13 +1,15 @@
 //! Generates `modelDescription.xml` from a [`ModelDeclaration`] and the template
 //! `modelDescription.xml.in`, and derives the GUID from the generated text.
 
-use crate::fmi::logging::LOG_CATEGORIES;
-use crate::fmi::xml::{format_real, hash_id, unit_definitions, xml_escape, BaseUnits, FMU_VERSION};
+use crate::fmi::xml::{fill_template, format_real, id_of, with_hash_id, xml_bool, xml_escape, BaseUnits, Template};
 use crate::models::variables::{Causality, Initial, ModelDeclaration, VarType, Variable};
 use std::fmt::Write;
 
-const TEMPLATE: &str = include_str!("../../modelDescription.xml.in");
-const GUID_PLACEHOLDER: &str = "{{guid}}";
+const TEMPLATE: Template = Template {
+    name: "modelDescription.xml.in",
+    text: include_str!("../../modelDescription.xml.in"),
+    id_placeholder: "{{guid}}",
+};
 
 fn scalar_variable(v: &Variable) -> String {
     let mut head = format!(
@@ -101,92 +103,51 @@ fn render_without_guid(decl: &ModelDeclaration) -> Result<String, String> {
             .collect();
         format!("    <Derivatives>\n{list}    </Derivatives>\n")
     };
-    let categories: Vec<String> = LOG_CATEGORIES
-        .iter()
-        .map(|(name, description)| {
-            format!(
-                "    <Category name=\"{name}\" description=\"{}\"/>",
-                xml_escape(description)
-            )
-        })
-        .collect();
-    let info = &decl.info;
-    let filled = TEMPLATE
-        .replace("{{modelName}}", &xml_escape(info.model_name))
-        .replace("{{modelIdentifier}}", &xml_escape(info.model_identifier))
-        .replace("{{description}}", &xml_escape(info.description))
-        .replace("{{version}}", FMU_VERSION)
-        .replace("{{stopTime}}", &format_real(info.stop_time))
-        .replace("{{tolerance}}", &format_real(info.tolerance))
-        .replace("{{stepSize}}", &format_real(info.step_size))
-        .replace("{{UnitDefinitions}}", &unit_definitions(decl, BaseUnits::All)?)
-        .replace("{{LogCategories}}", &categories.join("\n"))
-        .replace("{{ModelVariables}}", &variables.join("\n"))
-        .replace("{{Outputs}}", outputs.trim_end())
-        .replace("{{Derivatives}}\n", &derivatives)
-        .replace("{{numberOfEventIndicators}}", &decl.event_indicators.to_string())
-        .replace(
-            "{{providesDirectionalDerivative}}",
-            if info.provides_directional_derivative {
-                "true"
-            } else {
-                "false"
-            },
-        )
-        .replace("{{InitialUnknowns}}", initial_unknowns.trim_end());
-    if let Some(start) = filled.find("{{") {
-        if !filled[start..].starts_with(GUID_PLACEHOLDER) || filled.matches("{{").count() != 1 {
-            return Err(format!(
-                "unfilled placeholder in modelDescription.xml.in near {}",
-                &filled[start..start + 20.min(filled.len() - start)]
-            ));
-        }
-    }
-    Ok(filled)
+    let event_indicator_count = decl.event_indicators.to_string();
+    fill_template(
+        TEMPLATE,
+        decl,
+        BaseUnits::All,
+        &variables.join("\n"),
+        &[
+            ("{{Outputs}}", outputs.trim_end()),
+            ("{{Derivatives}}\n", &derivatives),
+            ("{{numberOfEventIndicators}}", &event_indicator_count),
+            (
+                "{{providesDirectionalDerivative}}",
+                xml_bool(decl.info.provides_directional_derivative),
+            ),
+            ("{{InitialUnknowns}}", initial_unknowns.trim_end()),
+        ],
+    )
 }
 
 /// The complete `modelDescription.xml` and its GUID.
 pub fn generate(decl: &ModelDeclaration) -> Result<(String, String), String> {
-    let text = render_without_guid(decl)?;
-    let guid = hash_id(&text);
-    Ok((text.replace(GUID_PLACEHOLDER, &guid), guid))
+    Ok(with_hash_id(&render_without_guid(decl)?, TEMPLATE.id_placeholder))
 }
 
 /// The GUID of a declaration (what `fmi2Instantiate` expects).
 pub fn guid(decl: &ModelDeclaration) -> String {
-    generate(decl)
-        .map(|(_, g)| g)
-        .unwrap_or_else(|e| format!("invalid model description: {e}"))
+    id_of(generate(decl))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fmi::xml::check_every_declaration_has_a_distinct_id;
     use crate::models::all_declarations;
-    use std::collections::BTreeSet;
 
     #[test]
     fn every_declaration_renders_and_has_a_stable_distinct_guid() {
-        let mut guids = BTreeSet::new();
-        for decl in all_declarations() {
-            let (xml, g) = generate(decl).unwrap();
-            assert!(xml.contains(&g));
-            assert_eq!(guid(decl), g, "deterministic");
-            assert!(guids.insert(g));
-            assert!(!xml.contains("{{"));
+        for (xml, guid) in check_every_declaration_has_a_distinct_id(generate, super::guid) {
+            assert!(xml.contains(&format!("guid=\"{guid}\"")));
         }
     }
 
     #[test]
     fn changing_a_start_value_changes_the_guid() {
-        let decl = all_declarations()[0];
-        let mut changed = decl.clone();
-        let k = changed
-            .variables
-            .iter()
-            .position(|v| v.start.is_some() && v.causality == Causality::Parameter)
-            .unwrap();
-        changed.variables[k].start = Some(changed.variables[k].start.unwrap() + 1.0);
-        assert_ne!(guid(decl), guid(&changed));
+        let changed = crate::models::plant_declaration_with_a_start_changed();
+        assert_ne!(guid(all_declarations()[0]), guid(&changed));
     }
 }

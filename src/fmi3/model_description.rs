@@ -4,15 +4,18 @@
 //! text with the token left out, as a braced UUID).
 
 use super::variables::{ArrayVariable, Fmi3View};
-use crate::fmi::logging::LOG_CATEGORIES;
-use crate::fmi::xml::{format_real, hash_id, unit_definitions, xml_escape, BaseUnits, FMU_VERSION};
+use crate::fmi::xml::{fill_template, format_real, id_of, with_hash_id, xml_bool, xml_escape, BaseUnits, Template};
 use crate::models::variables::{Causality, Initial, ModelDeclaration, VarType};
 use std::fmt::Write;
 
-const TEMPLATE: &str = include_str!("../../modelDescription3.xml.in");
-
 /// What stands for the instantiation token in the text that is hashed.
 pub const TOKEN_PLACEHOLDER: &str = "{{instantiationToken}}";
+
+const TEMPLATE: Template = Template {
+    name: "modelDescription3.xml.in",
+    text: include_str!("../../modelDescription3.xml.in"),
+    id_placeholder: TOKEN_PLACEHOLDER,
+};
 
 /// The FMI 3 element of a declaration type.
 pub fn type_element(t: VarType) -> &'static str {
@@ -133,94 +136,52 @@ fn model_structure(decl: &ModelDeclaration, view: &Fmi3View) -> String {
 fn render_without_token(decl: &ModelDeclaration) -> Result<String, String> {
     let view = Fmi3View::new(decl);
     let variables: Vec<String> = view.variables.iter().map(|a| model_variable(decl, &view, a)).collect();
-    let categories: Vec<String> = LOG_CATEGORIES
-        .iter()
-        .map(|(name, description)| {
-            format!(
-                "    <Category name=\"{name}\" description=\"{}\"/>",
-                xml_escape(description)
-            )
-        })
-        .collect();
-    let info = &decl.info;
-    let filled = TEMPLATE
-        .replace("{{modelName}}", &xml_escape(info.model_name))
-        .replace("{{modelIdentifier}}", &xml_escape(info.model_identifier))
-        .replace("{{description}}", &xml_escape(info.description))
-        .replace("{{version}}", FMU_VERSION)
-        .replace("{{stopTime}}", &format_real(info.stop_time))
-        .replace("{{tolerance}}", &format_real(info.tolerance))
-        .replace("{{stepSize}}", &format_real(info.step_size))
-        .replace(
-            "{{UnitDefinitions}}",
-            &unit_definitions(decl, BaseUnits::WithoutKelvin)?,
-        )
-        .replace("{{LogCategories}}", &categories.join("\n"))
-        .replace("{{ModelVariables}}", &variables.join("\n"))
-        .replace("{{ModelStructure}}", &model_structure(decl, &view))
-        .replace(
-            "{{providesDirectionalDerivatives}}",
-            if info.provides_directional_derivative {
-                "true"
-            } else {
-                "false"
-            },
-        );
-    let unfilled = filled.matches("{{").count();
-    if unfilled != 1 || !filled.contains(TOKEN_PLACEHOLDER) {
-        let at = filled.replace(TOKEN_PLACEHOLDER, "").find("{{").unwrap_or(0);
-        return Err(format!(
-            "unfilled placeholder in modelDescription3.xml.in near {}",
-            &filled[at..(at + 30).min(filled.len())]
-        ));
-    }
-    Ok(filled)
+    fill_template(
+        TEMPLATE,
+        decl,
+        BaseUnits::WithoutKelvin,
+        &variables.join("\n"),
+        &[
+            ("{{ModelStructure}}", &model_structure(decl, &view)),
+            (
+                "{{providesDirectionalDerivatives}}",
+                xml_bool(decl.info.provides_directional_derivative),
+            ),
+        ],
+    )
 }
 
 /// The complete FMI 3.0 `modelDescription.xml` and its instantiation token.
 pub fn generate(decl: &ModelDeclaration) -> Result<(String, String), String> {
-    let text = render_without_token(decl)?;
-    let token = hash_id(&text);
-    Ok((text.replace(TOKEN_PLACEHOLDER, &token), token))
+    Ok(with_hash_id(&render_without_token(decl)?, TOKEN_PLACEHOLDER))
 }
 
 /// The instantiation token of a declaration (what `fmi3Instantiate*` expects).
 pub fn instantiation_token(decl: &ModelDeclaration) -> String {
-    generate(decl)
-        .map(|(_, t)| t)
-        .unwrap_or_else(|e| format!("invalid model description: {e}"))
+    id_of(generate(decl))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fmi::xml::check_every_declaration_has_a_distinct_id;
     use crate::models::all_declarations;
-    use std::collections::BTreeSet;
 
     #[test]
     fn every_declaration_renders_with_a_distinct_token() {
-        let mut tokens = BTreeSet::new();
-        for decl in all_declarations() {
-            let (xml, t) = generate(decl).unwrap();
-            assert!(xml.contains(&format!("instantiationToken=\"{t}\"")));
-            assert_eq!(instantiation_token(decl), t, "deterministic");
-            assert!(tokens.insert(t));
-            assert!(!xml.contains("{{"));
+        for (xml, token) in check_every_declaration_has_a_distinct_id(generate, instantiation_token) {
+            assert!(xml.contains(&format!("instantiationToken=\"{token}\"")));
             assert!(xml.contains("fmiVersion=\"3.0\""));
         }
     }
 
     #[test]
     fn changing_a_start_value_changes_the_token() {
-        let decl = all_declarations()[0];
-        let mut changed = decl.clone();
-        let k = changed
-            .variables
-            .iter()
-            .position(|v| v.start.is_some() && v.causality == Causality::Parameter)
-            .unwrap();
-        changed.variables[k].start = Some(changed.variables[k].start.unwrap() + 1.0);
-        assert_ne!(instantiation_token(decl), instantiation_token(&changed));
+        let changed = crate::models::plant_declaration_with_a_start_changed();
+        assert_ne!(
+            instantiation_token(all_declarations()[0]),
+            instantiation_token(&changed)
+        );
     }
 
     #[test]

@@ -24,6 +24,20 @@ pub fn for_each_model<V: ModelVisitor>(visitor: &mut V) {
     visitor.visit::<closed_loop::ClosedLoopModel>();
 }
 
+/// The first declaration (the plant's) with the start value of its first parameter moved by
+/// one: a declaration that must name itself differently (GUID, instantiation token).
+#[cfg(test)]
+pub fn plant_declaration_with_a_start_changed() -> ModelDeclaration {
+    let mut changed = all_declarations()[0].clone();
+    let parameter = changed
+        .variables
+        .iter_mut()
+        .find(|v| v.start.is_some() && v.causality == variables::Causality::Parameter)
+        .expect("the plant has parameters with start values");
+    parameter.start = parameter.start.map(|start| start + 1.0);
+    changed
+}
+
 /// The declarations of every FMU this library exports.
 pub fn all_declarations() -> Vec<&'static ModelDeclaration> {
     struct Collect(Vec<&'static ModelDeclaration>);
