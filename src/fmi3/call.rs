@@ -44,6 +44,29 @@ pub(super) unsafe fn call(
     }
 }
 
+/// An exported `fmi3Get<Type>` or `fmi3Set<Type>` (`$values` is `*mut` or `*const` of the C
+/// type): the standard's signature, the frame of [`call`] under `$rule`, and `$body` with the
+/// instance and the arguments under the names the caller gives them.
+macro_rules! value_function {
+    ($name:ident, $values:ty, $rule:expr,
+     |$inst:pat_param, $vr:ident, $nvr:ident, $vals:ident, $n:ident| $body:expr) => {
+        #[no_mangle]
+        pub unsafe extern "C" fn $name(
+            instance: fmi3Instance,
+            valueReferences: *const fmi3ValueReference,
+            nValueReferences: size_t,
+            values: $values,
+            nValues: size_t,
+        ) -> fmi3Status {
+            call(instance, $rule, stringify!($name), |$inst, _| {
+                let ($vr, $nvr, $vals, $n) = (valueReferences, nValueReferences, values, nValues);
+                $body
+            })
+        }
+    };
+}
+pub(super) use value_function;
+
 /// A function this FMU does not provide: refused with `why` in every state but the fatal one.
 pub(super) unsafe fn not_provided(c: fmi3Instance, name: &str, why: &str) -> fmi3Status {
     call(c, super::state_table::NOT_PROVIDED, name, |_, _| {

@@ -4,7 +4,7 @@
 //! clocks and scheduled execution.
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
 
-use super::call::{call, not_provided, OK};
+use super::call::{call, not_provided, value_function, OK};
 use super::state_table as rules;
 use super::types::*;
 use crate::fmi::c_boundary::{check_array, slice};
@@ -15,37 +15,12 @@ use crate::fmi::c_boundary::{check_array, slice};
 /// the floating-point types can be.
 macro_rules! absent_type {
     ($get:ident, $set:ident, $c_type:ty, $type_name:literal, $settable:expr) => {
-        #[no_mangle]
-        pub unsafe extern "C" fn $get(
-            instance: fmi3Instance,
-            valueReferences: *const fmi3ValueReference,
-            nValueReferences: size_t,
-            values: *mut $c_type,
-            nValues: size_t,
-        ) -> fmi3Status {
-            call(instance, rules::GET_VALUES, stringify!($get), |_, _| {
-                absent(
-                    valueReferences,
-                    nValueReferences,
-                    values.cast_const(),
-                    nValues,
-                    $type_name,
-                )
-            })
-        }
-
-        #[no_mangle]
-        pub unsafe extern "C" fn $set(
-            instance: fmi3Instance,
-            valueReferences: *const fmi3ValueReference,
-            nValueReferences: size_t,
-            values: *const $c_type,
-            nValues: size_t,
-        ) -> fmi3Status {
-            call(instance, $settable, stringify!($set), |_, _| {
-                absent(valueReferences, nValueReferences, values, nValues, $type_name)
-            })
-        }
+        value_function!($get, *mut $c_type, rules::GET_VALUES, |_, vr, nvr, values, n| {
+            absent(vr, nvr, values.cast_const(), n, $type_name)
+        });
+        value_function!($set, *const $c_type, $settable, |_, vr, nvr, values, n| {
+            absent(vr, nvr, values, n, $type_name)
+        });
     };
 }
 

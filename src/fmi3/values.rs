@@ -3,7 +3,7 @@
 //! map to the declaration's scalars through [`super::variables`].
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
 
-use super::call::{call, OK};
+use super::call::{call, value_function, OK};
 use super::state_table as rules;
 use super::types::*;
 use super::variables::{view, ArrayVariable};
@@ -46,6 +46,23 @@ pub(super) fn checked_variables<'a>(
     Ok((vrs.iter().map(move |&vr| v.variable(vr).expect("checked above")), total))
 }
 
+/// [`checked_variables`] that must hold `n_values` values in all.
+fn variables_holding<'a>(
+    inst: &dyn FmuInstance,
+    vrs: &'a [fmi3ValueReference],
+    n_values: usize,
+    ty: VarType,
+    type_name: &str,
+) -> Result<impl Iterator<Item = &'static ArrayVariable> + 'a, String> {
+    let (variables, total) = checked_variables(inst, vrs, ty, type_name)?;
+    if total != n_values {
+        return Err(format!(
+            "the value references hold {total} values, but nValues = {n_values}"
+        ));
+    }
+    Ok(variables)
+}
+
 /// Reads the values of `vrs` into the importer's array `out` of `n_values` elements.
 unsafe fn get_values<T: Copy + Default, C>(
     inst: &mut dyn FmuInstance,
@@ -60,12 +77,7 @@ unsafe fn get_values<T: Copy + Default, C>(
 ) -> Result<fmi3Status, String> {
     let vrs = slice(vr, nvr, "valueReferences")?;
     check_array(out.cast_const(), n_values, "values")?;
-    let (variables, total) = checked_variables(inst, vrs, ty, type_name)?;
-    if total != n_values {
-        return Err(format!(
-            "the value references hold {total} values, but nValues = {n_values}"
-        ));
-    }
+    let variables = variables_holding(inst, vrs, n_values, ty, type_name)?;
     let mut buffer = [T::default(); CHUNK];
     let mut offset = 0;
     for a in variables {
@@ -98,12 +110,7 @@ unsafe fn set_values<T: Copy + Default, C: Copy>(
 ) -> Result<fmi3Status, String> {
     let vrs = slice(vr, nvr, "valueReferences")?;
     let values = slice(values, n_values, "values")?;
-    let (variables, total) = checked_variables(inst, vrs, ty, type_name)?;
-    if total != n_values {
-        return Err(format!(
-            "the value references hold {total} values, but nValues = {n_values}"
-        ));
-    }
+    let variables = variables_holding(inst, vrs, n_values, ty, type_name)?;
     let mut buffer = [T::default(); CHUNK];
     let mut offset = 0;
     for a in variables {
@@ -118,143 +125,77 @@ unsafe fn set_values<T: Copy + Default, C: Copy>(
     OK
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi3GetFloat64(
-    instance: fmi3Instance,
-    valueReferences: *const fmi3ValueReference,
-    nValueReferences: size_t,
-    values: *mut fmi3Float64,
-    nValues: size_t,
-) -> fmi3Status {
-    call(instance, rules::GET_VALUES, "fmi3GetFloat64", |inst, _| {
-        get_values(
-            inst,
-            valueReferences,
-            nValueReferences,
-            values,
-            nValues,
-            VarType::Real,
-            "Float64",
-            |i, v, o| i.get_real(v, o),
-            |x: f64| x,
-        )
-    })
+/// `fmi3Get<Type>` and `fmi3Set<Type>` of a type the declaration has: through the instance's
+/// getter and setter of that type, converting to and from the FMI 3 C type; setting is allowed
+/// where `$set_rule` says.
+macro_rules! typed_values {
+    ($get:ident, $set:ident, $c_type:ty, $var_type:expr, $type_name:literal, $set_rule:expr,
+     $getter:ident, $setter:ident, $to_c:expr, $from_c:expr) => {
+        value_function!($get, *mut $c_type, rules::GET_VALUES, |inst, vr, nvr, out, n| {
+            get_values(
+                inst,
+                vr,
+                nvr,
+                out,
+                n,
+                $var_type,
+                $type_name,
+                |i, v, o| i.$getter(v, o),
+                $to_c,
+            )
+        });
+        value_function!($set, *const $c_type, $set_rule, |inst, vr, nvr, values, n| {
+            set_values(
+                inst,
+                vr,
+                nvr,
+                values,
+                n,
+                $var_type,
+                $type_name,
+                |i, v, x| i.$setter(v, x),
+                $from_c,
+            )
+        });
+    };
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi3GetInt32(
-    instance: fmi3Instance,
-    valueReferences: *const fmi3ValueReference,
-    nValueReferences: size_t,
-    values: *mut fmi3Int32,
-    nValues: size_t,
-) -> fmi3Status {
-    call(instance, rules::GET_VALUES, "fmi3GetInt32", |inst, _| {
-        get_values(
-            inst,
-            valueReferences,
-            nValueReferences,
-            values,
-            nValues,
-            VarType::Integer,
-            "Int32",
-            |i, v, o| i.get_integer(v, o),
-            |x: i32| x,
-        )
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3GetBoolean(
-    instance: fmi3Instance,
-    valueReferences: *const fmi3ValueReference,
-    nValueReferences: size_t,
-    values: *mut fmi3Boolean,
-    nValues: size_t,
-) -> fmi3Status {
-    call(instance, rules::GET_VALUES, "fmi3GetBoolean", |inst, _| {
-        get_values(
-            inst,
-            valueReferences,
-            nValueReferences,
-            values,
-            nValues,
-            VarType::Boolean,
-            "Boolean",
-            |i, v, o| i.get_boolean(v, o),
-            |x: bool| if x { fmi3True } else { fmi3False },
-        )
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3SetFloat64(
-    instance: fmi3Instance,
-    valueReferences: *const fmi3ValueReference,
-    nValueReferences: size_t,
-    values: *const fmi3Float64,
-    nValues: size_t,
-) -> fmi3Status {
-    call(instance, rules::SET_FLOAT, "fmi3SetFloat64", |inst, _| {
-        set_values(
-            inst,
-            valueReferences,
-            nValueReferences,
-            values,
-            nValues,
-            VarType::Real,
-            "Float64",
-            |i, v, x| i.set_real(v, x),
-            |x: f64| x,
-        )
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3SetInt32(
-    instance: fmi3Instance,
-    valueReferences: *const fmi3ValueReference,
-    nValueReferences: size_t,
-    values: *const fmi3Int32,
-    nValues: size_t,
-) -> fmi3Status {
-    call(instance, rules::SET_DISCRETE, "fmi3SetInt32", |inst, _| {
-        set_values(
-            inst,
-            valueReferences,
-            nValueReferences,
-            values,
-            nValues,
-            VarType::Integer,
-            "Int32",
-            |i, v, x| i.set_integer(v, x),
-            |x: i32| x,
-        )
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3SetBoolean(
-    instance: fmi3Instance,
-    valueReferences: *const fmi3ValueReference,
-    nValueReferences: size_t,
-    values: *const fmi3Boolean,
-    nValues: size_t,
-) -> fmi3Status {
-    call(instance, rules::SET_DISCRETE, "fmi3SetBoolean", |inst, _| {
-        set_values(
-            inst,
-            valueReferences,
-            nValueReferences,
-            values,
-            nValues,
-            VarType::Boolean,
-            "Boolean",
-            |i, v, x| i.set_boolean(v, x),
-            |x: u8| x != 0,
-        )
-    })
-}
+typed_values!(
+    fmi3GetFloat64,
+    fmi3SetFloat64,
+    fmi3Float64,
+    VarType::Real,
+    "Float64",
+    rules::SET_FLOAT,
+    get_real,
+    set_real,
+    |x: f64| x,
+    |x: f64| x
+);
+typed_values!(
+    fmi3GetInt32,
+    fmi3SetInt32,
+    fmi3Int32,
+    VarType::Integer,
+    "Int32",
+    rules::SET_DISCRETE,
+    get_integer,
+    set_integer,
+    |x: i32| x,
+    |x: i32| x
+);
+typed_values!(
+    fmi3GetBoolean,
+    fmi3SetBoolean,
+    fmi3Boolean,
+    VarType::Boolean,
+    "Boolean",
+    rules::SET_DISCRETE,
+    get_boolean,
+    set_boolean,
+    |x: bool| if x { fmi3True } else { fmi3False },
+    |x: u8| x != 0
+);
 
 // ---------------------------------------------------------------------------------------------
 // Partial derivatives
