@@ -155,23 +155,52 @@ pub fn check_count(n: usize, expected: usize, what: &str) -> Result<(), String> 
     }
 }
 
-/// Fills the importer's output array `out` of `n` elements, after checking `n` against the
-/// model's count, through a buffer (FMI 2 and FMI 3 alike).
+/// The arrays of Model Exchange that the model fills for the importer.
+#[derive(Clone, Copy, Debug)]
+pub enum ModelArray {
+    ContinuousStates,
+    Derivatives,
+    EventIndicators,
+    Nominals,
+}
+
+impl ModelArray {
+    /// The model's length of the array: its number of states or of event indicators.
+    fn len(self, inst: &dyn FmuInstance) -> usize {
+        let (states, indicators) = inst.me_counts();
+        match self {
+            Self::EventIndicators => indicators,
+            _ => states,
+        }
+    }
+
+    fn read(self, inst: &mut dyn FmuInstance, out: &mut [f64]) -> Result<(), String> {
+        match self {
+            Self::ContinuousStates => inst.get_continuous_states(out),
+            Self::Derivatives => inst.get_derivatives(out),
+            Self::EventIndicators => inst.get_event_indicators(out),
+            Self::Nominals => inst.get_nominals(out),
+        }
+    }
+}
+
+/// Fills the importer's array `out` of `n` elements (the standard's name of `n`: `count_name`)
+/// with `array`, after checking `n` against the model's length, through a buffer (FMI 2 and
+/// FMI 3 alike).
 ///
 /// # Safety
 /// `out` is NULL (for `n = 0`) or points to `n` writable elements.
 pub unsafe fn fill_array(
     inst: &mut dyn FmuInstance,
+    array: ModelArray,
     out: *mut f64,
     n: usize,
-    expected: usize,
-    what: &str,
-    fill: impl FnOnce(&mut dyn FmuInstance, &mut [f64]) -> Result<(), String>,
+    count_name: &str,
 ) -> Result<(), String> {
-    check_count(n, expected, what)?;
+    check_count(n, array.len(inst), count_name)?;
     check_array(out.cast_const(), n, "the array")?;
     let mut buffer = [0.0; ME_BUFFER];
-    fill(inst, &mut buffer[..n])?;
+    array.read(inst, &mut buffer[..n])?;
     for (k, x) in buffer[..n].iter().enumerate() {
         // SAFETY: the importer's array holds n elements (checked non-NULL for n > 0).
         out.add(k).write(*x);

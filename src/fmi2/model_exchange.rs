@@ -5,7 +5,7 @@
 use super::call::{call, OK};
 use super::state_table as rules;
 use super::types::*;
-use crate::fmi::c_boundary::{check_count, fill_array, slice};
+use crate::fmi::c_boundary::{check_count, fill_array, slice, ModelArray};
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
@@ -99,8 +99,7 @@ pub unsafe extern "C" fn fmi2SetContinuousStates(c: fmi2Component, x: *const fmi
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetContinuousStates(c: fmi2Component, x: *mut fmi2Real, nx: size_t) -> fmi2Status {
     call(c, rules::ME_INQUIRY, "fmi2GetContinuousStates", |inst| {
-        let n = inst.me_counts().0;
-        fill_array(inst, x, nx, n, "nx", |i, b| i.get_continuous_states(b))?;
+        fill_array(inst, ModelArray::ContinuousStates, x, nx, "nx")?;
         OK
     })
 }
@@ -108,8 +107,7 @@ pub unsafe extern "C" fn fmi2GetContinuousStates(c: fmi2Component, x: *mut fmi2R
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetDerivatives(c: fmi2Component, derivatives: *mut fmi2Real, nx: size_t) -> fmi2Status {
     call(c, rules::GET_DERIVATIVES, "fmi2GetDerivatives", |inst| {
-        let n = inst.me_counts().0;
-        fill_array(inst, derivatives, nx, n, "nx", |i, b| i.get_derivatives(b))?;
+        fill_array(inst, ModelArray::Derivatives, derivatives, nx, "nx")?;
         OK
     })
 }
@@ -121,8 +119,7 @@ pub unsafe extern "C" fn fmi2GetEventIndicators(
     ni: size_t,
 ) -> fmi2Status {
     call(c, rules::ME_INQUIRY, "fmi2GetEventIndicators", |inst| {
-        let n = inst.me_counts().1;
-        fill_array(inst, eventIndicators, ni, n, "ni", |i, b| i.get_event_indicators(b))?;
+        fill_array(inst, ModelArray::EventIndicators, eventIndicators, ni, "ni")?;
         OK
     })
 }
@@ -138,8 +135,7 @@ pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
         rules::GET_NOMINALS_OF_CONTINUOUS_STATES,
         "fmi2GetNominalsOfContinuousStates",
         |inst| {
-            let n = inst.me_counts().0;
-            fill_array(inst, x_nominal, nx, n, "nx", |i, b| i.get_nominals(b))?;
+            fill_array(inst, ModelArray::Nominals, x_nominal, nx, "nx")?;
             OK
         },
     )

@@ -6,9 +6,9 @@
 use super::call::{call, put, OK};
 use super::state_table as rules;
 use super::types::*;
-use crate::fmi::c_boundary::{check_count, fill_array, slice};
-use crate::fmi::instance::FmuInstance;
+use crate::fmi::c_boundary::{check_count, fill_array, slice, ModelArray};
 use crate::fmi::model::EventUpdate;
+use crate::fmi::state_machine::CallRule;
 use crate::fmi::Interface;
 
 #[no_mangle]
@@ -132,18 +132,20 @@ pub unsafe extern "C" fn fmi3SetTime(instance: fmi3Instance, time: fmi3Float64) 
     })
 }
 
-/// Fills an importer's state or indicator array (the FMI 2 helper: counts checked, through a
-/// buffer, raw writes).
-unsafe fn fill(
-    inst: &mut dyn FmuInstance,
-    out: *mut f64,
+/// An exported getter of a Model Exchange array: [`fill_array`] in the frame of [`call`].
+unsafe fn model_array(
+    instance: fmi3Instance,
+    rule: CallRule,
+    name: &str,
+    array: ModelArray,
+    out: *mut fmi3Float64,
     n: usize,
-    expected: usize,
-    what: &str,
-    get: impl FnOnce(&mut dyn FmuInstance, &mut [f64]) -> Result<(), String>,
-) -> Result<fmi3Status, String> {
-    fill_array(inst, out, n, expected, what, get)?;
-    OK
+    count_name: &str,
+) -> fmi3Status {
+    call(instance, rule, name, |inst, _| {
+        fill_array(inst, array, out, n, count_name)?;
+        OK
+    })
 }
 
 #[no_mangle]
@@ -170,16 +172,14 @@ pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(
     derivatives: *mut fmi3Float64,
     nContinuousStates: size_t,
 ) -> fmi3Status {
-    call(
+    model_array(
         instance,
         rules::ME_INQUIRY,
         "fmi3GetContinuousStateDerivatives",
-        |inst, _| {
-            let n = inst.me_counts().0;
-            fill(inst, derivatives, nContinuousStates, n, "nContinuousStates", |i, b| {
-                i.get_derivatives(b)
-            })
-        },
+        ModelArray::Derivatives,
+        derivatives,
+        nContinuousStates,
+        "nContinuousStates",
     )
 }
 
@@ -189,17 +189,15 @@ pub unsafe extern "C" fn fmi3GetEventIndicators(
     eventIndicators: *mut fmi3Float64,
     nEventIndicators: size_t,
 ) -> fmi3Status {
-    call(instance, rules::ME_INQUIRY, "fmi3GetEventIndicators", |inst, _| {
-        let n = inst.me_counts().1;
-        fill(
-            inst,
-            eventIndicators,
-            nEventIndicators,
-            n,
-            "nEventIndicators",
-            |i, b| i.get_event_indicators(b),
-        )
-    })
+    model_array(
+        instance,
+        rules::ME_INQUIRY,
+        "fmi3GetEventIndicators",
+        ModelArray::EventIndicators,
+        eventIndicators,
+        nEventIndicators,
+        "nEventIndicators",
+    )
 }
 
 #[no_mangle]
@@ -208,17 +206,15 @@ pub unsafe extern "C" fn fmi3GetContinuousStates(
     continuousStates: *mut fmi3Float64,
     nContinuousStates: size_t,
 ) -> fmi3Status {
-    call(instance, rules::ME_INQUIRY, "fmi3GetContinuousStates", |inst, _| {
-        let n = inst.me_counts().0;
-        fill(
-            inst,
-            continuousStates,
-            nContinuousStates,
-            n,
-            "nContinuousStates",
-            |i, b| i.get_continuous_states(b),
-        )
-    })
+    model_array(
+        instance,
+        rules::ME_INQUIRY,
+        "fmi3GetContinuousStates",
+        ModelArray::ContinuousStates,
+        continuousStates,
+        nContinuousStates,
+        "nContinuousStates",
+    )
 }
 
 #[no_mangle]
@@ -227,16 +223,14 @@ pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(
     nominals: *mut fmi3Float64,
     nContinuousStates: size_t,
 ) -> fmi3Status {
-    call(
+    model_array(
         instance,
         rules::GET_NOMINALS_OF_CONTINUOUS_STATES,
         "fmi3GetNominalsOfContinuousStates",
-        |inst, _| {
-            let n = inst.me_counts().0;
-            fill(inst, nominals, nContinuousStates, n, "nContinuousStates", |i, b| {
-                i.get_nominals(b)
-            })
-        },
+        ModelArray::Nominals,
+        nominals,
+        nContinuousStates,
+        "nContinuousStates",
     )
 }
 
