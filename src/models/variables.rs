@@ -244,10 +244,12 @@ impl DeclarationBuilder {
         )
     }
 
-    /// A Real parameter with start value; `tunable` ones may change between communication steps.
-    pub fn real_parameter(
+    /// A parameter of type `var_type` with its start value (as the declaration stores it: a
+    /// real; 1 and 0 for a Boolean); `tunable` ones may change between communication steps.
+    fn parameter(
         &mut self,
         name: &str,
+        var_type: VarType,
         start: f64,
         unit: &'static str,
         description: &str,
@@ -260,7 +262,7 @@ impl DeclarationBuilder {
         };
         self.push(
             name.into(),
-            VarType::Real,
+            var_type,
             Causality::Parameter,
             variability,
             Some(Initial::Exact),
@@ -270,41 +272,25 @@ impl DeclarationBuilder {
         )
     }
 
+    /// A Real parameter with start value; `tunable` ones may change between communication steps.
+    pub fn real_parameter(
+        &mut self,
+        name: &str,
+        start: f64,
+        unit: &'static str,
+        description: &str,
+        tunable: bool,
+    ) -> ValueReference {
+        self.parameter(name, VarType::Real, start, unit, description, tunable)
+    }
+
     pub fn integer_parameter(&mut self, name: &str, start: i32, description: &str, tunable: bool) -> ValueReference {
-        let variability = if tunable {
-            Variability::Tunable
-        } else {
-            Variability::Fixed
-        };
-        self.push(
-            name.into(),
-            VarType::Integer,
-            Causality::Parameter,
-            variability,
-            Some(Initial::Exact),
-            Some(start as f64),
-            "",
-            description.into(),
-        )
+        self.parameter(name, VarType::Integer, start as f64, "", description, tunable)
     }
 
     pub fn boolean_parameter(&mut self, name: &str, start: bool, description: &str, tunable: bool) -> ValueReference {
-        let variability = if tunable {
-            Variability::Tunable
-        } else {
-            Variability::Fixed
-        };
         let start = if start { 1.0 } else { 0.0 };
-        self.push(
-            name.into(),
-            VarType::Boolean,
-            Causality::Parameter,
-            variability,
-            Some(Initial::Exact),
-            Some(start),
-            "",
-            description.into(),
-        )
+        self.parameter(name, VarType::Boolean, start, "", description, tunable)
     }
 
     /// A parameter computed by the FMU from other parameters.
@@ -343,30 +329,32 @@ impl DeclarationBuilder {
         unit: &'static str,
         description: &str,
     ) -> [ValueReference; N] {
-        std::array::from_fn(|k| {
-            let vr = self.real_input(
-                &format!("{name}[{}]", k + 1),
-                start,
-                unit,
-                &element_description(description, k + 1),
-            );
-            self.variables[vr as usize].array_description = Some(description.into());
-            vr
-        })
+        self.vector(name, description, |d, element, text| d.real_input(element, start, unit, text))
     }
 
-    /// A continuous Real output.
-    pub fn real_output(&mut self, name: &str, unit: &'static str, description: &str) -> ValueReference {
+    /// A continuous Real variable the model computes (an output or a local).
+    fn computed(
+        &mut self,
+        name: String,
+        causality: Causality,
+        unit: &'static str,
+        description: String,
+    ) -> ValueReference {
         self.push(
-            name.into(),
+            name,
             VarType::Real,
-            Causality::Output,
+            causality,
             Variability::Continuous,
             Some(Initial::Calculated),
             None,
             unit,
-            description.into(),
+            description,
         )
+    }
+
+    /// A continuous Real output.
+    pub fn real_output(&mut self, name: &str, unit: &'static str, description: &str) -> ValueReference {
+        self.computed(name.into(), Causality::Output, unit, description.into())
     }
 
     /// Continuous Real outputs `name[1..N]`; `{i}` in the description becomes the index.
@@ -376,12 +364,21 @@ impl DeclarationBuilder {
         unit: &'static str,
         description: &str,
     ) -> [ValueReference; N] {
+        self.vector(name, description, |d, element, text| d.real_output(element, unit, text))
+    }
+
+    /// The elements `name[1..N]` of a vector, each declared by `declare(self, element name,
+    /// element description)`, where `{i}` in `description` becomes the index; the elements
+    /// keep `description` itself for the FMI 3 array.
+    fn vector<const N: usize>(
+        &mut self,
+        name: &str,
+        description: &str,
+        mut declare: impl FnMut(&mut Self, &str, &str) -> ValueReference,
+    ) -> [ValueReference; N] {
         std::array::from_fn(|k| {
-            let vr = self.real_output(
-                &format!("{name}[{}]", k + 1),
-                unit,
-                &element_description(description, k + 1),
-            );
+            let element = format!("{name}[{}]", k + 1);
+            let vr = declare(self, &element, &element_description(description, k + 1));
             self.variables[vr as usize].array_description = Some(description.into());
             vr
         })
@@ -415,13 +412,9 @@ impl DeclarationBuilder {
             });
             (v.name.clone(), v.description.clone(), array_description)
         };
-        let derivative = self.push(
+        let derivative = self.computed(
             format!("der({name})"),
-            VarType::Real,
             Causality::Local,
-            Variability::Continuous,
-            Some(Initial::Calculated),
-            None,
             derivative_unit,
             format!("Time derivative of {name}: {description}"),
         );
@@ -445,13 +438,9 @@ impl DeclarationBuilder {
         let first = self.event_indicator_variables.len();
         let vrs: Vec<ValueReference> = (first + 1..=first + n)
             .map(|i| {
-                let vr = self.push(
+                let vr = self.computed(
                     format!("eventIndicator[{i}]"),
-                    VarType::Real,
                     Causality::Local,
-                    Variability::Continuous,
-                    Some(Initial::Calculated),
-                    None,
                     "",
                     element_description(DESCRIPTION, i),
                 );
