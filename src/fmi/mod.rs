@@ -10,6 +10,7 @@
 //! and value references. See docs/architecture.md for the call flow of one step.
 
 pub mod c_boundary;
+pub mod fmu_state_calls;
 mod initialization;
 pub mod instance;
 pub mod logging;

@@ -4,18 +4,12 @@
 use super::call::{call, OK};
 use super::state_table as rules;
 use super::types::*;
-use crate::fmi::c_boundary::{check_array, slice};
+use crate::fmi::fmu_state_calls;
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
     call(c, rules::FMU_STATE, "fmi2GetFMUstate", |inst| {
-        if FMUstate.is_null() {
-            return Err("FMUstate is NULL".into());
-        }
-        // The standard defines *FMUstate on entry: NULL for a new state, or a state this
-        // instance handed out, to be overwritten.
-        let state = inst.get_fmu_state(*FMUstate)?;
-        *FMUstate = state;
+        fmu_state_calls::get(inst, FMUstate, "FMUstate")?;
         OK
     })
 }
@@ -31,15 +25,7 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstat
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
     call(c, rules::FMU_STATE, "fmi2FreeFMUstate", |inst| {
-        if FMUstate.is_null() {
-            return Err("FMUstate is NULL".into());
-        }
-        let state = *FMUstate;
-        if state.is_null() {
-            return OK; // freeing nothing is allowed and does nothing
-        }
-        inst.free_fmu_state(state)?;
-        *FMUstate = std::ptr::null_mut();
+        fmu_state_calls::free(inst, FMUstate, "FMUstate")?;
         OK
     })
 }
@@ -51,11 +37,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     size: *mut size_t,
 ) -> fmi2Status {
     call(c, rules::FMU_STATE, "fmi2SerializedFMUstateSize", |inst| {
-        if size.is_null() {
-            return Err("size is NULL".into());
-        }
-        let bytes = inst.serialize_fmu_state(FMUstate)?;
-        *size = bytes.len();
+        fmu_state_calls::serialized_size(inst, FMUstate, size)?;
         OK
     })
 }
@@ -68,17 +50,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     size: size_t,
 ) -> fmi2Status {
     call(c, rules::FMU_STATE, "fmi2SerializeFMUstate", |inst| {
-        let bytes = inst.serialize_fmu_state(FMUstate)?;
-        if size < bytes.len() {
-            return Err(format!(
-                "the buffer holds {size} bytes but the state needs {}",
-                bytes.len()
-            ));
-        }
-        check_array(serializedState.cast_const(), bytes.len(), "serializedState")?;
-        // SAFETY: the importer's buffer holds `size >= bytes.len()` bytes; our Vec cannot
-        // overlap it.
-        std::ptr::copy_nonoverlapping(bytes.as_ptr(), serializedState as *mut u8, bytes.len());
+        fmu_state_calls::serialize(inst, FMUstate, serializedState.cast(), size)?;
         OK
     })
 }
@@ -91,13 +63,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
     call(c, rules::FMU_STATE, "fmi2DeSerializeFMUstate", |inst| {
-        if FMUstate.is_null() {
-            return Err("FMUstate is NULL".into());
-        }
-        let bytes = slice(serializedState as *const u8, size, "serializedState")?;
-        // *FMUstate is an output here and may be uninitialised: it is only written.
-        let state = inst.deserialize_fmu_state(bytes)?;
-        FMUstate.write(state);
+        fmu_state_calls::deserialize(inst, serializedState.cast(), size, FMUstate, "FMUstate")?;
         OK
     })
 }

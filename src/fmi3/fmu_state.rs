@@ -5,7 +5,7 @@
 use super::call::{call, OK};
 use super::state_table as rules;
 use super::types::*;
-use crate::fmi::c_boundary::{check_array, slice};
+use crate::fmi::fmu_state_calls;
 
 // ---------------------------------------------------------------------------------------------
 // FMU state: the same snapshots as FMI 2.
@@ -13,11 +13,7 @@ use crate::fmi::c_boundary::{check_array, slice};
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetFMUState(instance: fmi3Instance, FMUState: *mut fmi3FMUState) -> fmi3Status {
     call(instance, rules::FMU_STATE, "fmi3GetFMUState", |inst, _| {
-        if FMUState.is_null() {
-            return Err("FMUState is NULL".into());
-        }
-        let state = inst.get_fmu_state(*FMUState)?;
-        *FMUState = state;
+        fmu_state_calls::get(inst, FMUState, "FMUState")?;
         OK
     })
 }
@@ -33,15 +29,7 @@ pub unsafe extern "C" fn fmi3SetFMUState(instance: fmi3Instance, FMUState: fmi3F
 #[no_mangle]
 pub unsafe extern "C" fn fmi3FreeFMUState(instance: fmi3Instance, FMUState: *mut fmi3FMUState) -> fmi3Status {
     call(instance, rules::FMU_STATE, "fmi3FreeFMUState", |inst, _| {
-        if FMUState.is_null() {
-            return Err("FMUState is NULL".into());
-        }
-        let state = *FMUState;
-        if state.is_null() {
-            return OK;
-        }
-        inst.free_fmu_state(state)?;
-        *FMUState = std::ptr::null_mut();
+        fmu_state_calls::free(inst, FMUState, "FMUState")?;
         OK
     })
 }
@@ -53,10 +41,7 @@ pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
     size: *mut size_t,
 ) -> fmi3Status {
     call(instance, rules::FMU_STATE, "fmi3SerializedFMUStateSize", |inst, _| {
-        if size.is_null() {
-            return Err("size is NULL".into());
-        }
-        *size = inst.serialize_fmu_state(FMUState)?.len();
+        fmu_state_calls::serialized_size(inst, FMUState, size)?;
         OK
     })
 }
@@ -69,16 +54,7 @@ pub unsafe extern "C" fn fmi3SerializeFMUState(
     size: size_t,
 ) -> fmi3Status {
     call(instance, rules::FMU_STATE, "fmi3SerializeFMUState", |inst, _| {
-        let bytes = inst.serialize_fmu_state(FMUState)?;
-        if size < bytes.len() {
-            return Err(format!(
-                "the buffer holds {size} bytes but the state needs {}",
-                bytes.len()
-            ));
-        }
-        check_array(serializedState.cast_const(), bytes.len(), "serializedState")?;
-        // SAFETY: the importer's buffer holds at least bytes.len() bytes; ours cannot overlap it.
-        std::ptr::copy_nonoverlapping(bytes.as_ptr(), serializedState, bytes.len());
+        fmu_state_calls::serialize(inst, FMUState, serializedState, size)?;
         OK
     })
 }
@@ -91,12 +67,7 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(
     FMUState: *mut fmi3FMUState,
 ) -> fmi3Status {
     call(instance, rules::FMU_STATE, "fmi3DeserializeFMUState", |inst, _| {
-        if FMUState.is_null() {
-            return Err("FMUState is NULL".into());
-        }
-        let bytes = slice(serializedState, size, "serializedState")?;
-        let state = inst.deserialize_fmu_state(bytes)?;
-        FMUState.write(state);
+        fmu_state_calls::deserialize(inst, serializedState, size, FMUState, "FMUState")?;
         OK
     })
 }

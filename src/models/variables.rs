@@ -329,7 +329,9 @@ impl DeclarationBuilder {
         unit: &'static str,
         description: &str,
     ) -> [ValueReference; N] {
-        self.vector(name, description, |d, element, text| d.real_input(element, start, unit, text))
+        self.vector(name, description, |d, element, text| {
+            d.real_input(element, start, unit, text)
+        })
     }
 
     /// A continuous Real variable the model computes (an output or a local).
