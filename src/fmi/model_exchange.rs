@@ -7,6 +7,7 @@ use super::instance::{first_non_finite, fmt_real, Instance};
 use super::logging::ModelLogAdapter;
 use super::stepping::TIME_TOLERANCE;
 use crate::fmi::model::{EventUpdate, FmuModel};
+use crate::models::variables::Values;
 
 impl<M: FmuModel> Instance<M> {
     fn model_mut(&mut self) -> Result<&mut M, String> {
@@ -68,32 +69,34 @@ impl<M: FmuModel> Instance<M> {
 
     /// `fmi2GetDerivatives`: never a non-finite value (the states are outside the model's range).
     pub(super) fn derivatives(&mut self, dx: &mut [f64]) -> Result<(), String> {
-        self.model_mut()?;
-        let sim = &mut self.simulation;
-        let model = sim.model.as_mut().ok_or("the model is not initialised")?;
-        model.derivatives(&sim.values, dx);
         let decl = M::declaration();
-        if let Some(k) = dx.iter().position(|v| !v.is_finite()) {
-            return Err(format!(
-                "{} = {} at t = {} is not finite: the states are outside the model's range",
-                decl.variables[decl.states[k].derivative as usize].name,
-                dx[k],
-                fmt_real(sim.time)
-            ));
-        }
-        Ok(())
+        self.finite_evaluation(dx, M::derivatives, |k| {
+            decl.variables[decl.states[k].derivative as usize].name.clone()
+        })
     }
 
-    /// `fmi2GetEventIndicators`.
+    /// `fmi2GetEventIndicators`, likewise.
     pub(super) fn event_indicators(&mut self, z: &mut [f64]) -> Result<(), String> {
+        self.finite_evaluation(z, M::event_indicators, |k| format!("event indicator {k}"))
+    }
+
+    /// `evaluate` of the model at the current values into `out`, refused when an element (named
+    /// in the message by `name`) is not finite.
+    fn finite_evaluation(
+        &mut self,
+        out: &mut [f64],
+        evaluate: impl FnOnce(&mut M, &Values, &mut [f64]),
+        name: impl Fn(usize) -> String,
+    ) -> Result<(), String> {
         self.model_mut()?;
         let sim = &mut self.simulation;
         let model = sim.model.as_mut().ok_or("the model is not initialised")?;
-        model.event_indicators(&sim.values, z);
-        if let Some(k) = z.iter().position(|v| !v.is_finite()) {
+        evaluate(model, &sim.values, out);
+        if let Some(k) = out.iter().position(|v| !v.is_finite()) {
             return Err(format!(
-                "event indicator {k} = {} at t = {} is not finite: the states are outside the model's range",
-                z[k],
+                "{} = {} at t = {} is not finite: the states are outside the model's range",
+                name(k),
+                out[k],
                 fmt_real(sim.time)
             ));
         }
