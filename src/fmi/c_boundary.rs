@@ -38,6 +38,37 @@ pub unsafe fn c_str<'a>(p: *const c_char, what: &str) -> Result<&'a str, String>
         .map_err(|_| format!("{what} is not valid UTF-8"))
 }
 
+/// The instance name of an instantiate call: both standards require at least one character
+/// that is not white space.
+///
+/// # Safety
+/// `p` is NULL or a NUL-terminated string.
+pub unsafe fn instance_name<'a>(p: *const c_char) -> Result<&'a str, String> {
+    let name = c_str(p, "instanceName")?;
+    if name.trim().is_empty() {
+        return Err("instanceName is empty".into());
+    }
+    Ok(name)
+}
+
+/// `SetDebugLogging` of both standards: the importer's `n` category names read, then applied
+/// to the instance's logger (no names: all categories).
+///
+/// # Safety
+/// `categories` is NULL (for `n = 0`) or points to `n` C strings.
+pub unsafe fn set_debug_logging(
+    inst: &mut dyn FmuInstance,
+    on: bool,
+    categories: *const *const c_char,
+    n: usize,
+) -> Result<(), String> {
+    let names = slice(categories, n, "categories")?
+        .iter()
+        .map(|&p| c_str(p, "category name").map(str::to_string))
+        .collect::<Result<Vec<_>, _>>()?;
+    inst.logger_mut().set_debug_logging(on, &names)
+}
+
 /// Checks an importer's array of `n` elements: NULL is allowed only for zero length, and the
 /// length must be possible for `T`.
 pub fn check_array<T>(p: *const T, n: usize, what: &str) -> Result<(), String> {
@@ -71,6 +102,25 @@ pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 /// The panic of the test hooks in [`super::testing`].
 pub fn injected_panic(name: &str) -> ! {
     panic!("{name}: panic injected by a test hook (pneumatic_robot::fmi2::testing or fmi3::testing)")
+}
+
+/// `FreeInstance` of both standards: the instance behind `p` (a `Box::into_raw` of a `T`, or
+/// NULL: nothing to do) dropped. A panic on the way, in a drop or injected by a test hook
+/// (`take_injected_panic` of the instance), goes no further than this frame.
+///
+/// # Safety
+/// `p` is NULL or what an instantiate function returned, not freed yet; freed once.
+pub unsafe fn free_instance<T>(p: *mut T, name: &str, take_injected_panic: impl FnOnce(&mut T) -> bool) {
+    if p.is_null() {
+        return;
+    }
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        let mut instance = Box::from_raw(p);
+        if take_injected_panic(&mut instance) {
+            injected_panic(name); // unwinding drops (frees) the instance
+        }
+        drop(instance);
+    }));
 }
 
 /// The instance behind a non-NULL instance pointer of either standard.

@@ -7,7 +7,7 @@ use super::call::{call, Fmi2Log, OK};
 use super::model_description::guid;
 use super::state_table as rules;
 use super::types::*;
-use crate::fmi::c_boundary::{c_str, injected_panic, panic_message, slice, InstanceBox};
+use crate::fmi::c_boundary::{c_str, free_instance, instance_name, panic_message, set_debug_logging, InstanceBox};
 use crate::fmi::logging::{Category, Logger, Status};
 use crate::fmi::registry::KeyTable;
 use crate::fmi::{FmiState, Interface};
@@ -102,16 +102,12 @@ pub(crate) unsafe fn instantiate(
         let callbacks = *functions;
         // A NULL logger is accepted (as by the FMI reference FMUs): the instance reports nothing.
         let logger = importer_logger(&callbacks, instanceName, loggingOn);
-        let name = c_str(instanceName, "instanceName");
         let refuse = |logger: &Logger, message: String| {
             logger.error(&format!("fmi2Instantiate: {message}; no instance created"));
             std::ptr::null_mut()
         };
-        match name {
-            // The standard requires at least one character that is not white space.
-            Ok(n) if !n.trim().is_empty() => {}
-            Ok(_) => return refuse(&logger, "instanceName is empty".into()),
-            Err(e) => return refuse(&logger, e),
+        if let Err(e) = instance_name(instanceName) {
+            return refuse(&logger, e);
         }
         let interface = match fmuType {
             t if t == fmi2ModelExchange => Interface::ModelExchange,
@@ -157,17 +153,7 @@ pub(crate) unsafe fn instantiate(
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-    if c.is_null() {
-        return;
-    }
-    let _ = catch_unwind(|| {
-        // SAFETY: c came from fmi2Instantiate and is freed once, as the standard requires.
-        let mut instance = Box::from_raw(c as *mut InstanceBox);
-        if instance.take_injected_panic() {
-            injected_panic("fmi2FreeInstance"); // unwinding drops (frees) the instance
-        }
-        drop(instance);
-    });
+    free_instance(c as *mut InstanceBox, "fmi2FreeInstance", |i| i.take_injected_panic());
 }
 
 #[no_mangle]
@@ -178,12 +164,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     categories: *const fmi2String,
 ) -> fmi2Status {
     call(c, rules::SET_DEBUG_LOGGING, "fmi2SetDebugLogging", |inst| {
-        let raw = slice(categories, nCategories, "categories")?;
-        let names = raw
-            .iter()
-            .map(|&p| c_str(p, "category name").map(str::to_string))
-            .collect::<Result<Vec<_>, _>>()?;
-        inst.logger_mut().set_debug_logging(loggingOn != fmi2False, &names)?;
+        set_debug_logging(inst, loggingOn != fmi2False, categories, nCategories)?;
         OK
     })
 }

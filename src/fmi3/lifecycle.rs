@@ -7,7 +7,7 @@ use super::call::{call, Fmi3Instance, Fmi3Log, OK};
 use super::model_description::instantiation_token;
 use super::state_table as rules;
 use super::types::*;
-use crate::fmi::c_boundary::{c_str, panic_message, slice};
+use crate::fmi::c_boundary::{c_str, free_instance, instance_name, panic_message, set_debug_logging};
 use crate::fmi::logging::Logger;
 use crate::fmi::registry::KeyTable;
 use crate::fmi::{FmiState, Interface};
@@ -41,16 +41,13 @@ unsafe fn instantiate(
     event_mode_used: bool,
 ) -> fmi3Instance {
     catch_unwind(AssertUnwindSafe(|| {
-        let name = c_str(instanceName, "instanceName");
         let logger = Logger::new(Fmi3Log::sink(logMessage, instanceEnvironment), loggingOn != fmi3False);
         let refuse = |logger: &Logger, message: String| {
             logger.error(&format!("{name_fn}: {message}; no instance created"));
             std::ptr::null_mut()
         };
-        match name {
-            Ok(n) if !n.trim().is_empty() => {}
-            Ok(_) => return refuse(&logger, "instanceName is empty".into()),
-            Err(e) => return refuse(&logger, e),
+        if let Err(e) = instance_name(instanceName) {
+            return refuse(&logger, e);
         }
         let create =
             match c_str(instantiationToken, "instantiationToken").and_then(|t| models_by_token().constructor(t)) {
@@ -149,12 +146,8 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3FreeInstance(instance: fmi3Instance) {
-    if instance.is_null() {
-        return;
-    }
-    let _ = catch_unwind(|| {
-        // SAFETY: from an fmi3Instantiate* and freed once, as the standard requires.
-        drop(Box::from_raw(instance as *mut Fmi3Instance));
+    free_instance(instance as *mut Fmi3Instance, "fmi3FreeInstance", |i| {
+        i.instance.take_injected_panic()
     });
 }
 
@@ -166,12 +159,7 @@ pub unsafe extern "C" fn fmi3SetDebugLogging(
     categories: *const fmi3String,
 ) -> fmi3Status {
     call(instance, rules::SET_DEBUG_LOGGING, "fmi3SetDebugLogging", |inst, _| {
-        let raw = slice(categories, nCategories, "categories")?;
-        let names = raw
-            .iter()
-            .map(|&p| c_str(p, "category name").map(str::to_string))
-            .collect::<Result<Vec<_>, _>>()?;
-        inst.logger_mut().set_debug_logging(loggingOn != fmi3False, &names)?;
+        set_debug_logging(inst, loggingOn != fmi3False, categories, nCategories)?;
         OK
     })
 }
