@@ -32,24 +32,26 @@ impl std::fmt::Debug for Gain {
     }
 }
 
+/// A [`Gain`] named `$name` with the bounds `[$lower, $upper]` that reads and writes the
+/// [`ControllerSettings`] field `$field` (a path such as `smc.k_f`).
+macro_rules! gain {
+    ($name:literal, $lower:expr, $upper:expr, $($field:ident).+) => {
+        Gain {
+            name: $name,
+            lower: $lower,
+            upper: $upper,
+            get: |s| s.$($field).+,
+            set: |s, v| s.$($field).+ = v,
+        }
+    };
+}
+
 /// The flatness law's gains (docs/model.md §4 steps 3 and 6). Bounds: a decade either side of the
 /// paper's poles 225 and 1100 1/s, cut at what the 1e-4 s sample period allows
 /// (`lambda · Ts` well below 1).
 pub const FLATNESS_GAINS: [Gain; 2] = [
-    Gain {
-        name: "ctrl.lambda_phi",
-        lower: 20.0,
-        upper: 2000.0,
-        get: |s| s.lambda_phi,
-        set: |s, v| s.lambda_phi = v,
-    },
-    Gain {
-        name: "ctrl.lambda_F",
-        lower: 100.0,
-        upper: 5000.0,
-        get: |s| s.lambda_f,
-        set: |s, v| s.lambda_f = v,
-    },
+    gain!("ctrl.lambda_phi", 20.0, 2000.0, lambda_phi),
+    gain!("ctrl.lambda_F", 100.0, 5000.0, lambda_f),
 ];
 
 /// The sliding-mode law's gains (docs/model.md §4.1, `ctrl.smc.*`). Inside the boundary layers the
@@ -59,41 +61,11 @@ pub const FLATNESS_GAINS: [Gain; 2] = [
 /// 0.05 N from the 500 Pa pressure noise), below which the `sat` would switch on noise and
 /// the valves chatter.
 pub const SLIDING_MODE_GAINS: [Gain; 5] = [
-    Gain {
-        name: "ctrl.smc.c",
-        lower: 20.0,
-        upper: 2000.0,
-        get: |s| s.smc.c,
-        set: |s, v| s.smc.c = v,
-    },
-    Gain {
-        name: "ctrl.smc.k",
-        lower: 10.0,
-        upper: 1e5,
-        get: |s| s.smc.k,
-        set: |s, v| s.smc.k = v,
-    },
-    Gain {
-        name: "ctrl.smc.boundary",
-        lower: 0.05,
-        upper: 50.0,
-        get: |s| s.smc.boundary,
-        set: |s, v| s.smc.boundary = v,
-    },
-    Gain {
-        name: "ctrl.smc.k_F",
-        lower: 100.0,
-        upper: 1e6,
-        get: |s| s.smc.k_f,
-        set: |s, v| s.smc.k_f = v,
-    },
-    Gain {
-        name: "ctrl.smc.boundary_F",
-        lower: 0.1,
-        upper: 50.0,
-        get: |s| s.smc.boundary_f,
-        set: |s, v| s.smc.boundary_f = v,
-    },
+    gain!("ctrl.smc.c", 20.0, 2000.0, smc.c),
+    gain!("ctrl.smc.k", 10.0, 1e5, smc.k),
+    gain!("ctrl.smc.boundary", 0.05, 50.0, smc.boundary),
+    gain!("ctrl.smc.k_F", 100.0, 1e6, smc.k_f),
+    gain!("ctrl.smc.boundary_F", 0.1, 50.0, smc.boundary_f),
 ];
 
 /// The backstepping law's gains (docs/model.md §4.1, `ctrl.bs.*`): the range of the flatness law's
@@ -105,27 +77,9 @@ pub const SLIDING_MODE_GAINS: [Gain; 5] = [
 /// (1000, 1000, 1500) also S1 with +10 % inertia alone; (1000, 400, 1000) and (700, 400, 1500)
 /// track both to 8e-8 and 1.15e-4 rad.
 pub const BACKSTEPPING_GAINS: [Gain; 3] = [
-    Gain {
-        name: "ctrl.bs.k1",
-        lower: 20.0,
-        upper: 1000.0,
-        get: |s| s.bs.k1,
-        set: |s, v| s.bs.k1 = v,
-    },
-    Gain {
-        name: "ctrl.bs.k2",
-        lower: 20.0,
-        upper: 500.0,
-        get: |s| s.bs.k2,
-        set: |s, v| s.bs.k2 = v,
-    },
-    Gain {
-        name: "ctrl.bs.k3",
-        lower: 100.0,
-        upper: 5000.0,
-        get: |s| s.bs.k3,
-        set: |s, v| s.bs.k3 = v,
-    },
+    gain!("ctrl.bs.k1", 20.0, 1000.0, bs.k1),
+    gain!("ctrl.bs.k2", 20.0, 500.0, bs.k2),
+    gain!("ctrl.bs.k3", 100.0, 5000.0, bs.k3),
 ];
 
 /// Every control law, in the order of their `ctrl.law` codes.
