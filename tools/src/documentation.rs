@@ -13,39 +13,49 @@ fn start_text(v: &Variable) -> String {
     }
 }
 
+/// The order of the variable tables: inputs, outputs, locals (states and their derivatives),
+/// parameters, calculated parameters, and last the independent variable.
+const TABLE_ORDER: [Causality; 6] = [
+    Causality::Input,
+    Causality::Output,
+    Causality::Local,
+    Causality::Parameter,
+    Causality::CalculatedParameter,
+    Causality::Independent,
+];
+
+/// The variables of `decl` grouped by causality in [`TABLE_ORDER`], each group in
+/// declaration order.
+fn in_table_order(decl: &ModelDeclaration) -> impl Iterator<Item = &Variable> {
+    TABLE_ORDER
+        .into_iter()
+        .flat_map(move |causality| decl.variables.iter().filter(move |v| v.causality == causality))
+}
+
 /// A Markdown table of every input, output, state derivative and parameter of `decl`
 /// (continuous states and derivatives marked: they are what Model Exchange integrates).
 pub fn markdown_variable_table(decl: &ModelDeclaration) -> String {
     let mut out = String::from("| name | causality | type | unit | start | description |\n|---|---|---|---|---|---|\n");
-    let order = [
-        Causality::Input,
-        Causality::Output,
-        Causality::Local,
-        Causality::Parameter,
-        Causality::CalculatedParameter,
-    ];
-    for causality in order {
-        for v in decl.variables.iter().filter(|v| v.causality == causality) {
-            let variability = if v.causality == Causality::Parameter {
-                format!(" ({})", v.variability.as_str())
-            } else if v.nominal.is_some() {
-                " (state)".to_string()
-            } else if v.derivative_of.is_some() {
-                " (state derivative)".to_string()
-            } else {
-                String::new()
-            };
-            out.push_str(&format!(
-                "| `{}` | {}{} | {} | {} | {} | {} |\n",
-                v.name,
-                v.causality.as_str(),
-                variability,
-                v.var_type.as_str(),
-                v.unit.unwrap_or(""),
-                start_text(v),
-                v.description.replace('|', "\\|")
-            ));
-        }
+    for v in in_table_order(decl).filter(|v| v.causality != Causality::Independent) {
+        let variability = if v.causality == Causality::Parameter {
+            format!(" ({})", v.variability.as_str())
+        } else if v.nominal.is_some() {
+            " (state)".to_string()
+        } else if v.derivative_of.is_some() {
+            " (state derivative)".to_string()
+        } else {
+            String::new()
+        };
+        out.push_str(&format!(
+            "| `{}` | {}{} | {} | {} | {} | {} |\n",
+            v.name,
+            v.causality.as_str(),
+            variability,
+            v.var_type.as_str(),
+            v.unit.unwrap_or(""),
+            start_text(v),
+            v.description.replace('|', "\\|")
+        ));
     }
     out
 }
@@ -83,27 +93,17 @@ pub fn html_variable_table(decl: &ModelDeclaration) -> String {
     let mut out = String::from(
         "<table>\n<tr><th>name</th><th>causality</th><th>variability</th><th>type</th><th>unit</th><th>start</th><th>description</th></tr>\n",
     );
-    let order = [
-        Causality::Input,
-        Causality::Output,
-        Causality::Local,
-        Causality::Parameter,
-        Causality::CalculatedParameter,
-        Causality::Independent,
-    ];
-    for causality in order {
-        for v in decl.variables.iter().filter(|v| v.causality == causality) {
-            out.push_str(&format!(
-                "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
-                html_escape(&v.name),
-                v.causality.as_str(),
-                v.variability.as_str(),
-                v.var_type.as_str(),
-                html_escape(v.unit.unwrap_or("")),
-                html_escape(&start_text(v)),
-                html_escape(&v.description)
-            ));
-        }
+    for v in in_table_order(decl) {
+        out.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            html_escape(&v.name),
+            v.causality.as_str(),
+            v.variability.as_str(),
+            v.var_type.as_str(),
+            html_escape(v.unit.unwrap_or("")),
+            html_escape(&start_text(v)),
+            html_escape(&v.description)
+        ));
     }
     out.push_str("</table>\n");
     out
