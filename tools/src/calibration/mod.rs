@@ -50,6 +50,11 @@ impl Group {
         Group::Muscle,
     ];
 
+    /// The groups a calibration fits by default, those of them the recording excites: all but
+    /// `muscle` (the force law and the inertias scale the equations of motion together; see
+    /// docs/calibration.md).
+    pub const DEFAULT: [Group; 4] = [Group::Inertia, Group::Friction, Group::Volume, Group::Valve];
+
     pub fn name(self) -> &'static str {
         match self {
             Group::Inertia => "inertia",

@@ -58,9 +58,7 @@ impl FlowTiming {
 pub struct CalibrationOptions {
     /// Which row holds the flow of an interval.
     pub flow_timing: FlowTiming,
-    /// The groups to fit; `None`: every group the recording excites, except `muscle` (the
-    /// force law and the inertias scale the equations of motion together; see
-    /// docs/calibration.md).
+    /// The groups to fit; `None`: those of [`Group::DEFAULT`] the recording excites.
     pub groups: Option<Vec<Group>>,
     /// Start values (and the values of everything not fitted).
     pub start: PlantParameters,
@@ -327,10 +325,7 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
             }
         }
         None => {
-            for g in Group::ALL {
-                if g == Group::Muscle {
-                    continue;
-                }
+            for g in Group::DEFAULT {
                 match excitation(g, rec, &smoothed, start) {
                     Ok(()) => groups.push(g),
                     Err(reason) => skipped.push((g, reason)),
@@ -554,24 +549,19 @@ pub fn signal_fits(rec: &Recording, before: &Simulated, after: &Simulated) -> Ve
         (sum / n.max(1) as f64).sqrt()
     };
     let rows = after.first_row..rec.len();
+    let fit = |name, unit, value: &dyn Fn(&Simulated, usize) -> f64, recorded: &dyn Fn(usize) -> f64| SignalFit {
+        name,
+        unit,
+        rms_start: rms(before, value, recorded),
+        rms_calibrated: rms(after, value, recorded),
+        noise: noise_level(rows.clone().map(recorded)),
+    };
     let mut fits = Vec::new();
     for (j, name) in ["dX10_meas", "dX11_meas"].into_iter().enumerate() {
-        fits.push(SignalFit {
-            name,
-            unit: "m",
-            rms_start: rms(before, &|s, k| s.dx[k][j], &|k| rec.dx[k][j]),
-            rms_calibrated: rms(after, &|s, k| s.dx[k][j], &|k| rec.dx[k][j]),
-            noise: noise_level(rows.clone().map(|k| rec.dx[k][j])),
-        });
+        fits.push(fit(name, "m", &|s, k| s.dx[k][j], &|k| rec.dx[k][j]));
     }
     for (i, name) in ["p_meas[1]", "p_meas[2]", "p_meas[3]"].into_iter().enumerate() {
-        fits.push(SignalFit {
-            name,
-            unit: "Pa",
-            rms_start: rms(before, &|s, k| s.p[k][i], &|k| rec.p[k][i]),
-            rms_calibrated: rms(after, &|s, k| s.p[k][i], &|k| rec.p[k][i]),
-            noise: noise_level(rows.clone().map(|k| rec.p[k][i])),
-        });
+        fits.push(fit(name, "Pa", &|s, k| s.p[k][i], &|k| rec.p[k][i]));
     }
     fits
 }

@@ -6,7 +6,7 @@
 use super::experiment::{closed_loop_recording, excitation_trajectory, open_loop_recording, FlowExcitation};
 use super::output_error::{calibrate, Calibration, CalibrationOptions};
 use super::recording::Recording;
-use super::Parameter;
+use super::{Group, Parameter};
 use crate::tuning::{run_case, Case, Metrics, Scenario};
 use pneumatic_robot::control::controller::ControllerSettings;
 use pneumatic_robot::physics::sensors::SensorParameters;
@@ -207,18 +207,10 @@ pub fn recover(plant: &MovedPlant, duration: f64) -> Result<Recovery, String> {
 /// The recovery table in Markdown.
 pub fn recovery_table(results: &[Recovery]) -> String {
     let mut out = String::new();
-    let all = [
-        Parameter::I1,
-        Parameter::I2,
-        Parameter::GravityMoment,
-        Parameter::Viscous,
-        Parameter::Coulomb,
-        Parameter::VolumeB0,
-        Parameter::VolumeB1,
-        Parameter::FlowLimit,
-    ];
+    // A column for each parameter a default calibration may fit.
+    let all: Vec<Parameter> = Group::DEFAULT.iter().flat_map(|g| g.parameters()).copied().collect();
     let _ = write!(out, "| plant (recording) |");
-    for p in all {
+    for &p in &all {
         let tol = tolerance(p).map_or(String::new(), |t| format!(" (±{:.0} %)", 100.0 * t));
         let _ = write!(out, " {}{tol} |", p.name());
     }
@@ -232,7 +224,7 @@ pub fn recovery_table(results: &[Recovery]) -> String {
         };
         let _ = write!(out, "| {} ({kind}) |", r.plant.name);
         let errors = r.errors();
-        for p in all {
+        for &p in &all {
             let factor = r.plant.factors.iter().find(|(q, _)| *q == p).map_or(1.0, |(_, f)| *f);
             match errors.iter().find(|(q, _, _)| *q == p) {
                 Some((_, e, se)) => {
