@@ -113,40 +113,46 @@ pub fn smooth(rec: &Recording, params: &PlantParameters) -> Result<Smoothed, Str
     Ok(s)
 }
 
+/// `Err(message(channel, span))` for the first channel of `rows` whose span (largest minus
+/// smallest value) is below `min`; a NaN span fails too.
+fn spans_at_least<const N: usize>(
+    rows: &[[f64; N]],
+    min: f64,
+    message: impl Fn(usize, f64) -> String,
+) -> Result<(), String> {
+    for channel in 0..N {
+        let (lo, hi) = rows.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), row| {
+            (lo.min(row[channel]), hi.max(row[channel]))
+        });
+        let span = hi - lo;
+        if span.is_nan() || span < min {
+            return Err(message(channel, span));
+        }
+    }
+    Ok(())
+}
+
 /// Whether the recording excites `group`: `Err` with the reason when it does not.
 pub fn excitation(group: Group, rec: &Recording, s: &Smoothed, start: &PlantParameters) -> Result<(), String> {
     let axis = ["axis 1 (phi1)", "axis 2 (phi2)"];
-    let angles_move = || -> Result<(), String> {
-        for j in 0..2 {
-            let (lo, hi) = s.phi.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-                (lo.min(p[j]), hi.max(p[j]))
-            });
-            // (A NaN span fails too.)
-            if (hi - lo).is_nan() || hi - lo < MIN_ANGLE_SPAN {
-                return Err(format!(
-                    "the recording moves {} over only {:.4} rad (at least {MIN_ANGLE_SPAN} rad needed)",
-                    axis[j],
-                    (hi - lo).max(0.0)
-                ));
-            }
-        }
-        Ok(())
+    let angles_move = || {
+        spans_at_least(&s.phi, MIN_ANGLE_SPAN, |j, span| {
+            format!(
+                "the recording moves {} over only {:.4} rad (at least {MIN_ANGLE_SPAN} rad needed)",
+                axis[j],
+                span.max(0.0)
+            )
+        })
     };
-    let pressures_change = || -> Result<(), String> {
-        for i in 0..3 {
-            let (lo, hi) = rec.p.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-                (lo.min(p[i]), hi.max(p[i]))
-            });
-            if (hi - lo).is_nan() || hi - lo < MIN_PRESSURE_SPAN {
-                return Err(format!(
-                    "the pressure of muscle {} stays within {:.3} bar (at least {} bar of change needed)",
-                    i + 1,
-                    (hi - lo) / 1e5,
-                    MIN_PRESSURE_SPAN / 1e5
-                ));
-            }
-        }
-        Ok(())
+    let pressures_change = || {
+        spans_at_least(&rec.p, MIN_PRESSURE_SPAN, |i, span| {
+            format!(
+                "the pressure of muscle {} stays within {:.3} bar (at least {} bar of change needed)",
+                i + 1,
+                span / 1e5,
+                MIN_PRESSURE_SPAN / 1e5
+            )
+        })
     };
     match group {
         Group::Inertia => angles_move(),

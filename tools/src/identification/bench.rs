@@ -75,24 +75,14 @@ pub fn read_csv(text: &str, options: &ReadOptions) -> Result<BenchData, String> 
         .clone();
     let find = |name: &str| headers.iter().position(|h| h == name);
     let columns = headers.iter().collect::<Vec<_>>().join(", ");
-    let (geometry_column, is_length) = match (find("length_m"), find("contraction_m")) {
-        (Some(k), _) => (k, true),
-        (None, Some(k)) => (k, false),
-        _ => {
-            return Err(format!(
-                "missing column length_m or contraction_m (the file has: {columns})"
-            ))
-        }
+    // The position of column `a`, or else of column `b`, and whether it is `a`.
+    let either = |a: &str, b: &str| match (find(a), find(b)) {
+        (Some(k), _) => Ok((k, true)),
+        (None, Some(k)) => Ok((k, false)),
+        _ => Err(format!("missing column {a} or {b} (the file has: {columns})")),
     };
-    let (pressure_column, absolute) = match (find("pressure_gauge_pa"), find("pressure_abs_pa")) {
-        (Some(k), _) => (k, false),
-        (None, Some(k)) => (k, true),
-        _ => {
-            return Err(format!(
-                "missing column pressure_gauge_pa or pressure_abs_pa (the file has: {columns})"
-            ))
-        }
-    };
+    let (geometry_column, is_length) = either("length_m", "contraction_m")?;
+    let (pressure_column, is_gauge) = either("pressure_gauge_pa", "pressure_abs_pa")?;
     let value_column = find(&options.value_column)
         .ok_or_else(|| format!("missing column {} (the file has: {columns})", options.value_column))?;
     let mut nominal = options.nominal_length;
@@ -112,7 +102,7 @@ pub fn read_csv(text: &str, options: &ReadOptions) -> Result<BenchData, String> 
         } else {
             geometry
         };
-        let gauge_pressure = if absolute { pressure - options.p_atm } else { pressure };
+        let gauge_pressure = if is_gauge { pressure } else { pressure - options.p_atm };
         match parse(line, &options.value_column, cell(value_column))? {
             Some(v) if v != 0.0 => points.push(BenchPoint {
                 contraction,
