@@ -2,8 +2,8 @@
 //! recording of the project's plant (the truth is known), the reader, the noise estimate and
 //! the errors for bad recordings.
 
-use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::models::variables::Causality;
+mod common;
+
 use pneumatic_robot::physics::kinematics::sensor_length_changes;
 use pneumatic_robot::physics::sensors::SensorParameters;
 use pneumatic_robot::physics::PlantParameters;
@@ -88,17 +88,7 @@ fn a_plant_moved_by_minus_30_to_plus_40_percent_is_recovered_within_the_toleranc
     // Every start value is a parameter of the closed-loop FMU, and the plant's d_c is m·d_c
     // over the plate's mass.
     let json = report::start_values(cal);
-    let closed_loop = all_declarations()
-        .into_iter()
-        .find(|d| d.info.model_identifier == "PneumaticRobot")
-        .unwrap();
-    for (name, value) in json.as_object().unwrap() {
-        let v = closed_loop
-            .by_name(name)
-            .unwrap_or_else(|| panic!("{name} is not a variable of the closed loop"));
-        assert_eq!(v.causality, Causality::Parameter, "{name}");
-        assert!(value.as_f64().unwrap().is_finite());
-    }
+    common::assert_parameters_of_the_closed_loop(&json);
     let d_c = json["plant.d_c"].as_f64().unwrap();
     let moment = cal.estimate(Parameter::GravityMoment).unwrap().value;
     assert!((d_c * truth.body.mass - moment).abs() < 1e-12);

@@ -1,9 +1,13 @@
 //! Muscle identification (docs/model.md §6): against the published DMSP-10-250 map, batch least
-//! squares, synthetic benches with known truth, and bad input files.
+//! squares, synthetic benches with known truth, bad input files, and the FMU start values of an
+//! identification.
+
+mod common;
 
 use pneumatic_robot::physics::params::{ForceCharacteristic, VolumeCharacteristic};
+use pneumatic_robot_tools::commands::identify::start_values_json;
 use pneumatic_robot_tools::identification::bench::{read_csv, BenchPoint, ReadOptions, SyntheticBench};
-use pneumatic_robot_tools::identification::fit::{batch, identify, Characteristic, FitOptions};
+use pneumatic_robot_tools::identification::fit::{batch, identify, Characteristic, FitOptions, Identification};
 
 const DMSP_MAP: &str = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../data/dmsp10-250_force_map.csv"));
 
@@ -188,4 +192,20 @@ fn bad_files_get_a_clear_error() {
         .collect();
     let err = identify(&one_pressure, FitOptions::default()).unwrap_err().to_string();
     assert!(err.contains("cannot determine"), "{err}");
+}
+
+#[test]
+fn start_values_name_real_parameters_of_the_fmus() {
+    let id = Identification {
+        options: FitOptions::default(),
+        pressure_coefficients: vec![1.0, 2.0, 3.0, 4.0],
+        offset_coefficients: vec![5.0, 6.0],
+        residual_rms: 0.0,
+        residual_max: 0.0,
+        points_used: 10,
+    };
+    let json: serde_json::Value = serde_json::from_str(&start_values_json(&id).unwrap()).unwrap();
+    common::assert_parameters_of_the_closed_loop(&json);
+    assert_eq!(json["plant.muscle.b3"], 0.0, "missing degrees are zero");
+    assert_eq!(json["ctrl.model.muscle.a3"], 4.0);
 }

@@ -146,36 +146,3 @@ pub fn identify_command(root: &Path, args: &IdentifyArgs) -> Result<Vec<PathBuf>
     written.push(surface_path);
     Ok(written)
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use pneumatic_robot::models::all_declarations;
-    use pneumatic_robot::models::variables::Causality;
-
-    #[test]
-    fn start_values_name_real_parameters_of_the_fmus() {
-        let id = Identification {
-            options: FitOptions::default(),
-            pressure_coefficients: vec![1.0, 2.0, 3.0, 4.0],
-            offset_coefficients: vec![5.0, 6.0],
-            residual_rms: 0.0,
-            residual_max: 0.0,
-            points_used: 10,
-        };
-        let json: serde_json::Value = serde_json::from_str(&start_values_json(&id).unwrap()).unwrap();
-        let closed_loop = all_declarations()
-            .into_iter()
-            .find(|d| d.info.model_identifier == "PneumaticRobot")
-            .unwrap();
-        for (name, value) in json.as_object().unwrap() {
-            let v = closed_loop
-                .by_name(name)
-                .unwrap_or_else(|| panic!("{name} is not a variable of the closed loop"));
-            assert_eq!(v.causality, Causality::Parameter);
-            assert!(value.is_number());
-        }
-        assert_eq!(json["plant.muscle.b3"], 0.0, "missing degrees are zero");
-        assert_eq!(json["ctrl.model.muscle.a3"], 4.0);
-    }
-}
