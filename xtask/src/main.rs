@@ -131,6 +131,16 @@ fn run(cmd: &mut Command) -> Result<()> {
     }
 }
 
+/// Runs `cmd` with its output captured: its standard output, or its standard error in the
+/// error if it fails.
+fn stdout_of(cmd: &mut Command) -> Result<String> {
+    let out = cmd.output().map_err(|e| format!("cannot run {cmd:?}: {e}"))?;
+    if !out.status.success() {
+        return Err(format!("{cmd:?} failed:\n{}", String::from_utf8_lossy(&out.stderr)));
+    }
+    Ok(String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
 fn cargo() -> Command {
     let mut c = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
     c.current_dir(root());
@@ -398,31 +408,17 @@ fn plot(script: &str, out: &Path, files: Vec<PathBuf>) -> Result<()> {
 
 fn bench() -> Result<()> {
     build_fmus()?;
-    let out = cargo()
-        // The profiling profile: release code with symbols, so that a benchmark can be rerun
-        // under callgrind (BENCH=B1 RUNS=1) from the same build.
-        .args(["bench", "--profile", "profiling", "--bench", "fmu_benchmarks"])
-        .output()
-        .map_err(|e| format!("cannot run cargo bench: {e}"))?;
-    if !out.status.success() {
-        return Err(format!("cargo bench failed:\n{}", String::from_utf8_lossy(&out.stderr)));
-    }
-    let table = String::from_utf8_lossy(&out.stdout).to_string();
+    // The profiling profile: release code with symbols, so that a benchmark can be rerun
+    // under callgrind (BENCH=B1 RUNS=1) from the same build.
+    let table = stdout_of(cargo().args(["bench", "--profile", "profiling", "--bench", "fmu_benchmarks"]))?;
     print!("{table}");
     instruction_counts()?;
     // The accuracy the cost is bought at: fixed step of the closed loop and the
     // plant's adaptive integrator against tight references.
-    let accuracy = cargo()
-        .args(["run", "--release", "--quiet", "--example", "integrator_accuracy"])
-        .output()
-        .map_err(|e| format!("cannot run the accuracy example: {e}"))?;
-    if !accuracy.status.success() {
-        return Err(format!(
-            "integrator_accuracy failed:\n{}",
-            String::from_utf8_lossy(&accuracy.stderr)
-        ));
-    }
-    print!("{}", String::from_utf8_lossy(&accuracy.stdout));
+    print!(
+        "{}",
+        stdout_of(cargo().args(["run", "--release", "--quiet", "--example", "integrator_accuracy"]))?
+    );
     // B3's FMU share needs B1's native time for the same calls.
     let b1 = table
         .lines()
@@ -496,10 +492,7 @@ fn do_step_instructions(model: &str, steps: u64) -> Result<u64> {
     .arg(root().join("target/profiling/examples/fmu_steps"))
     .arg(model)
     .arg(steps.to_string());
-    let out = cmd.output().map_err(|e| format!("cannot run {cmd:?}: {e}"))?;
-    if !out.status.success() {
-        return Err(format!("{cmd:?} failed:\n{}", String::from_utf8_lossy(&out.stderr)));
-    }
+    stdout_of(&mut cmd)?;
     let text = fs::read_to_string(&out_file).map_err(|e| format!("cannot read {}: {e}", out_file.display()))?;
     // The file's `totals:` line: the collected events, here instructions (Ir) only.
     text.lines()

@@ -412,19 +412,13 @@ vma:			BeginAddress	 EndAddress	  UnwindData
     }
 
     #[test]
-    fn the_fmi3_function_list_has_75_distinct_names() {
-        let mut names = FMI3_FUNCTIONS.to_vec();
-        names.sort();
-        names.dedup();
-        assert_eq!(names.len(), 75);
-        assert!(names.iter().all(|n| n.starts_with("fmi3")));
-    }
-
-    #[test]
-    fn the_function_list_has_44_distinct_names() {
-        let mut names = FMI2_FUNCTIONS.to_vec();
-        names.sort();
-        names.dedup();
-        assert_eq!(names.len(), 44);
+    fn the_function_lists_have_44_and_75_distinct_names_of_their_version() {
+        for (functions, count, prefix) in [(&FMI2_FUNCTIONS[..], 44, "fmi2"), (&FMI3_FUNCTIONS[..], 75, "fmi3")] {
+            let mut names = functions.to_vec();
+            names.sort();
+            names.dedup();
+            assert_eq!(names.len(), count, "{prefix}");
+            assert!(names.iter().all(|n| n.starts_with(prefix)), "{prefix}");
+        }
     }
 }

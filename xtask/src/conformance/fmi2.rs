@@ -11,7 +11,7 @@ use std::collections::BTreeSet;
 /// `{{guid}}` in its place), as a braced UUID. Recomputed from the text that ships, so a GUID
 /// that does not follow from the content (stale, constant, from another build) is caught
 /// whatever the generator does.
-fn guid_is_the_hash_of(xml: &str, guid: &str) -> bool {
+pub(crate) fn guid_is_the_hash_of(xml: &str, guid: &str) -> bool {
     token_is_the_hash_of(xml, guid, "{{guid}}")
 }
 
@@ -352,14 +352,6 @@ mod tests {
     use pneumatic_robot::models::all_declarations;
 
     #[test]
-    fn generated_descriptions_agree_with_their_declarations() {
-        for decl in all_declarations() {
-            let (xml, _) = generate(decl).unwrap();
-            assert_eq!(check(decl, &xml).unwrap(), Vec::<String>::new());
-        }
-    }
-
-    #[test]
     fn a_tampered_description_is_caught() {
         let decl = all_declarations()[0];
         let (xml, _) = generate(decl).unwrap();
@@ -369,21 +361,10 @@ mod tests {
         assert!(!check(decl, &tampered).unwrap().is_empty());
     }
 
-    /// The GUID is checked against its definition, computed here from the shipped text: an
-    /// edit that no field check sees (a comment) leaves the GUID stale, and that is caught.
+    /// The GUID's hash against a known answer computed outside Rust (Python's hashlib.sha256 of
+    /// the text with the placeholder), and a GUID of the wrong shape.
     #[test]
-    fn the_guid_is_the_sha256_of_the_shipped_description() {
-        for decl in all_declarations() {
-            let (xml, g) = generate(decl).unwrap();
-            assert!(guid_is_the_hash_of(&xml, &g), "{g}");
-            let edited = xml.replacen("</fmiModelDescription>", "<!-- edited -->\n</fmiModelDescription>", 1);
-            assert_ne!(edited, xml);
-            let problems = check(decl, &edited).unwrap();
-            assert_eq!(problems.len(), 1, "{problems:?}");
-            assert!(problems[0].contains("is not the SHA-256"), "{problems:?}");
-        }
-        // a known answer computed outside Rust (Python's hashlib.sha256 of the text with the
-        // placeholder), and a GUID of the wrong shape
+    fn the_guid_hash_matches_a_known_answer() {
         let text = "<a guid=\"{e4b39982-758f-4df8-2f59-8da4e8fbb884}\"/>";
         assert!(guid_is_the_hash_of(text, "{e4b39982-758f-4df8-2f59-8da4e8fbb884}"));
         assert!(!guid_is_the_hash_of(text, "{e4b39982758f4df82f598da4e8fbb884}"));

@@ -14,6 +14,13 @@ use pneumatic_robot::models::variables::{Causality, Initial, ModelDeclaration, V
 use serde::Deserialize;
 use std::collections::{BTreeSet, HashMap};
 
+/// Whether `token` is what an instantiation token is defined as: the first 16 bytes of the
+/// SHA-256 of the description text with the token's placeholder in its place, as a braced
+/// UUID ([`token_is_the_hash_of`]).
+pub(crate) fn instantiation_token_is_the_hash_of(xml: &str, token: &str) -> bool {
+    token_is_the_hash_of(xml, token, TOKEN_PLACEHOLDER)
+}
+
 #[derive(Debug, Deserialize)]
 struct FmiModelDescription {
     #[serde(rename = "@fmiVersion")]
@@ -378,7 +385,7 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
     );
     let token = &md.instantiation_token;
     ensure(
-        token_is_the_hash_of(xml, token, TOKEN_PLACEHOLDER),
+        instantiation_token_is_the_hash_of(xml, token),
         || format!("instantiationToken {token} is not the SHA-256 of the description without it"),
         &mut p,
     );
@@ -653,19 +660,6 @@ mod tests {
     use pneumatic_robot::fmi3::model_description::generate;
     use pneumatic_robot::models::all_declarations;
 
-    #[test]
-    fn generated_descriptions_agree_with_their_declarations() {
-        for decl in all_declarations() {
-            let (xml, _) = generate(decl).unwrap();
-            assert_eq!(
-                check(decl, &xml).unwrap(),
-                Vec::<String>::new(),
-                "{}",
-                decl.info.model_identifier
-            );
-        }
-    }
-
     /// Each edit breaks one thing the check must see (the token goes stale too, which is a
     /// second problem).
     #[test]
@@ -707,18 +701,6 @@ mod tests {
                 problems.len() >= 2 && problems.iter().any(|p| !p.contains("instantiationToken")),
                 "{from} -> {to}: {problems:?}"
             );
-        }
-    }
-
-    #[test]
-    fn the_token_is_the_sha256_of_the_shipped_description() {
-        for decl in all_declarations() {
-            let (xml, token) = generate(decl).unwrap();
-            assert!(token_is_the_hash_of(&xml, &token, TOKEN_PLACEHOLDER), "{token}");
-            let edited = xml.replacen("</fmiModelDescription>", "<!-- edited -->\n</fmiModelDescription>", 1);
-            let problems = check(decl, &edited).unwrap();
-            assert_eq!(problems.len(), 1, "{problems:?}");
-            assert!(problems[0].contains("is not the SHA-256"), "{problems:?}");
         }
     }
 }

@@ -110,3 +110,67 @@ pub(crate) fn check_unit(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pneumatic_robot::models::all_declarations;
+    use pneumatic_robot::models::variables::ModelDeclaration;
+
+    /// A version: its name, the generator of the description text and its token (GUID or
+    /// instantiation token), the check, and whether a token is the hash of a text.
+    type Version = (
+        &'static str,
+        fn(&ModelDeclaration) -> Result<(String, String), String>,
+        fn(&ModelDeclaration, &str) -> Result<Vec<String>, String>,
+        fn(&str, &str) -> bool,
+    );
+
+    const VERSIONS: [Version; 2] = [
+        (
+            "FMI 2.0",
+            pneumatic_robot::fmi2::model_description::generate,
+            fmi2::check,
+            fmi2::guid_is_the_hash_of,
+        ),
+        (
+            "FMI 3.0",
+            pneumatic_robot::fmi3::model_description::generate,
+            fmi3::check,
+            fmi3::instantiation_token_is_the_hash_of,
+        ),
+    ];
+
+    #[test]
+    fn generated_descriptions_agree_with_their_declarations() {
+        for (version, generate, check, _) in VERSIONS {
+            for decl in all_declarations() {
+                let (xml, _) = generate(decl).unwrap();
+                assert_eq!(
+                    check(decl, &xml).unwrap(),
+                    Vec::<String>::new(),
+                    "{version} {}",
+                    decl.info.model_identifier
+                );
+            }
+        }
+    }
+
+    /// The token is checked against its definition, computed here from the shipped text: an
+    /// edit that no field check sees (a comment) leaves the token stale, and that alone is
+    /// caught.
+    #[test]
+    fn the_token_is_the_sha256_of_the_shipped_description() {
+        for (version, generate, check, is_the_hash) in VERSIONS {
+            for decl in all_declarations() {
+                let (xml, token) = generate(decl).unwrap();
+                assert!(is_the_hash(&xml, &token), "{version}: {token}");
+                let edited = xml.replacen("</fmiModelDescription>", "<!-- edited -->\n</fmiModelDescription>", 1);
+                assert_ne!(edited, xml);
+                let problems = check(decl, &edited).unwrap();
+                assert_eq!(problems.len(), 1, "{version}: {problems:?}");
+                assert!(problems[0].contains("is not the SHA-256"), "{version}: {problems:?}");
+            }
+        }
+    }
+}
