@@ -125,6 +125,11 @@ struct Unknown {
     dependencies: Option<String>,
 }
 
+/// The unknowns of a ModelStructure list (none where the list is missing).
+fn unknowns(list: &Option<UnknownList>) -> &[Unknown] {
+    list.as_ref().map_or(&[], |l| &l.unknowns)
+}
+
 /// The dependency indices of `u` in the description and those declared for `v`.
 fn dependencies(u: &Unknown, v: &Variable) -> (Vec<usize>, Vec<usize>) {
     let listed = u
@@ -163,9 +168,9 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
         || format!("modelName {}", md.model_name),
         &mut p,
     );
+    let (me, cs) = (&md.model_exchange, &md.co_simulation);
     ensure(
-        md.co_simulation.model_identifier == info.model_identifier
-            && md.model_exchange.model_identifier == info.model_identifier,
+        me.model_identifier == info.model_identifier && cs.model_identifier == info.model_identifier,
         || "modelIdentifier".into(),
         &mut p,
     );
@@ -180,15 +185,13 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
         &mut p,
     );
     ensure(
-        md.model_exchange.provides_directional_derivative == info.provides_directional_derivative
-            && md.co_simulation.provides_directional_derivative == info.provides_directional_derivative,
+        me.provides_directional_derivative == info.provides_directional_derivative
+            && cs.provides_directional_derivative == info.provides_directional_derivative,
         || "providesDirectionalDerivative".into(),
         &mut p,
     );
     ensure(
-        md.co_simulation.can_get_and_set_fmu_state
-            && md.co_simulation.can_serialize_fmu_state
-            && md.co_simulation.variable_step,
+        cs.can_get_and_set_fmu_state && cs.can_serialize_fmu_state && cs.variable_step,
         || "capability flags".into(),
         &mut p,
     );
@@ -270,12 +273,7 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
         .filter(|v| v.causality == Causality::Output)
         .map(|v| v.value_reference as usize + 1)
         .collect();
-    let listed = md
-        .model_structure
-        .outputs
-        .as_ref()
-        .map(|o| &o.unknowns[..])
-        .unwrap_or(&[]);
+    let listed = unknowns(&md.model_structure.outputs);
     ensure(
         listed.iter().map(|u| u.index).collect::<Vec<_>>() == outputs,
         || "ModelStructure/Outputs does not list exactly the outputs".into(),
@@ -292,12 +290,7 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
     }
     // Model Exchange: the derivatives in state order, each pointing at its state, with the
     // declared dependencies.
-    let derivatives = md
-        .model_structure
-        .derivatives
-        .as_ref()
-        .map(|o| &o.unknowns[..])
-        .unwrap_or(&[]);
+    let derivatives = unknowns(&md.model_structure.derivatives);
     ensure(
         derivatives.len() == decl.states.len(),
         || format!("{} Derivatives for {} states", derivatives.len(), decl.states.len()),
@@ -326,11 +319,8 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
             &mut p,
         );
     }
-    let initial: BTreeSet<usize> = md
-        .model_structure
-        .initial_unknowns
+    let initial: BTreeSet<usize> = unknowns(&md.model_structure.initial_unknowns)
         .iter()
-        .flat_map(|l| &l.unknowns)
         .map(|u| u.index)
         .collect();
     for v in &decl.variables {
@@ -348,17 +338,16 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use pneumatic_robot::fmi2::model_description::generate;
+    use crate::conformance::tests::{assert_each_edit_is_caught, FMI2};
     use pneumatic_robot::models::all_declarations;
 
     #[test]
     fn a_tampered_description_is_caught() {
-        let decl = all_declarations()[0];
-        let (xml, _) = generate(decl).unwrap();
-        let tampered = xml.replacen("causality=\"input\"", "causality=\"output\"", 1);
-        assert!(!check(decl, &tampered).unwrap().is_empty());
-        let tampered = xml.replacen("unit=\"rad\"", "unit=\"m\"", 1);
-        assert!(!check(decl, &tampered).unwrap().is_empty());
+        let edits = [
+            ("causality=\"input\"", "causality=\"output\""),
+            ("unit=\"rad\"", "unit=\"m\""),
+        ];
+        assert_each_edit_is_caught(&FMI2, all_declarations()[0], &edits);
     }
 
     /// The GUID's hash against a known answer computed outside Rust (Python's hashlib.sha256 of

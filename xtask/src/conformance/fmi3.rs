@@ -657,15 +657,12 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use pneumatic_robot::fmi3::model_description::generate;
+    use crate::conformance::tests::{assert_each_edit_is_caught, FMI3};
     use pneumatic_robot::models::all_declarations;
 
-    /// Each edit breaks one thing the check must see (the token goes stale too, which is a
-    /// second problem).
     #[test]
     fn a_tampered_description_is_caught() {
         let decl = all_declarations()[0];
-        let (xml, _) = generate(decl).unwrap();
         let view = Fmi3View::new(decl);
         let vr = |name: &str| view.by_name(name).unwrap().value_reference;
         let edits = [
@@ -693,14 +690,6 @@ mod tests {
                 format!("<Output valueReference=\"{}\" dependencies=\"\"", vr("phi")),
             ),
         ];
-        for (from, to) in edits {
-            assert!(xml.contains(&from), "{from}");
-            let tampered = xml.replacen(&from, &to, 1);
-            let problems = check(decl, &tampered).unwrap();
-            assert!(
-                problems.len() >= 2 && problems.iter().any(|p| !p.contains("instantiationToken")),
-                "{from} -> {to}: {problems:?}"
-            );
-        }
+        assert_each_edit_is_caught(&FMI3, decl, &edits);
     }
 }

@@ -111,45 +111,72 @@ pub(crate) fn check_unit(
     }
 }
 
+/// What both versions' checks are tested for, given a version.
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use pneumatic_robot::models::all_declarations;
     use pneumatic_robot::models::variables::ModelDeclaration;
 
-    /// A version: its name, the generator of the description text and its token (GUID or
-    /// instantiation token), the check, and whether a token is the hash of a text.
-    type Version = (
-        &'static str,
-        fn(&ModelDeclaration) -> Result<(String, String), String>,
-        fn(&ModelDeclaration, &str) -> Result<Vec<String>, String>,
-        fn(&str, &str) -> bool,
-    );
+    /// A version's generator and check.
+    pub(crate) struct Version {
+        name: &'static str,
+        /// The description text and its token (GUID or instantiation token).
+        generate: fn(&ModelDeclaration) -> Result<(String, String), String>,
+        check: fn(&ModelDeclaration, &str) -> Result<Vec<String>, String>,
+        /// Whether a token is the hash of a text.
+        is_the_hash: fn(&str, &str) -> bool,
+        /// The token's attribute, which the problems with the token name.
+        token_attribute: &'static str,
+    }
 
-    const VERSIONS: [Version; 2] = [
-        (
-            "FMI 2.0",
-            pneumatic_robot::fmi2::model_description::generate,
-            fmi2::check,
-            fmi2::guid_is_the_hash_of,
-        ),
-        (
-            "FMI 3.0",
-            pneumatic_robot::fmi3::model_description::generate,
-            fmi3::check,
-            fmi3::instantiation_token_is_the_hash_of,
-        ),
-    ];
+    pub(crate) const FMI2: Version = Version {
+        name: "FMI 2.0",
+        generate: pneumatic_robot::fmi2::model_description::generate,
+        check: fmi2::check,
+        is_the_hash: fmi2::guid_is_the_hash_of,
+        token_attribute: "guid",
+    };
+
+    pub(crate) const FMI3: Version = Version {
+        name: "FMI 3.0",
+        generate: pneumatic_robot::fmi3::model_description::generate,
+        check: fmi3::check,
+        is_the_hash: fmi3::instantiation_token_is_the_hash_of,
+        token_attribute: "instantiationToken",
+    };
+
+    /// Each edit `(from, to)` of `decl`'s generated description (`from` occurs in it) breaks
+    /// one thing the check must see: a problem besides the token's, which goes stale too.
+    pub(crate) fn assert_each_edit_is_caught<S: AsRef<str>>(
+        version: &Version,
+        decl: &ModelDeclaration,
+        edits: &[(S, S)],
+    ) {
+        let (xml, _) = (version.generate)(decl).unwrap();
+        for (from, to) in edits {
+            let (from, to) = (from.as_ref(), to.as_ref());
+            assert!(xml.contains(from), "{} {from}", version.name);
+            let tampered = xml.replacen(from, to, 1);
+            let problems = (version.check)(decl, &tampered).unwrap();
+            assert!(
+                problems.len() >= 2 && problems.iter().any(|p| !p.contains(version.token_attribute)),
+                "{} {from} -> {to}: {problems:?}",
+                version.name
+            );
+        }
+    }
 
     #[test]
     fn generated_descriptions_agree_with_their_declarations() {
-        for (version, generate, check, _) in VERSIONS {
+        for version in [FMI2, FMI3] {
             for decl in all_declarations() {
-                let (xml, _) = generate(decl).unwrap();
+                let (xml, _) = (version.generate)(decl).unwrap();
                 assert_eq!(
-                    check(decl, &xml).unwrap(),
+                    (version.check)(decl, &xml).unwrap(),
                     Vec::<String>::new(),
-                    "{version} {}",
+                    "{} {}",
+                    version.name,
                     decl.info.model_identifier
                 );
             }
@@ -161,15 +188,19 @@ mod tests {
     /// caught.
     #[test]
     fn the_token_is_the_sha256_of_the_shipped_description() {
-        for (version, generate, check, is_the_hash) in VERSIONS {
+        for version in [FMI2, FMI3] {
             for decl in all_declarations() {
-                let (xml, token) = generate(decl).unwrap();
-                assert!(is_the_hash(&xml, &token), "{version}: {token}");
+                let (xml, token) = (version.generate)(decl).unwrap();
+                assert!((version.is_the_hash)(&xml, &token), "{}: {token}", version.name);
                 let edited = xml.replacen("</fmiModelDescription>", "<!-- edited -->\n</fmiModelDescription>", 1);
                 assert_ne!(edited, xml);
-                let problems = check(decl, &edited).unwrap();
-                assert_eq!(problems.len(), 1, "{version}: {problems:?}");
-                assert!(problems[0].contains("is not the SHA-256"), "{version}: {problems:?}");
+                let problems = (version.check)(decl, &edited).unwrap();
+                assert_eq!(problems.len(), 1, "{}: {problems:?}", version.name);
+                assert!(
+                    problems[0].contains("is not the SHA-256"),
+                    "{}: {problems:?}",
+                    version.name
+                );
             }
         }
     }
