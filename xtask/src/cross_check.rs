@@ -33,6 +33,9 @@ const TOOL: &str = "PneumaticRobot";
 /// Communication step of every run, s (the plant's and closed loop's default step size).
 const STEP: f64 = 1e-3;
 
+/// Stop time of every run, s (the input tables span it).
+const STOP_TIME: f64 = 1.0;
+
 /// Relative tolerance given to the importer's solver (`_ref.opt`): tight enough that an ME
 /// importer's own integration error stays far inside the validation band.
 const REL_TOL: f64 = 1e-6;
@@ -69,7 +72,6 @@ impl Inputs {
 pub struct Run {
     pub model: &'static str,
     pub description: &'static str,
-    pub stop_time: f64,
     /// Recorded outputs (FMI 3 names; FMI 2 columns are their elements' scalar names).
     pub outputs: &'static [&'static str],
     pub inputs: Option<Inputs>,
@@ -115,7 +117,7 @@ fn simulate<M: FmuModel>(run: &Run, outputs: &[&'static str]) -> Result<Table> {
     apply(&mut values, 0.0);
     let mut log = NoLog;
     let mut model = M::initialize(&mut values, 0.0, &mut log).map_err(|e| format!("{id}: {e}"))?;
-    let steps = (run.stop_time / STEP).round() as usize;
+    let steps = (STOP_TIME / STEP).round() as usize;
     let mut table = Table {
         time: Vec::with_capacity(steps + 1),
         columns: outputs.iter().map(|&o| (o, Vec::with_capacity(steps + 1))).collect(),
@@ -210,21 +212,18 @@ pub fn runs() -> Result<Vec<Run>> {
     let closed_loop = Run {
         model: "PneumaticRobot",
         description: "The closed loop at its defaults for 1 s: the sine reference phi1_d = 0.2 sin(2 pi t), phi2_d = 0.15 cos(2 pi t) (scenario S1), sensor noise (seed 1) and delay on. No inputs.",
-        stop_time: 1.0,
         outputs: &["phi", "p", "mdot", "dX10", "dX11"],
         inputs: None,
     };
     let controller = Run {
         model: "PneumaticRobotController",
         description: "The controller at its defaults (sine reference of scenario S1) for 1 s, open loop: the measured pressures p_meas of <Model>_in.csv swing by 0.3 bar about 4.45 bar at 1 Hz, a third of a period apart; the potentiometer inputs stay at their start value 0 (the plate held level). With the plate held while the reference moves, the valve commands switch between the valve limits of +-14.7 g/s and the Kalman filter's friction estimate winds up to about 1.6 N.m.",
-        stop_time: 1.0,
         outputs: &["mdot", "phi_IK", "phi_est", "phi_des", "tau_f_est"],
         inputs: Some(controller_inputs()),
     };
     let plant = Run {
         model: "PneumaticRobotPlant",
         description: "The plant at its defaults (equilibrium start at phi = 0, sensor noise and delay on) for 1 s, driven open loop by the valve commands mdot of <Model>_in.csv: at rest until 0.1 s, then each muscle filled and vented in turn (piecewise linear, at most 2.5 g/s), at rest again at 1 s. The plate swings to phi1 = -0.357 rad, into the end stop at 0.35 rad, and muscle 1 reaches the supply pressure of 8 bar: an ME importer meets these switches as state events (the FMU's event indicators).",
-        stop_time: 1.0,
         outputs: &["phi", "omega", "p", "dX10", "dX11"],
         inputs: Some(plant_inputs()),
     };
@@ -330,10 +329,7 @@ pub fn write_folders() -> Result<Vec<PathBuf>> {
                 }
                 write(
                     &dir.join(format!("{}_ref.opt", run.model)),
-                    format!(
-                        "StartTime,0.0\nStopTime,{}\nStepSize,{STEP}\nRelTol,{REL_TOL:e}\n",
-                        run.stop_time
-                    ),
+                    format!("StartTime,0.0\nStopTime,{STOP_TIME}\nStepSize,{STEP}\nRelTol,{REL_TOL:e}\n"),
                 )?;
                 write(&dir.join("ReadMe.md"), readme(&run, version, interface, fmi3))?;
                 eprintln!("wrote {}", dir.display());
