@@ -60,6 +60,12 @@ pub fn start_values_json(id: &Identification) -> Result<String> {
     serde_json::to_string_pretty(&serde_json::Value::Object(map)).map_err(|e| e.to_string())
 }
 
+/// Appends `values` to `csv` as one row.
+fn csv_row(csv: &mut String, values: &[f64]) {
+    let cells: Vec<String> = values.iter().map(f64::to_string).collect();
+    let _ = writeln!(csv, "{}", cells.join(","));
+}
+
 pub fn identify_command(root: &Path, args: &IdentifyArgs) -> Result<Vec<PathBuf>> {
     let (points, source) = if args.synthetic {
         let truth = ForceCharacteristic::default();
@@ -120,14 +126,8 @@ pub fn identify_command(root: &Path, args: &IdentifyArgs) -> Result<Vec<PathBuf>
     }
     let mut csv = String::from("contraction_m,pressure_gauge_pa,force_measured_n,force_fitted_n\n");
     for p in &points {
-        let _ = writeln!(
-            csv,
-            "{},{},{},{}",
-            p.contraction,
-            p.gauge_pressure,
-            p.value,
-            id.predict(p.contraction, p.gauge_pressure)
-        );
+        let fitted = id.predict(p.contraction, p.gauge_pressure);
+        csv_row(&mut csv, &[p.contraction, p.gauge_pressure, p.value, fitted]);
     }
     let points_path = out.join("fit_points.csv");
     write(&points_path, &csv)?;
@@ -138,7 +138,7 @@ pub fn identify_command(root: &Path, args: &IdentifyArgs) -> Result<Vec<PathBuf>
     for a in 0..=40 {
         for b in 0..=40 {
             let (dl, p) = (dl_max * a as f64 / 40.0, p_max * b as f64 / 40.0);
-            let _ = writeln!(surface, "{dl},{p},{}", id.predict(dl, p));
+            csv_row(&mut surface, &[dl, p, id.predict(dl, p)]);
         }
     }
     let surface_path = out.join("fit_surface.csv");
