@@ -1,19 +1,9 @@
 //! The FMI 2.0 modelDescription.xml read back and checked against its declaration.
 
-use super::{check_unit, defined_units, ensure, token_is_the_hash_of, DefaultExperiment, UnitDefinitions};
-use pneumatic_robot::fmi2::model_description::guid;
+use super::{check_unit, defined_units, ensure, DefaultExperiment, UnitDefinitions, FMI2};
 use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, Variable};
 use serde::Deserialize;
 use std::collections::BTreeSet;
-
-/// Whether `guid` is what a GUID is defined as (src/models/model_description.rs): the first 16
-/// bytes of the SHA-256 of the description text with the GUID left out (the placeholder
-/// `{{guid}}` in its place), as a braced UUID. Recomputed from the text that ships, so a GUID
-/// that does not follow from the content (stale, constant, from another build) is caught
-/// whatever the generator does.
-pub(crate) fn guid_is_the_hash_of(xml: &str, guid: &str) -> bool {
-    token_is_the_hash_of(xml, guid, "{{guid}}")
-}
 
 #[derive(Debug, Deserialize)]
 struct FmiModelDescription {
@@ -148,26 +138,7 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
         quick_xml::de::from_str(xml).map_err(|e| format!("modelDescription.xml does not parse: {e}"))?;
     let mut p = Vec::new();
     let info = &decl.info;
-    ensure(
-        md.fmi_version == "2.0",
-        || format!("fmiVersion {}", md.fmi_version),
-        &mut p,
-    );
-    ensure(
-        guid_is_the_hash_of(xml, &md.guid),
-        || format!("guid {} is not the SHA-256 of the description without it", md.guid),
-        &mut p,
-    );
-    ensure(
-        md.guid == guid(decl),
-        || format!("guid {} differs from the declaration's {}", md.guid, guid(decl)),
-        &mut p,
-    );
-    ensure(
-        md.model_name == info.model_name,
-        || format!("modelName {}", md.model_name),
-        &mut p,
-    );
+    FMI2.check_root(decl, xml, &md.fmi_version, &md.guid, &md.model_name, &mut p);
     let (me, cs) = (&md.model_exchange, &md.co_simulation);
     ensure(
         me.model_identifier == info.model_identifier && cs.model_identifier == info.model_identifier,
@@ -333,29 +304,4 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
         }
     }
     Ok(p)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::conformance::tests::{assert_each_edit_is_caught, FMI2};
-    use pneumatic_robot::models::all_declarations;
-
-    #[test]
-    fn a_tampered_description_is_caught() {
-        let edits = [
-            ("causality=\"input\"", "causality=\"output\""),
-            ("unit=\"rad\"", "unit=\"m\""),
-        ];
-        assert_each_edit_is_caught(&FMI2, all_declarations()[0], &edits);
-    }
-
-    /// The GUID's hash against a known answer computed outside Rust (Python's hashlib.sha256 of
-    /// the text with the placeholder), and a GUID of the wrong shape.
-    #[test]
-    fn the_guid_hash_matches_a_known_answer() {
-        let text = "<a guid=\"{e4b39982-758f-4df8-2f59-8da4e8fbb884}\"/>";
-        assert!(guid_is_the_hash_of(text, "{e4b39982-758f-4df8-2f59-8da4e8fbb884}"));
-        assert!(!guid_is_the_hash_of(text, "{e4b39982758f4df82f598da4e8fbb884}"));
-    }
 }

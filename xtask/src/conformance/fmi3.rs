@@ -4,22 +4,13 @@
 //! ModelStructure lists with their dependencies, and the instantiation token as the hash of the
 //! shipped text.
 
-use super::{
-    check_unit, defined_units, ensure, token_is_the_hash_of, DefaultExperiment, NamedElement, UnitDefinitions,
-};
-use pneumatic_robot::fmi3::model_description::{instantiation_token, type_element, TOKEN_PLACEHOLDER};
+use super::{check_unit, defined_units, ensure, DefaultExperiment, NamedElement, UnitDefinitions, FMI3};
+use pneumatic_robot::fmi3::model_description::type_element;
 use pneumatic_robot::fmi3::variables::{ArrayVariable, Fmi3View};
 use pneumatic_robot::models::units::lookup;
 use pneumatic_robot::models::variables::{Causality, Initial, ModelDeclaration, VarType, Variable};
 use serde::Deserialize;
 use std::collections::{BTreeSet, HashMap};
-
-/// Whether `token` is what an instantiation token is defined as: the first 16 bytes of the
-/// SHA-256 of the description text with the token's placeholder in its place, as a braced
-/// UUID ([`token_is_the_hash_of`]).
-pub(crate) fn instantiation_token_is_the_hash_of(xml: &str, token: &str) -> bool {
-    token_is_the_hash_of(xml, token, TOKEN_PLACEHOLDER)
-}
 
 #[derive(Debug, Deserialize)]
 struct FmiModelDescription {
@@ -378,30 +369,12 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
     let view = Fmi3View::new(decl);
     let mut p = Vec::new();
     let info = &decl.info;
-    ensure(
-        md.fmi_version == "3.0",
-        || format!("fmiVersion {}", md.fmi_version),
-        &mut p,
-    );
-    let token = &md.instantiation_token;
-    ensure(
-        instantiation_token_is_the_hash_of(xml, token),
-        || format!("instantiationToken {token} is not the SHA-256 of the description without it"),
-        &mut p,
-    );
-    ensure(
-        *token == instantiation_token(decl),
-        || {
-            format!(
-                "instantiationToken {token} differs from the declaration's {}",
-                instantiation_token(decl)
-            )
-        },
-        &mut p,
-    );
-    ensure(
-        md.model_name == info.model_name,
-        || format!("modelName {}", md.model_name),
+    FMI3.check_root(
+        decl,
+        xml,
+        &md.fmi_version,
+        &md.instantiation_token,
+        &md.model_name,
         &mut p,
     );
     ensure(
@@ -652,44 +625,4 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
         &mut p,
     );
     Ok(p)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::conformance::tests::{assert_each_edit_is_caught, FMI3};
-    use pneumatic_robot::models::all_declarations;
-
-    #[test]
-    fn a_tampered_description_is_caught() {
-        let decl = all_declarations()[0];
-        let view = Fmi3View::new(decl);
-        let vr = |name: &str| view.by_name(name).unwrap().value_reference;
-        let edits = [
-            (
-                "<Dimension start=\"2\"/>".to_string(),
-                "<Dimension start=\"3\"/>".to_string(),
-            ),
-            (
-                format!("derivative=\"{}\"", vr("phi")),
-                format!("derivative=\"{}\"", vr("omega")),
-            ),
-            (
-                format!("    <EventIndicator valueReference=\"{}\"/>\n", vr("eventIndicator")),
-                String::new(),
-            ),
-            ("start=\"0.0 0.0 0.0\"".into(), "start=\"0.0 0.0\"".into()),
-            ("causality=\"input\"".into(), "causality=\"output\"".into()),
-            ("unit=\"rad\"".into(), "unit=\"m\"".into()),
-            (
-                format!(
-                    "<Output valueReference=\"{}\" dependencies=\"{}\"",
-                    vr("phi"),
-                    vr("phi")
-                ),
-                format!("<Output valueReference=\"{}\" dependencies=\"\"", vr("phi")),
-            ),
-        ];
-        assert_each_edit_is_caught(&FMI3, decl, &edits);
-    }
 }
