@@ -340,59 +340,11 @@ pub fn check(ssd: &str, parameter_sets: &BTreeMap<&str, String>, components: &[C
             || format!("{}: source {}", c.name, ssd_component.source),
             &mut p,
         );
-        let expected: Vec<&Variable> = c
-            .decl
-            .variables
-            .iter()
-            .filter(|v| connector_kind(v).is_some())
-            .collect();
-        ensure(
-            ssd_component.connectors.connectors.len() == expected.len(),
-            || {
-                format!(
-                    "{}: {} connectors for {} declared variables",
-                    c.name,
-                    ssd_component.connectors.connectors.len(),
-                    expected.len()
-                )
-            },
-            &mut p,
-        );
-        for connector in &ssd_component.connectors.connectors {
-            let Some(v) = c.decl.by_name(&connector.name) else {
-                p.push(format!(
-                    "{}: connector {} is no variable of {}",
-                    c.name,
-                    connector.name,
-                    c.id()
-                ));
-                continue;
-            };
-            let what = |field: &str| format!("{}.{}: {field} differs from the declaration", c.name, v.name);
-            ensure(
-                Some(connector.kind.as_str()) == connector_kind(v),
-                || what("kind"),
-                &mut p,
-            );
-            let typed = match v.var_type {
-                VarType::Real => connector.real.as_ref(),
-                VarType::Integer => connector.integer.as_ref(),
-                VarType::Boolean => connector.boolean.as_ref(),
-            };
-            match typed {
-                None => p.push(what("type")),
-                Some(t) => {
-                    ensure(t.unit.as_deref() == v.unit, || what("unit"), &mut p);
-                    if let Some(unit) = &t.unit {
-                        ensure(
-                            defined_units.contains(unit.as_str()),
-                            || format!("{}.{}: unit {unit} missing from ssd:Units", c.name, v.name),
-                            &mut p,
-                        );
-                    }
-                }
-            }
-        }
+        p.extend(check_connectors(
+            &ssd_component.connectors.connectors,
+            c,
+            &defined_units,
+        ));
         let bindings: Vec<&str> = ssd_component
             .parameter_bindings
             .bindings
@@ -500,6 +452,67 @@ fn misread_as_component<'a>(name: &str, components: &[&'a str]) -> Option<&'a st
             && name.as_bytes()[component.len()] == b'.'
             && name[..component.len()].eq_ignore_ascii_case(component)
     })
+}
+
+/// Checks a component's connectors against its declaration: one for each input, output and
+/// parameter, each of the declared kind and type, with the declared unit, defined in the SSD's
+/// units (`defined_units`).
+fn check_connectors(connectors: &[Connector], c: &Component, defined_units: &BTreeSet<&str>) -> Vec<String> {
+    let mut p = Vec::new();
+    let expected: Vec<&Variable> = c
+        .decl
+        .variables
+        .iter()
+        .filter(|v| connector_kind(v).is_some())
+        .collect();
+    ensure(
+        connectors.len() == expected.len(),
+        || {
+            format!(
+                "{}: {} connectors for {} declared variables",
+                c.name,
+                connectors.len(),
+                expected.len()
+            )
+        },
+        &mut p,
+    );
+    for connector in connectors {
+        let Some(v) = c.decl.by_name(&connector.name) else {
+            p.push(format!(
+                "{}: connector {} is no variable of {}",
+                c.name,
+                connector.name,
+                c.id()
+            ));
+            continue;
+        };
+        let what = |field: &str| format!("{}.{}: {field} differs from the declaration", c.name, v.name);
+        ensure(
+            Some(connector.kind.as_str()) == connector_kind(v),
+            || what("kind"),
+            &mut p,
+        );
+        let typed = match v.var_type {
+            VarType::Real => connector.real.as_ref(),
+            VarType::Integer => connector.integer.as_ref(),
+            VarType::Boolean => connector.boolean.as_ref(),
+        };
+        match typed {
+            None => p.push(what("type")),
+            Some(t) => {
+                ensure(t.unit.as_deref() == v.unit, || what("unit"), &mut p);
+                if let Some(unit) = &t.unit {
+                    ensure(
+                        defined_units.contains(unit.as_str()),
+                        || format!("{}.{}: unit {unit} missing from ssd:Units", c.name, v.name),
+                        &mut p,
+                    );
+                }
+            }
+        }
+    }
+    p
 }
 
 fn check_parameter_set(ssv: &str, c: &Component, component_names: &[&str]) -> Result<Vec<String>> {
