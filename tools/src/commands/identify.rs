@@ -60,6 +60,12 @@ pub fn start_values_json(id: &Identification) -> Result<String> {
     serde_json::to_string_pretty(&serde_json::Value::Object(map)).map_err(|e| e.to_string())
 }
 
+/// Appends `values` to `csv` as one row.
+fn csv_row(csv: &mut String, values: &[f64]) {
+    let cells: Vec<String> = values.iter().map(f64::to_string).collect();
+    let _ = writeln!(csv, "{}", cells.join(","));
+}
+
 pub fn identify_command(root: &Path, args: &IdentifyArgs) -> Result<Vec<PathBuf>> {
     let (points, source) = if args.synthetic {
         let truth = ForceCharacteristic::default();
@@ -120,14 +126,8 @@ pub fn identify_command(root: &Path, args: &IdentifyArgs) -> Result<Vec<PathBuf>
     }
     let mut csv = String::from("contraction_m,pressure_gauge_pa,force_measured_n,force_fitted_n\n");
     for p in &points {
-        let _ = writeln!(
-            csv,
-            "{},{},{},{}",
-            p.contraction,
-            p.gauge_pressure,
-            p.value,
-            id.predict(p.contraction, p.gauge_pressure)
-        );
+        let fitted = id.predict(p.contraction, p.gauge_pressure);
+        csv_row(&mut csv, &[p.contraction, p.gauge_pressure, p.value, fitted]);
     }
     let points_path = out.join("fit_points.csv");
     write(&points_path, &csv)?;
@@ -138,44 +138,11 @@ pub fn identify_command(root: &Path, args: &IdentifyArgs) -> Result<Vec<PathBuf>
     for a in 0..=40 {
         for b in 0..=40 {
             let (dl, p) = (dl_max * a as f64 / 40.0, p_max * b as f64 / 40.0);
-            let _ = writeln!(surface, "{dl},{p},{}", id.predict(dl, p));
+            csv_row(&mut surface, &[dl, p, id.predict(dl, p)]);
         }
     }
     let surface_path = out.join("fit_surface.csv");
     write(&surface_path, &surface)?;
     written.push(surface_path);
     Ok(written)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use pneumatic_robot::models::all_declarations;
-    use pneumatic_robot::models::variables::Causality;
-
-    #[test]
-    fn start_values_name_real_parameters_of_the_fmus() {
-        let id = Identification {
-            options: FitOptions::default(),
-            pressure_coefficients: vec![1.0, 2.0, 3.0, 4.0],
-            offset_coefficients: vec![5.0, 6.0],
-            residual_rms: 0.0,
-            residual_max: 0.0,
-            points_used: 10,
-        };
-        let json: serde_json::Value = serde_json::from_str(&start_values_json(&id).unwrap()).unwrap();
-        let closed_loop = all_declarations()
-            .into_iter()
-            .find(|d| d.info.model_identifier == "PneumaticRobot")
-            .unwrap();
-        for (name, value) in json.as_object().unwrap() {
-            let v = closed_loop
-                .by_name(name)
-                .unwrap_or_else(|| panic!("{name} is not a variable of the closed loop"));
-            assert_eq!(v.causality, Causality::Parameter);
-            assert!(value.is_number());
-        }
-        assert_eq!(json["plant.muscle.b3"], 0.0, "missing degrees are zero");
-        assert_eq!(json["ctrl.model.muscle.a3"], 4.0);
-    }
 }

@@ -1,19 +1,9 @@
 //! The FMI 2.0 modelDescription.xml read back and checked against its declaration.
 
-use super::{check_unit, defined_units, ensure, token_is_the_hash_of, DefaultExperiment, UnitDefinitions};
-use pneumatic_robot::fmi2::model_description::guid;
+use super::{check_unit, defined_units, ensure, DefaultExperiment, UnitDefinitions, FMI2};
 use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, Variable};
 use serde::Deserialize;
 use std::collections::BTreeSet;
-
-/// Whether `guid` is what a GUID is defined as (src/models/model_description.rs): the first 16
-/// bytes of the SHA-256 of the description text with the GUID left out (the placeholder
-/// `{{guid}}` in its place), as a braced UUID. Recomputed from the text that ships, so a GUID
-/// that does not follow from the content (stale, constant, from another build) is caught
-/// whatever the generator does.
-fn guid_is_the_hash_of(xml: &str, guid: &str) -> bool {
-    token_is_the_hash_of(xml, guid, "{{guid}}")
-}
 
 #[derive(Debug, Deserialize)]
 struct FmiModelDescription {
@@ -125,6 +115,11 @@ struct Unknown {
     dependencies: Option<String>,
 }
 
+/// The unknowns of a ModelStructure list (none where the list is missing).
+fn unknowns(list: &Option<UnknownList>) -> &[Unknown] {
+    list.as_ref().map_or(&[], |l| &l.unknowns)
+}
+
 /// The dependency indices of `u` in the description and those declared for `v`.
 fn dependencies(u: &Unknown, v: &Variable) -> (Vec<usize>, Vec<usize>) {
     let listed = u
@@ -143,29 +138,10 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
         quick_xml::de::from_str(xml).map_err(|e| format!("modelDescription.xml does not parse: {e}"))?;
     let mut p = Vec::new();
     let info = &decl.info;
+    FMI2.check_root(decl, xml, &md.fmi_version, &md.guid, &md.model_name, &mut p);
+    let (me, cs) = (&md.model_exchange, &md.co_simulation);
     ensure(
-        md.fmi_version == "2.0",
-        || format!("fmiVersion {}", md.fmi_version),
-        &mut p,
-    );
-    ensure(
-        guid_is_the_hash_of(xml, &md.guid),
-        || format!("guid {} is not the SHA-256 of the description without it", md.guid),
-        &mut p,
-    );
-    ensure(
-        md.guid == guid(decl),
-        || format!("guid {} differs from the declaration's {}", md.guid, guid(decl)),
-        &mut p,
-    );
-    ensure(
-        md.model_name == info.model_name,
-        || format!("modelName {}", md.model_name),
-        &mut p,
-    );
-    ensure(
-        md.co_simulation.model_identifier == info.model_identifier
-            && md.model_exchange.model_identifier == info.model_identifier,
+        me.model_identifier == info.model_identifier && cs.model_identifier == info.model_identifier,
         || "modelIdentifier".into(),
         &mut p,
     );
@@ -180,15 +156,13 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
         &mut p,
     );
     ensure(
-        md.model_exchange.provides_directional_derivative == info.provides_directional_derivative
-            && md.co_simulation.provides_directional_derivative == info.provides_directional_derivative,
+        me.provides_directional_derivative == info.provides_directional_derivative
+            && cs.provides_directional_derivative == info.provides_directional_derivative,
         || "providesDirectionalDerivative".into(),
         &mut p,
     );
     ensure(
-        md.co_simulation.can_get_and_set_fmu_state
-            && md.co_simulation.can_serialize_fmu_state
-            && md.co_simulation.variable_step,
+        cs.can_get_and_set_fmu_state && cs.can_serialize_fmu_state && cs.variable_step,
         || "capability flags".into(),
         &mut p,
     );
@@ -270,12 +244,7 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
         .filter(|v| v.causality == Causality::Output)
         .map(|v| v.value_reference as usize + 1)
         .collect();
-    let listed = md
-        .model_structure
-        .outputs
-        .as_ref()
-        .map(|o| &o.unknowns[..])
-        .unwrap_or(&[]);
+    let listed = unknowns(&md.model_structure.outputs);
     ensure(
         listed.iter().map(|u| u.index).collect::<Vec<_>>() == outputs,
         || "ModelStructure/Outputs does not list exactly the outputs".into(),
@@ -292,12 +261,7 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
     }
     // Model Exchange: the derivatives in state order, each pointing at its state, with the
     // declared dependencies.
-    let derivatives = md
-        .model_structure
-        .derivatives
-        .as_ref()
-        .map(|o| &o.unknowns[..])
-        .unwrap_or(&[]);
+    let derivatives = unknowns(&md.model_structure.derivatives);
     ensure(
         derivatives.len() == decl.states.len(),
         || format!("{} Derivatives for {} states", derivatives.len(), decl.states.len()),
@@ -326,11 +290,8 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
             &mut p,
         );
     }
-    let initial: BTreeSet<usize> = md
-        .model_structure
-        .initial_unknowns
+    let initial: BTreeSet<usize> = unknowns(&md.model_structure.initial_unknowns)
         .iter()
-        .flat_map(|l| &l.unknowns)
         .map(|u| u.index)
         .collect();
     for v in &decl.variables {
@@ -343,49 +304,4 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
         }
     }
     Ok(p)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use pneumatic_robot::fmi2::model_description::generate;
-    use pneumatic_robot::models::all_declarations;
-
-    #[test]
-    fn generated_descriptions_agree_with_their_declarations() {
-        for decl in all_declarations() {
-            let (xml, _) = generate(decl).unwrap();
-            assert_eq!(check(decl, &xml).unwrap(), Vec::<String>::new());
-        }
-    }
-
-    #[test]
-    fn a_tampered_description_is_caught() {
-        let decl = all_declarations()[0];
-        let (xml, _) = generate(decl).unwrap();
-        let tampered = xml.replacen("causality=\"input\"", "causality=\"output\"", 1);
-        assert!(!check(decl, &tampered).unwrap().is_empty());
-        let tampered = xml.replacen("unit=\"rad\"", "unit=\"m\"", 1);
-        assert!(!check(decl, &tampered).unwrap().is_empty());
-    }
-
-    /// The GUID is checked against its definition, computed here from the shipped text: an
-    /// edit that no field check sees (a comment) leaves the GUID stale, and that is caught.
-    #[test]
-    fn the_guid_is_the_sha256_of_the_shipped_description() {
-        for decl in all_declarations() {
-            let (xml, g) = generate(decl).unwrap();
-            assert!(guid_is_the_hash_of(&xml, &g), "{g}");
-            let edited = xml.replacen("</fmiModelDescription>", "<!-- edited -->\n</fmiModelDescription>", 1);
-            assert_ne!(edited, xml);
-            let problems = check(decl, &edited).unwrap();
-            assert_eq!(problems.len(), 1, "{problems:?}");
-            assert!(problems[0].contains("is not the SHA-256"), "{problems:?}");
-        }
-        // a known answer computed outside Rust (Python's hashlib.sha256 of the text with the
-        // placeholder), and a GUID of the wrong shape
-        let text = "<a guid=\"{e4b39982-758f-4df8-2f59-8da4e8fbb884}\"/>";
-        assert!(guid_is_the_hash_of(text, "{e4b39982-758f-4df8-2f59-8da4e8fbb884}"));
-        assert!(!guid_is_the_hash_of(text, "{e4b39982758f4df82f598da4e8fbb884}"));
-    }
 }

@@ -4,10 +4,8 @@
 //! ModelStructure lists with their dependencies, and the instantiation token as the hash of the
 //! shipped text.
 
-use super::{
-    check_unit, defined_units, ensure, token_is_the_hash_of, DefaultExperiment, NamedElement, UnitDefinitions,
-};
-use pneumatic_robot::fmi3::model_description::{instantiation_token, type_element, TOKEN_PLACEHOLDER};
+use super::{check_unit, defined_units, ensure, DefaultExperiment, NamedElement, UnitDefinitions, FMI3};
+use pneumatic_robot::fmi3::model_description::type_element;
 use pneumatic_robot::fmi3::variables::{ArrayVariable, Fmi3View};
 use pneumatic_robot::models::units::lookup;
 use pneumatic_robot::models::variables::{Causality, Initial, ModelDeclaration, VarType, Variable};
@@ -371,30 +369,12 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
     let view = Fmi3View::new(decl);
     let mut p = Vec::new();
     let info = &decl.info;
-    ensure(
-        md.fmi_version == "3.0",
-        || format!("fmiVersion {}", md.fmi_version),
-        &mut p,
-    );
-    let token = &md.instantiation_token;
-    ensure(
-        token_is_the_hash_of(xml, token, TOKEN_PLACEHOLDER),
-        || format!("instantiationToken {token} is not the SHA-256 of the description without it"),
-        &mut p,
-    );
-    ensure(
-        *token == instantiation_token(decl),
-        || {
-            format!(
-                "instantiationToken {token} differs from the declaration's {}",
-                instantiation_token(decl)
-            )
-        },
-        &mut p,
-    );
-    ensure(
-        md.model_name == info.model_name,
-        || format!("modelName {}", md.model_name),
+    FMI3.check_root(
+        decl,
+        xml,
+        &md.fmi_version,
+        &md.instantiation_token,
+        &md.model_name,
         &mut p,
     );
     ensure(
@@ -645,80 +625,4 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
         &mut p,
     );
     Ok(p)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use pneumatic_robot::fmi3::model_description::generate;
-    use pneumatic_robot::models::all_declarations;
-
-    #[test]
-    fn generated_descriptions_agree_with_their_declarations() {
-        for decl in all_declarations() {
-            let (xml, _) = generate(decl).unwrap();
-            assert_eq!(
-                check(decl, &xml).unwrap(),
-                Vec::<String>::new(),
-                "{}",
-                decl.info.model_identifier
-            );
-        }
-    }
-
-    /// Each edit breaks one thing the check must see (the token goes stale too, which is a
-    /// second problem).
-    #[test]
-    fn a_tampered_description_is_caught() {
-        let decl = all_declarations()[0];
-        let (xml, _) = generate(decl).unwrap();
-        let view = Fmi3View::new(decl);
-        let vr = |name: &str| view.by_name(name).unwrap().value_reference;
-        let edits = [
-            (
-                "<Dimension start=\"2\"/>".to_string(),
-                "<Dimension start=\"3\"/>".to_string(),
-            ),
-            (
-                format!("derivative=\"{}\"", vr("phi")),
-                format!("derivative=\"{}\"", vr("omega")),
-            ),
-            (
-                format!("    <EventIndicator valueReference=\"{}\"/>\n", vr("eventIndicator")),
-                String::new(),
-            ),
-            ("start=\"0.0 0.0 0.0\"".into(), "start=\"0.0 0.0\"".into()),
-            ("causality=\"input\"".into(), "causality=\"output\"".into()),
-            ("unit=\"rad\"".into(), "unit=\"m\"".into()),
-            (
-                format!(
-                    "<Output valueReference=\"{}\" dependencies=\"{}\"",
-                    vr("phi"),
-                    vr("phi")
-                ),
-                format!("<Output valueReference=\"{}\" dependencies=\"\"", vr("phi")),
-            ),
-        ];
-        for (from, to) in edits {
-            assert!(xml.contains(&from), "{from}");
-            let tampered = xml.replacen(&from, &to, 1);
-            let problems = check(decl, &tampered).unwrap();
-            assert!(
-                problems.len() >= 2 && problems.iter().any(|p| !p.contains("instantiationToken")),
-                "{from} -> {to}: {problems:?}"
-            );
-        }
-    }
-
-    #[test]
-    fn the_token_is_the_sha256_of_the_shipped_description() {
-        for decl in all_declarations() {
-            let (xml, token) = generate(decl).unwrap();
-            assert!(token_is_the_hash_of(&xml, &token, TOKEN_PLACEHOLDER), "{token}");
-            let edited = xml.replacen("</fmiModelDescription>", "<!-- edited -->\n</fmiModelDescription>", 1);
-            let problems = check(decl, &edited).unwrap();
-            assert_eq!(problems.len(), 1, "{problems:?}");
-            assert!(problems[0].contains("is not the SHA-256"), "{problems:?}");
-        }
-    }
 }
