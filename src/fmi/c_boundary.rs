@@ -38,6 +38,17 @@ pub unsafe fn c_str<'a>(p: *const c_char, what: &str) -> Result<&'a str, String>
         .map_err(|_| format!("{what} is not valid UTF-8"))
 }
 
+/// The answer to a get or set of a variable type these models do not have (`type_name`):
+/// nothing to do for no value references, an unknown value reference otherwise.
+pub fn absent_type(vrs: &[u32], type_name: &str) -> Result<(), String> {
+    match vrs.first() {
+        Some(v) => Err(format!(
+            "unknown value reference {v} (this model has no {type_name} variables)"
+        )),
+        None => Ok(()),
+    }
+}
+
 /// The instance name of an instantiate call: both standards require at least one character
 /// that is not white space.
 ///

@@ -4,7 +4,7 @@
 use super::call::{call, OK};
 use super::state_table as rules;
 use super::types::*;
-use crate::fmi::c_boundary::{check_array, slice};
+use crate::fmi::c_boundary::{absent_type, check_array, slice};
 
 /// Values per chunk of a get: the value references are copied in and the results copied out
 /// through fixed buffers, so a get allocates nothing for any `nvr` and never borrows the
@@ -101,12 +101,8 @@ pub unsafe extern "C" fn fmi2GetString(
     call(c, rules::GET_VALUES, "fmi2GetString", |_| {
         let vrs = slice(vr, nvr, "vr")?;
         check_array(value.cast_const(), nvr, "value")?;
-        match vrs.first() {
-            Some(v) => Err(format!(
-                "unknown value reference {v} (this model has no String variables)"
-            )),
-            None => OK,
-        }
+        absent_type(vrs, "String")?;
+        OK
     })
 }
 
@@ -120,12 +116,8 @@ pub unsafe extern "C" fn fmi2SetString(
     call(c, rules::SET_VALUES, "fmi2SetString", |_| {
         let vrs = slice(vr, nvr, "vr")?;
         slice(value, nvr, "value")?;
-        match vrs.first() {
-            Some(v) => Err(format!(
-                "unknown value reference {v} (this model has no String variables)"
-            )),
-            None => OK,
-        }
+        absent_type(vrs, "String")?;
+        OK
     })
 }
 

@@ -7,7 +7,7 @@
 use super::call::{call, not_provided, value_function, OK};
 use super::state_table as rules;
 use super::types::*;
-use crate::fmi::c_boundary::{check_array, slice};
+use crate::fmi::c_boundary::{absent_type, check_array, slice};
 
 /// The getters and setters of the types no variable of these models has: nothing to do for
 /// no value references, an unknown value reference otherwise. `$settable` is where the setter
@@ -33,13 +33,11 @@ unsafe fn absent<C>(
 ) -> Result<fmi3Status, String> {
     let vrs = slice(vr, nvr, "valueReferences")?;
     check_array(values, n, "values")?;
-    match vrs.first() {
-        Some(v) => Err(format!(
-            "unknown value reference {v} (this model has no {type_name} variables)"
-        )),
-        None if n != 0 => Err(format!("no value references, but nValues = {n}")),
-        None => OK,
+    absent_type(vrs, type_name)?;
+    if n != 0 {
+        return Err(format!("no value references, but nValues = {n}"));
     }
+    OK
 }
 
 absent_type!(fmi3GetFloat32, fmi3SetFloat32, fmi3Float32, "Float32", rules::SET_FLOAT);
