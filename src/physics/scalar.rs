@@ -203,16 +203,31 @@ impl Scalar for Dual64 {
 mod tanh_tests {
     use super::{exp_moderate, tanh};
 
+    /// The largest difference between `ours` and libm's `reference` over the points `x(k)`,
+    /// in units of `unit(reference value)`.
+    fn worst_difference(
+        ks: std::ops::RangeInclusive<i32>,
+        x: impl Fn(i32) -> f64,
+        ours: impl Fn(f64) -> f64,
+        reference: impl Fn(f64) -> f64,
+        unit: impl Fn(f64) -> f64,
+    ) -> f64 {
+        ks.map(x)
+            .map(|x| (ours(x) - reference(x)).abs() / unit(reference(x)))
+            .fold(0.0, f64::max)
+    }
+
     #[test]
     fn exponential_agrees_with_libm_to_one_ulp() {
-        let mut worst: f64 = 0.0;
-        for k in -69_999..=69_999 {
-            let x = k as f64 * 1e-2 + 3.7e-6;
-            let (ours, libm) = (exp_moderate(x), x.exp());
-            // Relative to the spacing of the floating-point numbers at the value.
-            let ulp = f64::from_bits(libm.to_bits() + 1) - libm;
-            worst = worst.max((ours - libm).abs() / ulp);
-        }
+        // Relative to the spacing of the floating-point numbers at the value.
+        let ulp = |libm: f64| f64::from_bits(libm.to_bits() + 1) - libm;
+        let worst = worst_difference(
+            -69_999..=69_999,
+            |k| k as f64 * 1e-2 + 3.7e-6,
+            exp_moderate,
+            f64::exp,
+            ulp,
+        );
         assert!(worst <= 1.0, "worst difference {worst} ulps");
         assert_eq!(exp_moderate(0.0), 1.0);
         assert_eq!(exp_moderate(std::f64::consts::LN_2 * 10.0).round(), 1024.0);
@@ -220,12 +235,8 @@ mod tanh_tests {
 
     #[test]
     fn agrees_with_libm_to_two_ulps() {
-        let mut worst: f64 = 0.0;
-        for k in -40_000..=40_000 {
-            let x = k as f64 * 5e-4 + 1.3e-7;
-            let (ours, libm) = (tanh(x), x.tanh());
-            worst = worst.max((ours - libm).abs() / (libm.abs() * f64::EPSILON));
-        }
+        let unit = |libm: f64| libm.abs() * f64::EPSILON;
+        let worst = worst_difference(-40_000..=40_000, |k| k as f64 * 5e-4 + 1.3e-7, tanh, f64::tanh, unit);
         assert!(worst <= 2.0, "worst difference {worst} ulps");
         assert_eq!(tanh(0.0), 0.0);
         assert_eq!(tanh(25.0), 1.0);
