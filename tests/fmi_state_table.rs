@@ -19,7 +19,7 @@
 //!
 //! The allowed-state table is written out here from the standard (and the masks of the FMI
 //! reference FMUs), independently of `src/fmi2/state_table.rs` (I instantiated, Init
-//! initializationMode, SC stepComplete, EM eventMode, CT continuousTimeMode, T terminated,
+//! initializationMode, SM stepComplete, EM eventMode, CT continuousTimeMode, T terminated,
 //! E error; "alive" = all but fatal):
 //!
 //! | function | allowed in |
@@ -27,15 +27,15 @@
 //! | fmi2SetDebugLogging, fmi2Reset, FMU-state functions | alive |
 //! | fmi2FreeInstance | all |
 //! | fmi2SetupExperiment, fmi2EnterInitializationMode | I |
-//! | fmi2ExitInitializationMode | Init (then SC for CS, EM for ME) |
-//! | fmi2Terminate | SC (CS); EM, CT (ME) |
-//! | fmi2Get{Real,Integer,Boolean,String}, fmi2GetDirectionalDerivative | Init, SC, EM, CT, T, E |
-//! | fmi2Set{Real,Integer,Boolean,String} | I, Init, SC, EM, CT |
-//! | fmi2SetRealInputDerivatives (CS) | I, Init, SC (not provided: canInterpolateInputs = false) |
-//! | fmi2GetRealOutputDerivatives (CS) | SC, T, E (not provided: maxOutputDerivativeOrder = 0) |
-//! | fmi2DoStep (CS) | SC |
+//! | fmi2ExitInitializationMode | Init (then SM for CS, EM for ME) |
+//! | fmi2Terminate | SM (CS); EM, CT (ME) |
+//! | fmi2Get{Real,Integer,Boolean,String}, fmi2GetDirectionalDerivative | Init, SM, EM, CT, T, E |
+//! | fmi2Set{Real,Integer,Boolean,String} | I, Init, SM, EM, CT |
+//! | fmi2SetRealInputDerivatives (CS) | I, Init, SM (not provided: canInterpolateInputs = false) |
+//! | fmi2GetRealOutputDerivatives (CS) | SM, T, E (not provided: maxOutputDerivativeOrder = 0) |
+//! | fmi2DoStep (CS) | SM |
 //! | fmi2CancelStep (CS) | stepInProgress only: nowhere |
-//! | fmi2Get{,Real,Integer,Boolean,String}Status (CS) | SC, T |
+//! | fmi2Get{,Real,Integer,Boolean,String}Status (CS) | SM, T |
 //! | fmi2EnterEventMode, fmi2SetTime (ME) | EM, CT |
 //! | fmi2NewDiscreteStates, fmi2EnterContinuousTimeMode (ME) | EM |
 //! | fmi2CompletedIntegratorStep, fmi2SetContinuousStates (ME) | CT |
@@ -46,6 +46,7 @@
 
 mod common;
 
+use common::state_table::{self, ok_then, Func, Iface, Iface::*, Instance, Outcome::*, Seen, S, S::*};
 use common::Fmu;
 use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::exports::*;
@@ -67,51 +68,12 @@ enum Kind {
     CoSimulation,
 }
 
-const KINDS: [Kind; 2] = [Kind::CoSimulation, Kind::ModelExchange];
-
 impl Kind {
     fn fmu_type(self) -> fmi2TypeRaw {
         match self {
             Kind::ModelExchange => fmi2ModelExchange,
             Kind::CoSimulation => fmi2CoSimulation,
         }
-    }
-}
-
-/// The reachable states, named as in the table above (F fatal).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum S {
-    I,
-    Init,
-    SC,
-    EM,
-    CT,
-    T,
-    E,
-    F,
-}
-use S::*;
-
-impl S {
-    fn fmi(self) -> FmiState {
-        match self {
-            I => FmiState::Instantiated,
-            Init => FmiState::InitializationMode,
-            SC => FmiState::StepMode,
-            EM => FmiState::EventMode,
-            CT => FmiState::ContinuousTimeMode,
-            T => FmiState::Terminated,
-            E => FmiState::Error,
-            F => FmiState::Fatal,
-        }
-    }
-}
-
-/// The reachable states of an instance of `kind`.
-fn states(kind: Kind) -> &'static [S] {
-    match kind {
-        Kind::CoSimulation => &[I, Init, SC, T, E, F],
-        Kind::ModelExchange => &[I, Init, EM, CT, T, E, F],
     }
 }
 
@@ -139,619 +101,370 @@ fn first(decl: &ModelDeclaration, f: impl Fn(&Variable) -> bool) -> u32 {
     decl.variables.iter().find(|v| f(v)).expect("variable").value_reference
 }
 
-/// The continuous states of a freshly initialised ME instance.
-fn initial_states(decl: &'static ModelDeclaration) -> Vec<f64> {
-    let fmu = Fmu::new_me(decl);
-    fmu.init_default();
-    fmu.states()
-}
+impl Instance for Setup {
+    type Kind = Kind;
+    type Status = fmi2Status;
 
-fn reach(decl: &'static ModelDeclaration, kind: Kind, state: S, x0: &[f64]) -> Setup {
-    common::quiet_injected_panics();
-    let fmu = Fmu::of_type(decl, kind.fmu_type(), true);
-    let saved = fmu.get_state();
-    let bytes = fmu.serialize(saved);
-    let input = decl
-        .variables
-        .iter()
-        .find(|v| v.causality == Causality::Input)
-        .expect("every FMU has an input");
-    let mut time = 0.0;
-    match state {
-        I => {}
-        Init => {
-            assert_eq!(fmu.setup_experiment(None, 0.0, None), fmi2OK);
-            assert_eq!(fmu.enter_initialization_mode(), fmi2OK);
-        }
-        _ => {
-            fmu.init_default();
-            match kind {
-                Kind::CoSimulation => time = fmu.run(0.0, H, 1),
-                Kind::ModelExchange => assert_eq!(fmu.fmi_state(), Some(FmiState::EventMode)),
-            }
-            match state {
-                SC | EM => {}
-                CT => {
-                    assert_eq!(fmu.new_discrete_states().0, fmi2OK);
-                    assert_eq!(fmu.enter_continuous_time_mode(), fmi2OK);
-                }
-                T => assert_eq!(fmu.terminate(), fmi2OK),
-                // A real failure, not an illegal call: CS a communication point that does not
-                // match, ME a non-finite time.
-                E if kind == Kind::CoSimulation => assert_eq!(fmu.step(time + 0.5, H), fmi2Error),
-                E => assert_eq!(fmu.set_time(f64::NAN), fmi2Error),
-                F => {
-                    assert!(fmu.panic_on_next_call());
-                    assert_eq!(fmu.get_reals(&[0], &mut [0.0]), fmi2Fatal);
-                }
-                I | Init => unreachable!(),
-            }
+    const KINDS: &'static [Kind] = &[Kind::CoSimulation, Kind::ModelExchange];
+
+    fn interface(kind: Kind) -> Iface {
+        match kind {
+            Kind::ModelExchange => Me,
+            Kind::CoSimulation => Cs,
         }
     }
-    assert_eq!(fmu.fmi_state(), Some(state.fmi()), "reaching {state:?} ({kind:?})");
-    fmu.clear_log();
-    let output_vr = first(decl, |v| {
-        v.var_type == VarType::Real && v.causality == Causality::Output
-    });
-    let (unknown_vr, known_vr) = match (kind, decl.states.first()) {
-        (Kind::ModelExchange, Some(s)) => (s.derivative, s.state),
-        _ => (output_vr, input.value_reference),
-    };
-    Setup {
-        saved,
-        bytes,
-        time,
-        x0: x0.to_vec(),
-        real_vr: first(decl, |v| v.var_type == VarType::Real),
-        input_vr: input.value_reference,
-        input_start: input.start.unwrap_or(0.0),
-        int_vr: first(decl, |v| v.var_type == VarType::Integer),
-        bool_vr: first(decl, |v| v.var_type == VarType::Boolean),
-        unknown_vr,
-        known_vr,
-        fmu,
+
+    /// The reachable states of an instance of `kind`.
+    fn states(kind: Kind) -> &'static [S] {
+        match kind {
+            Kind::CoSimulation => &[I, Init, SM, T, E, F],
+            Kind::ModelExchange => &[I, Init, EM, CT, T, E, F],
+        }
+    }
+
+    /// The continuous states of a freshly initialised ME instance.
+    fn initial_states(decl: &'static ModelDeclaration) -> Vec<f64> {
+        let fmu = Fmu::new_me(decl);
+        fmu.init_default();
+        fmu.states()
+    }
+
+    fn reach(decl: &'static ModelDeclaration, kind: Kind, state: S, x0: &[f64]) -> Setup {
+        common::quiet_injected_panics();
+        let fmu = Fmu::of_type(decl, kind.fmu_type(), true);
+        let saved = fmu.get_state();
+        let bytes = fmu.serialize(saved);
+        let input = decl
+            .variables
+            .iter()
+            .find(|v| v.causality == Causality::Input)
+            .expect("every FMU has an input");
+        let mut time = 0.0;
+        match state {
+            I => {}
+            Init => {
+                assert_eq!(fmu.setup_experiment(None, 0.0, None), fmi2OK);
+                assert_eq!(fmu.enter_initialization_mode(), fmi2OK);
+            }
+            _ => {
+                fmu.init_default();
+                match kind {
+                    Kind::CoSimulation => time = fmu.run(0.0, H, 1),
+                    Kind::ModelExchange => assert_eq!(fmu.fmi_state(), Some(FmiState::EventMode)),
+                }
+                match state {
+                    SM | EM => {}
+                    CT => {
+                        assert_eq!(fmu.new_discrete_states().0, fmi2OK);
+                        assert_eq!(fmu.enter_continuous_time_mode(), fmi2OK);
+                    }
+                    T => assert_eq!(fmu.terminate(), fmi2OK),
+                    // A real failure, not an illegal call: CS a communication point that does not
+                    // match, ME a non-finite time.
+                    E if kind == Kind::CoSimulation => assert_eq!(fmu.step(time + 0.5, H), fmi2Error),
+                    E => assert_eq!(fmu.set_time(f64::NAN), fmi2Error),
+                    F => {
+                        assert!(fmu.panic_on_next_call());
+                        assert_eq!(fmu.get_reals(&[0], &mut [0.0]), fmi2Fatal);
+                    }
+                    I | Init => unreachable!(),
+                }
+            }
+        }
+        assert_eq!(fmu.fmi_state(), Some(state.fmi()), "reaching {state:?} ({kind:?})");
+        fmu.clear_log();
+        let output_vr = first(decl, |v| {
+            v.var_type == VarType::Real && v.causality == Causality::Output
+        });
+        let (unknown_vr, known_vr) = match (kind, decl.states.first()) {
+            (Kind::ModelExchange, Some(s)) => (s.derivative, s.state),
+            _ => (output_vr, input.value_reference),
+        };
+        Setup {
+            saved,
+            bytes,
+            time,
+            x0: x0.to_vec(),
+            real_vr: first(decl, |v| v.var_type == VarType::Real),
+            input_vr: input.value_reference,
+            input_start: input.start.unwrap_or(0.0),
+            int_vr: first(decl, |v| v.var_type == VarType::Integer),
+            bool_vr: first(decl, |v| v.var_type == VarType::Boolean),
+            unknown_vr,
+            known_vr,
+            fmu,
+        }
+    }
+
+    fn seen(&self) -> Seen {
+        Seen {
+            state: self.fmu.fmi_state(),
+            errors: self.fmu.errors(),
+            fatal: self
+                .fmu
+                .messages()
+                .into_iter()
+                .filter(|m| m.0 == fmi2Fatal as i32)
+                .map(|m| m.2)
+                .collect(),
+            freed: self.fmu.c().is_null(),
+        }
+    }
+
+    /// The interface mismatch, or the call sequence.
+    fn refusals(f: &Func<Self>, kind: Kind) -> &'static [&'static str] {
+        match (f.iface, kind) {
+            (Me, Kind::CoSimulation) => {
+                &["illegal call: a ModelExchange function, but this instance was instantiated for CoSimulation"]
+            }
+            (Cs, Kind::ModelExchange) => {
+                &["illegal call: a CoSimulation function, but this instance was instantiated for ModelExchange"]
+            }
+            _ => &["illegal call sequence"],
+        }
+    }
+
+    fn panic_on_next_call(&self) -> bool {
+        self.fmu.panic_on_next_call()
+    }
+
+    /// Nothing else is accepted afterwards, not even fmi2Reset; fmi2FreeInstance still frees.
+    fn after_fatal(&mut self, ctx: &str) {
+        assert_eq!(self.fmu.reset(), fmi2Error, "{ctx}");
+        assert_eq!(self.fmu.set_debug_logging(true, &[]), fmi2Error, "{ctx}");
+        assert!(self.fmu.last_error().contains("illegal call sequence"), "{ctx}");
+        assert_eq!(self.fmu.enter_event_mode(), fmi2Error, "{ctx}");
+        self.fmu.free();
+    }
+
+    /// The panic hook answers before the state machine, so the functions of the other interface
+    /// and fmi2CancelStep (allowed nowhere) are called after initialisation.
+    fn panic_state_of_unallowed(kind: Kind) -> Option<S> {
+        Some(match kind {
+            Kind::CoSimulation => SM,
+            Kind::ModelExchange => EM,
+        })
     }
 }
 
-/// What an allowed call gives.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Outcome {
-    /// This status, and then this state (None: unchanged).
-    Status(fmi2Status, Option<S>),
-    /// fmi2OK and then, by kind: CS, ME.
-    ByKind(S, S),
-    /// fmi2Error with a message containing the text (an unsupported optional function), then
-    /// the error state.
-    Unsupported(&'static str),
-    /// fmi2GetDirectionalDerivative: fmi2OK (state unchanged) if the model description says
-    /// providesDirectionalDerivative, otherwise fmi2Error naming it, then the error state.
-    Directional,
-    /// The instance is gone.
-    Freed,
-}
-
-/// Which instances a function belongs to.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Iface {
-    Both,
-    Me,
-    Cs,
-}
-
-struct Func {
-    name: &'static str,
-    iface: Iface,
-    allowed: &'static [S],
-    outcome: Outcome,
-    call: fn(&mut Setup) -> Option<fmi2Status>,
-}
-
-const ALIVE: &[S] = &[I, Init, SC, EM, CT, T, E];
-const ALL: &[S] = &[I, Init, SC, EM, CT, T, E, F];
-const GETTABLE: &[S] = &[Init, SC, EM, CT, T, E];
-const SETTABLE: &[S] = &[I, Init, SC, EM, CT];
-const STATUS: &[S] = &[SC, T];
+const ALIVE: &[S] = &[I, Init, SM, EM, CT, T, E];
+const ALL: &[S] = &[I, Init, SM, EM, CT, T, E, F];
+const GETTABLE: &[S] = &[Init, SM, EM, CT, T, E];
+const SETTABLE: &[S] = &[I, Init, SM, EM, CT];
+const STATUS: &[S] = &[SM, T];
 const EVENT_OR_CONT: &[S] = &[EM, CT];
 const ME_GETTABLE: &[S] = &[Init, EM, CT, T, E];
 
-/// Whether `f` is allowed in `state` of an instance of `kind`.
-fn allowed(f: &Func, kind: Kind, state: S) -> bool {
-    let iface_ok = match f.iface {
-        Iface::Both => true,
-        Iface::Me => kind == Kind::ModelExchange,
-        Iface::Cs => kind == Kind::CoSimulation,
-    };
-    iface_ok && f.allowed.contains(&state)
-}
-
-/// The message of a refused call: the interface mismatch, or the call sequence.
-fn refusal(f: &Func, kind: Kind) -> &'static str {
-    match (f.iface, kind) {
-        (Iface::Me, Kind::CoSimulation) => {
-            "illegal call: a ModelExchange function, but this instance was instantiated for CoSimulation"
-        }
-        (Iface::Cs, Kind::ModelExchange) => {
-            "illegal call: a CoSimulation function, but this instance was instantiated for ModelExchange"
-        }
-        _ => "illegal call sequence",
-    }
-}
-
-fn functions() -> Vec<Func> {
-    use Outcome::*;
+/// The table: function, interface, allowed in, outcome there, and the call.
+fn functions() -> Vec<Func<Setup>> {
     let ok = Status(fmi2OK, None);
+    let f = Func::<Setup>::new;
     // The calls go through the safe Fmu methods where there is one. The `unsafe` blocks pass
     // s.fmu.c(), a live instance (each pair gets a fresh one; fmi2FreeInstance is the last call
     // made on it), and pointers to locals or fields of `s`, each valid for the count announced.
     vec![
-        Func {
-            name: "fmi2SetDebugLogging",
-            iface: Iface::Both,
-            allowed: ALIVE,
-            outcome: ok,
-            call: |s| Some(s.fmu.set_debug_logging(true, &[])),
-        },
-        Func {
-            name: "fmi2FreeInstance",
-            iface: Iface::Both,
-            allowed: ALL,
-            outcome: Freed,
-            call: |s| {
-                s.fmu.free();
-                None
-            },
-        },
-        Func {
-            name: "fmi2SetupExperiment",
-            iface: Iface::Both,
-            allowed: &[I],
-            outcome: ok,
-            call: |s| Some(s.fmu.setup_experiment(Some(1e-6), 0.0, Some(1.0))),
-        },
-        Func {
-            name: "fmi2EnterInitializationMode",
-            iface: Iface::Both,
-            allowed: &[I],
-            outcome: Status(fmi2OK, Some(Init)),
-            call: |s| Some(s.fmu.enter_initialization_mode()),
-        },
-        Func {
-            name: "fmi2ExitInitializationMode",
-            iface: Iface::Both,
-            allowed: &[Init],
-            outcome: ByKind(SC, EM),
-            call: |s| Some(s.fmu.exit_initialization_mode()),
-        },
-        Func {
-            name: "fmi2Terminate",
-            iface: Iface::Both,
-            // SC is reachable by CS instances only, EM and CT by ME instances only
-            allowed: &[SC, EM, CT],
-            outcome: Status(fmi2OK, Some(T)),
-            call: |s| Some(s.fmu.terminate()),
-        },
-        Func {
-            name: "fmi2Reset",
-            iface: Iface::Both,
-            allowed: ALIVE,
-            outcome: Status(fmi2OK, Some(I)),
-            call: |s| Some(s.fmu.reset()),
-        },
-        Func {
-            name: "fmi2GetReal",
-            iface: Iface::Both,
-            allowed: GETTABLE,
-            outcome: ok,
-            call: |s| Some(s.fmu.get_reals(&[s.real_vr], &mut [f64::NAN])),
-        },
-        Func {
-            name: "fmi2GetInteger",
-            iface: Iface::Both,
-            allowed: GETTABLE,
-            outcome: ok,
-            call: |s| Some(s.fmu.get_integers(&[s.int_vr], &mut [0])),
-        },
-        Func {
-            name: "fmi2GetBoolean",
-            iface: Iface::Both,
-            allowed: GETTABLE,
-            outcome: ok,
-            call: |s| Some(s.fmu.get_booleans(&[s.bool_vr], &mut [0])),
-        },
-        Func {
-            name: "fmi2GetString",
-            iface: Iface::Both,
-            allowed: GETTABLE,
-            outcome: ok,
-            call: |s| {
-                let mut v: fmi2String = std::ptr::null();
-                Some(unsafe { fmi2GetString(s.fmu.c(), &s.real_vr, 0, &mut v) })
-            },
-        },
-        Func {
-            name: "fmi2SetReal",
-            iface: Iface::Both,
-            allowed: SETTABLE,
-            outcome: ok,
-            call: |s| Some(s.fmu.set_reals(&[s.input_vr], &[s.input_start])),
-        },
-        Func {
-            name: "fmi2SetInteger",
-            iface: Iface::Both,
-            allowed: SETTABLE,
-            outcome: ok,
-            call: |s| Some(s.fmu.set_integers(&[], &[])),
-        },
-        Func {
-            name: "fmi2SetBoolean",
-            iface: Iface::Both,
-            allowed: SETTABLE,
-            outcome: ok,
-            call: |s| Some(s.fmu.set_booleans(&[], &[])),
-        },
-        Func {
-            name: "fmi2SetString",
-            iface: Iface::Both,
-            allowed: SETTABLE,
-            outcome: ok,
-            call: |s| {
-                let v: fmi2String = std::ptr::null();
-                Some(unsafe { fmi2SetString(s.fmu.c(), &s.real_vr, 0, &v) })
-            },
-        },
-        Func {
-            name: "fmi2GetFMUstate",
-            iface: Iface::Both,
-            allowed: ALIVE,
-            outcome: ok,
-            call: |s| {
-                let mut st: fmi2FMUstate = std::ptr::null_mut();
-                Some(s.fmu.get_state_into(&mut st))
-            },
-        },
-        Func {
-            name: "fmi2SetFMUstate",
-            iface: Iface::Both,
-            allowed: ALIVE,
-            // the saved state was taken while instantiated
-            outcome: Status(fmi2OK, Some(I)),
-            call: |s| Some(s.fmu.set_state(s.saved)),
-        },
-        Func {
-            name: "fmi2FreeFMUstate",
-            iface: Iface::Both,
-            allowed: ALIVE,
-            outcome: ok,
-            call: |s| Some(s.fmu.free_state(&mut s.saved)),
-        },
-        Func {
-            name: "fmi2SerializedFMUstateSize",
-            iface: Iface::Both,
-            allowed: ALIVE,
-            outcome: ok,
-            call: |s| Some(s.fmu.serialized_size(s.saved).0),
-        },
-        Func {
-            name: "fmi2SerializeFMUstate",
-            iface: Iface::Both,
-            allowed: ALIVE,
-            outcome: ok,
-            call: |s| {
-                let mut buffer = vec![0u8; s.bytes.len()];
-                Some(s.fmu.serialize_into(s.saved, &mut buffer))
-            },
-        },
-        Func {
-            name: "fmi2DeSerializeFMUstate",
-            iface: Iface::Both,
-            allowed: ALIVE,
-            outcome: ok,
-            call: |s| Some(s.fmu.deserialize(&s.bytes).0),
-        },
-        Func {
-            name: "fmi2GetDirectionalDerivative",
-            iface: Iface::Both,
-            allowed: GETTABLE,
-            outcome: Directional,
-            call: |s| {
-                let mut dv = f64::NAN;
-                Some(unsafe {
-                    fmi2GetDirectionalDerivative(s.fmu.c(), &s.unknown_vr, 1, &s.known_vr, 1, &1.0, &mut dv)
-                })
-            },
-        },
+        f("fmi2SetDebugLogging", Both, ALIVE, ok, |s| {
+            Some(s.fmu.set_debug_logging(true, &[]))
+        }),
+        f("fmi2FreeInstance", Both, ALL, Freed, |s| {
+            s.fmu.free();
+            None
+        }),
+        f("fmi2SetupExperiment", Both, &[I], ok, |s| {
+            Some(s.fmu.setup_experiment(Some(1e-6), 0.0, Some(1.0)))
+        }),
+        f("fmi2EnterInitializationMode", Both, &[I], ok_then(Init), |s| {
+            Some(s.fmu.enter_initialization_mode())
+        }),
+        // then SM for CS, EM for ME
+        f("fmi2ExitInitializationMode", Both, &[Init], ByKind(&[SM, EM]), |s| {
+            Some(s.fmu.exit_initialization_mode())
+        }),
+        // SM is reachable by CS instances only, EM and CT by ME instances only
+        f("fmi2Terminate", Both, &[SM, EM, CT], ok_then(T), |s| {
+            Some(s.fmu.terminate())
+        }),
+        f("fmi2Reset", Both, ALIVE, ok_then(I), |s| Some(s.fmu.reset())),
+        f("fmi2GetReal", Both, GETTABLE, ok, |s| {
+            Some(s.fmu.get_reals(&[s.real_vr], &mut [f64::NAN]))
+        }),
+        f("fmi2GetInteger", Both, GETTABLE, ok, |s| {
+            Some(s.fmu.get_integers(&[s.int_vr], &mut [0]))
+        }),
+        f("fmi2GetBoolean", Both, GETTABLE, ok, |s| {
+            Some(s.fmu.get_booleans(&[s.bool_vr], &mut [0]))
+        }),
+        f("fmi2GetString", Both, GETTABLE, ok, |s| {
+            let mut v: fmi2String = std::ptr::null();
+            Some(unsafe { fmi2GetString(s.fmu.c(), &s.real_vr, 0, &mut v) })
+        }),
+        f("fmi2SetReal", Both, SETTABLE, ok, |s| {
+            Some(s.fmu.set_reals(&[s.input_vr], &[s.input_start]))
+        }),
+        f("fmi2SetInteger", Both, SETTABLE, ok, |s| {
+            Some(s.fmu.set_integers(&[], &[]))
+        }),
+        f("fmi2SetBoolean", Both, SETTABLE, ok, |s| {
+            Some(s.fmu.set_booleans(&[], &[]))
+        }),
+        f("fmi2SetString", Both, SETTABLE, ok, |s| {
+            let v: fmi2String = std::ptr::null();
+            Some(unsafe { fmi2SetString(s.fmu.c(), &s.real_vr, 0, &v) })
+        }),
+        f("fmi2GetFMUstate", Both, ALIVE, ok, |s| {
+            let mut st: fmi2FMUstate = std::ptr::null_mut();
+            Some(s.fmu.get_state_into(&mut st))
+        }),
+        // the saved state was taken while instantiated
+        f("fmi2SetFMUstate", Both, ALIVE, ok_then(I), |s| {
+            Some(s.fmu.set_state(s.saved))
+        }),
+        f("fmi2FreeFMUstate", Both, ALIVE, ok, |s| {
+            Some(s.fmu.free_state(&mut s.saved))
+        }),
+        f("fmi2SerializedFMUstateSize", Both, ALIVE, ok, |s| {
+            Some(s.fmu.serialized_size(s.saved).0)
+        }),
+        f("fmi2SerializeFMUstate", Both, ALIVE, ok, |s| {
+            let mut buffer = vec![0u8; s.bytes.len()];
+            Some(s.fmu.serialize_into(s.saved, &mut buffer))
+        }),
+        f("fmi2DeSerializeFMUstate", Both, ALIVE, ok, |s| {
+            Some(s.fmu.deserialize(&s.bytes).0)
+        }),
+        f("fmi2GetDirectionalDerivative", Both, GETTABLE, Directional, |s| {
+            let mut dv = f64::NAN;
+            Some(unsafe { fmi2GetDirectionalDerivative(s.fmu.c(), &s.unknown_vr, 1, &s.known_vr, 1, &1.0, &mut dv) })
+        }),
         // Co-simulation functions.
-        Func {
-            name: "fmi2SetRealInputDerivatives",
-            iface: Iface::Cs,
-            allowed: SETTABLE,
-            outcome: Unsupported("canInterpolateInputs = false"),
-            call: |s| Some(unsafe { fmi2SetRealInputDerivatives(s.fmu.c(), &s.input_vr, 1, &1, &0.0) }),
-        },
-        Func {
-            name: "fmi2GetRealOutputDerivatives",
-            iface: Iface::Cs,
-            allowed: &[SC, T, E],
-            outcome: Unsupported("maxOutputDerivativeOrder = 0"),
-            call: |s| {
+        f(
+            "fmi2SetRealInputDerivatives",
+            Cs,
+            SETTABLE,
+            Unsupported("canInterpolateInputs = false"),
+            |s| Some(unsafe { fmi2SetRealInputDerivatives(s.fmu.c(), &s.input_vr, 1, &1, &0.0) }),
+        ),
+        f(
+            "fmi2GetRealOutputDerivatives",
+            Cs,
+            &[SM, T, E],
+            Unsupported("maxOutputDerivativeOrder = 0"),
+            |s| {
                 let mut v = 0.0;
                 Some(unsafe { fmi2GetRealOutputDerivatives(s.fmu.c(), &s.real_vr, 1, &1, &mut v) })
             },
-        },
-        Func {
-            name: "fmi2DoStep",
-            iface: Iface::Cs,
-            allowed: &[SC],
-            outcome: ok,
-            call: |s| Some(s.fmu.step(s.time, H)),
-        },
-        Func {
-            name: "fmi2CancelStep",
-            iface: Iface::Cs,
-            allowed: &[], // stepInProgress only, which is unreachable
-            outcome: ok,
-            call: |s| Some(s.fmu.cancel_step()),
-        },
-        Func {
-            name: "fmi2GetStatus",
-            iface: Iface::Cs,
-            allowed: STATUS,
-            outcome: ok,
-            call: |s| {
-                let mut v = fmi2Fatal;
-                let status = unsafe { fmi2GetStatus(s.fmu.c(), fmi2DoStepStatus, &mut v) };
-                if status == fmi2OK {
-                    assert_eq!(v, fmi2OK);
-                }
-                Some(status)
-            },
-        },
-        Func {
-            name: "fmi2GetRealStatus",
-            iface: Iface::Cs,
-            allowed: STATUS,
-            outcome: ok,
-            call: |s| {
-                let mut v = f64::NAN;
-                let status = unsafe { fmi2GetRealStatus(s.fmu.c(), fmi2LastSuccessfulTime, &mut v) };
-                if status == fmi2OK {
-                    assert_eq!(v, s.time);
-                }
-                Some(status)
-            },
-        },
-        Func {
-            name: "fmi2GetIntegerStatus",
-            iface: Iface::Cs,
-            allowed: STATUS,
-            // no Integer status kind exists for co-simulation: "not available"
-            outcome: Status(fmi2Discard, None),
-            call: |s| {
-                let mut v = 0;
-                Some(unsafe { fmi2GetIntegerStatus(s.fmu.c(), fmi2DoStepStatus, &mut v) })
-            },
-        },
-        Func {
-            name: "fmi2GetBooleanStatus",
-            iface: Iface::Cs,
-            allowed: STATUS,
-            outcome: ok,
-            call: |s| {
-                let mut v = fmi2True;
-                let status = unsafe { fmi2GetBooleanStatus(s.fmu.c(), fmi2Terminated, &mut v) };
-                if status == fmi2OK {
-                    assert_eq!(v, fmi2False, "the FMU never asks to terminate");
-                }
-                Some(status)
-            },
-        },
-        Func {
-            name: "fmi2GetStringStatus",
-            iface: Iface::Cs,
-            allowed: STATUS,
-            outcome: Status(fmi2Discard, None),
-            call: |s| {
-                let mut v: fmi2String = std::ptr::null();
-                Some(unsafe { fmi2GetStringStatus(s.fmu.c(), fmi2PendingStatus, &mut v) })
-            },
-        },
+        ),
+        f("fmi2DoStep", Cs, &[SM], ok, |s| Some(s.fmu.step(s.time, H))),
+        // stepInProgress only, which is unreachable
+        f("fmi2CancelStep", Cs, &[], ok, |s| Some(s.fmu.cancel_step())),
+        f("fmi2GetStatus", Cs, STATUS, ok, |s| {
+            let mut v = fmi2Fatal;
+            let status = unsafe { fmi2GetStatus(s.fmu.c(), fmi2DoStepStatus, &mut v) };
+            if status == fmi2OK {
+                assert_eq!(v, fmi2OK);
+            }
+            Some(status)
+        }),
+        f("fmi2GetRealStatus", Cs, STATUS, ok, |s| {
+            let mut v = f64::NAN;
+            let status = unsafe { fmi2GetRealStatus(s.fmu.c(), fmi2LastSuccessfulTime, &mut v) };
+            if status == fmi2OK {
+                assert_eq!(v, s.time);
+            }
+            Some(status)
+        }),
+        // no Integer status kind exists for co-simulation: "not available"
+        f("fmi2GetIntegerStatus", Cs, STATUS, Status(fmi2Discard, None), |s| {
+            let mut v = 0;
+            Some(unsafe { fmi2GetIntegerStatus(s.fmu.c(), fmi2DoStepStatus, &mut v) })
+        }),
+        f("fmi2GetBooleanStatus", Cs, STATUS, ok, |s| {
+            let mut v = fmi2True;
+            let status = unsafe { fmi2GetBooleanStatus(s.fmu.c(), fmi2Terminated, &mut v) };
+            if status == fmi2OK {
+                assert_eq!(v, fmi2False, "the FMU never asks to terminate");
+            }
+            Some(status)
+        }),
+        f("fmi2GetStringStatus", Cs, STATUS, Status(fmi2Discard, None), |s| {
+            let mut v: fmi2String = std::ptr::null();
+            Some(unsafe { fmi2GetStringStatus(s.fmu.c(), fmi2PendingStatus, &mut v) })
+        }),
         // Model Exchange functions.
-        Func {
-            name: "fmi2EnterEventMode",
-            iface: Iface::Me,
-            allowed: EVENT_OR_CONT,
-            outcome: Status(fmi2OK, Some(EM)),
-            call: |s| Some(s.fmu.enter_event_mode()),
-        },
-        Func {
-            name: "fmi2NewDiscreteStates",
-            iface: Iface::Me,
-            allowed: &[EM],
-            outcome: ok,
-            call: |s| {
-                let (status, info) = s.fmu.new_discrete_states();
-                if status == fmi2OK {
-                    assert_eq!(info.newDiscreteStatesNeeded, fmi2False);
-                    assert_eq!(info.terminateSimulation, fmi2False);
-                    // True at the closed loop's controller samples (tests/fmi_me_driver.rs).
-                    assert!(
-                        [fmi2False, fmi2True].contains(&info.valuesOfContinuousStatesChanged),
-                        "written"
-                    );
-                    assert_eq!(info.nominalsOfContinuousStatesChanged, fmi2False);
-                    assert_ne!(info.nextEventTimeDefined, -1, "written");
-                }
-                Some(status)
-            },
-        },
-        Func {
-            name: "fmi2EnterContinuousTimeMode",
-            iface: Iface::Me,
-            allowed: &[EM],
-            outcome: Status(fmi2OK, Some(CT)),
-            call: |s| Some(s.fmu.enter_continuous_time_mode()),
-        },
-        Func {
-            name: "fmi2CompletedIntegratorStep",
-            iface: Iface::Me,
-            allowed: &[CT],
-            outcome: ok,
-            call: |s| {
-                let (status, enter, terminate) = s.fmu.completed_integrator_step();
-                if status == fmi2OK {
-                    assert_eq!((enter, terminate), (fmi2False, fmi2False));
-                }
-                Some(status)
-            },
-        },
-        Func {
-            name: "fmi2SetTime",
-            iface: Iface::Me,
-            allowed: EVENT_OR_CONT,
-            outcome: ok,
-            call: |s| Some(s.fmu.set_time(s.time)),
-        },
-        Func {
-            name: "fmi2SetContinuousStates",
-            iface: Iface::Me,
-            allowed: &[CT],
-            outcome: ok,
-            call: |s| Some(s.fmu.set_continuous_states(&s.x0)),
-        },
-        Func {
-            name: "fmi2GetContinuousStates",
-            iface: Iface::Me,
-            allowed: ME_GETTABLE,
-            outcome: ok,
-            call: |s| {
-                let mut x = vec![f64::NAN; s.fmu.nx()];
-                let status = s.fmu.get_continuous_states(&mut x);
-                if status == fmi2OK {
-                    assert_eq!(x, s.x0, "the initial states");
-                }
-                Some(status)
-            },
-        },
-        Func {
-            name: "fmi2GetDerivatives",
-            iface: Iface::Me,
-            allowed: &[EM, CT, T, E],
-            outcome: ok,
-            call: |s| {
-                let mut dx = vec![f64::NAN; s.fmu.nx()];
-                let status = s.fmu.get_derivatives(&mut dx);
-                if status == fmi2OK {
-                    assert!(dx.iter().all(|v| v.is_finite()), "{dx:?}");
-                }
-                Some(status)
-            },
-        },
-        Func {
-            name: "fmi2GetEventIndicators",
-            iface: Iface::Me,
-            allowed: ME_GETTABLE,
-            outcome: ok,
-            call: |s| {
-                let mut z = vec![f64::NAN; s.fmu.ni()];
-                let status = s.fmu.get_event_indicators(&mut z);
-                if status == fmi2OK {
-                    assert!(z.iter().all(|v| v.is_finite()), "{z:?}");
-                }
-                Some(status)
-            },
-        },
-        Func {
-            name: "fmi2GetNominalsOfContinuousStates",
-            iface: Iface::Me,
-            allowed: &[I, EM, CT, T, E],
-            outcome: ok,
-            call: |s| {
-                let mut n = vec![f64::NAN; s.fmu.nx()];
-                let status = s.fmu.get_nominals(&mut n);
-                if status == fmi2OK {
-                    assert!(n.iter().all(|v| v.is_finite() && *v > 0.0), "{n:?}");
-                }
-                Some(status)
-            },
-        },
+        f("fmi2EnterEventMode", Me, EVENT_OR_CONT, ok_then(EM), |s| {
+            Some(s.fmu.enter_event_mode())
+        }),
+        f("fmi2NewDiscreteStates", Me, &[EM], ok, |s| {
+            let (status, info) = s.fmu.new_discrete_states();
+            if status == fmi2OK {
+                assert_eq!(info.newDiscreteStatesNeeded, fmi2False);
+                assert_eq!(info.terminateSimulation, fmi2False);
+                // True at the closed loop's controller samples (tests/fmi_me_driver.rs).
+                assert!(
+                    [fmi2False, fmi2True].contains(&info.valuesOfContinuousStatesChanged),
+                    "written"
+                );
+                assert_eq!(info.nominalsOfContinuousStatesChanged, fmi2False);
+                assert_ne!(info.nextEventTimeDefined, -1, "written");
+            }
+            Some(status)
+        }),
+        f("fmi2EnterContinuousTimeMode", Me, &[EM], ok_then(CT), |s| {
+            Some(s.fmu.enter_continuous_time_mode())
+        }),
+        f("fmi2CompletedIntegratorStep", Me, &[CT], ok, |s| {
+            let (status, enter, terminate) = s.fmu.completed_integrator_step();
+            if status == fmi2OK {
+                assert_eq!((enter, terminate), (fmi2False, fmi2False));
+            }
+            Some(status)
+        }),
+        f("fmi2SetTime", Me, EVENT_OR_CONT, ok, |s| Some(s.fmu.set_time(s.time))),
+        f("fmi2SetContinuousStates", Me, &[CT], ok, |s| {
+            Some(s.fmu.set_continuous_states(&s.x0))
+        }),
+        f("fmi2GetContinuousStates", Me, ME_GETTABLE, ok, |s| {
+            let mut x = vec![f64::NAN; s.fmu.nx()];
+            let status = s.fmu.get_continuous_states(&mut x);
+            if status == fmi2OK {
+                assert_eq!(x, s.x0, "the initial states");
+            }
+            Some(status)
+        }),
+        f("fmi2GetDerivatives", Me, &[EM, CT, T, E], ok, |s| {
+            let mut dx = vec![f64::NAN; s.fmu.nx()];
+            let status = s.fmu.get_derivatives(&mut dx);
+            if status == fmi2OK {
+                assert!(dx.iter().all(|v| v.is_finite()), "{dx:?}");
+            }
+            Some(status)
+        }),
+        f("fmi2GetEventIndicators", Me, ME_GETTABLE, ok, |s| {
+            let mut z = vec![f64::NAN; s.fmu.ni()];
+            let status = s.fmu.get_event_indicators(&mut z);
+            if status == fmi2OK {
+                assert!(z.iter().all(|v| v.is_finite()), "{z:?}");
+            }
+            Some(status)
+        }),
+        f("fmi2GetNominalsOfContinuousStates", Me, &[I, EM, CT, T, E], ok, |s| {
+            let mut n = vec![f64::NAN; s.fmu.nx()];
+            let status = s.fmu.get_nominals(&mut n);
+            if status == fmi2OK {
+                assert!(n.iter().all(|v| v.is_finite() && *v > 0.0), "{n:?}");
+            }
+            Some(status)
+        }),
     ]
 }
 
 #[test]
 fn every_function_in_every_reachable_state() {
     let funcs = functions();
-    assert_eq!(funcs.len() + 3, 44, "41 functions take an instance");
-    let mut names: Vec<&str> = funcs.iter().map(|f| f.name).collect();
-    names.sort_unstable();
-    names.dedup();
-    assert_eq!(names.len(), 41, "no function twice");
-    assert_eq!(funcs.iter().filter(|f| f.iface == Iface::Me).count(), 10);
-    assert_eq!(funcs.iter().filter(|f| f.iface == Iface::Cs).count(), 9);
-    let mut pairs = 0;
-    let mut allowed_pairs = 0;
-    for decl in all_declarations() {
-        let x0 = initial_states(decl);
-        assert_eq!(x0.len(), decl.states.len());
-        for kind in KINDS {
-            for f in &funcs {
-                for &state in states(kind) {
-                    let mut s = reach(decl, kind, state, &x0);
-                    let status = (f.call)(&mut s);
-                    let ctx = format!("{} {kind:?} {} in {state:?}", decl.info.model_identifier, f.name);
-                    pairs += 1;
-                    if allowed(f, kind, state) {
-                        allowed_pairs += 1;
-                        let expect_ok_then = |next: S| {
-                            assert_eq!(status, Some(fmi2OK), "{ctx}: {:?}", s.fmu.messages());
-                            assert_eq!(s.fmu.fmi_state(), Some(next.fmi()), "{ctx}");
-                            assert!(s.fmu.errors().is_empty(), "{ctx}: {:?}", s.fmu.errors());
-                        };
-                        match f.outcome {
-                            Outcome::Freed => assert!(status.is_none() && s.fmu.c().is_null(), "{ctx}"),
-                            Outcome::Status(expected, next) => {
-                                assert_eq!(status, Some(expected), "{ctx}: {:?}", s.fmu.messages());
-                                let next = next.unwrap_or(state);
-                                assert_eq!(s.fmu.fmi_state(), Some(next.fmi()), "{ctx}");
-                                assert!(s.fmu.errors().is_empty(), "{ctx}: {:?}", s.fmu.errors());
-                            }
-                            Outcome::ByKind(cs, _) if kind == Kind::CoSimulation => expect_ok_then(cs),
-                            Outcome::ByKind(_, me) => expect_ok_then(me),
-                            Outcome::Directional if decl.info.provides_directional_derivative => {
-                                assert_eq!(status, Some(fmi2OK), "{ctx}: {:?}", s.fmu.errors());
-                                assert_eq!(s.fmu.fmi_state(), Some(state.fmi()), "{ctx}");
-                            }
-                            Outcome::Directional => {
-                                assert_eq!(status, Some(fmi2Error), "{ctx}");
-                                let last = s.fmu.last_error();
-                                assert!(last.contains("providesDirectionalDerivative = false"), "{ctx}: {last}");
-                                assert_eq!(s.fmu.fmi_state(), Some(FmiState::Error), "{ctx}");
-                            }
-                            Outcome::Unsupported(text) => {
-                                assert_eq!(status, Some(fmi2Error), "{ctx}");
-                                assert!(s.fmu.last_error().contains(text), "{ctx}: {}", s.fmu.last_error());
-                                assert_eq!(s.fmu.fmi_state(), Some(FmiState::Error), "{ctx}");
-                            }
-                        }
-                    } else {
-                        assert_eq!(status, Some(fmi2Error), "{ctx} must be refused");
-                        let last = s.fmu.last_error();
-                        assert!(
-                            last.starts_with(&format!("{}: ", f.name)) && last.contains(refusal(f, kind)),
-                            "{ctx}: {last}"
-                        );
-                        let after = if state == F { FmiState::Fatal } else { FmiState::Error };
-                        assert_eq!(s.fmu.fmi_state(), Some(after), "{ctx}");
-                    }
-                }
-            }
-        }
-    }
-    println!(
-        "state table: {pairs} function x state pairs tested ({} functions x (6 CS + 7 ME) states x {} FMUs), {allowed_pairs} allowed, {} refused",
-        funcs.len(),
-        all_declarations().len(),
-        pairs - allowed_pairs
-    );
+    state_table::assert_complete(&funcs, 44 - 3);
+    assert_eq!(funcs.iter().filter(|f| f.iface == Me).count(), 10);
+    assert_eq!(funcs.iter().filter(|f| f.iface == Cs).count(), 9);
+    let pairs = state_table::check_every_pair("FMI 2.0 state table", &funcs);
     assert_eq!(pairs, 41 * (6 + 7) * 3);
 }
 
@@ -760,7 +473,7 @@ fn every_function_in_every_reachable_state() {
 #[test]
 fn an_illegal_call_leads_to_the_error_state_and_reset_recovers() {
     for decl in all_declarations() {
-        let s = reach(decl, Kind::CoSimulation, SC, &[]);
+        let s = Setup::reach(decl, Kind::CoSimulation, SM, &[]);
         assert_eq!(s.fmu.enter_initialization_mode(), fmi2Error);
         assert_eq!(s.fmu.step(s.time, H), fmi2Error, "no step after an error");
         assert!(s.fmu.last_error().contains("illegal call sequence"));
@@ -780,8 +493,8 @@ fn an_illegal_call_leads_to_the_error_state_and_reset_recovers() {
 #[test]
 fn event_and_continuous_time_mode_alternate_and_reset_recovers() {
     for decl in all_declarations() {
-        let x0 = initial_states(decl);
-        let s = reach(decl, Kind::ModelExchange, CT, &x0);
+        let x0 = Setup::initial_states(decl);
+        let s = Setup::reach(decl, Kind::ModelExchange, CT, &x0);
         for k in 1..=3 {
             assert_eq!(s.fmu.set_time(k as f64 * 1e-5), fmi2OK);
             assert_eq!(s.fmu.enter_event_mode(), fmi2OK);
@@ -806,50 +519,7 @@ fn event_and_continuous_time_mode_alternate_and_reset_recovers() {
 /// caller, the panic is logged, every later call is refused, and fmi2FreeInstance still frees.
 #[test]
 fn a_panic_inside_any_function_is_answered_with_fatal() {
-    let funcs = functions();
-    let mut n = 0;
-    for decl in all_declarations() {
-        let x0 = initial_states(decl);
-        for kind in KINDS {
-            for f in &funcs {
-                // a state where the call would be allowed, else (a function of the other
-                // interface, fmi2CancelStep) one after initialisation
-                let state = states(kind)
-                    .iter()
-                    .copied()
-                    .find(|&st| st != F && allowed(f, kind, st))
-                    .unwrap_or(match kind {
-                        Kind::CoSimulation => SC,
-                        Kind::ModelExchange => EM,
-                    });
-                let mut s = reach(decl, kind, state, &x0);
-                assert!(s.fmu.panic_on_next_call());
-                let status = (f.call)(&mut s);
-                let ctx = format!("{} {kind:?} {} in {state:?}", decl.info.model_identifier, f.name);
-                n += 1;
-                if f.name == "fmi2FreeInstance" {
-                    // returns nothing; the unwinding dropped (freed) the instance
-                    assert!(status.is_none() && s.fmu.c().is_null(), "{ctx}");
-                    continue;
-                }
-                assert_eq!(status, Some(fmi2Fatal), "{ctx}");
-                assert_eq!(s.fmu.fmi_state(), Some(FmiState::Fatal), "{ctx}");
-                let fatal = s.fmu.messages();
-                assert!(
-                    fatal
-                        .iter()
-                        .any(|m| m.0 == fmi2Fatal as i32 && m.2.contains("internal error (panic")),
-                    "{ctx}: {fatal:?}"
-                );
-                // Nothing else is accepted afterwards, not even fmi2Reset.
-                assert_eq!(s.fmu.reset(), fmi2Error, "{ctx}");
-                assert_eq!(s.fmu.set_debug_logging(true, &[]), fmi2Error, "{ctx}");
-                assert!(s.fmu.last_error().contains("illegal call sequence"), "{ctx}");
-                assert_eq!(s.fmu.enter_event_mode(), fmi2Error, "{ctx}");
-                s.fmu.free();
-            }
-        }
-    }
+    let n = state_table::check_panics(&functions());
     assert_eq!(n, 41 * 2 * 3);
     println!("panic hook: {n} (function, kind, FMU) triples answered fmi2Fatal (fmi2FreeInstance: freed)");
 }
@@ -860,7 +530,7 @@ fn a_panic_inside_any_function_is_answered_with_fatal() {
 fn a_panic_inside_instantiate_gives_null() {
     common::quiet_injected_panics();
     for decl in all_declarations() {
-        for kind in KINDS {
+        for &kind in Setup::KINDS {
             let sink = common::LogSink::default();
             let cb = common::callbacks(&sink);
             let name = CString::new("panicking").unwrap();
@@ -883,7 +553,7 @@ fn a_panic_inside_instantiate_gives_null() {
     }
     // The same arguments without the hook give an instance: the NULL came from the panic.
     let decl = all_declarations()[0];
-    for kind in KINDS {
+    for &kind in Setup::KINDS {
         let fmu = Fmu::of_type(decl, kind.fmu_type(), true);
         assert!(!fmu.c().is_null());
     }
@@ -894,7 +564,7 @@ fn a_panic_inside_instantiate_gives_null() {
 #[test]
 fn steps_never_pend_and_failures_are_errors_not_discards() {
     for decl in all_declarations() {
-        let s = reach(decl, Kind::CoSimulation, SC, &[]);
+        let s = Setup::reach(decl, Kind::CoSimulation, SM, &[]);
         let status = s.fmu.step(s.time, -1.0);
         assert_eq!(status, fmi2Error);
         assert_eq!(s.fmu.fmi_state(), Some(FmiState::Error));

@@ -16,6 +16,7 @@ use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, V
 use std::ffi::{c_char, c_void, CString};
 
 pub mod me;
+pub mod state_table;
 
 extern "C" {
     /// The variadic logger of tests/c/test_logger.c (linked from `fmi_test_support`): formats
