@@ -168,44 +168,48 @@ def two_panel_figure():
     return fig, axes
 
 
-def plot_angles(result, scenario, path):
-    """Angle tracking (deg) and tracking error (mrad), cf. the paper's angle figures."""
+def plot_tracking(result, scenario, path, title, curves, ylabels, zoom_top):
+    """Tracking figure: per index, the actual and the desired signal (top, the desired one
+    dashed) and the error between them (bottom). `curves`, one per index: the actual, desired
+    and error series, their labels, the (actual, desired) colours and the line styles of the
+    three. The start-up interval is shaded and the y axis zoomed to the evaluation window on
+    the error panel, and on the signal panel too if `zoom_top`."""
     t = result["time"]
     fig, (top, bottom) = two_panel_figure()
-    errors = []
-    for j, (c_act, c_des) in zip(AXES, COLORS):
-        top.plot(t, np.degrees(result[f"phi[{j}]"]), color=c_act, lw=2.2, alpha=0.8,
-                 label=f"$\\varphi_{j}$")
-        top.plot(t, np.degrees(result[f"phi_des[{j}]"]), color=c_des, lw=1.0, ls="--",
-                 label=f"$\\varphi_{{{j},d}}$")
-        err = 1e3 * (result[f"phi[{j}]"] - result[f"phi_des[{j}]"])
-        bottom.plot(t, err, color=c_act, lw=0.8, label=f"$\\varphi_{j} - \\varphi_{{{j},d}}$")
-        errors.append(err)
-    shade_startup(bottom)
-    zoom_to_window(bottom, t, errors)
-    top.set_ylabel("angle / deg")
-    bottom.set_ylabel("tracking error / mrad")
-    finish(fig, (top, bottom), f"{scenario.title}: angle tracking", path)
+    for (actual, desired, error), (l_act, l_des, l_err), (c_act, c_des), (s_act, s_des, s_err) in curves:
+        top.plot(t, actual, color=c_act, label=l_act, **s_act)
+        top.plot(t, desired, color=c_des, ls="--", label=l_des, **s_des)
+        bottom.plot(t, error, color=c_act, label=l_err, **s_err)
+    signals = [series for c in curves for series in c[0][:2]]
+    errors = [c[0][2] for c in curves]
+    for ax, series in ((top, signals), (bottom, errors))[0 if zoom_top else 1:]:
+        shade_startup(ax)
+        zoom_to_window(ax, t, series)
+    top.set_ylabel(ylabels[0])
+    bottom.set_ylabel(ylabels[1])
+    finish(fig, (top, bottom), f"{scenario.title}: {title}", path)
+
+
+def plot_angles(result, scenario, path):
+    """Angle tracking (deg) and tracking error (mrad), cf. the paper's angle figures."""
+    curves = []
+    for j, colors in zip(AXES, COLORS):
+        phi, phi_des = result[f"phi[{j}]"], result[f"phi_des[{j}]"]
+        labels = (f"$\\varphi_{j}$", f"$\\varphi_{{{j},d}}$", f"$\\varphi_{j} - \\varphi_{{{j},d}}$")
+        styles = ({"lw": 2.2, "alpha": 0.8}, {"lw": 1.0}, {"lw": 0.8})
+        curves.append(((np.degrees(phi), np.degrees(phi_des), 1e3 * (phi - phi_des)), labels, colors, styles))
+    plot_tracking(result, scenario, path, "angle tracking", curves, ("angle / deg", "tracking error / mrad"),
+                  zoom_top=False)
 
 
 def plot_forces(result, scenario, path):
     """Muscle force tracking (N) and force error (N)."""
-    t = result["time"]
-    fig, (top, bottom) = two_panel_figure()
-    forces, errors = [], []
-    for i, (c_act, c_des) in zip(MUSCLES, COLORS):
-        top.plot(t, result[f"F[{i}]"], color=c_act, lw=1.2, alpha=0.7, label=f"$F_{i}$")
-        top.plot(t, result[f"F_des[{i}]"], color=c_des, lw=0.8, ls="--", label=f"$F_{{{i},d}}$")
-        err = result[f"F[{i}]"] - result[f"F_des[{i}]"]
-        bottom.plot(t, err, color=c_act, lw=0.6, alpha=0.8, label=f"$F_{i} - F_{{{i},d}}$")
-        forces += [result[f"F[{i}]"], result[f"F_des[{i}]"]]
-        errors.append(err)
-    for ax, series in ((top, forces), (bottom, errors)):
-        shade_startup(ax)
-        zoom_to_window(ax, t, series)
-    top.set_ylabel("muscle force / N")
-    bottom.set_ylabel("force error / N")
-    finish(fig, (top, bottom), f"{scenario.title}: muscle force tracking", path)
+    styles = ({"lw": 1.2, "alpha": 0.7}, {"lw": 0.8}, {"lw": 0.6, "alpha": 0.8})
+    curves = [((result[f"F[{i}]"], result[f"F_des[{i}]"], result[f"F[{i}]"] - result[f"F_des[{i}]"]),
+               (f"$F_{i}$", f"$F_{{{i},d}}$", f"$F_{i} - F_{{{i},d}}$"), colors, styles)
+              for i, colors in zip(MUSCLES, COLORS)]
+    plot_tracking(result, scenario, path, "muscle force tracking", curves, ("muscle force / N", "force error / N"),
+                  zoom_top=True)
 
 
 def plot_friction(result, scenario, path):

@@ -64,6 +64,18 @@ def calibrate(*args):
                           env={**os.environ, "CARGO_TERM_COLOR": "never"})
 
 
+def calibrate_and_compare(path, out, truth):
+    """`cargo xtask calibrate` on the recording at `path` into `out`, which has to succeed and find
+    every parameter of `truth` within its TOLERANCE: its stdout and the start values it wrote."""
+    run = calibrate(str(path), "--out", str(out), "--no-plots")
+    assert run.returncode == 0, run.stderr[-3000:]
+    values = json.loads((out / "start_values.json").read_text())
+    for name, expected in truth.items():
+        error = values[name] / expected - 1.0
+        assert abs(error) <= TOLERANCE[name], f"{name}: {values[name]:.5e} against {expected:.5e} ({100 * error:+.2f} %)"
+    return run.stdout, values
+
+
 @pytest.fixture(scope="module")
 def recording(plant_unzipdir, plant_model_description, tmp_path_factory):
     truth = {name: DEFAULTS[name] * factor for name, factor in MOVED.items()}
@@ -80,13 +92,8 @@ def test_the_calibration_finds_the_moved_parameters_of_an_fmpy_recording(recordi
     # The plant stayed inside its end stops and the valve saturated (the pulses).
     assert np.abs(result["phi[1]"]).max() < 0.3 and np.abs(result["phi[2]"]).max() < 0.3
     out = tmp_path / "out"
-    run = calibrate(str(path), "--out", str(out), "--no-plots")
-    assert run.returncode == 0, run.stderr[-3000:]
-    assert "groups fitted: inertia, friction, volume, valve" in run.stdout, run.stdout
-    values = json.loads((out / "start_values.json").read_text())
-    for name, expected in truth.items():
-        error = values[name] / expected - 1.0
-        assert abs(error) <= TOLERANCE[name], f"{name}: {values[name]:.5e} against {expected:.5e} ({100 * error:+.2f} %)"
+    stdout, values = calibrate_and_compare(path, out, truth)
+    assert "groups fitted: inertia, friction, volume, valve" in stdout, stdout
     # The valve's limit was not moved; the pulses show it.
     assert abs(values["plant.valve.mdot_max"] / MDOT_MAX - 1.0) < 0.01, values["plant.valve.mdot_max"]
     # The controller's model gets what it has (inertia, centre of mass, volume), not friction.
@@ -134,11 +141,6 @@ def test_a_recording_of_the_closed_loop_fmu_calibrates_too(tmp_path):
     path = tmp_path / "closed_loop.csv"
     write_csv(str(path), result)
     out = tmp_path / "out"
-    run = calibrate(str(path), "--out", str(out), "--no-plots")
-    assert run.returncode == 0, run.stderr[-3000:]
+    stdout, _ = calibrate_and_compare(path, out, truth)
     # The controller keeps the flows well inside the valve's limit: no valve group.
-    assert "group valve left at its start values" in run.stdout, run.stdout
-    values = json.loads((out / "start_values.json").read_text())
-    for name, expected in truth.items():
-        error = values[name] / expected - 1.0
-        assert abs(error) <= TOLERANCE[name], f"{name}: {values[name]:.5e} against {expected:.5e} ({100 * error:+.2f} %)"
+    assert "group valve left at its start values" in stdout, stdout
