@@ -24,13 +24,9 @@
     X(GetDerivatives) X(GetEventIndicators) X(GetContinuousStates)             \
     X(GetNominalsOfContinuousStates)
 
-/* The table Fmi2Api, FMI2_FUNCTION_COUNT (44), and fmi2_load(lib, api), which fills the
- * table and returns the number of functions that could not be found (each named on stderr,
- * its member NULL). */
-#define FMI2_MEMBER(name) fmi2##name##TYPE *name;
-#define FMI2_LOAD(name) missing += fmi_resolve(lib, "fmi2" #name, &api->name);
-FMI_DEFINE_API(Fmi2Api, FMI2_FUNCTION_COUNT, fmi2_load, FMI2_ALL_FUNCTIONS, FMI2_MEMBER, FMI2_LOAD)
-#undef FMI2_MEMBER
-#undef FMI2_LOAD
+/* The table Fmi2Api, FMI2_FUNCTION_COUNT (44), and fmi2_load(lib, api) (see FMI_DEFINE_API). */
+#define FMI_API_PREFIX fmi2
+FMI_DEFINE_API(Fmi2Api, FMI2_FUNCTION_COUNT, fmi2_load, FMI2_ALL_FUNCTIONS)
+#undef FMI_API_PREFIX
 
 #endif

@@ -33,13 +33,9 @@
     X(EnterStepMode) X(GetOutputDerivatives) X(DoStep)                         \
     X(ActivateModelPartition)
 
-/* The table Fmi3Api, FMI3_FUNCTION_COUNT (75), and fmi3_load(lib, api), which fills the
- * table and returns the number of functions that could not be found (each named on stderr,
- * its member NULL). */
-#define FMI3_MEMBER(name) fmi3##name##TYPE *name;
-#define FMI3_LOAD(name) missing += fmi_resolve(lib, "fmi3" #name, &api->name);
-FMI_DEFINE_API(Fmi3Api, FMI3_FUNCTION_COUNT, fmi3_load, FMI3_ALL_FUNCTIONS, FMI3_MEMBER, FMI3_LOAD)
-#undef FMI3_MEMBER
-#undef FMI3_LOAD
+/* The table Fmi3Api, FMI3_FUNCTION_COUNT (75), and fmi3_load(lib, api) (see FMI_DEFINE_API). */
+#define FMI_API_PREFIX fmi3
+FMI_DEFINE_API(Fmi3Api, FMI3_FUNCTION_COUNT, fmi3_load, FMI3_ALL_FUNCTIONS)
+#undef FMI_API_PREFIX
 
 #endif

@@ -115,11 +115,7 @@ static fmi3Byte *serialize(const Fmi3Api *f, fmi3Instance c, fmi3FMUState s, siz
     fmi3Byte *bytes;
     *size = 0;
     EXPECT(f->SerializedFMUStateSize(c, s, size) == fmi3OK, "SerializedFMUStateSize");
-    bytes = (fmi3Byte *)malloc(*size > 0 ? *size : 1);
-    if (bytes == NULL) {
-        fprintf(stderr, "out of memory\n");
-        exit(2);
-    }
+    bytes = (fmi3Byte *)checked_malloc(*size > 0 ? *size : 1);
     EXPECT(f->SerializeFMUState(c, s, bytes, *size) == fmi3OK, "SerializeFMUState");
     g_serialized++;
     return bytes;

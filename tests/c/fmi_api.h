@@ -24,19 +24,31 @@ static int fmi_resolve(void *lib, const char *name, void *member)
 /* For the count of a function list. */
 #define FMI_ONE(name) +1
 
-/* Defines, for the X-macro LIST of function names: the struct Type (a member per name, by
- * MEMBER), the enum constant COUNT_NAME (how many names), and `static int load(void *lib,
- * Type *api)`, which fills the table (each name by LOAD, which adds 1 to `missing` for a
- * symbol it cannot find) and returns the number of functions that could not be found. */
-#define FMI_DEFINE_API(Type, COUNT_NAME, load, LIST, MEMBER, LOAD)             \
+/* Token pasting and stringizing after expansion (of FMI_API_PREFIX). */
+#define FMI_PASTE3(a, b, c) a##b##c
+#define FMI_CAT3(a, b, c) FMI_PASTE3(a, b, c)
+#define FMI_STRINGIZE(a) #a
+#define FMI_STR(a) FMI_STRINGIZE(a)
+
+/* A table member: a pointer of the function type <prefix><name>TYPE named <name>. */
+#define FMI_MEMBER(name) FMI_CAT3(FMI_API_PREFIX, name, TYPE) *name;
+/* Resolves <prefix><name> into the member <name>, counting a missing one. */
+#define FMI_LOAD(name) missing += fmi_resolve(lib, FMI_STR(FMI_API_PREFIX) #name, &api->name);
+
+/* Defines, for the X-macro LIST of function names without their prefix (FMI_API_PREFIX, to be
+ * defined as fmi2 or fmi3 where this is used): the struct Type (a member per name), the enum
+ * constant COUNT_NAME (how many names), and `static int load(void *lib, Type *api)`, which
+ * fills the table and returns the number of functions that could not be found (each named on
+ * stderr, its member NULL). */
+#define FMI_DEFINE_API(Type, COUNT_NAME, load, LIST)                           \
     typedef struct {                                                           \
-        LIST(MEMBER)                                                           \
+        LIST(FMI_MEMBER)                                                       \
     } Type;                                                                    \
     enum { COUNT_NAME = 0 LIST(FMI_ONE) };                                     \
     static int load(void *lib, Type *api)                                      \
     {                                                                          \
         int missing = 0;                                                       \
-        LIST(LOAD)                                                             \
+        LIST(FMI_LOAD)                                                         \
         return missing;                                                        \
     }
 

@@ -117,11 +117,7 @@ static fmi2Byte *serialize(const Fmi2Api *f, fmi2Component c, fmi2FMUstate s, si
     fmi2Byte *bytes;
     *size = 0;
     EXPECT(f->SerializedFMUstateSize(c, s, size) == fmi2OK && *size > 0, "state size");
-    bytes = (fmi2Byte *)malloc(*size);
-    if (bytes == NULL) {
-        fprintf(stderr, "out of memory\n");
-        exit(2);
-    }
+    bytes = (fmi2Byte *)checked_malloc(*size);
     EXPECT(f->SerializeFMUstate(c, s, bytes, *size) == fmi2OK, "serialize");
     g_serialized++;
     return bytes;
