@@ -57,6 +57,16 @@ finish() {
   echo "$passed passed, $failed failed, $skipped skipped"
   if [ "$failed" -eq 0 ]; then exit 0; else exit 1; fi
 }
+# A missing prerequisite $2: a failure if the variable named $1 is 1, else a skip.
+unavailable() {
+  if [ "${!1:-0}" = 1 ]; then fail "$2 ($1=1)"; else skip "$2"; fi
+}
+# Unzips the FMU $1 into the folder $2 if it holds the DLL $3 (else returns 1).
+unzip_with_dll() {
+  unzip -l "$1" "$3" >/dev/null 2>&1 || return 1
+  mkdir -p "$2"
+  unzip -q -o "$1" -d "$2"
+}
 
 work=$(mktemp -d)
 export WINEPREFIX="$work/wineprefix" WINEDEBUG=-all WINEARCH=win64 WINEDLLOVERRIDES="mscoree,mshtml="
@@ -71,11 +81,7 @@ with_dll=()
 for fmu in "${fmus[@]}"; do
   [ -f "$fmu" ] || { fail "$fmu does not exist (run cargo xtask fmu)"; continue; }
   id=$(basename "$fmu" .fmu)
-  if unzip -l "$fmu" "binaries/win64/$id.dll" >/dev/null 2>&1; then
-    mkdir -p "$work/$id"
-    unzip -q -o "$fmu" -d "$work/$id"
-    with_dll+=("$id")
-  fi
+  if unzip_with_dll "$fmu" "$work/$id" "binaries/win64/$id.dll"; then with_dll+=("$id"); fi
 done
 # The FMI 3.0 FMU of each model, beside the FMI 2.0 ones.
 with_dll3=()
@@ -83,18 +89,10 @@ for fmu in "${fmus[@]}"; do
   id=$(basename "$fmu" .fmu)
   fmu3="$(dirname "$fmu")/fmi3/$id.fmu"
   [ -f "$fmu3" ] || continue
-  if unzip -l "$fmu3" "binaries/x86_64-windows/$id.dll" >/dev/null 2>&1; then
-    mkdir -p "$work/fmi3/$id"
-    unzip -q -o "$fmu3" -d "$work/fmi3/$id"
-    with_dll3+=("$id")
-  fi
+  if unzip_with_dll "$fmu3" "$work/fmi3/$id" "binaries/x86_64-windows/$id.dll"; then with_dll3+=("$id"); fi
 done
 if [ ${#with_dll[@]} -eq 0 ]; then
-  if [ "${REQUIRE_WIN64:-0}" = 1 ]; then
-    fail "no FMU has a binaries/win64 DLL (REQUIRE_WIN64=1); to build them: $INSTALL"
-  else
-    skip "no FMU has a binaries/win64 DLL; to build them: $INSTALL"
-  fi
+  unavailable REQUIRE_WIN64 "no FMU has a binaries/win64 DLL; to build them: $INSTALL"
   finish
 fi
 
@@ -103,57 +101,44 @@ objdump=""
 for tool in x86_64-w64-mingw32-objdump objdump; do
   if command -v "$tool" >/dev/null 2>&1; then objdump=$tool; break; fi
 done
-for id in "${with_dll[@]}"; do
-  dll="$work/$id/binaries/win64/$id.dll"
+# Passes if the DLL $2 (called $1 in the messages) exports every function of the list $3, the
+# $4 FMI $5 functions (read with $objdump -p into <dll>.objdump).
+check_exports() {
+  local name=$1 dll=$2 functions=$3 count=$4 version=$5 dump exports f
+  local absent=()
+  dump="${dll%.dll}.objdump"
   if [ -z "$objdump" ]; then
-    fail "$id.dll: no objdump to read its exports (apt-get install binutils-mingw-w64-x86-64)"
-    continue
+    fail "$name: no objdump to read its exports (apt-get install binutils-mingw-w64-x86-64)"
+    return
   fi
-  if ! "$objdump" -p "$dll" >"$work/$id.objdump" 2>&1; then
-    fail "$id.dll: $objdump -p failed: $(head -c 300 "$work/$id.objdump")"
-    continue
+  if ! "$objdump" -p "$dll" >"$dump" 2>&1; then
+    fail "$name: $objdump -p failed: $(head -c 300 "$dump")"
+    return
   fi
   # Entries of the "[Ordinal/Name Pointer] Table" up to the next blank line; the name is the last field.
   exports=$(awk '/\[Ordinal\/Name Pointer\] Table/ { on = 1; next }
                  on && /^[[:space:]]*$/ { exit }
-                 on && $1 ~ /^\[/ && $NF ~ /^fmi2/ { print $NF }' "$work/$id.objdump" | sort -u)
-  missing=()
-  for f in $FUNCTIONS; do
-    grep -qx "$f" <<<"$exports" || missing+=("$f")
+                 on && $1 ~ /^\[/ && $NF ~ /^fmi[23]/ { print $NF }' "$dump" | sort -u)
+  for f in $functions; do
+    grep -qx "$f" <<<"$exports" || absent+=("$f")
   done
-  if [ ${#missing[@]} -eq 0 ]; then
-    pass "$id.dll exports all 44 FMI 2.0 functions, Co-Simulation and Model Exchange ($objdump -p)"
+  if [ ${#absent[@]} -eq 0 ]; then
+    pass "$name exports all $count FMI $version functions ($objdump -p)"
   else
-    fail "$id.dll does not export ${#missing[@]} of 44 FMI 2.0 functions: ${missing[*]}"
+    fail "$name does not export ${#absent[@]} of $count FMI $version functions: ${absent[*]}"
   fi
+}
+for id in "${with_dll[@]}"; do
+  check_exports "$id.dll" "$work/$id/binaries/win64/$id.dll" "$FUNCTIONS" 44 "2.0 (Co-Simulation and Model Exchange)"
 done
 
 # FMI 3.0: binaries/x86_64-windows/<id>.dll of the FMI 3 FMUs exports the 75 functions.
 if [ ${#with_dll3[@]} -eq 0 ]; then
-  if [ "${REQUIRE_WIN64:-0}" = 1 ]; then
-    fail "no FMI 3.0 FMU (fmi3/<id>.fmu beside the FMI 2.0 ones) has a binaries/x86_64-windows DLL (REQUIRE_WIN64=1)"
-  else
-    skip "no FMI 3.0 FMU has a binaries/x86_64-windows DLL"
-  fi
+  unavailable REQUIRE_WIN64 "no FMI 3.0 FMU (fmi3/<id>.fmu beside the FMI 2.0 ones) has a binaries/x86_64-windows DLL"
 fi
 for id in "${with_dll3[@]}"; do
-  dll="$work/fmi3/$id/binaries/x86_64-windows/$id.dll"
-  if [ -z "$objdump" ] || ! "$objdump" -p "$dll" >"$work/$id.fmi3.objdump" 2>&1; then
-    fail "FMI 3 $id.dll: cannot read its exports with ${objdump:-objdump}"
-    continue
-  fi
-  exports=$(awk '/\[Ordinal\/Name Pointer\] Table/ { on = 1; next }
-                 on && /^[[:space:]]*$/ { exit }
-                 on && $1 ~ /^\[/ && $NF ~ /^fmi3/ { print $NF }' "$work/$id.fmi3.objdump" | sort -u)
-  missing=()
-  for f in $FUNCTIONS3; do
-    grep -qx "$f" <<<"$exports" || missing+=("$f")
-  done
-  if [ ${#missing[@]} -eq 0 ]; then
-    pass "FMI 3 $id.dll (binaries/x86_64-windows) exports all 75 FMI 3.0 functions ($objdump -p)"
-  else
-    fail "FMI 3 $id.dll does not export ${#missing[@]} of 75 FMI 3.0 functions: ${missing[*]}"
-  fi
+  check_exports "FMI 3 $id.dll (binaries/x86_64-windows)" "$work/fmi3/$id/binaries/x86_64-windows/$id.dll" \
+    "$FUNCTIONS3" 75 3.0
 done
 
 # --- 2. Under Wine --------------------------------------------------------------------------------
@@ -162,11 +147,7 @@ if [ "${SKIP_WINE:-0}" = 1 ]; then
   finish
 fi
 if ! command -v wine >/dev/null 2>&1 || ! command -v x86_64-w64-mingw32-gcc >/dev/null 2>&1; then
-  if [ "${REQUIRE_WINE:-0}" = 1 ]; then
-    fail "Wine run: needs wine and x86_64-w64-mingw32-gcc (apt-get install wine64 gcc-mingw-w64-x86-64) (REQUIRE_WINE=1)"
-  else
-    skip "Wine run: needs wine and x86_64-w64-mingw32-gcc (apt-get install wine64 gcc-mingw-w64-x86-64)"
-  fi
+  unavailable REQUIRE_WINE "Wine run: needs wine and x86_64-w64-mingw32-gcc (apt-get install wine64 gcc-mingw-w64-x86-64)"
   finish
 fi
 
@@ -328,6 +309,20 @@ run_wine() {
 show() {
   if [ $# -gt 1 ]; then grep -v -E "$2" "$1" | sed 's/^/    /' || true; else sed 's/^/    /' "$1"; fi
 }
+# Runs a C ABI check (the command after $1 and $2) under Wine, logging into $work/$2.wine;
+# passes or fails as "$1 under Wine" with the check's "N passed, M failed" summary.
+abi_check_under_wine() {
+  local name=$1 log="$work/$2.wine" status=0 summary
+  shift 2
+  run_wine "$log" "$@" || status=$?
+  show "$log" '^(PASS:|  \[log\])|^[0-9]+ passed, [0-9]+ failed$'
+  summary=$(grep -E '^[0-9]+ passed, [0-9]+ failed$' "$log" | tail -1 || true)
+  if [ $status -eq 0 ]; then
+    pass "$name under Wine: ${summary:-no summary}"
+  else
+    fail "$name under Wine (exit $status): ${summary:-no summary}$(tr -d '\r' <"$log.err" | tail -c 1000 | sed '1s/^/; /')"
+  fi
+}
 echo "Wine: $(wine --version 2>/dev/null || echo '?')"
 shim=""
 for id in "${with_dll[@]}"; do
@@ -367,16 +362,8 @@ if [[ " ${with_dll[*]} " == *" PneumaticRobotPlant "* ]]; then
   nx=$(grep -c 'derivative="' "$xml" || true)
   ni=$(grep -o 'numberOfEventIndicators="[0-9]*"' "$xml" | head -1 | cut -d'"' -f2 || true)
   args=("$(vr 'mdot[1]')" "$(vr 'phi[1]')" "$(vr plant.noise.seed)" "$(vr plant.noise.enabled)" "$nx" "$ni")
-  status=0
-  run_wine "$work/abi.wine" "$bin/fmi_abi_check.exe" "Z:$dir/binaries/win64/PneumaticRobotPlant.dll" "$guid" \
-    "file:///Z:$dir/resources/" "${args[@]}" || status=$?
-  show "$work/abi.wine" '^(PASS:|  \[log\])|^[0-9]+ passed, [0-9]+ failed$'
-  summary=$(grep -E '^[0-9]+ passed, [0-9]+ failed$' "$work/abi.wine" | tail -1 || true)
-  if [ $status -eq 0 ]; then
-    pass "tests/c/fmi_abi_check.c on PneumaticRobotPlant.dll under Wine: ${summary:-no summary}"
-  else
-    fail "tests/c/fmi_abi_check.c on PneumaticRobotPlant.dll under Wine (exit $status): ${summary:-no summary}$(tr -d '\r' <"$work/abi.wine.err" | tail -c 1000 | sed '1s/^/; /')"
-  fi
+  abi_check_under_wine "tests/c/fmi_abi_check.c on PneumaticRobotPlant.dll" abi "$bin/fmi_abi_check.exe" \
+    "Z:$dir/binaries/win64/PneumaticRobotPlant.dll" "$guid" "file:///Z:$dir/resources/" "${args[@]}"
 fi
 
 # The FMI 3.0 C ABI check on the FMI 3 plant's DLL.
@@ -385,16 +372,8 @@ if [[ " ${with_dll3[*]} " == *" PneumaticRobotPlant "* ]]; then
     skip "tests/c/fmi3_abi_check.c under Wine: FMI3_ABI_ARGS is not set (cargo xtask test sets it)"
   else
     read -r -a args3 <<<"$FMI3_ABI_ARGS"
-    status=0
-    run_wine "$work/abi3.wine" "$bin/fmi3_abi_check.exe" \
-      "Z:$work/fmi3/PneumaticRobotPlant/binaries/x86_64-windows/PneumaticRobotPlant.dll" "${args3[@]}" || status=$?
-    show "$work/abi3.wine" '^(PASS:|  \[log\])|^[0-9]+ passed, [0-9]+ failed$'
-    summary=$(grep -E '^[0-9]+ passed, [0-9]+ failed$' "$work/abi3.wine" | tail -1 || true)
-    if [ $status -eq 0 ]; then
-      pass "tests/c/fmi3_abi_check.c on the FMI 3 PneumaticRobotPlant.dll under Wine: ${summary:-no summary}"
-    else
-      fail "tests/c/fmi3_abi_check.c on the FMI 3 PneumaticRobotPlant.dll under Wine (exit $status): ${summary:-no summary}$(tr -d '\r' <"$work/abi3.wine.err" | tail -c 1000 | sed '1s/^/; /')"
-    fi
+    abi_check_under_wine "tests/c/fmi3_abi_check.c on the FMI 3 PneumaticRobotPlant.dll" abi3 "$bin/fmi3_abi_check.exe" \
+      "Z:$work/fmi3/PneumaticRobotPlant/binaries/x86_64-windows/PneumaticRobotPlant.dll" "${args3[@]}"
   fi
 fi
 finish
