@@ -53,6 +53,43 @@ fn c_ptr(s: &Option<CString>) -> *const c_char {
     s.as_ref().map_or(std::ptr::null(), |s| s.as_ptr())
 }
 
+/// The getter and the setter of one value type, as methods of [`Fmu`]: they pass the instance
+/// (live or NULL by the invariant; the FMU answers NULL with fmi2Error) and two slices whose
+/// common length is the announced count.
+macro_rules! values {
+    ($get:ident, $set:ident, $get_fn:ident, $set_fn:ident, $t:ty) => {
+        pub fn $get(&self, vrs: &[u32], out: &mut [$t]) -> fmi2Status {
+            assert_eq!(vrs.len(), out.len());
+            // SAFETY: as said above.
+            unsafe { $get_fn(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
+        }
+
+        pub fn $set(&self, vrs: &[u32], values: &[$t]) -> fmi2Status {
+            assert_eq!(vrs.len(), values.len());
+            // SAFETY: as said above.
+            unsafe { $set_fn(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+        }
+    };
+}
+
+/// An ME array getter, as two methods of [`Fmu`]: `$get(out)` announces `out.len()` values
+/// (nx or ni; a test announces a wrong count by passing a slice of that length), and `$read()`
+/// gives the `$n()` values, asserting fmi2OK.
+macro_rules! array_getter {
+    ($get:ident, $read:ident, $get_fn:ident, $n:ident) => {
+        pub fn $get(&self, out: &mut [f64]) -> fmi2Status {
+            // SAFETY: a live (or NULL) instance and `out.len()` writable values.
+            unsafe { $get_fn(self.c, out.as_mut_ptr(), out.len()) }
+        }
+
+        pub fn $read(&self) -> Vec<f64> {
+            let mut values = vec![f64::NAN; self.$n()];
+            assert_eq!(self.$get(&mut values), fmi2Status::fmi2OK, "{:?}", self.errors());
+            values
+        }
+    };
+}
+
 /// An instance with its log, freed on drop.
 ///
 /// Invariant: `c` is NULL (after [`Fmu::free`]) or a live instance from fmi2Instantiate whose
@@ -202,44 +239,11 @@ impl Fmu {
             .collect()
     }
 
-    // The value functions below pass the instance (live or NULL by the invariant; the FMU
-    // answers NULL with fmi2Error) and two slices whose common length is the announced count.
-
-    pub fn get_reals(&self, vrs: &[u32], out: &mut [f64]) -> fmi2Status {
-        assert_eq!(vrs.len(), out.len());
-        // SAFETY: see above.
-        unsafe { fmi2GetReal(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
-    }
-
-    pub fn set_reals(&self, vrs: &[u32], values: &[f64]) -> fmi2Status {
-        assert_eq!(vrs.len(), values.len());
-        // SAFETY: see above.
-        unsafe { fmi2SetReal(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
-    }
-
-    pub fn get_integers(&self, vrs: &[u32], out: &mut [i32]) -> fmi2Status {
-        assert_eq!(vrs.len(), out.len());
-        // SAFETY: see above.
-        unsafe { fmi2GetInteger(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
-    }
-
-    pub fn set_integers(&self, vrs: &[u32], values: &[i32]) -> fmi2Status {
-        assert_eq!(vrs.len(), values.len());
-        // SAFETY: see above.
-        unsafe { fmi2SetInteger(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
-    }
-
-    pub fn get_booleans(&self, vrs: &[u32], out: &mut [fmi2Boolean]) -> fmi2Status {
-        assert_eq!(vrs.len(), out.len());
-        // SAFETY: see above.
-        unsafe { fmi2GetBoolean(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
-    }
-
-    pub fn set_booleans(&self, vrs: &[u32], values: &[fmi2Boolean]) -> fmi2Status {
-        assert_eq!(vrs.len(), values.len());
-        // SAFETY: see above.
-        unsafe { fmi2SetBoolean(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
-    }
+    // fmi2Get{Real,Integer,Boolean} and fmi2Set{Real,Integer,Boolean}: `get_reals(vrs, out)`,
+    // `set_reals(vrs, values)` and so on.
+    values!(get_reals, set_reals, fmi2GetReal, fmi2SetReal, f64);
+    values!(get_integers, set_integers, fmi2GetInteger, fmi2SetInteger, i32);
+    values!(get_booleans, set_booleans, fmi2GetBoolean, fmi2SetBoolean, fmi2Boolean);
 
     /// All Real, Integer and Boolean values (as f64), or None if a getter refuses.
     pub fn try_all_values(&self) -> Option<Vec<f64>> {
@@ -541,60 +545,13 @@ impl Fmu {
         unsafe { fmi2SetContinuousStates(self.c, x.as_ptr(), x.len()) }
     }
 
-    /// fmi2GetContinuousStates with nx = `x.len()`.
-    pub fn get_continuous_states(&self, x: &mut [f64]) -> fmi2Status {
-        // SAFETY: a live (or NULL) instance and `x.len()` writable values.
-        unsafe { fmi2GetContinuousStates(self.c, x.as_mut_ptr(), x.len()) }
-    }
-
-    /// fmi2GetDerivatives with nx = `dx.len()`.
-    pub fn get_derivatives(&self, dx: &mut [f64]) -> fmi2Status {
-        // SAFETY: a live (or NULL) instance and `dx.len()` writable values.
-        unsafe { fmi2GetDerivatives(self.c, dx.as_mut_ptr(), dx.len()) }
-    }
-
-    /// fmi2GetEventIndicators with ni = `z.len()`.
-    pub fn get_event_indicators(&self, z: &mut [f64]) -> fmi2Status {
-        // SAFETY: a live (or NULL) instance and `z.len()` writable values.
-        unsafe { fmi2GetEventIndicators(self.c, z.as_mut_ptr(), z.len()) }
-    }
-
-    /// fmi2GetNominalsOfContinuousStates with nx = `nominal.len()`.
-    pub fn get_nominals(&self, nominal: &mut [f64]) -> fmi2Status {
-        // SAFETY: a live (or NULL) instance and `nominal.len()` writable values.
-        unsafe { fmi2GetNominalsOfContinuousStates(self.c, nominal.as_mut_ptr(), nominal.len()) }
-    }
-
-    /// The continuous states (asserting fmi2OK).
-    pub fn states(&self) -> Vec<f64> {
-        let mut x = vec![f64::NAN; self.nx()];
-        assert_eq!(
-            self.get_continuous_states(&mut x),
-            fmi2Status::fmi2OK,
-            "{:?}",
-            self.errors()
-        );
-        x
-    }
-
-    /// The state derivatives (asserting fmi2OK).
-    pub fn derivatives(&self) -> Vec<f64> {
-        let mut dx = vec![f64::NAN; self.nx()];
-        assert_eq!(self.get_derivatives(&mut dx), fmi2Status::fmi2OK, "{:?}", self.errors());
-        dx
-    }
-
-    /// The event indicators (asserting fmi2OK).
-    pub fn indicators(&self) -> Vec<f64> {
-        let mut z = vec![f64::NAN; self.ni()];
-        assert_eq!(
-            self.get_event_indicators(&mut z),
-            fmi2Status::fmi2OK,
-            "{:?}",
-            self.errors()
-        );
-        z
-    }
+    // fmi2GetContinuousStates, fmi2GetDerivatives, fmi2GetEventIndicators and
+    // fmi2GetNominalsOfContinuousStates: `get_continuous_states(out)` and so on, and the
+    // asserting `states()` and so on.
+    array_getter!(get_continuous_states, states, fmi2GetContinuousStates, nx);
+    array_getter!(get_derivatives, derivatives, fmi2GetDerivatives, nx);
+    array_getter!(get_event_indicators, indicators, fmi2GetEventIndicators, ni);
+    array_getter!(get_nominals, nominals, fmi2GetNominalsOfContinuousStates, nx);
 
     /// The messages logged with fmi2Error or fmi2Fatal, formatted.
     pub fn errors(&self) -> Vec<String> {
