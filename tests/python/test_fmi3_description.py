@@ -106,19 +106,17 @@ def test_outputs_and_their_dependencies(descriptions):
     assert sorted(x.name for x in outputs["mdot_eff"].dependencies) == ["mdot", "p"]
 
 
-def test_controller_and_closed_loop(descriptions):
-    ctrl = descriptions["PneumaticRobotController"]
-    v = variables(ctrl)
-    assert v["p_meas"].shape == (3,) and v["p_meas"].causality == "input"
-    assert v["mdot"].shape == (3,) and v["mdot"].causality == "output"
-    assert ctrl.numberOfContinuousStates == 0
-    assert ctrl.numberOfEventIndicators == 0
-    loop = descriptions["PneumaticRobot"]
-    v = variables(loop)
-    assert v["phi_ref"].shape == (2,) and v["phi_ref"].causality == "input"
-    assert v["mdot"].shape == (3,) and v["mdot"].causality == "output"
-    assert loop.numberOfContinuousStates == 7
-    assert loop.numberOfEventIndicators == 14
+@pytest.mark.parametrize("name, arrays, states, indicators", [
+    ("PneumaticRobotController", {"p_meas": ((3,), "input"), "mdot": ((3,), "output")}, 0, 0),
+    ("PneumaticRobot", {"phi_ref": ((2,), "input"), "mdot": ((3,), "output")}, 7, 14),
+])
+def test_controller_and_closed_loop(descriptions, name, arrays, states, indicators):
+    md = descriptions[name]
+    v = variables(md)
+    for array, (shape, causality) in arrays.items():
+        assert v[array].shape == shape and v[array].causality == causality, array
+    assert md.numberOfContinuousStates == states
+    assert md.numberOfEventIndicators == indicators
 
 
 def test_every_fmi2_scalar_is_one_fmi3_element(descriptions, model):
