@@ -102,22 +102,20 @@ const fn only_in(
 }
 
 /// Physical parameters with default 0 (the generic rule scales the default), declared by both
-/// the plant (`plant.*`) and the controller's model (`ctrl.model.*`): sensor and joint offsets
-/// of 2 mm, and volume compliances of the order of aV0 over powers of dl ≈ 0.02 m.
-const SHARED_ZERO_DEFAULTS: &[(&str, f64)] = &[
-    ("z_t", 2e-3),
-    ("X10.base[1]", 2e-3),
-    ("X10.base[3]", 2e-3),
-    ("X10.top[1]", 2e-3),
-    ("X10.top[3]", 2e-3),
-    ("X11.base[2]", 2e-3),
-    ("X11.base[3]", 2e-3),
-    ("X11.top[2]", 2e-3),
-    ("X11.top[3]", 2e-3),
-    ("volume.aV1", 1e-10),
-    ("volume.aV2", 5e-9),
-    ("volume.aV3", 2e-7),
-];
+/// the plant (`plant.*`) and the controller's model (`ctrl.model.*`), with the value to set:
+/// sensor and joint offsets of 2 mm (z_t; the base and top points of X10 in x and z, of X11 in
+/// y and z), and volume compliances of the order of aV0 over powers of dl ≈ 0.02 m.
+fn shared_zero_defaults() -> Vec<(String, f64)> {
+    let mut parameters = vec![("z_t".to_string(), 2e-3)];
+    for (sensor, axes) in [("X10", [1, 3]), ("X11", [2, 3])] {
+        for point in ["base", "top"] {
+            parameters.extend(axes.map(|k| (format!("{sensor}.{point}[{k}]"), 2e-3)));
+        }
+    }
+    let compliances = [("volume.aV1", 1e-10), ("volume.aV2", 5e-9), ("volume.aV3", 2e-7)];
+    parameters.extend(compliances.map(|(name, value)| (name.to_string(), value)));
+    parameters
+}
 
 /// All eight waypoints visited within the run: 10 ms moves, no holds, from t = 0.
 const WAYPOINT_RUN: &[(&str, f64)] = &[
@@ -257,7 +255,7 @@ fn cases() -> Vec<Case> {
             cases.push(in_context(name, Some(0.1), WAYPOINT_RUN));
         }
     }
-    for &(suffix, value) in SHARED_ZERO_DEFAULTS {
+    for (suffix, value) in shared_zero_defaults() {
         for prefix in ["plant.", "ctrl.model."] {
             cases.push(case(format!("{prefix}{suffix}").leak(), value));
         }
