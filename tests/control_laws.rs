@@ -161,27 +161,14 @@ fn the_sliding_mode_boundary_layers_keep_mdot_as_free_of_chattering_as_the_linea
     // that by no more than a quarter; without layers (sign functions) the valves switch by
     // k·J/(lever arm) and k_F/(f1 k_u) every time the noise flips a surface's sign, measured
     // at more than ten times the yardstick, so the measure tells the two apart.
-    let stop = 1.5;
-    let flatness = s1(
-        with_law(ControlLaw::Flatness),
-        PlantParameters::default(),
-        |_| {},
-        true,
-        stop,
-    )
-    .chatter;
-    let layers = s1(
-        with_law(ControlLaw::SlidingMode),
-        PlantParameters::default(),
-        |_| {},
-        true,
-        stop,
-    )
-    .chatter;
+    // S1 for 1.5 s with noise, the controller's model the plant's.
+    let chatter = |settings| s1(settings, PlantParameters::default(), |_| {}, true, 1.5).chatter;
+    let flatness = chatter(with_law(ControlLaw::Flatness));
+    let layers = chatter(with_law(ControlLaw::SlidingMode));
     let mut no_layers = with_law(ControlLaw::SlidingMode);
     no_layers.smc.boundary = 0.0;
     no_layers.smc.boundary_f = 0.0;
-    let switching = s1(no_layers, PlantParameters::default(), |_| {}, true, stop).chatter;
+    let switching = chatter(no_layers);
     println!("chattering (RMS of the change of mdot per sample): flatness {flatness:.4e}, sliding mode {layers:.4e}, without layers {switching:.4e} kg/s");
     let threshold = 1.25 * flatness;
     assert!(layers <= threshold, "with layers {layers:.4e} > {threshold:.4e} kg/s");
