@@ -7,7 +7,7 @@ mod common;
 mod fmi3_common;
 
 use common::Fmu;
-use fmi3_common::{log_message, Fmu3, Kind, Sink};
+use fmi3_common::{Fmu3, Kind};
 use pneumatic_robot::fmi2::types::fmi2Status;
 use pneumatic_robot::fmi3::exports::*;
 use pneumatic_robot::fmi3::model_description::instantiation_token;
@@ -15,7 +15,6 @@ use pneumatic_robot::fmi3::types::fmi3Status::*;
 use pneumatic_robot::fmi3::variables::view;
 use pneumatic_robot::models::all_declarations;
 use std::ffi::CString;
-use std::sync::Mutex;
 
 fn fmi2_all_reals(fmu: &Fmu, scalars: &[u32]) -> Vec<f64> {
     let mut out = vec![f64::NAN; scalars.len()];
@@ -246,22 +245,11 @@ fn arrays_flatten_in_order_and_wrong_counts_types_and_missing_features_are_error
     };
     assert!(c.is_null());
     // A wrong token is refused with a message.
-    let sink = Sink(Mutex::new(Vec::new()));
-    let wrong = CString::new("{00000000-0000-0000-0000-000000000000}").unwrap();
-    // SAFETY: as above; the sink outlives the call.
-    let c = unsafe {
-        fmi3InstantiateModelExchange(
-            name.as_ptr(),
-            wrong.as_ptr(),
-            std::ptr::null(),
-            0,
-            0,
-            &sink as *const Sink as *mut _,
-            Some(log_message),
-        )
+    let wrong = "{00000000-0000-0000-0000-000000000000}";
+    let Err(messages) = Fmu3::try_new(decl, Kind::ModelExchange, wrong, false) else {
+        panic!("instantiated with a wrong token");
     };
-    assert!(c.is_null());
-    assert!(sink.0.lock().unwrap()[0].1.contains("matches no model"));
+    assert!(messages[0].1.contains("matches no model"), "{messages:?}");
 }
 
 #[test]

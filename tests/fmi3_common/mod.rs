@@ -67,9 +67,20 @@ impl Fmu3 {
     }
 
     pub fn with_logging(decl: &'static ModelDeclaration, kind: Kind, logging_on: bool) -> Self {
+        Self::try_new(decl, kind, &instantiation_token(decl), logging_on)
+            .unwrap_or_else(|messages| panic!("instantiate: {messages:?}"))
+    }
+
+    /// An instance instantiated with `token`, or the messages of the refused instantiation.
+    pub fn try_new(
+        decl: &'static ModelDeclaration,
+        kind: Kind,
+        token: &str,
+        logging_on: bool,
+    ) -> Result<Self, Vec<(fmi3Status, String)>> {
         let sink = Box::new(Sink(Mutex::new(Vec::new())));
         let name = CString::new("fmi3 test").unwrap();
-        let token = CString::new(instantiation_token(decl)).unwrap();
+        let token = CString::new(token).unwrap();
         let env = &*sink as *const Sink as fmi3InstanceEnvironment;
         let logging = if logging_on { fmi3True } else { fmi3False };
         // SAFETY: valid C strings; the sink outlives the instance (freed in Drop first).
@@ -104,8 +115,10 @@ impl Fmu3 {
                 ),
             }
         };
-        assert!(!c.is_null(), "instantiate: {:?}", sink.0.lock().unwrap());
-        Self { c, decl, kind, sink }
+        if c.is_null() {
+            return Err(sink.0.lock().unwrap().clone());
+        }
+        Ok(Self { c, decl, kind, sink })
     }
 
     pub fn messages(&self) -> Vec<(fmi3Status, String)> {
