@@ -62,28 +62,33 @@ fn in_threads(run: fn(u64, Option<&Barrier>) -> Vec<u64>) -> Vec<Vec<u64>> {
     })
 }
 
-#[test]
-fn eight_instances_in_eight_threads_match_the_sequential_runs() {
+/// Runs seeds 1..=RUNS one after another and then in threads ([`in_threads`]): each threaded
+/// run must be bit-identical to the sequential one of its seed, and the seeds must matter (so
+/// that the comparison is not trivially equal). Returns the length of a run and the times
+/// taken sequentially and in threads.
+fn assert_threads_match_sequential(run: fn(u64, Option<&Barrier>) -> Vec<u64>, what: &str) -> (usize, f64, f64) {
     let started = std::time::Instant::now();
     let sequential: Vec<Vec<u64>> = (1..=RUNS).map(|seed| run(seed, None)).collect();
-    let t_seq = started.elapsed();
+    let t_seq = started.elapsed().as_secs_f64();
     let started = std::time::Instant::now();
     let parallel = in_threads(run);
-    let t_par = started.elapsed();
+    let t_par = started.elapsed().as_secs_f64();
     for (k, (a, b)) in sequential.iter().zip(&parallel).enumerate() {
         assert!(
             a == b,
-            "seed {}: the threaded run differs from the sequential one",
+            "seed {}: the threaded {what} differs from the sequential one",
             k + 1
         );
     }
-    // the seeds matter, so the comparison is not trivially equal
     assert!(sequential[0] != sequential[1]);
+    (sequential[0].len(), t_seq, t_par)
+}
+
+#[test]
+fn eight_instances_in_eight_threads_match_the_sequential_runs() {
+    let (values, t_seq, t_par) = assert_threads_match_sequential(run, "run");
     println!(
-        "threads: {RUNS} closed-loop runs of {STEPS} steps bit-identical ({} values each); sequential {:.2} s, parallel {:.2} s",
-        sequential[0].len(),
-        t_seq.as_secs_f64(),
-        t_par.as_secs_f64()
+        "threads: {RUNS} closed-loop runs of {STEPS} steps bit-identical ({values} values each); sequential {t_seq:.2} s, parallel {t_par:.2} s"
     );
 }
 
@@ -113,18 +118,6 @@ const ME_POINTS: usize = 100;
 
 #[test]
 fn eight_me_instances_in_eight_threads_match_the_sequential_runs() {
-    let sequential: Vec<Vec<u64>> = (1..=RUNS).map(|seed| run_me(seed, None)).collect();
-    let parallel = in_threads(run_me);
-    for (k, (a, b)) in sequential.iter().zip(&parallel).enumerate() {
-        assert!(
-            a == b,
-            "seed {}: the threaded ME run differs from the sequential one",
-            k + 1
-        );
-    }
-    assert!(sequential[0] != sequential[1]);
-    println!(
-        "threads: {RUNS} closed-loop ME runs of {ME_POINTS} output points bit-identical ({} values each)",
-        sequential[0].len()
-    );
+    let (values, _, _) = assert_threads_match_sequential(run_me, "ME run");
+    println!("threads: {RUNS} closed-loop ME runs of {ME_POINTS} output points bit-identical ({values} values each)");
 }
