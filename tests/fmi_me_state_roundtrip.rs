@@ -33,19 +33,22 @@ fn record(d: &mut MeDriver, k0: usize, n: usize) -> Vec<Vec<u64>> {
         .collect()
 }
 
-fn started(decl: &'static ModelDeclaration) -> Fmu {
-    let fmu = Fmu::new_me(decl);
-    common::assert_noise_on_by_default(decl);
-    fmu
+/// Runs `check` for each FMU on a fresh ME instance (sensor noise on by default) with its
+/// driver, started at 0 and run through output points 0 .. 20.
+fn after_20_points(check: impl Fn(&'static ModelDeclaration, &Fmu, MeDriver)) {
+    for decl in all_declarations() {
+        let fmu = Fmu::new_me(decl);
+        common::assert_noise_on_by_default(decl);
+        let mut d = MeDriver::start(&fmu, 0.0, &[], RTOL);
+        record(&mut d, 0, 20);
+        check(decl, &fmu, d);
+    }
 }
 
 #[test]
 fn states_saved_in_continuous_time_mode_continue_bit_identically() {
-    for decl in all_declarations() {
+    after_20_points(|decl, fmu, mut d| {
         let id = decl.info.model_identifier;
-        let fmu = started(decl);
-        let mut d = MeDriver::start(&fmu, 0.0, &[], RTOL);
-        record(&mut d, 0, 20);
         assert_eq!(fmu.fmi_state(), Some(FmiState::ContinuousTimeMode));
         let state = fmu.get_state();
         let bytes = fmu.serialize(state);
@@ -58,27 +61,22 @@ fn states_saved_in_continuous_time_mode_continue_bit_identically() {
         assert_eq!(record(&mut again, 20, 30), reference, "{id}: restored state");
 
         let other = Fmu::new_me(decl);
-        let (status, restored) = other.deserialize(&bytes);
-        assert_eq!(status, fmi2OK, "{:?}", other.errors());
-        assert_eq!(other.set_state(restored), fmi2OK);
+        other.restore(&bytes);
         assert_eq!(other.fmi_state(), Some(FmiState::ContinuousTimeMode));
         let mut there = saved_driver.rebind(&other);
         assert_eq!(record(&mut there, 20, 30), reference, "{id}: deserialized state");
         println!("{id} (ME): continuous-time-mode state restored and deserialized, 30 output points bit-identical");
-    }
+    });
 }
 
 #[test]
 fn states_saved_in_event_mode_continue_bit_identically() {
-    for decl in all_declarations() {
+    after_20_points(|decl, fmu, mut d| {
         let id = decl.info.model_identifier;
-        let fmu = started(decl);
-        let mut d = MeDriver::start(&fmu, 0.0, &[], RTOL);
-        record(&mut d, 0, 20);
         // In event mode at t = 20 H, with the inputs of point 20 set but the event iteration
         // not yet run.
         assert_eq!(fmu.enter_event_mode(), fmi2OK);
-        drive_inputs(&fmu, 20);
+        drive_inputs(fmu, 20);
         let state = fmu.get_state();
         let bytes = fmu.serialize(state);
         let saved_driver = d.clone();
@@ -96,15 +94,13 @@ fn states_saved_in_event_mode_continue_bit_identically() {
         assert_eq!(fmu.set_state(state), fmi2OK);
         assert_eq!(finish(&mut saved_driver.clone()), reference, "{id}: restored state");
         let other = Fmu::new_me(decl);
-        let (status, restored) = other.deserialize(&bytes);
-        assert_eq!(status, fmi2OK, "{:?}", other.errors());
-        assert_eq!(other.set_state(restored), fmi2OK);
+        other.restore(&bytes);
         assert_eq!(
             finish(&mut saved_driver.rebind(&other)),
             reference,
             "{id}: deserialized state"
         );
-    }
+    });
 }
 
 #[test]

@@ -61,9 +61,7 @@ fn restored_and_deserialized_states_continue_bit_identically() {
 
         // deserialized into a fresh instance that was never initialised
         let other = Fmu::new(decl);
-        let (status, restored) = other.deserialize(&bytes);
-        assert_eq!(status, fmi2OK, "{id}: {:?}", other.errors());
-        assert_eq!(other.set_state(restored), fmi2OK);
+        let restored = other.restore(&bytes);
         assert_eq!(
             record(&other, 30, 40),
             reference,

@@ -407,6 +407,14 @@ impl Fmu {
         (status, s)
     }
 
+    /// Deserializes `bytes` into a new state and sets it (asserting fmi2OK); returns the state.
+    pub fn restore(&self, bytes: &[u8]) -> fmi2FMUstate {
+        let (status, s) = self.deserialize(bytes);
+        assert_eq!(status, fmi2Status::fmi2OK, "{:?}", self.errors());
+        assert_eq!(self.set_state(s), fmi2Status::fmi2OK, "{:?}", self.errors());
+        s
+    }
+
     /// fmi2DeSerializeFMUstate into `*s`: always a new state (`*s` is only written).
     pub fn deserialize_into(&self, bytes: &[u8], s: &mut fmi2FMUstate) -> fmi2Status {
         // SAFETY: a live instance, `bytes.len()` readable bytes, a pointer to the caller's handle.
