@@ -63,6 +63,22 @@ fn in_error_state(fmu: &Fmu) -> bool {
     fmu.fmi_state() == Some(FmiState::Error)
 }
 
+/// An initialised Co-Simulation instance and its state saved right then.
+fn initialised(decl: &'static ModelDeclaration) -> (Fmu, fmi2FMUstate) {
+    let fmu = Fmu::new(decl);
+    fmu.init_default();
+    let saved = fmu.get_state();
+    (fmu, saved)
+}
+
+/// An initialised Co-Simulation instance after `n` steps of H, and its time.
+fn stepped(decl: &'static ModelDeclaration, n: usize) -> (Fmu, f64) {
+    let fmu = Fmu::new(decl);
+    fmu.init_default();
+    let t = fmu.run(0.0, H, n);
+    (fmu, t)
+}
+
 /// A refusal: `fmi2Error`, logged as an error that starts with the function's name and names
 /// the problem (`text`); then the instance is put back into `saved`.
 fn assert_refused_and_restore(fmu: &Fmu, saved: fmi2FMUstate, status: fmi2Status, function: &str, text: &str) {
@@ -381,9 +397,7 @@ fn integer_codes_outside_their_declared_range_are_refused_when_set() {
 #[test]
 fn bad_step_sizes_are_refused() {
     for decl in all_declarations() {
-        let fmu = Fmu::new(decl);
-        fmu.init_default();
-        let saved = fmu.get_state();
+        let (fmu, saved) = initialised(decl);
         for (h, text) in [
             (0.0, "must be positive"),
             (-H, "must be positive"),
@@ -394,42 +408,23 @@ fn bad_step_sizes_are_refused() {
             (1e300, "exceeds the largest supported step"),
             (1e3 * 1.5, "exceeds the largest supported step"),
         ] {
-            assert_eq!(fmu.step(0.0, h), fmi2Error, "h = {h}");
-            assert!(
-                fmu.last_error().starts_with("fmi2DoStep: ") && fmu.last_error().contains(text),
-                "h = {h}: {}",
-                fmu.last_error()
-            );
-            assert_eq!(fmu.set_state(saved), fmi2OK);
+            assert_refused_and_restore(&fmu, saved, fmu.step(0.0, h), "fmi2DoStep", text);
         }
         // a step too small to change the time
         let t = fmu.run(0.0, 0.1, 10);
         assert!((t - 1.0).abs() < 1e-12);
-        assert_eq!(fmu.step(t, 1e-300), fmi2Error);
-        assert!(
-            fmu.last_error().starts_with("fmi2DoStep: ") && fmu.last_error().contains("too small to advance"),
-            "{}",
-            fmu.last_error()
-        );
+        fmu.assert_refused(fmu.step(t, 1e-300), "fmi2DoStep", "too small to advance");
     }
 }
 
 #[test]
 fn communication_points_must_match_the_time_up_to_rounding() {
     for decl in all_declarations() {
-        let fmu = Fmu::new(decl);
-        fmu.init_default();
-        let t = fmu.run(0.0, H, 10);
+        let (fmu, t) = stepped(decl, 10);
         let saved = fmu.get_state();
         for wrong in [t + 1e-6, t - 1e-6, 0.0, t + H, f64::NAN, f64::INFINITY] {
-            assert_eq!(fmu.step(wrong, H), fmi2Error, "t = {wrong}");
-            assert!(
-                fmu.last_error().starts_with("fmi2DoStep: ")
-                    && fmu.last_error().contains("does not match the instance's time"),
-                "{}",
-                fmu.last_error()
-            );
-            assert_eq!(fmu.set_state(saved), fmi2OK);
+            let status = fmu.step(wrong, H);
+            assert_refused_and_restore(&fmu, saved, status, "fmi2DoStep", "does not match the instance's time");
         }
         // within rounding: accepted, and the master's value is adopted
         for near in [t + 5e-13, t - 5e-13, t * (1.0 + 1e-15)] {
@@ -449,13 +444,13 @@ fn steps_past_the_stop_time_are_refused() {
         assert_eq!(fmu.exit_initialization_mode(), fmi2OK);
         let t = fmu.run(0.0, H, 9);
         let saved = fmu.get_state();
-        assert_eq!(fmu.step(t, 2.0 * H), fmi2Error);
-        assert!(
-            fmu.last_error().starts_with("fmi2DoStep: ") && fmu.last_error().contains("goes past the stop time"),
-            "{}",
-            fmu.last_error()
+        assert_refused_and_restore(
+            &fmu,
+            saved,
+            fmu.step(t, 2.0 * H),
+            "fmi2DoStep",
+            "goes past the stop time",
         );
-        assert_eq!(fmu.set_state(saved), fmi2OK);
         // the last step lands on the stop time up to rounding (t is 9 * 1e-3 summed up)
         assert_eq!(fmu.step(t, 0.01 - t + 1e-12), fmi2OK, "{:?}", fmu.errors());
         // a stop time before the start time is refused by fmi2SetupExperiment
@@ -473,9 +468,7 @@ fn steps_past_the_stop_time_are_refused() {
 #[test]
 fn value_reference_arrays_with_null_or_unknown_entries_are_refused() {
     for decl in all_declarations() {
-        let fmu = Fmu::new(decl);
-        fmu.init_default();
-        let saved = fmu.get_state();
+        let (fmu, saved) = initialised(decl);
         let n = decl.variables.len() as u32;
         let input = decl.variables.iter().find(|v| v.causality == Causality::Input).unwrap();
         let mut out = [0.0f64; 4];
@@ -542,9 +535,7 @@ fn value_reference_arrays_with_null_or_unknown_entries_are_refused() {
 #[test]
 fn null_pointers_in_the_other_functions() {
     for decl in all_declarations() {
-        let fmu = Fmu::new(decl);
-        fmu.init_default();
-        let saved = fmu.get_state();
+        let (fmu, saved) = initialised(decl);
         let refused = |status: fmi2Status, function: &str, text: &str| {
             assert_refused_and_restore(&fmu, saved, status, function, text)
         };
@@ -779,11 +770,8 @@ fn every_resource_location_is_accepted() {
 fn refused_calls_leave_getters_working_and_reset_recovers() {
     // after any of the errors above the instance can be inspected and reset
     for decl in all_declarations() {
-        let fmu = Fmu::new(decl);
-        fmu.init_default();
-        let t = fmu.run(0.0, H, 3);
-        assert_eq!(fmu.step(t, -1.0), fmi2Error);
-        assert!(fmu.last_error().contains("must be positive"), "{}", fmu.last_error());
+        let (fmu, t) = stepped(decl, 3);
+        fmu.assert_refused(fmu.step(t, -1.0), "fmi2DoStep", "must be positive");
         assert!(in_error_state(&fmu));
         let values = fmu.try_all_values().expect("getters in the error state");
         assert!(values.iter().all(|x| x.is_finite()));
