@@ -268,15 +268,13 @@ impl Run<'_> {
             18 => {
                 let vrs = random_vrs(rng, decl, None);
                 let mut out = vec![0i32; vrs.len()];
-                if rng.chance(0.5) {
-                    ("fmi2GetInteger", unsafe {
-                        fmi2GetInteger(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
-                    })
+                // fmi2Integer and fmi2Boolean are both C ints: the two getters have one signature.
+                let (name, get): (_, unsafe extern "C" fn(_, _, _, *mut i32) -> _) = if rng.chance(0.5) {
+                    ("fmi2GetInteger", fmi2GetInteger)
                 } else {
-                    ("fmi2GetBoolean", unsafe {
-                        fmi2GetBoolean(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
-                    })
-                }
+                    ("fmi2GetBoolean", fmi2GetBoolean)
+                };
+                (name, unsafe { get(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) })
             }
             19 => {
                 let mut s: fmi2FMUstate = if rng.chance(0.2) && !self.states.is_empty() {
