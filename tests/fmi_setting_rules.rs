@@ -198,6 +198,23 @@ fn accepted_in(decl: &'static ModelDeclaration, v: &Variable, state: S) {
     );
 }
 
+/// Every variable `selected` picks, some in every FMU, is accepted in every settable state
+/// ([`accepted_in`]); the number of (variable, state) cases.
+fn accepted_whenever_settable(selected: impl Fn(&Variable) -> bool) -> usize {
+    let mut n = 0;
+    for decl in all_declarations() {
+        let variables = variables_where(decl, &selected);
+        assert!(!variables.is_empty(), "{}", decl.info.model_identifier);
+        for v in variables {
+            for state in SETTABLE {
+                accepted_in(decl, v, state);
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
 /// The comparison is sensitive: an accepted set, followed by the twin's illegal call, gives a
 /// different FMU state.
 #[test]
@@ -223,32 +240,15 @@ fn the_twin_comparison_detects_a_change() {
 
 #[test]
 fn inputs_can_be_set_whenever_setting_is_allowed() {
-    let mut n = 0;
-    for decl in all_declarations() {
-        let inputs = variables_where(decl, is_input);
-        assert!(!inputs.is_empty());
-        for v in inputs {
-            for state in SETTABLE {
-                accepted_in(decl, v, state);
-                n += 1;
-            }
-        }
-    }
+    let n = accepted_whenever_settable(is_input);
     println!("inputs: {n} variable x state cases accepted");
 }
 
 #[test]
 fn tunable_parameters_can_be_set_between_steps() {
-    let mut n = 0;
+    let mut n = accepted_whenever_settable(is_tunable);
     for decl in all_declarations() {
         let tunables = variables_where(decl, is_tunable);
-        assert!(!tunables.is_empty(), "{}", decl.info.model_identifier);
-        for v in &tunables {
-            for state in SETTABLE {
-                accepted_in(decl, v, state);
-                n += 1;
-            }
-        }
         // Between steps the change is reported as an event and acts from the next step on.
         let fmu = Fmu::new(decl);
         bring(&fmu, S::StepComplete);
