@@ -369,26 +369,14 @@ fn functions() -> Vec<Func<Setup>> {
         f("fmi3SetBinary", Both, OTHER_SETTABLE, ok, |s| {
             Some(unsafe { fmi3SetBinary(s.fmu.c, null(), 0, null(), null(), 0) })
         }),
-        f(
-            "fmi3GetNumberOfVariableDependencies",
-            Both,
-            ALIVE,
-            Unsupported("not provided"),
-            |s| {
-                let mut n = 0usize;
-                Some(unsafe { fmi3GetNumberOfVariableDependencies(s.fmu.c, s.output_vr, &mut n) })
-            },
-        ),
-        f(
-            "fmi3GetVariableDependencies",
-            Both,
-            ALIVE,
-            Unsupported("not provided"),
-            |s| {
-                let (mut a, mut b, mut c, mut d) = (0usize, 0u32, 0usize, 0 as libc::c_int);
-                Some(unsafe { fmi3GetVariableDependencies(s.fmu.c, s.output_vr, &mut a, &mut b, &mut c, &mut d, 1) })
-            },
-        ),
+        f("fmi3GetNumberOfVariableDependencies", Both, ALIVE, NOT_PROVIDED, |s| {
+            let mut n = 0usize;
+            Some(unsafe { fmi3GetNumberOfVariableDependencies(s.fmu.c, s.output_vr, &mut n) })
+        }),
+        f("fmi3GetVariableDependencies", Both, ALIVE, NOT_PROVIDED, |s| {
+            let (mut a, mut b, mut c, mut d) = (0usize, 0u32, 0usize, 0 as libc::c_int);
+            Some(unsafe { fmi3GetVariableDependencies(s.fmu.c, s.output_vr, &mut a, &mut b, &mut c, &mut d, 1) })
+        }),
         f("fmi3GetFMUState", Both, ALIVE, ok, |s| {
             let mut st: fmi3FMUState = null_mut();
             let status = unsafe { fmi3GetFMUState(s.fmu.c, &mut st) };
@@ -443,14 +431,14 @@ fn functions() -> Vec<Func<Setup>> {
             "fmi3EnterConfigurationMode",
             Both,
             ALIVE,
-            Unsupported("no structural parameters"),
+            NO_STRUCTURAL_PARAMETERS,
             |s| Some(unsafe { fmi3EnterConfigurationMode(s.fmu.c) }),
         ),
         f(
             "fmi3ExitConfigurationMode",
             Both,
             ALIVE,
-            Unsupported("no structural parameters"),
+            NO_STRUCTURAL_PARAMETERS,
             |s| Some(unsafe { fmi3ExitConfigurationMode(s.fmu.c) }),
         ),
         f("fmi3GetIntervalDecimal", Both, ALIVE, NO_CLOCKS, |s| {
@@ -561,6 +549,10 @@ fn functions() -> Vec<Func<Setup>> {
     table
 }
 
+/// The variable dependencies: in the model description only.
+const NOT_PROVIDED: state_table::Outcome<fmi3Status> = Unsupported("not provided");
+/// Configuration Mode: no structural parameters in these models.
+const NO_STRUCTURAL_PARAMETERS: state_table::Outcome<fmi3Status> = Unsupported("no structural parameters");
 /// The clock functions: no clocks in these models.
 const NO_CLOCKS: state_table::Outcome<fmi3Status> = Unsupported("no clocks");
 
