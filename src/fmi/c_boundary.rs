@@ -155,8 +155,9 @@ pub enum Outcome<T> {
 /// The frame of every function that takes an instance, FMI 2 and FMI 3 alike: the call trace,
 /// the call sequence (the function's [`CallRule`]), and the rendering of
 /// errors ("<function>: <why>") and panics.
-// Inlined into each exported function: out of line it was one more frame per call, about 30
-// instructions of every fmi2DoStep (measured with callgrind, docs/performance.md).
+// Inlined into each exported function: out of line, the frame and what it changed in the
+// inlining below cost about 155 instructions of every plant step (callgrind,
+// docs/performance.md).
 #[inline]
 pub fn guarded<T>(
     instance: &mut dyn FmuInstance,

@@ -173,6 +173,15 @@ pub(super) fn format_value(v: &Variable, x: f64) -> String {
     }
 }
 
+/// The message for a value reference that names no variable of a model with `count` of them
+/// (numbered from 0 in both standards' value references).
+pub fn unknown_value_reference(vr: u32, count: usize) -> String {
+    format!(
+        "unknown value reference {vr} (this model has value references 0 to {})",
+        count.saturating_sub(1)
+    )
+}
+
 /// The first variable the FMU computes (output, calculated parameter, local, time) whose value
 /// is not finite.
 pub(super) fn first_non_finite(decl: &'static ModelDeclaration, values: &Values) -> Option<&'static Variable> {
@@ -201,12 +210,9 @@ impl<M: FmuModel> Instance<M> {
     /// Looks up `vr` and checks it has type `ty`.
     pub(super) fn variable(vr: u32, ty: VarType) -> Result<&'static Variable, String> {
         let decl = M::declaration();
-        let v = decl.variable(vr as ValueReference).ok_or_else(|| {
-            format!(
-                "unknown value reference {vr} (this model has value references 0 to {})",
-                decl.variables.len() - 1
-            )
-        })?;
+        let v = decl
+            .variable(vr as ValueReference)
+            .ok_or_else(|| unknown_value_reference(vr, decl.variables.len()))?;
         if v.var_type != ty {
             return Err(format!(
                 "value reference {vr} ({}) is of type {}, not {}",

@@ -3,7 +3,7 @@
 //! model run its sampled parts. The checks here (finite time and states, the lengths of the
 //! arrays, what may be set when) are the model-exchange counterpart of [`super::stepping`].
 
-use super::instance::{first_non_finite, fmt_real, Instance};
+use super::instance::{first_non_finite, fmt_real, unknown_value_reference, Instance};
 use super::logging::ModelLogAdapter;
 use super::stepping::TIME_TOLERANCE;
 use crate::fmi::model::{EventUpdate, FmuModel};
@@ -129,14 +129,11 @@ impl<M: FmuModel> Instance<M> {
         let decl = M::declaration();
         for &vr in unknown.iter().chain(known) {
             if decl.variable(vr).is_none() {
-                return Err(format!(
-                    "unknown value reference {vr} (this model has value references 0 to {})",
-                    decl.variables.len() - 1
-                ));
+                return Err(unknown_value_reference(vr, decl.variables.len()));
             }
         }
         if let Some(k) = seed.iter().position(|v| !v.is_finite()) {
-            return Err(format!("dvKnown[{k}] = {} is not finite", seed[k]));
+            return Err(format!("seed value {k} = {} is not finite", seed[k]));
         }
         self.refresh()?;
         let sim = &self.simulation;

@@ -8,7 +8,7 @@ use super::state_table as rules;
 use super::types::*;
 use super::variables::{view, ArrayVariable};
 use crate::fmi::c_boundary::{check_array, slice};
-use crate::fmi::instance::FmuInstance;
+use crate::fmi::instance::{unknown_value_reference, FmuInstance};
 use crate::models::variables::VarType;
 
 // ---------------------------------------------------------------------------------------------
@@ -29,12 +29,9 @@ pub(super) fn checked_variables<'a>(
     let v = view(inst.declaration());
     let mut total = 0;
     for &vr in vrs {
-        let a = v.variable(vr).ok_or_else(|| {
-            format!(
-                "unknown value reference {vr} (this model has value references 0 to {})",
-                v.variables.len() - 1
-            )
-        })?;
+        let a = v
+            .variable(vr)
+            .ok_or_else(|| unknown_value_reference(vr, v.variables.len()))?;
         if a.var_type != ty {
             return Err(format!(
                 "value reference {vr} ({}) is not a {type_name} variable",
