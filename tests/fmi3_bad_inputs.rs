@@ -64,6 +64,47 @@ fn refused(fmu: &Fmu3, status: fmi3Status, name: &str, why: &str, ctx: &str) {
     fmu.init();
 }
 
+/// FMI 3 refuses start pressures the valves cannot reach as FMI 2 does (tests/fmi_bad_inputs.rs):
+/// fmi3ExitInitializationMode names the parameter, its value and the limit, in Co-Simulation
+/// and Model Exchange, for the plant and the closed loop.
+#[test]
+fn start_pressures_outside_atmosphere_to_supply_are_refused() {
+    let mut n = 0;
+    for decl in all_declarations() {
+        if view(decl).by_name("plant.p_start").is_none() {
+            continue;
+        }
+        for kind in [Kind::CoSimulation, Kind::ModelExchange] {
+            // [p_start = (2e6, 1e5, 1e5), equilibrium off]: above the supply; [F_mean = 1e6]:
+            // an equilibrium at about 14,000 bar.
+            for case in 0..2 {
+                let fmu = Fmu3::new(decl, kind);
+                assert_eq!(fmu.enter_init(), fmi3OK);
+                if case == 0 {
+                    let vr = fmu.vr("plant.init.equilibrium");
+                    // SAFETY: one Boolean for one scalar variable.
+                    assert_eq!(unsafe { fmi3SetBoolean(fmu.c, &vr, 1, [fmi3False].as_ptr(), 1) }, fmi3OK);
+                    assert_eq!(fmu.set_f64(&[fmu.vr("plant.p_start")], &[2e6, 1e5, 1e5]), fmi3OK);
+                } else {
+                    assert_eq!(fmu.set_f64(&[fmu.vr("plant.init.F_mean")], &[1e6]), fmi3OK);
+                }
+                let why = ["plant.p_start[1] = 2000000 Pa", "plant.init.F_mean = 1000000 N"][case];
+                let m = (fmu.exit_init(), fmu.last_error());
+                assert_eq!(m.0, fmi3Error, "{why}");
+                assert!(
+                    m.1.starts_with("fmi3ExitInitializationMode: ")
+                        && m.1.contains(why)
+                        && m.1.contains("above the supply pressure plant.p_max = 800000 Pa"),
+                    "{}",
+                    m.1
+                );
+                n += 1;
+            }
+        }
+    }
+    assert_eq!(n, 8, "plant and closed loop, CS and ME, two cases");
+}
+
 /// A continuous Float64 input array and a Float64 output of the model, with their lengths; an
 /// Int32 variable.
 struct Vars {

@@ -364,6 +364,54 @@ fn invalid_physical_constants_are_refused_at_initialization_by_name() {
     println!("invalid physical constants: {n} refusals, each naming the parameter");
 }
 
+/// Start pressures the valves cannot reach (SPEC §3.3, §7: absolute pressures lie in
+/// [atmosphere, supply] = [1e5, 8e5] Pa) are refused by fmi2ExitInitializationMode with the
+/// parameter, its value and the limit, in the plant and the closed loop; the limits themselves
+/// are admissible.
+#[test]
+fn start_pressures_outside_atmosphere_to_supply_are_refused() {
+    let no_equilibrium = ("plant.init.equilibrium", 0.0);
+    let cases: &[(&[(&str, f64)], &[&str])] = &[
+        (&[no_equilibrium, ("plant.p_start[1]", 2e6)], &["plant.p_start[1] = 2000000 Pa", "supply", "plant.p_max = 800000 Pa"]),
+        (&[no_equilibrium, ("plant.p_start[2]", 1e9)], &["plant.p_start[2] = 1000000000 Pa", "plant.p_max = 800000 Pa"]),
+        (&[no_equilibrium, ("plant.p_start[3]", 5e4)], &["plant.p_start[3] = 50000 Pa", "below", "plant.p_min = 100000 Pa"]),
+        // 1e6 N needs about 14,000 bar (the force law's slope is about 8.8e-4 m², docs/model.md §3.2).
+        (&[("plant.init.F_mean", 1e6)], &["plant.init.F_mean = 1000000 N", "above the supply pressure plant.p_max = 800000 Pa"]),
+    ];
+    let mut n = 0;
+    for decl in all_declarations() {
+        if decl.by_name("plant.p_start[1]").is_none() {
+            continue;
+        }
+        for &(settings, words) in cases {
+            let fmu = Fmu::new(decl);
+            assert_eq!(fmu.setup_experiment(None, 0.0, None), fmi2OK);
+            assert_eq!(fmu.enter_initialization_mode(), fmi2OK);
+            for &(name, x) in settings {
+                fmu.set_any(name, x);
+            }
+            assert_eq!(fmu.exit_initialization_mode(), fmi2Error, "{settings:?}");
+            let m = fmu.last_error();
+            assert!(m.starts_with("fmi2ExitInitializationMode: "), "{m}");
+            if decl.by_name("ctrl.Ts").is_none() {
+                println!("example: {m}");
+            }
+            for w in words {
+                assert!(m.contains(w), "{}: {settings:?}: '{w}' missing in: {m}", decl.info.model_identifier);
+            }
+            n += 1;
+        }
+        // The limits are reachable pressures: a start at the supply and at the atmosphere runs.
+        let fmu = Fmu::new(decl);
+        fmu.set_any("plant.init.equilibrium", 0.0);
+        fmu.set_any("plant.p_start[1]", 8e5);
+        fmu.set_any("plant.p_start[2]", 1e5);
+        fmu.init_default();
+        fmu.run(0.0, H, 5);
+    }
+    assert_eq!(n, 2 * cases.len(), "the plant and the closed loop");
+}
+
 #[test]
 fn integer_codes_outside_their_declared_range_are_refused_when_set() {
     let cases: &[(&str, i32)] = &[
@@ -392,6 +440,24 @@ fn integer_codes_outside_their_declared_range_are_refused_when_set() {
         }
     }
     assert!(n >= 11, "{n}");
+}
+
+/// The refusal of an out-of-range integer prints the value and the bounds as integers: the
+/// trajectory modes are 0 (external reference) to 3 (docs/model.md §4), and 2³¹−1 is not
+/// `2.147483647e9`.
+#[test]
+fn integer_refusals_print_integers_and_numeric_bounds() {
+    for decl in all_declarations() {
+        let Some(v) = decl.by_name("ctrl.traj.mode") else { continue };
+        for code in [99, i32::MAX, i32::MIN] {
+            let fmu = Fmu::new(decl);
+            assert_eq!(fmu.set_integers(&[v.value_reference], &[code]), fmi2Error);
+            assert_eq!(
+                fmu.last_error(),
+                format!("fmi2SetInteger: ctrl.traj.mode = {code} lies outside [0, 3]; nothing was set")
+            );
+        }
+    }
 }
 
 #[test]

@@ -98,12 +98,15 @@ impl<M: FmuModel> Instance<M> {
                 return Err(format!("{} = {x} is not a finite number; nothing was set", v.name));
             }
             if v.min.is_some_and(|m| x < m) || v.max.is_some_and(|m| x > m) {
+                // Bounds in the variable's own type (an Integer's as integers); an absent
+                // bound is the open end of the range.
+                let bound = |b: Option<f64>, open: &str| b.map_or_else(|| open.to_string(), |b| format_value(v, b));
                 return Err(format!(
-                    "{} = {} lies outside [{:?}, {:?}]; nothing was set",
+                    "{} = {} lies outside [{}, {}]; nothing was set",
                     v.name,
-                    fmt_real(x),
-                    v.min,
-                    v.max
+                    format_value(v, x),
+                    bound(v.min, "-inf"),
+                    bound(v.max, "inf")
                 ));
             }
         }

@@ -71,6 +71,44 @@ impl Default for PlantSetup {
     }
 }
 
+/// An error unless every start pressure lies in the range the valves can reach (docs/model.md
+/// §3.3, SPEC §7): from the exhaust `plant.p_min` (the atmosphere the valves vent to) to the supply
+/// `plant.p_max`. A start outside it is numerically fine but physically impossible: above the
+/// supply no valve could have filled the muscle, and the forces it gives drive the plate through
+/// its end stops. `message(i, p, bound)` words the error for muscle `i + 1` at pressure `p`,
+/// `bound` saying which limit it crosses.
+fn check_start_pressures(
+    params: &PlantParameters,
+    pressures: &[f64; 3],
+    message: impl Fn(usize, f64, String) -> String,
+) -> Result<(), String> {
+    let (low, high) = (params.valve.p_min, params.valve.p_max);
+    for (i, &p) in pressures.iter().enumerate() {
+        let bound = if !p.is_finite() {
+            "not a finite pressure".to_string()
+        } else if p < low {
+            format!(
+                "below the exhaust (atmospheric) pressure plant.p_min = {}, the lowest a vented muscle reaches",
+                pressure_text(low)
+            )
+        } else if p > high {
+            format!(
+                "above the supply pressure plant.p_max = {}, the highest the valve can fill a muscle to",
+                pressure_text(high)
+            )
+        } else {
+            continue;
+        };
+        return Err(message(i, p, bound));
+    }
+    Ok(())
+}
+
+/// An absolute pressure as the messages give it: in Pa as set, and in bar for the reader.
+fn pressure_text(p: f64) -> String {
+    format!("{p} Pa ({:.3} bar)", p / 1e5)
+}
+
 /// Nominal magnitudes of the states; the absolute tolerance of each is `rtol` times this, so
 /// one relative tolerance sets the accuracy of angles, rates and pressures alike.
 pub const STATE_NOMINAL: StateVector = [0.01, 0.01, 1.0, 1.0, 1e5, 1e5, 1e5];
@@ -157,14 +195,22 @@ impl PlantSimulation {
                     setup.equilibrium_mean_force
                 ));
             }
-            equilibrium_pressures(&params, setup.phi_start, setup.equilibrium_mean_force)?
+            let pressures = equilibrium_pressures(&params, setup.phi_start, setup.equilibrium_mean_force)?;
+            check_start_pressures(&params, &pressures, |i, p, bound| {
+                format!(
+                    "plant.init.F_mean = {} N: holding plant.phi_start = {:?} rad at rest needs p[{}] = {}, {bound}; \
+                     lower plant.init.F_mean, or start from plant.p_start with plant.init.equilibrium = false",
+                    setup.equilibrium_mean_force,
+                    setup.phi_start,
+                    i + 1,
+                    pressure_text(p)
+                )
+            })?;
+            pressures
         } else {
-            if setup.p_start.iter().any(|p| !p.is_finite() || *p <= 0.0) {
-                return Err(format!(
-                    "plant.p_start = {:?} must be positive absolute pressures",
-                    setup.p_start
-                ));
-            }
+            check_start_pressures(&params, &setup.p_start, |i, p, bound| {
+                format!("plant.p_start[{}] = {}: {bound}", i + 1, pressure_text(p))
+            })?;
             setup.p_start
         };
         let state = [
