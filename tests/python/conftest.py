@@ -158,3 +158,57 @@ class Slave:
 
     def set(self, names, values):
         self.fmu.setReal([self.vr[n] for n in names], list(values))
+
+
+# ---- Figures of the documentation, checked against what a test measures ----
+#
+# A figure typed into README.md or docs/ drifts when the code changes; each one a test measures
+# is read back from the document and must be what the measurement rounds to, at the precision
+# the document prints (docs/tools.md: "figures in the docs").
+
+def documented_table_cell(document, first_cell, column):
+    """The text of `column` (0 = the first cell) in the row of the Markdown table in `document`
+    (a path below the repository root) whose first cell is `first_cell`."""
+    text = (REPO_ROOT / document).read_text(encoding="utf-8")
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if line.lstrip().startswith("|") and cells[0] == first_cell:
+            return cells[column]
+    raise AssertionError(f"{document} has no table row '{first_cell}'")
+
+
+def first_number(text):
+    """The first decimal number in `text` ('1.01e-4 rad (≤ 1.5e-4)' -> '1.01e-4'), as written."""
+    import re
+    found = re.search(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?", text)
+    assert found, f"no number in '{text}'"
+    return found.group(0)
+
+
+def assert_rounds_to(written, measured, where):
+    """`measured` is what the figure `written` ('7.24e-5', '2.1', '0.104') rounds to at the
+    precision it is printed with: within half a unit of its last digit."""
+    mantissa, _, exponent = written.lower().partition("e")
+    decimals = len(mantissa.partition(".")[2])
+    half_unit = 0.5 * 10.0 ** (int(exponent or 0) - decimals)
+    assert abs(measured - float(written)) <= half_unit * (1 + 1e-9), (
+        f"{where} says {written}, the test measures {measured:.4g}: regenerate the figure")
+
+
+def assert_documented(document, first_cell, column, measured):
+    """The table figure at (`first_cell`, `column`) of `document` is what `measured` rounds to."""
+    written = first_number(documented_table_cell(document, first_cell, column))
+    assert_rounds_to(written, measured, f"{document}, row '{first_cell}', column {column}")
+
+
+def at_times(times, result, name):
+    """`result[name]` at `times`; at an event time (several rows) the value after the event."""
+    t = result["time"]
+    k = np.searchsorted(t, times - 1e-12, side="left")
+    while True:
+        later = (k + 1 < len(t)) & (np.abs(t[np.minimum(k + 1, len(t) - 1)] - times) <= 1e-12)
+        if not later.any():
+            break
+        k = np.where(later, k + 1, k)
+    assert np.allclose(t[k], times, atol=1e-9), "the result has no row at the requested times"
+    return result[name][k]

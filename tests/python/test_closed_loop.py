@@ -7,12 +7,27 @@ Every metric is computed from the FMUs' outputs sampled every 1 ms on [0.5 s, en
 
 import numpy as np
 import pytest
-from conftest import (CLOSED_LOOP, CONTROLLER, FLOWS, MEASURED, NOISE_AND_DELAY_OFF, PLANT, S1_TARGETS, Slave,
-                      assert_physical, metrics, run_closed_loop)
+import re
+
+from conftest import (CLOSED_LOOP, CONTROLLER, FLOWS, MEASURED, NOISE_AND_DELAY_OFF, PLANT, REPO_ROOT, S1_TARGETS,
+                      Slave, assert_documented, assert_physical, assert_rounds_to, metrics, run_closed_loop)
 from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 
 S2 = {"ctrl.traj.mode": 3}
+
+# The README's table of the reference scenarios: its row for each case these tests measure.
+README_ROW = {"noise off": "S1, noise and delay off", "noise on": "S1, noise and delay on (defaults)",
+              "S2": "S2 waypoints",
+              "model errors": "S1 with +10 % inertia and force-coefficient errors in `ctrl.model.*`"}
+
+
+def assert_readme_row(case, angle, force, friction=None):
+    """The README's figures of `case` are what this run measures (angle rad, force N, friction %)."""
+    assert_documented("README.md", README_ROW[case], 1, angle)
+    assert_documented("README.md", README_ROW[case], 2, force)
+    if friction is not None:
+        assert_documented("README.md", README_ROW[case], 3, 100 * friction)
 S3 = {"plant.init.equilibrium": False, "ctrl.traj.amplitude[1]": 0.0, "ctrl.traj.amplitude[2]": 0.0}
 
 
@@ -31,6 +46,18 @@ def test_s1_meets_the_targets(case):
     assert force <= force_target
     assert friction <= friction_target
     assert_physical(result, slack_free_after=0.0)
+    assert_readme_row(case, angle, force, friction)
+    # docs/model.md §5 puts the same figures beside the targets.
+    column = {"noise off": 2, "noise on": 4}[case]
+    for row, value in [("angle error RMS, both axes", angle), ("muscle force error RMS (`F − F_des`)", force),
+                       ("friction estimate error RMS / RMS true friction", 100 * friction)]:
+        assert_documented("docs/model.md", row, column, value)
+    if case == "noise on":
+        # "Pressures stay within [1, 8] bar (S1: 3.3–5.3 bar)".
+        pressures = np.concatenate([result[f"p[{i}]"] for i in (1, 2, 3)]) / 1e5
+        low, high = re.search(r"\(S1: (\d\.\d)–(\d\.\d) bar\)", (REPO_ROOT / "README.md").read_text()).groups()
+        assert_rounds_to(low, pressures.min(), "README.md, S1 pressure range")
+        assert_rounds_to(high, pressures.max(), "README.md, S1 pressure range")
 
 
 def test_s1_reference_is_the_specified_sine():
@@ -47,6 +74,7 @@ def test_s2_waypoints_are_reached_and_tracked():
     assert angle <= 2e-4
     assert force <= 0.25
     assert_physical(result, slack_free_after=0.0)
+    assert_readme_row("S2", angle, force)
     # In the middle of each hold the plate sits at the waypoint (to the noise level).
     for t_hold, (a, b) in [(1.25, (0.15, -0.1)), (2.25, (-0.1, 0.12)), (3.25, (0.05, 0.05)), (4.25, (0.0, 0.0))]:
         k = int(round(t_hold / 1e-3))
@@ -74,6 +102,7 @@ def test_s1_is_robust_to_ten_percent_model_errors():
           f"friction {100 * friction:.1f} %")
     assert angle <= 1e-3
     assert_physical(result, slack_free_after=0.0)
+    assert_readme_row("model errors", angle, force, friction)
 
 
 @pytest.mark.parametrize("law, full_dynamics", [(1, False), (2, True)],
@@ -115,25 +144,36 @@ def co_simulate(stop_time, plant_start_values):
     return np.array(times), np.array(phis)
 
 
-@pytest.mark.parametrize("start_values", [NOISE_AND_DELAY_OFF, {"plant.noise.seed": 7}], ids=["noise off", "noise on"])
-def test_plant_and_controller_fmus_reproduce_the_closed_loop(start_values):
-    stop = 1.0
-    times, phis = co_simulate(stop, start_values)
-    # The closed loop with the plant FMU's integrator (its default is one fixed step per
-    # sample, whose own bound, 1e-7 rad, is tested natively): the same arithmetic.
-    adaptive = dict(start_values, **{"plant.solver.fixed_step": False})
-    closed = simulate_fmu(str(CLOSED_LOOP), stop_time=stop, output_interval=1e-3, start_values=adaptive,
+def closed_loop_angles(stop, start_values):
+    result = simulate_fmu(str(CLOSED_LOOP), stop_time=stop, output_interval=1e-3, start_values=start_values,
                           output=["phi[1]", "phi[2]"])
-    reference = np.column_stack([closed["phi[1]"][1:], closed["phi[2]"][1:]])
-    assert np.allclose(closed["time"][1:], times)
-    difference = np.max(np.abs(phis - reference))
-    print(f"co-simulation vs closed-loop FMU ({start_values}): max |phi difference| = {difference:.3e} rad")
-    # Same arithmetic up to the rounding of the master's times: 1e-15 rad measured.
-    assert difference <= 1e-12
-    # With its default fixed step, the closed loop stays within the fixed step's bound.
-    default = simulate_fmu(str(CLOSED_LOOP), stop_time=stop, output_interval=1e-3, start_values=start_values,
-                           output=["phi[1]", "phi[2]"])
-    fixed = np.column_stack([default["phi[1]"][1:], default["phi[2]"][1:]])
-    assert np.max(np.abs(fixed - reference)) <= 1e-7
+    return result["time"][1:], np.column_stack([result["phi[1]"][1:], result["phi[2]"][1:]])
 
 
+def test_plant_and_controller_fmus_reproduce_the_closed_loop():
+    stop = 1.0
+    with_defaults, with_adaptive = 0.0, 0.0
+    for start_values in (NOISE_AND_DELAY_OFF, {"plant.noise.seed": 7}):
+        times, phis = co_simulate(stop, start_values)
+        # The closed loop with the plant FMU's integrator (adaptive Dormand-Prince): the same
+        # arithmetic up to the rounding of the master's times.
+        closed_times, adaptive = closed_loop_angles(stop, dict(start_values, **{"plant.solver.fixed_step": False}))
+        assert np.allclose(closed_times, times)
+        difference = np.max(np.abs(phis - adaptive))
+        assert difference <= 1e-12
+        # With its default one fixed Ralston step per sample: within the fixed step's own
+        # bound (1e-7 rad, tested natively).
+        _, fixed = closed_loop_angles(stop, start_values)
+        default_difference = np.max(np.abs(phis - fixed))
+        assert default_difference <= 1e-7
+        print(f"co-simulation vs closed-loop FMU ({start_values}): max |phi difference| {default_difference:.3e} rad "
+              f"with the defaults, {difference:.3e} rad with plant.solver.fixed_step = false")
+        with_defaults, with_adaptive = max(with_defaults, default_difference), max(with_adaptive, difference)
+    # The README and guide 2 state both figures.
+    for document in ("README.md", "docs/guides.md"):
+        text = " ".join((REPO_ROOT / document).read_text(encoding="utf-8").split())
+        found = re.search(r"closed-loop FMU to (\S+) rad with its defaults.*? and to below (\S+) rad with "
+                          r"`plant\.solver\.fixed_step = false`", text)
+        assert found, f"{document} states no coupling figures"
+        assert_rounds_to(found.group(1), with_defaults, f"{document}, plant + controller vs closed loop")
+        assert with_adaptive < float(found.group(2)), (document, with_adaptive)

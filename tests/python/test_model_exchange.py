@@ -10,25 +10,13 @@ import time
 
 import numpy as np
 import pytest
-from conftest import CLOSED_LOOP, CONTROLLER, NOISE_AND_DELAY_OFF, PLANT, S1_TARGETS, SIGNALS, assert_physical, metrics
+from conftest import (CLOSED_LOOP, CONTROLLER, NOISE_AND_DELAY_OFF, PLANT, S1_TARGETS, SIGNALS, assert_physical,
+                      metrics)
+from conftest import at_times as at
 from fmpy import read_model_description, simulate_fmu
 
 FLOWS = {"mdot[1]": 1e-3, "mdot[2]": -5e-4, "mdot[3]": 0.0}
 STATES = ["phi[1]", "phi[2]", "omega[1]", "omega[2]", "p[1]", "p[2]", "p[3]"]
-
-
-def at(times, result, name):
-    """`result[name]` at `times`; at an event time (two rows) the value after the event."""
-    t = result["time"]
-    k = np.searchsorted(t, times - 1e-12, side="left")
-    # Rows at the same time: take the last one (after the event iteration).
-    while True:
-        later = (k + 1 < len(t)) & (np.abs(t[np.minimum(k + 1, len(t) - 1)] - times) <= 1e-12)
-        if not later.any():
-            break
-        k = np.where(later, k + 1, k)
-    assert np.allclose(t[k], times, atol=1e-9), "the result has no row at the requested times"
-    return result[name][k]
 
 
 @pytest.mark.parametrize("path", [PLANT, CONTROLLER, CLOSED_LOOP], ids=lambda p: p.stem)
@@ -137,3 +125,28 @@ def test_closed_loop_in_model_exchange_meets_the_noisy_s1_targets():
           f"friction {100 * friction:.2f} %; {elapsed:.1f} s wall time for 5 s (50,000 time events)")
     assert angle <= angle_target and force <= force_target and friction <= friction_target
     assert_physical(sampled, slack_free_after=0.0)
+
+
+def test_the_documented_timing_ratios_come_from_the_measured_table():
+    """README's Model Exchange ratios and docs/performance.md's are those of the table that
+    `cargo xtask bench --model-exchange` measured and wrote (wall times are never typed)."""
+    import re
+    from conftest import REPO_ROOT, documented_table_cell, first_number
+
+    def wall(row):
+        return float(first_number(documented_table_cell("docs/performance.md", row, 1)))
+
+    plant_ratio = wall("plant, sampled sensors, Model Exchange") / wall(
+        "plant, `plant.sensor.continuous = true`, Model Exchange")
+    loop_ratio = wall("closed loop S1 with noise, Model Exchange (sensors and controller sample together)") / wall(
+        "closed loop S1 with noise, Co-Simulation (1 ms communication step)")
+    for document, pattern in [("README.md", r"take (\d+) times as long with them as without.*?Co-Simulation is (\d+) "
+                                            r"times faster"),
+                              ("docs/performance.md", r"make the plant (\d+) times slower.*?Co-Simulation is (\d+) "
+                                                      r"times faster")]:
+        text = " ".join((REPO_ROOT / document).read_text(encoding="utf-8").split())
+        found = re.search(pattern, text)
+        assert found, f"{document} states no Model Exchange ratios: run `cargo xtask bench --model-exchange`"
+        # The table's times are rounded to 2-3 digits: the ratio recomputed from them agrees to that.
+        for written, ratio in zip(map(int, found.groups()), (plant_ratio, loop_ratio)):
+            assert abs(written - ratio) <= max(1.0, 0.06 * ratio), (document, written, ratio)

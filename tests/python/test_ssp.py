@@ -15,7 +15,7 @@ import zipfile
 import numpy as np
 import pytest
 from conftest import (CLOSED_LOOP, CONTROLLER, FLOWS, FMU_DIR, MEASURED, PLANT, S1_TARGETS, SIGNALS, Slave,
-                      assert_physical, metrics, run_closed_loop)
+                      assert_documented, assert_physical, metrics, run_closed_loop)
 from fmpy import read_model_description, simulate_fmu
 from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import read_ssd, read_ssv
@@ -280,6 +280,11 @@ def test_the_one_step_delay_costs_force_accuracy_and_longer_steps_cost_more(s1_i
     # Two controller samples per step: the measurement is held for two samples and the flows arrive two
     # samples late; the force error grows again and misses the target.
     assert at_2ts[1] > 1.5 * at_ts[1] and at_2ts[1] > S1_FORCE_TARGET
+    # docs/guides/ssp.md's table states these three runs.
+    for row, measured in [("closed-loop FMU", reference), ("SSP in libcosim, step `ctrl.Ts` (the default)", at_ts),
+                          ("SSP in libcosim, step 2 `ctrl.Ts`", at_2ts)]:
+        for column, value in zip((1, 2, 3), (measured[0], measured[1], 100 * measured[2])):
+            assert_documented("docs/guides/ssp.md", row, column, value)
 
 
 def test_a_shorter_sample_period_makes_the_delay_negligible():

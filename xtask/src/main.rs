@@ -49,6 +49,16 @@ mod readme_tests {
             assert!(old == new, "{} is stale: run `cargo xtask readme`", path.display());
         }
     }
+
+    #[test]
+    fn every_task_is_listed_in_the_tools_guide() {
+        use clap::CommandFactory;
+        let guide = std::fs::read_to_string(super::root().join("docs/tools.md")).unwrap();
+        for task in super::Cli::command().get_subcommands() {
+            let listed = format!("`cargo xtask {}", task.get_name());
+            assert!(guide.contains(&listed), "docs/tools.md does not list {listed}`");
+        }
+    }
 }
 
 use clap::{Parser, Subcommand};
@@ -88,7 +98,12 @@ enum Task {
     Workspace(workspace::WorkspaceArgs),
     /// Run the benchmarks B1-B4 (native driver, then B3 through fmpy) and print their table,
     /// with the instructions per controller sample and per plant step (callgrind).
-    Bench,
+    Bench {
+        /// Only time Model Exchange against Co-Simulation in fmpy (5 s of each FMU) and write the
+        /// measured table into docs/performance.md and the ratios into README.md.
+        #[arg(long)]
+        model_exchange: bool,
+    },
     /// Regenerate the variable tables in README.md from the declarations.
     Readme,
     /// Write the self-contained 3D animation page (three.js inlined) of a result CSV.
@@ -406,6 +421,15 @@ fn plot(script: &str, out: &Path, files: Vec<PathBuf>) -> Result<()> {
     Ok(())
 }
 
+/// `cargo xtask bench --model-exchange`: the wall times of docs/performance.md's Model Exchange
+/// table, measured in one run by benches/model_exchange_fmpy.py, written there and into the
+/// README as ratios.
+fn model_exchange_timings() -> Result<()> {
+    build_fmus()?;
+    let python = python_venv()?;
+    run(Command::new(&python).arg(root().join("benches/model_exchange_fmpy.py")).arg("--write"))
+}
+
 fn bench() -> Result<()> {
     build_fmus()?;
     // The profiling profile: release code with symbols, so that a benchmark can be rerun
@@ -523,7 +547,8 @@ fn main() {
         Task::Animate(args) => animation::animate_command(&args),
         Task::CrossCheck => cross_check::cross_check_command().map(|_| ()),
         Task::CAbi { official } => c_abi(official.as_deref()),
-        Task::Bench => bench(),
+        Task::Bench { model_exchange: false } => bench(),
+        Task::Bench { model_exchange: true } => model_exchange_timings(),
         Task::Linearize(args) => linearize::linearize_command(&root(), &args).map(|_| ()),
         Task::Tune(args) => tune::tune_command(&args),
         Task::Compare(args) => tune::compare_command(&root(), &args),
