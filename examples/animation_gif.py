@@ -18,7 +18,8 @@ from pathlib import Path
 
 # Frames per second of the run in the GIF, played back in real time.
 GIF_FPS = 10
-# The page's size in the GIF, pixels (the 3D view and the 300 px panel with the numbers).
+# The page's size in the GIF, pixels (the 3D view and the panel with the numbers, 300 px or
+# wider to fit its lines).
 VIEWPORT = {"width": 820, "height": 420}
 # Colours of the GIF palette: enough for the shaded plate and the pressure colours.
 PALETTE_COLOURS = 192
@@ -52,14 +53,14 @@ MISSING = (
 )
 
 
-def launch(playwright, user_data_dir):
+def launch(playwright, user_data_dir, args=CHROMIUM_ARGS, viewport=VIEWPORT):
     """A persistent context of the system Chromium in a fresh profile directory."""
     return playwright.chromium.launch_persistent_context(
         str(user_data_dir),
         executable_path=chromium_path(),
         headless=True,
-        args=CHROMIUM_ARGS,
-        viewport=VIEWPORT,
+        args=args,
+        viewport=viewport,
         # The page's Content-Security-Policy forbids every fetch and `eval`; playwright's
         # scripting needs `eval`. With the policy lifted, a request the page tried would go out
         # (and the browser test would see it), so this makes the test stricter, not weaker.

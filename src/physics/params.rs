@@ -252,18 +252,18 @@ impl PlantParameters {
                 Err(format!("{name} = {v} is not finite"))
             }
         }
+        // The range is checked before finiteness, so that NaN is refused with the range the
+        // parameter allows ("r_t = NaN must be positive"), not only as "not finite".
         fn positive(name: &str, v: f64) -> Result<(), String> {
-            finite(name, v)?;
             if v > 0.0 {
-                Ok(())
+                finite(name, v)
             } else {
                 Err(format!("{name} = {v} must be positive"))
             }
         }
         fn non_negative(name: &str, v: f64) -> Result<(), String> {
-            finite(name, v)?;
             if v >= 0.0 {
-                Ok(())
+                finite(name, v)
             } else {
                 Err(format!("{name} = {v} must not be negative"))
             }
@@ -357,6 +357,9 @@ mod tests {
         assert!(p.validate().unwrap_err().contains("I2"));
         let mut p = PlantParameters::default();
         p.gas.temperature = f64::NAN;
-        assert!(p.validate().unwrap_err().contains("gas.T"));
+        // NaN is refused with the range the parameter allows.
+        assert_eq!(p.validate().unwrap_err(), "gas.T = NaN must be positive");
+        p.gas.temperature = f64::INFINITY;
+        assert_eq!(p.validate().unwrap_err(), "gas.T = inf is not finite");
     }
 }

@@ -72,6 +72,24 @@ def test_animate_refuses_a_missing_result_with_a_message():
     assert "no result file" in done.stderr
 
 
+@pytest.mark.parametrize("setting, words", [
+    ("plant.bogus=1", ["--set plant.bogus=1", "not a physical parameter", "plant.NAME", "r_t"]),
+    ("plant.r_t=nan", ["--set plant.r_t=nan", "r_t = NaN must be positive"]),
+    ("plant.r_t=-1", ["--set plant.r_t=-1", "r_t = -1 must be positive"]),
+    ("plant.kappa0=1", ["--set plant.kappa0=1", "kappa0 = 1 must lie in [0, 1)"]),
+])
+def test_animate_refuses_a_parameter_the_plant_does_not_have_or_cannot_take(tmp_path, setting, words):
+    csv = tmp_path / "run.csv"
+    csv.write_text('"time","phi[1]","phi[2]"\n0,0,0\n0.1,0.01,0\n')
+    page = tmp_path / "run.html"
+    done = subprocess.run([sys.executable, str(REPO_ROOT / "examples" / "animate.py"), str(csv), "--out", str(page),
+                           "--set", setting], capture_output=True, text=True)
+    assert done.returncode != 0
+    for word in words:
+        assert word in done.stderr, done.stderr
+    assert not page.exists()
+
+
 def scene_data(page):
     """The JSON block of an animation page."""
     text = Path(page).read_text()
@@ -90,7 +108,7 @@ def test_fmi3_result_and_fmu_give_the_page_of_the_same_run(tmp_path):
     write_csv(str(csv), result)
     assert '"phi"' in csv.read_text().splitlines()[0]
     pages = {}
-    for name, extra in (("with_fmu", ["--fmu", str(fmu3)]), ("defaults", [])):
+    for name, extra in (("with_fmu", ["--fmu", str(fmu3)]), ("defaults", []), ("set", ["--set", "plant.r_t=0.06"])):
         pages[name] = tmp_path / f"{name}.html"
         subprocess.run([sys.executable, str(REPO_ROOT / "examples" / "animate.py"), str(csv), "--out",
                         str(pages[name])] + extra, check=True)
@@ -99,6 +117,19 @@ def test_fmi3_result_and_fmu_give_the_page_of_the_same_run(tmp_path):
     assert np.allclose(np.reshape(data["phi"], (-1, 2)), result["phi"], atol=1e-6)
     assert data["top"] == scene_data(pages["defaults"])["top"]
     assert data["phi_des"] is None and data["pressure_bar"] is not None
+    # The footer says where the geometry comes from: "the model's defaults" only when nothing
+    # changed it.
+    assert "geometry: the start values of PneumaticRobot.fmu." in pages["with_fmu"].read_text()
+    assert "geometry: the model's defaults." in pages["defaults"].read_text()
+    changed = pages["set"].read_text()
+    assert "geometry: --set plant.r_t=0.06 over the model's defaults." in changed
+    assert "geometry: the model's defaults." not in changed
+    # The --set radius is the plate's: at the first frame (phi = 0 within 1e-6 rad) the top
+    # attachment points lie 0.06 m from the joint's axis.
+    first = scene_data(pages["set"])
+    assert np.abs(first["phi"][:2]).max() < 1e-6
+    radii = np.hypot(first["top"][0:9:3], first["top"][1:9:3])
+    assert radii == pytest.approx([0.06] * 3, abs=2e-5)
 
 
 def plate_box(corners, margin, shape):
@@ -123,6 +154,8 @@ def test_page_in_headless_chromium(s2_page):
         page.on("pageerror", lambda e: errors.append(f"page error: {e}"))
         page.goto(page_path.resolve().as_uri())
         animation_gif.wait_until_ready(page)
+        # The 3D view is what lies left of the panel (at least 300 px, wider for long lines).
+        view_width = int(page.evaluate("document.getElementById('panel').getBoundingClientRect().left"))
         shots, corners, readouts = {}, {}, {}
         for t in (AT_REST, AT_WAYPOINT):
             page.evaluate("t => window.animation.seek(t)", t)
@@ -144,8 +177,8 @@ def test_page_in_headless_chromium(s2_page):
 
     rest, moved = shots[AT_REST], shots[AT_WAYPOINT]
     for shot in (rest, moved):
-        # Not blank: the 3D view (left of the 300 px panel) holds many colours, not one fill.
-        view = shot[:, : shot.shape[1] - 300]
+        # Not blank: the 3D view holds many colours, not one fill.
+        view = shot[:, :view_width]
         assert view.std(axis=(0, 1)).max() > 20
         assert len(np.unique(view.reshape(-1, 3), axis=0)) > 200
 
@@ -159,4 +192,75 @@ def test_page_in_headless_chromium(s2_page):
     assert shift > 3, corners
     # The view's bottom strip (the base plate and the floor) does not move.
     height = difference.shape[0]
-    assert difference[int(0.9 * height):, : difference.shape[1] - 300].mean() < 0.01
+    assert difference[int(0.9 * height):, :view_width].mean() < 0.01
+
+
+def test_page_without_webgl_says_what_is_missing_and_what_to_do(s2_page):
+    """Chromium with WebGL turned off: the view holds a message naming WebGL and what to do,
+    no script error, and the panel still shows the CSV's angles."""
+    sync_playwright = browser_or_skip()
+    from PIL import Image
+
+    page_path, result = s2_page
+    no_webgl = [a for a in animation_gif.CHROMIUM_ARGS if "swiftshader" not in a] + [
+        "--disable-webgl", "--disable-3d-apis"]
+    errors = []
+    with sync_playwright() as p, tempfile.TemporaryDirectory() as profile:
+        context = animation_gif.launch(p, profile, args=no_webgl)
+        page = context.new_page()
+        page.on("pageerror", lambda e: errors.append(f"page error: {e}"))
+        page.goto(page_path.resolve().as_uri())
+        animation_gif.wait_until_ready(page)
+        webgl = page.evaluate("window.animation.webgl")
+        page.evaluate("t => window.animation.seek(t)", AT_WAYPOINT)
+        message = page.locator("#no-webgl")
+        visible = message.is_visible()
+        text = message.inner_text()
+        box = message.bounding_box()
+        readout = page.inner_text("#readout")
+        canvases = page.evaluate("document.querySelectorAll('canvas').length")
+        shot = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"), dtype=int)
+        context.close()
+
+    assert errors == [], errors
+    assert webgl is False and canvases == 0
+    assert visible, "the no-WebGL message is hidden"
+    for words in ("WebGL", "hardware acceleration", "another browser", "--use-angle=swiftshader"):
+        assert words in text, text
+    # The message is on the screen: its box is inside the view and drawn in its fill colour
+    # (#fff4e5) with dark text on it.
+    assert box["width"] > 200 and box["height"] > 100 and box["x"] >= 0
+    region = shot[int(box["y"]):int(box["y"] + box["height"]), int(box["x"]):int(box["x"] + box["width"])]
+    fill = (np.abs(region - [0xff, 0xf4, 0xe5]).sum(axis=2) < 8).mean()
+    dark = (region.sum(axis=2) < 300).mean()
+    assert fill > 0.5 and dark > 0.01, (fill, dark)
+    # The numbers still follow the CSV.
+    k = int(np.argmin(np.abs(result["time"] - AT_WAYPOINT)))
+    line = next(ln for ln in readout.splitlines() if ln.startswith("phi1"))
+    assert float(line.split()[1]) == pytest.approx(np.degrees(result["phi[1]"][k]), abs=0.011), line
+
+
+def test_numbers_panel_fits_a_1400_by_900_window_without_horizontal_scrolling(s2_page):
+    sync_playwright = browser_or_skip()
+    page_path, _ = s2_page
+    with sync_playwright() as p, tempfile.TemporaryDirectory() as profile:
+        context = animation_gif.launch(p, profile, viewport={"width": 1400, "height": 900})
+        page = context.new_page()
+        page.goto(page_path.resolve().as_uri())
+        animation_gif.wait_until_ready(page)
+        widths = []
+        # Both signs of the angles and the reference column: the readout's widest lines.
+        for t in (AT_REST, AT_WAYPOINT):
+            page.evaluate("t => window.animation.seek(t)", t)
+            widths.append(page.evaluate("""() => {
+                const panel = document.getElementById('panel');
+                const readout = document.getElementById('readout');
+                return {page: document.documentElement.scrollWidth,
+                        panel: [panel.scrollWidth, panel.clientWidth],
+                        readout: [readout.scrollWidth, readout.clientWidth]};
+            }"""))
+        context.close()
+    for w in widths:
+        assert w["page"] <= 1400, w
+        assert w["panel"][0] <= w["panel"][1], w
+        assert w["readout"][0] <= w["readout"][1], w

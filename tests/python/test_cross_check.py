@@ -9,19 +9,30 @@ fmpy's own cross-check tools:
   against the folder's `_ref.csv`.
 
 FMI 3.0 folders write an array's elements space-separated in one cell (fmpy's `write_csv`
-format): they are read here into one column per element, and fmpy's array results are split
-the same way, before `validate_result` compares them.
+format), which `fmpy.cross_check.validate_result` cannot read as it stands; the product's
+`examples/cross_check_validate.py` (what `cargo xtask cross-check --validate FOLDER RESULT.csv`
+runs) reads them into one column per element, and is what these tests check results with:
+
+* fmpy's FMI 3 result as fmpy writes it, and flattened as `phi[1]`, `phi_1`, `phi.1`, passes
+  the documented command; the same result perturbed fails it (exit status 1, the signal named);
+  an unusable file is refused with its name and line (exit status 2).
 """
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
 from fmpy.cross_check import validate_result
-from fmpy.cross_check.validate_vendor_repo import read_csv, validate_test_fmu
-from fmpy.util import read_ref_opt_file
+from fmpy.cross_check.validate_vendor_repo import validate_test_fmu
+from fmpy.util import read_csv, read_ref_opt_file, write_csv
 
 from conftest import REPO_ROOT
+
+sys.path.insert(0, str(REPO_ROOT / "examples"))
+import cross_check_validate  # noqa: E402
 
 BASE = REPO_ROOT / "target" / "cross-check" / "fmus"
 MODELS = ("PneumaticRobotPlant", "PneumaticRobotController", "PneumaticRobot")
@@ -40,52 +51,23 @@ def folder(version, interface, platform, model):
     return versions[-1] / model
 
 
-def read_array_csv(path):
-    """A CSV whose cells may hold several space-separated numbers, as a structured array with
-    one float column per element (`name[i]` for arrays, `name` for scalars), and the shapes."""
-    lines = Path(path).read_text().splitlines()
-    names = [n.strip('"') for n in lines[0].split(",")]
-    rows = [[[float(x) for x in cell.split()] for cell in line.split(",")] for line in lines[1:]]
-    sizes = [len(cell) for cell in rows[0]]
-    columns, dtype = [], []
-    for j, (name, size) in enumerate(zip(names, sizes)):
-        for i in range(size):
-            columns.append([row[j][i] for row in rows])
-            dtype.append((name if size == 1 else f"{name}[{i + 1}]", np.float64))
-    table = np.zeros(len(rows), dtype=dtype)
-    for (name, _), column in zip(dtype, columns):
-        table[name] = column
-    return table, dict(zip(names, sizes))
-
-
-def grouped(table, sizes):
-    """The element columns of `read_array_csv` as fmpy's FMI 3 input array (array fields)."""
-    dtype = [(n, np.float64, (s,)) if s > 1 else (n, np.float64) for n, s in sizes.items()]
-    out = np.zeros(len(table), dtype=dtype)
-    for name, size in sizes.items():
-        if size > 1:
-            out[name] = np.stack([table[f"{name}[{i + 1}]"] for i in range(size)], axis=1)
-        else:
-            out[name] = table[name]
-    return out
-
-
-def flattened(result):
-    """fmpy's result with each array field split into `name[i]` columns."""
-    dtype, columns = [], []
-    for name in result.dtype.names:
-        values = result[name]
-        if values.ndim == 1:
-            dtype.append((name, np.float64))
-            columns.append(values)
-        else:
-            for i in range(values.shape[1]):
-                dtype.append((f"{name}[{i + 1}]", np.float64))
-                columns.append(values[:, i])
-    out = np.zeros(len(result), dtype=dtype)
-    for (name, _), column in zip(dtype, columns):
-        out[name] = column
-    return out
+def simulate(directory, model, interface):
+    """fmpy's simulation of a folder's FMU with its inputs and options, recording the
+    reference's variables (FMI 3 arrays as fmpy's array fields)."""
+    options = read_ref_opt_file(str(directory / f"{model}_ref.opt"))
+    reference = read_csv(str(directory / f"{model}_ref.csv"))
+    inputs = directory / f"{model}_in.csv"
+    # fmpy's read_csv gives an FMI 3 array cell as an array field: the input form fmpy takes.
+    return simulate_fmu(
+        str(directory / f"{model}.fmu"),
+        fmi_type="CoSimulation" if interface == "cs" else "ModelExchange",
+        start_time=options["StartTime"],
+        stop_time=options["StopTime"],
+        output_interval=options["StepSize"],
+        relative_tolerance=options["RelTol"],
+        input=read_csv(str(inputs)) if inputs.is_file() else None,
+        output=list(reference.dtype.names[1:]),
+    )
 
 
 @pytest.mark.parametrize("version, interface, platform, model", FOLDERS)
@@ -99,34 +81,10 @@ def test_folder_passes_fmpys_validator_and_fmpys_simulation_matches_the_referenc
     # The plant and the controller are run with inputs, the closed loop without.
     assert (directory / f"{model}_in.csv").is_file() == (model != "PneumaticRobot")
 
-    options = read_ref_opt_file(str(directory / f"{model}_ref.opt"))
-    fmi3 = version == "3.0"
-    if fmi3:
-        reference, ref_sizes = read_array_csv(directory / f"{model}_ref.csv")
-    else:
-        reference = read_csv(str(directory / f"{model}_ref.csv"))
-        ref_sizes = {n: 1 for n in reference.dtype.names}
-    inputs = None
-    if (directory / f"{model}_in.csv").is_file():
-        if fmi3:
-            table, sizes = read_array_csv(directory / f"{model}_in.csv")
-            inputs = grouped(table, sizes)
-        else:
-            inputs = read_csv(str(directory / f"{model}_in.csv"))
-    result = simulate_fmu(
-        str(directory / f"{model}.fmu"),
-        fmi_type="CoSimulation" if interface == "cs" else "ModelExchange",
-        start_time=options["StartTime"],
-        stop_time=options["StopTime"],
-        output_interval=options["StepSize"],
-        relative_tolerance=options["RelTol"],
-        input=inputs,
-        output=[n for n in ref_sizes if n != "time"],
-    )
-    result = flattened(result)
-    problem = validate_result(result=result, reference=reference, t_start=options["StartTime"],
-                              t_stop=options["StopTime"])
+    result = simulate(directory, model, interface)
+    problem = cross_check_validate.check(directory, result)
     assert problem is None, problem
+    reference = cross_check_validate.read_table(directory / f"{model}_ref.csv")
     # Not a vacuous pass: every reference signal is in the result and moves during the run
     # (the reference is not a constant that any result near it would match).
     moving = [n for n in reference.dtype.names[1:] if np.ptp(reference[n]) > 0]
@@ -147,3 +105,110 @@ def test_a_result_off_the_reference_fails_the_same_check():
     shift = int(round(0.05 / options["StepSize"]))
     delayed["phi[2]"][shift:] = reference["phi[2]"][:-shift]
     assert "phi[2]" in validate_result(delayed, reference, options["StartTime"], options["StopTime"])
+
+
+FMI3_PLANT = ("3.0", "cs", "x86_64-linux", "PneumaticRobotPlant")
+
+
+@pytest.fixture(scope="module")
+def fmi3_plant_result():
+    """(folder, fmpy's result of the FMI 3 plant folder's run: arrays as array fields)."""
+    directory = folder(*FMI3_PLANT)
+    return directory, simulate(directory, FMI3_PLANT[3], FMI3_PLANT[1])
+
+
+def write_flattened(path, result, element_name):
+    """`result` as a CSV with one column per array element, named by `element_name(name, i)`."""
+    names, columns = [], []
+    for name in result.dtype.names:
+        values = result[name]
+        if values.ndim == 1:
+            names.append(name)
+            columns.append(values)
+        else:
+            for i in range(values.shape[1]):
+                names.append(element_name(name, i + 1))
+                columns.append(values[:, i])
+    lines = [",".join(names)] + [",".join(repr(float(c[k])) for c in columns) for k in range(len(result))]
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+def validate_command(*args):
+    """`cargo xtask cross-check --validate ARGS`, as the docs give it."""
+    return subprocess.run([os.environ.get("CARGO", "cargo"), "xtask", "cross-check", "--validate", *map(str, args)],
+                          cwd=REPO_ROOT, capture_output=True, text=True)
+
+
+def test_fmi3_result_as_fmpy_writes_it_passes_the_documented_command(fmi3_plant_result, tmp_path):
+    directory, result = fmi3_plant_result
+    csv = tmp_path / "fmpy_result.csv"
+    write_csv(str(csv), result)
+    # fmpy writes the arrays as one cell each, which its own validator cannot read.
+    assert csv.read_text().splitlines()[0].startswith('"time","phi","omega","p"'), csv.read_text()[:80]
+    with pytest.raises(ValueError, match="too deep"):
+        validate_result(read_csv(str(csv)), read_csv(str(directory / "PneumaticRobotPlant_ref.csv")), 0.0, 1.0)
+    done = validate_command(directory, csv)
+    assert done.returncode == 0, done.stderr
+    # Every number of a reference row but the time is one signal checked.
+    first_row = (directory / "PneumaticRobotPlant_ref.csv").read_text().splitlines()[1]
+    signals = len(first_row.replace(",", " ").split()) - 1
+    assert "PASS" in done.stdout and f"all {signals} signals" in done.stdout, done.stdout
+
+
+@pytest.mark.parametrize("style, element_name", [
+    ("brackets", lambda name, i: f"{name}[{i}]"),
+    ("underscore", lambda name, i: f"{name}_{i}"),
+    ("dot", lambda name, i: f"{name}.{i}"),
+])
+def test_flattened_fmi3_result_passes_and_a_perturbed_one_fails(fmi3_plant_result, tmp_path, style, element_name):
+    directory, result = fmi3_plant_result
+    good = tmp_path / f"{style}.csv"
+    write_flattened(good, result, element_name)
+    assert element_name("phi", 2) in good.read_text().splitlines()[0]
+    assert cross_check_validate.check(directory, good) is None
+    # The same result with phi1 30 % too large, and with p[3] raised by 20 % of its range
+    # over the run (the band is 10 % of the range), fails, naming the signal.
+    scaled = result.copy()
+    scaled["phi"][:, 0] *= 1.3
+    bad = tmp_path / f"{style}_scaled.csv"
+    write_flattened(bad, scaled, element_name)
+    assert 'variable "phi[1]"' in cross_check_validate.check(directory, bad)
+    raised = result.copy()
+    raised["p"][:, 2] += 0.2 * np.ptp(result["p"][:, 2])
+    bad = tmp_path / f"{style}_raised.csv"
+    write_flattened(bad, raised, element_name)
+    assert 'variable "p[3]"' in cross_check_validate.check(directory, bad)
+
+
+def test_a_wrong_result_fails_the_documented_command(fmi3_plant_result, tmp_path):
+    directory, result = fmi3_plant_result
+    scaled = result.copy()
+    scaled["phi"][:, 1] *= 1.3
+    csv = tmp_path / "phi2_scaled.csv"
+    write_flattened(csv, scaled, lambda name, i: f"{name}_{i}")
+    done = validate_command(directory, csv)
+    assert done.returncode != 0
+    assert "FAIL" in done.stderr and 'variable "phi[2]"' in done.stderr, done.stderr
+    # A result without one of the reference's signals fails, naming it.
+    missing = tmp_path / "no_omega.csv"
+    write_csv(str(missing), result[["time", "phi", "p", "dX10", "dX11"]])
+    assert 'Variable "omega[1]" is missing' in cross_check_validate.check(directory, missing)
+
+
+def test_unusable_arguments_and_files_are_refused_by_name(fmi3_plant_result, tmp_path):
+    directory, result = fmi3_plant_result
+    csv = tmp_path / "broken.csv"
+    write_csv(str(csv), result)
+    lines = csv.read_text().splitlines()
+    lines[4] = lines[4].replace(",", ",abc ", 1)
+    csv.write_text("\n".join(lines) + "\n")
+    script = [sys.executable, str(REPO_ROOT / "examples" / "cross_check_validate.py")]
+    done = subprocess.run(script + [str(directory), str(csv)], capture_output=True, text=True)
+    assert done.returncode == 2
+    assert "broken.csv: line 5, column phi" in done.stderr, done.stderr
+    done = validate_command(tmp_path / "no_such_folder", csv)
+    assert done.returncode != 0
+    assert "--validate FOLDER" in done.stderr and "no_such_folder" in done.stderr, done.stderr
+    done = validate_command(directory, tmp_path / "missing.csv")
+    assert done.returncode != 0
+    assert "--validate RESULT.csv" in done.stderr and "missing.csv" in done.stderr, done.stderr

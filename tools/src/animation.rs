@@ -53,14 +53,29 @@ pub struct Recording {
 struct Columns {
     names: Vec<String>,
     rows: Vec<Vec<String>>,
+    /// The file's line number of each row, 1-based with the header as line 1, for messages.
+    lines: Vec<u64>,
+}
+
+/// The 1-based line of `text` (the header being line 1) on which the record at byte `byte`
+/// starts. Counted from the byte offset, as the csv crate gives the first record after a
+/// blank line the blank line's line number and position (rust-csv issue #208): the line ends
+/// at the position are skipped.
+fn line_at(text: &str, byte: u64) -> u64 {
+    let bytes = text.as_bytes();
+    let mut start = (byte as usize).min(bytes.len());
+    while start < bytes.len() && matches!(bytes[start], b'\n' | b'\r') {
+        start += 1;
+    }
+    1 + bytes[..start].iter().filter(|&&b| b == b'\n').count() as u64
 }
 
 impl Columns {
     fn read(path: &Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
         let mut reader = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
-            .from_path(path)
-            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+            .from_reader(text.as_bytes());
         let names = reader
             .headers()
             .map_err(|e| format!("{}: no header row: {e}", path.display()))?
@@ -68,11 +83,16 @@ impl Columns {
             .map(|n| n.trim_matches('"').to_string())
             .collect();
         let mut rows = Vec::new();
-        for (k, record) in reader.records().enumerate() {
-            let record = record.map_err(|e| format!("{}: row {}: {e}", path.display(), k + 2))?;
+        let mut lines = Vec::new();
+        for record in reader.records() {
+            let record = record.map_err(|e| {
+                let line = e.position().map_or(0, |p| line_at(&text, p.byte()));
+                format!("{}: line {line}: {e}", path.display())
+            })?;
+            lines.push(record.position().map_or(0, |p| line_at(&text, p.byte())));
             rows.push(record.iter().map(str::to_string).collect());
         }
-        Ok(Self { names, rows })
+        Ok(Self { names, rows, lines })
     }
 
     /// The values of `name[index]` (1-based), or `None` when the CSV has no such column.
@@ -97,9 +117,8 @@ impl Columns {
                 Some(x) => out.push(x),
                 None => {
                     return Err(format!(
-                        "row {}: column {} has no finite number for {scalar}: {cell:?}",
-                        k + 2,
-                        self.names[column]
+                        "line {}: column {} has no finite number for {scalar}: {cell:?}",
+                        self.lines[k], self.names[column]
                     ))
                 }
             }
@@ -120,7 +139,7 @@ impl Columns {
                 row.get(column)
                     .and_then(|t| t.parse::<f64>().ok())
                     .filter(|t| t.is_finite())
-                    .ok_or_else(|| format!("row {}: the time is not a finite number", k + 2))
+                    .ok_or_else(|| format!("line {}: the time is not a finite number", self.lines[k]))
             })
             .collect()
     }
@@ -143,6 +162,7 @@ impl Recording {
     /// FMI 2 (`phi[1]`) or FMI 3 (`phi` with both elements in one cell).
     pub fn read(path: &Path) -> Result<Self, String> {
         let columns = Columns::read(path)?;
+        let line = |k: usize| columns.lines[k];
         let with_path = |e: String| format!("{}: {e}", path.display());
         let time = columns.time().map_err(with_path)?;
         if time.len() < 2 {
@@ -153,7 +173,11 @@ impl Recording {
             ));
         }
         if let Some(k) = time.windows(2).position(|w| w[1] < w[0]) {
-            return Err(format!("{}: the time decreases at row {}", path.display(), k + 3));
+            return Err(format!(
+                "{}: the time decreases at line {}",
+                path.display(),
+                line(k + 1)
+            ));
         }
         let phi = columns.vector::<2>("phi").map_err(with_path)?.ok_or_else(|| {
             format!(
@@ -168,6 +192,99 @@ impl Recording {
             pressure: columns.vector::<3>("p").map_err(with_path)?,
         })
     }
+}
+
+/// One `--set NAME=VALUE` of `animate`: a physical parameter of the plant the run changed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Setting {
+    /// The FMI 2 scalar name, `plant.r_t`.
+    pub name: String,
+    pub value: f64,
+    /// The argument as given, for messages and the page's footer.
+    pub text: String,
+}
+
+/// Reads `NAME=VALUE`. NAME must be a physical parameter of the plant as the FMUs name it
+/// (`plant.r_t`, `plant.gamma[1]`): the page is drawn from these alone, so any other name
+/// would be ignored. VALUE must be a number; for an Integer code, an integer in its declared
+/// range. Whether the number is physically possible is [`run_parameters`]' check.
+pub fn parse_setting(item: &str) -> Result<Setting, String> {
+    let (name, text) = item
+        .split_once('=')
+        .ok_or_else(|| format!("--set {item:?}: expected NAME=VALUE, e.g. plant.r_t=0.06"))?;
+    let name = name.trim();
+    let text = text.trim();
+    let spec = name
+        .strip_prefix("plant.")
+        .and_then(|short| PHYSICAL_PARAMETERS.iter().find(|s| s.name == short))
+        .ok_or_else(|| {
+            let known: Vec<&str> = PHYSICAL_PARAMETERS.iter().map(|s| s.name).collect();
+            format!(
+                "--set {item}: {name} is not a physical parameter of the plant, and the page is drawn from \
+                 these alone; allowed: plant.NAME with NAME one of {}",
+                known.join(", ")
+            )
+        })?;
+    let value = match (&spec.access, text) {
+        (Access::Boolean(_), "true") => 1.0,
+        (Access::Boolean(_), "false") => 0.0,
+        _ => text
+            .parse::<f64>()
+            .map_err(|_| format!("--set {item}: {text:?} is not a number"))?,
+    };
+    match spec.access {
+        Access::Integer { range: (lo, hi), .. }
+            if !(value.fract() == 0.0 && (lo as f64..=hi as f64).contains(&value)) =>
+        {
+            return Err(format!(
+                "--set {item}: {name} = {text} is not an integer in [{lo}, {hi}]"
+            ));
+        }
+        Access::Boolean(_) if value != 0.0 && value != 1.0 => {
+            return Err(format!(
+                "--set {item}: {name} = {text} is not a Boolean (true, false, 1 or 0)"
+            ));
+        }
+        _ => {}
+    }
+    Ok(Setting {
+        name: name.to_string(),
+        value,
+        text: format!("{name}={text}"),
+    })
+}
+
+/// The physical parameters of a run: `start` (an FMU's start values by FMI 2 scalar name;
+/// empty for the model's defaults) with `settings` applied over them in order. Each step is
+/// checked by the model's own parameter check ([`PlantParameters::validate`], which the FMUs
+/// run at initialisation), so a value the FMU would refuse (`plant.r_t = -1`, NaN) is refused
+/// here, naming the `--set` that brought it.
+pub fn run_parameters(start: &BTreeMap<String, f64>, settings: &[Setting]) -> Result<PlantParameters, String> {
+    plant_parameters(start)
+        .validate()
+        .map_err(|e| format!("the start values are refused by the model: {e}"))?;
+    let mut values = start.clone();
+    for setting in settings {
+        values.insert(setting.name.clone(), setting.value);
+        plant_parameters(&values)
+            .validate()
+            .map_err(|e| format!("--set {} is refused by the model's parameter check: {e}", setting.text))?;
+    }
+    Ok(plant_parameters(&values))
+}
+
+/// The page footer's account of its geometry: "the model's defaults" (or the FMU's start
+/// values) and, when the run changed any, the `--set` values over them.
+pub fn geometry_source(fmu: Option<&str>, settings: &[Setting]) -> String {
+    let base = match fmu {
+        Some(name) => format!("the start values of {name}"),
+        None => "the model's defaults".to_string(),
+    };
+    if settings.is_empty() {
+        return format!("geometry: {base}");
+    }
+    let changed: Vec<&str> = settings.iter().map(|s| s.text.as_str()).collect();
+    format!("geometry: --set {} over {base}", changed.join(", "))
 }
 
 /// The physical parameters with the given `plant.*` values (FMI 2 scalar names, such as
@@ -407,10 +524,105 @@ mod tests {
         let half = write_csv("time,phi[1]\n0,1\n1,2\n");
         assert!(Recording::read(&half.0).unwrap_err().contains("phi[2]"));
         let text = write_csv("time,phi[1],phi[2]\n0,0,0\n1,x,0\n");
-        assert!(Recording::read(&text.0).unwrap_err().contains("row 3"));
-        let backwards = write_csv("time,phi[1],phi[2]\n1,0,0\n0,0,0\n");
-        assert!(Recording::read(&backwards.0).unwrap_err().contains("decreases"));
+        // Messages give the file's line number, the header being line 1.
+        let e = Recording::read(&text.0).unwrap_err();
+        assert!(e.contains("line 3:"), "{e}");
+        let backwards = write_csv("time,phi[1],phi[2]\n1,0,0\n2,0,0\n0,0,0\n");
+        let e = Recording::read(&backwards.0).unwrap_err();
+        assert!(e.contains("decreases at line 4"), "{e}");
+        let bad_time = write_csv("time,phi[1],phi[2]\n0,0,0\n1,0,0\nnan,0,0\n");
+        let e = Recording::read(&bad_time.0).unwrap_err();
+        assert!(e.contains("line 4:") && e.contains("time"), "{e}");
+        let gap = write_csv("time,phi[1],phi[2]\n0,0,0\n\n1,x,0\n");
+        let e = Recording::read(&gap.0).unwrap_err();
+        assert!(e.contains("line 4:"), "a blank line counts: {e}");
+        let crlf = write_csv("time,phi[1],phi[2]\r\n0,0,0\r\n\r\n\r\n1,0,0\r\n2,y,0\r\n");
+        let e = Recording::read(&crlf.0).unwrap_err();
+        assert!(e.contains("line 6:"), "blank CRLF lines count: {e}");
+        let ragged = write_csv("time,phi[1],phi[2]\n0,0,0\n1,0\n");
+        let e = Recording::read(&ragged.0).unwrap_err();
+        assert!(e.contains("line 3:"), "{e}");
         assert!(Recording::read(Path::new("/nonexistent/x.csv")).is_err());
+    }
+
+    fn refusal(items: &[&str]) -> String {
+        let settings: Result<Vec<Setting>, String> = items.iter().map(|i| parse_setting(i)).collect();
+        match settings {
+            Err(e) => e,
+            Ok(settings) => run_parameters(&BTreeMap::new(), &settings).unwrap_err(),
+        }
+    }
+
+    #[test]
+    fn settings_outside_the_plants_parameters_or_their_range_are_refused_by_name() {
+        let e = refusal(&["plant.bogus=1"]);
+        assert!(
+            e.contains("--set plant.bogus=1") && e.contains("not a physical parameter"),
+            "{e}"
+        );
+        // The message lists what is allowed.
+        assert!(
+            e.contains("r_t") && e.contains("gamma[1]") && e.contains("stop.d"),
+            "{e}"
+        );
+        assert!(refusal(&["ctrl.Ts=1e-3"]).contains("ctrl.Ts is not a physical parameter"));
+        assert!(refusal(&["plant.r_t"]).contains("expected NAME=VALUE"));
+        assert!(refusal(&["plant.r_t=abc"]).contains("\"abc\" is not a number"));
+        // Values the model's own check refuses: the argument, the value and the range.
+        let e = refusal(&["plant.r_t=-1"]);
+        assert!(
+            e.contains("--set plant.r_t=-1") && e.contains("r_t = -1 must be positive"),
+            "{e}"
+        );
+        let e = refusal(&["plant.r_t=nan"]);
+        assert!(
+            e.contains("--set plant.r_t=nan") && e.contains("r_t = NaN must be positive"),
+            "{e}"
+        );
+        let e = refusal(&["plant.kappa0=1.5"]);
+        assert!(e.contains("kappa0 = 1.5 must lie in [0, 1)"), "{e}");
+        // The refusal names the setting that made the set inconsistent.
+        let e = refusal(&["plant.p_max=7e5", "plant.p_min=8e5"]);
+        assert!(
+            e.starts_with("--set plant.p_min=8e5") && e.contains("must exceed p_min"),
+            "{e}"
+        );
+        let e = refusal(&["plant.valve.model=2"]);
+        assert!(e.contains("plant.valve.model = 2 is not an integer in [0, 1]"), "{e}");
+        assert!(refusal(&["plant.valve.model=0.5"]).contains("not an integer"));
+    }
+
+    #[test]
+    fn accepted_settings_reach_the_parameters_and_the_footer() {
+        let settings = vec![
+            parse_setting("plant.r_t = 0.06").unwrap(),
+            parse_setting("plant.gamma[2]=3").unwrap(),
+            parse_setting("plant.valve.model=1").unwrap(),
+        ];
+        let params = run_parameters(&BTreeMap::new(), &settings).unwrap();
+        assert_eq!(params.geometry.r_top, 0.06);
+        assert_eq!(params.geometry.gamma[1], 3.0);
+        assert_eq!(
+            params.valve.model,
+            pneumatic_robot::physics::params::ValveModel::Iso6358
+        );
+        assert_eq!(
+            geometry_source(None, &settings),
+            "geometry: --set plant.r_t=0.06, plant.gamma[2]=3, plant.valve.model=1 over the model's defaults"
+        );
+        assert_eq!(geometry_source(None, &[]), "geometry: the model's defaults");
+        assert_eq!(
+            geometry_source(Some("X.fmu"), &settings[..1]),
+            "geometry: --set plant.r_t=0.06 over the start values of X.fmu"
+        );
+        // An FMU's start values that the model refuses are named as such.
+        let mut start = BTreeMap::new();
+        start.insert("plant.L0".to_string(), 0.0);
+        let e = run_parameters(&start, &[]).unwrap_err();
+        assert!(
+            e.contains("start values") && e.contains("L0 = 0 must be positive"),
+            "{e}"
+        );
     }
 
     #[test]

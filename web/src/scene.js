@@ -9,8 +9,9 @@
 // The page's coordinate system is the model's base frame (system 1): z up, metres.
 //
 // For scripted use (the browser test and the GIF maker) the page exposes
-// `window.animation = { ready, start, duration, seek(t), play(), pause(), plateCorners() }`;
-// `seek` draws the frame at time t synchronously.
+// `window.animation = { ready, webgl, start, duration, seek(t), play(), pause(), plateCorners() }`;
+// `seek` draws the frame at time t synchronously. Without WebGL the view is replaced by a
+// message (#no-webgl) and the panel still plays the numbers.
 
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
@@ -19,9 +20,40 @@ const data = JSON.parse(document.getElementById('scene-data').textContent);
 const frameCount = data.t.length;
 
 const viewport = document.getElementById('viewport');
-const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
-renderer.setPixelRatio(window.devicePixelRatio || 1);
-viewport.appendChild(renderer.domElement);
+
+/** Whether the browser gives a WebGL context (a probe canvas, so that a browser without WebGL
+ * meets no failing renderer and logs no error). */
+function webglAvailable() {
+  try {
+    const probe = document.createElement('canvas');
+    return Boolean(probe.getContext('webgl2') || probe.getContext('webgl'));
+  } catch (e) {
+    return false;
+  }
+}
+
+/** The 3D view's replacement without WebGL: what is missing and what to do. The panel (time
+ * slider, angles, pressures) works without it. */
+function showWebglMissing(detail) {
+  const box = document.getElementById('no-webgl');
+  box.hidden = false;
+  if (detail) box.querySelector('.detail').textContent = detail;
+}
+
+let renderer = null;
+if (webglAvailable()) {
+  try {
+    renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+  } catch (e) {
+    showWebglMissing(`(The browser refused the WebGL context: ${e.message})`);
+  }
+} else {
+  showWebglMissing('');
+}
+if (renderer) {
+  renderer.setPixelRatio(window.devicePixelRatio || 1);
+  viewport.appendChild(renderer.domElement);
+}
 
 const scene = new THREE.Scene();
 scene.background = new THREE.Color(0xf4f5f7);
@@ -34,10 +66,14 @@ const centre = new THREE.Vector3(...data.joint_centre);
 const camera = new THREE.PerspectiveCamera(35, 1, 0.01, 10);
 camera.up.set(0, 0, 1);
 camera.position.set(0.38, -0.53, 0.44);
-const controls = new OrbitControls(camera, renderer.domElement);
-controls.target.set(centre.x, centre.y, 0.68 * centre.z);
-controls.update();
-controls.addEventListener('change', () => draw());
+if (renderer) {
+  const controls = new OrbitControls(camera, renderer.domElement);
+  controls.target.set(centre.x, centre.y, 0.68 * centre.z);
+  controls.update();
+  controls.addEventListener('change', () => draw());
+} else {
+  camera.lookAt(centre.x, centre.y, 0.68 * centre.z);
+}
 
 // Scratch vectors, reused every frame.
 const va = new THREE.Vector3();
@@ -233,6 +269,7 @@ const playButton = document.getElementById('play');
 const speedSelect = document.getElementById('speed');
 
 function resize() {
+  if (!renderer) return;
   const w = viewport.clientWidth;
   const h = viewport.clientHeight;
   renderer.setSize(w, h, false);
@@ -240,7 +277,7 @@ function resize() {
   camera.updateProjectionMatrix();
 }
 function draw() {
-  renderer.render(scene, camera);
+  if (renderer) renderer.render(scene, camera);
 }
 function seek(t) {
   time = Math.min(Math.max(t, data.t[0]), data.t[frameCount - 1]);
@@ -292,6 +329,7 @@ requestAnimationFrame(tick);
 
 window.animation = {
   ready: true,
+  webgl: renderer !== null,
   duration,
   start: data.t[0],
   seek: (t) => {
@@ -301,6 +339,7 @@ window.animation = {
   play: () => setPlaying(true),
   // The plate's corners in page pixels (x right, y down) at the time shown, for the test.
   plateCorners: () => {
+    if (!renderer) return [];
     const rect = renderer.domElement.getBoundingClientRect();
     const position = plate.geometry.getAttribute('position');
     return [0, 1, 2].map((p) => {

@@ -5,7 +5,10 @@
 //! values.
 
 use super::{root, run, Result};
-use pneumatic_robot_tools::animation::{html, plant_parameters, scene, Recording};
+use pneumatic_robot::physics::PlantParameters;
+use pneumatic_robot_tools::animation::{
+    frame_rows, geometry_source, html, parse_setting, run_parameters, scene, Recording, Setting,
+};
 use std::collections::BTreeMap;
 use std::fs;
 use std::io::Read;
@@ -24,8 +27,9 @@ pub struct AnimateArgs {
     /// defaults, which are the start values of the FMUs built here).
     #[arg(long)]
     pub fmu: Option<PathBuf>,
-    /// A parameter value of the run, NAME=VALUE (e.g. plant.r_t=0.06), over the FMU's start
-    /// values; repeatable.
+    /// A physical parameter of the plant that the run changed, NAME=VALUE (e.g. plant.r_t=0.06),
+    /// over the FMU's start values; repeatable. Other names, and values the model refuses, are
+    /// errors.
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
     /// The page's title (default: the CSV's file name).
@@ -141,40 +145,40 @@ pub fn start_values(xml: &str) -> Result<BTreeMap<String, f64>> {
     Ok(out)
 }
 
-/// Writes the page of `args.result`; returns its path.
-pub fn animate(args: &AnimateArgs, script: &str) -> Result<PathBuf> {
-    let recording = Recording::read(&args.result)?;
-    let mut values = match &args.fmu {
+/// What `animate` draws, every argument checked before any work (npm, the page) starts.
+struct Prepared {
+    recording: Recording,
+    params: PlantParameters,
+    title: String,
+    source: String,
+    out: PathBuf,
+}
+
+/// Reads and checks `args`: the `--set` values (a physical parameter of the plant each, with
+/// a value the model accepts), the FMU's start values and the result CSV.
+fn prepare(args: &AnimateArgs) -> Result<Prepared> {
+    let settings: Vec<Setting> = args.set.iter().map(|item| parse_setting(item)).collect::<Result<_>>()?;
+    let start = match &args.fmu {
         Some(fmu) => fmu_start_values(fmu)?,
         None => BTreeMap::new(),
     };
-    for item in &args.set {
-        let (name, value) = item
-            .split_once('=')
-            .ok_or_else(|| format!("--set {item:?}: expected NAME=VALUE"))?;
-        let value: f64 = value
-            .trim()
-            .parse()
-            .map_err(|_| format!("--set {item:?}: {value:?} is not a number"))?;
-        values.insert(name.trim().to_string(), value);
-    }
-    let params = plant_parameters(&values);
-    let scene = scene(&recording, &params);
+    let params = run_parameters(&start, &settings).map_err(|e| match &args.fmu {
+        Some(fmu) => format!("{}: {e}", fmu.display()),
+        None => e,
+    })?;
+    let recording = Recording::read(&args.result)?;
     let file_name = args
         .result
         .file_name()
         .map(|n| n.to_string_lossy().to_string())
         .unwrap_or_default();
-    let title = args.title.clone().unwrap_or_else(|| file_name.clone());
-    let geometry = match &args.fmu {
-        Some(fmu) => format!(
-            "geometry: start values of {}",
-            fmu.file_name().map(|n| n.to_string_lossy()).unwrap_or_default()
-        ),
-        None => "geometry: the model's defaults".to_string(),
-    };
-    let source = format!("Recorded run {file_name}, {} frames; {geometry}.", scene.t.len());
-    let page = html(&scene, &title, &source, script)?;
+    let fmu_name = args.fmu.as_ref().map(|fmu| {
+        fmu.file_name()
+            .map(|n| n.to_string_lossy().to_string())
+            .unwrap_or_default()
+    });
+    let geometry = geometry_source(fmu_name.as_deref(), &settings);
+    let frames = frame_rows(&recording.time).len();
     let out = args.out.clone().unwrap_or_else(|| {
         let stem = args
             .result
@@ -183,18 +187,39 @@ pub fn animate(args: &AnimateArgs, script: &str) -> Result<PathBuf> {
             .unwrap_or_default();
         args.result.with_file_name(format!("{stem}_animation.html"))
     });
+    Ok(Prepared {
+        recording,
+        params,
+        title: args.title.clone().unwrap_or_else(|| file_name.clone()),
+        source: format!("Recorded run {file_name}, {frames} frames; {geometry}."),
+        out,
+    })
+}
+
+/// Writes the page of a checked run; returns its path.
+fn write_page(run: &Prepared, script: &str) -> Result<PathBuf> {
+    let scene = scene(&run.recording, &run.params);
+    let page = html(&scene, &run.title, &run.source, script)?;
+    let out = &run.out;
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     }
-    fs::write(&out, page).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
-    let bytes = fs::metadata(&out).map(|m| m.len()).unwrap_or(0);
+    fs::write(out, page).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+    let bytes = fs::metadata(out).map(|m| m.len()).unwrap_or(0);
     eprintln!("wrote {} ({} frames, {bytes} bytes)", out.display(), scene.t.len());
-    Ok(out)
+    Ok(out.clone())
 }
 
+/// Writes the page of `args.result`; returns its path.
+pub fn animate(args: &AnimateArgs, script: &str) -> Result<PathBuf> {
+    write_page(&prepare(args)?, script)
+}
+
+/// `cargo xtask animate`: the arguments checked first, then the script bundled.
 pub fn animate_command(args: &AnimateArgs) -> Result<()> {
+    let run = prepare(args)?;
     let script = bundle_script()?;
-    animate(args, &script).map(|_| ())
+    write_page(&run, &script).map(|_| ())
 }
 
 /// The scenarios of `examples/reference_scenario.py` that `cargo xtask demo` animates, with

@@ -281,10 +281,67 @@ fn write(path: &Path, text: impl AsRef<[u8]>) -> Result<()> {
     fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
-/// Writes every folder under `target/cross-check/fmus`; returns them.
-pub fn cross_check_command() -> Result<Vec<PathBuf>> {
-    super::build_fmus()?;
-    write_folders()
+#[derive(clap::Args)]
+pub struct CrossCheckArgs {
+    /// Check your importer's result against one cross-check folder instead of writing the
+    /// folders: FOLDER (holds <Model>_ref.csv and <Model>_ref.opt) and RESULT.csv (a time
+    /// column and the reference's variables; FMI 3 arrays as fmpy writes them, in one cell, or
+    /// flattened as phi[1], phi_1 or phi.1). fmpy's validate_result decides; exit status 1
+    /// when the result fails.
+    #[arg(long, num_args = 2, value_names = ["FOLDER", "RESULT.csv"])]
+    pub validate: Option<Vec<PathBuf>>,
+}
+
+/// The script that runs fmpy's validator on a folder and a result.
+const VALIDATE_SCRIPT: &str = "examples/cross_check_validate.py";
+
+/// `cargo xtask cross-check`: writes every folder under `target/cross-check/fmus` (the FMUs
+/// built first), or with `--validate` checks a result against one folder.
+pub fn cross_check_command(args: &CrossCheckArgs) -> Result<()> {
+    match args.validate.as_deref() {
+        Some([folder, result]) => validate(folder, result),
+        Some(other) => Err(format!("--validate takes FOLDER RESULT.csv, got {} paths", other.len())),
+        None => {
+            super::build_fmus()?;
+            write_folders().map(|_| ())
+        }
+    }
+}
+
+/// fmpy's `validate_result` of `result` against the reference of `folder`, run by
+/// [`VALIDATE_SCRIPT`] in the project's Python environment. The validator is fmpy's own (the
+/// one the cross-check rules name), not a re-implementation; the script only reads FMI 3
+/// array cells and flattened names into the one-number columns it takes.
+fn validate(folder: &Path, result: &Path) -> Result<()> {
+    // Relative paths are the user's, from the directory the command was run in.
+    if !folder.is_dir() {
+        return Err(format!(
+            "--validate FOLDER {}: no such directory (a folder of target/cross-check/fmus, written by `cargo xtask cross-check`)",
+            folder.display()
+        ));
+    }
+    if !result.is_file() {
+        return Err(format!("--validate RESULT.csv {}: no such file", result.display()));
+    }
+    let python = super::python_venv()?;
+    let status = std::process::Command::new(python)
+        .arg(root().join(VALIDATE_SCRIPT))
+        .arg(folder)
+        .arg(result)
+        .status()
+        .map_err(|e| format!("cannot run {VALIDATE_SCRIPT}: {e}"))?;
+    match status.code() {
+        Some(0) => Ok(()),
+        Some(1) => Err(format!(
+            "{} does not pass the cross-check of {}",
+            result.display(),
+            folder.display()
+        )),
+        _ => Err(format!(
+            "{VALIDATE_SCRIPT} could not check {} ({status})",
+            result.display()
+        )),
+    }
 }
 
 /// The folders of [`cross_check_command`] from the FMUs already packed.

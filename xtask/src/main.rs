@@ -94,8 +94,9 @@ enum Task {
     /// Write the self-contained 3D animation page (three.js inlined) of a result CSV.
     Animate(animation::AnimateArgs),
     /// Write the FMI cross-check folders (FMU, reference result, inputs, options, ReadMe) of
-    /// every FMU, FMI version and interface to target/cross-check/fmus.
-    CrossCheck,
+    /// every FMU, FMI version and interface to target/cross-check/fmus; or, with --validate,
+    /// check an importer's result against one folder.
+    CrossCheck(cross_check::CrossCheckArgs),
     /// Compile and run the C ABI checks (FMI 2.0 and 3.0, the project's headers, and the official
     /// ones given with --official) on the release library, which must be built.
     CAbi {
@@ -521,7 +522,7 @@ fn main() {
         Task::Demo => demo(),
         Task::Readme => readme(),
         Task::Animate(args) => animation::animate_command(&args),
-        Task::CrossCheck => cross_check::cross_check_command().map(|_| ()),
+        Task::CrossCheck(args) => cross_check::cross_check_command(&args),
         Task::CAbi { official } => c_abi(official.as_deref()),
         Task::Bench => bench(),
         Task::Linearize(args) => linearize::linearize_command(&root(), &args).map(|_| ()),
