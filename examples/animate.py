@@ -6,7 +6,8 @@ RESULT.csv is a result that fmpy (or any importer) wrote from the plant or close
 a time column and phi[1], phi[2] (FMI 2 names) or phi (an FMI 3 array, both elements in one
 cell as fmpy writes them); phi_des and p are drawn when present (the reference plate and the
 muscle colours). The geometry is the FMU's: its start values with --fmu (FMI 2 or FMI 3),
-else the model's defaults, and --set plant.NAME=VALUE for a parameter the run changed.
+else the model's defaults, and --set plant.NAME=VALUE for a physical parameter of the plant that
+the run changed (another name, or a value the model refuses, is an error).
 
 The points are computed by the model's own kinematics in Rust, not here: this script hands the
 CSV and the FMU to `cargo xtask animate` (tools/src/animation.rs, with the attachment points,

@@ -18,6 +18,7 @@ runs) reads them into one column per element, and is what these tests check resu
   an unusable file is refused with its name and line (exit status 2).
 """
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -119,18 +120,10 @@ def fmi3_plant_result():
 
 def write_flattened(path, result, element_name):
     """`result` as a CSV with one column per array element, named by `element_name(name, i)`."""
-    names, columns = [], []
-    for name in result.dtype.names:
-        values = result[name]
-        if values.ndim == 1:
-            names.append(name)
-            columns.append(values)
-        else:
-            for i in range(values.shape[1]):
-                names.append(element_name(name, i + 1))
-                columns.append(values[:, i])
-    lines = [",".join(names)] + [",".join(repr(float(c[k])) for c in columns) for k in range(len(result))]
-    Path(path).write_text("\n".join(lines) + "\n")
+    table = cross_check_validate.flattened(result)
+    names = [re.sub(r"^(.+)\[(\d+)\]$", lambda m: element_name(m[1], int(m[2])), n) for n in table.dtype.names]
+    rows = [",".join(repr(float(x)) for x in row) for row in table.tolist()]
+    Path(path).write_text("\n".join([",".join(names)] + rows) + "\n")
 
 
 def validate_command(*args):

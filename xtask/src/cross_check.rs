@@ -433,7 +433,9 @@ fn readme(run: &Run, version: &str, interface: &str, fmi3: bool) -> String {
          {STEP} s (inputs interpolated at each communication point and held over the step). Columns: {columns}.\n\n\
          `{model}_ref.opt`: start time, stop time, step size, relative tolerance. A result passes when fewer than \
          10 % of its samples leave the band around the reference that `fmpy.cross_check.validate_result` \
-         draws (10 % of each signal's range, 21 of 1000 samples wide).\n\n\
+         draws (10 % of each signal's range, 21 of 1000 samples wide). Check yours from the repository with \
+         `cargo xtask cross-check --validate <this folder> RESULT.csv` (FMI 3 arrays in one cell as fmpy \
+         writes them, or flattened as `phi[1]`, `phi_1` or `phi.1`).\n\n\
          Made by `cargo xtask cross-check` ({TOOL} {FMU_VERSION}).\n",
         model = run.model,
         description = run.description.replace("<Model>", run.model),
