@@ -89,7 +89,7 @@ enum Task {
     /// Run the benchmarks B1-B4 (native driver, then B3 through fmpy) and print their table,
     /// with the instructions per controller sample and per plant step (callgrind).
     Bench,
-    /// Regenerate the variable tables in README.md from the declarations.
+    /// Regenerate the variable tables in docs/variables.md from the declarations.
     Readme,
     /// Write the self-contained 3D animation page (three.js inlined) of a result CSV.
     Animate(animation::AnimateArgs),
@@ -108,7 +108,7 @@ enum Task {
     /// Tune a control law's gains (particle swarm, native simulation): print gains and metrics before and after.
     #[command(after_long_help = tune::COST_HELP)]
     Tune(tune::TuneArgs),
-    /// Compare the control laws (with and without the full model) on S1, S2, S3, model errors and a Monte Carlo study; write README's table.
+    /// Compare the control laws (with and without the full model) on S1, S2, S3, model errors and a Monte Carlo study; write the table of docs/control_laws.md.
     Compare(tune::CompareArgs),
 }
 
@@ -392,17 +392,16 @@ fn demo() -> Result<()> {
     animation::demo_pages(&python)
 }
 
-/// Draws the plots of a tool's CSV output with the project's Python environment.
-fn plot(script: &str, out: &Path, files: Vec<PathBuf>) -> Result<()> {
+/// Draws the plots of a tool's CSV output `files` with the project's Python environment, into
+/// the directory that holds them (where the command wrote them, whichever way it resolved its
+/// `--out`).
+fn plot(script: &str, files: Vec<PathBuf>) -> Result<()> {
+    let Some(out) = files.first().and_then(|f| f.parent()) else {
+        return Ok(());
+    };
     let python = python_venv()?;
-    run(Command::new(&python)
-        .arg(root().join("examples").join(script))
-        .arg(root().join(out)))?;
-    eprintln!(
-        "wrote {} data files and the plots to {}",
-        files.len(),
-        root().join(out).display()
-    );
+    run(Command::new(&python).arg(root().join("examples").join(script)).arg(out))?;
+    eprintln!("wrote {} data files and the plots to {}", files.len(), out.display());
     Ok(())
 }
 
@@ -527,18 +526,27 @@ fn main() {
         Task::Linearize(args) => linearize::linearize_command(&root(), &args).map(|_| ()),
         Task::Tune(args) => tune::tune_command(&args),
         Task::Compare(args) => tune::compare_command(&root(), &args),
-        Task::Identify(args) => identify::identify_command(&root(), &args)
-            .and_then(|files| plot("plot_identification.py", &args.out, files)),
-        Task::Calibrate(args) => calibrate::calibrate_command(&root(), &args).and_then(|files| {
-            if files.is_empty() || args.no_plots {
+        Task::Identify(args) => identify::identify_command(&root(), &args).and_then(|files| {
+            if args.no_plots {
                 Ok(())
             } else {
-                plot("plot_calibration.py", &args.out, files)
+                plot("plot_identification.py", files)
             }
         }),
-        Task::Workspace(args) => {
-            workspace::workspace_command(&root(), &args).and_then(|files| plot("plot_workspace.py", &args.out, files))
-        }
+        Task::Calibrate(args) => calibrate::calibrate_command(&root(), &args).and_then(|files| {
+            if args.no_plots {
+                Ok(())
+            } else {
+                plot("plot_calibration.py", files)
+            }
+        }),
+        Task::Workspace(args) => workspace::workspace_command(&root(), &args).and_then(|files| {
+            if args.no_plots {
+                Ok(())
+            } else {
+                plot("plot_workspace.py", files)
+            }
+        }),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

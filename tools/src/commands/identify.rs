@@ -1,43 +1,96 @@
 //! `cargo xtask identify`: a muscle's force law identified from bench data (or a synthetic
 //! bench), with FMU start values and the data for the plots.
 
-use super::{write, Result};
+use super::{
+    check_argument, check_count, check_output_directory, create_output_directory, given_or_default, write, Result,
+};
 use crate::identification::bench::{read_csv, ReadOptions, SyntheticBench};
 use crate::identification::fit::{identify, FitOptions, Identification};
 use pneumatic_robot::physics::params::ForceCharacteristic;
 use std::fmt::Write as _;
 use std::fs;
+use std::ops::Bound;
 use std::path::{Path, PathBuf};
+
+/// The default bench data and output directory, inside the repository.
+pub const DEFAULT_DATA: &str = "data/dmsp10-250_force_map.csv";
+pub const DEFAULT_OUT: &str = "results/identification";
+
+/// The highest polynomial degree the fit takes (the FMUs' start values take at most 3).
+pub const MAX_DEGREE: u64 = 8;
 
 #[derive(clap::Args)]
 pub struct IdentifyArgs {
-    /// Bench data CSV (columns length_m or contraction_m, pressure_gauge_pa or pressure_abs_pa, force_n).
-    #[arg(long, default_value = "data/dmsp10-250_force_map.csv")]
-    pub data: PathBuf,
+    /// Bench data CSV (columns length_m or contraction_m, pressure_gauge_pa or pressure_abs_pa,
+    /// force_n); a relative path is taken from the current directory [default:
+    /// data/dmsp10-250_force_map.csv in the repository].
+    #[arg(long)]
+    pub data: Option<PathBuf>,
     /// Identify from a synthetic bench run (20,000 states over 10 pressures) of the default muscle instead.
     #[arg(long)]
     pub synthetic: bool,
-    /// Noise of the synthetic bench, N.
-    #[arg(long, default_value_t = 2.0)]
+    /// Noise of the synthetic bench (standard deviation, at least 0), N.
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
     pub noise: f64,
     /// Seed of the synthetic bench.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Nominal muscle length in m (default: the first length in the file).
-    #[arg(long)]
+    /// Nominal muscle length in m, at least every measured length (default: the first length in
+    /// the file).
+    #[arg(long, allow_negative_numbers = true)]
     pub nominal_length: Option<f64>,
-    /// Degree of f1 (the pressure polynomial).
+    /// Degree of f1 (the pressure polynomial), at most 8 (at most 3 for FMU start values).
     #[arg(long, default_value_t = 3)]
     pub degree_f1: usize,
-    /// Degree of f2 (the elastic polynomial).
+    /// Degree of f2 (the elastic polynomial), at most 8 (at most 3 for FMU start values).
     #[arg(long, default_value_t = 3)]
     pub degree_f2: usize,
     /// RLS forgetting factor in (0, 1].
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub forgetting: f64,
-    /// Output directory.
-    #[arg(long, default_value = "results/identification")]
-    pub out: PathBuf,
+    /// Output directory; a relative path is taken from the current directory [default:
+    /// results/identification in the repository].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Do not draw the plots (no Python needed).
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+impl IdentifyArgs {
+    /// The bench data file the command reads.
+    pub fn data_file(&self, root: &Path) -> PathBuf {
+        given_or_default(root, self.data.as_deref(), DEFAULT_DATA)
+    }
+
+    /// The directory the command writes to.
+    pub fn output_directory(&self, root: &Path) -> PathBuf {
+        given_or_default(root, self.out.as_deref(), DEFAULT_OUT)
+    }
+}
+
+/// Checks every argument before any work (the data file's rows are checked as it is read).
+fn check(args: &IdentifyArgs, out: &Path) -> Result<()> {
+    check_argument("--noise", args.noise, "N", 0.0.., "a standard deviation")?;
+    if let Some(l0) = args.nominal_length {
+        check_argument(
+            "--nominal-length",
+            l0,
+            "m",
+            (Bound::Excluded(0.0), Bound::Unbounded),
+            "",
+        )?;
+    }
+    check_count("--degree-f1", args.degree_f1 as u64, 0, MAX_DEGREE, "")?;
+    check_count("--degree-f2", args.degree_f2 as u64, 0, MAX_DEGREE, "")?;
+    check_argument(
+        "--forgetting",
+        args.forgetting,
+        "",
+        (Bound::Excluded(0.0), Bound::Included(1.0)),
+        "1 weighs all points equally",
+    )?;
+    check_output_directory(out)
 }
 
 /// FMU start values for an identified force law, keyed by parameter name, for both the plant
@@ -66,7 +119,11 @@ fn csv_row(csv: &mut String, values: &[f64]) {
     let _ = writeln!(csv, "{}", cells.join(","));
 }
 
+/// Runs the command: checks the arguments, reads (or generates) the bench data, fits the force
+/// law, prints it and writes the start values and the plots' data; returns the files written.
 pub fn identify_command(root: &Path, args: &IdentifyArgs) -> Result<Vec<PathBuf>> {
+    let out = args.output_directory(root);
+    check(args, &out)?;
     let (points, source) = if args.synthetic {
         let truth = ForceCharacteristic::default();
         let bench = SyntheticBench {
@@ -80,7 +137,7 @@ pub fn identify_command(root: &Path, args: &IdentifyArgs) -> Result<Vec<PathBuf>
             format!("synthetic bench run (noise {} N, seed {})", args.noise, args.seed),
         )
     } else {
-        let path = root.join(&args.data);
+        let path = args.data_file(root);
         let text = fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
         let options = ReadOptions {
             nominal_length: args.nominal_length,
@@ -113,8 +170,7 @@ pub fn identify_command(root: &Path, args: &IdentifyArgs) -> Result<Vec<PathBuf>
         "  residual RMS {:.3} N, max {:.3} N, {} points used",
         id.residual_rms, id.residual_max, id.points_used
     );
-    let out = root.join(&args.out);
-    fs::create_dir_all(&out).map_err(|e| e.to_string())?;
+    create_output_directory(&out)?;
     let mut written = Vec::new();
     match start_values_json(&id) {
         Ok(json) => {

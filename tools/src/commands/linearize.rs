@@ -1,29 +1,83 @@
 //! `cargo xtask linearize`: the plant linearised at a static equilibrium (docs/model.md §9): prints
 //! `A`, `B`, `C`, `D` and the eigenvalues of `A`, writes them as CSV.
 
-use super::Result;
+use super::{check_argument, check_output_directory, create_output_directory, given_or_default, write, Result};
 use pneumatic_robot::physics::PlantParameters;
+use pneumatic_robot::simulation::equilibrium::equilibrium_pressures;
 use pneumatic_robot::simulation::linearization::{
     frequency_and_damping, linearize, Linearization, INPUT_NAMES, OUTPUT_NAMES, STATE_NAMES,
 };
 use std::fmt::Write as _;
-use std::fs;
+use std::ops::Bound;
 use std::path::{Path, PathBuf};
+
+/// The default output directory, inside the repository.
+pub const DEFAULT_OUT: &str = "results/linearization";
 
 #[derive(clap::Args)]
 pub struct LinearizeArgs {
-    /// Pose phi1 of the equilibrium, rad.
+    /// Pose phi1 of the equilibrium, rad, within the end stops ±0.35 rad.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub phi1: f64,
-    /// Pose phi2 of the equilibrium, rad.
+    /// Pose phi2 of the equilibrium, rad, within the end stops ±0.35 rad.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub phi2: f64,
-    /// Mean muscle force of the equilibrium, N (docs/model.md §3.5, plant.init.F_mean).
-    #[arg(long = "F-mean", default_value_t = 50.0)]
+    /// Mean muscle force of the equilibrium, N (docs/model.md §3.5, plant.init.F_mean); the
+    /// pressures that hold the pose with it must lie within [1, 8] bar absolute.
+    #[arg(long = "F-mean", default_value_t = 50.0, allow_negative_numbers = true)]
     pub f_mean: f64,
-    /// Output directory.
-    #[arg(long, default_value = "results/linearization")]
-    pub out: PathBuf,
+    /// Output directory; a relative path is taken from the current directory [default:
+    /// results/linearization in the repository].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+impl LinearizeArgs {
+    /// The directory the command writes to.
+    pub fn output_directory(&self, root: &Path) -> PathBuf {
+        given_or_default(root, self.out.as_deref(), DEFAULT_OUT)
+    }
+}
+
+/// Checks the operating point before any work: the pose within the end stops, a positive mean
+/// force, and holding pressures within [atmosphere, supply] (SPEC §7: a tool's operating point
+/// the robot cannot hold is refused, naming the argument, its value and the limit).
+fn check(params: &PlantParameters, args: &LinearizeArgs, out: &Path) -> Result<()> {
+    let stop = params.stop.phi_stop;
+    let within_stops = -stop..=stop;
+    check_argument("--phi1", args.phi1, "rad", within_stops.clone(), "the end stops")?;
+    check_argument("--phi2", args.phi2, "rad", within_stops, "the end stops")?;
+    check_argument(
+        "--F-mean",
+        args.f_mean,
+        "N",
+        (Bound::Excluded(0.0), Bound::Unbounded),
+        "",
+    )?;
+    let point = format!(
+        "--phi1 {} rad, --phi2 {} rad, --F-mean {} N",
+        args.phi1, args.phi2, args.f_mean
+    );
+    let pressures = equilibrium_pressures(params, [args.phi1, args.phi2], args.f_mean)
+        .map_err(|e| format!("{point}: no static equilibrium: {e}"))?;
+    let (p_min, p_max) = (params.valve.p_min, params.valve.p_max);
+    for (i, &p) in pressures.iter().enumerate() {
+        if !(p_min..=p_max).contains(&p) {
+            let remedy = if p > p_max {
+                "a smaller --F-mean"
+            } else {
+                "a larger --F-mean"
+            };
+            return Err(format!(
+                "{point}: muscle {} would need {:.4} bar absolute to hold the pose, outside [p_atm, p_supply] = [{}, {}] bar (try {remedy} or a pose nearer the centre)",
+                i + 1,
+                p / 1e5,
+                p_min / 1e5,
+                p_max / 1e5
+            ));
+        }
+    }
+    check_output_directory(out)
 }
 
 /// `printf("%.6e")`: Rust's `{:.6e}` with a signed, two-digit exponent.
@@ -77,13 +131,14 @@ fn rows<const N: usize>(m: &[[f64; N]]) -> Vec<Vec<f64>> {
 }
 
 /// Runs the command: prints the matrices and eigenvalues, writes the CSV files to `out`
-/// (relative to the workspace root); returns the files written.
+/// (see [`LinearizeArgs::output_directory`]); returns the files written.
 pub fn linearize_command(root: &Path, args: &LinearizeArgs) -> Result<Vec<PathBuf>> {
     let params = PlantParameters::default();
+    let out = args.output_directory(root);
+    check(&params, args, &out)?;
     let lin = linearize(&params, [args.phi1, args.phi2], args.f_mean)?;
     print!("{}", report(&lin, args));
-    let out = root.join(&args.out);
-    fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    create_output_directory(&out)?;
     let derivatives: Vec<String> = STATE_NAMES.iter().map(|s| format!("der({s})")).collect();
     let der: Vec<&str> = derivatives.iter().map(String::as_str).collect();
     let files = [
@@ -96,7 +151,7 @@ pub fn linearize_command(root: &Path, args: &LinearizeArgs) -> Result<Vec<PathBu
     let mut written = Vec::new();
     for (name, text) in files {
         let path = out.join(name);
-        fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        write(&path, &text)?;
         written.push(path);
     }
     eprintln!("wrote {} files to {}", written.len(), out.display());

@@ -2,14 +2,30 @@
 //! the cost of [`crate::tuning`], candidates evaluated in parallel (rayon), a
 //! progress bar, and the gains and scenario metrics before and after.
 
-use super::Result;
+use super::{check_argument, check_count, Result};
 use crate::tuning::{
     evaluate, law_gains, run_case, settings_for_law, tune, Case, CostCase, CostOptions, Gain, Metrics, Scenario,
-    SwarmOptions,
+    SwarmOptions, WINDOW_START,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use pneumatic_robot::control::controller::{ControlLaw, ControllerSettings};
+use std::ops::Bound;
 use std::time::Instant;
+
+/// The longest `--horizon`, s: twelve times S1's 5 s. The cost simulates every case over the
+/// horizon for each of the swarm's evaluations, so a longer one only makes the search slow
+/// (the default search at 60 s runs for tens of minutes on two cores).
+pub const MAX_HORIZON: f64 = 60.0;
+
+/// The swarm's sizes allowed: at least 2 particles (argmin's swarm moves each towards the
+/// others' best) and 1 iteration; the maxima keep a search within hours (evaluations =
+/// particles × (iterations + 1), each simulating every case).
+pub const MIN_PARTICLES: u64 = 2;
+pub const MAX_PARTICLES: u64 = 200;
+pub const MAX_ITERATIONS: u64 = 500;
+
+/// The document whose comparison table `cargo xtask compare` writes.
+pub const COMPARISON_DOCUMENT: &str = "docs/control_laws.md";
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum ScenarioChoice {
@@ -21,7 +37,7 @@ pub enum ScenarioChoice {
 #[derive(clap::Args)]
 pub struct TuneArgs {
     /// Control law (`ctrl.law`): 0 flatness (the paper), 1 sliding mode, 2 backstepping.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub law: i32,
     /// Scenarios of the cost, noise and delay on: S1 over --horizon, S2 (4.5 s), or both.
     #[arg(long, value_enum, default_value_t = ScenarioChoice::S1)]
@@ -31,21 +47,21 @@ pub struct TuneArgs {
     /// the nominal and the wrong-model runs.
     #[arg(long)]
     pub model_error: bool,
-    /// Iterations of the particle swarm (after the initial swarm).
+    /// Iterations of the particle swarm (after the initial swarm), in [1, 500].
     #[arg(long, default_value_t = 15)]
     pub iterations: u64,
-    /// Particles of the swarm (the first starts at the current gains).
+    /// Particles of the swarm (the first starts at the current gains), in [2, 200].
     #[arg(long, default_value_t = 12)]
     pub particles: usize,
-    /// Length of S1 in the cost, s (the metrics use [0.5 s, horizon]).
-    #[arg(long, default_value_t = 5.0)]
+    /// Length of S1 in the cost, s, in (0.5, 60] (the metrics use [0.5 s, horizon]).
+    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true)]
     pub horizon: f64,
     /// Seed of the swarm's initial positions and random pulls.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Penalise a chattering measure (RMS of the change of mdot per sample) above this multiple
     /// of the paper's law's on the same case (see the cost below).
-    #[arg(long, value_name = "RATIO")]
+    #[arg(long, value_name = "RATIO", allow_negative_numbers = true)]
     pub chattering_limit: Option<f64>,
     /// Add the stability check to the cost: clean S1 over 2 s on a frictionless plate (no
     /// joint damping), added without counting as a case.
@@ -82,7 +98,8 @@ fn scenarios(choice: ScenarioChoice) -> Vec<Scenario> {
     }
 }
 
-/// Applies `--start NAME=VALUE` to the settings.
+/// Applies `--start NAME=VALUE` to the settings; a value outside the gain's search bounds is
+/// refused.
 fn apply_starts(settings: &mut ControllerSettings, gains: &[Gain], starts: &[String]) -> Result<()> {
     for start in starts {
         let (name, value) = start
@@ -93,9 +110,14 @@ fn apply_starts(settings: &mut ControllerSettings, gains: &[Gain], starts: &[Str
             let names: Vec<_> = gains.iter().map(|g| g.name).collect();
             format!("--start {start}: not a gain of this law ({})", names.join(", "))
         })?;
-        if !(value.is_finite() && value > 0.0) {
-            return Err(format!("--start {start}: a gain must be positive"));
-        }
+        // The swarm searches within the bounds and would move a start outside them onto them.
+        check_argument(
+            &format!("--start {}", gain.name),
+            value,
+            gain.unit(),
+            gain.lower..=gain.upper,
+            "the search bounds of this gain",
+        )?;
         (gain.set)(settings, value);
     }
     Ok(())
@@ -160,17 +182,38 @@ fn report(
     evaluation.cost
 }
 
+/// Checks the numeric arguments before any work (the "before" evaluation alone simulates
+/// every case over the horizon).
+fn check(args: &TuneArgs) -> Result<()> {
+    check_argument(
+        "--horizon",
+        args.horizon,
+        "s",
+        (Bound::Excluded(WINDOW_START), Bound::Included(MAX_HORIZON)),
+        "after the metrics' window start, at most twelve times S1",
+    )?;
+    check_count("--particles", args.particles as u64, MIN_PARTICLES, MAX_PARTICLES, "")?;
+    check_count("--iterations", args.iterations, 1, MAX_ITERATIONS, "")?;
+    if let Some(r) = args.chattering_limit {
+        check_argument(
+            "--chattering-limit",
+            r,
+            "",
+            (Bound::Excluded(0.0), Bound::Unbounded),
+            "a multiple of the paper's law's chattering",
+        )?;
+    }
+    Ok(())
+}
+
+/// Runs the command: checks the arguments, evaluates the starting gains, searches, and prints
+/// the gains and metrics before and after.
 pub fn tune_command(args: &TuneArgs) -> Result<()> {
-    let law = ControlLaw::try_from(args.law)?;
+    let law = ControlLaw::try_from(args.law).map_err(|e| format!("--law {}: {e}", args.law))?;
+    check(args)?;
     let gains = law_gains(law);
     let mut start = settings_for_law(&ControllerSettings::default(), law);
     apply_starts(&mut start, gains, &args.start)?;
-    if !(args.horizon.is_finite() && args.horizon > 0.5) {
-        return Err(format!(
-            "--horizon {} s must exceed the window start 0.5 s",
-            args.horizon
-        ));
-    }
     let options = CostOptions {
         scenarios: scenarios(args.scenario),
         model_error: args.model_error,
@@ -178,11 +221,6 @@ pub fn tune_command(args: &TuneArgs) -> Result<()> {
         chattering_limit: args.chattering_limit,
         stability_check: args.stability_check,
     };
-    if let Some(r) = args.chattering_limit {
-        if !(r.is_finite() && r > 0.0) {
-            return Err(format!("--chattering-limit {r} must be positive"));
-        }
-    }
     let cases = options.cost_cases();
     for c in &cases {
         if let Some((paper, limit)) = c.reference {
@@ -227,13 +265,13 @@ pub fn tune_command(args: &TuneArgs) -> Result<()> {
 
 #[derive(clap::Args)]
 pub struct CompareArgs {
-    /// Print the table only; leave README.md as it is.
+    /// Print the table only; leave docs/control_laws.md as it is.
     #[arg(long)]
     pub no_write: bool,
 }
 
 /// `cargo xtask compare`: every law with and without the full model on the comparison's rows,
-/// natively; prints the table and writes it into README.md between its markers.
+/// natively; prints the table and writes it into [`COMPARISON_DOCUMENT`] between its markers.
 pub fn compare_command(root: &std::path::Path, args: &CompareArgs) -> Result<()> {
     use crate::comparison::{measure, replace_table, table, CONFIGURATIONS, TABLE_BEGIN, TABLE_END};
     let started = Instant::now();
@@ -254,11 +292,11 @@ pub fn compare_command(root: &std::path::Path, args: &CompareArgs) -> Result<()>
     if args.no_write {
         return Ok(());
     }
-    let readme = root.join("docs/control_laws.md");
-    let old = std::fs::read_to_string(&readme).map_err(|e| format!("cannot read {}: {e}", readme.display()))?;
+    let document = root.join(COMPARISON_DOCUMENT);
+    let old = std::fs::read_to_string(&document).map_err(|e| format!("cannot read {}: {e}", document.display()))?;
     let new = replace_table(&old, &text)
-        .ok_or_else(|| format!("{} has no lines {TABLE_BEGIN} … {TABLE_END}", readme.display()))?;
-    std::fs::write(&readme, new).map_err(|e| format!("cannot write {}: {e}", readme.display()))?;
-    println!("Wrote the table into {}", readme.display());
+        .ok_or_else(|| format!("{} has no lines {TABLE_BEGIN} … {TABLE_END}", document.display()))?;
+    std::fs::write(&document, new).map_err(|e| format!("cannot write {}: {e}", document.display()))?;
+    println!("Wrote the table into {}", document.display());
     Ok(())
 }

@@ -1,36 +1,100 @@
 //! `cargo xtask workspace`: the angles the plate can be held at rest, as CSV maps per mean
 //! muscle force.
 
-use super::{write, Result};
+use super::{check_argument, check_output_directory, create_output_directory, given_or_default, write, Result};
 use crate::workspace::{axis_ranges, map, WorkspaceLimits};
 use pneumatic_robot::physics::PlantParameters;
 use std::fmt::Write as _;
-use std::fs;
+use std::ops::Bound;
 use std::path::{Path, PathBuf};
+
+/// The default output directory, inside the repository.
+pub const DEFAULT_OUT: &str = "results/workspace";
+
+/// The grid steps allowed, rad: coarser grids miss the workspace's shape, finer ones (the
+/// grid has (0.7 rad / step + 1)² poses) take minutes and gigabytes for no visible gain.
+pub const MIN_STEP: f64 = 0.001;
+pub const MAX_STEP: f64 = 0.1;
+
+/// The largest mean force, N, at which some pose can be held: the force of one muscle at the
+/// supply pressure and zero contraction, the most a muscle gives within the pressure range
+/// (its force falls with contraction, and a stretched muscle is outside the fit). Three
+/// muscles whose mean exceeds it would need one of them above it. Rounded down to a whole
+/// newton, so that the message states a plain number.
+pub fn max_mean_force(params: &PlantParameters) -> f64 {
+    params.force.force(0.0, params.valve.p_max).floor()
+}
 
 #[derive(clap::Args)]
 pub struct WorkspaceArgs {
-    /// Mean muscle force(s) in N; give several to compare.
-    #[arg(long = "mean-force", default_values_t = vec![15.0, 50.0, 100.0])]
+    /// Mean muscle force(s) in N; give several to compare. Each is positive and at most one
+    /// muscle's force at the supply pressure and zero contraction.
+    #[arg(long = "mean-force", default_values_t = vec![15.0, 50.0, 100.0], allow_negative_numbers = true)]
     pub mean_forces: Vec<f64>,
-    /// Grid step in rad.
-    #[arg(long, default_value_t = 0.005)]
+    /// Grid step in rad, in [0.001, 0.1].
+    #[arg(long, default_value_t = 0.005, allow_negative_numbers = true)]
     pub step: f64,
-    /// Lowest admissible single-muscle force in N.
-    #[arg(long, default_value_t = 0.0)]
+    /// Lowest admissible single-muscle force in N, at least 0 and below every mean force.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub floor: f64,
-    /// Output directory.
-    #[arg(long, default_value = "results/workspace")]
-    pub out: PathBuf,
+    /// Output directory; a relative path is taken from the current directory [default:
+    /// results/workspace in the repository].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Do not draw the plots (no Python needed).
+    #[arg(long)]
+    pub no_plots: bool,
 }
 
-pub fn workspace_command(root: &Path, args: &WorkspaceArgs) -> Result<Vec<PathBuf>> {
-    if !(args.step > 0.0 && args.step <= 0.1) {
-        return Err(format!("--step {} must lie in (0, 0.1] rad", args.step));
+impl WorkspaceArgs {
+    /// The directory the command writes to.
+    pub fn output_directory(&self, root: &Path) -> PathBuf {
+        given_or_default(root, self.out.as_deref(), DEFAULT_OUT)
     }
+}
+
+/// Checks every argument against what the plant allows, before any work.
+fn check(params: &PlantParameters, args: &WorkspaceArgs, out: &Path) -> Result<()> {
+    check_argument("--step", args.step, "rad", MIN_STEP..=MAX_STEP, "")?;
+    let max_force = max_mean_force(params);
+    let why = format!(
+        "one muscle's force at the supply pressure {} bar absolute and zero contraction",
+        params.valve.p_max / 1e5
+    );
+    for &mean in &args.mean_forces {
+        check_argument(
+            "--mean-force",
+            mean,
+            "N",
+            (Bound::Excluded(0.0), Bound::Included(max_force)),
+            &why,
+        )?;
+    }
+    for (k, mean) in args.mean_forces.iter().enumerate() {
+        if args.mean_forces[..k].contains(mean) {
+            return Err(format!(
+                "--mean-force {mean} N is given twice: its map would overwrite itself"
+            ));
+        }
+    }
+    let lowest_mean = args.mean_forces.iter().copied().fold(f64::INFINITY, f64::min);
+    check_argument(
+        "--floor",
+        args.floor,
+        "N",
+        (Bound::Included(0.0), Bound::Excluded(lowest_mean)),
+        "below the smallest --mean-force: the three forces average the mean",
+    )?;
+    check_output_directory(out)
+}
+
+/// Runs the command: checks the arguments, then writes one CSV map per mean force to the
+/// output directory and prints each axis's reachable range; returns the files written.
+pub fn workspace_command(root: &Path, args: &WorkspaceArgs) -> Result<Vec<PathBuf>> {
     let params = PlantParameters::default();
-    let out = root.join(&args.out);
-    fs::create_dir_all(&out).map_err(|e| e.to_string())?;
+    let out = args.output_directory(root);
+    check(&params, args, &out)?;
+    create_output_directory(&out)?;
     let half = params.stop.phi_stop;
     let n = (2.0 * half / args.step).round() as usize + 1;
     let mut written = Vec::new();

@@ -33,7 +33,14 @@ pub struct ReadOptions {
     pub nominal_length: Option<f64>,
     /// Atmospheric pressure for files with absolute pressures (`pressure_abs_pa`).
     pub p_atm: f64,
+    /// The highest gauge pressure a row may have, Pa: a plausibility limit that catches a
+    /// wrong unit or a typo (6.9e9 Pa for 6.9e5).
+    pub max_gauge_pressure: f64,
 }
+
+/// The default of [`ReadOptions::max_gauge_pressure`]: 10 bar gauge, above what a pneumatic
+/// muscle is run at (the plant's supply is 8 bar absolute, 7 bar gauge).
+pub const MAX_GAUGE_PRESSURE: f64 = 10e5;
 
 impl Default for ReadOptions {
     fn default() -> Self {
@@ -41,20 +48,22 @@ impl Default for ReadOptions {
             value_column: "force_n".into(),
             nominal_length: None,
             p_atm: 1e5,
+            max_gauge_pressure: MAX_GAUGE_PRESSURE,
         }
     }
 }
 
-fn parse(row: usize, column: &str, text: &str) -> Result<Option<f64>, String> {
+/// The number in the cell `text` of `column` on line `line` of the file, `None` if empty.
+fn parse(line: u64, column: &str, text: &str) -> Result<Option<f64>, String> {
     let t = text.trim();
     if t.is_empty() {
         return Ok(None);
     }
     let v: f64 = t
         .parse()
-        .map_err(|_| format!("line {row}: {column} = \"{t}\" is not a number"))?;
+        .map_err(|_| format!("line {line}: {column} = \"{t}\" is not a number"))?;
     if !v.is_finite() {
-        return Err(format!("line {row}: {column} = {t} is not finite"));
+        return Err(format!("line {line}: {column} = {t} is not finite"));
     }
     Ok(Some(v))
 }
@@ -85,25 +94,67 @@ pub fn read_csv(text: &str, options: &ReadOptions) -> Result<BenchData, String> 
     let (pressure_column, is_gauge) = either("pressure_gauge_pa", "pressure_abs_pa")?;
     let value_column = find(&options.value_column)
         .ok_or_else(|| format!("missing column {} (the file has: {columns})", options.value_column))?;
-    let mut nominal = options.nominal_length;
+    if let Some(l0) = options.nominal_length {
+        // A NaN length is refused like a non-positive one.
+        if !(l0.is_finite() && l0 > 0.0) {
+            return Err(format!("--nominal-length {l0} m: must be greater than 0 m"));
+        }
+    }
+    let mut nominal = options.nominal_length.map(|l0| (l0, "--nominal-length"));
     let mut points = Vec::new();
     let mut skipped = 0;
     for record in reader.records() {
-        let record = record.map_err(|e| format!("malformed CSV: {e}"))?;
-        let line = record.position().map(|p| p.line() as usize).unwrap_or(0);
+        let record = record.map_err(|e| format!("malformed CSV: {}", describe_csv_error(&e)))?;
+        let line = record.position().map_or(0, |p| p.line());
         let cell = |k: usize| record.get(k).unwrap_or("");
-        let geometry = parse(line, &headers[geometry_column], cell(geometry_column))?
-            .ok_or_else(|| format!("line {line}: {} is empty", &headers[geometry_column]))?;
-        let pressure = parse(line, &headers[pressure_column], cell(pressure_column))?
-            .ok_or_else(|| format!("line {line}: {} is empty", &headers[pressure_column]))?;
+        let geometry_name = &headers[geometry_column];
+        let pressure_name = &headers[pressure_column];
+        let geometry = parse(line, geometry_name, cell(geometry_column))?
+            .ok_or_else(|| format!("line {line}: {geometry_name} is empty"))?;
+        let pressure = parse(line, pressure_name, cell(pressure_column))?
+            .ok_or_else(|| format!("line {line}: {pressure_name} is empty"))?;
         let contraction = if is_length {
-            let l0 = *nominal.get_or_insert(geometry);
+            if geometry <= 0.0 {
+                return Err(format!(
+                    "line {line}: {geometry_name} = {geometry} m: a length must be greater than 0 m"
+                ));
+            }
+            let (l0, source) = *nominal.get_or_insert((geometry, "the first length in the file"));
+            if geometry > l0 {
+                return Err(format!(
+                    "line {line}: {geometry_name} = {geometry} m is longer than the nominal length {l0} m ({source}): \
+                     the force law holds for a muscle at or below its nominal length (contraction at least 0)"
+                ));
+            }
             l0 - geometry
         } else {
+            if geometry < 0.0 {
+                return Err(format!(
+                    "line {line}: {geometry_name} = {geometry} m: must be at least 0 m (a muscle at or below its nominal length)"
+                ));
+            }
             geometry
         };
         let gauge_pressure = if is_gauge { pressure } else { pressure - options.p_atm };
+        if !(-options.p_atm..=options.max_gauge_pressure).contains(&gauge_pressure) {
+            let (low, high, kind) = if is_gauge {
+                (-options.p_atm, options.max_gauge_pressure, "gauge")
+            } else {
+                (0.0, options.max_gauge_pressure + options.p_atm, "absolute")
+            };
+            return Err(format!(
+                "line {line}: {pressure_name} = {pressure} Pa: must be in [{low}, {high}] Pa {kind} \
+                 (from vacuum to {} bar gauge, above what a pneumatic muscle is run at: a wrong unit?)",
+                options.max_gauge_pressure / 1e5
+            ));
+        }
         match parse(line, &options.value_column, cell(value_column))? {
+            Some(v) if v < 0.0 => {
+                return Err(format!(
+                    "line {line}: {} = {v}: must be at least 0 (a muscle only pulls and holds a volume; 0 or empty: not measured)",
+                    options.value_column
+                ))
+            }
             Some(v) if v != 0.0 => points.push(BenchPoint {
                 contraction,
                 gauge_pressure,
@@ -112,17 +163,23 @@ pub fn read_csv(text: &str, options: &ReadOptions) -> Result<BenchData, String> 
             _ => skipped += 1,
         }
     }
-    if let Some(l0) = nominal {
-        // A NaN length is rejected like a non-positive one.
-        if l0.is_nan() || l0 <= 0.0 {
-            return Err(format!("the nominal length {l0} m must be positive"));
-        }
-    }
     Ok(BenchData {
         points,
         skipped_unmeasured: skipped,
-        nominal_length: if is_length { nominal } else { None },
+        nominal_length: if is_length { nominal.map(|(l0, _)| l0) } else { None },
     })
+}
+
+/// The csv crate's error with the line in this module's words (the file's 1-based line number,
+/// header and comment lines included) rather than its "record N (line: L, byte: B)".
+fn describe_csv_error(e: &csv::Error) -> String {
+    match e.kind() {
+        csv::ErrorKind::UnequalLengths { pos, expected_len, len } => {
+            let line = pos.as_ref().map_or(0, |p| p.line());
+            format!("line {line} has {len} cells, the header {expected_len}")
+        }
+        _ => e.to_string(),
+    }
 }
 
 /// A synthetic bench run.
