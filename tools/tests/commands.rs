@@ -266,9 +266,38 @@ fn identify_refuses_impossible_rows_naming_file_and_line() {
         run(&published, &["--nominal-length", "-1"]),
         &["--nominal-length -1 m", "greater than 0 m"],
     );
+    let synthetic = |words: &[&str]| identify_command(&root(), &parse::<IdentifyArgs>(words));
     assert_refused(
-        run(&published, &["--synthetic", "--noise", "-1"]),
+        synthetic(&["--out", &out, "--synthetic", "--noise", "-1"]),
         &["--noise -1 N", "at least 0 N"],
+    );
+    // What only one source of data uses is refused with the other (clap's message names both).
+    for words in [
+        &["--noise", "1"][..],
+        &["--seed", "2"],
+        &["--synthetic", "--data", "x.csv"],
+        &["--synthetic", "--nominal-length", "0.25"],
+    ] {
+        let message =
+            CommandLine::<IdentifyArgs>::try_parse_from(std::iter::once("identify").chain(words.iter().copied()))
+                .err()
+                .unwrap_or_else(|| panic!("{words:?} accepted"))
+                .to_string();
+        let other = words
+            .iter()
+            .find(|w| w.starts_with("--") && **w != "--synthetic")
+            .unwrap();
+        assert!(message.contains("--synthetic") && message.contains(other), "{message}");
+    }
+    let contractions = temp.path().join("contractions.csv");
+    std::fs::write(
+        &contractions,
+        "contraction_m,pressure_gauge_pa,force_n\n0.01,300000,20\n",
+    )
+    .unwrap();
+    assert_refused(
+        run(&contractions, &["--nominal-length", "0.25"]),
+        &["--nominal-length", "contraction_m"],
     );
     assert_refused(
         run(&published, &["--forgetting", "1.5"]),
@@ -308,4 +337,48 @@ fn tune_refuses_unbounded_searches_and_starts_outside_the_bounds() {
         &["ctrl.lambda_phi 5", "[20, 2000]"],
     );
     assert_refused(run(&["--start", "ctrl.bogus=5"]), &["ctrl.bogus", "not a gain"]);
+}
+
+/// The long `--help` of one command's arguments.
+fn help<A: clap::Args>() -> String {
+    use clap::CommandFactory;
+    CommandLine::<A>::command().render_long_help().to_string()
+}
+
+#[test]
+fn the_help_states_the_limits_the_commands_check() {
+    use pneumatic_robot_tools::commands::{identify, tune, workspace};
+    let params = PlantParameters::default();
+    let (p_min, p_max) = (params.valve.p_min / 1e5, params.valve.p_max / 1e5);
+    let stops = format!("±{} rad", params.stop.phi_stop);
+    let linearize = help::<LinearizeArgs>();
+    for stated in [stops.as_str(), &format!("[{p_min}, {p_max}] bar")] {
+        assert!(linearize.contains(stated), "{stated} not in\n{linearize}");
+    }
+    let workspace = help::<WorkspaceArgs>();
+    let steps = format!("[{}, {}]", workspace::MIN_STEP, workspace::MAX_STEP);
+    assert!(workspace.contains(&steps), "{steps} not in\n{workspace}");
+    let identify = help::<IdentifyArgs>();
+    let degrees = format!("at most {}", identify::MAX_DEGREE);
+    assert!(identify.contains(&degrees), "{degrees} not in\n{identify}");
+    let tune = help::<TuneArgs>();
+    for stated in [
+        format!("[{}, {}]", tune::MIN_PARTICLES, tune::MAX_PARTICLES),
+        format!("[1, {}]", tune::MAX_ITERATIONS),
+        format!(
+            "({}, {}]",
+            pneumatic_robot_tools::tuning::WINDOW_START,
+            tune::MAX_HORIZON
+        ),
+    ] {
+        assert!(tune.contains(&stated), "{stated} not in\n{tune}");
+    }
+}
+
+#[test]
+fn docs_tools_md_states_the_pressure_limit_of_a_bench_row() {
+    let guide = std::fs::read_to_string(root().join("docs/tools.md")).unwrap();
+    let limit = pneumatic_robot_tools::identification::bench::MAX_GAUGE_PRESSURE / 1e5;
+    let stated = format!("between vacuum and {limit} bar gauge");
+    assert!(guide.contains(&stated), "docs/tools.md lacks {stated:?}");
 }

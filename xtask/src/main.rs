@@ -49,6 +49,40 @@ mod readme_tests {
             assert!(old == new, "{} is stale: run `cargo xtask readme`", path.display());
         }
     }
+
+    #[test]
+    fn docs_tools_md_lists_every_task() {
+        use clap::CommandFactory;
+        let path = super::root().join("docs/tools.md");
+        let guide = std::fs::read_to_string(&path).unwrap();
+        for task in super::Cli::command().get_subcommands() {
+            let named = format!("`cargo xtask {}", task.get_name());
+            assert!(guide.contains(&named), "{} does not list {named}`", path.display());
+        }
+    }
+
+    #[test]
+    fn readme_and_compare_say_in_their_help_which_files_they_write() {
+        use clap::CommandFactory;
+        let help = |task: &str| {
+            super::Cli::command()
+                .find_subcommand_mut(task)
+                .unwrap_or_else(|| panic!("no task {task}"))
+                .render_long_help()
+                .to_string()
+        };
+        let readme = help("readme");
+        for document in super::DOCUMENTS_WITH_TABLES {
+            assert!(readme.contains(document), "{document} not in\n{readme}");
+        }
+        let compare = help("compare");
+        let document = super::tune::COMPARISON_DOCUMENT;
+        assert!(compare.contains(document), "{document} not in\n{compare}");
+        // Neither writes README.md (its tables moved to docs/).
+        for text in [readme, compare] {
+            assert!(!text.contains("README"), "{text}");
+        }
+    }
 }
 
 use clap::{Parser, Subcommand};

@@ -24,20 +24,20 @@ pub struct IdentifyArgs {
     /// Bench data CSV (columns length_m or contraction_m, pressure_gauge_pa or pressure_abs_pa,
     /// force_n); a relative path is taken from the current directory [default:
     /// data/dmsp10-250_force_map.csv in the repository].
-    #[arg(long)]
+    #[arg(long, conflicts_with = "synthetic")]
     pub data: Option<PathBuf>,
     /// Identify from a synthetic bench run (20,000 states over 10 pressures) of the default muscle instead.
     #[arg(long)]
     pub synthetic: bool,
     /// Noise of the synthetic bench (standard deviation, at least 0), N.
-    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true, requires = "synthetic")]
     pub noise: f64,
     /// Seed of the synthetic bench.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, requires = "synthetic")]
     pub seed: u64,
     /// Nominal muscle length in m, at least every measured length (default: the first length in
     /// the file).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, conflicts_with = "synthetic")]
     pub nominal_length: Option<f64>,
     /// Degree of f1 (the pressure polynomial), at most 8 (at most 3 for FMU start values).
     #[arg(long, default_value_t = 3)]

@@ -100,6 +100,12 @@ pub fn read_csv(text: &str, options: &ReadOptions) -> Result<BenchData, String> 
             return Err(format!("--nominal-length {l0} m: must be greater than 0 m"));
         }
     }
+    if options.nominal_length.is_some() && !is_length {
+        return Err(format!(
+            "--nominal-length turns lengths into contractions, and the file gives {} (no length_m column)",
+            &headers[geometry_column]
+        ));
+    }
     let mut nominal = options.nominal_length.map(|l0| (l0, "--nominal-length"));
     let mut points = Vec::new();
     let mut skipped = 0;
