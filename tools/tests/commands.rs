@@ -347,7 +347,7 @@ fn help<A: clap::Args>() -> String {
 
 #[test]
 fn the_help_states_the_limits_the_commands_check() {
-    use pneumatic_robot_tools::commands::{identify, tune, workspace};
+    use pneumatic_robot_tools::commands::{tune, workspace};
     let params = PlantParameters::default();
     let (p_min, p_max) = (params.valve.p_min / 1e5, params.valve.p_max / 1e5);
     let stops = format!("±{} rad", params.stop.phi_stop);
@@ -359,7 +359,7 @@ fn the_help_states_the_limits_the_commands_check() {
     let steps = format!("[{}, {}]", workspace::MIN_STEP, workspace::MAX_STEP);
     assert!(workspace.contains(&steps), "{steps} not in\n{workspace}");
     let identify = help::<IdentifyArgs>();
-    let degrees = format!("at most {}", identify::MAX_DEGREE);
+    let degrees = format!("at most {}", pneumatic_robot_tools::identification::fit::MAX_DEGREE);
     assert!(identify.contains(&degrees), "{degrees} not in\n{identify}");
     let tune = help::<TuneArgs>();
     for stated in [

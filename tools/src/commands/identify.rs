@@ -5,7 +5,7 @@ use super::{
     check_argument, check_count, check_output_directory, create_output_directory, given_or_default, write, Result,
 };
 use crate::identification::bench::{read_csv, ReadOptions, SyntheticBench};
-use crate::identification::fit::{identify, FitOptions, Identification};
+use crate::identification::fit::{identify, FitOptions, Identification, MAX_DEGREE};
 use pneumatic_robot::physics::params::ForceCharacteristic;
 use std::fmt::Write as _;
 use std::fs;
@@ -15,9 +15,6 @@ use std::path::{Path, PathBuf};
 /// The default bench data and output directory, inside the repository.
 pub const DEFAULT_DATA: &str = "data/dmsp10-250_force_map.csv";
 pub const DEFAULT_OUT: &str = "results/identification";
-
-/// The highest polynomial degree the fit takes (the FMUs' start values take at most 3).
-pub const MAX_DEGREE: u64 = 8;
 
 #[derive(clap::Args)]
 pub struct IdentifyArgs {
@@ -81,8 +78,9 @@ fn check(args: &IdentifyArgs, out: &Path) -> Result<()> {
             "",
         )?;
     }
-    check_count("--degree-f1", args.degree_f1 as u64, 0, MAX_DEGREE, "")?;
-    check_count("--degree-f2", args.degree_f2 as u64, 0, MAX_DEGREE, "")?;
+    // The FMUs' start values take at most cubics; higher degrees still fit and print.
+    check_count("--degree-f1", args.degree_f1 as u64, 0, MAX_DEGREE as u64, "")?;
+    check_count("--degree-f2", args.degree_f2 as u64, 0, MAX_DEGREE as u64, "")?;
     check_argument(
         "--forgetting",
         args.forgetting,

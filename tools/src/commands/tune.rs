@@ -13,13 +13,13 @@ use std::ops::Bound;
 use std::time::Instant;
 
 /// The longest `--horizon`, s: twelve times S1's 5 s. The cost simulates every case over the
-/// horizon for each of the swarm's evaluations, so a longer one only makes the search slow
-/// (the default search at 60 s runs for tens of minutes on two cores).
+/// horizon for each of the swarm's evaluations, so the search's time grows with it; S1 is a
+/// 1 Hz sine, so a minute already repeats its period sixty times.
 pub const MAX_HORIZON: f64 = 60.0;
 
 /// The swarm's sizes allowed: at least 2 particles (argmin's swarm moves each towards the
-/// others' best) and 1 iteration; the maxima keep a search within hours (evaluations =
-/// particles × (iterations + 1), each simulating every case).
+/// others' best) and 1 iteration; the maxima bound the evaluations (particles × (iterations +
+/// 1), each simulating every case) to about 100,000, 500 times the default search.
 pub const MIN_PARTICLES: u64 = 2;
 pub const MAX_PARTICLES: u64 = 200;
 pub const MAX_ITERATIONS: u64 = 500;

@@ -11,8 +11,9 @@ use std::path::{Path, PathBuf};
 /// The default output directory, inside the repository.
 pub const DEFAULT_OUT: &str = "results/workspace";
 
-/// The grid steps allowed, rad: coarser grids miss the workspace's shape, finer ones (the
-/// grid has (0.7 rad / step + 1)² poses) take minutes and gigabytes for no visible gain.
+/// The grid steps allowed, rad: coarser grids miss the workspace's shape, finer ones grow the
+/// grid ((2 phi_stop / step + 1)² poses, 491,401 at the minimum) and its CSV for no visible
+/// gain.
 pub const MIN_STEP: f64 = 0.001;
 pub const MAX_STEP: f64 = 0.1;
 

@@ -24,6 +24,10 @@ impl Characteristic {
     }
 }
 
+/// The highest polynomial degree the fit takes: beyond it the scaled regressors' powers are
+/// too alike for a bench's few hundred points.
+pub const MAX_DEGREE: usize = 8;
+
 /// Fit settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FitOptions {
@@ -161,10 +165,10 @@ pub fn identify(points: &[BenchPoint], options: FitOptions) -> Result<Identifica
             options.forgetting
         )));
     }
-    if options.pressure_degree > 8 || options.offset_degree > 8 {
-        return Err(FitError::BadOptions(
-            "polynomial degrees above 8 are not supported".into(),
-        ));
+    if options.pressure_degree > MAX_DEGREE || options.offset_degree > MAX_DEGREE {
+        return Err(FitError::BadOptions(format!(
+            "polynomial degrees above {MAX_DEGREE} are not supported"
+        )));
     }
     let n = options.pressure_degree + options.offset_degree + 2;
     if points.len() < n {
