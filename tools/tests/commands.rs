@@ -98,6 +98,12 @@ fn workspace_refuses_impossible_forces_steps_and_floors_and_writes_nothing() {
         &[file.to_str().unwrap(), "not a directory"],
     );
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep me");
+    let below_the_file = file.join("maps");
+    let words = ["--out", below_the_file.to_str().unwrap()];
+    assert_refused(
+        workspace_command(&root(), &parse::<WorkspaceArgs>(&words)),
+        &[below_the_file.to_str().unwrap(), "not a directory"],
+    );
 }
 
 #[test]

@@ -97,16 +97,25 @@ pub fn given_or_default(root: &Path, given: Option<&Path>, default: &str) -> Pat
     given.map_or_else(|| root.join(default), Path::to_path_buf)
 }
 
-/// `Err` naming the path if `dir`, the `--out` of a command, exists and is not a directory:
-/// checked before any work, so that nothing is computed for a place that cannot take it.
+/// `Err` naming the path if `dir`, the `--out` of a command, or the nearest of its parents
+/// that exists is not a directory: checked before any work, so that nothing is computed for a
+/// place that cannot take it.
 pub fn check_output_directory(dir: &Path) -> Result<()> {
-    if dir.exists() && !dir.is_dir() {
-        return Err(format!(
-            "--out {}: exists and is not a directory (give a new or an existing directory)",
-            dir.display()
-        ));
+    let existing = dir.ancestors().find(|a| !a.as_os_str().is_empty() && a.exists());
+    match existing {
+        Some(a) if !a.is_dir() => {
+            let what = if a == dir {
+                "exists".to_string()
+            } else {
+                format!("lies below {}, which exists", a.display())
+            };
+            Err(format!(
+                "--out {}: {what} and is not a directory (give a new or an existing directory)",
+                dir.display()
+            ))
+        }
+        _ => Ok(()),
     }
-    Ok(())
 }
 
 /// Creates the output directory `dir` (and its parents); the error names it.
