@@ -140,6 +140,9 @@ fn workspace_names_its_maps_by_their_mean_force() {
     let names: Vec<_> = files.iter().map(|f| f.file_name().unwrap().to_str().unwrap()).collect();
     assert_eq!(names, ["workspace_15N.csv", "workspace_62.5N.csv"]);
     assert!(files.iter().all(|f| f.parent() == Some(temp.path())));
+    // Several forces after one --mean-force, as docs/tools.md writes it.
+    let args = parse::<WorkspaceArgs>(&["--out", &out, "--mean-force", "15", "62.5"]);
+    assert_eq!(args.mean_forces, [15.0, 62.5]);
 }
 
 #[test]

@@ -28,9 +28,9 @@ pub fn max_mean_force(params: &PlantParameters) -> f64 {
 
 #[derive(clap::Args)]
 pub struct WorkspaceArgs {
-    /// Mean muscle force(s) in N; give several to compare. Each is positive and at most one
+    /// Mean muscle force(s) in N; give several to compare (`--mean-force 15 50`). Each is positive and at most one
     /// muscle's force at the supply pressure and zero contraction.
-    #[arg(long = "mean-force", default_values_t = vec![15.0, 50.0, 100.0], allow_negative_numbers = true)]
+    #[arg(long = "mean-force", num_args = 1.., default_values_t = vec![15.0, 50.0, 100.0], allow_negative_numbers = true)]
     pub mean_forces: Vec<f64>,
     /// Grid step in rad, in [0.001, 0.1].
     #[arg(long, default_value_t = 0.005, allow_negative_numbers = true)]
