@@ -51,12 +51,36 @@ mod readme_tests {
     }
 
     #[test]
-    fn every_task_is_listed_in_the_tools_guide() {
+    fn docs_tools_md_lists_every_task() {
         use clap::CommandFactory;
-        let guide = std::fs::read_to_string(super::root().join("docs/tools.md")).unwrap();
+        let path = super::root().join("docs/tools.md");
+        let guide = std::fs::read_to_string(&path).unwrap();
         for task in super::Cli::command().get_subcommands() {
-            let listed = format!("`cargo xtask {}", task.get_name());
-            assert!(guide.contains(&listed), "docs/tools.md does not list {listed}`");
+            let named = format!("`cargo xtask {}", task.get_name());
+            assert!(guide.contains(&named), "{} does not list {named}`", path.display());
+        }
+    }
+
+    #[test]
+    fn readme_and_compare_say_in_their_help_which_files_they_write() {
+        use clap::CommandFactory;
+        let help = |task: &str| {
+            super::Cli::command()
+                .find_subcommand_mut(task)
+                .unwrap_or_else(|| panic!("no task {task}"))
+                .render_long_help()
+                .to_string()
+        };
+        let readme = help("readme");
+        for document in super::DOCUMENTS_WITH_TABLES {
+            assert!(readme.contains(document), "{document} not in\n{readme}");
+        }
+        let compare = help("compare");
+        let document = super::tune::COMPARISON_DOCUMENT;
+        assert!(compare.contains(document), "{document} not in\n{compare}");
+        // Neither writes README.md (its tables moved to docs/).
+        for text in [readme, compare] {
+            assert!(!text.contains("README"), "{text}");
         }
     }
 }
@@ -104,7 +128,7 @@ enum Task {
         #[arg(long)]
         model_exchange: bool,
     },
-    /// Regenerate the variable tables in README.md from the declarations.
+    /// Regenerate the variable tables in docs/variables.md from the declarations.
     Readme,
     /// Write the self-contained 3D animation page (three.js inlined) of a result CSV.
     Animate(animation::AnimateArgs),
@@ -124,7 +148,7 @@ enum Task {
     /// Tune a control law's gains (particle swarm, native simulation): print gains and metrics before and after.
     #[command(after_long_help = tune::COST_HELP)]
     Tune(tune::TuneArgs),
-    /// Compare the control laws (with and without the full model) on S1, S2, S3, model errors and a Monte Carlo study; write README's table.
+    /// Compare the control laws (with and without the full model) on S1, S2, S3, model errors and a Monte Carlo study; write the table of docs/control_laws.md.
     Compare(tune::CompareArgs),
 }
 
@@ -408,17 +432,16 @@ fn demo() -> Result<()> {
     animation::demo_pages(&python)
 }
 
-/// Draws the plots of a tool's CSV output with the project's Python environment.
-fn plot(script: &str, out: &Path, files: Vec<PathBuf>) -> Result<()> {
+/// Draws the plots of a tool's CSV output `files` with the project's Python environment, into
+/// the directory that holds them (where the command wrote them, whichever way it resolved its
+/// `--out`).
+fn plot(script: &str, files: Vec<PathBuf>) -> Result<()> {
+    let Some(out) = files.first().and_then(|f| f.parent()) else {
+        return Ok(());
+    };
     let python = python_venv()?;
-    run(Command::new(&python)
-        .arg(root().join("examples").join(script))
-        .arg(root().join(out)))?;
-    eprintln!(
-        "wrote {} data files and the plots to {}",
-        files.len(),
-        root().join(out).display()
-    );
+    run(Command::new(&python).arg(root().join("examples").join(script)).arg(out))?;
+    eprintln!("wrote {} data files and the plots to {}", files.len(), out.display());
     Ok(())
 }
 
@@ -553,18 +576,27 @@ fn main() {
         Task::Linearize(args) => linearize::linearize_command(&root(), &args).map(|_| ()),
         Task::Tune(args) => tune::tune_command(&args),
         Task::Compare(args) => tune::compare_command(&root(), &args),
-        Task::Identify(args) => identify::identify_command(&root(), &args)
-            .and_then(|files| plot("plot_identification.py", &args.out, files)),
-        Task::Calibrate(args) => calibrate::calibrate_command(&root(), &args).and_then(|files| {
-            if files.is_empty() || args.no_plots {
+        Task::Identify(args) => identify::identify_command(&root(), &args).and_then(|files| {
+            if args.no_plots {
                 Ok(())
             } else {
-                plot("plot_calibration.py", &args.out, files)
+                plot("plot_identification.py", files)
             }
         }),
-        Task::Workspace(args) => {
-            workspace::workspace_command(&root(), &args).and_then(|files| plot("plot_workspace.py", &args.out, files))
-        }
+        Task::Calibrate(args) => calibrate::calibrate_command(&root(), &args).and_then(|files| {
+            if args.no_plots {
+                Ok(())
+            } else {
+                plot("plot_calibration.py", files)
+            }
+        }),
+        Task::Workspace(args) => workspace::workspace_command(&root(), &args).and_then(|files| {
+            if args.no_plots {
+                Ok(())
+            } else {
+                plot("plot_workspace.py", files)
+            }
+        }),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");
