@@ -14,6 +14,7 @@ installs it), where it fails.
 import io
 import json
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -138,6 +139,18 @@ def plate_box(corners, margin, shape):
     x0, x1 = max(int(min(xs)) - margin, 0), min(int(max(xs)) + margin, shape[1])
     y0, y1 = max(int(min(ys)) - margin, 0), min(int(max(ys)) + margin, shape[0])
     return slice(y0, y1), slice(x0, x1)
+
+
+def test_the_documented_page_sizes_hold(s2_page):
+    """docs/animation_and_cross_check.md: "the script, about 0.57 MB, plus about 0.3 kB per frame"."""
+    from conftest import assert_rounds_to
+    page_path, _ = s2_page
+    guide = " ".join((REPO_ROOT / "docs" / "animation_and_cross_check.md").read_text(encoding="utf-8").split())
+    script_mb, frame_kb = re.search(r"the script, about (\S+) MB, plus about (\S+) kB per frame", guide).groups()
+    script = (REPO_ROOT / "target" / "web" / "scene.js").stat().st_size
+    frames = round(STOP_TIME / 0.005) + 1
+    assert_rounds_to(script_mb, script / 1e6, "the guide's script size")
+    assert_rounds_to(frame_kb, (page_path.stat().st_size - script) / frames / 1e3, "the guide's size per frame")
 
 
 def test_page_in_headless_chromium(s2_page):
