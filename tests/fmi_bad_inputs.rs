@@ -368,10 +368,13 @@ fn invalid_physical_constants_are_refused_at_initialization_by_name() {
 /// [atmosphere, supply] = [1e5, 8e5] Pa) are refused by fmi2ExitInitializationMode with the
 /// parameter, its value and the limit, in the plant and the closed loop; the limits themselves
 /// are admissible.
+/// Start values to set and the words the refusal must contain.
+type RefusalCase<'a> = (&'a [(&'a str, f64)], &'a [&'a str]);
+
 #[test]
 fn start_pressures_outside_atmosphere_to_supply_are_refused() {
     let no_equilibrium = ("plant.init.equilibrium", 0.0);
-    let cases: &[(&[(&str, f64)], &[&str])] = &[
+    let cases: &[RefusalCase] = &[
         (&[no_equilibrium, ("plant.p_start[1]", 2e6)], &["plant.p_start[1] = 2000000 Pa", "supply", "plant.p_max = 800000 Pa"]),
         (&[no_equilibrium, ("plant.p_start[2]", 1e9)], &["plant.p_start[2] = 1000000000 Pa", "plant.p_max = 800000 Pa"]),
         (&[no_equilibrium, ("plant.p_start[3]", 5e4)], &["plant.p_start[3] = 50000 Pa", "below", "plant.p_min = 100000 Pa"]),
