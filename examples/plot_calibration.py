@@ -17,7 +17,7 @@ import numpy as np
 SIGNALS = [("dX10", 1e3, "mm"), ("dX11", 1e3, "mm"), ("p1", 1e-5, "bar"), ("p2", 1e-5, "bar"), ("p3", 1e-5, "bar")]
 
 
-def traces(data, out, name, window=None):
+def traces(data, out, file_name, window=None):
     t = data["time"]
     if window is not None:
         keep = (t >= t[0] + window[0]) & (t <= t[0] + window[1])
@@ -31,9 +31,10 @@ def traces(data, out, name, window=None):
         ax.grid(True)
     axes[0].legend(fontsize=8, loc="upper right")
     axes[-1].set_xlabel("time / s")
-    fig.suptitle("Recording against the plant simulated with the recorded flows")
+    span = "whole run" if window is None else f"from {window[0]:g} s to {window[1]:g} s"
+    fig.suptitle(f"Recording against the simulated plant ({span})")
     fig.tight_layout()
-    fig.savefig(out / name, dpi=110)
+    fig.savefig(out / file_name, dpi=110)
     plt.close(fig)
 
 
@@ -48,12 +49,15 @@ def main(out: Path):
         residual = scale * (data[f"{name}_calibrated"] - data[f"{name}_recorded"])
         ax.plot(t, residual, ".", ms=1, color="tab:blue")
         ax.set_ylabel(f"{name} / {unit}")
-        ax.set_title(f"RMS {np.sqrt(np.mean(residual ** 2)):.3g} {unit}", fontsize=8, loc="right")
+        # Pressures that drove the plate were not simulated: no residual (NaN in traces.csv).
+        title = "the input of the simulation" if np.isnan(residual).all() else f"RMS {np.sqrt(np.mean(residual ** 2)):.3g} {unit}"
+        ax.set_title(title, fontsize=8, loc="right")
         ax.grid(True)
     axes[-1].set_xlabel("time / s")
     fig.suptitle("Residuals of the calibrated simulation (simulated minus recorded)")
     fig.tight_layout()
     fig.savefig(out / "residuals.png", dpi=110)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

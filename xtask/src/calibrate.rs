@@ -9,7 +9,9 @@ use pneumatic_robot_tools::calibration::recording::Recording;
 use pneumatic_robot_tools::calibration::study::{
     controller_study, controller_table, recover, recovery_summary, recovery_table, study_plants, STUDY_DURATION,
 };
-use pneumatic_robot_tools::calibration::{calibrate, report, CalibrationOptions, FlowTiming, Group};
+use pneumatic_robot_tools::calibration::{
+    calibrate, poor_fits, report, CalibrationOptions, FlowTiming, Group, POOR_FIT_ADVICE,
+};
 use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -45,6 +47,11 @@ pub struct CalibrateArgs {
     /// Do not draw the plots.
     #[arg(long)]
     pub no_plots: bool,
+    /// Write start_values.json even when the calibrated simulation does not reproduce the
+    /// recording (a residual above twice the noise, or worse than at the start values on some
+    /// signal); the report and the JSON (key "calibration.poor_fit") say so.
+    #[arg(long)]
+    pub accept_poor_fit: bool,
 }
 
 type Result<T> = std::result::Result<T, String>;
@@ -53,14 +60,33 @@ fn write(path: &Path, text: &str) -> Result<()> {
     fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
+/// The files a calibration wrote (for the plots), and the poor-fit error to end with once the
+/// plots are drawn (they show why).
+pub type Written = (Vec<PathBuf>, Option<String>);
+
 /// The command; returns the files written (for the plots) when a recording was calibrated.
-pub fn calibrate_command(root: &Path, args: &CalibrateArgs) -> Result<Vec<PathBuf>> {
+pub fn calibrate_command(root: &Path, args: &CalibrateArgs) -> Result<Written> {
     let out = root.join(&args.out);
+    // --experiment and --study take no recording: one given with them would be silently
+    // ignored, so it is an error, before anything is written.
+    if args.experiment || args.study {
+        let task = if args.experiment { "--experiment" } else { "--study" };
+        if let Some(recording) = &args.recording {
+            return Err(format!(
+                "{task} takes no recording, and {} was given: run `cargo xtask calibrate {task}` alone, or `cargo xtask calibrate {}` to calibrate",
+                recording.display(),
+                recording.display()
+            ));
+        }
+        if args.experiment && args.study {
+            return Err("--experiment and --study are two tasks: give one".into());
+        }
+    }
     if args.experiment {
-        return experiment(&out.join("experiment")).map(|_| Vec::new());
+        return experiment(&out.join("experiment")).map(|_| (Vec::new(), None));
     }
     if args.study {
-        return study(root, &out).map(|_| Vec::new());
+        return study(root, &out).map(|_| (Vec::new(), None));
     }
     // Relative paths are taken from the repository root, as by `cargo xtask identify` (the
     // optimised re-run works there).
@@ -101,23 +127,45 @@ pub fn calibrate_command(root: &Path, args: &CalibrateArgs) -> Result<Vec<PathBu
         ..CalibrationOptions::default()
     };
     let cal = calibrate(&rec, &options).map_err(|e| e.to_string())?;
-    let summary = report::text(&cal);
+    let poor = poor_fits(&cal);
+    let mut summary = report::text(&cal);
+    if !poor.is_empty() && args.accept_poor_fit {
+        summary += "\n--accept-poor-fit: start_values.json written all the same, marked \"calibration.poor_fit\" (an FMU refuses that key: remove it to use the values).\n";
+    }
     print!("{summary}");
     fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let mut written = Vec::new();
-    let json = serde_json::to_string_pretty(&report::start_values(&cal)).map_err(|e| e.to_string())?;
-    for (name, content) in [
-        ("start_values.json", json),
+    // The report and the traces are written either way: they are what shows why a fit is poor.
+    let mut files = vec![
         ("parameters.csv", report::parameters_csv(&cal)),
         ("traces.csv", report::traces_csv(&rec, &cal.before, &cal.after)),
         ("report.md", summary),
-    ] {
+    ];
+    if poor.is_empty() || args.accept_poor_fit {
+        let json = serde_json::to_string_pretty(&report::start_values(&cal)).map_err(|e| e.to_string())?;
+        files.insert(0, ("start_values.json", json));
+    }
+    for (name, content) in files {
         let file = out.join(name);
         write(&file, &content)?;
         written.push(file);
     }
     eprintln!("wrote {}", out.display());
-    Ok(written)
+    if !poor.is_empty() && !args.accept_poor_fit {
+        let stale = out.join("start_values.json");
+        let error = Some(format!(
+            "poor fit, so no start_values.json was written{}: the calibrated simulation does not reproduce the recording:\n  {}\n{POOR_FIT_ADVICE}\n(the report, the parameters and the traces are in {})",
+            if stale.exists() {
+                format!(" (the {} there is from an earlier run)", stale.display())
+            } else {
+                String::new()
+            },
+            poor.join("\n  "),
+            out.display()
+        ));
+        return Ok((written, error));
+    }
+    Ok((written, None))
 }
 
 fn experiment(dir: &Path) -> Result<()> {

@@ -529,12 +529,12 @@ fn main() {
         Task::Compare(args) => tune::compare_command(&root(), &args),
         Task::Identify(args) => identify::identify_command(&root(), &args)
             .and_then(|files| plot("plot_identification.py", &args.out, files)),
-        Task::Calibrate(args) => calibrate::calibrate_command(&root(), &args).and_then(|files| {
-            if files.is_empty() || args.no_plots {
-                Ok(())
-            } else {
-                plot("plot_calibration.py", &args.out, files)
+        Task::Calibrate(args) => calibrate::calibrate_command(&root(), &args).and_then(|(files, poor_fit)| {
+            if !files.is_empty() && !args.no_plots {
+                plot("plot_calibration.py", &args.out, files)?;
             }
+            // A poor fit ends in its error after the plots, which show it.
+            poor_fit.map_or(Ok(()), Err)
         }),
         Task::Workspace(args) => {
             workspace::workspace_command(&root(), &args).and_then(|files| plot("plot_workspace.py", &args.out, files))

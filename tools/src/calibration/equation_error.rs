@@ -6,7 +6,7 @@
 //! for the output-error refinement. The same smoothed signals decide which groups the
 //! recording excites.
 
-use super::recording::{angles_from_lengths, Recording};
+use super::recording::{angles_from_lengths, line_of_row, Recording};
 use super::smoothing::SavitzkyGolay;
 use super::{Group, Parameter};
 use nalgebra::{DMatrix, DVector};
@@ -36,6 +36,10 @@ pub const MIN_PRESSURE_SPAN: f64 = 0.3e5;
 /// group (within 5 % of the start value's limit).
 pub const MIN_SATURATED_SHARE: f64 = 0.001;
 
+/// Why `volume` and `valve` cannot be calibrated from a recording without flows.
+pub const NEEDS_FLOWS: &str =
+    "needs the commanded flows (columns mdot[1], mdot[2], mdot[3]), and the recording has none";
+
 /// Smoothed signals on the recording's interior samples.
 #[derive(Clone, Debug, Default)]
 pub struct Smoothed {
@@ -61,8 +65,8 @@ pub fn smooth(rec: &Recording, params: &PlantParameters) -> Result<Smoothed, Str
     for (k, dx) in rec.dx.iter().enumerate() {
         let phi = angles_from_lengths(&params.geometry, *dx, guess).ok_or_else(|| {
             format!(
-                "row {}: no pose of the plate gives the potentiometer lengths dX10 = {} m, dX11 = {} m (are they in metres, from the length at phi = 0?)",
-                k + 1,
+                "line {}: no pose of the plate gives the potentiometer lengths dX10 = {} m, dX11 = {} m (are they in metres, from the length at phi = 0? Declare other units with --column NAME=dX10_meas:mm)",
+                line_of_row(k),
                 dx[0],
                 dx[1]
             )
@@ -77,7 +81,11 @@ pub fn smooth(rec: &Recording, params: &PlantParameters) -> Result<Smoothed, Str
         column(&|k| rec.p[k][1]),
         column(&|k| rec.p[k][2]),
     ];
-    let flow = |k: usize, i: usize| effective_flow(&params.valve, &params.gas, rec.p[k][i], rec.mdot[k][i]);
+    let flow = |k: usize, i: usize| {
+        rec.mdot
+            .get(k)
+            .map_or(0.0, |m| effective_flow(&params.valve, &params.gas, rec.p[k][i], m[i]))
+    };
     let flow_cols = [
         column(&|k| flow(k, 0)),
         column(&|k| flow(k, 1)),
@@ -134,6 +142,9 @@ fn spans_at_least<const N: usize>(
 
 /// Whether the recording excites `group`: `Err` with the reason when it does not.
 pub fn excitation(group: Group, rec: &Recording, s: &Smoothed, start: &PlantParameters) -> Result<(), String> {
+    if matches!(group, Group::Volume | Group::Valve) && !rec.has_flows() {
+        return Err(NEEDS_FLOWS.into());
+    }
     let axis = ["axis 1 (phi1)", "axis 2 (phi2)"];
     let angles_move = || {
         spans_at_least(&s.phi, MIN_ANGLE_SPAN, |j, span| {
@@ -270,6 +281,12 @@ pub fn estimate(
 
 /// Least squares with column scaling (the regressors span many orders of magnitude), by SVD.
 fn least_squares(rows: &[Vec<f64>], y: &[f64]) -> Result<Vec<f64>, String> {
+    least_squares_with_errors(rows, y, 1.0).map(|(x, _)| x)
+}
+
+/// [`least_squares`] with the standard errors of the unknowns, for residuals correlated over
+/// `correlated_rows` neighbouring rows.
+fn least_squares_with_errors(rows: &[Vec<f64>], y: &[f64], correlated_rows: f64) -> Result<(Vec<f64>, Vec<f64>), String> {
     let m = rows.len();
     let n = rows.first().map_or(0, Vec::len);
     if m < 10 * n.max(1) {
@@ -290,7 +307,7 @@ fn least_squares(rows: &[Vec<f64>], y: &[f64]) -> Result<Vec<f64>, String> {
         a.column_mut(c).scale_mut(1.0 / s);
     }
     let b = DVector::from_column_slice(y);
-    let svd = a.svd(true, true);
+    let svd = a.clone().svd(true, true);
     let (largest, smallest) = (svd.singular_values.max(), svd.singular_values.min());
     if smallest.is_nan() || smallest <= 1e-8 * largest {
         return Err(format!(
@@ -299,7 +316,31 @@ fn least_squares(rows: &[Vec<f64>], y: &[f64]) -> Result<Vec<f64>, String> {
         ));
     }
     let x = svd.solve(&b, 1e-12 * largest).map_err(|e| e.to_string())?;
-    Ok((0..n).map(|c| x[c] / scale[c]).collect())
+    // Standard errors: s² (AᵀA)⁻¹ = s² V Σ⁻² Vᵀ in the scaled coordinates, s² the residual
+    // variance; the smoothing filter makes neighbouring rows' residuals correlated, so the
+    // rows count as `rows / correlated_rows` independent ones.
+    let residual = (&a * &x - &b).norm_squared();
+    let s2 = residual / (m - n).max(1) as f64 * correlated_rows.max(1.0);
+    let v_t = svd.v_t.as_ref().ok_or("no SVD")?;
+    let errors = (0..n)
+        .map(|c| {
+            let variance: f64 = (0..n).map(|r| (v_t[(r, c)] / svd.singular_values[r]).powi(2)).sum();
+            (s2 * variance).sqrt() / scale[c]
+        })
+        .collect();
+    Ok(((0..n).map(|c| x[c] / scale[c]).collect(), errors))
+}
+
+/// The volume law from the pressure equation alone (see [`pressure_dynamics`]): the values and
+/// their standard errors. The smoothed flows average every flow sample of the window, so the
+/// estimate does not rest on any one row's sample standing for its whole row.
+pub fn volume_from_pressure_equation(
+    s: &Smoothed,
+    start: &PlantParameters,
+    unknowns: &[Parameter],
+    window_rows: usize,
+) -> Result<(Vec<f64>, Vec<f64>), String> {
+    pressure_dynamics_with_errors(s, start, unknowns, window_rows as f64)
 }
 
 /// The Lagrange equations per axis (as in `pneumatic_robot::physics::dynamics`), with
@@ -385,6 +426,15 @@ fn mechanics(s: &Smoothed, start: &PlantParameters, unknowns: &[Parameter]) -> R
 /// Eq. 34 rearranged: `dp/dt (V + n p ∂V/∂p) + n p ∂V/∂dl · d(dl)/dt = n R T mdot_eff` with
 /// `V = aV(dl)(p − p_atm) + bV(dl)` (eq. 35) is linear in the coefficients `bV_l`.
 fn pressure_dynamics(s: &Smoothed, start: &PlantParameters, unknowns: &[Parameter]) -> Result<Vec<f64>, String> {
+    pressure_dynamics_with_errors(s, start, unknowns, 1.0).map(|(x, _)| x)
+}
+
+fn pressure_dynamics_with_errors(
+    s: &Smoothed,
+    start: &PlantParameters,
+    unknowns: &[Parameter],
+    correlated_rows: f64,
+) -> Result<(Vec<f64>, Vec<f64>), String> {
     let plant = Plant::new(start.clone());
     let (gas, vol, p_atm) = (&start.gas, &start.volume, start.force.p_atm);
     let rt = gas.r * gas.temperature;
@@ -424,5 +474,28 @@ fn pressure_dynamics(s: &Smoothed, start: &PlantParameters, unknowns: &[Paramete
             y.push(-known);
         }
     }
-    least_squares(&rows, &y)
+    least_squares_with_errors(&rows, &y, correlated_rows)
+}
+
+/// Per axis: the RMS inertial torque `I_j α_j` of the recording (at the start inertias), and
+/// the RMS torque that the pressure sensors' noise `sigma_p` stands for (`σ_p` times the
+/// pressure's lever `∂τ_j/∂p_i`, summed over the muscles in quadrature), over the smoothed
+/// samples.
+pub fn inertial_and_pressure_noise_torques(s: &Smoothed, start: &PlantParameters, sigma_p: f64) -> ([f64; 2], [f64; 2]) {
+    let plant = Plant::new(start.clone());
+    let mut inertial = [0.0; 2];
+    let mut noise = [0.0; 2];
+    for k in 0..s.phi.len() {
+        let kin = plant.kinematics_at(&Rotation::new(s.phi[k]));
+        for j in 0..2 {
+            inertial[j] += (start.body.inertia[j] * s.alpha[k][j]).powi(2);
+            for i in 0..3 {
+                let mut area = [0.0; 3];
+                area[i] = pneumatic_robot::physics::polynomial::eval(&start.force.a, kin.contraction[i]);
+                noise[j] += (kin.torques(area)[j] * sigma_p).powi(2);
+            }
+        }
+    }
+    let n = s.phi.len().max(1) as f64;
+    (inertial.map(|v| (v / n).sqrt()), noise.map(|v| (v / n).sqrt()))
 }

@@ -10,13 +10,17 @@
 //! * [`smoothing`] — Savitzky–Golay values and derivatives on the recording's grid,
 //! * [`equation_error`] — the linear least-squares start and the excitation checks,
 //! * [`output_error`] — the simulation of a recording and the refinement,
+//! * [`pressure_driven`] — the plate alone, driven by the recorded pressures,
+//! * [`decimation`] — whether each row's flow is the flow that acted over the row,
 //! * [`experiment`] — excitation runs to record, and synthetic recordings,
 //! * [`report`] — start values, tables and the CSVs of the plots,
 //! * [`study`] — the recovery and controller tables of docs/calibration.md.
 
+pub mod decimation;
 pub mod equation_error;
 pub mod experiment;
 pub mod output_error;
+pub mod pressure_driven;
 pub mod recording;
 pub mod report;
 pub mod smoothing;
@@ -234,4 +238,6 @@ impl fmt::Display for CalibrationError {
 
 impl std::error::Error for CalibrationError {}
 
-pub use output_error::{calibrate, Calibration, CalibrationOptions, FlowTiming, ParameterEstimate};
+pub use output_error::{
+    calibrate, poor_fits, Calibration, CalibrationOptions, Drive, FlowTiming, ParameterEstimate, POOR_FIT_ADVICE,
+};

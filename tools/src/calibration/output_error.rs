@@ -7,8 +7,13 @@
 //! parallel (rayon). The three initial pressures are fitted too: the pressures integrate the
 //! flows, so a start off by the pressure noise would shift the plate's pose for the whole run.
 
-use super::equation_error::{estimate, excitation, smooth, Smoothed};
+use super::decimation::{flow_sampling, FlowSampling};
+use super::equation_error::{
+    estimate, excitation, smooth, volume_from_pressure_equation, Smoothed, SMOOTHING_DEGREE, SMOOTHING_WINDOW,
+};
+use super::pressure_driven::{dynamic_excitation, simulate_plate, MIN_COULOMB_OVER_NOISE, MIN_DYNAMIC_EXCITATION};
 use super::recording::Recording;
+use super::smoothing::SavitzkyGolay;
 use super::{CalibrationError, Group, Parameter};
 use nalgebra::{DMatrix, DVector};
 use pneumatic_robot::physics::sensors::SensorParameters;
@@ -53,6 +58,18 @@ impl FlowTiming {
     }
 }
 
+/// What drives the simulation the parameters are fitted to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Drive {
+    /// The whole plant with the recorded flows, each row's flow held over its interval: every
+    /// group, from a recording whose flows are the flows that acted.
+    Flows,
+    /// The plate alone with the recorded pressures (the muscle forces from pressure and
+    /// contraction): the mechanical groups, from a recording without flows or with flows
+    /// sampled slower than they change.
+    Pressures,
+}
+
 /// Settings of a calibration.
 #[derive(Clone, Debug)]
 pub struct CalibrationOptions {
@@ -90,8 +107,19 @@ pub struct ParameterEstimate {
     /// The equation-error estimate the refinement started from (`None`: started at `start`).
     pub equation_error: Option<f64>,
     pub value: f64,
-    /// Standard error from the Jacobian at the optimum (white-noise assumption).
+    /// Standard error from the Jacobian at the optimum (white-noise assumption); NaN when the
+    /// recording does not determine it (a singular or non-finite covariance), never 0.
     pub std_error: f64,
+    /// Whether the value is the equation-error estimate of the pressure equation alone (the
+    /// volume law when the flows are sampled slower than they change), not an output-error fit.
+    pub from_pressure_equation: bool,
+}
+
+impl ParameterEstimate {
+    /// The standard error when the recording determines it.
+    pub fn determined_std_error(&self) -> Option<f64> {
+        (self.std_error.is_finite() && self.std_error > 0.0).then_some(self.std_error)
+    }
 }
 
 /// RMS residual of one signal against its noise level.
@@ -105,18 +133,31 @@ pub struct SignalFit {
     pub noise: f64,
 }
 
+impl SignalFit {
+    /// Calibrated RMS residual over the noise level (1 at the noise level).
+    pub fn ratio(&self) -> f64 {
+        self.rms_calibrated / self.noise
+    }
+}
+
 /// Simulated sensor outputs at the recording's rows.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Simulated {
     /// The first row simulated (the recording's rows before it start the smoothing filters).
     pub first_row: usize,
     pub dx: Vec<[f64; 2]>,
+    /// Empty when the pressures were the input ([`Drive::Pressures`]).
     pub p: Vec<[f64; 3]>,
 }
 
 /// The result of a calibration.
 #[derive(Clone, Debug)]
 pub struct Calibration {
+    /// What drove the simulation, and why (the report says it).
+    pub drive: Drive,
+    pub drive_reason: String,
+    /// The test of the flows' sampling ([`super::decimation`]); `None` without flows.
+    pub flow_sampling: Option<FlowSampling>,
     pub groups: Vec<Group>,
     /// Groups left out because the recording does not excite them, with the reason.
     pub skipped: Vec<(Group, String)>,
@@ -125,6 +166,7 @@ pub struct Calibration {
     pub correlations: Vec<Vec<f64>>,
     /// Pairs whose correlation exceeds [`CORRELATION_LIMIT`], and equation-error notes.
     pub warnings: Vec<String>,
+    /// The fitted initial pressures (driven by flows), or the recorded ones.
     pub initial_pressures: [f64; 3],
     pub fits: Vec<SignalFit>,
     pub calibrated: PlantParameters,
@@ -225,6 +267,7 @@ struct Problem<'a> {
     rec: &'a Recording,
     sensors: &'a SensorParameters,
     timing: FlowTiming,
+    drive: Drive,
     base: PlantParameters,
     parameters: Vec<Parameter>,
     reference: Vec<f64>,
@@ -234,8 +277,16 @@ struct Problem<'a> {
 }
 
 impl Problem<'_> {
+    /// The parameters, and the three initial pressures when the flows drive the pressures.
     fn unknowns(&self) -> usize {
-        self.parameters.len() + 3
+        self.parameters.len() + self.initial_pressure_unknowns()
+    }
+
+    fn initial_pressure_unknowns(&self) -> usize {
+        match self.drive {
+            Drive::Flows => 3,
+            Drive::Pressures => 0,
+        }
     }
 
     fn at(&self, theta: &[f64]) -> (PlantParameters, InitialState) {
@@ -245,7 +296,7 @@ impl Problem<'_> {
         }
         let mut initial = self.initial;
         let n = self.parameters.len();
-        for i in 0..3 {
+        for i in 0..self.initial_pressure_unknowns() {
             initial.p[i] += PRESSURE_SCALE * theta[n + i];
         }
         (params, initial)
@@ -260,19 +311,34 @@ impl Problem<'_> {
         if params.validate().is_err() {
             return None;
         }
-        let sim = simulate(&params, self.sensors, self.timing, self.rec, &initial).ok()?;
+        let sim = simulate_driven(self.drive, &params, self.sensors, self.timing, self.rec, &initial).ok()?;
         Some(weighted(&sim, self.rec, self.sigma_x, self.sigma_p))
+    }
+}
+
+/// `simulate` with the flows, or [`simulate_plate`] with the pressures.
+pub fn simulate_driven(
+    drive: Drive,
+    params: &PlantParameters,
+    sensors: &SensorParameters,
+    timing: FlowTiming,
+    rec: &Recording,
+    initial: &InitialState,
+) -> Result<Simulated, String> {
+    match drive {
+        Drive::Flows => simulate(params, sensors, timing, rec, initial),
+        Drive::Pressures => simulate_plate(params, rec, initial),
     }
 }
 
 fn weighted(sim: &Simulated, rec: &Recording, sigma_x: f64, sigma_p: f64) -> Vec<f64> {
     let mut r = Vec::with_capacity(5 * sim.dx.len());
-    for (k, (dx, p)) in sim.dx.iter().zip(&sim.p).enumerate() {
+    for (k, dx) in sim.dx.iter().enumerate() {
         let row = sim.first_row + k;
         for (simulated, recorded) in dx.iter().zip(&rec.dx[row]) {
             r.push((simulated - recorded) / sigma_x);
         }
-        for (simulated, recorded) in p.iter().zip(&rec.p[row]) {
+        for (simulated, recorded) in sim.p.get(k).into_iter().flatten().zip(&rec.p[row]) {
             r.push((simulated - recorded) / sigma_p);
         }
     }
@@ -304,6 +370,33 @@ fn jacobian(problem: &Problem, theta: &[f64], r0: &[f64]) -> Result<DMatrix<f64>
     Ok(j)
 }
 
+/// Chooses what drives the simulation: the flows when each row's flow acted over its row, the
+/// pressures otherwise; with the reason for the report.
+fn choose_drive(rec: &Recording, options: &CalibrationOptions) -> (Drive, String, Option<FlowSampling>) {
+    let Some(sampling) = flow_sampling(rec, &options.start, options.flow_timing) else {
+        return (
+            Drive::Pressures,
+            "the plate driven by the recorded pressures, because the recording has no flow columns (the mechanics follow from the positions and the pressures; the volume law and the valve need the flows)".into(),
+            None,
+        );
+    };
+    if sampling.decimated {
+        let reason = format!(
+            "the plate driven by the recorded pressures, because the flows are sampled slower than they change: {} (the recording was made at {} ms; a closed-loop controller commands every 0.1 ms). The volume law comes from the pressure equation with the flows averaged over {} ms windows, the valve's limit is not calibrated",
+            sampling.describe(),
+            1e3 * rec.step(),
+            1e3 * SMOOTHING_WINDOW
+        );
+        (Drive::Pressures, reason, Some(sampling))
+    } else {
+        let reason = format!(
+            "the whole plant driven by the recorded flows, because each row's flow is the flow that acted over the row: {}",
+            sampling.describe()
+        );
+        (Drive::Flows, reason, Some(sampling))
+    }
+}
+
 /// Calibrates the plant from `rec` (see the module documentation).
 pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibration, CalibrationError> {
     let started = Instant::now();
@@ -313,6 +406,53 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
         .validate()
         .map_err(|e| CalibrationError::Fit(format!("start values: {e}")))?;
     let smoothed = smooth(rec, start).map_err(CalibrationError::Recording)?;
+    let (drive, drive_reason, sampling) = choose_drive(rec, options);
+    let first = smoothed.index.first().copied().unwrap_or(0);
+    let rows = first..rec.len();
+    let sigma_x = noise_level(rows.clone().map(|k| rec.dx[k][0]))
+        .max(noise_level(rows.clone().map(|k| rec.dx[k][1])))
+        .max(1e-8);
+    let sigma_p = (0..3)
+        .map(|i| noise_level(rows.clone().map(|k| rec.p[k][i])))
+        .fold(0.0, f64::max)
+        .max(1.0);
+    // With the pressures as the input: the volume law from the pressure equation, kept only
+    // when that determines it.
+    let window = 2 * SavitzkyGolay::with_window(SMOOTHING_WINDOW, SMOOTHING_DEGREE, rec.step()).half_width + 1;
+    let volume_by_pressure_equation = (drive == Drive::Pressures && rec.has_flows()).then(|| {
+        volume_from_pressure_equation(&smoothed, start, Group::Volume.parameters(), window)
+    });
+    let (excitation_by_pressures, coulomb_by_pressures) = dynamic_excitation(&smoothed, start, sigma_p);
+    // What the drive cannot determine: without flows neither the volume law nor the valve
+    // (the excitation check says so); with flows sampled slower than they change not the
+    // valve (the limit acts sample by sample), and the volume law only if the pressure
+    // equation determines it; the mechanics only with a plate moved hard enough.
+    let unavailable = |g: Group| -> Option<String> {
+        match (drive, g) {
+            (Drive::Pressures, Group::Valve) if rec.has_flows() => Some(
+                "needs flows recorded at every command (the valve's limit acts on single samples), and this recording's flows are sampled slower than they change".into(),
+            ),
+            (Drive::Pressures, Group::Volume) => match &volume_by_pressure_equation {
+                Some(Ok((values, errors))) => {
+                    let relative = errors[0] / values[0].abs();
+                    (!(relative <= VOLUME_RELATIVE_ERROR_LIMIT)).then(|| format!(
+                        "with the flows sampled slower than they change, the volume law comes from the pressure equation alone, and that determines volume.bV0 only to {:.1} % (standard error; at most {:.1} % accepted): record the flows at every controller sample",
+                        100.0 * relative,
+                        100.0 * VOLUME_RELATIVE_ERROR_LIMIT
+                    ))
+                }
+                Some(Err(e)) => Some(format!("the pressure equation gives no volume law: {e}")),
+                None => None,
+            },
+            (Drive::Pressures, Group::Inertia | Group::Friction | Group::Muscle) => {
+                let weakest = excitation_by_pressures.iter().copied().fold(f64::INFINITY, f64::min);
+                (!(weakest >= MIN_DYNAMIC_EXCITATION)).then(|| format!(
+                    "driven by the measured pressures, the plate's inertial torque is only {weakest:.2} times the torque the pressure sensors' noise ({sigma_p:.0} Pa) stands for (at least {MIN_DYNAMIC_EXCITATION} needed): the plate moves too gently for its mechanics to stand out of that noise (in a closed loop the controller also feeds the noise back into the real pressures), and the estimates would be off by 10-40 %. Record the flows at every controller sample (0.1 ms), or run the open-loop flows of --experiment"
+                ))
+            }
+            _ => None,
+        }
+    };
     // Which groups: those asked for must be excited; by default those that are.
     let mut groups = Vec::new();
     let mut skipped = Vec::new();
@@ -321,12 +461,15 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
             for g in asked {
                 excitation(*g, rec, &smoothed, start)
                     .map_err(|reason| CalibrationError::NotExcited { group: *g, reason })?;
+                if let Some(reason) = unavailable(*g) {
+                    return Err(CalibrationError::NotExcited { group: *g, reason });
+                }
                 groups.push(*g);
             }
         }
         None => {
             for g in Group::DEFAULT {
-                match excitation(g, rec, &smoothed, start) {
+                match excitation(g, rec, &smoothed, start).and_then(|()| unavailable(g).map_or(Ok(()), Err)) {
                     Ok(()) => groups.push(g),
                     Err(reason) => skipped.push((g, reason)),
                 }
@@ -335,7 +478,7 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
     }
     if groups.is_empty() {
         return Err(CalibrationError::Fit(format!(
-            "the recording excites no group: {}",
+            "no group can be calibrated from this recording ({drive_reason}): {}",
             skipped
                 .iter()
                 .map(|(g, r)| format!("{}: {r}", g.name()))
@@ -343,49 +486,89 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
                 .join("; ")
         )));
     }
-    let parameters: Vec<Parameter> = groups.iter().flat_map(|g| g.parameters().iter().copied()).collect();
-    let (ee, mut warnings) = estimate(&smoothed, start, &parameters);
+    let all_parameters: Vec<Parameter> = groups.iter().flat_map(|g| g.parameters().iter().copied()).collect();
+    // With the pressures as the input, the volume law is the pressure equation's estimate; the
+    // output-error fit is the plate's.
+    let (parameters, by_pressure_equation): (Vec<Parameter>, Vec<Parameter>) = all_parameters
+        .iter()
+        .partition(|p| drive == Drive::Flows || p.group() != Group::Volume);
+    let (ee, mut warnings) = estimate(&smoothed, start, &all_parameters);
+    let weakest_coulomb = coulomb_by_pressures.iter().copied().fold(f64::INFINITY, f64::min);
+    if drive == Drive::Pressures && groups.contains(&Group::Friction) && weakest_coulomb < MIN_COULOMB_OVER_NOISE {
+        warnings.push(format!(
+            "friction.tau_R: driven by the measured pressures, the Coulomb friction ({:.2e} N.m at the start) is only {weakest_coulomb:.2} times the torque the pressure sensors' noise stands for; on the study's open-loop plants it came out 5-18 % off, beyond what its standard error says (the flows at every sample determine it within 1 %)",
+            start.friction.coulomb
+        ));
+    }
     let mut base = start.clone();
-    for p in &parameters {
+    for p in &all_parameters {
         if let Some(v) = ee.get(p.name()) {
             p.set(&mut base, *v);
         }
     }
+    let mut pressure_equation_estimates = Vec::new();
+    if let (false, Some(Ok((values, errors)))) = (by_pressure_equation.is_empty(), &volume_by_pressure_equation) {
+        for ((p, v), e) in by_pressure_equation.iter().zip(values.iter().copied()).zip(errors.iter().copied()) {
+            p.set(&mut base, v);
+            pressure_equation_estimates.push(ParameterEstimate {
+                parameter: *p,
+                start: p.get(start),
+                equation_error: Some(v),
+                value: v,
+                std_error: if e.is_finite() && e > 0.0 { e } else { f64::NAN },
+                from_pressure_equation: true,
+            });
+        }
+    }
+    let start_for_refinement = {
+        // The start values with the pressure equation's volume law: the output-error fit of the
+        // plate does not see the volume.
+        let mut s = start.clone();
+        for e in &pressure_equation_estimates {
+            e.parameter.set(&mut s, e.value);
+        }
+        s
+    };
     let initial = InitialState::from_smoothed(&smoothed);
-    let rows = initial.row..rec.len();
-    let sigma_x = noise_level(rows.clone().map(|k| rec.dx[k][0]))
-        .max(noise_level(rows.clone().map(|k| rec.dx[k][1])))
-        .max(1e-8);
-    let sigma_p = (0..3)
-        .map(|i| noise_level(rows.clone().map(|k| rec.p[k][i])))
-        .fold(0.0, f64::max)
-        .max(1.0);
-    let before = simulate(start, &options.sensors, options.flow_timing, rec, &initial)
+    let before = simulate_driven(drive, start, &options.sensors, options.flow_timing, rec, &initial)
         .map_err(|e| CalibrationError::Fit(format!("the simulation at the start values failed: {e}")))?;
-    let from_equation_error = refine(rec, options, base, &parameters, initial, sigma_x, sigma_p)?;
-    // Output error is not convex: should the start from equation error end well above the
-    // noise (a local minimum), the start values themselves are tried, and the better kept.
-    let (problem, theta, r, cost, iterations, mut simulations) = if (2.0 * from_equation_error.3
-        / from_equation_error.2.len() as f64)
-        .sqrt()
-        > RESTART_ABOVE
-    {
-        let again = refine(rec, options, start.clone(), &parameters, initial, sigma_x, sigma_p)?;
-        let (i, s) = (from_equation_error.4 + again.4, from_equation_error.5 + again.5);
-        let best = if again.3 < from_equation_error.3 {
-            warnings.push("the start from equation error ended in a worse minimum than the start values; kept the fit from the start values".into());
-            again
+    let setting = Setting {
+        rec: rec,
+        options,
+        drive,
+        parameters: &parameters,
+        initial,
+        sigma_x,
+        sigma_p,
+    };
+    let (problem, theta, r, cost, iterations, mut simulations) = if parameters.is_empty() {
+        let problem = setting.problem(base.clone());
+        let r = problem.residuals(&[]).ok_or_else(|| CalibrationError::Fit("the simulation failed".into()))?;
+        let cost = half_sum_of_squares(&r);
+        (problem, Vec::new(), r, cost, 0, 1)
+    } else {
+        let from_equation_error = refine(&setting, base)?;
+        // Output error is not convex: should the start from equation error end well above the
+        // noise (a local minimum), the start values themselves are tried, and the better kept.
+        if (2.0 * from_equation_error.3 / from_equation_error.2.len() as f64).sqrt() > RESTART_ABOVE {
+            let again = refine(&setting, start_for_refinement)?;
+            let (i, s) = (from_equation_error.4 + again.4, from_equation_error.5 + again.5);
+            let best = if again.3 < from_equation_error.3 {
+                warnings.push("the start from equation error ended in a worse minimum than the start values; kept the fit from the start values".into());
+                again
+            } else {
+                from_equation_error
+            };
+            (best.0, best.1, best.2, best.3, i, s)
         } else {
             from_equation_error
-        };
-        (best.0, best.1, best.2, best.3, i, s)
-    } else {
-        from_equation_error
+        }
     };
     let n = problem.unknowns();
     let fit_err = CalibrationError::Fit;
     // Covariance from the Jacobian at the optimum: s² (JᵀJ)⁻¹ with s² the weighted residual
-    // variance (1 when the noise levels are right and the model fits).
+    // variance (1 when the noise levels are right and the model fits). A singular JᵀJ leaves
+    // it NaN: the recording does not determine those parameters, which the report says.
     let j = jacobian(&problem, &theta, &r).map_err(fit_err)?;
     simulations += n;
     let a = j.transpose() * &j;
@@ -394,51 +577,103 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
     let covariance = a
         .clone()
         .try_inverse()
+        .filter(|inverse| inverse.iter().all(|v| v.is_finite()))
         .unwrap_or_else(|| DMatrix::from_element(n, n, f64::NAN))
         * s2;
-    let (calibrated, initial_final) = problem.at(&theta);
+    let (mut calibrated, initial_final) = problem.at(&theta);
+    for e in &pressure_equation_estimates {
+        e.parameter.set(&mut calibrated, e.value);
+    }
     let np = parameters.len();
-    let estimates: Vec<ParameterEstimate> = parameters
+    let mut estimates: Vec<ParameterEstimate> = parameters
         .iter()
         .enumerate()
-        .map(|(q, p)| ParameterEstimate {
-            parameter: *p,
-            start: p.get(start),
-            equation_error: ee.get(p.name()).copied(),
-            value: p.get(&calibrated),
-            std_error: problem.reference[q].abs() * covariance[(q, q)].max(0.0).sqrt(),
+        .map(|(q, p)| {
+            let variance = covariance[(q, q)];
+            ParameterEstimate {
+                parameter: *p,
+                start: p.get(start),
+                equation_error: ee.get(p.name()).copied(),
+                value: p.get(&calibrated),
+                // A variance that is not positive is no certainty: undetermined.
+                std_error: if variance > 0.0 {
+                    problem.reference[q].abs() * variance.sqrt()
+                } else {
+                    f64::NAN
+                },
+                from_pressure_equation: false,
+            }
         })
         .collect();
-    let correlations: Vec<Vec<f64>> = (0..np)
+    let mut correlations: Vec<Vec<f64>> = (0..np)
         .map(|a| {
             (0..np)
-                .map(|b| covariance[(a, b)] / (covariance[(a, a)] * covariance[(b, b)]).sqrt())
+                .map(|b| {
+                    let c = covariance[(a, b)] / (covariance[(a, a)] * covariance[(b, b)]).sqrt();
+                    if c.is_finite() {
+                        c
+                    } else {
+                        f64::NAN
+                    }
+                })
                 .collect()
         })
         .collect();
     for a in 0..np {
         for b in a + 1..np {
             let c = correlations[a][b];
-            let loose = |q: usize| estimates[q].std_error > RELATIVE_ERROR_LIMIT * estimates[q].value.abs();
+            let loose = |q: usize| {
+                estimates[q]
+                    .determined_std_error()
+                    .is_none_or(|e| e > RELATIVE_ERROR_LIMIT * estimates[q].value.abs())
+            };
             if !c.is_finite() || (c.abs() > CORRELATION_LIMIT && (loose(a) || loose(b))) {
-                warnings.push(format!(
-                    "{} and {} are correlated {c:+.3}: this recording does not separate them (their standard errors say how far each is determined)",
-                    parameters[a].name(),
-                    parameters[b].name()
-                ));
+                warnings.push(if c.is_finite() {
+                    format!(
+                        "{} and {} are correlated {c:+.3}: this recording does not separate them (their standard errors say how far each is determined)",
+                        parameters[a].name(),
+                        parameters[b].name()
+                    )
+                } else {
+                    format!(
+                        "the correlation of {} and {} is undetermined: this recording does not determine them",
+                        parameters[a].name(),
+                        parameters[b].name()
+                    )
+                });
             }
         }
     }
-    let after = simulate(&calibrated, &options.sensors, options.flow_timing, rec, &initial_final)
+    // The pressure equation's estimates are independent of the plate's fit: no correlation
+    // is computed between them (NaN, printed as not computed).
+    for e in pressure_equation_estimates {
+        estimates.push(e);
+    }
+    let total = estimates.len();
+    for row in &mut correlations {
+        row.resize(total, f64::NAN);
+    }
+    for q in np..total {
+        let mut row = vec![f64::NAN; total];
+        row[q] = 1.0;
+        correlations.push(row);
+    }
+    let after = simulate_driven(drive, &calibrated, &options.sensors, options.flow_timing, rec, &initial_final)
         .map_err(|e| CalibrationError::Fit(format!("the simulation at the calibrated values failed: {e}")))?;
     let fits = signal_fits(rec, &before, &after);
     Ok(Calibration {
+        drive,
+        drive_reason,
+        flow_sampling: sampling,
         groups,
         skipped,
         estimates,
         correlations,
         warnings,
-        initial_pressures: initial_final.p,
+        initial_pressures: match drive {
+            Drive::Flows => initial_final.p,
+            Drive::Pressures => rec.p[initial.row],
+        },
         fits,
         calibrated,
         before,
@@ -449,36 +684,51 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
     })
 }
 
+/// Relative standard error of `bV0` from the pressure equation beyond which the volume group
+/// is refused (the study's tolerance is 2 %).
+pub const VOLUME_RELATIVE_ERROR_LIMIT: f64 = 0.01;
+
 /// Weighted RMS residual above which the fit from the equation-error start is repeated from
 /// the start values (1 at the noise level).
 const RESTART_ABOVE: f64 = 1.5;
+
+/// What every Levenberg–Marquardt run of a calibration shares.
+struct Setting<'a> {
+    rec: &'a Recording,
+    options: &'a CalibrationOptions,
+    drive: Drive,
+    parameters: &'a [Parameter],
+    initial: InitialState,
+    sigma_x: f64,
+    sigma_p: f64,
+}
+
+impl<'a> Setting<'a> {
+    /// The problem with the parameters' reference values (θ = 0) from `base`.
+    fn problem(&self, base: PlantParameters) -> Problem<'a> {
+        Problem {
+            rec: self.rec,
+            sensors: &self.options.sensors,
+            timing: self.options.flow_timing,
+            drive: self.drive,
+            reference: self.parameters.iter().map(|p| p.get(&base)).collect(),
+            base,
+            parameters: self.parameters.to_vec(),
+            initial: self.initial,
+            sigma_x: self.sigma_x,
+            sigma_p: self.sigma_p,
+        }
+    }
+}
 
 /// What one Levenberg–Marquardt run ends with: the problem, the internal coordinates, the
 /// weighted residuals, the cost, iterations and simulations.
 type Refined<'a> = (Problem<'a>, Vec<f64>, Vec<f64>, f64, usize, usize);
 
 /// Levenberg–Marquardt from `base` (the parameters' values at θ = 0).
-fn refine<'a>(
-    rec: &'a Recording,
-    options: &'a CalibrationOptions,
-    base: PlantParameters,
-    parameters: &[Parameter],
-    initial: InitialState,
-    sigma_x: f64,
-    sigma_p: f64,
-) -> Result<Refined<'a>, CalibrationError> {
-    let reference: Vec<f64> = parameters.iter().map(|p| p.get(&base)).collect();
-    let problem = Problem {
-        rec,
-        sensors: &options.sensors,
-        timing: options.flow_timing,
-        base,
-        parameters: parameters.to_vec(),
-        reference,
-        initial,
-        sigma_x,
-        sigma_p,
-    };
+fn refine<'a>(setting: &Setting<'a>, base: PlantParameters) -> Result<Refined<'a>, CalibrationError> {
+    let options = setting.options;
+    let problem = setting.problem(base);
     let n = problem.unknowns();
     let mut theta = vec![0.0; n];
     let mut r = problem
@@ -560,8 +810,43 @@ pub fn signal_fits(rec: &Recording, before: &Simulated, after: &Simulated) -> Ve
     for (j, name) in ["dX10_meas", "dX11_meas"].into_iter().enumerate() {
         fits.push(fit(name, "m", &|s, k| s.dx[k][j], &|k| rec.dx[k][j]));
     }
-    for (i, name) in ["p_meas[1]", "p_meas[2]", "p_meas[3]"].into_iter().enumerate() {
-        fits.push(fit(name, "Pa", &|s, k| s.p[k][i], &|k| rec.p[k][i]));
+    // Pressures that were the input have no residual of their own.
+    if !after.p.is_empty() && !before.p.is_empty() {
+        for (i, name) in ["p_meas[1]", "p_meas[2]", "p_meas[3]"].into_iter().enumerate() {
+            fits.push(fit(name, "Pa", &|s, k| s.p[k][i], &|k| rec.p[k][i]));
+        }
     }
     fits
 }
+
+/// Calibrated residual over the noise level beyond which a fit is poor: at the noise level
+/// the ratio is 1, and the recordings of the study end within 1.1.
+pub const POOR_FIT_RATIO: f64 = 2.0;
+/// "Worse than the start values" needs this much more residual than at the start, and a
+/// residual above this ratio to the noise: two fits at the noise level differ by chance.
+const WORSE_MARGIN: f64 = 1.01;
+const WORSE_ABOVE_RATIO: f64 = 1.2;
+
+/// The signals the calibrated simulation does not reproduce: each with what is wrong; empty
+/// for a good fit.
+pub fn poor_fits(cal: &Calibration) -> Vec<String> {
+    let mut poor = Vec::new();
+    for f in &cal.fits {
+        let ratio = f.ratio();
+        if !(ratio <= POOR_FIT_RATIO) {
+            poor.push(format!(
+                "{}: the calibrated residual is {ratio:.3} times the noise level ({:.3e} {} against {:.3e} {}; at most {POOR_FIT_RATIO} allowed)",
+                f.name, f.rms_calibrated, f.unit, f.noise, f.unit
+            ));
+        } else if f.rms_calibrated > WORSE_MARGIN * f.rms_start && ratio > WORSE_ABOVE_RATIO {
+            poor.push(format!(
+                "{}: the calibrated residual {:.3e} {} is worse than at the start values ({:.3e} {}; {ratio:.3} times the noise level)",
+                f.name, f.rms_calibrated, f.unit, f.rms_start, f.unit
+            ));
+        }
+    }
+    poor
+}
+
+/// What to tell the user about a poor fit: the likely causes and what to try.
+pub const POOR_FIT_ADVICE: &str = "Likely causes: flows sampled slower than the controller changes them (record at every controller sample), wrong units (declare them: --column NAME=QUANTITY:UNIT, --time t:ms), gauge instead of absolute pressures (declare :bar_gauge or --gauge), a delay between the flows and the pressures (try --flows-lead), or dynamics the model does not have (hoses, a different valve, end stops hit). Try: check the units and the mapping the report echoes, look at traces.png and residuals.png, calibrate fewer groups (--fit inertia,friction), or start from values nearer the robot (--start-values). --accept-poor-fit writes the start values anyway, marked as a poor fit.";

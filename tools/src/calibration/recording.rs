@@ -14,13 +14,26 @@ pub const MIN_ROWS: usize = 500;
 
 /// A recorded run, one row per sample; `dx` are the potentiometer length changes from their
 /// length at `phi = 0` (the FMU's `dX10_meas`, `dX11_meas`), `p` the absolute pressures
-/// (`p_meas[i]`), `mdot` the commanded flows (`mdot[i]`), held from each row to the next.
+/// (`p_meas[i]`), `mdot` the commanded flows (`mdot[i]`), held from each row to the next, or
+/// empty: a recording without flows.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Recording {
     pub time: Vec<f64>,
     pub dx: Vec<[f64; 2]>,
     pub p: Vec<[f64; 3]>,
     pub mdot: Vec<[f64; 3]>,
+}
+
+/// The pressure no muscle goes below, Pa: the exhaust is the atmosphere (about 1e5 Pa).
+pub const ATMOSPHERE: f64 = 1.0e5;
+/// Absolute pressures below this are taken for gauge pressures, Pa: well below the
+/// atmosphere, beyond the sensor noise and the exhaust's dip.
+pub const GAUGE_LOOKING_BELOW: f64 = 0.8 * ATMOSPHERE;
+
+/// The line of the CSV file that holds row `k` (0-based) of the recording: the file's line
+/// numbers, 1-based, the header line 1 (the one convention of the project's messages).
+pub fn line_of_row(k: usize) -> usize {
+    k + 2
 }
 
 /// Which columns carried the angles: the potentiometers or the angles themselves.
@@ -107,9 +120,15 @@ impl Recording {
                 missing.push(format!("p_meas[{}]", i + 1));
             }
         }
-        for (i, c) in mdot_cols.iter().enumerate() {
-            if c.is_none() {
-                missing.push(format!("mdot[{}]", i + 1));
+        // No flow column at all is a recording of a robot whose valves are driven by a voltage
+        // (nobody measures the mass flow): the mechanics calibrate from the pressures. Some
+        // of them but not all is a mistake.
+        let has_flows = mdot_cols.iter().any(Option::is_some);
+        if has_flows {
+            for (i, c) in mdot_cols.iter().enumerate() {
+                if c.is_none() {
+                    missing.push(format!("mdot[{}]", i + 1));
+                }
             }
         }
         if !missing.is_empty() {
@@ -128,7 +147,7 @@ impl Recording {
         let (p_cols, mdot_cols) = (unwrap_all(&p_cols), unwrap_all(&mdot_cols));
         let mut rec = Recording::default();
         for (k, row) in reader.records().enumerate() {
-            let line = k + 2;
+            let line = line_of_row(k);
             let row = row.map_err(|e| format!("line {line}: {e}"))?;
             let value = |c: usize| -> Result<f64, String> {
                 let name = &header[c];
@@ -153,8 +172,10 @@ impl Recording {
             rec.time.push(t);
             rec.dx.push(dx);
             rec.p.push([value(p_cols[0])?, value(p_cols[1])?, value(p_cols[2])?]);
-            rec.mdot
-                .push([value(mdot_cols[0])?, value(mdot_cols[1])?, value(mdot_cols[2])?]);
+            if has_flows {
+                rec.mdot
+                    .push([value(mdot_cols[0])?, value(mdot_cols[1])?, value(mdot_cols[2])?]);
+            }
         }
         rec.check()?;
         Ok((rec, source))
@@ -165,34 +186,36 @@ impl Recording {
     /// positive pressures, and a run long enough to calibrate from.
     pub fn check(&self) -> Result<(), String> {
         let n = self.len();
-        if self.dx.len() != n || self.p.len() != n || self.mdot.len() != n {
+        if self.dx.len() != n || self.p.len() != n || (self.has_flows() && self.mdot.len() != n) {
             return Err("the recording's columns have different lengths".into());
         }
         for (k, w) in self.time.windows(2).enumerate() {
             if w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater) {
                 return Err(format!(
-                    "time is not increasing at row {} (line {}): {} s after {} s",
-                    k + 2,
-                    k + 3,
+                    "time is not increasing at line {}: {} s after {} s",
+                    line_of_row(k + 1),
                     w[1],
                     w[0]
                 ));
             }
         }
         for k in 0..n {
-            let values = self.dx[k].iter().chain(&self.p[k]).chain(&self.mdot[k]);
+            let flows = self.mdot.get(k).map_or(&[][..], |m| &m[..]);
+            let values = self.dx[k].iter().chain(&self.p[k]).chain(flows);
             if values.clone().any(|v| !v.is_finite()) || !self.time[k].is_finite() {
                 return Err(format!(
-                    "row {} (t = {} s) has a value that is not finite",
-                    k + 1,
+                    "line {} (t = {} s) has a value that is not finite",
+                    line_of_row(k),
                     self.time[k]
                 ));
             }
-            if let Some(p) = self.p[k].iter().find(|p| **p <= 0.0) {
+            if let Some((i, p)) = self.p[k].iter().enumerate().find(|(_, p)| **p < GAUGE_LOOKING_BELOW) {
                 return Err(format!(
-                    "row {} (t = {} s): p_meas = {p} Pa is not an absolute pressure (the FMU's p_meas are absolute, in Pa)",
-                    k + 1,
-                    self.time[k]
+                    "line {} (t = {} s): p_meas[{}] = {p} Pa is below the atmosphere ({ATMOSPHERE} Pa), which no muscle reaches: gauge pressures? The calibration needs absolute pressures; declare gauge columns (`--column NAME=p_meas[{}]:bar_gauge`, or `--gauge` for every pressure column)",
+                    line_of_row(k),
+                    self.time[k],
+                    i + 1,
+                    i + 1
                 ));
             }
         }
@@ -210,12 +233,37 @@ impl Recording {
             .find(|(_, w)| ((w[1] - w[0]) - step).abs() > 0.01 * step)
         {
             return Err(format!(
-                "the time steps are not uniform: {} s at row {} against the mean {step} s (resample the recording to a fixed interval)",
+                "the time steps are not uniform: {} s before line {} against the mean {step} s (resample the recording to a fixed interval)",
                 w[1] - w[0],
-                k + 2
+                line_of_row(k + 1)
             ));
         }
         Ok(())
+    }
+
+    /// Whether the recording has the commanded flows.
+    pub fn has_flows(&self) -> bool {
+        !self.mdot.is_empty()
+    }
+
+    /// Every `n`-th row from the first: the recording a logger at `n` times the interval
+    /// would have written (each row's flow is still the one sample the row holds).
+    pub fn every(&self, n: usize) -> Recording {
+        let n = n.max(1);
+        Recording {
+            time: self.time.iter().step_by(n).copied().collect(),
+            dx: self.dx.iter().step_by(n).copied().collect(),
+            p: self.p.iter().step_by(n).copied().collect(),
+            mdot: self.mdot.iter().step_by(n).copied().collect(),
+        }
+    }
+
+    /// The recording without its flow columns.
+    pub fn without_flows(&self) -> Recording {
+        Recording {
+            mdot: Vec::new(),
+            ..self.clone()
+        }
     }
 
     /// The sampling interval, s.
@@ -225,14 +273,15 @@ impl Recording {
 
     /// The recording as CSV under the FMU's names (what [`Self::from_csv`] reads back).
     pub fn to_csv(&self) -> String {
-        let mut out = String::from("time,dX10_meas,dX11_meas,p_meas[1],p_meas[2],p_meas[3],mdot[1],mdot[2],mdot[3]\n");
+        let mut out = String::from("time,dX10_meas,dX11_meas,p_meas[1],p_meas[2],p_meas[3]");
+        out += if self.has_flows() { ",mdot[1],mdot[2],mdot[3]\n" } else { "\n" };
         for k in 0..self.len() {
-            let (dx, p, m) = (self.dx[k], self.p[k], self.mdot[k]);
-            let _ = writeln!(
-                out,
-                "{},{:e},{:e},{},{},{},{:e},{:e},{:e}",
-                self.time[k], dx[0], dx[1], p[0], p[1], p[2], m[0], m[1], m[2]
-            );
+            let (dx, p) = (self.dx[k], self.p[k]);
+            let _ = write!(out, "{},{:e},{:e},{},{},{}", self.time[k], dx[0], dx[1], p[0], p[1], p[2]);
+            if let Some(m) = self.mdot.get(k) {
+                let _ = write!(out, ",{:e},{:e},{:e}", m[0], m[1], m[2]);
+            }
+            out.push('\n');
         }
         out
     }

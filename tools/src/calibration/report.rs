@@ -2,16 +2,34 @@
 //! and the controller's model, the text report, and the CSVs of the plots (recording against
 //! simulation before and after).
 
-use super::output_error::{Calibration, Simulated};
+use super::output_error::{poor_fits, Calibration, Drive, Simulated, POOR_FIT_ADVICE};
 use super::recording::Recording;
 use super::Parameter;
 use std::fmt::Write as _;
+
+/// The key of start_values.json that marks a poor fit accepted with --accept-poor-fit.
+pub const POOR_FIT_KEY: &str = "calibration.poor_fit";
+
+/// "undetermined" for a standard error or correlation the recording does not determine.
+fn or_undetermined(value: f64, format: impl Fn(f64) -> String) -> String {
+    if value.is_finite() {
+        format(value)
+    } else {
+        "undetermined".into()
+    }
+}
 
 /// Start values for the plant FMU (`plant.*`) and the controller's model (`ctrl.model.*`) of
 /// every calibrated parameter; friction only for the plant (the controller estimates the
 /// friction torque with its Kalman filter, paper eqs. 40–42, and has no friction law).
 pub fn start_values(cal: &Calibration) -> serde_json::Value {
     let mut map = serde_json::Map::new();
+    let poor = poor_fits(cal);
+    if !poor.is_empty() {
+        // Written only with --accept-poor-fit: the file says so itself (an FMU refuses the
+        // key, so the values are not used by mistake; remove it to use them).
+        map.insert(POOR_FIT_KEY.into(), serde_json::json!(poor.join("; ")));
+    }
     for e in &cal.estimates {
         let (names, in_controller) = e.parameter.fmu_names();
         for name in names {
@@ -32,6 +50,7 @@ pub fn start_values(cal: &Calibration) -> serde_json::Value {
 /// The calibration as text: parameters with standard errors, warnings, fit per signal.
 pub fn text(cal: &Calibration) -> String {
     let mut out = String::new();
+    let _ = writeln!(out, "simulation: {}", cal.drive_reason);
     let _ = writeln!(
         out,
         "groups fitted: {}",
@@ -47,22 +66,33 @@ pub fn text(cal: &Calibration) -> String {
     let _ = writeln!(out, "|---|---|---|---|---|---|---|");
     for e in &cal.estimates {
         let ee = e.equation_error.map_or("-".to_string(), |v| format!("{v:.5e}"));
+        let se = e.determined_std_error().map_or("undetermined".to_string(), |se| {
+            format!("{se:.2e} ({:.2} %)", 100.0 * se / e.value.abs())
+        });
+        let calibrated = if e.from_pressure_equation {
+            format!("{:.5e} (pressure equation)", e.value)
+        } else {
+            format!("{:.5e}", e.value)
+        };
         let _ = writeln!(
             out,
-            "| {} | {} | {:.5e} | {ee} | {:.5e} | {:.2e} ({:.2} %) | {:+.1} % |",
+            "| {} | {} | {:.5e} | {ee} | {calibrated} | {se} | {:+.1} % |",
             e.parameter.name(),
             e.parameter.unit(),
             e.start,
-            e.value,
-            e.std_error,
-            100.0 * e.std_error / e.value.abs(),
             100.0 * (e.value / e.start - 1.0)
         );
     }
     let _ = writeln!(
         out,
-        "\ninitial pressures fitted: {:.0} Pa, {:.0} Pa, {:.0} Pa",
-        cal.initial_pressures[0], cal.initial_pressures[1], cal.initial_pressures[2]
+        "\ninitial pressures {}: {:.0} Pa, {:.0} Pa, {:.0} Pa",
+        match cal.drive {
+            Drive::Flows => "fitted",
+            Drive::Pressures => "(recorded, the input)",
+        },
+        cal.initial_pressures[0],
+        cal.initial_pressures[1],
+        cal.initial_pressures[2]
     );
     if cal.estimates.len() > 1 {
         let _ = writeln!(out, "\ncorrelations:");
@@ -74,7 +104,11 @@ pub fn text(cal: &Calibration) -> String {
         for (a, e) in cal.estimates.iter().enumerate() {
             let _ = write!(out, "{:>16}", e.parameter.name());
             for b in 0..cal.estimates.len() {
-                let _ = write!(out, "{:>16.3}", cal.correlations[a][b]);
+                let _ = write!(
+                    out,
+                    "{:>16}",
+                    or_undetermined(cal.correlations[a][b], |c| format!("{c:.3}"))
+                );
             }
             let _ = writeln!(out);
         }
@@ -98,8 +132,24 @@ pub fn text(cal: &Calibration) -> String {
             f.unit,
             f.noise,
             f.unit,
-            f.rms_calibrated / f.noise
+            f.ratio()
         );
+    }
+    if cal.drive == Drive::Pressures {
+        let _ = writeln!(
+            out,
+            "| p_meas[1..3] | the input of the simulation | | | |"
+        );
+    }
+    let poor = poor_fits(cal);
+    if poor.is_empty() {
+        let _ = writeln!(out, "\nfit: every signal within the noise level's limit.");
+    } else {
+        let _ = writeln!(out, "\nPOOR FIT:");
+        for p in &poor {
+            let _ = writeln!(out, "  {p}");
+        }
+        let _ = writeln!(out, "{POOR_FIT_ADVICE}");
     }
     let _ = writeln!(
         out,
@@ -123,7 +173,9 @@ pub fn traces_csv(rec: &Recording, before: &Simulated, after: &Simulated) -> Str
             let _ = write!(out, ",{:e},{:e},{:e}", rec.dx[row][j], before.dx[k][j], after.dx[k][j]);
         }
         for i in 0..3 {
-            let _ = write!(out, ",{},{},{}", rec.p[row][i], before.p[k][i], after.p[k][i]);
+            // Pressures that were the input have no simulated trace (NaN: no line drawn).
+            let simulated = |s: &Simulated| s.p.get(k).map_or("nan".to_string(), |p| p[i].to_string());
+            let _ = write!(out, ",{},{},{}", rec.p[row][i], simulated(before), simulated(after));
         }
         out.push('\n');
     }
@@ -136,13 +188,13 @@ pub fn parameters_csv(cal: &Calibration) -> String {
     for e in &cal.estimates {
         let _ = writeln!(
             out,
-            "{},{},{:e},{},{:e},{:e}",
+            "{},{},{:e},{},{:e},{}",
             e.parameter.name(),
             e.parameter.unit(),
             e.start,
             e.equation_error.map_or(String::new(), |v| format!("{v:e}")),
             e.value,
-            e.std_error
+            e.determined_std_error().map_or("undetermined".to_string(), |v| format!("{v:e}"))
         );
     }
     out
