@@ -314,3 +314,201 @@ fn with_the_inertias_known_the_muscle_group_finds_a_changed_force_law() {
     let json = report::start_values(&cal);
     assert_eq!(json["plant.muscle.a0"], json["ctrl.model.muscle.a0"]);
 }
+
+#[test]
+fn a_log_with_its_own_names_and_units_reads_as_the_recording() {
+    use pneumatic_robot_tools::calibration::columns::ColumnMap;
+    let geometry = PlantParameters::default().geometry;
+    let rec = synthetic(2.5, |t| [0.1 * (2.0 * PI * t).sin(), 0.05], moving_pressures);
+    // The same run as a lab logs it: time in ms, lengths in mm, gauge pressures in bar, flows
+    // in g/s, under its own names.
+    let mut text = String::from("t_ms,pot_a,pot_b,P1,P2,P3,F1,F2,F3\n");
+    for k in 0..rec.len() {
+        let (dx, p, m) = (rec.dx[k], rec.p[k], rec.mdot[k]);
+        text += &format!(
+            "{},{},{},{},{},{},{},{},{}\n",
+            1e3 * rec.time[k],
+            1e3 * dx[0],
+            1e3 * dx[1],
+            (p[0] - 1e5) / 1e5,
+            (p[1] - 1e5) / 1e5,
+            (p[2] - 1e5) / 1e5,
+            1e3 * m[0],
+            1e3 * m[1],
+            1e3 * m[2]
+        );
+    }
+    let mut map = ColumnMap::default();
+    for c in [
+        "dX10_meas=pot_a:mm",
+        "dX11_meas=pot_b:mm",
+        "p_meas[1]=P1:bar_gauge",
+        "p_meas[2]=P2:bar_gauge",
+        "p_meas[3]=P3:bar_gauge",
+        "mdot[1]=F1:g/s",
+        "mdot[2]=F2:g/s",
+        "mdot[3]=F3:g/s",
+    ] {
+        map.add_column(c).unwrap();
+    }
+    map.add_time("t_ms:ms").unwrap();
+    let (read, summary) = Recording::from_csv_mapped(&text, &geometry, &map, 1e5).unwrap();
+    for k in [0, 1234, rec.len() - 1] {
+        assert!((read.time[k] - rec.time[k]).abs() < 1e-12);
+        for j in 0..2 {
+            assert!((read.dx[k][j] - rec.dx[k][j]).abs() < 1e-12, "{k} {j}");
+        }
+        for i in 0..3 {
+            assert!((read.p[k][i] - rec.p[k][i]).abs() < 1e-6 * rec.p[k][i]);
+            assert!((read.mdot[k][i] - rec.mdot[k][i]).abs() < 1e-15);
+        }
+    }
+    // The summary echoes the mapping and the ranges: 4 bar absolute ± 1 bar is 3 bar gauge ± 1.
+    let p1 = summary.lines.iter().find(|l| l.starts_with("p_meas[1]")).unwrap();
+    assert!(p1.contains("\"P1\"") && p1.contains("bar_gauge") && p1.contains("2.0") && p1.contains("4.0"), "{p1}");
+    // A gauge log of low pressures (1 to 3 bar absolute) read as absolute: gauge-looking
+    // pressures are an error that says so; --gauge declares every pressure column gauge.
+    let low = synthetic(2.5, |t| [0.1 * (2.0 * PI * t).sin(), 0.05], |t| moving_pressures(t).map(|p| p - 2.0e5));
+    let mut gauge_log = String::from("time,dX10_meas,dX11_meas,P1,P2,P3\n");
+    for k in 0..low.len() {
+        let (dx, p) = (low.dx[k], low.p[k]);
+        gauge_log += &format!("{},{},{},{},{},{}\n", low.time[k], dx[0], dx[1], p[0] - 1e5, p[1] - 1e5, p[2] - 1e5);
+    }
+    let mut undeclared = ColumnMap::default();
+    for c in ["p_meas[1]=P1", "p_meas[2]=P2", "p_meas[3]=P3"] {
+        undeclared.add_column(c).unwrap();
+    }
+    match Recording::from_csv_mapped(&gauge_log, &geometry, &undeclared, 1e5) {
+        Err(e) => assert!(e.contains("below the atmosphere") && e.contains("gauge") && e.contains("line "), "{e}"),
+        Ok(_) => panic!("gauge pressures read as absolute without an error"),
+    }
+    undeclared.gauge = true;
+    let (again, _) = Recording::from_csv_mapped(&gauge_log, &geometry, &undeclared, 1e5).unwrap();
+    assert!((again.p[7][2] - low.p[7][2]).abs() < 1e-6 * low.p[7][2]);
+    assert!(!again.has_flows());
+}
+
+#[test]
+fn bad_column_mappings_name_the_argument_and_what_is_allowed() {
+    use pneumatic_robot_tools::calibration::columns::ColumnMap;
+    let mut map = ColumnMap::default();
+    let e = map.add_column("dX10_meas=pot_a:inch").unwrap_err();
+    assert!(e.contains("--column dX10_meas=pot_a:inch") && e.contains("\"inch\"") && e.contains("mm"), "{e}");
+    let e = map.add_column("height=pot_a:mm").unwrap_err();
+    assert!(e.contains("\"height\"") && e.contains("p_meas[1]"), "{e}");
+    let e = map.add_column("pot_a").unwrap_err();
+    assert!(e.contains("QUANTITY=COLUMN"), "{e}");
+    let e = map.add_time("t:min").unwrap_err();
+    assert!(e.contains("--time t:min") && e.contains("ms"), "{e}");
+    map.add_column("p_meas[1]=P1:bar").unwrap();
+    let e = map.add_column("p_meas[1]=P2:bar").unwrap_err();
+    assert!(e.contains("mapped twice"), "{e}");
+    // A mapped column the log does not have.
+    let rec = synthetic(2.5, |t| [0.1 * (2.0 * PI * t).sin(), 0.05], moving_pressures);
+    match Recording::from_csv_mapped(&rec.to_csv(), &PlantParameters::default().geometry, &map, 1e5) {
+        Err(e) => assert!(e.contains("no column \"P1\"") && e.contains("columns found"), "{e}"),
+        Ok(_) => panic!("a mapped column the log does not have was accepted"),
+    }
+}
+
+#[test]
+fn closed_loop_flows_recorded_slower_than_the_controller_commands_are_detected_and_refused() {
+    use pneumatic_robot_tools::calibration::decimation::flow_sampling;
+    use pneumatic_robot_tools::calibration::experiment::{closed_loop_recording, excitation_trajectory};
+    use pneumatic_robot_tools::calibration::FlowTiming;
+    // The closed loop at every controller sample (0.1 ms), then every 10th and 50th row: the
+    // flows of a 1 ms and a 5 ms logger, one sample of ten or fifty commands per row.
+    let plant = study_plants().into_iter().find(|p| p.closed_loop).unwrap();
+    let truth = plant.truth();
+    let rec = closed_loop_recording(
+        &truth,
+        &PlantParameters::default(),
+        &plant.sensors(),
+        &excitation_trajectory(),
+        10.0,
+    )
+    .unwrap();
+    let defaults = PlantParameters::default();
+    let every_sample = flow_sampling(&rec, &defaults, FlowTiming::ActedBefore).unwrap();
+    assert!(!every_sample.decimated, "{every_sample:?}");
+    for n in [10, 50] {
+        let decimated = rec.every(n);
+        let sampling = flow_sampling(&decimated, &defaults, FlowTiming::ActedBefore).unwrap();
+        assert!(sampling.decimated, "every {n}: {sampling:?}");
+        // Driven by the pressures, the gentle closed-loop motion cannot give the mechanics, nor
+        // the pressure equation the volume law: every group refused with its reason.
+        let e = calibrate(&decimated, &CalibrationOptions::default()).unwrap_err().to_string();
+        for needle in [
+            "sampled slower than they change",
+            "inertia: driven by the measured pressures",
+            "volume: with the flows sampled slower",
+            "valve: ",
+        ] {
+            assert!(e.contains(needle), "every {n}: {needle:?} not in {e}");
+        }
+    }
+}
+
+#[test]
+fn a_recording_without_flows_calibrates_the_mechanics_from_the_pressures() {
+    // Plant B's open-loop run, its flow columns dropped: inertias, m·d_c and viscous friction
+    // within the tolerances; tau_R within its 10 % with the report's warning; volume and valve
+    // refused for want of the flows.
+    let plant = study_plants().into_iter().find(|p| p.name.starts_with('B')).unwrap();
+    let truth = plant.truth();
+    let rec = plant.record(20.0).unwrap().without_flows();
+    let options = CalibrationOptions {
+        sensors: plant.sensors(),
+        ..CalibrationOptions::default()
+    };
+    let cal = calibrate(&rec, &options).unwrap();
+    assert_eq!(cal.groups, vec![Group::Inertia, Group::Friction]);
+    for g in [Group::Volume, Group::Valve] {
+        let (_, reason) = cal.skipped.iter().find(|(s, _)| *s == g).unwrap();
+        assert!(reason.contains("needs the commanded flows"), "{reason}");
+    }
+    for e in &cal.estimates {
+        let error = e.value / e.parameter.get(&truth) - 1.0;
+        let t = tolerance(e.parameter).unwrap();
+        assert!(error.abs() <= t, "{}: {:+.2} %", e.parameter.name(), 100.0 * error);
+    }
+    assert!(report::poor_fit_free(&cal), "{:?}", cal.fits);
+    let text = report::text(&cal);
+    assert!(text.contains("no flow columns") && text.contains("friction.tau_R: driven by the measured pressures"), "{text}");
+    // The pressures were the input: only the lengths have a residual.
+    assert_eq!(cal.fits.len(), 2);
+}
+
+#[test]
+fn a_length_in_the_wrong_unit_ends_in_a_poor_fit_and_undetermined_errors_print_so() {
+    // Plant B's lengths twice what they were: a wrong unit or scale that still gives
+    // reachable poses (ten times, millimetres declared as centimetres, gives lengths no pose
+    // has: an error before the fit, see the Python test).
+    let plant = study_plants().into_iter().find(|p| p.name.starts_with('B')).unwrap();
+    let mut rec = plant.record(20.0).unwrap();
+    for dx in &mut rec.dx {
+        *dx = [2.0 * dx[0], 2.0 * dx[1]];
+    }
+    let options = CalibrationOptions {
+        sensors: plant.sensors(),
+        groups: Some(vec![Group::Inertia, Group::Friction]),
+        max_iterations: 8,
+        ..CalibrationOptions::default()
+    };
+    let cal = calibrate(&rec, &options).unwrap();
+    let poor = pneumatic_robot_tools::calibration::poor_fits(&cal);
+    assert!(poor.iter().any(|p| p.starts_with("dX10_meas") && p.contains("times the noise level")), "{poor:?}");
+    let text = report::text(&cal);
+    assert!(text.contains("POOR FIT") && text.contains("wrong units"), "{text}");
+    // Start values written with --accept-poor-fit say so.
+    let json = report::start_values(&cal);
+    assert!(json[report::POOR_FIT_KEY].as_str().unwrap().contains("dX10_meas"));
+    // A covariance that is not determined prints as undetermined, never as 0.
+    let mut undetermined = cal.clone();
+    undetermined.estimates[0].std_error = f64::NAN;
+    undetermined.correlations[0][1] = f64::NAN;
+    let text = report::text(&undetermined);
+    let row = text.lines().find(|l| l.starts_with("| I1 |")).unwrap();
+    assert!(row.contains("undetermined") && !row.contains("0.00e0"), "{row}");
+    assert!(report::parameters_csv(&undetermined).lines().nth(1).unwrap().ends_with(",undetermined"));
+}

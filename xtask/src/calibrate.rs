@@ -5,6 +5,7 @@
 use pneumatic_robot::physics::sensors::SensorParameters;
 use pneumatic_robot::physics::PlantParameters;
 use pneumatic_robot_tools::calibration::experiment::{excitation_start_values, FlowExcitation, RECOMMENDED_DURATION};
+use pneumatic_robot_tools::calibration::columns::ColumnMap;
 use pneumatic_robot_tools::calibration::recording::Recording;
 use pneumatic_robot_tools::calibration::study::{
     controller_study, controller_table, recover, recovery_summary, recovery_table, study_plants, STUDY_DURATION,
@@ -18,8 +19,8 @@ use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
 pub struct CalibrateArgs {
-    /// Recording CSV (a relative path from the repository root): time, dX10_meas and dX11_meas (or phi[1], phi[2]), p_meas[1..3], mdot[1..3]
-    /// (a result CSV of the plant or closed-loop FMU written by fmpy is one).
+    /// Recording CSV (a relative path from the repository root): time, dX10_meas and dX11_meas (or phi[1], phi[2]), p_meas[1..3], and mdot[1..3] if recorded
+    /// (a result CSV of the plant or closed-loop FMU written by fmpy is one; other names and units: --column, --time, --gauge).
     pub recording: Option<PathBuf>,
     /// Groups to fit, comma-separated: inertia, friction, volume, valve, muscle (default: every
     /// group but muscle that the recording excites).
@@ -34,6 +35,17 @@ pub struct CalibrateArgs {
     /// command with its measurement); default: it acted up to row k, as in fmpy's result CSV.
     #[arg(long)]
     pub flows_lead: bool,
+    /// A log's own column for a quantity of the recording, with its unit:
+    /// QUANTITY=COLUMN[:UNIT], e.g. dX10_meas=pot_x:mm, phi[1]=angle_a:deg, p_meas[1]=P1:bar
+    /// (or bar_gauge, kPa, Pa_gauge...), mdot[1]=flow1:g/s; repeat per column.
+    #[arg(long = "column", value_name = "QUANTITY=COLUMN[:UNIT]")]
+    pub columns: Vec<String>,
+    /// The log's time column and unit: COLUMN[:UNIT] (s or ms), e.g. t:ms.
+    #[arg(long, value_name = "COLUMN[:UNIT]")]
+    pub time: Option<String>,
+    /// Every pressure column holds gauge pressures (the atmosphere, plant.p_atm, is added).
+    #[arg(long)]
+    pub gauge: bool,
     /// Output directory.
     #[arg(long, default_value = "results/calibration")]
     pub out: PathBuf,
@@ -95,6 +107,17 @@ pub fn calibrate_command(root: &Path, args: &CalibrateArgs) -> Result<Written> {
             .as_ref()
             .ok_or("give a recording (CSV), or --experiment, or --study")?,
     );
+    // The mapping is checked before anything is read.
+    let mut map = ColumnMap {
+        gauge: args.gauge,
+        ..ColumnMap::default()
+    };
+    for column in &args.columns {
+        map.add_column(column)?;
+    }
+    if let Some(time) = &args.time {
+        map.add_time(time)?;
+    }
     let mut start = PlantParameters::default();
     let mut sensors = SensorParameters::default();
     if let Some(json_path) = &args.start_values.as_ref().map(|p| root.join(p)) {
@@ -106,14 +129,18 @@ pub fn calibrate_command(root: &Path, args: &CalibrateArgs) -> Result<Written> {
         eprintln!("{n} start values from {}", json_path.display());
     }
     let text = fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let (rec, source) = Recording::from_csv(&text, &start.geometry).map_err(|e| format!("{}: {e}", path.display()))?;
-    eprintln!(
-        "read {} rows over {:.3} s ({:?}) from {}",
+    let (rec, read) = Recording::from_csv_mapped(&text, &start.geometry, &map, start.force.p_atm)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut columns_read = format!(
+        "read {} rows over {:.3} s from {}:\n",
         rec.len(),
         rec.duration(),
-        source,
         path.display()
     );
+    for line in &read.lines {
+        let _ = writeln!(columns_read, "  {line}");
+    }
+    print!("{columns_read}");
     let options = CalibrationOptions {
         groups: args.fit.as_deref().map(Group::parse_list).transpose()?,
         flow_timing: if args.flows_lead {
@@ -128,11 +155,12 @@ pub fn calibrate_command(root: &Path, args: &CalibrateArgs) -> Result<Written> {
     };
     let cal = calibrate(&rec, &options).map_err(|e| e.to_string())?;
     let poor = poor_fits(&cal);
-    let mut summary = report::text(&cal);
+    let mut report_text = report::text(&cal);
     if !poor.is_empty() && args.accept_poor_fit {
-        summary += "\n--accept-poor-fit: start_values.json written all the same, marked \"calibration.poor_fit\" (an FMU refuses that key: remove it to use the values).\n";
+        report_text += "\n--accept-poor-fit: start_values.json written all the same, marked \"calibration.poor_fit\" (an FMU refuses that key: remove it to use the values).\n";
     }
-    print!("{summary}");
+    print!("{report_text}");
+    let summary = columns_read + &report_text;
     fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let mut written = Vec::new();
     // The report and the traces are written either way: they are what shows why a fit is poor.

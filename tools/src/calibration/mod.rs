@@ -7,6 +7,7 @@
 //! the plant FMU runs.
 //!
 //! * [`recording`] — the recording and its CSV reader,
+//! * [`columns`] — a log's own column names and units,
 //! * [`smoothing`] — Savitzky–Golay values and derivatives on the recording's grid,
 //! * [`equation_error`] — the linear least-squares start and the excitation checks,
 //! * [`output_error`] — the simulation of a recording and the refinement,
@@ -16,6 +17,7 @@
 //! * [`report`] — start values, tables and the CSVs of the plots,
 //! * [`study`] — the recovery and controller tables of docs/calibration.md.
 
+pub mod columns;
 pub mod decimation;
 pub mod equation_error;
 pub mod experiment;

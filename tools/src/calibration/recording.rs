@@ -3,6 +3,7 @@
 
 use pneumatic_robot::physics::kinematics::{sensor_length_changes, sensor_lengths_with_jacobian, Rotation};
 use pneumatic_robot::physics::params::Geometry;
+use super::columns::{ColumnMap, QUANTITIES};
 use std::fmt::Write as _;
 
 /// Shortest run the calibration accepts, s: the slowest plate mode (about 1 Hz with the
@@ -34,6 +35,14 @@ pub const GAUGE_LOOKING_BELOW: f64 = 0.8 * ATMOSPHERE;
 /// numbers, 1-based, the header line 1 (the one convention of the project's messages).
 pub fn line_of_row(k: usize) -> usize {
     k + 2
+}
+
+/// What [`Recording::from_csv_mapped`] read: where the angles came from, and per quantity
+/// the column, its unit and the range of its values (for the report).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReadSummary {
+    pub source: AngleSource,
+    pub lines: Vec<String>,
 }
 
 /// Which columns carried the angles: the potentiometers or the angles themselves.
@@ -75,9 +84,21 @@ impl Recording {
         }
     }
 
-    /// Reads a recording from CSV text. `geometry` turns angle columns (`phi[1]`, `phi[2]`) into
-    /// potentiometer lengths where the file has no `dX10_meas`, `dX11_meas`.
+    /// Reads a recording from CSV text under the FMU's names in SI units. `geometry` turns
+    /// angle columns (`phi[1]`, `phi[2]`) into potentiometer lengths where the file has no
+    /// `dX10_meas`, `dX11_meas`.
     pub fn from_csv(text: &str, geometry: &Geometry) -> Result<(Self, AngleSource), String> {
+        Self::from_csv_mapped(text, geometry, &ColumnMap::default(), ATMOSPHERE).map(|(r, s)| (r, s.source))
+    }
+
+    /// [`Self::from_csv`] with a log's own column names and units (`map`); gauge pressures
+    /// get `atmosphere` added. The summary echoes the mapping and the ranges read.
+    pub fn from_csv_mapped(
+        text: &str,
+        geometry: &Geometry,
+        map: &ColumnMap,
+        atmosphere: f64,
+    ) -> Result<(Self, ReadSummary), String> {
         let mut reader = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
             .flexible(false)
@@ -88,18 +109,36 @@ impl Recording {
             .iter()
             .map(|h| h.trim_start_matches('#').trim().to_string())
             .collect();
+        // A mapped quantity is found under its log name only; the others under their own.
+        let mut mapping_errors = Vec::new();
+        let column_of = |quantity: &str, names: Vec<String>, errors: &mut Vec<String>| -> Option<usize> {
+            match map.get(quantity) {
+                Some(m) => {
+                    let found = header.iter().position(|h| *h == m.column);
+                    if found.is_none() {
+                        errors.push(format!("{quantity}={}: the recording has no column \"{}\"", m.column, m.column));
+                    }
+                    found
+                }
+                None => find_column(&header, &names),
+            }
+        };
         let mut missing = Vec::new();
-        let time = find_column(&header, &["time".into(), "Time".into(), "t".into()]);
+        let time = column_of(
+            "time",
+            vec!["time".into(), "Time".into(), "t".into()],
+            &mut mapping_errors,
+        );
         if time.is_none() {
             missing.push("time".to_string());
         }
         let dx_cols = [
-            find_column(&header, &["dX10_meas".into()]),
-            find_column(&header, &["dX11_meas".into()]),
+            column_of("dX10_meas", vec!["dX10_meas".into()], &mut mapping_errors),
+            column_of("dX11_meas", vec!["dX11_meas".into()], &mut mapping_errors),
         ];
         let phi_cols = [
-            find_column(&header, &element_names("phi", 1)),
-            find_column(&header, &element_names("phi", 2)),
+            column_of("phi[1]", element_names("phi", 1), &mut mapping_errors),
+            column_of("phi[2]", element_names("phi", 2), &mut mapping_errors),
         ];
         let source = if dx_cols.iter().all(Option::is_some) {
             AngleSource::Potentiometers
@@ -110,11 +149,18 @@ impl Recording {
             AngleSource::Potentiometers
         };
         let p_cols: Vec<Option<usize>> = (1..=3)
-            .map(|i| find_column(&header, &element_names("p_meas", i)))
+            .map(|i| column_of(&format!("p_meas[{i}]"), element_names("p_meas", i), &mut mapping_errors))
             .collect();
         let mdot_cols: Vec<Option<usize>> = (1..=3)
-            .map(|i| find_column(&header, &element_names("mdot", i)))
+            .map(|i| column_of(&format!("mdot[{i}]"), element_names("mdot", i), &mut mapping_errors))
             .collect();
+        if !mapping_errors.is_empty() {
+            return Err(format!(
+                "--column: {} (columns found: {})",
+                mapping_errors.join("; "),
+                header.join(", ")
+            ));
+        }
         for (i, c) in p_cols.iter().enumerate() {
             if c.is_none() {
                 missing.push(format!("p_meas[{}]", i + 1));
@@ -133,52 +179,82 @@ impl Recording {
         }
         if !missing.is_empty() {
             return Err(format!(
-                "the recording has no column {} (columns found: {})",
+                "the recording has no column {} (columns found: {}; map a log's own names with --column QUANTITY=COLUMN:UNIT)",
                 missing.join(", "),
                 header.join(", ")
             ));
         }
-        let unwrap_all = |cols: &[Option<usize>]| cols.iter().map(|c| c.unwrap_or(0)).collect::<Vec<_>>();
-        let time = time.unwrap_or(0);
-        let angle_cols = match source {
-            AngleSource::Potentiometers => unwrap_all(&dx_cols),
-            AngleSource::Angles => unwrap_all(&phi_cols),
-        };
-        let (p_cols, mdot_cols) = (unwrap_all(&p_cols), unwrap_all(&mdot_cols));
+        // The columns read: quantity, column index.
+        let mut used: Vec<(String, usize)> = vec![("time".into(), time.unwrap_or(0))];
+        match source {
+            AngleSource::Potentiometers => {
+                used.push(("dX10_meas".into(), dx_cols[0].unwrap_or(0)));
+                used.push(("dX11_meas".into(), dx_cols[1].unwrap_or(0)));
+            }
+            AngleSource::Angles => {
+                used.push(("phi[1]".into(), phi_cols[0].unwrap_or(0)));
+                used.push(("phi[2]".into(), phi_cols[1].unwrap_or(0)));
+            }
+        }
+        for (i, c) in p_cols.iter().enumerate() {
+            used.push((format!("p_meas[{}]", i + 1), c.unwrap_or(0)));
+        }
+        if has_flows {
+            for (i, c) in mdot_cols.iter().enumerate() {
+                used.push((format!("mdot[{}]", i + 1), c.unwrap_or(0)));
+            }
+        }
+        let conversions: Vec<(f64, f64)> = used.iter().map(|(q, _)| map.conversion(q, atmosphere)).collect();
+        let mut ranges = vec![(f64::INFINITY, f64::NEG_INFINITY); used.len()];
         let mut rec = Recording::default();
         for (k, row) in reader.records().enumerate() {
             let line = line_of_row(k);
             let row = row.map_err(|e| format!("line {line}: {e}"))?;
-            let value = |c: usize| -> Result<f64, String> {
-                let name = &header[c];
-                let text = row.get(c).unwrap_or("");
+            let mut values = [0.0; 11];
+            for (slot, (_, c)) in used.iter().enumerate() {
+                let name = &header[*c];
+                let text = row.get(*c).unwrap_or("");
                 let v: f64 = text
                     .parse()
                     .map_err(|_| format!("line {line}: {name} = \"{text}\" is not a number"))?;
-                if v.is_finite() {
-                    Ok(v)
-                } else {
-                    Err(format!(
+                if !v.is_finite() {
+                    return Err(format!(
                         "line {line}: {name} is {text} (the recording must be finite everywhere)"
-                    ))
+                    ));
                 }
-            };
-            let t = value(time)?;
-            let angles = [value(angle_cols[0])?, value(angle_cols[1])?];
+                ranges[slot] = (ranges[slot].0.min(v), ranges[slot].1.max(v));
+                let (factor, offset) = conversions[slot];
+                values[slot] = factor * v + offset;
+            }
+            let angles = [values[1], values[2]];
             let dx = match source {
                 AngleSource::Potentiometers => angles,
                 AngleSource::Angles => sensor_length_changes(geometry, angles),
             };
-            rec.time.push(t);
+            rec.time.push(values[0]);
             rec.dx.push(dx);
-            rec.p.push([value(p_cols[0])?, value(p_cols[1])?, value(p_cols[2])?]);
+            rec.p.push([values[3], values[4], values[5]]);
             if has_flows {
-                rec.mdot
-                    .push([value(mdot_cols[0])?, value(mdot_cols[1])?, value(mdot_cols[2])?]);
+                rec.mdot.push([values[6], values[7], values[8]]);
             }
         }
+        let lines = used
+            .iter()
+            .zip(&ranges)
+            .zip(&conversions)
+            .map(|(((quantity, c), (lo, hi)), (factor, offset))| {
+                let si = QUANTITIES.iter().find(|(q, _)| q == quantity).map_or("", |(_, u)| u[0].name);
+                format!(
+                    "{quantity} <- column \"{}\" in {}: {lo:.6e} .. {hi:.6e}, read as {:.6e} .. {:.6e} {si}",
+                    header[*c],
+                    map.unit_name(quantity),
+                    factor * lo + offset,
+                    factor * hi + offset
+                )
+            })
+            .collect();
         rec.check()?;
-        Ok((rec, source))
+        Ok((rec, ReadSummary { source, lines }))
     }
 
     /// The checks every recording must pass before any fit: increasing time on a uniform grid

@@ -47,6 +47,11 @@ pub fn start_values(cal: &Calibration) -> serde_json::Value {
     serde_json::Value::Object(map)
 }
 
+/// Whether every signal of the calibrated simulation is within the poor-fit limits.
+pub fn poor_fit_free(cal: &Calibration) -> bool {
+    poor_fits(cal).is_empty()
+}
+
 /// The calibration as text: parameters with standard errors, warnings, fit per signal.
 pub fn text(cal: &Calibration) -> String {
     let mut out = String::new();
