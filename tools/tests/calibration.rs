@@ -365,21 +365,39 @@ fn a_log_with_its_own_names_and_units_reads_as_the_recording() {
     }
     // The summary echoes the mapping and the ranges: 4 bar absolute ± 1 bar is 3 bar gauge ± 1.
     let p1 = summary.lines.iter().find(|l| l.starts_with("p_meas[1]")).unwrap();
-    assert!(p1.contains("\"P1\"") && p1.contains("bar_gauge") && p1.contains("2.0") && p1.contains("4.0"), "{p1}");
+    assert!(
+        p1.contains("\"P1\"") && p1.contains("bar_gauge") && p1.contains("2.0") && p1.contains("4.0"),
+        "{p1}"
+    );
     // A gauge log of low pressures (1 to 3 bar absolute) read as absolute: gauge-looking
     // pressures are an error that says so; --gauge declares every pressure column gauge.
-    let low = synthetic(2.5, |t| [0.1 * (2.0 * PI * t).sin(), 0.05], |t| moving_pressures(t).map(|p| p - 2.0e5));
+    let low = synthetic(
+        2.5,
+        |t| [0.1 * (2.0 * PI * t).sin(), 0.05],
+        |t| moving_pressures(t).map(|p| p - 2.0e5),
+    );
     let mut gauge_log = String::from("time,dX10_meas,dX11_meas,P1,P2,P3\n");
     for k in 0..low.len() {
         let (dx, p) = (low.dx[k], low.p[k]);
-        gauge_log += &format!("{},{},{},{},{},{}\n", low.time[k], dx[0], dx[1], p[0] - 1e5, p[1] - 1e5, p[2] - 1e5);
+        gauge_log += &format!(
+            "{},{},{},{},{},{}\n",
+            low.time[k],
+            dx[0],
+            dx[1],
+            p[0] - 1e5,
+            p[1] - 1e5,
+            p[2] - 1e5
+        );
     }
     let mut undeclared = ColumnMap::default();
     for c in ["p_meas[1]=P1", "p_meas[2]=P2", "p_meas[3]=P3"] {
         undeclared.add_column(c).unwrap();
     }
     match Recording::from_csv_mapped(&gauge_log, &geometry, &undeclared, 1e5) {
-        Err(e) => assert!(e.contains("below the atmosphere") && e.contains("gauge") && e.contains("line "), "{e}"),
+        Err(e) => assert!(
+            e.contains("below the atmosphere") && e.contains("gauge") && e.contains("line "),
+            "{e}"
+        ),
         Ok(_) => panic!("gauge pressures read as absolute without an error"),
     }
     undeclared.gauge = true;
@@ -393,7 +411,10 @@ fn bad_column_mappings_name_the_argument_and_what_is_allowed() {
     use pneumatic_robot_tools::calibration::columns::ColumnMap;
     let mut map = ColumnMap::default();
     let e = map.add_column("dX10_meas=pot_a:inch").unwrap_err();
-    assert!(e.contains("--column dX10_meas=pot_a:inch") && e.contains("\"inch\"") && e.contains("mm"), "{e}");
+    assert!(
+        e.contains("--column dX10_meas=pot_a:inch") && e.contains("\"inch\"") && e.contains("mm"),
+        "{e}"
+    );
     let e = map.add_column("height=pot_a:mm").unwrap_err();
     assert!(e.contains("\"height\"") && e.contains("p_meas[1]"), "{e}");
     let e = map.add_column("pot_a").unwrap_err();
@@ -437,7 +458,9 @@ fn closed_loop_flows_recorded_slower_than_the_controller_commands_are_detected_a
         assert!(sampling.decimated, "every {n}: {sampling:?}");
         // Driven by the pressures, the gentle closed-loop motion cannot give the mechanics, nor
         // the pressure equation the volume law: every group refused with its reason.
-        let e = calibrate(&decimated, &CalibrationOptions::default()).unwrap_err().to_string();
+        let e = calibrate(&decimated, &CalibrationOptions::default())
+            .unwrap_err()
+            .to_string();
         for needle in [
             "sampled slower than they change",
             "inertia: driven by the measured pressures",
@@ -451,9 +474,9 @@ fn closed_loop_flows_recorded_slower_than_the_controller_commands_are_detected_a
 
 #[test]
 fn a_recording_without_flows_calibrates_the_mechanics_from_the_pressures() {
-    // Plant B's open-loop run, its flow columns dropped: inertias, m·d_c and viscous friction
-    // within the tolerances; tau_R within its 10 % with the report's warning; volume and valve
-    // refused for want of the flows.
+    // Plant B's open-loop run, its flow columns dropped: the inertias and the viscous friction
+    // within the tolerances; m·d_c and tau_R fitted but not written; volume and valve refused
+    // for want of the flows.
     let plant = study_plants().into_iter().find(|p| p.name.starts_with('B')).unwrap();
     let truth = plant.truth();
     let rec = plant.record(20.0).unwrap().without_flows();
@@ -467,14 +490,27 @@ fn a_recording_without_flows_calibrates_the_mechanics_from_the_pressures() {
         let (_, reason) = cal.skipped.iter().find(|(s, _)| *s == g).unwrap();
         assert!(reason.contains("needs the commanded flows"), "{reason}");
     }
-    for e in &cal.estimates {
+    for e in cal.estimates.iter().filter(|e| e.withheld.is_none()) {
         let error = e.value / e.parameter.get(&truth) - 1.0;
         let t = tolerance(e.parameter).unwrap();
         assert!(error.abs() <= t, "{}: {:+.2} %", e.parameter.name(), 100.0 * error);
     }
     assert!(report::poor_fit_free(&cal), "{:?}", cal.fits);
+    // The small torques are fitted but not written.
+    let json = report::start_values(&cal);
+    assert!(
+        json.get("plant.I1").is_some() && json.get("plant.friction.b").is_some(),
+        "{json}"
+    );
+    assert!(
+        json.get("plant.d_c").is_none() && json.get("plant.friction.tau_R").is_none(),
+        "{json}"
+    );
     let text = report::text(&cal);
-    assert!(text.contains("no flow columns") && text.contains("friction.tau_R: driven by the measured pressures"), "{text}");
+    assert!(
+        text.contains("no flow columns") && text.contains("not written: friction.tau_R"),
+        "{text}"
+    );
     // The pressures were the input: only the lengths have a residual.
     assert_eq!(cal.fits.len(), 2);
 }
@@ -497,7 +533,11 @@ fn a_length_in_the_wrong_unit_ends_in_a_poor_fit_and_undetermined_errors_print_s
     };
     let cal = calibrate(&rec, &options).unwrap();
     let poor = pneumatic_robot_tools::calibration::poor_fits(&cal);
-    assert!(poor.iter().any(|p| p.starts_with("dX10_meas") && p.contains("times the noise level")), "{poor:?}");
+    assert!(
+        poor.iter()
+            .any(|p| p.starts_with("dX10_meas") && p.contains("times the noise level")),
+        "{poor:?}"
+    );
     let text = report::text(&cal);
     assert!(text.contains("POOR FIT") && text.contains("wrong units"), "{text}");
     // Start values written with --accept-poor-fit say so.
@@ -510,5 +550,9 @@ fn a_length_in_the_wrong_unit_ends_in_a_poor_fit_and_undetermined_errors_print_s
     let text = report::text(&undetermined);
     let row = text.lines().find(|l| l.starts_with("| I1 |")).unwrap();
     assert!(row.contains("undetermined") && !row.contains("0.00e0"), "{row}");
-    assert!(report::parameters_csv(&undetermined).lines().nth(1).unwrap().ends_with(",undetermined"));
+    assert!(report::parameters_csv(&undetermined)
+        .lines()
+        .nth(1)
+        .unwrap()
+        .ends_with(",undetermined"));
 }

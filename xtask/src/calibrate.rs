@@ -4,8 +4,8 @@
 
 use pneumatic_robot::physics::sensors::SensorParameters;
 use pneumatic_robot::physics::PlantParameters;
-use pneumatic_robot_tools::calibration::experiment::{excitation_start_values, FlowExcitation, RECOMMENDED_DURATION};
 use pneumatic_robot_tools::calibration::columns::ColumnMap;
+use pneumatic_robot_tools::calibration::experiment::{excitation_start_values, FlowExcitation, RECOMMENDED_DURATION};
 use pneumatic_robot_tools::calibration::recording::Recording;
 use pneumatic_robot_tools::calibration::study::{
     controller_study, controller_table, recover, recovery_summary, recovery_table, study_plants, STUDY_DURATION,

@@ -18,7 +18,10 @@ const fn unit(name: &'static str, factor: f64, gauge: bool) -> Unit {
 
 const TIME_UNITS: &[Unit] = &[unit("s", 1.0, false), unit("ms", 1e-3, false)];
 const LENGTH_UNITS: &[Unit] = &[unit("m", 1.0, false), unit("cm", 1e-2, false), unit("mm", 1e-3, false)];
-const ANGLE_UNITS: &[Unit] = &[unit("rad", 1.0, false), unit("deg", std::f64::consts::PI / 180.0, false)];
+const ANGLE_UNITS: &[Unit] = &[
+    unit("rad", 1.0, false),
+    unit("deg", std::f64::consts::PI / 180.0, false),
+];
 const PRESSURE_UNITS: &[Unit] = &[
     unit("Pa", 1.0, false),
     unit("kPa", 1e3, false),

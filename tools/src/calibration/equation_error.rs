@@ -286,7 +286,11 @@ fn least_squares(rows: &[Vec<f64>], y: &[f64]) -> Result<Vec<f64>, String> {
 
 /// [`least_squares`] with the standard errors of the unknowns, for residuals correlated over
 /// `correlated_rows` neighbouring rows.
-fn least_squares_with_errors(rows: &[Vec<f64>], y: &[f64], correlated_rows: f64) -> Result<(Vec<f64>, Vec<f64>), String> {
+fn least_squares_with_errors(
+    rows: &[Vec<f64>],
+    y: &[f64],
+    correlated_rows: f64,
+) -> Result<(Vec<f64>, Vec<f64>), String> {
     let m = rows.len();
     let n = rows.first().map_or(0, Vec::len);
     if m < 10 * n.max(1) {
@@ -481,7 +485,11 @@ fn pressure_dynamics_with_errors(
 /// the RMS torque that the pressure sensors' noise `sigma_p` stands for (`σ_p` times the
 /// pressure's lever `∂τ_j/∂p_i`, summed over the muscles in quadrature), over the smoothed
 /// samples.
-pub fn inertial_and_pressure_noise_torques(s: &Smoothed, start: &PlantParameters, sigma_p: f64) -> ([f64; 2], [f64; 2]) {
+pub fn inertial_and_pressure_noise_torques(
+    s: &Smoothed,
+    start: &PlantParameters,
+    sigma_p: f64,
+) -> ([f64; 2], [f64; 2]) {
     let plant = Plant::new(start.clone());
     let mut inertial = [0.0; 2];
     let mut noise = [0.0; 2];

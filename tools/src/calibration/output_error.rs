@@ -11,7 +11,7 @@ use super::decimation::{flow_sampling, FlowSampling};
 use super::equation_error::{
     estimate, excitation, smooth, volume_from_pressure_equation, Smoothed, SMOOTHING_DEGREE, SMOOTHING_WINDOW,
 };
-use super::pressure_driven::{dynamic_excitation, simulate_plate, MIN_COULOMB_OVER_NOISE, MIN_DYNAMIC_EXCITATION};
+use super::pressure_driven::{dynamic_excitation, simulate_plate, MIN_DYNAMIC_EXCITATION};
 use super::recording::Recording;
 use super::smoothing::SavitzkyGolay;
 use super::{CalibrationError, Group, Parameter};
@@ -113,6 +113,8 @@ pub struct ParameterEstimate {
     /// Whether the value is the equation-error estimate of the pressure equation alone (the
     /// volume law when the flows are sampled slower than they change), not an output-error fit.
     pub from_pressure_equation: bool,
+    /// Fitted (the others need it) but not written to the start values, and why.
+    pub withheld: Option<String>,
 }
 
 impl ParameterEstimate {
@@ -419,10 +421,9 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
     // With the pressures as the input: the volume law from the pressure equation, kept only
     // when that determines it.
     let window = 2 * SavitzkyGolay::with_window(SMOOTHING_WINDOW, SMOOTHING_DEGREE, rec.step()).half_width + 1;
-    let volume_by_pressure_equation = (drive == Drive::Pressures && rec.has_flows()).then(|| {
-        volume_from_pressure_equation(&smoothed, start, Group::Volume.parameters(), window)
-    });
-    let (excitation_by_pressures, coulomb_by_pressures) = dynamic_excitation(&smoothed, start, sigma_p);
+    let volume_by_pressure_equation = (drive == Drive::Pressures && rec.has_flows())
+        .then(|| volume_from_pressure_equation(&smoothed, start, Group::Volume.parameters(), window));
+    let (excitation_by_pressures, _) = dynamic_excitation(&smoothed, start, sigma_p);
     // What the drive cannot determine: without flows neither the volume law nor the valve
     // (the excitation check says so); with flows sampled slower than they change not the
     // valve (the limit acts sample by sample), and the volume law only if the pressure
@@ -435,7 +436,7 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
             (Drive::Pressures, Group::Volume) => match &volume_by_pressure_equation {
                 Some(Ok((values, errors))) => {
                     let relative = errors[0] / values[0].abs();
-                    (!(relative <= VOLUME_RELATIVE_ERROR_LIMIT)).then(|| format!(
+                    (relative.is_nan() || relative > VOLUME_RELATIVE_ERROR_LIMIT).then(|| format!(
                         "with the flows sampled slower than they change, the volume law comes from the pressure equation alone, and that determines volume.bV0 only to {:.1} % (standard error; at most {:.1} % accepted): record the flows at every controller sample",
                         100.0 * relative,
                         100.0 * VOLUME_RELATIVE_ERROR_LIMIT
@@ -446,7 +447,7 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
             },
             (Drive::Pressures, Group::Inertia | Group::Friction | Group::Muscle) => {
                 let weakest = excitation_by_pressures.iter().copied().fold(f64::INFINITY, f64::min);
-                (!(weakest >= MIN_DYNAMIC_EXCITATION)).then(|| format!(
+                (weakest.is_nan() || weakest < MIN_DYNAMIC_EXCITATION).then(|| format!(
                     "driven by the measured pressures, the plate's inertial torque is only {weakest:.2} times the torque the pressure sensors' noise ({sigma_p:.0} Pa) stands for (at least {MIN_DYNAMIC_EXCITATION} needed): the plate moves too gently for its mechanics to stand out of that noise (in a closed loop the controller also feeds the noise back into the real pressures), and the estimates would be off by 10-40 %. Record the flows at every controller sample (0.1 ms), or run the open-loop flows of --experiment"
                 ))
             }
@@ -493,13 +494,6 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
         .iter()
         .partition(|p| drive == Drive::Flows || p.group() != Group::Volume);
     let (ee, mut warnings) = estimate(&smoothed, start, &all_parameters);
-    let weakest_coulomb = coulomb_by_pressures.iter().copied().fold(f64::INFINITY, f64::min);
-    if drive == Drive::Pressures && groups.contains(&Group::Friction) && weakest_coulomb < MIN_COULOMB_OVER_NOISE {
-        warnings.push(format!(
-            "friction.tau_R: driven by the measured pressures, the Coulomb friction ({:.2e} N.m at the start) is only {weakest_coulomb:.2} times the torque the pressure sensors' noise stands for; on the study's open-loop plants it came out 5-18 % off, beyond what its standard error says (the flows at every sample determine it within 1 %)",
-            start.friction.coulomb
-        ));
-    }
     let mut base = start.clone();
     for p in &all_parameters {
         if let Some(v) = ee.get(p.name()) {
@@ -508,7 +502,11 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
     }
     let mut pressure_equation_estimates = Vec::new();
     if let (false, Some(Ok((values, errors)))) = (by_pressure_equation.is_empty(), &volume_by_pressure_equation) {
-        for ((p, v), e) in by_pressure_equation.iter().zip(values.iter().copied()).zip(errors.iter().copied()) {
+        for ((p, v), e) in by_pressure_equation
+            .iter()
+            .zip(values.iter().copied())
+            .zip(errors.iter().copied())
+        {
             p.set(&mut base, v);
             pressure_equation_estimates.push(ParameterEstimate {
                 parameter: *p,
@@ -517,6 +515,7 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
                 value: v,
                 std_error: if e.is_finite() && e > 0.0 { e } else { f64::NAN },
                 from_pressure_equation: true,
+                withheld: None,
             });
         }
     }
@@ -533,7 +532,7 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
     let before = simulate_driven(drive, start, &options.sensors, options.flow_timing, rec, &initial)
         .map_err(|e| CalibrationError::Fit(format!("the simulation at the start values failed: {e}")))?;
     let setting = Setting {
-        rec: rec,
+        rec,
         options,
         drive,
         parameters: &parameters,
@@ -543,7 +542,9 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
     };
     let (problem, theta, r, cost, iterations, mut simulations) = if parameters.is_empty() {
         let problem = setting.problem(base.clone());
-        let r = problem.residuals(&[]).ok_or_else(|| CalibrationError::Fit("the simulation failed".into()))?;
+        let r = problem
+            .residuals(&[])
+            .ok_or_else(|| CalibrationError::Fit("the simulation failed".into()))?;
         let cost = half_sum_of_squares(&r);
         (problem, Vec::new(), r, cost, 0, 1)
     } else {
@@ -602,6 +603,8 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
                     f64::NAN
                 },
                 from_pressure_equation: false,
+                withheld: (drive == Drive::Pressures && matches!(p, Parameter::GravityMoment | Parameter::Coulomb))
+                    .then(|| WITHHELD_WHEN_PRESSURE_DRIVEN.to_string()),
             }
         })
         .collect();
@@ -658,8 +661,15 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
         row[q] = 1.0;
         correlations.push(row);
     }
-    let after = simulate_driven(drive, &calibrated, &options.sensors, options.flow_timing, rec, &initial_final)
-        .map_err(|e| CalibrationError::Fit(format!("the simulation at the calibrated values failed: {e}")))?;
+    let after = simulate_driven(
+        drive,
+        &calibrated,
+        &options.sensors,
+        options.flow_timing,
+        rec,
+        &initial_final,
+    )
+    .map_err(|e| CalibrationError::Fit(format!("the simulation at the calibrated values failed: {e}")))?;
     let fits = signal_fits(rec, &before, &after);
     Ok(Calibration {
         drive,
@@ -683,6 +693,9 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
         seconds: started.elapsed().as_secs_f64(),
     })
 }
+
+/// Why `m·d_c` and `tau_R` are fitted but not written when the pressures drive the plate.
+pub const WITHHELD_WHEN_PRESSURE_DRIVEN: &str = "driven by the measured pressures, the small torques (gravity, Coulomb friction; a tenth of the torque the pressure sensors' noise stands for) come out 5-18 % off, beyond their standard errors: fitted so that the others are right, not written to start_values.json (record the commanded flows to calibrate them)";
 
 /// Relative standard error of `bV0` from the pressure equation beyond which the volume group
 /// is refused (the study's tolerance is 2 %).
@@ -833,7 +846,8 @@ pub fn poor_fits(cal: &Calibration) -> Vec<String> {
     let mut poor = Vec::new();
     for f in &cal.fits {
         let ratio = f.ratio();
-        if !(ratio <= POOR_FIT_RATIO) {
+        // A NaN ratio (no noise estimate) is no good fit either.
+        if ratio.is_nan() || ratio > POOR_FIT_RATIO {
             poor.push(format!(
                 "{}: the calibrated residual is {ratio:.3} times the noise level ({:.3e} {} against {:.3e} {}; at most {POOR_FIT_RATIO} allowed)",
                 f.name, f.rms_calibrated, f.unit, f.noise, f.unit

@@ -15,7 +15,8 @@
 //! per cent; a closed loop moves the plate gently and feeds the sensors' noise back into the
 //! real pressures, and the estimates would be off by 10–40 %: the calibration refuses the
 //! mechanical groups then ([`dynamic_excitation`]). The Coulomb friction, a torque far below
-//! the noise's, comes out 5–18 % off even on open-loop recordings; the report warns.
+//! the noise's, and the gravity moment come out 5–18 % off even on open-loop recordings: they
+//! are fitted (the inertias need them) but not written as start values.
 
 use super::equation_error::{inertial_and_pressure_noise_torques, Smoothed};
 use super::output_error::{InitialState, Simulated};
@@ -62,7 +63,8 @@ pub fn simulate_plate(params: &PlantParameters, rec: &Recording, initial: &Initi
     };
     let add = |s: [f64; 4], d: [f64; 4], h: f64| -> [f64; 4] { std::array::from_fn(|i| s[i] + h * d[i]) };
     for k in initial.row..rec.len() {
-        out.dx.push(sensor_length_changes(&params.geometry, [state[0], state[1]]));
+        out.dx
+            .push(sensor_length_changes(&params.geometry, [state[0], state[1]]));
         if k + 1 == rec.len() {
             break;
         }
@@ -107,9 +109,3 @@ pub fn dynamic_excitation(s: &Smoothed, start: &PlantParameters, sigma_p: f64) -
 /// Found on the study's recordings: the closed-loop multi-sine gives 0.11–0.21 (and estimates
 /// 10–40 % off), the open-loop flows of `--experiment` 0.44–1.1 (within a few per cent).
 pub const MIN_DYNAMIC_EXCITATION: f64 = 0.3;
-
-/// The Coulomb friction over the pressure noise's torque below which the report warns that
-/// tau_R is loosely determined when the pressures drive the plate. The default sensors give
-/// 0.07, and tau_R came out 5–18 % off on the study's open-loop plants (b within 1.4 %). It
-/// is fitted all the same: left at a wrong start value it would spoil the inertias.
-pub const MIN_COULOMB_OVER_NOISE: f64 = 0.5;

@@ -1,9 +1,9 @@
 //! A recording of a run: the time, the potentiometer lengths (or the angles), the measured
 //! pressures and the commanded mass flows, read from CSV under the FMU's output names.
 
+use super::columns::{ColumnMap, QUANTITIES};
 use pneumatic_robot::physics::kinematics::{sensor_length_changes, sensor_lengths_with_jacobian, Rotation};
 use pneumatic_robot::physics::params::Geometry;
-use super::columns::{ColumnMap, QUANTITIES};
 use std::fmt::Write as _;
 
 /// Shortest run the calibration accepts, s: the slowest plate mode (about 1 Hz with the
@@ -116,7 +116,10 @@ impl Recording {
                 Some(m) => {
                     let found = header.iter().position(|h| *h == m.column);
                     if found.is_none() {
-                        errors.push(format!("{quantity}={}: the recording has no column \"{}\"", m.column, m.column));
+                        errors.push(format!(
+                            "{quantity}={}: the recording has no column \"{}\"",
+                            m.column, m.column
+                        ));
                     }
                     found
                 }
@@ -243,7 +246,10 @@ impl Recording {
             .zip(&ranges)
             .zip(&conversions)
             .map(|(((quantity, c), (lo, hi)), (factor, offset))| {
-                let si = QUANTITIES.iter().find(|(q, _)| q == quantity).map_or("", |(_, u)| u[0].name);
+                let si = QUANTITIES
+                    .iter()
+                    .find(|(q, _)| q == quantity)
+                    .map_or("", |(_, u)| u[0].name);
                 format!(
                     "{quantity} <- column \"{}\" in {}: {lo:.6e} .. {hi:.6e}, read as {:.6e} .. {:.6e} {si}",
                     header[*c],
@@ -350,10 +356,18 @@ impl Recording {
     /// The recording as CSV under the FMU's names (what [`Self::from_csv`] reads back).
     pub fn to_csv(&self) -> String {
         let mut out = String::from("time,dX10_meas,dX11_meas,p_meas[1],p_meas[2],p_meas[3]");
-        out += if self.has_flows() { ",mdot[1],mdot[2],mdot[3]\n" } else { "\n" };
+        out += if self.has_flows() {
+            ",mdot[1],mdot[2],mdot[3]\n"
+        } else {
+            "\n"
+        };
         for k in 0..self.len() {
             let (dx, p) = (self.dx[k], self.p[k]);
-            let _ = write!(out, "{},{:e},{:e},{},{},{}", self.time[k], dx[0], dx[1], p[0], p[1], p[2]);
+            let _ = write!(
+                out,
+                "{},{:e},{:e},{},{},{}",
+                self.time[k], dx[0], dx[1], p[0], p[1], p[2]
+            );
             if let Some(m) = self.mdot.get(k) {
                 let _ = write!(out, ",{:e},{:e},{:e}", m[0], m[1], m[2]);
             }

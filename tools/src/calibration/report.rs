@@ -30,7 +30,7 @@ pub fn start_values(cal: &Calibration) -> serde_json::Value {
         // key, so the values are not used by mistake; remove it to use them).
         map.insert(POOR_FIT_KEY.into(), serde_json::json!(poor.join("; ")));
     }
-    for e in &cal.estimates {
+    for e in cal.estimates.iter().filter(|e| e.withheld.is_none()) {
         let (names, in_controller) = e.parameter.fmu_names();
         for name in names {
             let value = if e.parameter == Parameter::GravityMoment {
@@ -118,6 +118,14 @@ pub fn text(cal: &Calibration) -> String {
             let _ = writeln!(out);
         }
     }
+    for e in cal.estimates.iter().filter(|e| e.withheld.is_some()) {
+        let _ = writeln!(
+            out,
+            "not written: {}: {}",
+            e.parameter.name(),
+            e.withheld.as_deref().unwrap_or("")
+        );
+    }
     for w in &cal.warnings {
         let _ = writeln!(out, "warning: {w}");
     }
@@ -141,10 +149,7 @@ pub fn text(cal: &Calibration) -> String {
         );
     }
     if cal.drive == Drive::Pressures {
-        let _ = writeln!(
-            out,
-            "| p_meas[1..3] | the input of the simulation | | | |"
-        );
+        let _ = writeln!(out, "| p_meas[1..3] | the input of the simulation | | | |");
     }
     let poor = poor_fits(cal);
     if poor.is_empty() {
@@ -199,7 +204,8 @@ pub fn parameters_csv(cal: &Calibration) -> String {
             e.start,
             e.equation_error.map_or(String::new(), |v| format!("{v:e}")),
             e.value,
-            e.determined_std_error().map_or("undetermined".to_string(), |v| format!("{v:e}"))
+            e.determined_std_error()
+                .map_or("undetermined".to_string(), |v| format!("{v:e}"))
         );
     }
     out
