@@ -206,17 +206,23 @@ MULTISINE = {"ctrl.traj.mode": 2, "ctrl.traj.ms1.A[1]": 0.1, "ctrl.traj.ms1.A[2]
              "ctrl.traj.ms2.f[1]": 0.5, "ctrl.traj.ms2.f[2]": 1.3, "ctrl.traj.ms2.f[3]": 2.9}
 
 
+def closed_loop_recording(tmp_path, output_interval):
+    """10 s of the closed-loop FMU with the plant moved by MOVED, following MULTISINE, recorded by
+    fmpy every `output_interval` s (the controller commands every 0.1 ms): the CSV and the truth."""
+    truth = {name: DEFAULTS[name] * factor for name, factor in MOVED.items()}
+    result = simulate_fmu(str(REPO_ROOT / "target" / "fmu" / "PneumaticRobot.fmu"), stop_time=10.0, step_size=1e-4,
+                          output_interval=output_interval, start_values={**MULTISINE, **truth}, output=OUTPUTS)
+    path = tmp_path / "closed_loop.csv"
+    write_csv(str(path), result)
+    return path, truth
+
+
 def test_a_recording_of_the_closed_loop_fmu_calibrates_too(tmp_path):
     """The closed-loop FMU following the excitation of `cargo xtask calibrate --experiment` (its
     multi-sine, set here by name), recorded by fmpy at every controller sample: the flows are the
     controller's commands, computed from the noisy measurements."""
-    truth = {name: DEFAULTS[name] * factor for name, factor in MOVED.items()}
-    result = simulate_fmu(str(REPO_ROOT / "target" / "fmu" / "PneumaticRobot.fmu"), stop_time=10.0, step_size=1e-4,
-                          output_interval=1e-4, start_values={**MULTISINE, **truth}, output=OUTPUTS)
-    path = tmp_path / "closed_loop.csv"
-    write_csv(str(path), result)
-    out = tmp_path / "out"
-    stdout, _ = calibrate_and_compare(path, out, truth)
+    path, truth = closed_loop_recording(tmp_path, 1e-4)
+    stdout, _ = calibrate_and_compare(path, tmp_path / "out", truth)
     # The controller keeps the flows well inside the valve's limit: no valve group.
     assert "group valve left at its start values" in stdout, stdout
 
@@ -225,11 +231,7 @@ def test_the_closed_loop_fmu_recorded_at_1_ms_is_refused_with_the_reason(tmp_pat
     """fmpy's usual 1 ms output interval while the controller commands every 0.1 ms: each row holds
     one of ten flow samples. The calibration detects it and, the closed loop moving the plate too
     gently for the pressure-driven mechanics, refuses every group with its reason: no start values."""
-    truth = {name: DEFAULTS[name] * factor for name, factor in MOVED.items()}
-    result = simulate_fmu(str(REPO_ROOT / "target" / "fmu" / "PneumaticRobot.fmu"), stop_time=10.0, step_size=1e-4,
-                          output_interval=1e-3, start_values={**MULTISINE, **truth}, output=OUTPUTS)
-    path = tmp_path / "closed_loop_1ms.csv"
-    write_csv(str(path), result)
+    path, _ = closed_loop_recording(tmp_path, 1e-3)
     out = tmp_path / "out"
     run = calibrate(str(path), "--out", str(out), "--no-plots")
     assert run.returncode != 0

@@ -33,7 +33,7 @@ fn a_plant_moved_by_minus_30_to_plus_40_percent_is_recovered_within_the_toleranc
     let plant = study_plants().into_iter().find(|p| p.name.starts_with('B')).unwrap();
     let truth = plant.truth();
     let result = recover(&plant, 20.0).unwrap();
-    let cal = &result.calibration;
+    let cal = result.calibration.as_ref().unwrap();
     let fitted: Vec<Parameter> = cal.estimates.iter().map(|e| e.parameter).collect();
     for p in [
         Parameter::I1,

@@ -49,11 +49,12 @@ pub struct CalibrateArgs {
     /// Output directory.
     #[arg(long, default_value = "results/calibration")]
     pub out: PathBuf,
-    /// Write the excitation run to record instead (closed-loop multi-sine start values and
-    /// open-loop flows for the plant FMU).
+    /// Write the excitation run to record instead, into OUT/experiment/ (closed-loop
+    /// multi-sine start values and open-loop flows for the plant FMU); takes no recording.
     #[arg(long)]
     pub experiment: bool,
-    /// Regenerate the recovery and controller tables of docs/calibration.md.
+    /// Regenerate the recovery and controller tables of docs/calibration.md and the summary in
+    /// README.md (the study's files into OUT/study.md); takes no recording.
     #[arg(long)]
     pub study: bool,
     /// Do not draw the plots.
@@ -230,9 +231,11 @@ fn study(root: &Path, out: &Path) -> Result<()> {
     for plant in study_plants() {
         let r = recover(&plant, STUDY_DURATION)?;
         eprintln!(
-            "  {}: {:.1} s, passes: {}",
+            "  {}: {}, passes: {}",
             plant.name,
-            r.calibration.seconds,
+            r.calibration
+                .as_ref()
+                .map_or("refused".to_string(), |c| format!("{:.1} s", c.seconds)),
             r.passes()
         );
         results.push(r);

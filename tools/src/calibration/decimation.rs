@@ -20,8 +20,9 @@ use pneumatic_robot::physics::PlantParameters;
 /// Rows of the moving average whose difference is the row-to-row part of a signal: short
 /// against the plate's motion at 1–5 ms rows (9 to 45 ms).
 const SMOOTHING_ROWS: usize = 9;
-/// Slope below which the flows count as sampled slower than they change: halfway between the
-/// 1 of held flows and the 0.1 of a 10 kHz command recorded at 1 ms.
+/// Slope below which the flows count as sampled slower than they change: held flows give
+/// slopes of order 1 (below it: the gain is taken at the start values, and a saturating valve
+/// breaks the proportion), a 10 kHz closed-loop command recorded at 1 or 5 ms about 0.
 pub const DECIMATION_SLOPE: f64 = 0.25;
 /// The slope must be this many standard errors below [`DECIMATION_SLOPE`] to count: with flows
 /// whose row-to-row part is lost in the pressure noise, the recording cannot tell, and it
@@ -48,7 +49,7 @@ impl FlowSampling {
             .collect::<Vec<_>>()
             .join(", ");
         format!(
-            "the pressures' row-to-row changes follow the recorded flows with slopes {slopes} (muscles 1, 2, 3; 1 when each row's flow acted over the row, below {DECIMATION_SLOPE}: the flows changed within the rows)"
+            "the pressures' row-to-row changes follow the recorded flows with slopes {slopes} (muscles 1, 2, 3; of order 1 when each row's flow acted over the row, near 0 when the flows changed within the rows; the threshold is {DECIMATION_SLOPE})"
         )
     }
 }

@@ -448,7 +448,7 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
             (Drive::Pressures, Group::Inertia | Group::Friction | Group::Muscle) => {
                 let weakest = excitation_by_pressures.iter().copied().fold(f64::INFINITY, f64::min);
                 (weakest.is_nan() || weakest < MIN_DYNAMIC_EXCITATION).then(|| format!(
-                    "driven by the measured pressures, the plate's inertial torque is only {weakest:.2} times the torque the pressure sensors' noise ({sigma_p:.0} Pa) stands for (at least {MIN_DYNAMIC_EXCITATION} needed): the plate moves too gently for its mechanics to stand out of that noise (in a closed loop the controller also feeds the noise back into the real pressures), and the estimates would be off by 10-40 %. Record the flows at every controller sample (0.1 ms), or run the open-loop flows of --experiment"
+                    "driven by the measured pressures, the plate's inertial torque is only {weakest:.2} times the torque the pressure sensors' noise ({sigma_p:.0} Pa) stands for (at least {MIN_DYNAMIC_EXCITATION} needed): the plate moves too gently for its mechanics to stand out of that noise (in a closed loop the controller also feeds the noise back into the real pressures), and the estimates would be far off (docs/calibration.md, section 4). Record the flows at every controller sample (0.1 ms), or run the open-loop flows of --experiment"
                 ))
             }
             _ => None,
@@ -695,7 +695,7 @@ pub fn calibrate(rec: &Recording, options: &CalibrationOptions) -> Result<Calibr
 }
 
 /// Why `m·d_c` and `tau_R` are fitted but not written when the pressures drive the plate.
-pub const WITHHELD_WHEN_PRESSURE_DRIVEN: &str = "driven by the measured pressures, the small torques (gravity, Coulomb friction; a tenth of the torque the pressure sensors' noise stands for) come out 5-18 % off, beyond their standard errors: fitted so that the others are right, not written to start_values.json (record the commanded flows to calibrate them)";
+pub const WITHHELD_WHEN_PRESSURE_DRIVEN: &str = "driven by the measured pressures, the small torques (gravity, Coulomb friction; a tenth of the torque the pressure sensors' noise stands for) come out several times their standard errors off: fitted so that the others are right, not written to start_values.json (record the commanded flows to calibrate them)";
 
 /// Relative standard error of `bV0` from the pressure equation beyond which the volume group
 /// is refused (the study's tolerance is 2 %).
