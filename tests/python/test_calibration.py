@@ -165,6 +165,28 @@ def test_a_length_in_the_wrong_unit_ends_in_an_error_without_start_values(record
     assert "units" in run.stderr and ("no pose" in run.stderr or "poor fit" in run.stderr), run.stderr[-3000:]
 
 
+def test_lengths_off_by_a_factor_end_in_the_poor_fit_error_unless_accepted(recording, tmp_path):
+    # The lengths logged at twice their size (a wrong lever or unit that still gives poses the
+    # plate can reach): the fit cannot reproduce them.
+    _, _, result = recording
+    path = tmp_path / "lab.csv"
+    lab_log(result, path, length_unit_factor=2e3)
+    out = tmp_path / "out"
+    run = calibrate(str(path), "--out", str(out), "--no-plots", "--fit", "inertia,friction", *LAB_MAPPING)
+    assert run.returncode != 0
+    assert not (out / "start_values.json").exists()
+    assert re.search(r"dX1[01]_meas: the calibrated residual is [0-9.]+ times the noise level", run.stderr), run.stderr[-3000:]
+    for cause in ("sampled slower", "wrong units", "gauge", "delay", "dynamics the model does not have"):
+        assert cause in run.stderr, cause
+    assert (out / "report.md").is_file() and "POOR FIT" in (out / "report.md").read_text()
+    accepted = calibrate(str(path), "--out", str(out), "--no-plots", "--fit", "inertia,friction", "--accept-poor-fit",
+                         *LAB_MAPPING)
+    assert accepted.returncode == 0, accepted.stderr[-3000:]
+    values = json.loads((out / "start_values.json").read_text())
+    assert "dX10_meas" in values["calibration.poor_fit"]
+    assert "--accept-poor-fit: start_values.json written all the same" in (out / "report.md").read_text()
+
+
 def test_a_recording_without_flows_calibrates_the_mechanics_from_the_pressures(recording, tmp_path):
     path, truth, result = recording
     names = [n for n in result.dtype.names if not n.startswith("mdot")]

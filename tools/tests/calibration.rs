@@ -556,3 +556,26 @@ fn a_length_in_the_wrong_unit_ends_in_a_poor_fit_and_undetermined_errors_print_s
         .unwrap()
         .ends_with(",undetermined"));
 }
+
+#[test]
+fn gauge_pressures_given_as_absolute_are_refused_or_end_in_a_poor_fit() {
+    // Plant B's run with the atmosphere taken off every pressure: never a silent answer.
+    let plant = study_plants().into_iter().find(|p| p.name.starts_with('B')).unwrap();
+    let mut rec = plant.record(20.0).unwrap();
+    for p in &mut rec.p {
+        *p = p.map(|v| v - 1e5);
+    }
+    let options = CalibrationOptions {
+        sensors: plant.sensors(),
+        max_iterations: 8,
+        ..CalibrationOptions::default()
+    };
+    match calibrate(&rec, &options) {
+        Err(e) => assert!(e.to_string().contains("gauge"), "{e}"),
+        Ok(cal) => assert!(
+            !pneumatic_robot_tools::calibration::poor_fits(&cal).is_empty(),
+            "{:?}",
+            cal.fits
+        ),
+    }
+}
