@@ -4,20 +4,24 @@
 
 use pneumatic_robot::physics::sensors::SensorParameters;
 use pneumatic_robot::physics::PlantParameters;
+use pneumatic_robot_tools::calibration::columns::ColumnMap;
 use pneumatic_robot_tools::calibration::experiment::{excitation_start_values, FlowExcitation, RECOMMENDED_DURATION};
 use pneumatic_robot_tools::calibration::recording::Recording;
 use pneumatic_robot_tools::calibration::study::{
     controller_study, controller_table, recover, recovery_summary, recovery_table, study_plants, STUDY_DURATION,
 };
-use pneumatic_robot_tools::calibration::{calibrate, report, CalibrationOptions, FlowTiming, Group};
+use pneumatic_robot_tools::calibration::{
+    calibrate, poor_fits, report, CalibrationOptions, FlowTiming, Group, POOR_FIT_ADVICE,
+};
+use pneumatic_robot_tools::commands::{check_output_directory, given_or_default};
 use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
 pub struct CalibrateArgs {
-    /// Recording CSV (a relative path from the repository root): time, dX10_meas and dX11_meas (or phi[1], phi[2]), p_meas[1..3], mdot[1..3]
-    /// (a result CSV of the plant or closed-loop FMU written by fmpy is one).
+    /// Recording CSV (a relative path is taken from the current directory): time, dX10_meas and dX11_meas (or phi[1], phi[2]), p_meas[1..3], and mdot[1..3] if recorded
+    /// (a result CSV of the plant or closed-loop FMU written by fmpy is one; other names and units: --column, --time, --gauge).
     pub recording: Option<PathBuf>,
     /// Groups to fit, comma-separated: inertia, friction, volume, valve, muscle (default: every
     /// group but muscle that the recording excites).
@@ -32,19 +36,37 @@ pub struct CalibrateArgs {
     /// command with its measurement); default: it acted up to row k, as in fmpy's result CSV.
     #[arg(long)]
     pub flows_lead: bool,
-    /// Output directory.
-    #[arg(long, default_value = "results/calibration")]
-    pub out: PathBuf,
-    /// Write the excitation run to record instead (closed-loop multi-sine start values and
-    /// open-loop flows for the plant FMU).
+    /// A log's own column for a quantity of the recording, with its unit:
+    /// QUANTITY=COLUMN[:UNIT], e.g. dX10_meas=pot_x:mm, phi[1]=angle_a:deg, p_meas[1]=P1:bar
+    /// (or bar_gauge, kPa, Pa_gauge...), mdot[1]=flow1:g/s; repeat per column.
+    #[arg(long = "column", value_name = "QUANTITY=COLUMN[:UNIT]")]
+    pub columns: Vec<String>,
+    /// The log's time column and unit: COLUMN[:UNIT] (s or ms), e.g. t:ms.
+    #[arg(long, value_name = "COLUMN[:UNIT]")]
+    pub time: Option<String>,
+    /// Every pressure column holds gauge pressures (the atmosphere, plant.p_atm, is added).
+    #[arg(long)]
+    pub gauge: bool,
+    /// Output directory; a relative path is taken from the current directory [default:
+    /// results/calibration in the repository].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write the excitation run to record instead, into OUT/experiment/ (closed-loop
+    /// multi-sine start values and open-loop flows for the plant FMU); takes no recording.
     #[arg(long)]
     pub experiment: bool,
-    /// Regenerate the recovery and controller tables of docs/calibration.md.
+    /// Regenerate the recovery and controller tables of docs/calibration.md and the summary in
+    /// README.md (the study's files into OUT/study.md); takes no recording.
     #[arg(long)]
     pub study: bool,
     /// Do not draw the plots.
     #[arg(long)]
     pub no_plots: bool,
+    /// Write start_values.json even when the calibrated simulation does not reproduce the
+    /// recording (a residual above twice the noise, or worse than at the start values on some
+    /// signal); the report and the JSON (key "calibration.poor_fit") say so.
+    #[arg(long)]
+    pub accept_poor_fit: bool,
 }
 
 type Result<T> = std::result::Result<T, String>;
@@ -53,25 +75,57 @@ fn write(path: &Path, text: &str) -> Result<()> {
     fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
+/// The files a calibration wrote (for the plots), and the poor-fit error to end with once the
+/// plots are drawn (they show why).
+pub type Written = (Vec<PathBuf>, Option<String>);
+
+/// The default output directory, inside the repository.
+pub const DEFAULT_OUT: &str = "results/calibration";
+
 /// The command; returns the files written (for the plots) when a recording was calibrated.
-pub fn calibrate_command(root: &Path, args: &CalibrateArgs) -> Result<Vec<PathBuf>> {
-    let out = root.join(&args.out);
+pub fn calibrate_command(root: &Path, args: &CalibrateArgs) -> Result<Written> {
+    let out = given_or_default(root, args.out.as_deref(), DEFAULT_OUT);
+    check_output_directory(&out)?;
+    // --experiment and --study take no recording: one given with them would be silently
+    // ignored, so it is an error, before anything is written.
+    if args.experiment || args.study {
+        let task = if args.experiment { "--experiment" } else { "--study" };
+        if let Some(recording) = &args.recording {
+            return Err(format!(
+                "{task} takes no recording, and {} was given: run `cargo xtask calibrate {task}` alone, or `cargo xtask calibrate {}` to calibrate",
+                recording.display(),
+                recording.display()
+            ));
+        }
+        if args.experiment && args.study {
+            return Err("--experiment and --study are two tasks: give one".into());
+        }
+    }
     if args.experiment {
-        return experiment(&out.join("experiment")).map(|_| Vec::new());
+        return experiment(&out.join("experiment")).map(|_| (Vec::new(), None));
     }
     if args.study {
-        return study(root, &out).map(|_| Vec::new());
+        return study(root, &out).map(|_| (Vec::new(), None));
     }
-    // Relative paths are taken from the repository root, as by `cargo xtask identify` (the
-    // optimised re-run works there).
-    let path = &root.join(
-        args.recording
-            .as_ref()
-            .ok_or("give a recording (CSV), or --experiment, or --study")?,
-    );
+    // Relative paths are the user's, from the current directory (docs/tools.md).
+    let path = args
+        .recording
+        .as_ref()
+        .ok_or("give a recording (CSV), or --experiment, or --study")?;
+    // The mapping is checked before anything is read.
+    let mut map = ColumnMap {
+        gauge: args.gauge,
+        ..ColumnMap::default()
+    };
+    for column in &args.columns {
+        map.add_column(column)?;
+    }
+    if let Some(time) = &args.time {
+        map.add_time(time)?;
+    }
     let mut start = PlantParameters::default();
     let mut sensors = SensorParameters::default();
-    if let Some(json_path) = &args.start_values.as_ref().map(|p| root.join(p)) {
+    if let Some(json_path) = &args.start_values {
         let text = fs::read_to_string(json_path).map_err(|e| format!("cannot read {}: {e}", json_path.display()))?;
         let json: serde_json::Value =
             serde_json::from_str(&text).map_err(|e| format!("{}: not JSON: {e}", json_path.display()))?;
@@ -80,14 +134,18 @@ pub fn calibrate_command(root: &Path, args: &CalibrateArgs) -> Result<Vec<PathBu
         eprintln!("{n} start values from {}", json_path.display());
     }
     let text = fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let (rec, source) = Recording::from_csv(&text, &start.geometry).map_err(|e| format!("{}: {e}", path.display()))?;
-    eprintln!(
-        "read {} rows over {:.3} s ({:?}) from {}",
+    let (rec, read) = Recording::from_csv_mapped(&text, &start.geometry, &map, start.force.p_atm)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut columns_read = format!(
+        "read {} rows over {:.3} s from {}:\n",
         rec.len(),
         rec.duration(),
-        source,
         path.display()
     );
+    for line in &read.lines {
+        let _ = writeln!(columns_read, "  {line}");
+    }
+    print!("{columns_read}");
     let options = CalibrationOptions {
         groups: args.fit.as_deref().map(Group::parse_list).transpose()?,
         flow_timing: if args.flows_lead {
@@ -101,23 +159,46 @@ pub fn calibrate_command(root: &Path, args: &CalibrateArgs) -> Result<Vec<PathBu
         ..CalibrationOptions::default()
     };
     let cal = calibrate(&rec, &options).map_err(|e| e.to_string())?;
-    let summary = report::text(&cal);
-    print!("{summary}");
+    let poor = poor_fits(&cal);
+    let mut report_text = report::text(&cal);
+    if !poor.is_empty() && args.accept_poor_fit {
+        report_text += "\n--accept-poor-fit: start_values.json written all the same, marked \"calibration.poor_fit\" (an FMU refuses that key: remove it to use the values).\n";
+    }
+    print!("{report_text}");
+    let summary = columns_read + &report_text;
     fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let mut written = Vec::new();
-    let json = serde_json::to_string_pretty(&report::start_values(&cal)).map_err(|e| e.to_string())?;
-    for (name, content) in [
-        ("start_values.json", json),
+    // The report and the traces are written either way: they are what shows why a fit is poor.
+    let mut files = vec![
         ("parameters.csv", report::parameters_csv(&cal)),
         ("traces.csv", report::traces_csv(&rec, &cal.before, &cal.after)),
         ("report.md", summary),
-    ] {
+    ];
+    if poor.is_empty() || args.accept_poor_fit {
+        let json = serde_json::to_string_pretty(&report::start_values(&cal)).map_err(|e| e.to_string())?;
+        files.insert(0, ("start_values.json", json));
+    }
+    for (name, content) in files {
         let file = out.join(name);
         write(&file, &content)?;
         written.push(file);
     }
     eprintln!("wrote {}", out.display());
-    Ok(written)
+    if !poor.is_empty() && !args.accept_poor_fit {
+        let stale = out.join("start_values.json");
+        let error = Some(format!(
+            "poor fit, so no start_values.json was written{}: the calibrated simulation does not reproduce the recording:\n  {}\n{POOR_FIT_ADVICE}\n(the report, the parameters and the traces are in {})",
+            if stale.exists() {
+                format!(" (the {} there is from an earlier run)", stale.display())
+            } else {
+                String::new()
+            },
+            poor.join("\n  "),
+            out.display()
+        ));
+        return Ok((written, error));
+    }
+    Ok((written, None))
 }
 
 fn experiment(dir: &Path) -> Result<()> {
@@ -154,9 +235,11 @@ fn study(root: &Path, out: &Path) -> Result<()> {
     for plant in study_plants() {
         let r = recover(&plant, STUDY_DURATION)?;
         eprintln!(
-            "  {}: {:.1} s, passes: {}",
+            "  {}: {}, passes: {}",
             plant.name,
-            r.calibration.seconds,
+            r.calibration
+                .as_ref()
+                .map_or("refused".to_string(), |c| format!("{:.1} s", c.seconds)),
             r.passes()
         );
         results.push(r);

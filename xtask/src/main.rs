@@ -583,12 +583,12 @@ fn main() {
                 plot("plot_identification.py", files)
             }
         }),
-        Task::Calibrate(args) => calibrate::calibrate_command(&root(), &args).and_then(|files| {
-            if args.no_plots {
-                Ok(())
-            } else {
-                plot("plot_calibration.py", files)
+        Task::Calibrate(args) => calibrate::calibrate_command(&root(), &args).and_then(|(files, poor_fit)| {
+            if !files.is_empty() && !args.no_plots {
+                plot("plot_calibration.py", files)?;
             }
+            // A poor fit ends in its error after the plots, which show it.
+            poor_fit.map_or(Ok(()), Err)
         }),
         Task::Workspace(args) => workspace::workspace_command(&root(), &args).and_then(|files| {
             if args.no_plots {

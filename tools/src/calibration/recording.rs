@@ -1,6 +1,7 @@
 //! A recording of a run: the time, the potentiometer lengths (or the angles), the measured
 //! pressures and the commanded mass flows, read from CSV under the FMU's output names.
 
+use super::columns::{ColumnMap, QUANTITIES};
 use pneumatic_robot::physics::kinematics::{sensor_length_changes, sensor_lengths_with_jacobian, Rotation};
 use pneumatic_robot::physics::params::Geometry;
 use std::fmt::Write as _;
@@ -14,13 +15,34 @@ pub const MIN_ROWS: usize = 500;
 
 /// A recorded run, one row per sample; `dx` are the potentiometer length changes from their
 /// length at `phi = 0` (the FMU's `dX10_meas`, `dX11_meas`), `p` the absolute pressures
-/// (`p_meas[i]`), `mdot` the commanded flows (`mdot[i]`), held from each row to the next.
+/// (`p_meas[i]`), `mdot` the commanded flows (`mdot[i]`), held from each row to the next, or
+/// empty: a recording without flows.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Recording {
     pub time: Vec<f64>,
     pub dx: Vec<[f64; 2]>,
     pub p: Vec<[f64; 3]>,
     pub mdot: Vec<[f64; 3]>,
+}
+
+/// The pressure no muscle goes below, Pa: the exhaust is the atmosphere (about 1e5 Pa).
+pub const ATMOSPHERE: f64 = 1.0e5;
+/// Absolute pressures below this are taken for gauge pressures, Pa: well below the
+/// atmosphere, beyond the sensor noise and the exhaust's dip.
+pub const GAUGE_LOOKING_BELOW: f64 = 0.8 * ATMOSPHERE;
+
+/// The line of the CSV file that holds row `k` (0-based) of the recording: the file's line
+/// numbers, 1-based, the header line 1 (the one convention of the project's messages).
+pub fn line_of_row(k: usize) -> usize {
+    k + 2
+}
+
+/// What [`Recording::from_csv_mapped`] read: where the angles came from, and per quantity
+/// the column, its unit and the range of its values (for the report).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReadSummary {
+    pub source: AngleSource,
+    pub lines: Vec<String>,
 }
 
 /// Which columns carried the angles: the potentiometers or the angles themselves.
@@ -62,9 +84,21 @@ impl Recording {
         }
     }
 
-    /// Reads a recording from CSV text. `geometry` turns angle columns (`phi[1]`, `phi[2]`) into
-    /// potentiometer lengths where the file has no `dX10_meas`, `dX11_meas`.
+    /// Reads a recording from CSV text under the FMU's names in SI units. `geometry` turns
+    /// angle columns (`phi[1]`, `phi[2]`) into potentiometer lengths where the file has no
+    /// `dX10_meas`, `dX11_meas`.
     pub fn from_csv(text: &str, geometry: &Geometry) -> Result<(Self, AngleSource), String> {
+        Self::from_csv_mapped(text, geometry, &ColumnMap::default(), ATMOSPHERE).map(|(r, s)| (r, s.source))
+    }
+
+    /// [`Self::from_csv`] with a log's own column names and units (`map`); gauge pressures
+    /// get `atmosphere` added. The summary echoes the mapping and the ranges read.
+    pub fn from_csv_mapped(
+        text: &str,
+        geometry: &Geometry,
+        map: &ColumnMap,
+        atmosphere: f64,
+    ) -> Result<(Self, ReadSummary), String> {
         let mut reader = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
             .flexible(false)
@@ -75,18 +109,39 @@ impl Recording {
             .iter()
             .map(|h| h.trim_start_matches('#').trim().to_string())
             .collect();
+        // A mapped quantity is found under its log name only; the others under their own.
+        let mut mapping_errors = Vec::new();
+        let column_of = |quantity: &str, names: Vec<String>, errors: &mut Vec<String>| -> Option<usize> {
+            match map.get(quantity) {
+                Some(m) => {
+                    let found = header.iter().position(|h| *h == m.column);
+                    if found.is_none() {
+                        errors.push(format!(
+                            "{quantity}={}: the recording has no column \"{}\"",
+                            m.column, m.column
+                        ));
+                    }
+                    found
+                }
+                None => find_column(&header, &names),
+            }
+        };
         let mut missing = Vec::new();
-        let time = find_column(&header, &["time".into(), "Time".into(), "t".into()]);
+        let time = column_of(
+            "time",
+            vec!["time".into(), "Time".into(), "t".into()],
+            &mut mapping_errors,
+        );
         if time.is_none() {
             missing.push("time".to_string());
         }
         let dx_cols = [
-            find_column(&header, &["dX10_meas".into()]),
-            find_column(&header, &["dX11_meas".into()]),
+            column_of("dX10_meas", vec!["dX10_meas".into()], &mut mapping_errors),
+            column_of("dX11_meas", vec!["dX11_meas".into()], &mut mapping_errors),
         ];
         let phi_cols = [
-            find_column(&header, &element_names("phi", 1)),
-            find_column(&header, &element_names("phi", 2)),
+            column_of("phi[1]", element_names("phi", 1), &mut mapping_errors),
+            column_of("phi[2]", element_names("phi", 2), &mut mapping_errors),
         ];
         let source = if dx_cols.iter().all(Option::is_some) {
             AngleSource::Potentiometers
@@ -97,67 +152,115 @@ impl Recording {
             AngleSource::Potentiometers
         };
         let p_cols: Vec<Option<usize>> = (1..=3)
-            .map(|i| find_column(&header, &element_names("p_meas", i)))
+            .map(|i| column_of(&format!("p_meas[{i}]"), element_names("p_meas", i), &mut mapping_errors))
             .collect();
         let mdot_cols: Vec<Option<usize>> = (1..=3)
-            .map(|i| find_column(&header, &element_names("mdot", i)))
+            .map(|i| column_of(&format!("mdot[{i}]"), element_names("mdot", i), &mut mapping_errors))
             .collect();
+        if !mapping_errors.is_empty() {
+            return Err(format!(
+                "--column: {} (columns found: {})",
+                mapping_errors.join("; "),
+                header.join(", ")
+            ));
+        }
         for (i, c) in p_cols.iter().enumerate() {
             if c.is_none() {
                 missing.push(format!("p_meas[{}]", i + 1));
             }
         }
-        for (i, c) in mdot_cols.iter().enumerate() {
-            if c.is_none() {
-                missing.push(format!("mdot[{}]", i + 1));
+        // No flow column at all is a recording of a robot whose valves are driven by a voltage
+        // (nobody measures the mass flow): the mechanics calibrate from the pressures. Some
+        // of them but not all is a mistake.
+        let has_flows = mdot_cols.iter().any(Option::is_some);
+        if has_flows {
+            for (i, c) in mdot_cols.iter().enumerate() {
+                if c.is_none() {
+                    missing.push(format!("mdot[{}]", i + 1));
+                }
             }
         }
         if !missing.is_empty() {
             return Err(format!(
-                "the recording has no column {} (columns found: {})",
+                "the recording has no column {} (columns found: {}; map a log's own names with --column QUANTITY=COLUMN:UNIT)",
                 missing.join(", "),
                 header.join(", ")
             ));
         }
-        let unwrap_all = |cols: &[Option<usize>]| cols.iter().map(|c| c.unwrap_or(0)).collect::<Vec<_>>();
-        let time = time.unwrap_or(0);
-        let angle_cols = match source {
-            AngleSource::Potentiometers => unwrap_all(&dx_cols),
-            AngleSource::Angles => unwrap_all(&phi_cols),
-        };
-        let (p_cols, mdot_cols) = (unwrap_all(&p_cols), unwrap_all(&mdot_cols));
+        // The columns read: quantity, column index.
+        let mut used: Vec<(String, usize)> = vec![("time".into(), time.unwrap_or(0))];
+        match source {
+            AngleSource::Potentiometers => {
+                used.push(("dX10_meas".into(), dx_cols[0].unwrap_or(0)));
+                used.push(("dX11_meas".into(), dx_cols[1].unwrap_or(0)));
+            }
+            AngleSource::Angles => {
+                used.push(("phi[1]".into(), phi_cols[0].unwrap_or(0)));
+                used.push(("phi[2]".into(), phi_cols[1].unwrap_or(0)));
+            }
+        }
+        for (i, c) in p_cols.iter().enumerate() {
+            used.push((format!("p_meas[{}]", i + 1), c.unwrap_or(0)));
+        }
+        if has_flows {
+            for (i, c) in mdot_cols.iter().enumerate() {
+                used.push((format!("mdot[{}]", i + 1), c.unwrap_or(0)));
+            }
+        }
+        let conversions: Vec<(f64, f64)> = used.iter().map(|(q, _)| map.conversion(q, atmosphere)).collect();
+        let mut ranges = vec![(f64::INFINITY, f64::NEG_INFINITY); used.len()];
         let mut rec = Recording::default();
         for (k, row) in reader.records().enumerate() {
-            let line = k + 2;
+            let line = line_of_row(k);
             let row = row.map_err(|e| format!("line {line}: {e}"))?;
-            let value = |c: usize| -> Result<f64, String> {
-                let name = &header[c];
-                let text = row.get(c).unwrap_or("");
+            let mut values = [0.0; 11];
+            for (slot, (_, c)) in used.iter().enumerate() {
+                let name = &header[*c];
+                let text = row.get(*c).unwrap_or("");
                 let v: f64 = text
                     .parse()
                     .map_err(|_| format!("line {line}: {name} = \"{text}\" is not a number"))?;
-                if v.is_finite() {
-                    Ok(v)
-                } else {
-                    Err(format!(
+                if !v.is_finite() {
+                    return Err(format!(
                         "line {line}: {name} is {text} (the recording must be finite everywhere)"
-                    ))
+                    ));
                 }
-            };
-            let t = value(time)?;
-            let angles = [value(angle_cols[0])?, value(angle_cols[1])?];
+                ranges[slot] = (ranges[slot].0.min(v), ranges[slot].1.max(v));
+                let (factor, offset) = conversions[slot];
+                values[slot] = factor * v + offset;
+            }
+            let angles = [values[1], values[2]];
             let dx = match source {
                 AngleSource::Potentiometers => angles,
                 AngleSource::Angles => sensor_length_changes(geometry, angles),
             };
-            rec.time.push(t);
+            rec.time.push(values[0]);
             rec.dx.push(dx);
-            rec.p.push([value(p_cols[0])?, value(p_cols[1])?, value(p_cols[2])?]);
-            rec.mdot
-                .push([value(mdot_cols[0])?, value(mdot_cols[1])?, value(mdot_cols[2])?]);
+            rec.p.push([values[3], values[4], values[5]]);
+            if has_flows {
+                rec.mdot.push([values[6], values[7], values[8]]);
+            }
         }
+        let lines = used
+            .iter()
+            .zip(&ranges)
+            .zip(&conversions)
+            .map(|(((quantity, c), (lo, hi)), (factor, offset))| {
+                let si = QUANTITIES
+                    .iter()
+                    .find(|(q, _)| q == quantity)
+                    .map_or("", |(_, u)| u[0].name);
+                format!(
+                    "{quantity} <- column \"{}\" in {}: {lo:.6e} .. {hi:.6e}, read as {:.6e} .. {:.6e} {si}",
+                    header[*c],
+                    map.unit_name(quantity),
+                    factor * lo + offset,
+                    factor * hi + offset
+                )
+            })
+            .collect();
         rec.check()?;
-        Ok((rec, source))
+        Ok((rec, ReadSummary { source, lines }))
     }
 
     /// The checks every recording must pass before any fit: increasing time on a uniform grid
@@ -165,34 +268,36 @@ impl Recording {
     /// positive pressures, and a run long enough to calibrate from.
     pub fn check(&self) -> Result<(), String> {
         let n = self.len();
-        if self.dx.len() != n || self.p.len() != n || self.mdot.len() != n {
+        if self.dx.len() != n || self.p.len() != n || (self.has_flows() && self.mdot.len() != n) {
             return Err("the recording's columns have different lengths".into());
         }
         for (k, w) in self.time.windows(2).enumerate() {
             if w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater) {
                 return Err(format!(
-                    "time is not increasing at row {} (line {}): {} s after {} s",
-                    k + 2,
-                    k + 3,
+                    "time is not increasing at line {}: {} s after {} s",
+                    line_of_row(k + 1),
                     w[1],
                     w[0]
                 ));
             }
         }
         for k in 0..n {
-            let values = self.dx[k].iter().chain(&self.p[k]).chain(&self.mdot[k]);
+            let flows = self.mdot.get(k).map_or(&[][..], |m| &m[..]);
+            let values = self.dx[k].iter().chain(&self.p[k]).chain(flows);
             if values.clone().any(|v| !v.is_finite()) || !self.time[k].is_finite() {
                 return Err(format!(
-                    "row {} (t = {} s) has a value that is not finite",
-                    k + 1,
+                    "line {} (t = {} s) has a value that is not finite",
+                    line_of_row(k),
                     self.time[k]
                 ));
             }
-            if let Some(p) = self.p[k].iter().find(|p| **p <= 0.0) {
+            if let Some((i, p)) = self.p[k].iter().enumerate().find(|(_, p)| **p < GAUGE_LOOKING_BELOW) {
                 return Err(format!(
-                    "row {} (t = {} s): p_meas = {p} Pa is not an absolute pressure (the FMU's p_meas are absolute, in Pa)",
-                    k + 1,
-                    self.time[k]
+                    "line {} (t = {} s): p_meas[{}] = {p} Pa is below the atmosphere ({ATMOSPHERE} Pa), which no muscle reaches: gauge pressures? The calibration needs absolute pressures; declare gauge columns (`--column NAME=p_meas[{}]:bar_gauge`, or `--gauge` for every pressure column)",
+                    line_of_row(k),
+                    self.time[k],
+                    i + 1,
+                    i + 1
                 ));
             }
         }
@@ -210,12 +315,37 @@ impl Recording {
             .find(|(_, w)| ((w[1] - w[0]) - step).abs() > 0.01 * step)
         {
             return Err(format!(
-                "the time steps are not uniform: {} s at row {} against the mean {step} s (resample the recording to a fixed interval)",
+                "the time steps are not uniform: {} s before line {} against the mean {step} s (resample the recording to a fixed interval)",
                 w[1] - w[0],
-                k + 2
+                line_of_row(k + 1)
             ));
         }
         Ok(())
+    }
+
+    /// Whether the recording has the commanded flows.
+    pub fn has_flows(&self) -> bool {
+        !self.mdot.is_empty()
+    }
+
+    /// Every `n`-th row from the first: the recording a logger at `n` times the interval
+    /// would have written (each row's flow is still the one sample the row holds).
+    pub fn every(&self, n: usize) -> Recording {
+        let n = n.max(1);
+        Recording {
+            time: self.time.iter().step_by(n).copied().collect(),
+            dx: self.dx.iter().step_by(n).copied().collect(),
+            p: self.p.iter().step_by(n).copied().collect(),
+            mdot: self.mdot.iter().step_by(n).copied().collect(),
+        }
+    }
+
+    /// The recording without its flow columns.
+    pub fn without_flows(&self) -> Recording {
+        Recording {
+            mdot: Vec::new(),
+            ..self.clone()
+        }
     }
 
     /// The sampling interval, s.
@@ -225,14 +355,23 @@ impl Recording {
 
     /// The recording as CSV under the FMU's names (what [`Self::from_csv`] reads back).
     pub fn to_csv(&self) -> String {
-        let mut out = String::from("time,dX10_meas,dX11_meas,p_meas[1],p_meas[2],p_meas[3],mdot[1],mdot[2],mdot[3]\n");
+        let mut out = String::from("time,dX10_meas,dX11_meas,p_meas[1],p_meas[2],p_meas[3]");
+        out += if self.has_flows() {
+            ",mdot[1],mdot[2],mdot[3]\n"
+        } else {
+            "\n"
+        };
         for k in 0..self.len() {
-            let (dx, p, m) = (self.dx[k], self.p[k], self.mdot[k]);
-            let _ = writeln!(
+            let (dx, p) = (self.dx[k], self.p[k]);
+            let _ = write!(
                 out,
-                "{},{:e},{:e},{},{},{},{:e},{:e},{:e}",
-                self.time[k], dx[0], dx[1], p[0], p[1], p[2], m[0], m[1], m[2]
+                "{},{:e},{:e},{},{},{}",
+                self.time[k], dx[0], dx[1], p[0], p[1], p[2]
             );
+            if let Some(m) = self.mdot.get(k) {
+                let _ = write!(out, ",{:e},{:e},{:e}", m[0], m[1], m[2]);
+            }
+            out.push('\n');
         }
         out
     }
