@@ -9,7 +9,7 @@ mod common;
 
 use common::Fmu;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, Variable};
+use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variable};
 use std::collections::HashMap;
 
 const PLANT: &str = "PneumaticRobotPlant";

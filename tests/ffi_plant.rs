@@ -9,7 +9,7 @@ use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::models::plant::PlantModel;
 use std::ffi::CStr;
 
-fn decl() -> &'static pneumatic_robot::models::variables::ModelDeclaration {
+fn decl() -> &'static pneumatic_robot::declaration::variables::ModelDeclaration {
     PlantModel::declaration()
 }
 

@@ -18,7 +18,7 @@ use pneumatic_robot::fmi3::types::fmi3Status::*;
 use pneumatic_robot::fmi3::types::*;
 use pneumatic_robot::fmi3::variables::view;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, Variability};
+use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variability};
 use std::ptr::{null, null_mut};
 
 const H: f64 = 1e-3;

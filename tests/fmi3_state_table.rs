@@ -53,7 +53,7 @@ use pneumatic_robot::fmi3::types::fmi3Status::{self, *};
 use pneumatic_robot::fmi3::types::*;
 use pneumatic_robot::fmi3::variables::view;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, Variability};
+use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variability};
 use std::ptr::{null, null_mut};
 
 /// The communication step (a whole multiple of the controller's ctrl.Ts).

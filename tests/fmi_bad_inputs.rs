@@ -47,7 +47,7 @@ use pneumatic_robot::fmi2::model_description::guid;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, Variable};
+use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variable};
 use std::ffi::CString;
 
 const H: f64 = 1e-3;

@@ -11,7 +11,7 @@ use common::Fmu;
 use pneumatic_robot::fmi2::exports::fmi2GetDirectionalDerivative;
 use pneumatic_robot::fmi2::types::fmi2Status::{self, *};
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::models::variables::{Causality, VarType};
+use pneumatic_robot::declaration::variables::{Causality, VarType};
 
 fn plant_me() -> Fmu {
     let fmu = Fmu::new_me(all_declarations()[0]);

@@ -21,7 +21,8 @@ use pneumatic_robot::fmi::logging::LOG_CATEGORIES;
 use pneumatic_robot::fmi2::model_description::{generate, guid};
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
-use pneumatic_robot::models::{all_declarations, variables::ModelDeclaration};
+use pneumatic_robot::declaration::variables::ModelDeclaration;
+use pneumatic_robot::models::all_declarations;
 
 const H: f64 = 1e-3;
 
@@ -47,7 +48,7 @@ fn provoke(fmu: &Fmu) {
     let tunable = decl
         .variables
         .iter()
-        .find(|v| v.variability == pneumatic_robot::models::variables::Variability::Tunable)
+        .find(|v| v.variability == pneumatic_robot::declaration::variables::Variability::Tunable)
         .unwrap();
     assert_eq!(fmu.set(&tunable.name, tunable.start.unwrap() * 1.01), fmi2OK);
     fmu.run(t, H, 1);

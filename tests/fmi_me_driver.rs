@@ -253,7 +253,7 @@ fn controller_time_events_are_on_the_sample_grid_and_match_cs() {
         .decl
         .variables
         .iter()
-        .filter(|v| v.causality == pneumatic_robot::models::variables::Causality::Output)
+        .filter(|v| v.causality == pneumatic_robot::declaration::variables::Causality::Output)
         .map(|v| v.value_reference)
         .collect();
     let read = |f: &Fmu| {

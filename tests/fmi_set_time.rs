@@ -24,7 +24,7 @@ use pneumatic_robot::fmi3::types::fmi3Status;
 use pneumatic_robot::models::all_declarations;
 use pneumatic_robot::models::closed_loop::ClosedLoopModel;
 use pneumatic_robot::models::plant::PlantModel;
-use pneumatic_robot::models::variables::ModelDeclaration;
+use pneumatic_robot::declaration::variables::ModelDeclaration;
 
 /// The Model Exchange calls this test makes, in either standard.
 trait ModelExchange {

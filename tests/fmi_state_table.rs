@@ -55,7 +55,7 @@ use pneumatic_robot::fmi2::testing;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, Variable};
+use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variable};
 use std::ffi::CString;
 
 /// The communication step used everywhere (a whole multiple of the controller's ctrl.Ts).

@@ -16,7 +16,7 @@ const H: f64 = 1e-3;
 const STEPS: usize = 500;
 const RUNS: u64 = 8;
 
-fn closed_loop() -> &'static pneumatic_robot::models::variables::ModelDeclaration {
+fn closed_loop() -> &'static pneumatic_robot::declaration::variables::ModelDeclaration {
     all_declarations()
         .into_iter()
         .find(|d| d.info.model_identifier == "PneumaticRobot")

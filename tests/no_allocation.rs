@@ -12,7 +12,7 @@ use pneumatic_robot::fmi2::types::fmi2Status::fmi2OK;
 use pneumatic_robot::models::closed_loop::ClosedLoopModel;
 use pneumatic_robot::models::controller::ControllerModel;
 use pneumatic_robot::models::plant::PlantModel;
-use pneumatic_robot::models::variables::Causality;
+use pneumatic_robot::declaration::variables::Causality;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
@@ -143,7 +143,7 @@ fn me_steady_state_calls(fmu: &Fmu, inputs: &[u32], h: f64, warm_up: usize, coun
     allocations_after_warm_up(cycle, warm_up, counted)
 }
 
-fn me_instance(decl: &'static pneumatic_robot::models::variables::ModelDeclaration) -> Fmu {
+fn me_instance(decl: &'static pneumatic_robot::declaration::variables::ModelDeclaration) -> Fmu {
     let fmu = Fmu::new_me(decl);
     fmu.init(&[]);
     let (status, _) = fmu.new_discrete_states();

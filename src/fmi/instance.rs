@@ -13,7 +13,7 @@ use super::logging::Logger;
 use super::model::{EventUpdate, FmuModel};
 use super::state_machine::{CallRule, FmiState, Interface};
 use super::state_pool::StatePool;
-use crate::models::variables::{ModelDeclaration, ValueReference, Values, VarType, Variable};
+use crate::declaration::variables::{ModelDeclaration, ValueReference, Values, VarType, Variable};
 use serde::{Deserialize, Serialize};
 use std::ffi::c_void;
 

@@ -2,7 +2,7 @@
 //! interfaces and both standards), how a model reports to the importer, and how it refuses.
 //! Nothing here knows a C type or a standard's function name.
 
-use crate::models::variables::{ModelDeclaration, ValueReference, Values};
+use crate::declaration::variables::{ModelDeclaration, ValueReference, Values};
 use serde::{de::DeserializeOwned, Serialize};
 
 /// Where a model reports what an importer should hear about (the FMI layer routes these to
@@ -116,7 +116,7 @@ pub trait FmuModel: Clone + Serialize + DeserializeOwned + Send + 'static {
 
     /// Directional derivative of the unknowns (state derivatives, outputs) `unknown` along the
     /// seeds `seed` of the knowns (continuous states, inputs) `known`, written to `out`
-    /// (`fmi2GetDirectionalDerivative`). Only models whose declaration says
+    /// (the standards' directional-derivative call). Only models whose declaration says
     /// `provides_directional_derivative` implement it.
     fn directional_derivative(
         &self,

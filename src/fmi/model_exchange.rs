@@ -7,7 +7,7 @@ use super::instance::{first_non_finite, fmt_real, unknown_value_reference, Insta
 use super::logging::ModelLogAdapter;
 use super::stepping::TIME_TOLERANCE;
 use crate::fmi::model::{EventUpdate, FmuModel};
-use crate::models::variables::Values;
+use crate::declaration::variables::Values;
 
 impl<M: FmuModel> Instance<M> {
     fn model_mut(&mut self) -> Result<&mut M, String> {

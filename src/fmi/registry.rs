@@ -1,14 +1,14 @@
-//! The models of this binary and how an instance of one is built. Each standard's boundary
-//! picks the model by its own key (FMI 2.0: the GUID, FMI 3.0: the instantiation token), which
-//! it derives from the declaration with its own model-description code.
+//! How an instance of a model is built, and the models by each standard's key. The list of
+//! models comes from above (the crate root, [`crate::exported_models`]): the core knows models
+//! only through [`FmuModel`]. Each standard's boundary picks the model by its own key (FMI 2.0:
+//! the GUID, FMI 3.0: the instantiation token), which it derives from the declaration with its
+//! own model-description code.
 
 use super::instance::{FmuInstance, Instance};
 use super::logging::Logger;
 use super::model::FmuModel;
 use super::state_machine::Interface;
-use crate::models::variables::ModelDeclaration;
-use crate::models::{for_each_model, ModelVisitor};
-use std::sync::OnceLock;
+use crate::declaration::variables::ModelDeclaration;
 
 /// Builds a new instance of one model for one interface around the importer's logger.
 pub type Constructor = fn(Logger, Interface) -> Box<dyn FmuInstance>;
@@ -19,27 +19,18 @@ pub struct Registered {
     pub create: Constructor,
 }
 
-fn create<M: FmuModel>(logger: Logger, interface: Interface) -> Box<dyn FmuInstance> {
-    Box::new(Instance::<M>::new(logger, interface))
+impl Registered {
+    /// The entry of the model `M`.
+    pub fn of<M: FmuModel>() -> Self {
+        Self {
+            declaration: M::declaration(),
+            create: create::<M>,
+        }
+    }
 }
 
-/// Every model of this binary, in the order of [`for_each_model`].
-pub fn models() -> &'static [Registered] {
-    static MODELS: OnceLock<Vec<Registered>> = OnceLock::new();
-    MODELS.get_or_init(|| {
-        struct Collect(Vec<Registered>);
-        impl ModelVisitor for Collect {
-            fn visit<M: FmuModel>(&mut self) {
-                self.0.push(Registered {
-                    declaration: M::declaration(),
-                    create: create::<M>,
-                });
-            }
-        }
-        let mut c = Collect(Vec::new());
-        for_each_model(&mut c);
-        c.0
-    })
+fn create<M: FmuModel>(logger: Logger, interface: Interface) -> Box<dyn FmuInstance> {
+    Box::new(Instance::<M>::new(logger, interface))
 }
 
 /// A table of the models by a key of one standard (computed once by the caller).
@@ -50,11 +41,11 @@ pub struct KeyTable {
 }
 
 impl KeyTable {
-    /// The table of every model under `key(declaration)`.
-    pub fn new(what: &'static str, key: fn(&ModelDeclaration) -> String) -> Self {
+    /// The table of every model of `models` under `key(declaration)`.
+    pub fn new(what: &'static str, key: fn(&ModelDeclaration) -> String, models: &'static [Registered]) -> Self {
         Self {
             what,
-            entries: models().iter().map(|m| (key(m.declaration), m)).collect(),
+            entries: models.iter().map(|m| (key(m.declaration), m)).collect(),
         }
     }
 

@@ -12,7 +12,7 @@
 //! Truncated, corrupted or foreign data fails one of the checks and is refused with a message.
 
 use super::xml::hash_id;
-use crate::models::variables::ModelDeclaration;
+use crate::declaration::variables::ModelDeclaration;
 use serde::{de::DeserializeOwned, Serialize};
 
 const MAGIC: &[u8; 8] = b"PNEUROB\0";
@@ -105,7 +105,6 @@ pub fn deserialize<T: DeserializeOwned>(decl: &ModelDeclaration, bytes: &[u8]) -
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::all_declarations;
 
     #[derive(Debug, PartialEq, Serialize, serde::Deserialize)]
     struct Payload {
@@ -122,7 +121,7 @@ mod tests {
 
     #[test]
     fn round_trips_and_refuses_states_of_the_bincode_formats() {
-        let decl = all_declarations()[0];
+        let decl = crate::exported_models()[0].declaration;
         let bytes = serialize(decl, &sample()).unwrap();
         assert_eq!(deserialize::<Payload>(decl, &bytes).unwrap(), sample());
         // A state written by an FMU of an older format version (1, 2: bincode payload; 3: no
@@ -142,7 +141,7 @@ mod tests {
 
     #[test]
     fn trailing_bytes_inside_a_checksummed_payload_are_refused() {
-        let decl = all_declarations()[0];
+        let decl = crate::exported_models()[0].declaration;
         let mut bytes = serialize(decl, &sample()).unwrap();
         // Append a byte to the payload and fix up its length and checksum: only the decoder
         // can notice.

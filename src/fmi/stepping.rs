@@ -1,5 +1,6 @@
-//! The experiment and its communication steps: `fmi2SetupExperiment`'s times and the checks a
-//! `fmi2DoStep` passes before the model advances.
+//! The experiment and its communication steps: the experiment's start and stop times and the
+//! checks a communication step passes before the model advances (each standard's boundary
+//! maps its own calls onto these).
 
 use super::instance::{first_non_finite, fmt_real, Instance};
 use super::logging::ModelLogAdapter;
@@ -56,7 +57,7 @@ fn checked_step_end(now: f64, t: f64, h: f64, stop_time: Option<f64>) -> Result<
 }
 
 impl<M: FmuModel> Instance<M> {
-    /// `fmi2SetupExperiment`: start and (optional) stop time.
+    /// The experiment's start and (optional) stop time.
     pub(super) fn setup(&mut self, start_time: f64, stop_time: Option<f64>) -> Result<(), String> {
         if !start_time.is_finite() {
             return Err(format!("start time {start_time} is not finite"));
@@ -78,7 +79,7 @@ impl<M: FmuModel> Instance<M> {
         Ok(())
     }
 
-    /// `fmi2DoStep` from `t` by `h`, with the inputs held.
+    /// A communication step from `t` by `h`, with the inputs held.
     pub(super) fn step(&mut self, t: f64, h: f64) -> Result<(), String> {
         let end = checked_step_end(self.simulation.time, t, h, self.simulation.stop_time)?;
         if self.simulation.needs_initialization {

@@ -3,8 +3,8 @@
 //! GUID, the FMI 3.0 instantiation token).
 
 use crate::fmi::logging::LOG_CATEGORIES;
-use crate::models::units::{display_offset, lookup, UNITS};
-use crate::models::variables::ModelDeclaration;
+use crate::declaration::units::display_offset;
+use crate::declaration::variables::ModelDeclaration;
 use sha2::{Digest, Sha256};
 use std::collections::BTreeSet;
 use std::fmt::Write;
@@ -53,7 +53,7 @@ pub fn unit_definitions(decl: &ModelDeclaration, base_units: BaseUnits) -> Resul
     let used: BTreeSet<&str> = decl.variables.iter().filter_map(|v| v.unit).collect();
     let mut out = String::new();
     // Keep the order of the unit table so the output is stable and grouped sensibly.
-    for unit in UNITS.iter().filter(|u| used.contains(u.name)) {
+    for unit in decl.units.units.iter().filter(|u| used.contains(u.name)) {
         let names = ["kg", "m", "s", "K", "rad"];
         let mut base = String::new();
         for (name, e) in names.iter().zip(unit.exponents) {
@@ -82,8 +82,8 @@ pub fn unit_definitions(decl: &ModelDeclaration, base_units: BaseUnits) -> Resul
         let _ = writeln!(out, "    </Unit>");
     }
     for name in &used {
-        if lookup(name).is_none() {
-            return Err(format!("unit {name} is used but not defined in models::units::UNITS"));
+        if decl.units.lookup(name).is_none() {
+            return Err(format!("unit {name} is used but not defined in the declaration's unit table"));
         }
     }
     Ok(out.trim_end().to_string())
@@ -167,7 +167,7 @@ pub fn check_every_declaration_has_a_distinct_id(
 ) -> Vec<(String, String)> {
     let mut ids = BTreeSet::new();
     let mut descriptions = Vec::new();
-    for decl in crate::models::all_declarations() {
+    for decl in crate::exported_models().iter().map(|m| m.declaration) {
         let (xml, generated_id) = generate(decl).unwrap();
         assert!(xml.contains(&format!("=\"{generated_id}\"")));
         assert_eq!(id(decl), generated_id, "deterministic");
@@ -208,7 +208,7 @@ mod tests {
 
     #[test]
     fn a_template_must_keep_exactly_its_id_placeholder() {
-        let decl = crate::models::all_declarations()[0];
+        let decl = crate::exported_models()[0].declaration;
         let template = |text| Template {
             name: "t.xml.in",
             text,

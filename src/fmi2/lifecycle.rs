@@ -71,7 +71,7 @@ unsafe fn importer_logger(
 /// The models of this binary by their FMI 2.0 GUID.
 fn models_by_guid() -> &'static KeyTable {
     static TABLE: OnceLock<KeyTable> = OnceLock::new();
-    TABLE.get_or_init(|| KeyTable::new("GUID", guid))
+    TABLE.get_or_init(|| KeyTable::new("GUID", guid, crate::exported_models()))
 }
 
 /// The body of `fmi2Instantiate`. `fault` runs inside the panic frame just before the instance

@@ -2,7 +2,7 @@
 //! `modelDescription.xml.in`, and derives the GUID from the generated text.
 
 use crate::fmi::xml::{fill_template, format_real, id_of, with_hash_id, xml_bool, xml_escape, BaseUnits, Template};
-use crate::models::variables::{Causality, Initial, ModelDeclaration, VarType, Variable};
+use crate::declaration::variables::{Causality, Initial, ModelDeclaration, VarType, Variable};
 use std::fmt::Write;
 
 const TEMPLATE: Template = Template {

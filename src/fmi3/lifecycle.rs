@@ -26,7 +26,7 @@ pub unsafe extern "C" fn fmi3GetVersion() -> *const c_char {
 /// The models of this binary by their FMI 3.0 instantiation token.
 fn models_by_token() -> &'static KeyTable {
     static TABLE: OnceLock<KeyTable> = OnceLock::new();
-    TABLE.get_or_init(|| KeyTable::new("instantiationToken", instantiation_token))
+    TABLE.get_or_init(|| KeyTable::new("instantiationToken", instantiation_token, crate::exported_models()))
 }
 
 /// The body of the three instantiate functions.

@@ -9,7 +9,7 @@
 
 use super::variables::Fmi3View;
 use crate::fmi::xml::xml_escape;
-use crate::models::variables::{Causality, ModelDeclaration};
+use crate::declaration::variables::{Causality, ModelDeclaration};
 use std::fmt::Write;
 
 /// One terminal: name, kind (the same on both sides, so a tool knows they fit), description,

@@ -9,7 +9,7 @@ use super::types::*;
 use super::variables::{view, ArrayVariable};
 use crate::fmi::c_boundary::{check_array, slice};
 use crate::fmi::instance::{unknown_value_reference, FmuInstance};
-use crate::models::variables::VarType;
+use crate::declaration::variables::VarType;
 
 // ---------------------------------------------------------------------------------------------
 // Values: FMI 3 value references name (array) variables; the values of all of them, flattened

@@ -3,12 +3,12 @@
 //! `<Dimension start="N"/>`, the state derivatives `der(x[1])`, `der(x[2])`, … become `der(x)`,
 //! and everything else stays scalar.
 //!
-//! The declaration (`crate::models::variables`) stays the one list of variables; FMI 2.0 sees
+//! The declaration (`crate::declaration::variables`) stays the one list of variables; FMI 2.0 sees
 //! it element by element, FMI 3.0 through this view. An FMI 3 value reference is the index of
 //! the variable in the view (as an FMI 2 value reference is the index in the declaration), and
 //! the view maps every declaration scalar to its FMI 3 variable and element index.
 
-use crate::models::variables::{Causality, ModelDeclaration, ValueReference, VarType, Variability, Variable};
+use crate::declaration::variables::{Causality, ModelDeclaration, ValueReference, VarType, Variability, Variable};
 use std::collections::HashMap;
 use std::sync::OnceLock;
 
@@ -422,8 +422,8 @@ mod tests {
 
     #[test]
     fn elements_that_differ_stay_scalars() {
-        use crate::models::variables::{DeclarationBuilder, ModelInfo};
-        let mut b = DeclarationBuilder::new();
+        use crate::declaration::variables::{DeclarationBuilder, ModelInfo};
+        let mut b = DeclarationBuilder::new(&crate::models::units::UNITS);
         b.time();
         b.real_parameter("a[1]", 1.0, "m", "first", false);
         b.real_parameter("a[2]", 2.0, "s", "second", false);

@@ -9,7 +9,7 @@ use super::controller::{
 use super::plant::{
     declare_plant, plant_event_indicators, read_plant_parameters, write_plant_outputs, FlowSource, PlantVariables,
 };
-use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
+use crate::declaration::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
 use crate::control::controller::{Controller, Measurements};
 use crate::fmi::model::{EventUpdate, FmuModel, ModelError, ModelLog};
 use crate::simulation::closed_loop::ClosedLoopSimulation;
@@ -26,7 +26,7 @@ struct ClosedLoopVariables {
 fn closed_loop_declaration() -> &'static (ModelDeclaration, ClosedLoopVariables) {
     static DECLARATION: OnceLock<(ModelDeclaration, ClosedLoopVariables)> = OnceLock::new();
     DECLARATION.get_or_init(|| {
-        let mut b = DeclarationBuilder::new();
+        let mut b = DeclarationBuilder::new(&super::units::UNITS);
         let phi_ref = declare_reference_input(&mut b);
         let plant = declare_plant(&mut b, FlowSource::Controller);
         let ctrl = declare_controller(&mut b, Some(plant.mdot));

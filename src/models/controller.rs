@@ -6,7 +6,7 @@
 //! a sum of steps) is legal too.
 
 use super::parameters::{controller_model_parameters, real, Access, DeclaredParameters, ParamSpec};
-use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
+use crate::declaration::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
 use crate::control::controller::{ControlLaw, Controller, ControllerOutputs, ControllerSettings, Measurements};
 use crate::control::trajectory::{TrajectoryMode, TrajectorySettings};
 use crate::fmi::model::{EventUpdate, FmuModel, ModelError, ModelLog};
@@ -427,7 +427,7 @@ struct ControllerFmuVariables {
 fn controller_declaration() -> &'static (ModelDeclaration, ControllerFmuVariables) {
     static DECLARATION: OnceLock<(ModelDeclaration, ControllerFmuVariables)> = OnceLock::new();
     DECLARATION.get_or_init(|| {
-        let mut b = DeclarationBuilder::new();
+        let mut b = DeclarationBuilder::new(&super::units::UNITS);
         let time = b.time();
         let dx_meas = [
             b.real_input("dX10_meas", 0.0, "m", "Measured length change of potentiometer X10 from its length at phi = 0"),

@@ -6,10 +6,9 @@ pub mod controller;
 pub mod parameters;
 pub mod plant;
 pub mod units;
-pub mod variables;
 
+use crate::declaration::variables::ModelDeclaration;
 use crate::fmi::model::FmuModel;
-use variables::ModelDeclaration;
 
 /// Something done for each model type this library exports (the one list of models: the FMI
 /// layer's instantiation, `cargo xtask fmu` and the tests all go through it).
@@ -32,7 +31,7 @@ pub fn plant_declaration_with_a_start_changed() -> ModelDeclaration {
     let parameter = changed
         .variables
         .iter_mut()
-        .find(|v| v.start.is_some() && v.causality == variables::Causality::Parameter)
+        .find(|v| v.start.is_some() && v.causality == crate::declaration::variables::Causality::Parameter)
         .expect("the plant has parameters with start values");
     parameter.start = parameter.start.map(|start| start + 1.0);
     changed

@@ -2,7 +2,7 @@
 //! serves both directions: declaring the variables (name, unit, start = the struct's default,
 //! description) and reading the values back into the struct, so a parameter is listed once.
 
-use super::variables::{DeclarationBuilder, ValueReference, Values};
+use crate::declaration::variables::{DeclarationBuilder, ValueReference, Values};
 use crate::physics::params::{PlantParameters, ValveModel};
 
 /// How a parameter reaches its field.

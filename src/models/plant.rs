@@ -2,7 +2,7 @@
 //! muscles' forces and pressures, and the sensor signals (docs/model.md §2, §3).
 
 use super::parameters::{real, Access, DeclaredParameters, ParamSpec, PHYSICAL_PARAMETERS};
-use super::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
+use crate::declaration::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
 use crate::fmi::model::{EventUpdate, FmuModel, ModelError, ModelLog};
 use crate::physics::plant::STATE_DIM;
 use crate::physics::sensors::SensorParameters;
@@ -302,7 +302,7 @@ pub fn declare_plant(b: &mut DeclarationBuilder, flows: FlowSource) -> PlantVari
 fn plant_declaration() -> &'static (ModelDeclaration, PlantVariables) {
     static DECLARATION: OnceLock<(ModelDeclaration, PlantVariables)> = OnceLock::new();
     DECLARATION.get_or_init(|| {
-        let mut b = DeclarationBuilder::new();
+        let mut b = DeclarationBuilder::new(&super::units::UNITS);
         let vars = declare_plant(&mut b, FlowSource::Inputs);
         let info = ModelInfo {
             model_identifier: "PneumaticRobotPlant",

@@ -1,19 +1,20 @@
-//! SI units used by the declarations: base-unit exponents for `UnitDefinitions` and the
-//! display unit each one is shown in by default.
+//! The wrist's units: every SI unit its declarations use, with base-unit exponents for
+//! `UnitDefinitions` and the display units a tool may show (the machinery is
+//! `crate::declaration::units`).
 
-/// A unit: its name, exponents of (kg, m, s, K, rad), and display units `(name, factor)`
-/// with `display = factor · value`.
-pub struct UnitDef {
-    pub name: &'static str,
-    pub exponents: [i32; 5],
-    pub display: &'static [(&'static str, f64)],
-}
+use crate::declaration::units::{UnitDef, UnitTable};
 
 const DEG: f64 = 180.0 / std::f64::consts::PI;
 
-/// Every unit a declaration may use. A unit missing here is a programming error caught by the
-/// model-description tests.
-pub const UNITS: &[UnitDef] = &[
+/// Every unit a declaration of the wrist may use (a unit missing here is a programming error
+/// caught by the model-description tests); angles, rates, pressures, flows and lengths are shown
+/// in deg, deg/s, bar, g/s and mm by default.
+pub static UNITS: UnitTable = UnitTable {
+    units: UNIT_DEFINITIONS,
+    shown_in_display_unit: &["rad", "rad/s", "Pa", "kg/s", "m"],
+};
+
+const UNIT_DEFINITIONS: &[UnitDef] = &[
     UnitDef {
         name: "Hz",
         exponents: [0, 0, -1, 0, 0],
@@ -205,25 +206,3 @@ pub const UNITS: &[UnitDef] = &[
         display: &[],
     },
 ];
-
-pub fn lookup(name: &str) -> Option<&'static UnitDef> {
-    UNITS.iter().find(|u| u.name == name)
-}
-
-/// The display unit a variable of `unit` is shown in by default (deg for rad, bar for Pa,
-/// g/s for kg/s, mm for m), if any.
-pub fn display_unit_for(unit: &str) -> Option<&'static str> {
-    match unit {
-        "rad" | "rad/s" | "Pa" | "kg/s" | "m" => lookup(unit).and_then(|u| u.display.first()).map(|d| d.0),
-        _ => None,
-    }
-}
-
-/// Offset of a display unit (only degC has one).
-pub fn display_offset(display: &str) -> f64 {
-    if display == "degC" {
-        -273.15
-    } else {
-        0.0
-    }
-}

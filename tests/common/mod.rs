@@ -12,7 +12,7 @@ use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::model_description::guid;
 use pneumatic_robot::fmi2::testing;
 use pneumatic_robot::fmi2::types::*;
-use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, Variable};
+use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variable};
 use std::ffi::{c_char, c_void, CString};
 
 pub mod me;

@@ -8,7 +8,7 @@ use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::types::fmi2Status;
 use pneumatic_robot::fmi3::types::fmi3Status;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::models::variables::ModelDeclaration;
+use pneumatic_robot::declaration::variables::ModelDeclaration;
 use std::fmt::Debug;
 
 /// The reachable states: I instantiated, Init initializationMode, EM eventMode, CT

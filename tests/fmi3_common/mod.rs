@@ -9,7 +9,7 @@ use pneumatic_robot::fmi3::testing;
 use pneumatic_robot::fmi3::types::fmi3Status::{self, *};
 use pneumatic_robot::fmi3::types::*;
 use pneumatic_robot::fmi3::variables::view;
-use pneumatic_robot::models::variables::{ModelDeclaration, VarType};
+use pneumatic_robot::declaration::variables::{ModelDeclaration, VarType};
 use std::ffi::{CStr, CString};
 use std::sync::Mutex;
 

@@ -2,7 +2,7 @@
 //! documentation of a variable can never drift from its declaration.
 
 use pneumatic_robot::fmi::xml::{xml_escape, FMU_VERSION};
-use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, Variable};
+use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variable};
 
 fn start_text(v: &Variable) -> String {
     match (v.var_type, v.start) {

@@ -68,7 +68,7 @@ fn tuning_repairs_bad_flatness_poles_on_a_short_horizon() {
 fn the_tuned_gains_are_tunable_parameters_of_the_fmu_with_their_units() {
     use pneumatic_robot::fmi::FmuModel;
     use pneumatic_robot::models::closed_loop::ClosedLoopModel;
-    use pneumatic_robot::models::variables::{Causality, Variability};
+    use pneumatic_robot::declaration::variables::{Causality, Variability};
     let expected = [
         ("ctrl.lambda_phi", "1/s"),
         ("ctrl.lambda_F", "1/s"),

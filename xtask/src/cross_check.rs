@@ -21,7 +21,7 @@ use super::{fmu_dir, root, Result};
 use pneumatic_robot::fmi::model::{FmuModel, NoLog};
 use pneumatic_robot::fmi::xml::FMU_VERSION;
 use pneumatic_robot::fmi3::variables::Fmi3View;
-use pneumatic_robot::models::variables::{ModelDeclaration, ValueReference, Values};
+use pneumatic_robot::declaration::variables::{ModelDeclaration, ValueReference, Values};
 use pneumatic_robot::models::{for_each_model, ModelVisitor};
 use std::fmt::Write as _;
 use std::fs;

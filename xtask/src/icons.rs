@@ -9,7 +9,7 @@
 
 use super::Result;
 use nalgebra::Vector3;
-use pneumatic_robot::models::variables::{Causality, ModelDeclaration};
+use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration};
 use pneumatic_robot::physics::kinematics::{Attachments, Rotation};
 use pneumatic_robot::physics::PlantParameters;
 use std::fmt::Write;

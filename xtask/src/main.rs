@@ -88,7 +88,7 @@ mod readme_tests {
 use clap::{Parser, Subcommand};
 use packer::FmiVersion;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::models::variables::ModelDeclaration;
+use pneumatic_robot::declaration::variables::ModelDeclaration;
 use pneumatic_robot_tools::commands::{identify, linearize, tune, workspace};
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -320,7 +320,7 @@ fn memory_check() -> Result<()> {
 /// Float64 input array (value reference, length) and a Float64 output (value reference,
 /// length).
 fn fmi3_memory_args(decl: &'static ModelDeclaration) -> Result<Vec<String>> {
-    use pneumatic_robot::models::variables::{Causality, VarType, Variability};
+    use pneumatic_robot::declaration::variables::{Causality, VarType, Variability};
     let view = pneumatic_robot::fmi3::variables::view(decl);
     let id = decl.info.model_identifier;
     let input = view

@@ -4,7 +4,7 @@
 
 use crate::conformance;
 use crate::Result;
-use pneumatic_robot::models::variables::ModelDeclaration;
+use pneumatic_robot::declaration::variables::ModelDeclaration;
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};

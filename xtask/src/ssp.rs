@@ -5,7 +5,7 @@
 
 use pneumatic_robot::fmi::xml::format_real;
 use pneumatic_robot::fmi2::model_description::guid;
-use pneumatic_robot::models::variables::{Causality, VarType, Variable};
+use pneumatic_robot::declaration::variables::{Causality, VarType, Variable};
 use pneumatic_robot::ssp::*;
 use serde::Deserialize;
 use std::collections::{BTreeMap, BTreeSet};

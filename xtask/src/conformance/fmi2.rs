@@ -1,7 +1,7 @@
 //! The FMI 2.0 modelDescription.xml read back and checked against its declaration.
 
 use super::{check_unit, defined_units, ensure, DefaultExperiment, UnitDefinitions, FMI2};
-use pneumatic_robot::models::variables::{Causality, ModelDeclaration, VarType, Variable};
+use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variable};
 use serde::Deserialize;
 use std::collections::BTreeSet;
 

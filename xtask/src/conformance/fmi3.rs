@@ -7,8 +7,8 @@
 use super::{check_unit, defined_units, ensure, DefaultExperiment, NamedElement, UnitDefinitions, FMI3};
 use pneumatic_robot::fmi3::model_description::type_element;
 use pneumatic_robot::fmi3::variables::{ArrayVariable, Fmi3View};
-use pneumatic_robot::models::units::lookup;
-use pneumatic_robot::models::variables::{Causality, Initial, ModelDeclaration, VarType, Variable};
+use pneumatic_robot::models::units::UNITS;
+use pneumatic_robot::declaration::variables::{Causality, Initial, ModelDeclaration, VarType, Variable};
 use serde::Deserialize;
 use std::collections::{BTreeSet, HashMap};
 
@@ -442,7 +442,7 @@ pub fn check(decl: &ModelDeclaration, xml: &str) -> Result<Vec<String>, String> 
     // Every unit has its BaseUnit but those with kelvin in them, which have none: rust-fmi's
     // FMI 3 reader refuses the attributes `K` and `A` (it expects them in lower case).
     for u in md.unit_definitions.iter().flat_map(|u| &u.units) {
-        let has_kelvin = lookup(&u.name).is_some_and(|d| d.exponents[3] != 0);
+        let has_kelvin = UNITS.lookup(&u.name).is_some_and(|d| d.exponents[3] != 0);
         ensure(
             u.base_unit.is_some() != has_kelvin,
             || {

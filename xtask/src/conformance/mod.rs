@@ -8,7 +8,7 @@
 pub mod fmi2;
 pub mod fmi3;
 
-use pneumatic_robot::models::variables::ModelDeclaration;
+use pneumatic_robot::declaration::variables::ModelDeclaration;
 use serde::Deserialize;
 use sha2::{Digest, Sha256};
 use std::collections::{BTreeSet, HashMap};

@@ -2,10 +2,14 @@
 //! description, the value store, the README's tables and the checks of the FMI layer are all
 //! derived from it.
 
+use super::units::UnitTable;
+
 /// FMI value reference. In this crate a variable's value reference is its index in the
 /// declaration, unique across types.
 pub type ValueReference = u32;
 
+/// A variable's type, in FMI 2.0's words (FMI 3.0 writes `Float64`, `Int32`, `Boolean`; its
+/// boundary translates).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum VarType {
     Real,
@@ -131,7 +135,7 @@ pub struct ModelInfo {
     pub stop_time: f64,
     pub step_size: f64,
     pub tolerance: f64,
-    /// Whether `fmi2GetDirectionalDerivative` gives the partial derivatives.
+    /// Whether the model gives the partial derivatives (the standards' directional derivatives).
     pub provides_directional_derivative: bool,
 }
 
@@ -140,6 +144,8 @@ pub struct ModelInfo {
 pub struct ModelDeclaration {
     pub info: ModelInfo,
     pub variables: Vec<Variable>,
+    /// The table the variables' units come from (their `UnitDefinitions`).
+    pub units: &'static UnitTable,
     /// Value references of the Real variables the model computes (everything but parameters
     /// and inputs): what must stay finite. Derived from `variables` by the builder.
     pub computed_reals: Vec<ValueReference>,
@@ -170,8 +176,8 @@ impl ModelDeclaration {
 }
 
 /// Builds a declaration, handing out value references in order.
-#[derive(Default)]
 pub struct DeclarationBuilder {
+    units: &'static UnitTable,
     variables: Vec<Variable>,
     states: Vec<ContinuousState>,
     event_indicator_variables: Vec<ValueReference>,
@@ -183,8 +189,14 @@ fn element_description(description: &str, i: usize) -> String {
 }
 
 impl DeclarationBuilder {
-    pub fn new() -> Self {
-        Self::default()
+    /// A builder of a declaration whose units come from `units`.
+    pub fn new(units: &'static UnitTable) -> Self {
+        Self {
+            units,
+            variables: Vec::new(),
+            states: Vec::new(),
+            event_indicator_variables: Vec::new(),
+        }
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -205,7 +217,7 @@ impl DeclarationBuilder {
         );
         let vr = self.variables.len() as ValueReference;
         let (unit, display_unit) = if var_type == VarType::Real && !unit.is_empty() {
-            (Some(unit), super::units::display_unit_for(unit))
+            (Some(unit), self.units.default_display_unit(unit))
         } else {
             (None, None)
         };
@@ -478,6 +490,7 @@ impl DeclarationBuilder {
         }
         ModelDeclaration {
             info,
+            units: self.units,
             computed_reals,
             computed_real_runs,
             variables: self.variables,
