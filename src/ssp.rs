@@ -24,7 +24,7 @@ pub const PARAMETER_SET_NAME: &str = "defaults";
 /// dot: OMSimulator reads `plant.noise.enabled` in the parameter set bound to a component named
 /// `plant` as "component `plant`, variable `noise.enabled`", finds no such variable and skips
 /// the rest of the set. The plant's parameters are `plant.*` and the controller's `ctrl.*`, so
-/// the plant instance is the `wrist` (checked for every parameter set by [`check`]).
+/// the plant instance is the `wrist` (checked for every parameter set by the SSP's tests).
 pub const PLANT_COMPONENT: &str = "wrist";
 pub const CONTROLLER_COMPONENT: &str = "controller";
 

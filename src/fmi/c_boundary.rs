@@ -1,6 +1,6 @@
 //! What every exported function of both standards does at the C boundary: reading the
 //! importer's strings and arrays (checking every pointer and length), the call frame that
-//! checks the call sequence, catches panics and renders errors ("<function>: <why>"), and the
+//! checks the call sequence, catches panics and renders errors (`"<function>: <why>"`), and the
 //! buffered copy into the importer's output arrays.
 //!
 //! # Safety
@@ -110,7 +110,7 @@ pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "unknown panic".into())
 }
 
-/// The panic of the test hooks in [`super::testing`].
+/// The panic of the test hooks in each boundary's `testing` module.
 pub fn injected_panic(name: &str) -> ! {
     panic!("{name}: panic injected by a test hook (pneumatic_robot::fmi2::testing or fmi3::testing)")
 }
@@ -154,7 +154,7 @@ pub enum Outcome<T> {
 
 /// The frame of every function that takes an instance, FMI 2 and FMI 3 alike: the call trace,
 /// the call sequence (the function's [`CallRule`]), and the rendering of
-/// errors ("<function>: <why>") and panics.
+/// errors (`"<function>: <why>"`) and panics.
 // Inlined into each exported function: out of line, the frame and what it changed in the
 // inlining below cost about 155 instructions of every plant step (callgrind,
 // docs/performance.md).

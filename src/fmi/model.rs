@@ -23,7 +23,7 @@ impl ModelLog for NoLog {
 }
 
 /// Why a model refused a request. Models say what is wrong in their own terms; the FMI layer
-/// renders it for the importer ("<function>: <message>") and, for parameters refused at
+/// renders it for the importer (`"<function>: <message>"`) and, for parameters refused at
 /// initialisation, finds the variables that cause it.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ModelError {

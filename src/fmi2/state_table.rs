@@ -1,6 +1,6 @@
 //! Where each FMI 2.0 function may be called: Co-Simulation (standard §4.2.4) and Model
 //! Exchange (§3.2.3), one rule per function (or group of functions alike), in the same form as
-//! the FMI 3.0 table (`src/fmi3/state_table.rs`). `stepComplete` is [`FmiState::StepMode`].
+//! the FMI 3.0 table (`src/fmi3/state_table.rs`). `stepComplete` is [`FmiState::StepMode`](crate::fmi::FmiState::StepMode).
 
 use crate::fmi::state_machine::{CallRule, FmiState::*, ALIVE};
 

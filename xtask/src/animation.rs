@@ -17,8 +17,8 @@ use std::process::Command;
 
 #[derive(clap::Args)]
 pub struct AnimateArgs {
-    /// A result CSV of the plant or closed-loop FMU (fmpy's, or any importer's): time, phi[1],
-    /// phi[2] (or an FMI 3 column phi), optionally phi_des and p.
+    /// A result CSV of the plant or closed-loop FMU (fmpy's, or any importer's): time, `phi[1]`,
+    /// `phi[2]` (or an FMI 3 column phi), optionally phi_des and p.
     pub result: PathBuf,
     /// The page to write (default: the CSV's name with _animation.html).
     #[arg(long)]

@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
 pub struct CalibrateArgs {
-    /// Recording CSV (a relative path is taken from the current directory): time, dX10_meas and dX11_meas (or phi[1], phi[2]), p_meas[1..3], and mdot[1..3] if recorded
+    /// Recording CSV (a relative path is taken from the current directory): time, dX10_meas and dX11_meas (or `phi[1]`, `phi[2]`), `p_meas[1..3]`, and `mdot[1..3]` if recorded
     /// (a result CSV of the plant or closed-loop FMU written by fmpy is one; other names and units: --column, --time, --gauge).
     pub recording: Option<PathBuf>,
     /// Groups to fit, comma-separated: inertia, friction, volume, valve, muscle (default: every
@@ -37,11 +37,11 @@ pub struct CalibrateArgs {
     #[arg(long)]
     pub flows_lead: bool,
     /// A log's own column for a quantity of the recording, with its unit:
-    /// QUANTITY=COLUMN[:UNIT], e.g. dX10_meas=pot_x:mm, phi[1]=angle_a:deg, p_meas[1]=P1:bar
-    /// (or bar_gauge, kPa, Pa_gauge...), mdot[1]=flow1:g/s; repeat per column.
+    /// `QUANTITY=COLUMN[:UNIT]`, e.g. `dX10_meas=pot_x:mm`, `phi[1]=angle_a:deg`, `p_meas[1]=P1:bar`
+    /// (or bar_gauge, kPa, Pa_gauge...), `mdot[1]=flow1:g/s`; repeat per column.
     #[arg(long = "column", value_name = "QUANTITY=COLUMN[:UNIT]")]
     pub columns: Vec<String>,
-    /// The log's time column and unit: COLUMN[:UNIT] (s or ms), e.g. t:ms.
+    /// The log's time column and unit: `COLUMN[:UNIT]` (s or ms), e.g. `t:ms`.
     #[arg(long, value_name = "COLUMN[:UNIT]")]
     pub time: Option<String>,
     /// Every pressure column holds gauge pressures (the atmosphere, plant.p_atm, is added).

@@ -284,9 +284,9 @@ fn write(path: &Path, text: impl AsRef<[u8]>) -> Result<()> {
 #[derive(clap::Args)]
 pub struct CrossCheckArgs {
     /// Check your importer's result against one cross-check folder instead of writing the
-    /// folders: FOLDER (holds <Model>_ref.csv and <Model>_ref.opt) and RESULT.csv (a time
+    /// folders: FOLDER (holds `<Model>_ref.csv` and `<Model>_ref.opt`) and RESULT.csv (a time
     /// column and the reference's variables; FMI 3 arrays as fmpy writes them, in one cell, or
-    /// flattened as phi[1], phi_1 or phi.1). fmpy's validate_result decides; exit status 1
+    /// flattened as `phi[1]`, `phi_1` or `phi.1`). fmpy's validate_result decides; exit status 1
     /// when the result fails.
     #[arg(long, num_args = 2, value_names = ["FOLDER", "RESULT.csv"])]
     pub validate: Option<Vec<PathBuf>>,

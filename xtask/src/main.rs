@@ -103,8 +103,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Task {
-    /// Build the cdylib in release mode and pack target/fmu/<modelIdentifier>.fmu (FMI 2.0) and
-    /// target/fmu/fmi3/<modelIdentifier>.fmu (FMI 3.0) for every model.
+    /// Build the cdylib in release mode and pack `target/fmu/<modelIdentifier>.fmu` (FMI 2.0) and
+    /// `target/fmu/fmi3/<modelIdentifier>.fmu` (FMI 3.0) for every model.
     Fmu,
     /// Build, pack, and run the Rust, C and Python (fmpy) tests.
     Test {
@@ -345,6 +345,7 @@ fn fmi3_memory_args(decl: &'static ModelDeclaration) -> Result<Vec<String>> {
 /// `cargo clippy --workspace --all-targets -- -D warnings`. Without the clippy component the
 /// lint is skipped with a line saying how to install it; `REQUIRE_CLIPPY=1` (set by `.ci/run`,
 /// which installs it) turns the skip into a failure.
+/// clippy with `-D warnings`, and the API documentation with `-D warnings`.
 fn lint() -> Result<()> {
     let installed = cargo()
         .args(["clippy", "--version"])
@@ -366,7 +367,11 @@ fn lint() -> Result<()> {
         "--",
         "-D",
         "warnings",
-    ]))
+    ]))?;
+    // The API documentation builds without a warning: a broken intra-doc link is an error.
+    run(cargo()
+        .args(["doc", "--no-deps", "--workspace", "--release"])
+        .env("RUSTDOCFLAGS", "-D warnings"))
 }
 
 fn c_abi(official: Option<&Path>) -> Result<()> {

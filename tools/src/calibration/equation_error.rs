@@ -335,7 +335,7 @@ fn least_squares_with_errors(
     Ok(((0..n).map(|c| x[c] / scale[c]).collect(), errors))
 }
 
-/// The volume law from the pressure equation alone (see [`pressure_dynamics`]): the values and
+/// The volume law from the pressure equation alone (see `pressure_dynamics`): the values and
 /// their standard errors. The smoothed flows average every flow sample of the window, so the
 /// estimate does not rest on any one row's sample standing for its whole row.
 pub fn volume_from_pressure_equation(

@@ -17,7 +17,7 @@ pub struct Metrics {
     pub p_max: f64,
     /// Lowest characteristic force (S3: after its 0.1 s start-up), N (negative: a slack muscle).
     pub force_min: f64,
-    /// Fraction of 1 ms samples with a muscle below [`SLACK_MARGIN`] (S3: after its 0.1 s
+    /// Fraction of 1 ms samples with a muscle below [`SLACK_MARGIN`](super::runner::SLACK_MARGIN) (S3: after its 0.1 s
     /// start-up).
     pub slack_fraction: f64,
     /// Fraction of the window's controller samples with a flow at the valve limit.
