@@ -62,6 +62,30 @@ mod readme_tests {
     }
 
     #[test]
+    fn every_test_file_is_in_the_tests_readme() {
+        let root = super::root();
+        let readme = std::fs::read_to_string(root.join("tests/README.md")).unwrap();
+        let mut missing = Vec::new();
+        for dir in ["tests", "tests/c", "tests/python", "tools/tests", "xtask/tests"] {
+            for entry in std::fs::read_dir(root.join(dir)).unwrap() {
+                let path = entry.unwrap().path();
+                let is_test = matches!(path.extension().and_then(|e| e.to_str()), Some("rs" | "py" | "c" | "h" | "sh"));
+                let name = path.file_name().unwrap().to_string_lossy().into_owned();
+                // tests/ files are named as in the table (`c/x.c` for tests/c); tools and xtask in full.
+                let listed = match dir {
+                    "tests" | "tests/python" => format!("`{name}`"),
+                    "tests/c" => format!("`c/{name}`"),
+                    _ => format!("`{dir}/{name}`"),
+                };
+                if is_test && !readme.contains(&listed) {
+                    missing.push(format!("{dir}/{name}"));
+                }
+            }
+        }
+        assert!(missing.is_empty(), "tests/README.md lacks {missing:?}");
+    }
+
+    #[test]
     fn readme_and_compare_say_in_their_help_which_files_they_write() {
         use clap::CommandFactory;
         let help = |task: &str| {
