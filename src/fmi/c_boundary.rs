@@ -20,9 +20,9 @@ use libc::c_char;
 use std::ffi::CStr;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-/// What an instance pointer of either standard leads to: the instance behind its object-safe
-/// interface. (A `Box<dyn FmuInstance>` is a fat pointer; boxing it again gives the thin
-/// pointer C needs.)
+/// The instance behind its object-safe interface, as each standard's own instance type holds
+/// it (`fmi2::Fmi2Instance`, `fmi3::Fmi3Instance`: an instance pointer of one standard leads to
+/// that standard's type, and only that boundary turns its pointer back into it).
 pub type InstanceBox = Box<dyn FmuInstance>;
 
 /// Reads a C string argument; NULL and invalid UTF-8 are errors naming the argument.
@@ -132,15 +132,6 @@ pub unsafe fn free_instance<T>(p: *mut T, name: &str, take_injected_panic: impl 
         }
         drop(instance);
     }));
-}
-
-/// The instance behind a non-NULL instance pointer of either standard.
-///
-/// # Safety
-/// `c` is what an instantiate function returned (a boxed [`InstanceBox`]) and has not been
-/// freed; the importer does not use it from another thread during the call.
-pub unsafe fn instance<'a>(c: *mut std::ffi::c_void) -> &'a mut dyn FmuInstance {
-    &mut **(c as *mut InstanceBox)
 }
 
 /// How a guarded call ended (see [`guarded`]).

@@ -4,8 +4,8 @@
 //! [`Instance<M>`] is everything an instance of model `M` has: the importer's logger, the
 //! call-sequence state, the variable values and the model, and the FMU states it handed out.
 //! The exported functions reach it through the object-safe [`FmuInstance`] trait (one set of
-//! C functions serves every model), which is what an instance pointer of either standard leads
-//! to. The work is split by job: `setting` (get/set rules), `initialization` (building the
+//! C functions serves every model), which each standard's own instance type holds
+//! (`fmi2::Fmi2Instance`, `fmi3::Fmi3Instance`). The work is split by job: `setting` (get/set rules), `initialization` (building the
 //! model and naming the culprit when it fails), [`super::stepping`] (communication-step
 //! checks), `model_exchange` (the importer's solver), [`super::state_pool`] (FMU states).
 

@@ -1,14 +1,31 @@
-//! The frame of every FMI 2.0 function that takes an instance, and the importer's logger in
-//! FMI 2.0's form.
+//! The frame of every FMI 2.0 function that takes an instance, what an `fmi2Component` points
+//! to, and the importer's logger in FMI 2.0's form.
 
 use super::types::{fmi2CallbackLogger, fmi2Component, fmi2ComponentEnvironment, fmi2Status};
-use crate::fmi::c_boundary::{guarded, instance, Outcome};
+use crate::fmi::c_boundary::{guarded, InstanceBox, Outcome};
 use crate::fmi::instance::FmuInstance;
 use crate::fmi::logging::{LogSink, Status};
 use crate::fmi::state_machine::CallRule;
 use std::ffi::{CStr, CString};
 
 pub(super) const OK: Result<fmi2Status, String> = Ok(fmi2Status::fmi2OK);
+
+/// What an `fmi2Component` points to: the instance (FMI 2.0 adds nothing to it). Its own type,
+/// like FMI 3.0's `Fmi3Instance`, so that only this boundary turns its pointers back into
+/// instances.
+pub struct Fmi2Instance {
+    pub(super) instance: InstanceBox,
+}
+
+impl Fmi2Instance {
+    /// The instance behind a non-NULL `c`.
+    ///
+    /// # Safety
+    /// `c` is what `fmi2Instantiate` returned and not yet freed, used by one thread at a time.
+    pub(super) unsafe fn behind<'a>(c: fmi2Component) -> &'a mut Self {
+        &mut *(c as *mut Self)
+    }
+}
 
 /// Runs `body` on the instance behind `c` if `rule` allows the call now (the core's
 /// [`guarded`] frame), and answers in FMI 2.0's statuses.
@@ -25,7 +42,7 @@ pub(super) unsafe fn call(
     if c.is_null() {
         return fmi2Status::fmi2Error;
     }
-    match guarded(instance(c), name, rule, body) {
+    match guarded(&mut *Fmi2Instance::behind(c).instance, name, rule, body) {
         Outcome::Done(status) => status,
         Outcome::Failed => fmi2Status::fmi2Error,
         Outcome::Panicked => fmi2Status::fmi2Fatal,

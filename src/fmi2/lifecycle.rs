@@ -7,7 +7,8 @@ use super::call::{call, Fmi2Log, OK};
 use super::model_description::guid;
 use super::state_table as rules;
 use super::types::*;
-use crate::fmi::c_boundary::{c_str, free_instance, instance_name, panic_message, set_debug_logging, InstanceBox};
+use super::call::Fmi2Instance;
+use crate::fmi::c_boundary::{c_str, free_instance, instance_name, panic_message, set_debug_logging};
 use crate::fmi::logging::{Category, Logger, Status};
 use crate::fmi::registry::KeyTable;
 use crate::fmi::{FmiState, Interface};
@@ -123,7 +124,9 @@ pub(crate) unsafe fn instantiate(
             Ok(create) => create,
             Err(e) => return refuse(&logger, e),
         };
-        let instance: Box<InstanceBox> = Box::new(create(logger, interface));
+        let instance = Box::new(Fmi2Instance {
+            instance: create(logger, interface),
+        });
         fault();
         Box::into_raw(instance) as fmi2Component
     }))
@@ -153,7 +156,7 @@ pub(crate) unsafe fn instantiate(
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-    free_instance(c as *mut InstanceBox, "fmi2FreeInstance", |i| i.take_injected_panic());
+    free_instance(c as *mut Fmi2Instance, "fmi2FreeInstance", |i| i.instance.take_injected_panic());
 }
 
 #[no_mangle]

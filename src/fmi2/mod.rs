@@ -19,7 +19,7 @@ pub mod testing;
 pub mod types;
 pub mod values;
 
-pub use call::escape_percent;
+pub use call::{escape_percent, Fmi2Instance};
 
 /// Every exported function of FMI 2.0, in one namespace (for Rust callers: tests, benchmarks).
 pub mod exports {

@@ -8,7 +8,8 @@
 
 use super::lifecycle;
 use super::types::*;
-use crate::fmi::c_boundary::{injected_panic, InstanceBox};
+use super::call::Fmi2Instance;
+use crate::fmi::c_boundary::injected_panic;
 use crate::fmi::FmiState;
 
 /// Makes the next FMI call on `c` panic inside its panic frame (for `fmi2FreeInstance`, after
@@ -17,9 +18,9 @@ use crate::fmi::FmiState;
 /// # Safety
 /// `c` must be NULL or a live instance returned by `fmi2Instantiate`, not in use elsewhere.
 pub unsafe fn panic_on_next_call(c: fmi2Component) -> bool {
-    match (c as *mut InstanceBox).as_mut() {
+    match (c as *mut Fmi2Instance).as_mut() {
         Some(instance) => {
-            instance.inject_panic_on_next_call();
+            instance.instance.inject_panic_on_next_call();
             true
         }
         None => false,
@@ -31,7 +32,7 @@ pub unsafe fn panic_on_next_call(c: fmi2Component) -> bool {
 /// # Safety
 /// As for [`panic_on_next_call`].
 pub unsafe fn state(c: fmi2Component) -> Option<FmiState> {
-    (c as *const InstanceBox).as_ref().map(|i| i.fmi_state())
+    (c as *const Fmi2Instance).as_ref().map(|i| i.instance.fmi_state())
 }
 
 /// `fmi2Instantiate` with a panic inside its panic frame, after the instance was built (so the

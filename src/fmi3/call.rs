@@ -19,6 +19,17 @@ pub struct Fmi3Instance {
     pub(super) event_mode_used: bool,
 }
 
+impl Fmi3Instance {
+    /// The instance behind a non-NULL `c`.
+    ///
+    /// # Safety
+    /// `c` is what an `fmi3Instantiate*` returned and not yet freed, used by one thread at a
+    /// time.
+    pub(super) unsafe fn behind<'a>(c: fmi3Instance) -> &'a mut Self {
+        &mut *(c as *mut Self)
+    }
+}
+
 /// Runs `body` on the instance behind `c` (with its `eventModeUsed` flag) if `rule` allows
 /// the call now (the core's [`guarded`] frame), and answers in FMI 3.0's statuses.
 ///
@@ -34,8 +45,7 @@ pub(super) unsafe fn call(
     if c.is_null() {
         return fmi3Status::fmi3Error;
     }
-    // SAFETY: `c` came from an fmi3Instantiate* and is not freed; one thread at a time.
-    let instance = &mut *(c as *mut Fmi3Instance);
+    let instance = Fmi3Instance::behind(c);
     let event_mode_used = &mut instance.event_mode_used;
     match guarded(&mut *instance.instance, name, rule, |inst| body(inst, event_mode_used)) {
         Outcome::Done(status) => status,
