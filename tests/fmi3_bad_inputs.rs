@@ -64,7 +64,7 @@ fn refused(fmu: &Fmu3, status: fmi3Status, name: &str, why: &str, ctx: &str) {
     fmu.init();
 }
 
-/// FMI 3 refuses start pressures the valves cannot reach as FMI 2 does (tests/fmi_bad_inputs.rs):
+/// FMI 3 refuses start pressures the valves cannot reach as FMI 2 does (tests/fmi2_bad_inputs.rs):
 /// fmi3ExitInitializationMode names the parameter, its value and the limit, in Co-Simulation
 /// and Model Exchange, for the plant and the closed loop.
 #[test]

@@ -4,7 +4,7 @@
 #      and Model Exchange (read with objdump -p).
 #   2. Where Wine and the MinGW-w64 compiler are installed, under Wine: a small loader built with
 #      MinGW LoadLibrary's each DLL, GetProcAddress's the 44 functions, instantiates the model by
-#      its GUID and takes ten steps; and tests/c/fmi_abi_check.c (the C ABI check that
+#      its GUID and takes ten steps; and tests/c/fmi2_abi_check.c (the C ABI check that
 #      `cargo xtask test` runs on the Linux binary, Model Exchange included) runs on
 #      PneumaticRobotPlant's DLL.
 #   3. The FMI 3.0 FMUs beside them (<dir>/fmi3/<modelIdentifier>.fmu): every
@@ -255,7 +255,7 @@ int main(int argc, char **argv) {
 }
 EOF
 cat >"$bin/shim/dlfcn.h" <<'EOF'
-/* dlopen & co. over LoadLibrary/GetProcAddress, so that tests/c/fmi_abi_check.c builds with MinGW. */
+/* dlopen & co. over LoadLibrary/GetProcAddress, so that tests/c/fmi2_abi_check.c builds with MinGW. */
 #ifndef WIN_DLFCN_SHIM_H
 #define WIN_DLFCN_SHIM_H
 #include <windows.h>
@@ -291,7 +291,7 @@ __declspec(dllexport) BOOL WINAPI ProcessPrng(PBYTE data, SIZE_T len) {
 EOF
 cc_flags=(-std=c99 -O1 -Wall -Wextra -Werror -Ifmi-headers)
 if ! x86_64-w64-mingw32-gcc "${cc_flags[@]}" "$bin/fmi_win_load.c" -o "$bin/fmi_win_load.exe" 2>"$work/cc.log" ||
-   ! x86_64-w64-mingw32-gcc "${cc_flags[@]}" -I"$bin/shim" tests/c/fmi_abi_check.c -o "$bin/fmi_abi_check.exe" 2>>"$work/cc.log" ||
+   ! x86_64-w64-mingw32-gcc "${cc_flags[@]}" -I"$bin/shim" tests/c/fmi2_abi_check.c -o "$bin/fmi2_abi_check.exe" 2>>"$work/cc.log" ||
    ! x86_64-w64-mingw32-gcc "${cc_flags[@]}" -I"$bin/shim" tests/c/fmi3_abi_check.c -o "$bin/fmi3_abi_check.exe" 2>>"$work/cc.log"; then
   fail "compiling the Windows test programs with x86_64-w64-mingw32-gcc: $(head -c 2000 "$work/cc.log")"
   finish
@@ -362,7 +362,7 @@ if [[ " ${with_dll[*]} " == *" PneumaticRobotPlant "* ]]; then
   nx=$(grep -c 'derivative="' "$xml" || true)
   ni=$(grep -o 'numberOfEventIndicators="[0-9]*"' "$xml" | head -1 | cut -d'"' -f2 || true)
   args=("$(vr 'mdot[1]')" "$(vr 'phi[1]')" "$(vr plant.noise.seed)" "$(vr plant.noise.enabled)" "$nx" "$ni")
-  abi_check_under_wine "tests/c/fmi_abi_check.c on PneumaticRobotPlant.dll" abi "$bin/fmi_abi_check.exe" \
+  abi_check_under_wine "tests/c/fmi2_abi_check.c on PneumaticRobotPlant.dll" abi "$bin/fmi2_abi_check.exe" \
     "Z:$dir/binaries/win64/PneumaticRobotPlant.dll" "$guid" "file:///Z:$dir/resources/" "${args[@]}"
 fi
 

@@ -1,6 +1,6 @@
 /*
  * fmi3_memory_driver.c -- memory check of the FMI 3.0 side of the FMU binary, meant to run
- * under valgrind (as memory_driver.c does for FMI 2.0).
+ * under valgrind (as fmi2_memory_driver.c does for FMI 2.0).
  *
  * Loads the shared library with dlopen and, across the three models, creates and frees
  * instances (300 by default) in a rotation of FMI 3 life cycles: freed right after
@@ -385,7 +385,7 @@ int main(int argc, char **argv)
     printf("fmi3 memory driver: %d instances, %ld CS steps, %ld ME steps, %ld serializations, "
            "%ld messages, %d failures\n",
            n, g_steps, g_me_steps, g_serialized, g_messages, g_failures);
-    /* No dlclose (as in memory_driver.c): the library's lazily built tables (declarations,
+    /* No dlclose (as in fmi2_memory_driver.c): the library's lazily built tables (declarations,
      * the FMI 3 views) live for the life of the process; after dlclose valgrind would report
      * that once-per-load memory as lost. Per-instance memory is what this driver checks. */
     return g_failures == 0 ? 0 : 1;

@@ -342,7 +342,7 @@ impl Fmu {
 
     // FMU states are opaque handles: the FMU only uses one after finding it among the live
     // states of this instance (a NULL, foreign, freed or made-up handle is refused with
-    // fmi2Error; fmi_bad_inputs.rs and fmi_state_roundtrip.rs check that). So passing any
+    // fmi2Error; fmi2_bad_inputs.rs and fmi2_state_roundtrip.rs check that). So passing any
     // handle value is sound; only the pointers *to* handles and buffers need care.
 
     /// Saves the current FMU state.
@@ -640,7 +640,7 @@ impl Drop for Fmu {
 }
 
 // SAFETY: the instance shares nothing with other instances (docs/model.md §7, checked by
-// fmi_threads.rs) and the Fmu is used by one thread at a time; the log is behind mutexes.
+// fmi2_threads.rs) and the Fmu is used by one thread at a time; the log is behind mutexes.
 unsafe impl Send for Fmu {}
 
 /// A small seeded generator (PCG, from the library's own dependency) with the helpers the

@@ -1,4 +1,4 @@
-//! What the FMI 2.0 and FMI 3.0 state-table tests (tests/fmi_state_table.rs,
+//! What the FMI 2.0 and FMI 3.0 state-table tests (tests/fmi2_state_table.rs,
 //! tests/fmi3_state_table.rs) share: the states, a function's row of the table, and the loops
 //! that call every function in every reachable state of every kind of instance of every FMU, on
 //! a fresh instance per call, and compare what happens with the row. Each test keeps its own

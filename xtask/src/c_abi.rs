@@ -1,4 +1,4 @@
-//! The C ABI checks (tests/c/fmi_abi_check.c for FMI 2.0, tests/c/fmi3_abi_check.c for FMI
+//! The C ABI checks (tests/c/fmi2_abi_check.c for FMI 2.0, tests/c/fmi3_abi_check.c for FMI
 //! 3.0): one runner compiles a check against a header directory and runs it on the release
 //! library with the plant's arguments for that version.
 
@@ -28,7 +28,7 @@ pub fn compile_c(source: &str, headers: &Path, exe: &str, libraries: &[&str]) ->
 pub fn check(version: FmiVersion, headers: &Path, label: &str) -> Result<()> {
     let decl = all_declarations()[0];
     let (source, exe, libraries): (_, _, &[&str]) = match version {
-        FmiVersion::Fmi2 => ("fmi_abi_check.c", format!("fmi_abi_check_{label}"), &["-ldl"]),
+        FmiVersion::Fmi2 => ("fmi2_abi_check.c", format!("fmi2_abi_check_{label}"), &["-ldl"]),
         FmiVersion::Fmi3 => ("fmi3_abi_check.c", format!("fmi3_abi_check_{label}"), &["-ldl", "-lm"]),
     };
     let exe = compile_c(source, headers, &exe, libraries)?;
@@ -39,7 +39,7 @@ pub fn check(version: FmiVersion, headers: &Path, label: &str) -> Result<()> {
     run(Command::new(&exe).arg(library_path()).args(args))
 }
 
-/// The arguments of fmi_abi_check after the library: GUID, resource URI, the value references
+/// The arguments of fmi2_abi_check after the library: GUID, resource URI, the value references
 /// of `mdot[1]` (input), `phi[1]` (output), the noise seed and switch, nx, ni.
 fn fmi2_abi_args(decl: &ModelDeclaration) -> Result<Vec<String>> {
     let vr = |name: &str| -> Result<String> {

@@ -305,13 +305,13 @@ fn memory_check() -> Result<()> {
         eprintln!("SKIP: {message}");
         return Ok(());
     }
-    // The FMI 2.0 and FMI 3.0 life cycles (tests/c/memory_driver.c, fmi3_memory_driver.c).
+    // The FMI 2.0 and FMI 3.0 life cycles (tests/c/fmi2_memory_driver.c, fmi3_memory_driver.c).
     for version in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
         let exe = match version {
             FmiVersion::Fmi2 => c_abi::compile_c(
-                "memory_driver.c",
+                "fmi2_memory_driver.c",
                 &root().join("fmi-headers"),
-                "memory_driver",
+                "fmi2_memory_driver",
                 &["-ldl"],
             )?,
             FmiVersion::Fmi3 => c_abi::compile_c(

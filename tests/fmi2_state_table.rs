@@ -399,7 +399,7 @@ fn functions() -> Vec<Func<Setup>> {
             if status == fmi2OK {
                 assert_eq!(info.newDiscreteStatesNeeded, fmi2False);
                 assert_eq!(info.terminateSimulation, fmi2False);
-                // True at the closed loop's controller samples (tests/fmi_me_driver.rs).
+                // True at the closed loop's controller samples (tests/fmi2_me_driver.rs).
                 assert!(
                     [fmi2False, fmi2True].contains(&info.valuesOfContinuousStatesChanged),
                     "written"

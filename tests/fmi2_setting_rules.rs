@@ -10,7 +10,7 @@
 //! | output, calculatedParameter, local, independent (`time`) | no | no | no |
 //!
 //! Every setter or getter of the wrong type is refused ("is of type"). In terminated, error and
-//! fatal no setter is allowed at all (see fmi_state_table.rs).
+//! fatal no setter is allowed at all (see fmi2_state_table.rs).
 //!
 //! "A refused call changes nothing" is checked through FMU states: after the refused call the
 //! instance's serialized FMU state must be byte-identical to that of a twin instance that went
@@ -292,7 +292,7 @@ fn tunable_parameters_can_be_set_between_steps() {
 #[test]
 fn tunable_parameters_set_between_steps_act_on_the_outputs() {
     // (tunable, new value, an output it drives within one communication step). ctrl.model.g
-    // acts only away from phi = 0, where gravity has a torque: ffi_closed_loop.rs checks it.
+    // acts only away from phi = 0, where gravity has a torque: fmi2_closed_loop_c_calls.rs checks it.
     let cases: &[(&str, f64, &str)] = &[
         ("plant.g", 2.0 * 9.81, "omega[1]"),
         ("plant.friction.b", 1.0, "omega[1]"),

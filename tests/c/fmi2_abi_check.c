@@ -1,5 +1,5 @@
 /*
- * fmi_abi_check.c -- C-side ABI check of an FMI 2.0 FMU binary (Co-Simulation
+ * fmi2_abi_check.c -- C-side ABI check of an FMI 2.0 FMU binary (Co-Simulation
  * and Model Exchange).
  *
  * Loads the shared library with dlopen, resolves all 44 FMI 2.0 functions (the
@@ -8,10 +8,10 @@
  * the results against the behaviour expected from our FMU.
  *
  * Build (against our headers or the official ones, both must work):
- *     gcc -std=c99 -Wall -Wextra -Werror -I<headers> tests/c/fmi_abi_check.c -ldl
+ *     gcc -std=c99 -Wall -Wextra -Werror -I<headers> tests/c/fmi2_abi_check.c -ldl
  *
  * Usage:
- *     fmi_abi_check <lib.so> <GUID> <resourceURI>
+ *     fmi2_abi_check <lib.so> <GUID> <resourceURI>
  *                   <realInputVR> <realOutputVR> <integerParamVR> <booleanParamVR>
  *                   [<nx> <ni>]
  *
@@ -310,7 +310,7 @@ int main(int argc, char **argv)
         fprintf(stderr,
                 "usage: %s <lib.so> <GUID> <resourceURI> <realInputVR> "
                 "<realOutputVR> <integerParamVR> <booleanParamVR> [<nx> <ni>]\n",
-                argc > 0 ? argv[0] : "fmi_abi_check");
+                argc > 0 ? argv[0] : "fmi2_abi_check");
         return 2;
     }
     if (argc == 10) {

@@ -8,7 +8,7 @@
 //! Expected, from the standards' text: a refused time gives Error with a message naming the
 //! limit, and the instance enters the error state; a legal one gives OK.
 //!
-//! Also here, for FMI 3.0 (FMI 2.0: tests/fmi_me_driver.rs): a controller sample of the closed
+//! Also here, for FMI 3.0 (FMI 2.0: tests/fmi2_me_driver.rs): a controller sample of the closed
 //! loop reports that the continuous states' values changed, so that an importer restarts its
 //! solver; a sensor sample of the plant, which changes outputs only, does not.
 

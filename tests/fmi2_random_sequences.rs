@@ -13,7 +13,7 @@
 //!
 //! Bounded for CI (300 sequences of 40 calls, a few seconds); a longer run with
 //! `FUZZ_SEQUENCES=N` (and `FUZZ_CALLS=M` calls per sequence, `FUZZ_SEED=S`):
-//!     FUZZ_SEQUENCES=20000 cargo test --release --test fmi_random_sequences -- --nocapture
+//!     FUZZ_SEQUENCES=20000 cargo test --release --test fmi2_random_sequences -- --nocapture
 //! (30 000 sequences of 80 calls, 2.4 million calls, take about a minute). `FUZZ_DEBUG=1` adds a
 //! tally of the fmi2DoStep error messages to the printed statistics.
 //!

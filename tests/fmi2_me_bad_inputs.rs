@@ -1,5 +1,5 @@
 //! Bad inputs to the Model Exchange functions (all three FMUs, ME instances), as
-//! fmi_bad_inputs.rs does for co-simulation. Each gets fmi2Error and a logged message that
+//! fmi2_bad_inputs.rs does for co-simulation. Each gets fmi2Error and a logged message that
 //! starts with the function's name and names the problem; the instance's values (every Real,
 //! Integer and Boolean, and the continuous states) are unchanged, and output arrays are not
 //! written.
@@ -14,7 +14,7 @@
 //! | fmi2CompletedIntegratorStep with NULL enterEventMode or terminateSimulation | Error naming them |
 //! | a tunable parameter set in continuousTimeMode | Error "... is a tunable parameter: in Continuous-Time Mode only inputs can be set"; in eventMode accepted |
 //! | a fixed parameter set after initialisation (eventMode, continuousTimeMode) | Error "... is a fixed parameter" |
-//! | fmi2Instantiate with fmuType 2 or -1 | NULL + message (fmi_bad_inputs.rs) |
+//! | fmi2Instantiate with fmuType 2 or -1 | NULL + message (fmi2_bad_inputs.rs) |
 
 mod common;
 

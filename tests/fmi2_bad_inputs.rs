@@ -34,9 +34,9 @@
 //! | fmi2Instantiate: NULL, empty or all-blank instanceName | NULL + message |
 //! | fmi2Instantiate: NULL GUID, unknown GUID | NULL + message listing the GUIDs of this binary; the GUID is matched ignoring case and surrounding blanks |
 //! | fmi2Instantiate: fmuType other than ModelExchange (0) or CoSimulation (1), e.g. 2 or -1 | NULL + message |
-//! | Model Exchange functions (non-finite time or states, wrong nx / ni, NULL arrays, ...) | see fmi_me_bad_inputs.rs |
+//! | Model Exchange functions (non-finite time or states, wrong nx / ni, NULL arrays, ...) | see fmi2_me_bad_inputs.rs |
 //! | any resource location: NULL, empty, a plain or relative path, a Windows path, a URI of any scheme | accepted, nothing logged |
-//! | internal panic (a bug) | fmi2Fatal and a message; NULL from fmi2Instantiate (see fmi_state_table.rs) |
+//! | internal panic (a bug) | fmi2Fatal and a message; NULL from fmi2Instantiate (see fmi2_state_table.rs) |
 
 mod common;
 

@@ -1,5 +1,5 @@
 /*
- * memory_driver.c -- memory check of the FMU binary, meant to run under valgrind.
+ * fmi2_memory_driver.c -- memory check of the FMU binary, meant to run under valgrind.
  *
  * Loads the shared library with dlopen and, across the three models, creates and frees 1000
  * instances (by default) in a rotation of life cycles: freed right after fmi2Instantiate;
@@ -16,10 +16,10 @@
  * and event indicators of each model are found by asking the FMU (a wrong count is refused).
  *
  * Build (against our headers or the official ones):
- *     cc -std=c99 -Wall -Wextra -Werror -Ifmi-headers tests/c/memory_driver.c -ldl
+ *     cc -std=c99 -Wall -Wextra -Werror -Ifmi-headers tests/c/fmi2_memory_driver.c -ldl
  *
  * Usage:
- *     memory_driver <lib.so> <GUID plant> <GUID controller> <GUID closed loop> [instances]
+ *     fmi2_memory_driver <lib.so> <GUID plant> <GUID controller> <GUID closed loop> [instances]
  *
  * The GUIDs are those of the three modelDescription.xml files (unzip -p <fmu>
  * modelDescription.xml). Any order of the three GUIDs works. Exit status 0 if every call
@@ -27,7 +27,7 @@
  *
  * Under valgrind:
  *     valgrind --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect \
- *         ./memory_driver target/release/libpneumatic_robot.so <GUID> <GUID> <GUID>
+ *         ./fmi2_memory_driver target/release/libpneumatic_robot.so <GUID> <GUID> <GUID>
  */
 #define _POSIX_C_SOURCE 200809L
 
@@ -428,7 +428,7 @@ int main(int argc, char **argv)
     }
     f.FreeInstance(NULL);
 
-    printf("memory_driver: %d instances over 3 models (a third Model Exchange), %ld steps, %ld ME steps, %ld ME events, %ld states serialized, %ld log messages, %d failures\n",
+    printf("fmi2_memory_driver: %d instances over 3 models (a third Model Exchange), %ld steps, %ld ME steps, %ld ME events, %ld states serialized, %ld log messages, %d failures\n",
            instances, g_steps, g_me_steps, g_me_events, g_serialized, g_messages, g_failures);
     /* No dlclose: the library's lazily built tables (variable declarations, GUIDs) live for the
      * life of the process, like any static data; after dlclose valgrind would report that
