@@ -3,10 +3,10 @@
 //! fmu_benchmarks` (the release code with symbols, for callgrind) or `cargo xtask bench`
 //! (the same, then B3 through fmpy).
 
-#[path = "../tests/common/mod.rs"]
-mod common;
+#[path = "../tests/fmi2_common/mod.rs"]
+mod fmi2_common;
 
-use common::{sinusoidal_flows, Fmu};
+use fmi2_common::{sinusoidal_flows, Fmu};
 use pneumatic_robot::fmi::FmuModel;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::closed_loop::ClosedLoopModel;

@@ -7,10 +7,10 @@
 //!   controller samples per step);
 //! - `plant`: PneumaticRobotPlant at the default tolerance, the three mass flows set to new
 //!   values (the benchmarks' sinusoidal flows) before every step.
-#[path = "../tests/common/mod.rs"]
-mod common;
+#[path = "../tests/fmi2_common/mod.rs"]
+mod fmi2_common;
 
-use common::{sinusoidal_flows, Fmu};
+use fmi2_common::{sinusoidal_flows, Fmu};
 use pneumatic_robot::fmi::FmuModel;
 use pneumatic_robot::fmi2::types::fmi2Status;
 use pneumatic_robot::models::closed_loop::ClosedLoopModel;

@@ -7,10 +7,10 @@
 //! estimate, computed from the reference trajectory alone), and from the flatness law as the
 //! yardstick of a switching-free law (the chattering measure).
 
-mod common;
+mod fmi2_common;
 mod fmi3_common;
 
-use common::Fmu;
+use fmi2_common::Fmu;
 use fmi3_common::{Fmu3, Kind};
 use pneumatic_robot::control::controller::{ControlLaw, Controller, ControllerSettings, Measurements};
 use pneumatic_robot::control::trajectory::TrajectorySettings;

@@ -5,9 +5,9 @@
 //! added without effect fails here; the parameter's own value (and every other parameter) is
 //! never compared, so reading a value back cannot pass.
 
-mod common;
+mod fmi2_common;
 
-use common::Fmu;
+use fmi2_common::Fmu;
 use pneumatic_robot::models::all_declarations;
 use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variable};
 use std::collections::HashMap;

@@ -38,9 +38,9 @@
 //! | any resource location: NULL, empty, a plain or relative path, a Windows path, a URI of any scheme | accepted, nothing logged |
 //! | internal panic (a bug) | fmi2Fatal and a message; NULL from fmi2Instantiate (see fmi2_state_table.rs) |
 
-mod common;
+mod fmi2_common;
 
-use common::{Fmu, Instantiation};
+use fmi2_common::{Fmu, Instantiation};
 use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::model_description::guid;

@@ -2,9 +2,9 @@
 //! take effect, and late communication points (where k·Ts and the master's times round apart)
 //! are handled.
 
-mod common;
+mod fmi2_common;
 
-use common::Fmu;
+use fmi2_common::Fmu;
 use pneumatic_robot::fmi::FmuModel;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::models::closed_loop::ClosedLoopModel;

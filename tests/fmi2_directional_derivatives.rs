@@ -5,9 +5,9 @@
 //! equilibrium and away from the switches. Also the closed loop and the controller refuse it
 //! (they declare providesDirectionalDerivative = false), and bad references are errors.
 
-mod common;
+mod fmi2_common;
 
-use common::Fmu;
+use fmi2_common::Fmu;
 use pneumatic_robot::fmi2::exports::fmi2GetDirectionalDerivative;
 use pneumatic_robot::fmi2::types::fmi2Status::{self, *};
 use pneumatic_robot::models::all_declarations;

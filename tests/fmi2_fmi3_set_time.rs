@@ -12,10 +12,10 @@
 //! loop reports that the continuous states' values changed, so that an importer restarts its
 //! solver; a sensor sample of the plant, which changes outputs only, does not.
 
-mod common;
+mod fmi2_common;
 mod fmi3_common;
 
-use common::Fmu;
+use fmi2_common::Fmu;
 use fmi3_common::{Fmu3, Kind};
 use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi::FmuModel;

@@ -14,9 +14,9 @@
 //! doubled (importers pass the message to printf as the format); the importer's
 //! componentEnvironment and the instance name come back with every message.
 
-mod common;
+mod fmi2_common;
 
-use common::{Fmu, Instantiation};
+use fmi2_common::{Fmu, Instantiation};
 use pneumatic_robot::fmi::logging::LOG_CATEGORIES;
 use pneumatic_robot::fmi2::model_description::{generate, guid};
 use pneumatic_robot::fmi2::types::fmi2Status::*;

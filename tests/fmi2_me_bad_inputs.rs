@@ -16,9 +16,9 @@
 //! | a fixed parameter set after initialisation (eventMode, continuousTimeMode) | Error "... is a fixed parameter" |
 //! | fmi2Instantiate with fmuType 2 or -1 | NULL + message (fmi2_bad_inputs.rs) |
 
-mod common;
+mod fmi2_common;
 
-use common::Fmu;
+use fmi2_common::Fmu;
 use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::types::fmi2Status::*;

@@ -1,5 +1,5 @@
 //! The three FMUs in Model Exchange, integrated by the native ME importer of
-//! tests/common/me.rs (adaptive Dormand–Prince 5(4), time events, state events located by
+//! tests/fmi2_common/me.rs (adaptive Dormand–Prince 5(4), time events, state events located by
 //! bisection), against the same FMUs in co-simulation (docs/model.md §9):
 //! - the plant with constant flows, noise off, matches its CS trajectory to 1e-6 rad;
 //! - the closed loop (noise off, no sensor delay) matches its CS trajectory to 1e-6 rad;
@@ -13,10 +13,10 @@
 //!   rule) integrates the closed loop as correctly as one that restarts at every event: each
 //!   controller sample reports it; the plant's sensor samples, which change outputs only, not.
 
-mod common;
+mod fmi2_common;
 
-use common::me::{EventKind, MeDriver, Restart};
-use common::Fmu;
+use fmi2_common::me::{EventKind, MeDriver, Restart};
+use fmi2_common::Fmu;
 use pneumatic_robot::fmi::FmuModel;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;

@@ -2,13 +2,13 @@
 //! continuous-time mode and in event mode, restored with fmi2SetFMUstate or serialized and
 //! deserialized into a fresh ME instance, the simulation continues bit-identically (every Real,
 //! Integer and Boolean and the continuous states at every output point, integrated by the
-//! native ME driver of tests/common/me.rs). A state saved by a co-simulation instance is
+//! native ME driver of tests/fmi2_common/me.rs). A state saved by a co-simulation instance is
 //! refused by a Model Exchange instance and vice versa, with a message.
 
-mod common;
+mod fmi2_common;
 
-use common::me::{EventKind, MeDriver};
-use common::{drive_inputs, Fmu};
+use fmi2_common::me::{EventKind, MeDriver};
+use fmi2_common::{drive_inputs, Fmu};
 use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::models::all_declarations;
@@ -38,7 +38,7 @@ fn record(d: &mut MeDriver, k0: usize, n: usize) -> Vec<Vec<u64>> {
 fn after_20_points(check: impl Fn(&'static ModelDeclaration, &Fmu, MeDriver)) {
     for decl in all_declarations() {
         let fmu = Fmu::new_me(decl);
-        common::assert_noise_on_by_default(decl);
+        fmi2_common::assert_noise_on_by_default(decl);
         let mut d = MeDriver::start(&fmu, 0.0, &[], RTOL);
         record(&mut d, 0, 20);
         check(decl, &fmu, d);

@@ -1,8 +1,8 @@
 //! The plant FMU driven through its exported C functions: life cycle, refusals, FMU state.
 
-mod common;
+mod fmi2_common;
 
-use common::Fmu;
+use fmi2_common::Fmu;
 use pneumatic_robot::fmi::FmuModel;
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::types::fmi2Status::*;

@@ -21,9 +21,9 @@
 //! validation and makes every step run h / ctrl.Ts samples, i.e. never return (reported; the
 //! check belongs in the controller's parameter validation).
 
-mod common;
+mod fmi2_common;
 
-use common::{Fmu, Rng};
+use fmi2_common::{Fmu, Rng};
 use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::types::fmi2Status::*;

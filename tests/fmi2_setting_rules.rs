@@ -18,9 +18,9 @@
 //! to the error state. The twin's state is computed once per FMU and state; the instance under
 //! test goes back to its saved state with fmi2SetFMUstate after every case.
 
-mod common;
+mod fmi2_common;
 
-use common::Fmu;
+use fmi2_common::Fmu;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::all_declarations;

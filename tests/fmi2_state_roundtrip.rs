@@ -4,9 +4,9 @@
 //! format version, the model's fingerprint (the same in both standards) and a CRC-32; truncated, corrupted, random or foreign data
 //! is refused with fmi2Error and a message; fmi2Reset gives exactly a fresh instance.
 
-mod common;
+mod fmi2_common;
 
-use common::{drive_inputs, Fmu, Rng};
+use fmi2_common::{drive_inputs, Fmu, Rng};
 use pneumatic_robot::fmi::serialization::{fingerprint, FORMAT_VERSION};
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::model_description::guid;
@@ -35,7 +35,7 @@ fn record(fmu: &Fmu, k0: usize, n: usize) -> Vec<Vec<u64>> {
 fn prepared(decl: &'static ModelDeclaration) -> Fmu {
     let fmu = Fmu::new(decl);
     fmu.init_default();
-    common::assert_noise_on_by_default(decl);
+    fmi2_common::assert_noise_on_by_default(decl);
     record(&fmu, 0, 30);
     fmu
 }

@@ -44,10 +44,11 @@
 //! | fmi2GetNominalsOfContinuousStates (ME) | I, EM, CT, T, E |
 //! | ME functions on a CS instance, CS functions on an ME instance | none (wrong interface) |
 
-mod common;
+mod fmi2_common;
+mod shared;
 
-use common::state_table::{self, ok_then, Func, Iface, Iface::*, Instance, Outcome::*, Seen, S, S::*};
-use common::Fmu;
+use shared::state_table::{self, ok_then, Func, Iface, Iface::*, Instance, Outcome::*, Seen, S, S::*};
+use fmi2_common::Fmu;
 use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::model_description::guid;
@@ -130,7 +131,7 @@ impl Instance for Setup {
     }
 
     fn reach(decl: &'static ModelDeclaration, kind: Kind, state: S, x0: &[f64]) -> Setup {
-        common::quiet_injected_panics();
+        shared::quiet_injected_panics();
         let fmu = Fmu::of_type(decl, kind.fmu_type(), true);
         let saved = fmu.get_state();
         let bytes = fmu.serialize(saved);
@@ -528,11 +529,11 @@ fn a_panic_inside_any_function_is_answered_with_fatal() {
 /// through the logger.
 #[test]
 fn a_panic_inside_instantiate_gives_null() {
-    common::quiet_injected_panics();
+    shared::quiet_injected_panics();
     for decl in all_declarations() {
         for &kind in Setup::KINDS {
-            let sink = common::LogSink::default();
-            let cb = common::callbacks(&sink);
+            let sink = fmi2_common::LogSink::default();
+            let cb = fmi2_common::callbacks(&sink);
             let name = CString::new("panicking").unwrap();
             let guid = CString::new(guid(decl)).unwrap();
             let uri = CString::new("file:///tmp").unwrap();

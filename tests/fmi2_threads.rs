@@ -1,14 +1,14 @@
 //! Instances are independent: eight closed-loop instances stepped at the same time in eight
 //! threads (different noise seeds, noise on, 0.5 s at 1 ms communication steps) give
 //! bit-identical results to the same eight runs made one after another; likewise eight Model
-//! Exchange instances of the closed loop integrated by the native ME driver (tests/common/me.rs)
+//! Exchange instances of the closed loop integrated by the native ME driver (tests/fmi2_common/me.rs)
 //! in eight threads. Nothing in the library is shared between instances but immutable
 //! declarations.
 
-mod common;
+mod fmi2_common;
 
-use common::me::MeDriver;
-use common::Fmu;
+use fmi2_common::me::MeDriver;
+use fmi2_common::Fmu;
 use pneumatic_robot::models::all_declarations;
 use std::sync::Barrier;
 

@@ -8,7 +8,6 @@
 //! And: FMI 3 instances in four threads give bit-identical results to the same runs one
 //! after the other.
 
-mod common;
 mod fmi3_common;
 
 use fmi3_common::{Fmu3, Kind};

@@ -3,10 +3,10 @@
 //! exchange; array variables get and set in the FMI 3 flattening order; what FMI 3 adds is
 //! refused with messages.
 
-mod common;
+mod fmi2_common;
 mod fmi3_common;
 
-use common::Fmu;
+use fmi2_common::Fmu;
 use fmi3_common::{Fmu3, Kind};
 use pneumatic_robot::fmi2::types::fmi2Status;
 use pneumatic_robot::fmi3::exports::*;

@@ -42,10 +42,10 @@
 //! | fmi3GetOutputDerivatives (CS) | SM, T, E (not provided: maxOutputDerivativeOrder = 0) |
 //! | ME functions on a CS instance, CS functions on an ME instance | none (wrong interface) |
 
-mod common;
+mod shared;
 mod fmi3_common;
 
-use common::state_table::{self, ok_then, Func, Iface, Iface::*, Instance, Outcome::*, Seen, S, S::*};
+use shared::state_table::{self, ok_then, Func, Iface, Iface::*, Instance, Outcome::*, Seen, S, S::*};
 use fmi3_common::{Fmu3, Kind};
 use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi3::exports::*;
@@ -162,7 +162,7 @@ impl Instance for Setup {
 
     /// An instance of `kind` in `state`; `x0` are the continuous states after initialisation.
     fn reach(decl: &'static ModelDeclaration, kind: Kind, state: S, x0: &[f64]) -> Setup {
-        common::quiet_injected_panics();
+        shared::quiet_injected_panics();
         let fmu = Fmu3::new(decl, kind);
         let saved = fmu.get_state();
         let bytes = fmu.serialize(saved);

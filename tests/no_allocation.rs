@@ -4,9 +4,9 @@
 //! (fmi2EnterEventMode, fmi2NewDiscreteStates, fmi2EnterContinuousTimeMode): counted by a
 //! global allocator that wraps the system one.
 
-mod common;
+mod fmi2_common;
 
-use common::Fmu;
+use fmi2_common::Fmu;
 use pneumatic_robot::fmi::FmuModel;
 use pneumatic_robot::fmi2::types::fmi2Status::fmi2OK;
 use pneumatic_robot::models::closed_loop::ClosedLoopModel;

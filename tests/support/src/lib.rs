@@ -3,7 +3,7 @@
 //! takes it as a dev-dependency only, so none of it reaches the FMU binary.
 //!
 //! The C function is `fmi_test_logger`, with exactly the signature of `fmi2CallbackLogger`.
-//! Its users declare it with their own FMI types (`tests/common/mod.rs`): this crate knows no
+//! Its users declare it with their own FMI types (`tests/fmi2_common/mod.rs`): this crate knows no
 //! FMI types, so it needs no dependency on the FMU crate.
 //!
 //! `fmi_test_logger` formats the message like an importer (printf with no arguments, so `%%`

@@ -16,7 +16,6 @@ use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarTy
 use std::ffi::{c_char, c_void, CString};
 
 pub mod me;
-pub mod state_table;
 
 extern "C" {
     /// The variadic logger of tests/c/test_logger.c (linked from `fmi_test_support`): formats
@@ -671,22 +670,3 @@ impl Rng {
     }
 }
 
-/// Keeps the panics injected by `pneumatic_robot::fmi2::testing` out of the test output (with
-/// RUST_BACKTRACE set each would print a backtrace); every other panic is reported as usual.
-pub fn quiet_injected_panics() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        let default = std::panic::take_hook();
-        std::panic::set_hook(Box::new(move |info| {
-            let text = info
-                .payload()
-                .downcast_ref::<String>()
-                .map(String::as_str)
-                .or_else(|| info.payload().downcast_ref::<&str>().copied())
-                .unwrap_or("");
-            if !text.contains("panic injected by pneumatic_robot::fmi2::testing") {
-                default(info);
-            }
-        }));
-    });
-}
