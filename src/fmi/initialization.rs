@@ -28,7 +28,7 @@ impl<M: FmuModel> Instance<M> {
     /// Initialises on a copy of the values, so a failure leaves the instance as it was; the
     /// error names the parameters (or inputs) that cause it.
     pub(super) fn initialize(&mut self) -> Result<(), String> {
-        let sim = &mut self.simulation;
+        let sim = &mut self.data;
         let mut values = sim.values.clone();
         match Self::build(&mut values, sim.start_time, &mut ModelLogAdapter(&self.logger)) {
             Ok(model) => {
@@ -55,7 +55,7 @@ impl<M: FmuModel> Instance<M> {
     /// `I1`, which is ambiguous in the closed loop with `plant.I1` and `ctrl.model.I1`.)
     fn explain_initialization_failure(&self, error: ModelError) -> String {
         let decl = M::declaration();
-        let sim = &self.simulation;
+        let sim = &self.data;
         let changed: Vec<(&Variable, f64)> = decl
             .variables
             .iter()
@@ -104,10 +104,10 @@ impl<M: FmuModel> Instance<M> {
 
     /// Brings outputs up to date before they are read.
     pub(super) fn refresh(&mut self) -> Result<(), String> {
-        if self.simulation.needs_initialization {
+        if self.data.needs_initialization {
             self.initialize()?;
         }
-        let sim = &mut self.simulation;
+        let sim = &mut self.data;
         if sim.inputs_changed {
             if let Some(model) = sim.model.as_mut() {
                 model.inputs_changed(&mut sim.values);

@@ -83,7 +83,7 @@ pub trait FmuInstance: Send {
     fn enter_event_mode(&mut self) -> Result<(), String>;
     /// CompletedIntegratorStep: the time before the one just completed can no longer be set.
     fn completed_integrator_step(&mut self);
-    fn new_discrete_states(&mut self) -> Result<EventUpdate, String>;
+    fn update_discrete_states(&mut self) -> Result<EventUpdate, String>;
     fn enter_continuous_time_mode(&mut self) -> Result<(), String>;
     fn set_time(&mut self, t: f64) -> Result<(), String>;
     fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String>;
@@ -101,10 +101,11 @@ pub trait FmuInstance: Send {
     ) -> Result<(), String>;
 }
 
-/// The simulation data of an instance: what an FMU state captures.
+/// An instance's data (values, model, times, what must be recomputed): what an FMU state
+/// captures. Not the plant's `crate::simulation`: this is the FMI instance's side.
 #[derive(Clone, Serialize, Deserialize)]
 #[serde(bound = "M: FmuModel")]
-pub struct Simulation<M: FmuModel> {
+pub struct InstanceData<M: FmuModel> {
     pub(super) values: Values,
     pub(super) model: Option<M>,
     pub(super) start_time: f64,
@@ -126,7 +127,7 @@ pub struct Simulation<M: FmuModel> {
     pub(super) last_completed_step_time: f64,
 }
 
-impl<M: FmuModel> Simulation<M> {
+impl<M: FmuModel> InstanceData<M> {
     fn new() -> Self {
         Self {
             values: Values::from_declaration(M::declaration()),
@@ -148,7 +149,7 @@ pub struct Instance<M: FmuModel> {
     pub(super) logger: Logger,
     pub(super) interface: Interface,
     pub(super) state: FmiState,
-    pub(super) simulation: Simulation<M>,
+    pub(super) data: InstanceData<M>,
     pub(super) saved_states: StatePool<M>,
     /// Test hook ([`super::testing::panic_on_next_call`]): the next call panics inside its
     /// `catch_unwind` frame. Never set by anything an importer can reach.
@@ -201,7 +202,7 @@ impl<M: FmuModel> Instance<M> {
             logger,
             interface,
             state: FmiState::Instantiated,
-            simulation: Simulation::new(),
+            data: InstanceData::new(),
             saved_states: StatePool::default(),
             panic_on_next_call: false,
         }
@@ -282,7 +283,7 @@ impl<M: FmuModel> FmuInstance for Instance<M> {
     }
 
     fn reset(&mut self) {
-        self.simulation = Simulation::new();
+        self.data = InstanceData::new();
         self.state = FmiState::Instantiated;
     }
 
@@ -315,7 +316,7 @@ impl<M: FmuModel> FmuInstance for Instance<M> {
     }
 
     fn time(&self) -> f64 {
-        self.simulation.time
+        self.data.time
     }
 
     fn get_fmu_state(&mut self, existing: *mut c_void) -> Result<*mut c_void, String> {
@@ -353,12 +354,12 @@ impl<M: FmuModel> FmuInstance for Instance<M> {
     }
 
     fn completed_integrator_step(&mut self) {
-        let sim = &mut self.simulation;
+        let sim = &mut self.data;
         sim.earliest_settable_time = sim.earliest_settable_time.max(sim.last_completed_step_time);
         sim.last_completed_step_time = sim.time;
     }
 
-    fn new_discrete_states(&mut self) -> Result<EventUpdate, String> {
+    fn update_discrete_states(&mut self) -> Result<EventUpdate, String> {
         self.update_discrete_states()
     }
 

@@ -11,10 +11,10 @@ use crate::declaration::variables::Values;
 
 impl<M: FmuModel> Instance<M> {
     fn model_mut(&mut self) -> Result<&mut M, String> {
-        if self.simulation.needs_initialization {
+        if self.data.needs_initialization {
             self.initialize()?;
         }
-        self.simulation
+        self.data
             .model
             .as_mut()
             .ok_or_else(|| "the model is not initialised".into())
@@ -22,7 +22,7 @@ impl<M: FmuModel> Instance<M> {
 
     /// An event happens at the current time: no time before it may be set any more.
     pub(super) fn mark_event(&mut self) {
-        let sim = &mut self.simulation;
+        let sim = &mut self.data;
         sim.earliest_settable_time = sim.earliest_settable_time.max(sim.time);
         sim.last_completed_step_time = sim.time;
     }
@@ -33,7 +33,7 @@ impl<M: FmuModel> Instance<M> {
         if !t.is_finite() {
             return Err(format!("time {t} is not finite"));
         }
-        let earliest = self.simulation.earliest_settable_time;
+        let earliest = self.data.earliest_settable_time;
         if t < earliest - TIME_TOLERANCE * earliest.abs().max(1.0) {
             return Err(format!(
                 "time {} is before {}, the earliest time that may be set now (the start time, the last event or the second last completed integrator step): going back in time is forbidden",
@@ -42,8 +42,8 @@ impl<M: FmuModel> Instance<M> {
             ));
         }
         self.model_mut()?.set_time(t);
-        self.simulation.time = t;
-        self.simulation.states_changed = true;
+        self.data.time = t;
+        self.data.states_changed = true;
         Ok(())
     }
 
@@ -57,7 +57,7 @@ impl<M: FmuModel> Instance<M> {
             ));
         }
         self.model_mut()?.set_continuous_states(x);
-        self.simulation.states_changed = true;
+        self.data.states_changed = true;
         Ok(())
     }
 
@@ -89,7 +89,7 @@ impl<M: FmuModel> Instance<M> {
         name: impl Fn(usize) -> String,
     ) -> Result<(), String> {
         self.model_mut()?;
-        let sim = &mut self.simulation;
+        let sim = &mut self.data;
         let model = sim.model.as_mut().ok_or("the model is not initialised")?;
         evaluate(model, &sim.values, out);
         if let Some(k) = out.iter().position(|v| !v.is_finite()) {
@@ -106,7 +106,7 @@ impl<M: FmuModel> Instance<M> {
     /// `fmi2NewDiscreteStates`: the sampled parts due now run; returns the next time event.
     pub(super) fn update_discrete_states(&mut self) -> Result<EventUpdate, String> {
         self.refresh()?;
-        let sim = &mut self.simulation;
+        let sim = &mut self.data;
         let model = sim.model.as_mut().ok_or("the model is not initialised")?;
         let next = model
             .update_discrete_states(&mut sim.values, &mut ModelLogAdapter(&self.logger))
@@ -136,7 +136,7 @@ impl<M: FmuModel> Instance<M> {
             return Err(format!("seed value {k} = {} is not finite", seed[k]));
         }
         self.refresh()?;
-        let sim = &self.simulation;
+        let sim = &self.data;
         let model = sim.model.as_ref().ok_or("the model is not initialised")?;
         model
             .directional_derivative(&sim.values, known, seed, unknown, out)

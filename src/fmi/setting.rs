@@ -33,14 +33,14 @@ impl<M: FmuModel> Instance<M> {
         }
         if self.state != FmiState::Error {
             self.refresh()?;
-        } else if self.simulation.states_changed {
-            let sim = &mut self.simulation;
+        } else if self.data.states_changed {
+            let sim = &mut self.data;
             if let Some(model) = sim.model.as_mut() {
                 model.update_outputs(&mut sim.values);
             }
             sim.states_changed = false;
         }
-        let values = &self.simulation.values;
+        let values = &self.data.values;
         if let Some(&vr) = vrs.iter().find(|&&vr| !values.real(vr).is_finite()) {
             return Err(format!(
                 "{} has no finite value (the last computation failed)",
@@ -113,14 +113,14 @@ impl<M: FmuModel> Instance<M> {
         if before_initialization {
             // Checked together on entering and leaving initialisation mode (a consistent set of
             // parameters may pass through inconsistent combinations while being set).
-            write_values(&mut self.simulation.values, vrs, values, &as_real);
-            self.simulation.needs_initialization = true;
+            write_values(&mut self.data.values, vrs, values, &as_real);
+            self.data.needs_initialization = true;
         } else if any_tunable {
             self.set_tunables(vrs, values, &as_real)?;
-            self.simulation.inputs_changed |= any_input;
+            self.data.inputs_changed |= any_input;
         } else {
-            write_values(&mut self.simulation.values, vrs, values, &as_real);
-            self.simulation.inputs_changed |= any_input;
+            write_values(&mut self.data.values, vrs, values, &as_real);
+            self.data.inputs_changed |= any_input;
         }
         Ok(())
     }
@@ -129,7 +129,7 @@ impl<M: FmuModel> Instance<M> {
     /// refuses changes nothing and the error comes from this call.
     fn set_tunables<T: Copy>(&mut self, vrs: &[u32], values: &[T], as_real: &impl Fn(T) -> f64) -> Result<(), String> {
         let decl = M::declaration();
-        let sim = &mut self.simulation;
+        let sim = &mut self.data;
         let mut new_values = sim.values.clone();
         write_values(&mut new_values, vrs, values, as_real);
         let setting = || {

@@ -2,21 +2,21 @@
 //! address of their box, which is what the importer holds as `fmi2FMUstate`. They belong to
 //! the instance and are freed with it at the latest.
 
-use super::instance::{Instance, Simulation};
+use super::instance::{Instance, InstanceData};
 use super::serialization;
 use super::state_machine::{FmiState, Interface};
 use crate::fmi::model::FmuModel;
 use serde::{Deserialize, Serialize};
 use std::ffi::c_void;
 
-/// A saved FMU state: the state-machine state and the simulation data.
+/// A saved FMU state: the state-machine state and the instance data.
 #[derive(Clone, Serialize, Deserialize)]
 #[serde(bound = "M: FmuModel")]
 pub struct Snapshot<M: FmuModel> {
     /// The interface of the instance that saved it: a state continues only in its own.
     interface: Interface,
     fmi_state: FmiState,
-    simulation: Simulation<M>,
+    data: InstanceData<M>,
 }
 
 /// The states an instance handed out.
@@ -110,7 +110,7 @@ impl<M: FmuModel> StatePool<M> {
                 snapshot.interface
             ));
         }
-        if snapshot.simulation.values.len() != M::declaration().variables.len() {
+        if snapshot.data.values.len() != M::declaration().variables.len() {
             return Err("the state holds the wrong number of variables".into());
         }
         if !savable(snapshot.fmi_state) {
@@ -128,12 +128,12 @@ impl<M: FmuModel> Instance<M> {
         Snapshot {
             interface: self.interface,
             fmi_state: self.state,
-            simulation: self.simulation.clone(),
+            data: self.data.clone(),
         }
     }
 
     pub(super) fn restore(&mut self, snapshot: Snapshot<M>) {
-        self.simulation = snapshot.simulation;
+        self.data = snapshot.data;
         self.state = snapshot.fmi_state;
     }
 }

@@ -69,7 +69,7 @@ impl<M: FmuModel> Instance<M> {
                 ));
             }
         }
-        let sim = &mut self.simulation;
+        let sim = &mut self.data;
         sim.start_time = start_time;
         sim.stop_time = stop_time;
         sim.time = start_time;
@@ -81,11 +81,11 @@ impl<M: FmuModel> Instance<M> {
 
     /// A communication step from `t` by `h`, with the inputs held.
     pub(super) fn step(&mut self, t: f64, h: f64) -> Result<(), String> {
-        let end = checked_step_end(self.simulation.time, t, h, self.simulation.stop_time)?;
-        if self.simulation.needs_initialization {
+        let end = checked_step_end(self.data.time, t, h, self.data.stop_time)?;
+        if self.data.needs_initialization {
             self.initialize()?;
         }
-        let sim = &mut self.simulation;
+        let sim = &mut self.data;
         // Outputs that depend on inputs set since the last step are rewritten by the step
         // itself: nothing to bring up to date first.
         sim.inputs_changed = false;

@@ -21,7 +21,7 @@ pub unsafe extern "C" fn fmi2NewDiscreteStates(c: fmi2Component, eventInfo: *mut
         if eventInfo.is_null() {
             return Err("eventInfo is NULL".into());
         }
-        let update = inst.new_discrete_states()?;
+        let update = inst.update_discrete_states()?;
         // The sampled parts settle in one iteration. They never set the continuous states, but
         // a controller sample changes their derivatives discontinuously: "values changed" makes
         // every importer restart its solver there (fmusim, for one, restarts only when told).

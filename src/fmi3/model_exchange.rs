@@ -51,7 +51,7 @@ pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
             // Model Exchange: the sampled parts due now run. Co-Simulation with event mode: the
             // samples run inside fmi3DoStep, so there is nothing to update here.
             let update = match inst.interface() {
-                Interface::ModelExchange => inst.new_discrete_states()?,
+                Interface::ModelExchange => inst.update_discrete_states()?,
                 Interface::CoSimulation => EventUpdate {
                     next_event_time: None,
                     dynamics_changed: false,
