@@ -7,11 +7,11 @@
 mod fmi2_common;
 
 use fmi2_common::{sinusoidal_flows, Fmu};
+use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration};
 use pneumatic_robot::fmi::FmuModel;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::closed_loop::ClosedLoopModel;
 use pneumatic_robot::models::plant::PlantModel;
-use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration};
 use std::time::Instant;
 
 /// An initialised instance, created like a master would with loggingOn = false, through the

@@ -4,10 +4,10 @@
 //! declared defaults, and a default experiment stepping at the controller's sample period.
 //! `cargo xtask fmu` zips it with the FMUs and checks the archive against the declarations.
 
+use crate::declaration::variables::{Causality, ModelDeclaration, VarType, Variable};
 use crate::fmi::xml::{format_real, xml_escape};
 use crate::models::all_declarations;
 use crate::models::units::UNITS;
-use crate::declaration::variables::{Causality, ModelDeclaration, VarType, Variable};
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
@@ -137,7 +137,9 @@ pub fn type_element(v: &Variable) -> String {
 pub fn unit_elements(units: &BTreeSet<&str>, indent: &str) -> Result<String> {
     let mut out = String::new();
     for name in units {
-        let unit = UNITS.lookup(name).ok_or_else(|| format!("unit {name} is not defined in models::units::UNITS"))?;
+        let unit = UNITS
+            .lookup(name)
+            .ok_or_else(|| format!("unit {name} is not defined in models::units::UNITS"))?;
         let mut base = String::new();
         for (symbol, exponent) in ["kg", "m", "s", "K", "rad"].iter().zip(unit.exponents) {
             if exponent != 0 {

@@ -8,8 +8,8 @@
 mod fmi2_common;
 
 use fmi2_common::Fmu;
-use pneumatic_robot::models::all_declarations;
 use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variable};
+use pneumatic_robot::models::all_declarations;
 use std::collections::HashMap;
 
 const PLANT: &str = "PneumaticRobotPlant";

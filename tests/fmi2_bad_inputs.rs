@@ -41,13 +41,13 @@
 mod fmi2_common;
 
 use fmi2_common::{Fmu, Instantiation};
+use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variable};
 use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::model_description::guid;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variable};
 use std::ffi::CString;
 
 const H: f64 = 1e-3;
@@ -375,11 +375,26 @@ type RefusalCase<'a> = (&'a [(&'a str, f64)], &'a [&'a str]);
 fn start_pressures_outside_atmosphere_to_supply_are_refused() {
     let no_equilibrium = ("plant.init.equilibrium", 0.0);
     let cases: &[RefusalCase] = &[
-        (&[no_equilibrium, ("plant.p_start[1]", 2e6)], &["plant.p_start[1] = 2000000 Pa", "supply", "plant.p_max = 800000 Pa"]),
-        (&[no_equilibrium, ("plant.p_start[2]", 1e9)], &["plant.p_start[2] = 1000000000 Pa", "plant.p_max = 800000 Pa"]),
-        (&[no_equilibrium, ("plant.p_start[3]", 5e4)], &["plant.p_start[3] = 50000 Pa", "below", "plant.p_min = 100000 Pa"]),
+        (
+            &[no_equilibrium, ("plant.p_start[1]", 2e6)],
+            &["plant.p_start[1] = 2000000 Pa", "supply", "plant.p_max = 800000 Pa"],
+        ),
+        (
+            &[no_equilibrium, ("plant.p_start[2]", 1e9)],
+            &["plant.p_start[2] = 1000000000 Pa", "plant.p_max = 800000 Pa"],
+        ),
+        (
+            &[no_equilibrium, ("plant.p_start[3]", 5e4)],
+            &["plant.p_start[3] = 50000 Pa", "below", "plant.p_min = 100000 Pa"],
+        ),
         // 1e6 N needs about 14,000 bar (the force law's slope is about 8.8e-4 m², docs/model.md §3.2).
-        (&[("plant.init.F_mean", 1e6)], &["plant.init.F_mean = 1000000 N", "above the supply pressure plant.p_max = 800000 Pa"]),
+        (
+            &[("plant.init.F_mean", 1e6)],
+            &[
+                "plant.init.F_mean = 1000000 N",
+                "above the supply pressure plant.p_max = 800000 Pa",
+            ],
+        ),
     ];
     let mut n = 0;
     for decl in all_declarations() {
@@ -400,7 +415,11 @@ fn start_pressures_outside_atmosphere_to_supply_are_refused() {
                 println!("example: {m}");
             }
             for w in words {
-                assert!(m.contains(w), "{}: {settings:?}: '{w}' missing in: {m}", decl.info.model_identifier);
+                assert!(
+                    m.contains(w),
+                    "{}: {settings:?}: '{w}' missing in: {m}",
+                    decl.info.model_identifier
+                );
             }
             n += 1;
         }
@@ -451,7 +470,9 @@ fn integer_codes_outside_their_declared_range_are_refused_when_set() {
 #[test]
 fn integer_refusals_print_integers_and_numeric_bounds() {
     for decl in all_declarations() {
-        let Some(v) = decl.by_name("ctrl.traj.mode") else { continue };
+        let Some(v) = decl.by_name("ctrl.traj.mode") else {
+            continue;
+        };
         for code in [99, i32::MAX, i32::MIN] {
             let fmu = Fmu::new(decl);
             assert_eq!(fmu.set_integers(&[v.value_reference], &[code]), fmi2Error);

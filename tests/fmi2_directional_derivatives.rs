@@ -8,10 +8,10 @@
 mod fmi2_common;
 
 use fmi2_common::Fmu;
+use pneumatic_robot::declaration::variables::{Causality, VarType};
 use pneumatic_robot::fmi2::exports::fmi2GetDirectionalDerivative;
 use pneumatic_robot::fmi2::types::fmi2Status::{self, *};
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::declaration::variables::{Causality, VarType};
 
 fn plant_me() -> Fmu {
     let fmu = Fmu::new_me(all_declarations()[0]);

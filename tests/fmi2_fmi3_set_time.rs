@@ -17,6 +17,7 @@ mod fmi3_common;
 
 use fmi2_common::Fmu;
 use fmi3_common::{Fmu3, Kind};
+use pneumatic_robot::declaration::variables::ModelDeclaration;
 use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi::FmuModel;
 use pneumatic_robot::fmi2::types::fmi2Status;
@@ -24,7 +25,6 @@ use pneumatic_robot::fmi3::types::fmi3Status;
 use pneumatic_robot::models::all_declarations;
 use pneumatic_robot::models::closed_loop::ClosedLoopModel;
 use pneumatic_robot::models::plant::PlantModel;
-use pneumatic_robot::declaration::variables::ModelDeclaration;
 
 /// The Model Exchange calls this test makes, in either standard.
 trait ModelExchange {

@@ -17,11 +17,11 @@
 mod fmi2_common;
 
 use fmi2_common::{Fmu, Instantiation};
+use pneumatic_robot::declaration::variables::ModelDeclaration;
 use pneumatic_robot::fmi::logging::LOG_CATEGORIES;
 use pneumatic_robot::fmi2::model_description::{generate, guid};
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
-use pneumatic_robot::declaration::variables::ModelDeclaration;
 use pneumatic_robot::models::all_declarations;
 
 const H: f64 = 1e-3;

@@ -19,12 +19,12 @@
 mod fmi2_common;
 
 use fmi2_common::Fmu;
+use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variability, Variable};
 use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variability, Variable};
 
 /// An ME instance in continuous-time mode a little after the start (t = 1e-5, states moved
 /// by one Euler step, so they differ from the start values), or in event mode.

@@ -9,10 +9,10 @@ mod fmi2_common;
 
 use fmi2_common::me::{EventKind, MeDriver};
 use fmi2_common::{drive_inputs, Fmu};
+use pneumatic_robot::declaration::variables::ModelDeclaration;
 use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::declaration::variables::ModelDeclaration;
 
 const H: f64 = 1e-3;
 const RTOL: f64 = 1e-8;

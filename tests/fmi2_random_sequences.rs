@@ -24,12 +24,12 @@
 mod fmi2_common;
 
 use fmi2_common::{Fmu, Rng};
+use pneumatic_robot::declaration::variables::{ModelDeclaration, VarType, Variable};
 use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::declaration::variables::{ModelDeclaration, VarType, Variable};
 use std::collections::BTreeMap;
 use std::ffi::CString;
 

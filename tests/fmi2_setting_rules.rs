@@ -21,10 +21,10 @@
 mod fmi2_common;
 
 use fmi2_common::Fmu;
+use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variability, Variable};
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variability, Variable};
 
 const H: f64 = 1e-3;
 

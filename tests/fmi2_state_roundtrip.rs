@@ -7,13 +7,13 @@
 mod fmi2_common;
 
 use fmi2_common::{drive_inputs, Fmu, Rng};
+use pneumatic_robot::declaration::variables::ModelDeclaration;
 use pneumatic_robot::fmi::serialization::{fingerprint, FORMAT_VERSION};
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::model_description::guid;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::declaration::variables::ModelDeclaration;
 
 const H: f64 = 1e-3;
 

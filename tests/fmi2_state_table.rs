@@ -47,8 +47,8 @@
 mod fmi2_common;
 mod shared;
 
-use shared::state_table::{self, ok_then, Func, Iface, Iface::*, Instance, Outcome::*, Seen, S, S::*};
 use fmi2_common::Fmu;
+use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variable};
 use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::model_description::guid;
@@ -56,7 +56,7 @@ use pneumatic_robot::fmi2::testing;
 use pneumatic_robot::fmi2::types::fmi2Status::*;
 use pneumatic_robot::fmi2::types::*;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variable};
+use shared::state_table::{self, ok_then, Func, Iface, Iface::*, Instance, Outcome::*, Seen, S, S::*};
 use std::ffi::CString;
 
 /// The communication step used everywhere (a whole multiple of the controller's ctrl.Ts).

@@ -11,13 +11,13 @@
 mod fmi3_common;
 
 use fmi3_common::{Fmu3, Kind};
+use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variability};
 use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi3::exports::*;
 use pneumatic_robot::fmi3::types::fmi3Status::*;
 use pneumatic_robot::fmi3::types::*;
 use pneumatic_robot::fmi3::variables::view;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variability};
 use std::ptr::{null, null_mut};
 
 const H: f64 = 1e-3;
@@ -82,7 +82,10 @@ fn start_pressures_outside_atmosphere_to_supply_are_refused() {
                 if case == 0 {
                     let vr = fmu.vr("plant.init.equilibrium");
                     // SAFETY: one Boolean for one scalar variable.
-                    assert_eq!(unsafe { fmi3SetBoolean(fmu.c, &vr, 1, [fmi3False].as_ptr(), 1) }, fmi3OK);
+                    assert_eq!(
+                        unsafe { fmi3SetBoolean(fmu.c, &vr, 1, [fmi3False].as_ptr(), 1) },
+                        fmi3OK
+                    );
                     assert_eq!(fmu.set_f64(&[fmu.vr("plant.p_start")], &[2e6, 1e5, 1e5]), fmi3OK);
                 } else {
                     assert_eq!(fmu.set_f64(&[fmu.vr("plant.init.F_mean")], &[1e6]), fmi3OK);

@@ -42,18 +42,18 @@
 //! | fmi3GetOutputDerivatives (CS) | SM, T, E (not provided: maxOutputDerivativeOrder = 0) |
 //! | ME functions on a CS instance, CS functions on an ME instance | none (wrong interface) |
 
-mod shared;
 mod fmi3_common;
+mod shared;
 
-use shared::state_table::{self, ok_then, Func, Iface, Iface::*, Instance, Outcome::*, Seen, S, S::*};
 use fmi3_common::{Fmu3, Kind};
+use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variability};
 use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi3::exports::*;
 use pneumatic_robot::fmi3::types::fmi3Status::{self, *};
 use pneumatic_robot::fmi3::types::*;
 use pneumatic_robot::fmi3::variables::view;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variability};
+use shared::state_table::{self, ok_then, Func, Iface, Iface::*, Instance, Outcome::*, Seen, S, S::*};
 use std::ptr::{null, null_mut};
 
 /// The communication step (a whole multiple of the controller's ctrl.Ts).

@@ -7,12 +7,12 @@
 mod fmi2_common;
 
 use fmi2_common::Fmu;
+use pneumatic_robot::declaration::variables::Causality;
 use pneumatic_robot::fmi::FmuModel;
 use pneumatic_robot::fmi2::types::fmi2Status::fmi2OK;
 use pneumatic_robot::models::closed_loop::ClosedLoopModel;
 use pneumatic_robot::models::controller::ControllerModel;
 use pneumatic_robot::models::plant::PlantModel;
-use pneumatic_robot::declaration::variables::Causality;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 

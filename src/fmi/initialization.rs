@@ -4,8 +4,8 @@
 
 use super::instance::{first_non_finite, fmt_real, format_value, Instance};
 use super::logging::ModelLogAdapter;
-use crate::fmi::model::{FmuModel, ModelError, ModelLog, NoLog};
 use crate::declaration::variables::{Causality, Values, Variable};
+use crate::fmi::model::{FmuModel, ModelError, ModelLog, NoLog};
 
 /// At most this many single-parameter trials explain a failed initialisation.
 const MAX_BLAME_TRIALS: usize = 64;

@@ -6,8 +6,8 @@
 use super::instance::{first_non_finite, fmt_real, unknown_value_reference, Instance};
 use super::logging::ModelLogAdapter;
 use super::stepping::TIME_TOLERANCE;
-use crate::fmi::model::{EventUpdate, FmuModel};
 use crate::declaration::variables::Values;
+use crate::fmi::model::{EventUpdate, FmuModel};
 
 impl<M: FmuModel> Instance<M> {
     fn model_mut(&mut self) -> Result<&mut M, String> {

@@ -5,8 +5,8 @@
 use super::instance::{first_non_finite, fmt_real, format_value, Instance};
 use super::logging::ModelLogAdapter;
 use super::state_machine::FmiState;
-use crate::fmi::model::FmuModel;
 use crate::declaration::variables::{Causality, Values, VarType, Variability};
+use crate::fmi::model::FmuModel;
 
 /// Stores `values` (already checked) at `vrs`.
 fn write_values<T: Copy>(target: &mut Values, vrs: &[u32], values: &[T], as_real: &impl Fn(T) -> f64) {

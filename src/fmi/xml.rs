@@ -2,9 +2,9 @@
 //! read back exactly, the unit definitions, and the hash that names a description (the FMI 2.0
 //! GUID, the FMI 3.0 instantiation token).
 
-use crate::fmi::logging::LOG_CATEGORIES;
 use crate::declaration::units::display_offset;
 use crate::declaration::variables::ModelDeclaration;
+use crate::fmi::logging::LOG_CATEGORIES;
 use sha2::{Digest, Sha256};
 use std::collections::BTreeSet;
 use std::fmt::Write;
@@ -83,7 +83,9 @@ pub fn unit_definitions(decl: &ModelDeclaration, base_units: BaseUnits) -> Resul
     }
     for name in &used {
         if decl.units.lookup(name).is_none() {
-            return Err(format!("unit {name} is used but not defined in the declaration's unit table"));
+            return Err(format!(
+                "unit {name} is used but not defined in the declaration's unit table"
+            ));
         }
     }
     Ok(out.trim_end().to_string())

@@ -3,11 +3,11 @@
 //! termination and reset.
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
+use super::call::Fmi2Instance;
 use super::call::{call, Fmi2Log, OK};
 use super::model_description::guid;
 use super::state_table as rules;
 use super::types::*;
-use super::call::Fmi2Instance;
 use crate::fmi::c_boundary::{c_str, free_instance, instance_name, panic_message, set_debug_logging};
 use crate::fmi::logging::{Category, Logger, Status};
 use crate::fmi::registry::KeyTable;
@@ -156,7 +156,9 @@ pub(crate) unsafe fn instantiate(
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-    free_instance(c as *mut Fmi2Instance, "fmi2FreeInstance", |i| i.instance.take_injected_panic());
+    free_instance(c as *mut Fmi2Instance, "fmi2FreeInstance", |i| {
+        i.instance.take_injected_panic()
+    });
 }
 
 #[no_mangle]

@@ -1,8 +1,8 @@
 //! Generates `modelDescription.xml` from a [`ModelDeclaration`] and the template
 //! `modelDescription.xml.in`, and derives the GUID from the generated text.
 
-use crate::fmi::xml::{fill_template, format_real, id_of, with_hash_id, xml_bool, xml_escape, BaseUnits, Template};
 use crate::declaration::variables::{Causality, Initial, ModelDeclaration, VarType, Variable};
+use crate::fmi::xml::{fill_template, format_real, id_of, with_hash_id, xml_bool, xml_escape, BaseUnits, Template};
 use std::fmt::Write;
 
 const TEMPLATE: Template = Template {

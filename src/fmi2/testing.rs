@@ -6,9 +6,9 @@
 //! `fmi2Instantiate`, instead of unwinding into the importer or aborting the process.
 #![doc(hidden)]
 
+use super::call::Fmi2Instance;
 use super::lifecycle;
 use super::types::*;
-use super::call::Fmi2Instance;
 use crate::fmi::c_boundary::injected_panic;
 use crate::fmi::FmiState;
 

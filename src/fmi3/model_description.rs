@@ -4,8 +4,8 @@
 //! text with the token left out, as a braced UUID).
 
 use super::variables::{ArrayVariable, Fmi3View};
-use crate::fmi::xml::{fill_template, format_real, id_of, with_hash_id, xml_bool, xml_escape, BaseUnits, Template};
 use crate::declaration::variables::{Causality, Initial, ModelDeclaration, VarType};
+use crate::fmi::xml::{fill_template, format_real, id_of, with_hash_id, xml_bool, xml_escape, BaseUnits, Template};
 use std::fmt::Write;
 
 /// What stands for the instantiation token in the text that is hashed.

@@ -8,8 +8,8 @@
 //! connections instead of eight scalar ones (3 mass flows, 2 potentiometers, 3 pressures).
 
 use super::variables::Fmi3View;
-use crate::fmi::xml::xml_escape;
 use crate::declaration::variables::{Causality, ModelDeclaration};
+use crate::fmi::xml::xml_escape;
 use std::fmt::Write;
 
 /// One terminal: name, kind (the same on both sides, so a tool knows they fit), description,

@@ -7,9 +7,9 @@ use super::call::{call, value_function, OK};
 use super::state_table as rules;
 use super::types::*;
 use super::variables::{view, ArrayVariable};
+use crate::declaration::variables::VarType;
 use crate::fmi::c_boundary::{check_array, slice};
 use crate::fmi::instance::{unknown_value_reference, FmuInstance};
-use crate::declaration::variables::VarType;
 
 // ---------------------------------------------------------------------------------------------
 // Values: FMI 3 value references name (array) variables; the values of all of them, flattened

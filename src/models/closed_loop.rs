@@ -9,8 +9,8 @@ use super::controller::{
 use super::plant::{
     declare_plant, plant_event_indicators, read_plant_parameters, write_plant_outputs, FlowSource, PlantVariables,
 };
-use crate::declaration::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
 use crate::control::controller::{Controller, Measurements};
+use crate::declaration::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
 use crate::fmi::model::{EventUpdate, FmuModel, ModelError, ModelLog};
 use crate::simulation::closed_loop::ClosedLoopSimulation;
 use crate::simulation::plant::PlantSimulation;

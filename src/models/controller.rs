@@ -6,9 +6,9 @@
 //! a sum of steps) is legal too.
 
 use super::parameters::{controller_model_parameters, real, Access, DeclaredParameters, ParamSpec};
-use crate::declaration::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
 use crate::control::controller::{ControlLaw, Controller, ControllerOutputs, ControllerSettings, Measurements};
 use crate::control::trajectory::{TrajectoryMode, TrajectorySettings};
+use crate::declaration::variables::{DeclarationBuilder, ModelDeclaration, ModelInfo, ValueReference, Values};
 use crate::fmi::model::{EventUpdate, FmuModel, ModelError, ModelLog};
 use crate::numerics::sample_grid::SampleGrid;
 use crate::physics::PlantParameters;

@@ -7,12 +7,12 @@
 #![allow(dead_code)]
 
 pub use fmi_test_support::LogSink;
+use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variable};
 use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::exports::*;
 use pneumatic_robot::fmi2::model_description::guid;
 use pneumatic_robot::fmi2::testing;
 use pneumatic_robot::fmi2::types::*;
-use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variable};
 use std::ffi::{c_char, c_void, CString};
 
 pub mod me;
@@ -669,4 +669,3 @@ impl Rng {
         &items[self.below(items.len())]
     }
 }
-

@@ -2,6 +2,7 @@
 //! the FMI 3 logger callback collects every message of the instance.
 #![allow(dead_code)]
 
+use pneumatic_robot::declaration::variables::{ModelDeclaration, VarType};
 use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi3::exports::*;
 use pneumatic_robot::fmi3::model_description::instantiation_token;
@@ -9,7 +10,6 @@ use pneumatic_robot::fmi3::testing;
 use pneumatic_robot::fmi3::types::fmi3Status::{self, *};
 use pneumatic_robot::fmi3::types::*;
 use pneumatic_robot::fmi3::variables::view;
-use pneumatic_robot::declaration::variables::{ModelDeclaration, VarType};
 use std::ffi::{CStr, CString};
 use std::sync::Mutex;
 

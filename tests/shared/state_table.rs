@@ -4,11 +4,11 @@
 //! a fresh instance per call, and compare what happens with the row. Each test keeps its own
 //! table, written out from its standard, and how an instance reaches each state.
 
+use pneumatic_robot::declaration::variables::ModelDeclaration;
 use pneumatic_robot::fmi::FmiState;
 use pneumatic_robot::fmi2::types::fmi2Status;
 use pneumatic_robot::fmi3::types::fmi3Status;
 use pneumatic_robot::models::all_declarations;
-use pneumatic_robot::declaration::variables::ModelDeclaration;
 use std::fmt::Debug;
 
 /// The reachable states: I instantiated, Init initializationMode, EM eventMode, CT

@@ -1,8 +1,8 @@
 //! Human-readable tables generated from the declarations (README, FMU documentation), so the
 //! documentation of a variable can never drift from its declaration.
 
-use pneumatic_robot::fmi::xml::{xml_escape, FMU_VERSION};
 use pneumatic_robot::declaration::variables::{Causality, ModelDeclaration, VarType, Variable};
+use pneumatic_robot::fmi::xml::{xml_escape, FMU_VERSION};
 
 fn start_text(v: &Variable) -> String {
     match (v.var_type, v.start) {
@@ -191,8 +191,10 @@ mod tests {
             let numerics = page.split("<b>Numerics</b>").nth(1).unwrap_or("");
             let numerics = numerics.split("</li>").next().unwrap_or("");
             match decl.info.model_identifier {
-                "PneumaticRobot" => assert!(numerics.starts_with(": by default (<code>plant.solver.fixed_step = true</code>)")
-                    && numerics.contains("Ralston")),
+                "PneumaticRobot" => assert!(
+                    numerics.starts_with(": by default (<code>plant.solver.fixed_step = true</code>)")
+                        && numerics.contains("Ralston")
+                ),
                 "PneumaticRobotPlant" => assert!(numerics.contains("Dormand–Prince") && !numerics.contains("Ralston")),
                 "PneumaticRobotController" => assert!(numerics.contains("no continuous states")),
                 other => panic!("no expectation for the numerics of {other}"),

@@ -66,9 +66,9 @@ fn tuning_repairs_bad_flatness_poles_on_a_short_horizon() {
 /// declared unit is the gain's unit in docs/model.md §4/§4.1 (the tuner prints the declaration's).
 #[test]
 fn the_tuned_gains_are_tunable_parameters_of_the_fmu_with_their_units() {
+    use pneumatic_robot::declaration::variables::{Causality, Variability};
     use pneumatic_robot::fmi::FmuModel;
     use pneumatic_robot::models::closed_loop::ClosedLoopModel;
-    use pneumatic_robot::declaration::variables::{Causality, Variability};
     let expected = [
         ("ctrl.lambda_phi", "1/s"),
         ("ctrl.lambda_F", "1/s"),

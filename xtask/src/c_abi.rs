@@ -4,8 +4,8 @@
 
 use crate::packer::FmiVersion;
 use crate::{library_path, root, run, Result};
-use pneumatic_robot::models::all_declarations;
 use pneumatic_robot::declaration::variables::ModelDeclaration;
+use pneumatic_robot::models::all_declarations;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

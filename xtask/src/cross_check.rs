@@ -18,10 +18,10 @@
 //! cross-check has no rule of its own for arrays).
 
 use super::{fmu_dir, root, Result};
+use pneumatic_robot::declaration::variables::{ModelDeclaration, ValueReference, Values};
 use pneumatic_robot::fmi::model::{FmuModel, NoLog};
 use pneumatic_robot::fmi::xml::FMU_VERSION;
 use pneumatic_robot::fmi3::variables::Fmi3View;
-use pneumatic_robot::declaration::variables::{ModelDeclaration, ValueReference, Values};
 use pneumatic_robot::models::{for_each_model, ModelVisitor};
 use std::fmt::Write as _;
 use std::fs;

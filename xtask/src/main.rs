@@ -69,7 +69,10 @@ mod readme_tests {
         for dir in ["tests", "tests/c", "tests/python", "tools/tests", "xtask/tests"] {
             for entry in std::fs::read_dir(root.join(dir)).unwrap() {
                 let path = entry.unwrap().path();
-                let is_test = matches!(path.extension().and_then(|e| e.to_str()), Some("rs" | "py" | "c" | "h" | "sh"));
+                let is_test = matches!(
+                    path.extension().and_then(|e| e.to_str()),
+                    Some("rs" | "py" | "c" | "h" | "sh")
+                );
                 let name = path.file_name().unwrap().to_string_lossy().into_owned();
                 // tests/ files are named as in the table (`c/x.c` for tests/c); tools and xtask in full.
                 let listed = match dir {
@@ -111,8 +114,8 @@ mod readme_tests {
 
 use clap::{Parser, Subcommand};
 use packer::FmiVersion;
-use pneumatic_robot::models::all_declarations;
 use pneumatic_robot::declaration::variables::ModelDeclaration;
+use pneumatic_robot::models::all_declarations;
 use pneumatic_robot_tools::commands::{identify, linearize, tune, workspace};
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -480,7 +483,9 @@ fn plot(script: &str, files: Vec<PathBuf>) -> Result<()> {
 fn model_exchange_timings() -> Result<()> {
     build_fmus()?;
     let python = python_venv()?;
-    run(Command::new(&python).arg(root().join("benches/model_exchange_fmpy.py")).arg("--write"))
+    run(Command::new(&python)
+        .arg(root().join("benches/model_exchange_fmpy.py"))
+        .arg("--write"))
 }
 
 fn bench() -> Result<()> {

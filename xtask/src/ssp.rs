@@ -3,9 +3,9 @@
 //! back and checks it against the declarations (as `conformance` does for the model
 //! descriptions) before it is kept.
 
+use pneumatic_robot::declaration::variables::{Causality, VarType, Variable};
 use pneumatic_robot::fmi::xml::format_real;
 use pneumatic_robot::fmi2::model_description::guid;
-use pneumatic_robot::declaration::variables::{Causality, VarType, Variable};
 use pneumatic_robot::ssp::*;
 use serde::Deserialize;
 use std::collections::{BTreeMap, BTreeSet};

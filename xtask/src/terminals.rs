@@ -3,8 +3,8 @@
 //! (`pneumatic_robot::fmi3::terminals_and_icons`).
 
 use super::Result;
-use pneumatic_robot::fmi3::terminals_and_icons::terminals_and_icons_xml;
 use pneumatic_robot::declaration::variables::ModelDeclaration;
+use pneumatic_robot::fmi3::terminals_and_icons::terminals_and_icons_xml;
 
 /// The FMI 3 archive entries of the terminals and icons: (path in the archive, bytes).
 pub fn fmi3_entries(decl: &ModelDeclaration) -> Result<Vec<(String, Vec<u8>)>> {

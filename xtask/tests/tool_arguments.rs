@@ -100,12 +100,29 @@ fn relative_paths_are_taken_from_the_directory_the_command_was_run_in() {
     // calibrate reads the recording from the current directory: one with a header only is
     // found there (its message names what it lacks), and --out is refused below a file.
     std::fs::write(temp.path().join("empty_recording.csv"), "time,dX10_meas\n").unwrap();
-    let output = xtask(&cwd, &["calibrate", "../empty_recording.csv", "--out", "cal", "--no-plots"]);
+    let output = xtask(
+        &cwd,
+        &["calibrate", "../empty_recording.csv", "--out", "cal", "--no-plots"],
+    );
     let message = text(&output.stderr);
-    assert!(!output.status.success() && message.contains("../empty_recording.csv"), "{message}");
-    assert!(!message.contains("cannot read"), "the recording was looked for elsewhere: {message}");
+    assert!(
+        !output.status.success() && message.contains("../empty_recording.csv"),
+        "{message}"
+    );
+    assert!(
+        !message.contains("cannot read"),
+        "the recording was looked for elsewhere: {message}"
+    );
     assert_refused(
-        &xtask(&cwd, &["calibrate", "../empty_recording.csv", "--out", "../empty_recording.csv/cal"]),
+        &xtask(
+            &cwd,
+            &[
+                "calibrate",
+                "../empty_recording.csv",
+                "--out",
+                "../empty_recording.csv/cal",
+            ],
+        ),
         &["--out ../empty_recording.csv/cal", "not a directory"],
     );
     // Nothing of it landed in the repository.

@@ -1,7 +1,7 @@
 //! Checks more than one of the tools' test files make.
 
-use pneumatic_robot::models::all_declarations;
 use pneumatic_robot::declaration::variables::Causality;
+use pneumatic_robot::models::all_declarations;
 
 /// Asserts that every key of the FMU start values `json` (as `cargo xtask identify` and
 /// `cargo xtask calibrate` write them) is a parameter of the closed-loop FMU, and every value a

@@ -5,10 +5,10 @@
 //! shipped text.
 
 use super::{check_unit, defined_units, ensure, DefaultExperiment, NamedElement, UnitDefinitions, FMI3};
+use pneumatic_robot::declaration::variables::{Causality, Initial, ModelDeclaration, VarType, Variable};
 use pneumatic_robot::fmi3::model_description::type_element;
 use pneumatic_robot::fmi3::variables::{ArrayVariable, Fmi3View};
 use pneumatic_robot::models::units::UNITS;
-use pneumatic_robot::declaration::variables::{Causality, Initial, ModelDeclaration, VarType, Variable};
 use serde::Deserialize;
 use std::collections::{BTreeSet, HashMap};
 
