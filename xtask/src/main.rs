@@ -372,7 +372,7 @@ fn fmi3_memory_args(decl: &'static ModelDeclaration) -> Result<Vec<String>> {
 /// `cargo clippy --workspace --all-targets -- -D warnings`. Without the clippy component the
 /// lint is skipped with a line saying how to install it; `REQUIRE_CLIPPY=1` (set by `.ci/run`,
 /// which installs it) turns the skip into a failure.
-/// clippy with `-D warnings`, and the API documentation with `-D warnings`.
+/// clippy with `-D warnings`, `cargo fmt --check`, and the API documentation with `-D warnings`.
 fn lint() -> Result<()> {
     let installed = cargo()
         .args(["clippy", "--version"])
@@ -395,6 +395,8 @@ fn lint() -> Result<()> {
         "-D",
         "warnings",
     ]))?;
+    // The code is formatted as rustfmt writes it.
+    run(cargo().args(["fmt", "--all", "--", "--check"]))?;
     // The API documentation builds without a warning: a broken intra-doc link is an error.
     run(cargo()
         .args(["doc", "--no-deps", "--workspace", "--release"])
